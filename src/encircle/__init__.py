@@ -1,0 +1,38 @@
+"""encircle: cooperative multi-robot pursuit–evasion with OA-ECBVC.
+
+The public API: :func:`simulate` a trial, :func:`load_scenario` by name or file,
+:func:`oa_ecbvc_cells` for your own robot stack, and the strategy registry.
+"""
+
+from .cells import oa_ecbvc_cells
+from .errors import InputError
+from .metrics import Metrics, compute_metrics
+from .sim import Result, Trajectory, load_trajectory, simulate
+from .strategies import Observation, Plan, Scene, Strategy, make_strategy, register, strategy_names
+from .world import Box, Scenario, Team, builtin_scenario, load_scenario, scenario_from_dict
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Box",
+    "InputError",
+    "Metrics",
+    "Observation",
+    "Plan",
+    "Result",
+    "Scenario",
+    "Scene",
+    "Strategy",
+    "Team",
+    "Trajectory",
+    "builtin_scenario",
+    "compute_metrics",
+    "load_scenario",
+    "load_trajectory",
+    "make_strategy",
+    "oa_ecbvc_cells",
+    "register",
+    "scenario_from_dict",
+    "simulate",
+    "strategy_names",
+]

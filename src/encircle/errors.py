@@ -1,0 +1,29 @@
+"""The one exception type for bad input, and a helper that suggests near names."""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+__all__ = ["InputError", "suggest", "unknown_name"]
+
+
+class InputError(ValueError):
+    """Bad user input: a scenario, a parameter or a name.
+
+    The message names the offending item (``pursuers.positions[2]``, ``obstacles[4]``,
+    a strategy name) and fits on one line; the CLI prints it and exits with status 2.
+    """
+
+
+def suggest(name: str, choices: Iterable[str]) -> str:
+    """'; did you mean X?' for the closest choices, or a list of all of them."""
+    choices = sorted(choices)
+    near = difflib.get_close_matches(name, choices, n=3, cutoff=0.5)
+    if near:
+        return f"; did you mean {' or '.join(repr(c) for c in near)}?"
+    return f"; choose from {', '.join(choices)}" if choices else ""
+
+
+def unknown_name(kind: str, name: str, choices: Iterable[str]) -> InputError:
+    return InputError(f"unknown {kind} {name!r}{suggest(name, choices)}")

@@ -1,0 +1,84 @@
+"""A recorded trial: positions over time, saved to and loaded from ``.npz``."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+from ..world.scenario import Scenario, scenario_from_dict
+
+__all__ = ["Trajectory", "load_trajectory"]
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """States at t = 0, Δt, ..., T·Δt (T + 1 samples).
+
+    t : (T+1,) [s]; pursuers : (T+1, n, 2) [m]; evader : (T+1, 2) [m];
+    encirclement_distance : (T+1,) d_e [m]; phase : (T+1,) int8, the pursuers'
+    strategy phase at each sample (0 encircling, 1 capturing, -1 none) — the phase
+    the step *from* that sample was planned in; box : (T+1, 4) E as
+    [x_lo, y_lo, x_hi, y_hi] (NaN when the strategy has none), planned at that sample;
+    cells : the last plan's cells (n + 1 arrays (k, 2), pursuers then evader), for figures.
+    """
+
+    scenario: Scenario
+    t: np.ndarray
+    pursuers: np.ndarray
+    evader: np.ndarray
+    encirclement_distance: np.ndarray
+    phase: np.ndarray
+    box: np.ndarray
+    cells: tuple[np.ndarray, ...] = field(default=())
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def steps(self) -> int:
+        return int(self.t.shape[0] - 1)
+
+    def save(self, path: str | Path) -> None:
+        """Write ``.npz`` with arrays t, pursuers, evader, encirclement_distance, phase, box,
+        the final cells, and the scenario (and run metadata) as JSON text."""
+        cells = {f"cell_{i}": c for i, c in enumerate(self.cells)}
+        np.savez_compressed(
+            path,
+            t=self.t,
+            pursuers=self.pursuers,
+            evader=self.evader,
+            encirclement_distance=self.encirclement_distance,
+            phase=self.phase,
+            box=self.box,
+            scenario=np.array(json.dumps(self.scenario.to_dict())),
+            meta=np.array(json.dumps(self.meta)),
+            **cells,
+        )
+
+
+def load_trajectory(path: str | Path) -> Trajectory:
+    """Read a trajectory written by :meth:`Trajectory.save` (or ``encircle run --save``)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {k: z[k] for k in z.files}
+    except (OSError, ValueError) as e:
+        raise InputError(f"{path}: not a readable trajectory file ({e})") from None
+    missing = [k for k in ("t", "pursuers", "evader", "scenario") if k not in data]
+    if missing:
+        raise InputError(f"{path}: not an encircle trajectory (missing {', '.join(missing)})")
+    sc = scenario_from_dict(json.loads(str(data["scenario"])))
+    T = data["t"].shape[0]
+    ncell = len([k for k in data if k.startswith("cell_")])
+    return Trajectory(
+        scenario=sc,
+        t=data["t"],
+        pursuers=data["pursuers"],
+        evader=data["evader"],
+        encirclement_distance=data.get("encirclement_distance", np.full(T, np.nan)),
+        phase=data.get("phase", np.full(T, -1, dtype=np.int8)),
+        box=data.get("box", np.full((T, 4), np.nan)),
+        cells=tuple(data[f"cell_{i}"] for i in range(ncell)),
+        meta=json.loads(str(data["meta"])) if "meta" in data else {},
+    )

@@ -1,0 +1,229 @@
+"""What a strategy sees, what it returns, and the registry of strategies by name.
+
+"Where to go" lives here: a strategy maps an :class:`Observation` to a :class:`Plan`
+(goals plus, per robot, a convex safe polygon that contains the robot and its goal).
+"How to move" is a controller's job (:mod:`encircle.control`): any controller that keeps
+the robot inside the safe polygon inherits the collision-avoidance guarantee.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+
+from ..cells import max_vertices
+from ..errors import InputError, suggest, unknown_name
+from ..geometry.obstacles import ObstacleSet, pack_obstacles
+from ..world.scenario import Scenario
+
+__all__ = [
+    "Scene",
+    "Observation",
+    "Plan",
+    "Strategy",
+    "StrategyInfo",
+    "STRATEGIES",
+    "register",
+    "make_strategy",
+    "strategy_names",
+    "coerce_params",
+]
+
+Side = Literal["pursuer", "evader"]
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """The static part of a trial, prepared once: scenario, packed obstacles, buffers' size."""
+
+    scenario: Scenario
+    obstacles: ObstacleSet
+    max_vertices: int
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario) -> Scene:
+        obs = pack_obstacles(scenario.obstacles)
+        return cls(scenario, obs, max_vertices(scenario.pursuers.size, obs.count))
+
+    @property
+    def obstacle_args(self) -> tuple[np.ndarray, ...]:
+        o = self.obstacles
+        return (o.vx, o.vy, o.offsets, o.centres, o.radii, o.grid_meta, o.grid_start, o.grid_items)
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """Positions at time ``t`` [s] that every planner plans on (global information, §II).
+
+    pursuers : (n, 2) [m]; evader : (2,) [m]; encirclement_distance : d_e (Eq. 1) [m].
+    """
+
+    t: float
+    step: int
+    pursuers: np.ndarray
+    evader: np.ndarray
+    encirclement_distance: float
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """Where each robot of one side should go this step.
+
+    goals : (k, 2) [m]. safe_x, safe_y : (k, K) and safe_k : (k,) — the convex safe
+    polygon of each robot (vertices ``safe_x[i, :safe_k[i]]``), containing the robot's
+    position and its goal. cells: the same layout for the cell drawn in figures (the
+    OA-ECBVC V_i for pursuers) or None. info: small per-step facts (phase, box) for the
+    trajectory.
+    """
+
+    goals: np.ndarray
+    safe_x: np.ndarray
+    safe_y: np.ndarray
+    safe_k: np.ndarray
+    cells: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def safe_polygon(self, i: int) -> np.ndarray:
+        """(k, 2) vertices of robot ``i``'s safe polygon."""
+        k = self.safe_k[i]
+        return np.column_stack([self.safe_x[i, :k], self.safe_y[i, :k]])
+
+    def cell(self, i: int) -> np.ndarray:
+        """(k, 2) vertices of robot ``i``'s cell (its safe polygon if no cell is drawn)."""
+        x, y, k = self.cells if self.cells is not None else (self.safe_x, self.safe_y, self.safe_k)
+        return np.column_stack([x[i, : k[i]], y[i, : k[i]]])
+
+
+class Strategy:
+    """Base class of a strategy. Subclasses set ``name``, ``side`` and ``Params``.
+
+    ``reset(scene, rng)`` is called once per trial before the first ``plan``;
+    ``plan(obs)`` returns a :class:`Plan` for the whole side. Any randomness must come
+    from the ``rng`` given to ``reset`` (reproducibility).
+    """
+
+    name: ClassVar[str]
+    side: ClassVar[Side]
+    summary: ClassVar[str] = ""
+
+    @dataclass(frozen=True)
+    class Params:
+        pass
+
+    def __init__(self, params: Any = None):
+        self.params = params if params is not None else self.Params()
+
+    def reset(self, scene: Scene, rng: np.random.Generator) -> None:
+        self.scene = scene
+        self.rng = rng
+
+    def plan(self, obs: Observation) -> Plan:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class StrategyInfo:
+    name: str
+    side: Side
+    summary: str
+    factory: Callable[..., Strategy]
+    params_type: type
+
+
+STRATEGIES: dict[str, StrategyInfo] = {}
+
+
+def register(cls: type[Strategy]) -> type[Strategy]:
+    """Register a Strategy subclass under ``cls.name`` (usable as a class decorator).
+
+    Names are unique across both sides; registering a name twice is an error.
+    """
+    if cls.name in STRATEGIES and STRATEGIES[cls.name].factory is not cls:
+        raise ValueError(f"strategy {cls.name!r} is already registered")
+    STRATEGIES[cls.name] = StrategyInfo(cls.name, cls.side, cls.summary, cls, cls.Params)
+    return cls
+
+
+def strategy_names(side: Side | None = None) -> list[str]:
+    _load_plugins()
+    return sorted(k for k, v in STRATEGIES.items() if side is None or v.side == side)
+
+
+def coerce_params(params_type: type, values: dict[str, Any], where: str) -> Any:
+    """Build ``params_type`` from a mapping, converting strings from the CLI; errors name
+    the key and suggest near ones."""
+    fields = {f.name: f for f in dataclasses.fields(params_type)}
+    kwargs: dict[str, Any] = {}
+    for k, v in values.items():
+        if k not in fields:
+            raise InputError(f"{where}: unknown parameter {k!r}{suggest(k, fields)}")
+        default = fields[k].default
+        kwargs[k] = _coerce(v, default, f"{where}.{k}")
+    try:
+        return params_type(**kwargs)
+    except (TypeError, ValueError) as e:
+        raise InputError(f"{where}: {e}") from None
+
+
+def _coerce(v: Any, default: Any, where: str) -> Any:
+    import math
+
+    if isinstance(default, bool):
+        if isinstance(v, str) and v.lower() in ("true", "false", "1", "0", "yes", "no"):
+            return v.lower() in ("true", "1", "yes")
+        if isinstance(v, bool):
+            return v
+        raise InputError(f"{where}: expected true or false, got {v!r}")
+    if isinstance(default, (int, float)) or default is None and not isinstance(v, (list, tuple)):
+        try:
+            x = float(v) if not isinstance(v, bool) else math.nan
+        except (TypeError, ValueError):
+            if default is None and isinstance(v, str):
+                return v
+            raise InputError(f"{where}: expected a number, got {v!r}") from None
+        if not math.isfinite(x):
+            raise InputError(f"{where}: must be finite, got {v!r}")
+        if isinstance(default, int) and not isinstance(default, bool):
+            if x != int(x):
+                raise InputError(f"{where}: expected an integer, got {v!r}")
+            return int(x)
+        return x
+    if isinstance(default, str):
+        return str(v)
+    if isinstance(v, str):
+        import yaml
+
+        return yaml.safe_load(v)
+    return v
+
+
+def make_strategy(name: str, side: Side, params: dict[str, Any] | None = None) -> Strategy:
+    """Instantiate the registered strategy ``name`` for ``side`` with ``params``."""
+    _load_plugins()
+    info = STRATEGIES.get(name)
+    if info is None or info.side != side:
+        raise unknown_name(f"{side} strategy", name, strategy_names(side))
+    return info.factory(coerce_params(info.params_type, params or {}, name))
+
+
+_plugins_loaded = False
+
+
+def _load_plugins() -> None:
+    """Import the built-in strategies, then those of installed packages that declare an
+    ``encircle.strategies`` entry point (each names a Strategy subclass)."""
+    global _plugins_loaded
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    from . import evaders, oa_ecbvc  # noqa: F401  (registration side effects)
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group="encircle.strategies"):
+        cls = ep.load()
+        if isinstance(cls, type) and issubclass(cls, Strategy) and cls.name not in STRATEGIES:
+            register(cls)

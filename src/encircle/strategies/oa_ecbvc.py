@@ -1,0 +1,104 @@
+"""OA-ECBVC pursuers: encircle, then capture (paper §IV, ALGORITHM.md §3–§4).
+
+Equation-to-code map
+--------------------
+==========================  ============================================================
+Eq. (8) box half-sizes      :func:`encircle.cells.eq8_box_half`
+Eqs. (10)–(12) cells        :func:`encircle.cells.pursuer_cells_kernel`
+Eqs. (13)–(14) goal C_i     area centroid of V_i, in the same kernel
+Eq. (15) shrinking E        :meth:`OAECBVC._box_half` (capture phase)
+§4 encircled                d_e < 0 (``Observation.encirclement_distance``, Eq. 1)
+§4 losing encirclement      d_e > ``loss_hysteresis`` while capturing → back to Eq. (8)
+==========================  ============================================================
+
+The shrink step D (undefined in the paper) is a parameter: ``shrink="speed"`` uses
+D = ``shrink_gain`` · v_p,max · Δt, one value shared by every pursuer so they agree on
+E; ``shrink="displacement"`` uses D = ``shrink_gain`` · the team's mean displacement in
+the previous step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..cells import eq8_box_half, pursuer_buffers, pursuer_cells_kernel
+from ..errors import InputError
+from .base import Observation, Plan, Scene, Strategy, register
+
+__all__ = ["OAECBVC", "ENCIRCLING", "CAPTURING"]
+
+ENCIRCLING, CAPTURING = 0, 1
+
+
+@register
+class OAECBVC(Strategy):
+    """Obstacle-aware evader-centred bounded Voronoi cells (the paper's method)."""
+
+    name = "oa-ecbvc"
+    side = "pursuer"
+    summary = "OA-ECBVC: move to the centroid of S_i ∩ E; shrink E once encircled (the paper)"
+
+    @dataclass(frozen=True)
+    class Params:
+        """shrink: "speed" or "displacement" (how D of Eq. 15 is set);
+        shrink_gain: multiplies D [-]; min_box_half: Δ_min [m], None for r_c/√2;
+        loss_hysteresis: ε [m] beyond the hull before encirclement counts as lost."""
+
+        shrink: str = "speed"
+        shrink_gain: float = 1.0
+        min_box_half: float | None = None
+        loss_hysteresis: float = 0.05
+
+        def __post_init__(self):
+            if self.shrink not in ("speed", "displacement"):
+                raise InputError(f"shrink: expected 'speed' or 'displacement', got {self.shrink!r}")
+            if not self.shrink_gain > 0:
+                raise InputError(f"shrink_gain: must be positive, got {self.shrink_gain}")
+            if self.min_box_half is not None and not self.min_box_half > 0:
+                raise InputError(f"min_box_half: must be positive, got {self.min_box_half}")
+            if not self.loss_hysteresis >= 0:
+                raise InputError(f"loss_hysteresis: must be non-negative, got {self.loss_hysteresis}")
+
+    def reset(self, scene: Scene, rng: np.random.Generator) -> None:
+        super().reset(scene, rng)
+        sc = scene.scenario
+        self._radii = np.ascontiguousarray(sc.pursuers.radii)
+        self._min_half = self.params.min_box_half or sc.capture_radius / math.sqrt(2.0)
+        self.phase = ENCIRCLING
+        self.losses = 0
+        self.half = eq8_box_half(sc.pursuers.positions, sc.evader.positions[0])
+        self._previous: np.ndarray | None = None
+
+    def _shrink_step(self, pursuers: np.ndarray) -> float:
+        sc = self.scene.scenario
+        if self.params.shrink == "speed" or self._previous is None:
+            return self.params.shrink_gain * sc.pursuers.max_speed * sc.dt
+        moved = np.hypot(*(pursuers - self._previous).T).mean()
+        return self.params.shrink_gain * float(moved)
+
+    def _box_half(self, obs: Observation) -> np.ndarray:
+        """Δ of E: Eq. (8) while encircling, Eq. (15) while capturing (ALGORITHM.md §4)."""
+        eq8 = eq8_box_half(obs.pursuers, obs.evader)
+        d_e = obs.encirclement_distance
+        if self.phase == CAPTURING and d_e > self.params.loss_hysteresis:
+            self.phase = ENCIRCLING
+            self.losses += 1
+        elif self.phase == ENCIRCLING and d_e < 0.0:
+            self.phase = CAPTURING
+            self.half = eq8
+        if self.phase == ENCIRCLING:
+            return eq8
+        self.half = np.maximum(self._min_half, np.minimum(self.half - self._shrink_step(obs.pursuers), eq8))
+        return self.half
+
+    def plan(self, obs: Observation) -> Plan:
+        half = self._box_half(obs)
+        self._previous = obs.pursuers.copy()
+        e = obs.evader
+        box = np.array([e[0] - half[0], e[1] - half[1], e[0] + half[0], e[1] + half[1]])
+        sx, sy, sk, cx, cy, ck, goals, flags = pursuer_buffers(obs.pursuers.shape[0], self.scene.max_vertices)
+        pursuer_cells_kernel(obs.pursuers, self._radii, e, box, *self.scene.obstacle_args, sx, sy, sk, cx, cy, ck, goals, flags)
+        return Plan(goals, sx, sy, sk, (cx, cy, ck), {"phase": self.phase, "box": box, "goal_flags": flags})

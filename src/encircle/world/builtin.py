@@ -1,0 +1,204 @@
+"""Built-in scenarios: ``forest`` (Fig. 3), ``fig5`` (Fig. 5), ``open``, ``tunnel`` (Fig. 7).
+
+Each is a function ``build(seed, **params) -> Scenario`` registered with its parameters.
+Random layouts draw from ``numpy.random.default_rng(seed)`` only, so a (name, seed,
+params) triple always gives the same scenario.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError, unknown_name
+from .scenario import Box, Scenario, Team, validate
+
+__all__ = ["BuiltinScenario", "BUILTIN_SCENARIOS", "builtin_scenario", "random_convex_polygon"]
+
+# Paper defaults (ALGORITHM.md §1).
+SIM = {"radius": 0.15, "pursuer_speed": 1.0, "evader_speed": 0.9, "dt": 0.1, "capture_radius": 1.0}
+
+
+@dataclass(frozen=True)
+class BuiltinScenario:
+    """A registered scenario factory: its parameters are ``{name: (default, doc)}``."""
+
+    name: str
+    summary: str
+    params: dict[str, tuple[Any, str]]
+    build: Callable[..., Scenario]
+    seeded: bool
+
+    def __call__(self, seed: int = 0, **params: Any) -> Scenario:
+        for k in params:
+            if k not in self.params:
+                raise unknown_name(f"parameter of scenario {self.name!r}:", k, self.params)
+        merged = {k: v[0] for k, v in self.params.items()} | params
+        for k, v in merged.items():
+            default = self.params[k][0]
+            if isinstance(default, int) and not isinstance(default, bool):
+                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+                    raise InputError(f"scenario parameter {k}: expected a non-negative integer, got {v!r}")
+        return validate(self.build(seed, **merged))
+
+
+BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {}
+
+
+def _register(name: str, summary: str, params: dict[str, tuple[Any, str]], seeded: bool):
+    def deco(fn):
+        BUILTIN_SCENARIOS[name] = BuiltinScenario(name, summary, params, fn, seeded)
+        return fn
+
+    return deco
+
+
+def builtin_scenario(name: str, seed: int = 0, **params: Any) -> Scenario:
+    """Build the built-in scenario ``name``; unknown names suggest the near ones."""
+    if name not in BUILTIN_SCENARIOS:
+        raise unknown_name("scenario", name, BUILTIN_SCENARIOS)
+    return BUILTIN_SCENARIOS[name](seed, **params)
+
+
+def random_convex_polygon(rng: np.random.Generator, centre, radius: float, k_min: int = 3, k_max: int = 6) -> np.ndarray:
+    """A convex CCW polygon with 3..6 vertices on the circle of ``radius`` about ``centre``.
+
+    Points on a circle are always in convex position; angles keep a minimum gap so no
+    vertex is degenerate.
+    """
+    k = int(rng.integers(k_min, k_max + 1))
+    while True:
+        ang = np.sort(rng.uniform(0, 2 * math.pi, k))
+        gaps = np.diff(np.r_[ang, ang[0] + 2 * math.pi])
+        if gaps.min() > 0.35 and gaps.max() < math.pi - 0.2:
+            break
+    return np.column_stack([centre[0] + radius * np.cos(ang), centre[1] + radius * np.sin(ang)])
+
+
+def _place_robots(rng, lo, hi, n, radius, evader_lo, evader_hi, capture_radius):
+    """Rejection-sample n pursuers in [lo, hi]² and an evader, none overlapping."""
+    for _ in range(10_000):
+        P = rng.uniform(lo, hi, size=(n, 2))
+        e = rng.uniform(evader_lo, evader_hi, size=2)
+        d = np.hypot(*(P[:, None] - P[None]).transpose(2, 0, 1))
+        np.fill_diagonal(d, np.inf)
+        if d.min() >= 2 * radius + 0.1 and np.hypot(*(P - e).T).min() > capture_radius + 0.1:
+            return P, e
+    raise RuntimeError("could not place the robots")  # pragma: no cover
+
+
+def _scatter_obstacles(rng, count, world: Box, robots, clearance, r_range):
+    """``count`` random convex obstacles in ``world``, clear of the robots and each other."""
+    polys, centres, radii = [], [], []
+    tries = 0
+    while len(polys) < count:
+        tries += 1
+        if tries > 200_000:
+            raise InputError(f"cannot fit {count} obstacles into the arena")
+        r = rng.uniform(*r_range)
+        c = rng.uniform([world.xmin + r, world.ymin + r], [world.xmax - r, world.ymax - r])
+        if np.hypot(*(robots - c).T).min() < r + clearance:
+            continue
+        if centres and (np.hypot(*(np.array(centres) - c).T) - np.array(radii)).min() < r + 0.3:
+            continue
+        polys.append(random_convex_polygon(rng, c, r))
+        centres.append(c)
+        radii.append(r)
+    return tuple(polys)
+
+
+@_register(
+    "fig5",
+    "Fig. 5: 4 pursuers in [10,15]², 20 m arena, 19.8 m escape window, random obstacles per seed",
+    {"obstacles": (16, "number of random convex obstacles"), "pursuers": (4, "number of pursuers")},
+    seeded=True,
+)
+def _fig5(seed: int, obstacles: int, pursuers: int) -> Scenario:
+    rng = np.random.default_rng(seed)
+    world = Box(0.0, 0.0, 20.0, 20.0)
+    P, e = _place_robots(rng, 10.0, 15.0, pursuers, SIM["radius"], 10.0, 15.0, SIM["capture_radius"])
+    obs = _scatter_obstacles(rng, obstacles, world, np.vstack([P, e]), SIM["radius"] + 0.25, (0.4, 1.0))
+    return _sim_scenario(f"fig5-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
+
+
+@_register(
+    "open",
+    "free space: pursuers and evader in [10,15]² of a 20 m arena (Fig. 6c-d), random per seed",
+    {"pursuers": (4, "number of pursuers")},
+    seeded=True,
+)
+def _open(seed: int, pursuers: int) -> Scenario:
+    rng = np.random.default_rng(seed)
+    P, e = _place_robots(rng, 10.0, 15.0, pursuers, SIM["radius"], 10.0, 15.0, SIM["capture_radius"])
+    world = Box(0.0, 0.0, 20.0, 20.0)
+    return _sim_scenario("open", world, Box(0.1, 0.1, 19.9, 19.9), P, e, (), 120.0)
+
+
+# Fig. 3: the pursuers start bunched south-west of the evader (not encircled), in a
+# forest of 16 convex trees laid out once with a fixed generator.
+_FOREST_PURSUERS = [[3.0, 3.0], [5.0, 2.5], [2.5, 5.5], [7.0, 3.5], [4.5, 6.5], [8.5, 1.5], [1.5, 8.5]]
+_FOREST_EVADER = [11.5, 11.0]
+
+
+@_register("forest", "Fig. 3: 7 pursuers, 16 convex obstacles, evader not encircled at start", {}, seeded=False)
+def _forest(seed: int) -> Scenario:
+    world = Box(0.0, 0.0, 20.0, 20.0)
+    P = np.array(_FOREST_PURSUERS)
+    e = np.array(_FOREST_EVADER)
+    obs = _scatter_obstacles(np.random.default_rng(3), 16, world, np.vstack([P, e]), 0.6, (0.5, 1.1))
+    sc = _sim_scenario("forest", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
+    return sc
+
+
+def _sim_scenario(name, world, escape, P, e, obs, max_time) -> Scenario:
+    n = len(P)
+    return Scenario(
+        name=name,
+        dt=SIM["dt"],
+        max_time=max_time,
+        capture_radius=SIM["capture_radius"],
+        world=world,
+        escape=escape,
+        pursuers=Team(np.asarray(P, float), np.full(n, SIM["radius"]), SIM["pursuer_speed"]),
+        evader=Team(np.asarray(e, float)[None, :], np.array([SIM["radius"]]), SIM["evader_speed"]),
+        obstacles=tuple(np.asarray(o, float) for o in obs),
+    )
+
+
+def _rect(x0, y0, x1, y1) -> np.ndarray:
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
+
+
+@_register(
+    "tunnel",
+    "Fig. 7: 8 m × 16 m hall with a 2 m corridor; 4 pursuers start at one side; hardware speeds",
+    {},
+    seeded=False,
+)
+def _tunnel(seed: int) -> Scenario:
+    world = Box(0.0, 0.0, 8.0, 16.0)
+    walls = (
+        _rect(-1.0, -1.0, 0.0, 17.0),
+        _rect(8.0, -1.0, 9.0, 17.0),
+        _rect(0.0, -1.0, 8.0, 0.0),
+        _rect(0.0, 16.0, 8.0, 17.0),
+        _rect(0.0, 6.0, 3.0, 10.0),
+        _rect(5.0, 6.0, 8.0, 10.0),
+    )
+    P = np.array([[2.0, 1.5], [3.4, 1.0], [4.6, 1.0], [6.0, 1.5]])
+    # Hardware (ALGORITHM.md §1): r = 0.3 m, v_p = 0.3 m/s, v_e = 0.2 m/s, Δt = 0.25 s.
+    return Scenario(
+        name="tunnel",
+        dt=0.25,
+        max_time=240.0,
+        capture_radius=1.0,
+        world=world,
+        escape=None,
+        pursuers=Team(P, np.full(4, 0.3), 0.3),
+        evader=Team(np.array([[4.0, 13.0]]), np.array([0.3]), 0.2),
+        obstacles=walls,
+    )
