@@ -8,7 +8,7 @@ Equation-to-code map
 --------------------
 =====================  ==================================================================
 Eqs. (6)–(7) box E     ``box`` argument, ``[x_lo, y_lo, x_hi, y_hi]``
-Eq. (8) half-sizes     :func:`eq8_box_half` (absolute values, not a 2-norm of a scalar)
+Eq. (8) half-sizes     :func:`eq8_half` (absolute values, not a 2-norm of a scalar)
 Eq. (10) bisector      ``_site_polygon``: a = (p_j − p_i)/‖p_j − p_i‖, a·p ≤ a·(p_i+p_j)/2 − r_i
 Eq. (11) obstacle QP   closed form: q = closest point of O to p_i, a = (q − p_i)/‖q − p_i‖,
                        a·p ≤ a·q − r_i (``closest_point_polygon``); no QP solver
@@ -29,18 +29,18 @@ import numpy as np
 from numba import njit
 
 from .geometry._kernels import area_centroid, clip_halfplane, closest_point_polygon
-from .geometry.obstacles import ObstacleSet, grid_candidates, pack_obstacles
+from .geometry.obstacles import ObstacleSet, grid_candidates, pack_obstacles, unpack
 
 __all__ = [
     "GOAL_CENTROID",
     "GOAL_DEGENERATE",
     "GOAL_EMPTY",
     "oa_ecbvc_cells",
-    "eq8_box_half",
+    "eq8_half",
     "max_vertices",
     "pursuer_cells_kernel",
     "evader_cell_kernel",
-    "pursuer_buffers",
+    "project_into",
 ]
 
 #: Goal flags written by the kernels: the cell's area centroid; the vertex mean of a
@@ -53,12 +53,21 @@ def max_vertices(n_pursuers: int, n_obstacles: int) -> int:
     return 4 + 4 + n_pursuers + 1 + n_obstacles
 
 
-def eq8_box_half(pursuers: np.ndarray, evader: np.ndarray) -> np.ndarray:
-    """Half-sizes (Δx, Δy) of E from Eq. (8): max_i |x_i − x_e|, max_i |y_i − y_e|."""
-    return np.abs(np.asarray(pursuers, float) - np.asarray(evader, float)).max(axis=0)
+@njit(cache=True, error_model="numpy")
+def eq8_half(pursuers, evader):
+    """Half-sizes (Δx, Δy) of E from Eq. (8): max_i |x_i − x_e|, max_i |y_i − y_e| [m].
+
+    pursuers : (n, 2) float64; evader : (2,) float64. Returns a tuple of two floats.
+    """
+    hx = 0.0
+    hy = 0.0
+    for i in range(pursuers.shape[0]):
+        hx = max(hx, abs(pursuers[i, 0] - evader[0]))
+        hy = max(hy, abs(pursuers[i, 1] - evader[1]))
+    return hx, hy
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy")
 def _radius(xs, ys, k):
     r2 = 0.0
     for t in range(k):
@@ -68,7 +77,7 @@ def _radius(xs, ys, k):
     return math.sqrt(r2)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy")
 def _clip(xs, ys, k, ax, ay, b, tx, ty):
     m = clip_halfplane(xs, ys, k, ax, ay, b, tx, ty)
     if m < 0:
@@ -79,20 +88,16 @@ def _clip(xs, ys, k, ax, ay, b, tx, ty):
     return m, True
 
 
-@njit(cache=True)
-def _site_polygon(
-    sx, sy, site_buffer, nbr_x, nbr_y, nbr_buffered, skip, box,
-    obstacle_buffer, vx, vy, offsets, centres, obs_r, meta, start, items,
-    seen, cand, xs, ys, tx, ty,
-):  # fmt: skip
+@njit(cache=True, error_model="numpy")
+def _site_polygon(sx, sy, site_buffer, nbr, nbr_buffered, skip, box, obstacle_buffer, floats, ints, seen, cand, xs, ys, tx, ty):
     """Clip box ∩ bisectors ∩ obstacle half-planes around site s, in s's frame.
 
     Bisector with neighbour q (Eq. 10, corrected): a = (q − s)/‖q − s‖,
     a·x ≤ ‖q − s‖/2 − β with β = site_buffer for buffered neighbours, else 0.
     Obstacle (Eq. 11 in closed form): a = (c − s)/‖c − s‖ with c the closest point,
     a·x ≤ ‖c − s‖ − obstacle_buffer. Offsets are floored at 0 so the site stays in its
-    own set when round-off has put it a hair inside a buffer. Half-planes that cannot reach the current
-    polygon (their line is farther from s than its farthest vertex) are skipped.
+    own set when round-off has put it a hair inside a buffer. Half-planes whose line
+    is farther from s than the polygon's farthest vertex cannot cut it and are skipped.
     Returns the vertex count; the polygon is in xs/ys relative to s.
     """
     xs[0] = box[0] - sx
@@ -104,32 +109,35 @@ def _site_polygon(
     xs[3] = box[0] - sx
     ys[3] = box[3] - sy
     k = 4
+    swapped = False
     reach = _radius(xs, ys, k)
-    for j in range(nbr_x.shape[0]):
+    for j in range(nbr.shape[0]):
         if j == skip:
             continue
-        dx = nbr_x[j] - sx
-        dy = nbr_y[j] - sy
-        d = math.hypot(dx, dy)
+        dx = nbr[j, 0] - sx
+        dy = nbr[j, 1] - sy
+        d = math.sqrt(dx * dx + dy * dy)
         if d <= 0.0:
             continue  # coincident robots: no defined bisector, the state is already invalid
-        # max(·, 0): a robot already on its buffer line (to round-off) keeps itself in
-        # its set and can only move away (ALGORITHM.md §2 "Numerics").
         b = max(0.5 * d - (site_buffer if nbr_buffered[j] else 0.0), 0.0)
         if b >= reach:
             continue
-        k, cut = _clip(xs, ys, k, dx / d, dy / d, b, tx, ty)
-        if k == 0:
+        kk = clip_halfplane(xs, ys, k, dx / d, dy / d, b, tx, ty)
+        if kk == 0:
             return 0
-        if cut:
+        if kk > 0:  # ping-pong: the clipped polygon is in the other buffer
+            k = kk
+            xs, tx = tx, xs
+            ys, ty = ty, ys
+            swapped = not swapped
             reach = _radius(xs, ys, k)
-    m = offsets.shape[0] - 1
-    if m == 0:
-        return k
+    if ints[0] == 0:
+        return _settle(xs, ys, tx, ty, k, swapped)
+    vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(floats, ints)
     c = grid_candidates(meta, start, items, sx, sy, reach + obstacle_buffer, seen, cand)
     for t in range(c):
         o = cand[t]
-        if math.hypot(centres[o, 0] - sx, centres[o, 1] - sy) - obs_r[o] - obstacle_buffer >= reach:
+        if math.sqrt((cx[o] - sx) ** 2 + (cy[o] - sy) ** 2) - obs_r[o] - obstacle_buffer >= reach:
             continue
         qx, qy, d = closest_point_polygon(vx, vy, offsets[o], offsets[o + 1], sx, sy)
         if d <= 0.0:
@@ -137,51 +145,61 @@ def _site_polygon(
         b = max(d - obstacle_buffer, 0.0)
         if b >= reach:
             continue
-        k, cut = _clip(xs, ys, k, (qx - sx) / d, (qy - sy) / d, b, tx, ty)
-        if k == 0:
+        kk = clip_halfplane(xs, ys, k, (qx - sx) / d, (qy - sy) / d, b, tx, ty)
+        if kk == 0:
             return 0
-        if cut:
+        if kk > 0:
+            k = kk
+            xs, tx = tx, xs
+            ys, ty = ty, ys
+            swapped = not swapped
             reach = _radius(xs, ys, k)
+    return _settle(xs, ys, tx, ty, k, swapped)
+
+
+@njit(cache=True, error_model="numpy")
+def _settle(xs, ys, tx, ty, k, swapped):
+    """After ping-pong clipping, put the polygon back in the caller's first buffers."""
+    if swapped:
+        for t in range(k):
+            tx[t] = xs[t]
+            ty[t] = ys[t]
     return k
 
 
-@njit(cache=True)
-def pursuer_cells_kernel(
-    pursuers, radii, evader, box, vx, vy, offsets, centres, obs_r, meta, start, items,
-    safe_x, safe_y, safe_k, cell_x, cell_y, cell_k, goals, flags,
-):  # fmt: skip
+@njit(cache=True, error_model="numpy")
+def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
     """Every pursuer's safe polygon, OA-ECBVC and goal, in one call.
 
     Parameters
     ----------
     pursuers : (n, 2) positions [m]; radii : (n,) safety radii r_i [m];
     evader : (2,) position [m]; box : (4,) E as ``[x_lo, y_lo, x_hi, y_hi]`` [m];
-    vx ... items : the packed :class:`~encircle.geometry.obstacles.ObstacleSet`.
+    floats, ints : ``ObstacleSet.packed``; K : vertex capacity (:func:`max_vertices`).
 
-    Outputs (written in place, absolute coordinates)
-    -------------------------------------------------
-    safe_x, safe_y : (n, K) and safe_k : (n,) — S_i ∩ B_i, with B_i the smallest box
-        holding E and p_i; it contains p_i and V_i, so a controller kept inside it is
-        safe (ALGORITHM.md §2).
-    cell_x, cell_y : (n, K) and cell_k : (n,) — V_i = S_i ∩ E (Eq. 12).
+    Returns (absolute coordinates)
+    ------------------------------
+    polygons : (n, 4, K) — rows 0–1 the x, y of S_i ∩ B_i, with B_i the smallest box
+        holding E and p_i (it contains p_i and V_i, so a controller kept inside it is
+        safe, ALGORITHM.md §2); rows 2–3 the x, y of V_i = S_i ∩ E (Eq. 12).
     goals : (n, 2) — centroid of V_i (Eqs. 13–14); the vertex mean of a zero-area V_i;
         for an empty V_i the point of the safe polygon nearest the evader (§3).
-    flags : (n,) int64 — GOAL_CENTROID, GOAL_DEGENERATE or GOAL_EMPTY.
+    counts : (n, 3) int64 — vertex counts of the two polygons, and the goal flag
+        (GOAL_CENTROID, GOAL_DEGENERATE or GOAL_EMPTY).
     """
     n = pursuers.shape[0]
-    nbr_x = np.empty(n + 1)
-    nbr_y = np.empty(n + 1)
+    polygons = np.empty((n, 4, K))
+    goals = np.empty((n, 2))
+    counts = np.zeros((n, 3), dtype=np.int64)
+    nbr = np.empty((n + 1, 2))
     buffered = np.ones(n + 1, dtype=np.bool_)
-    for j in range(n):
-        nbr_x[j] = pursuers[j, 0]
-        nbr_y[j] = pursuers[j, 1]
-    nbr_x[n] = evader[0]
-    nbr_y[n] = evader[1]
+    nbr[:n] = pursuers
+    nbr[n, 0] = evader[0]
+    nbr[n, 1] = evader[1]
     buffered[n] = False
-    m = offsets.shape[0] - 1
+    m = ints[0]
     seen = np.zeros(max(m, 1), dtype=np.bool_)
     cand = np.empty(max(m, 1), dtype=np.int64)
-    K = safe_x.shape[1]
     xs = np.empty(K)
     ys = np.empty(K)
     tx = np.empty(K)
@@ -194,15 +212,11 @@ def pursuer_cells_kernel(
         bb[1] = min(box[1], sy)
         bb[2] = max(box[2], sx)
         bb[3] = max(box[3], sy)
-        k = _site_polygon(
-            sx, sy, radii[i], nbr_x, nbr_y, buffered, i, bb,
-            radii[i], vx, vy, offsets, centres, obs_r, meta, start, items,
-            seen, cand, xs, ys, tx, ty,
-        )  # fmt: skip
-        safe_k[i] = k
+        k = _site_polygon(sx, sy, radii[i], nbr, buffered, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        counts[i, 0] = k
         for t in range(k):
-            safe_x[i, t] = xs[t] + sx
-            safe_y[i, t] = ys[t] + sy
+            polygons[i, 0, t] = xs[t] + sx
+            polygons[i, 1, t] = ys[t] + sy
         # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E.
         if sx < box[0]:
             k, _ = _clip(xs, ys, k, -1.0, 0.0, sx - box[0], tx, ty)
@@ -212,69 +226,81 @@ def pursuer_cells_kernel(
             k, _ = _clip(xs, ys, k, 0.0, -1.0, sy - box[1], tx, ty)
         if sy > box[3]:
             k, _ = _clip(xs, ys, k, 0.0, 1.0, box[3] - sy, tx, ty)
-        cell_k[i] = k
+        counts[i, 1] = k
         for t in range(k):
-            cell_x[i, t] = xs[t] + sx
-            cell_y[i, t] = ys[t] + sy
+            polygons[i, 2, t] = xs[t] + sx
+            polygons[i, 3, t] = ys[t] + sy
         if k > 0:
-            _, cx, cy, ok = area_centroid(xs, ys, k)
-            goals[i, 0] = sx + cx
-            goals[i, 1] = sy + cy
-            flags[i] = GOAL_CENTROID if ok else GOAL_DEGENERATE
-        elif safe_k[i] == 0:
+            _, gx, gy, ok = area_centroid(xs, ys, k)
+            goals[i, 0] = sx + gx
+            goals[i, 1] = sy + gy
+            counts[i, 2] = GOAL_CENTROID if ok else GOAL_DEGENERATE
+        elif counts[i, 0] == 0:
             # Unreachable from a collision-free state (S_i ∋ p_i); stay put, which is safe.
             goals[i, 0] = sx
             goals[i, 1] = sy
-            flags[i] = GOAL_EMPTY
+            counts[i, 2] = GOAL_EMPTY
         else:
-            ks = safe_k[i]
+            ks = counts[i, 0]
             for t in range(ks):
-                xs[t] = safe_x[i, t] - sx
-                ys[t] = safe_y[i, t] - sy
+                xs[t] = polygons[i, 0, t] - sx
+                ys[t] = polygons[i, 1, t] - sy
             qx, qy, _ = closest_point_polygon(xs, ys, 0, ks, evader[0] - sx, evader[1] - sy)
             goals[i, 0] = sx + qx
             goals[i, 1] = sy + qy
-            flags[i] = GOAL_EMPTY
+            counts[i, 2] = GOAL_EMPTY
+    return polygons, goals, counts
 
 
-@njit(cache=True)
-def evader_cell_kernel(
-    pursuers, evader, evader_radius, bound, vx, vy, offsets, centres, obs_r, meta, start, items,
-    cell_x, cell_y,
-):  # fmt: skip
+@njit(cache=True, error_model="numpy")
+def evader_cell_kernel(pursuers, evader, evader_radius, bound, floats, ints, polygon):
     """The evader's cell: unbuffered bisectors with every pursuer, obstacle half-planes
     buffered by r_e, inside ``bound`` ([x_lo, y_lo, x_hi, y_hi], the world box in
-    Eq. 20). Writes the polygon (absolute) into cell_x/cell_y (K,) and returns
-    (k, cx, cy, ok) with the area centroid (vertex mean when ok is False).
+    Eq. 20). Writes the polygon (absolute) into ``polygon`` (2, K) and returns
+    (k, cx, cy, ok) with the area centroid (the vertex mean when ok is False).
     """
     n = pursuers.shape[0]
-    nbr_x = np.ascontiguousarray(pursuers[:, 0])
-    nbr_y = np.ascontiguousarray(pursuers[:, 1])
     buffered = np.zeros(n, dtype=np.bool_)
-    m = offsets.shape[0] - 1
+    m = ints[0]
     seen = np.zeros(max(m, 1), dtype=np.bool_)
     cand = np.empty(max(m, 1), dtype=np.int64)
-    K = cell_x.shape[0]
+    K = polygon.shape[1]
+    xs = np.empty(K)
+    ys = np.empty(K)
     tx = np.empty(K)
     ty = np.empty(K)
     sx = evader[0]
     sy = evader[1]
-    k = _site_polygon(
-        sx, sy, 0.0, nbr_x, nbr_y, buffered, -1, bound,
-        evader_radius, vx, vy, offsets, centres, obs_r, meta, start, items,
-        seen, cand, cell_x, cell_y, tx, ty,
-    )  # fmt: skip
-    cx = math.nan
-    cy = math.nan
+    k = _site_polygon(sx, sy, 0.0, pursuers, buffered, -1, bound, evader_radius, floats, ints, seen, cand, xs, ys, tx, ty)
+    gx = math.nan
+    gy = math.nan
     ok = False
     if k > 0:
-        _, cx, cy, ok = area_centroid(cell_x, cell_y, k)
-        cx += sx
-        cy += sy
+        _, gx, gy, ok = area_centroid(xs, ys, k)
+        gx += sx
+        gy += sy
     for t in range(k):
-        cell_x[t] += sx
-        cell_y[t] += sy
-    return k, cx, cy, ok
+        polygon[0, t] = xs[t] + sx
+        polygon[1, t] = ys[t] + sy
+    return k, gx, gy, ok
+
+
+@njit(cache=True, error_model="numpy")
+def project_into(polygon, k, origin, point):
+    """The point of the convex polygon (2, K) with k vertices nearest ``point`` (itself
+    if inside), computed in the frame of ``origin`` (a point of the polygon). (2,)."""
+    out = np.empty(2)
+    out[0] = point[0]
+    out[1] = point[1]
+    if k == 0:
+        return out
+    xs = polygon[0, :k] - origin[0]
+    ys = polygon[1, :k] - origin[1]
+    qx, qy, d = closest_point_polygon(xs, ys, 0, k, point[0] - origin[0], point[1] - origin[1])
+    if d > 0.0:
+        out[0] = origin[0] + qx
+        out[1] = origin[1] + qy
+    return out
 
 
 def _as_radii(value, n: int, name: str) -> np.ndarray:
@@ -325,32 +351,18 @@ def oa_ecbvc_cells(
     n = p.shape[0]
     radii = _as_radii(pursuer_radius, n, "pursuer_radius")
     r_e = float(_as_radii(evader_radius, 1, "evader_radius")[0])
-    half = eq8_box_half(p, e) if box_half is None else np.broadcast_to(np.asarray(box_half, float), (2,))
+    half = eq8_half(p, e) if box_half is None else np.broadcast_to(np.asarray(box_half, float), (2,))
     box = np.array([e[0] - half[0], e[1] - half[1], e[0] + half[0], e[1] + half[1]])
     obs = pack_obstacles(obstacles)
     K = max_vertices(n, obs.count)
-    out = pursuer_buffers(n, K)
-    pursuer_cells_kernel(p, radii, e, box, *_obstacle_args(obs), *out)
-    _, _, _, cell_x, cell_y, cell_k, goals, flags = out
-    cells = [np.column_stack([cell_x[i, : cell_k[i]], cell_y[i, : cell_k[i]]]) for i in range(n)]
+    polygons, goals, counts = pursuer_cells_kernel(p, radii, e, box, *obs.packed, K)
+    cells = [polygons[i, 2:4, : counts[i, 1]].T.copy() for i in range(n)]
     centroids = np.full((n + 1, 2), np.nan)
-    centroids[:n] = np.where((flags != GOAL_EMPTY)[:, None], goals, np.nan)
+    centroids[:n] = np.where((counts[:, 2] != GOAL_EMPTY)[:, None], goals, np.nan)
     bound = box if world is None else np.asarray(world, dtype=np.float64).reshape(4)
-    ex, ey = np.empty(K), np.empty(K)
-    k, cx, cy, _ = evader_cell_kernel(p, e, r_e, bound, *_obstacle_args(obs), ex, ey)
-    cells.append(np.column_stack([ex[:k], ey[:k]]))
+    ev = np.empty((2, K))
+    k, cx, cy, _ = evader_cell_kernel(p, e, r_e, bound, *obs.packed, ev)
+    cells.append(ev[:, :k].T.copy())
     centroids[n] = (cx, cy)
     return cells, centroids
 
-
-def _obstacle_args(obs: ObstacleSet):
-    return (obs.vx, obs.vy, obs.offsets, obs.centres, obs.radii, obs.grid_meta, obs.grid_start, obs.grid_items)
-
-
-def pursuer_buffers(n: int, K: int):
-    """Fresh output arrays for :func:`pursuer_cells_kernel` (safe, cell, goals, flags)."""
-    return (
-        np.empty((n, K)), np.empty((n, K)), np.zeros(n, dtype=np.int64),
-        np.empty((n, K)), np.empty((n, K)), np.zeros(n, dtype=np.int64),
-        np.empty((n, 2)), np.zeros(n, dtype=np.int64),
-    )  # fmt: skip

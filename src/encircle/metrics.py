@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from .geometry._kernels import closest_point_polygon
-from .geometry.obstacles import ObstacleSet, grid_candidates, nearest_obstacle_distance, pack_obstacles
+from .geometry.obstacles import ObstacleSet, grid_candidates, nearest_obstacle_distance, pack_obstacles, unpack
 
 __all__ = ["Metrics", "compute_metrics", "COLLISION_TOLERANCE", "LOSS_HYSTERESIS"]
 
@@ -60,9 +60,10 @@ class Metrics:
         return asdict(self)
 
 
-@njit(cache=True)
-def _obstacle_clearance(traj, radii, tol, vx, vy, offsets, centres, obs_r, meta, start, items):
+@njit(cache=True, error_model="numpy")
+def _obstacle_clearance(traj, radii, tol, floats, ints):
     """(min centre-to-obstacle distance, count of (t, i, o) with d_io < r_i − tol)."""
+    vx, vy, _, _, _, meta, offsets, start, items = unpack(floats, ints)
     T, n, _ = traj.shape
     m = offsets.shape[0] - 1
     seen = np.zeros(max(m, 1), dtype=np.bool_)
@@ -73,7 +74,7 @@ def _obstacle_clearance(traj, radii, tol, vx, vy, offsets, centres, obs_r, meta,
         for i in range(n):
             px = traj[t, i, 0]
             py = traj[t, i, 1]
-            d = nearest_obstacle_distance(vx, vy, offsets, centres, obs_r, meta, start, items, px, py)
+            d = nearest_obstacle_distance(floats, ints, px, py)
             if d < best:
                 best = d
             if d < radii[i] - tol:
@@ -120,7 +121,7 @@ def compute_metrics(traj, obstacles: ObstacleSet | None = None, planner_ms_per_s
     """Every §7 metric of a Trajectory, from its positions and scenario alone."""
     sc = traj.scenario
     obs = obstacles if obstacles is not None else pack_obstacles(sc.obstacles)
-    args = (obs.vx, obs.vy, obs.offsets, obs.centres, obs.radii, obs.grid_meta, obs.grid_start, obs.grid_items)
+    args = obs.packed
     P = np.ascontiguousarray(traj.pursuers)
     E = np.ascontiguousarray(traj.evader)
     d_mo, obstacle_hits = _obstacle_clearance(P, np.ascontiguousarray(sc.pursuers.radii), COLLISION_TOLERANCE, *args)

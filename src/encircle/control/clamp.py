@@ -8,41 +8,57 @@ overshoots the goal.)
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from ..strategies.base import Plan
 
 __all__ = ["clamped_step", "ClampedSingleIntegrator"]
 
 
-def clamped_step(positions: np.ndarray, goals: np.ndarray, max_speed: float, dt: float) -> np.ndarray:
+@njit(cache=True, error_model="numpy")
+def clamped_step(positions, goals, max_speed, dt):
     """Next positions (k, 2): each goal if within ``max_speed·dt``, else that far toward it.
 
     Goals within reach are landed on exactly, so no round-off carries a robot past them.
     """
-    d = goals - positions
-    dist = np.hypot(d[:, 0], d[:, 1])
+    out = np.empty_like(positions)
     reach = max_speed * dt
-    frac = np.where(dist > reach, reach / np.where(dist > 0.0, dist, 1.0), 1.0)
-    return np.where((dist <= reach)[:, None], goals, positions + d * frac[:, None])
+    for i in range(positions.shape[0]):
+        dx = goals[i, 0] - positions[i, 0]
+        dy = goals[i, 1] - positions[i, 1]
+        d = math.sqrt(dx * dx + dy * dy)
+        if d <= reach:
+            out[i, 0] = goals[i, 0]
+            out[i, 1] = goals[i, 1]
+        else:
+            f = reach / d
+            out[i, 0] = positions[i, 0] + f * dx
+            out[i, 1] = positions[i, 1] + f * dy
+    return out
 
 
 class ClampedSingleIntegrator:
     """Mover for one side: single-integrator state (positions), a Plan in, next positions out.
 
-    ``velocities`` (k, 2) [m/s] holds the last commanded velocity (p⁺ − p)/Δt.
+    ``velocities`` (k, 2) [m/s] is the last commanded velocity (p⁺ − p)/Δt.
     """
 
     name = "single"
 
     def __init__(self, positions: np.ndarray, max_speed: float, dt: float):
         self.positions = np.array(positions, dtype=np.float64)
-        self.velocities = np.zeros_like(self.positions)
         self.max_speed = float(max_speed)
         self.dt = float(dt)
+        self._previous = self.positions
+
+    @property
+    def velocities(self) -> np.ndarray:
+        return (self.positions - self._previous) / self.dt
 
     def move(self, plan: Plan) -> np.ndarray:
-        nxt = clamped_step(self.positions, plan.goals, self.max_speed, self.dt)
-        self.velocities = (nxt - self.positions) / self.dt
-        self.positions = nxt
-        return nxt
+        self._previous = self.positions
+        self.positions = clamped_step(self.positions, plan.goals, self.max_speed, self.dt)
+        return self.positions

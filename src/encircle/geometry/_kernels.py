@@ -18,26 +18,16 @@ from numba import njit
 MERGE_TOL = 1e-13
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, error_model="numpy")
 def clip_halfplane(xs, ys, k, ax, ay, b, out_x, out_y):
     """Clip the convex polygon (xs[:k], ys[:k]) by a·p ≤ b into out_x/out_y.
 
-    Returns the new vertex count, or -1 when the half-plane contains the whole
-    polygon (nothing is written: the caller keeps its buffers).
+    Returns the new vertex count (0: nothing left), or -1 when the half-plane contains
+    the whole polygon (then out_x/out_y hold a copy and the caller may keep its own).
+    Sutherland–Hodgman for one plane; a convex polygon gains at most one vertex.
     """
-    all_in = True
-    all_out = True
-    for i in range(k):
-        s = ax * xs[i] + ay * ys[i] - b
-        if s > 0.0:
-            all_in = False
-        else:
-            all_out = False
-    if all_in:
-        return -1
-    if all_out:
-        return 0
     m = 0
+    cut = False
     s_i = ax * xs[0] + ay * ys[0] - b
     for i in range(k):
         j = i + 1
@@ -46,16 +36,18 @@ def clip_halfplane(xs, ys, k, ax, ay, b, out_x, out_y):
         s_j = ax * xs[j] + ay * ys[j] - b
         if s_i <= 0.0:
             m = _emit(out_x, out_y, m, xs[i], ys[i])
+        else:
+            cut = True
         if (s_i < 0.0 < s_j) or (s_j < 0.0 < s_i):
             t = s_i / (s_i - s_j)
             m = _emit(out_x, out_y, m, xs[i] + t * (xs[j] - xs[i]), ys[i] + t * (ys[j] - ys[i]))
         s_i = s_j
-    if m > 1 and abs(out_x[m - 1] - out_x[0]) <= MERGE_TOL and abs(out_y[m - 1] - out_y[0]) <= MERGE_TOL:
-        m -= 1
+    if not cut:
+        return -1
     return m
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy")
 def _emit(out_x, out_y, m, x, y):
     if m > 0 and abs(out_x[m - 1] - x) <= MERGE_TOL and abs(out_y[m - 1] - y) <= MERGE_TOL:
         return m
@@ -64,7 +56,7 @@ def _emit(out_x, out_y, m, x, y):
     return m + 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def area_centroid(xs, ys, k):
     """Area and centroid of a convex CCW polygon, robust for slivers.
 
@@ -101,7 +93,7 @@ def area_centroid(xs, ys, k):
     return 0.0, mx / k, my / k, False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def closest_point_polygon(vx, vy, start, stop, px, py):
     """Closest point of the convex CCW polygon vx/vy[start:stop] to (px, py).
 
@@ -143,7 +135,7 @@ def closest_point_polygon(vx, vy, start, stop, px, py):
     return qx, qy, d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def convex_hull(px, py):
     """Indices of the convex hull of the points, CCW, collinear points dropped (Andrew)."""
     n = px.shape[0]
@@ -176,22 +168,22 @@ def convex_hull(px, py):
     return hull[:h].copy()
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy")
 def _cross(px, py, o, a, b):
     return (px[a] - px[o]) * (py[b] - py[o]) - (py[a] - py[o]) * (px[b] - px[o])
 
 
-@njit(cache=True)
-def encirclement_distance(px, py, ex, ey):
+@njit(cache=True, error_model="numpy")
+def encirclement_distance(points, ex, ey):
     """Signed distance d_e (Eq. 1) from the evader to the pursuers' hull boundary.
 
     Coordinates are translated to the evader first. Negative strictly inside, positive
     outside; with fewer than three non-collinear pursuers the hull has no interior and
     d_e is the (non-negative) distance to it.
     """
-    n = px.shape[0]
-    lx = px - ex
-    ly = py - ey
+    n = points.shape[0]
+    lx = points[:, 0] - ex
+    ly = points[:, 1] - ey
     hull = convex_hull(lx, ly)
     h = hull.shape[0]
     hx = np.empty(h)
@@ -202,6 +194,4 @@ def encirclement_distance(px, py, ex, ey):
     if n == 0:
         return math.inf
     _, _, d = closest_point_polygon(hx, hy, 0, h, 0.0, 0.0)
-    if h < 3 and d < 0.0:
-        d = -d
     return d

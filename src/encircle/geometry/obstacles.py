@@ -18,7 +18,7 @@ from numba import njit
 
 from ._kernels import closest_point_polygon
 
-__all__ = ["ObstacleSet", "pack_obstacles", "nearest_obstacle_distance"]
+__all__ = ["ObstacleSet", "pack_obstacles", "nearest_obstacle_distance", "grid_candidates", "unpack"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,6 +32,8 @@ class ObstacleSet:
     centres, radii : (m, 2), (m,) bounding circle of each polygon [m].
     grid_meta : (5,) float64, ``x0, y0, cell, nx, ny`` of the bucket grid.
     grid_start : (nx * ny + 1,) int64 and grid_items : int64, bucket contents (CSR).
+    packed : ``(floats, ints)``, the same data in two flat arrays, the form the compiled
+        kernels take (fewer arguments, cheaper calls); see :func:`unpack`.
     """
 
     vx: np.ndarray
@@ -42,6 +44,7 @@ class ObstacleSet:
     grid_meta: np.ndarray
     grid_start: np.ndarray
     grid_items: np.ndarray
+    packed: tuple[np.ndarray, np.ndarray]
 
     @property
     def vertices(self) -> np.ndarray:
@@ -86,7 +89,27 @@ def pack_obstacles(polygons: Sequence[np.ndarray] | ObstacleSet) -> ObstacleSet:
     meta, start, items = _build_grid(centres, radii)
     vx = np.ascontiguousarray(vertices[:, 0])
     vy = np.ascontiguousarray(vertices[:, 1])
-    return ObstacleSet(vx, vy, offsets, centres, radii, meta, start, items)
+    floats = np.concatenate([vx, vy, centres[:, 0], centres[:, 1], radii, meta])
+    ints = np.concatenate([[m, vx.shape[0], start.shape[0] - 1], offsets, start, items]).astype(np.int64)
+    return ObstacleSet(vx, vy, offsets, centres, radii, meta, start, items, (floats, ints))
+
+
+@njit(cache=True, error_model="numpy")
+def unpack(floats, ints):
+    """Views (vx, vy, cx, cy, radii, meta, offsets, start, items) of ``ObstacleSet.packed``."""
+    m = ints[0]
+    nv = ints[1]
+    nb = ints[2]
+    offsets = ints[3 : 4 + m]
+    start = ints[4 + m : 5 + m + nb]
+    items = ints[5 + m + nb :]
+    vx = floats[:nv]
+    vy = floats[nv : 2 * nv]
+    cx = floats[2 * nv : 2 * nv + m]
+    cy = floats[2 * nv + m : 2 * nv + 2 * m]
+    radii = floats[2 * nv + 2 * m : 2 * nv + 3 * m]
+    meta = floats[2 * nv + 3 * m : 2 * nv + 3 * m + 5]
+    return vx, vy, cx, cy, radii, meta, offsets, start, items
 
 
 def _build_grid(centres: np.ndarray, radii: np.ndarray):
@@ -121,7 +144,7 @@ def _bucket(x: float, x0: float, cell: float, n: int) -> int:
     return min(max(int(math.floor((x - x0) / cell)), 0), n - 1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def grid_candidates(meta, start, items, px, py, reach, seen, out):
     """Write into ``out`` the obstacles whose buckets meet the square |q − p|∞ ≤ reach.
 
@@ -154,7 +177,7 @@ def grid_candidates(meta, start, items, px, py, reach, seen, out):
     return c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy")
 def _clamp_index(f, n):
     if f < 0:
         return 0
@@ -163,12 +186,14 @@ def _clamp_index(f, n):
     return int(f)
 
 
-@njit(cache=True)
-def nearest_obstacle_distance(vx, vy, offsets, centres, radii, meta, start, items, px, py):
+@njit(cache=True, error_model="numpy")
+def nearest_obstacle_distance(floats, ints, px, py):
     """Centre-to-obstacle distance (Eq. 3) from (px, py) to the nearest obstacle.
 
-    Negative inside an obstacle (minus the depth); +inf with no obstacles.
+    ``floats, ints`` is ``ObstacleSet.packed``. Negative inside an obstacle (minus the
+    depth); +inf with no obstacles.
     """
+    vx, vy, cx, cy, radii, meta, offsets, start, items = unpack(floats, ints)
     m = offsets.shape[0] - 1
     if m == 0:
         return math.inf
@@ -180,7 +205,7 @@ def nearest_obstacle_distance(vx, vy, offsets, centres, radii, meta, start, item
         c = grid_candidates(meta, start, items, px, py, reach, seen, cand)
         for t in range(c):
             o = cand[t]
-            dc = math.hypot(px - centres[o, 0], py - centres[o, 1]) - radii[o]
+            dc = math.sqrt((px - cx[o]) ** 2 + (py - cy[o]) ** 2) - radii[o]
             if dc >= best:
                 continue
             _, _, d = closest_point_polygon(vx, vy, offsets[o], offsets[o + 1], px, py)

@@ -128,8 +128,8 @@ def encirclement_distance(pursuers, evader) -> float:
     >>> encirclement_distance([[-1, -1], [1, -1], [0, 1]], [0, 0])
     -0.4472135954999579
     """
-    xs, ys = _xy(pursuers)
-    return float(K.encirclement_distance(xs, ys, float(evader[0]), float(evader[1])))
+    p = np.ascontiguousarray(pursuers, dtype=np.float64).reshape(-1, 2)
+    return float(K.encirclement_distance(p, float(evader[0]), float(evader[1])))
 
 
 def in_hull(pursuers, evader) -> bool:

@@ -43,10 +43,7 @@ class Result:
 
 def observe(t: float, step: int, pursuers: np.ndarray, evader: np.ndarray) -> Observation:
     """The Observation every planner sees, with d_e (Eq. 1) computed once."""
-    d_e = encirclement_distance(
-        np.ascontiguousarray(pursuers[:, 0]), np.ascontiguousarray(pursuers[:, 1]), evader[0], evader[1]
-    )
-    return Observation(t, step, pursuers, evader, float(d_e))
+    return Observation(t, step, pursuers, evader, encirclement_distance(pursuers, evader[0], evader[1]))
 
 
 def _strategy(spec: str | Strategy | None, side: str, default: str, params: dict[str, Any] | None) -> Strategy:
@@ -137,10 +134,10 @@ def simulate(
     T = k + 1
     cells: tuple[np.ndarray, ...] = ()
     if p_plan is not None and e_plan is not None:
-        cells = tuple(p_plan.cell(i) for i in range(n)) + (e_plan.cell(0),)
+        cells = tuple(p_plan.cell_polygon(i) for i in range(n)) + (e_plan.cell_polygon(0),)
     traj = Trajectory(
         scenario=sc,
-        t=np.arange(T) * dt,
+        t=np.round(np.arange(T) * dt, 9),
         pursuers=P_hist[:T],
         evader=E_hist[:T],
         encirclement_distance=d_e_hist[:T],

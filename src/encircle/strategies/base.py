@@ -50,9 +50,9 @@ class Scene:
         return cls(scenario, obs, max_vertices(scenario.pursuers.size, obs.count))
 
     @property
-    def obstacle_args(self) -> tuple[np.ndarray, ...]:
-        o = self.obstacles
-        return (o.vx, o.vy, o.offsets, o.centres, o.radii, o.grid_meta, o.grid_start, o.grid_items)
+    def packed(self) -> tuple[np.ndarray, np.ndarray]:
+        """The obstacles in the two flat arrays the kernels take."""
+        return self.obstacles.packed
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,29 +73,29 @@ class Observation:
 class Plan:
     """Where each robot of one side should go this step.
 
-    goals : (k, 2) [m]. safe_x, safe_y : (k, K) and safe_k : (k,) — the convex safe
-    polygon of each robot (vertices ``safe_x[i, :safe_k[i]]``), containing the robot's
-    position and its goal. cells: the same layout for the cell drawn in figures (the
-    OA-ECBVC V_i for pursuers) or None. info: small per-step facts (phase, box) for the
-    trajectory.
+    goals : (k, 2) [m]. safe : (k, 2, K) and safe_k : (k,) — the convex safe polygon
+    of each robot (x in ``safe[i, 0, :safe_k[i]]``, y in ``safe[i, 1, ...]``, CCW),
+    containing the robot's position and its goal. cell, cell_k : the same layout for
+    the cell drawn in figures (the OA-ECBVC V_i for pursuers), or None to draw the safe
+    polygon. info : small per-step facts (phase, box) for the trajectory.
     """
 
     goals: np.ndarray
-    safe_x: np.ndarray
-    safe_y: np.ndarray
+    safe: np.ndarray
     safe_k: np.ndarray
-    cells: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    cell: np.ndarray | None = None
+    cell_k: np.ndarray | None = None
     info: dict[str, Any] = field(default_factory=dict)
 
     def safe_polygon(self, i: int) -> np.ndarray:
         """(k, 2) vertices of robot ``i``'s safe polygon."""
-        k = self.safe_k[i]
-        return np.column_stack([self.safe_x[i, :k], self.safe_y[i, :k]])
+        return self.safe[i, :, : self.safe_k[i]].T.copy()
 
-    def cell(self, i: int) -> np.ndarray:
+    def cell_polygon(self, i: int) -> np.ndarray:
         """(k, 2) vertices of robot ``i``'s cell (its safe polygon if no cell is drawn)."""
-        x, y, k = self.cells if self.cells is not None else (self.safe_x, self.safe_y, self.safe_k)
-        return np.column_stack([x[i, : k[i]], y[i, : k[i]]])
+        if self.cell is None or self.cell_k is None:
+            return self.safe_polygon(i)
+        return self.cell[i, :, : self.cell_k[i]].T.copy()
 
 
 class Strategy:

@@ -21,9 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cells import evader_cell_kernel
+from ..cells import evader_cell_kernel, project_into
 from ..errors import InputError
-from ..geometry._kernels import closest_point_polygon
 from .base import Observation, Plan, Scene, Strategy, register
 
 __all__ = ["EvaderStrategy", "VoronoiCentroid", "FleeNearest", "RandomWalk", "Static", "Waypoints"]
@@ -41,31 +40,17 @@ class EvaderStrategy(Strategy):
         self._world = sc.world.as_array()
         self._step_length = sc.evader.max_speed * sc.dt
 
-    def _cell(self, obs: Observation):
-        K = self.scene.max_vertices
-        cx, cy = np.empty((1, K)), np.empty((1, K))
-        k, gx, gy, _ = evader_cell_kernel(
-            obs.pursuers, obs.evader, self._radius, self._world, *self.scene.obstacle_args, cx[0], cy[0]
-        )
-        return cx, cy, np.array([k], dtype=np.int64), np.array([gx, gy])
-
     def wish(self, obs: Observation, centroid: np.ndarray) -> np.ndarray:
         """Where the policy would like to be (projected onto the cell afterwards)."""
         raise NotImplementedError  # pragma: no cover
 
     def plan(self, obs: Observation) -> Plan:
-        cx, cy, ck, centroid = self._cell(obs)
-        goal = np.asarray(self.wish(obs, centroid), dtype=np.float64)
-        k = int(ck[0])
-        if k == 0:  # cannot happen from a valid state; stay put
-            goal = obs.evader.copy()
-        else:
-            # Project in the evader's frame (ALGORITHM.md §2 "Numerics").
-            e = obs.evader
-            qx, qy, d = closest_point_polygon(cx[0, :k] - e[0], cy[0, :k] - e[1], 0, k, goal[0] - e[0], goal[1] - e[1])
-            if d > 0.0:
-                goal = np.array([e[0] + qx, e[1] + qy])
-        return Plan(goal[None, :], cx, cy, ck)
+        cell = np.empty((1, 2, self.scene.max_vertices))
+        k, gx, gy, _ = evader_cell_kernel(obs.pursuers, obs.evader, self._radius, self._world, *self.scene.packed, cell[0])
+        goal = self.wish(obs, np.array([gx, gy]))
+        # The cell contains the evader: the projected goal keeps the step inside it.
+        goal = project_into(cell[0], k, obs.evader, np.asarray(goal, dtype=np.float64))
+        return Plan(goal[None, :], cell, np.array([k]))
 
 
 @register
@@ -76,7 +61,7 @@ class VoronoiCentroid(EvaderStrategy):
     summary = "Eq. 20: toward the centroid of its own Voronoi cell, bounded by the world box (default)"
 
     def wish(self, obs, centroid):
-        return centroid if np.all(np.isfinite(centroid)) else obs.evader
+        return centroid if math.isfinite(centroid[0]) else obs.evader
 
 
 def _direction_step(origin: np.ndarray, direction: np.ndarray, length: float) -> np.ndarray:

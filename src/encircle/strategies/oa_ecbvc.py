@@ -3,7 +3,7 @@
 Equation-to-code map
 --------------------
 ==========================  ============================================================
-Eq. (8) box half-sizes      :func:`encircle.cells.eq8_box_half`
+Eq. (8) box half-sizes      :func:`encircle.cells.eq8_half`
 Eqs. (10)–(12) cells        :func:`encircle.cells.pursuer_cells_kernel`
 Eqs. (13)–(14) goal C_i     area centroid of V_i, in the same kernel
 Eq. (15) shrinking E        :meth:`OAECBVC._box_half` (capture phase)
@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cells import eq8_box_half, pursuer_buffers, pursuer_cells_kernel
+from ..cells import eq8_half, pursuer_cells_kernel
 from ..errors import InputError
 from .base import Observation, Plan, Scene, Strategy, register
 
@@ -66,39 +66,44 @@ class OAECBVC(Strategy):
         super().reset(scene, rng)
         sc = scene.scenario
         self._radii = np.ascontiguousarray(sc.pursuers.radii)
+        self._packed = scene.packed
+        self._K = scene.max_vertices
         self._min_half = self.params.min_box_half or sc.capture_radius / math.sqrt(2.0)
         self.phase = ENCIRCLING
         self.losses = 0
-        self.half = eq8_box_half(sc.pursuers.positions, sc.evader.positions[0])
+        self.half = eq8_half(sc.pursuers.positions, sc.evader.positions[0])
+        self._speed_step = self.params.shrink_gain * sc.pursuers.max_speed * sc.dt
         self._previous: np.ndarray | None = None
 
     def _shrink_step(self, pursuers: np.ndarray) -> float:
-        sc = self.scene.scenario
         if self.params.shrink == "speed" or self._previous is None:
-            return self.params.shrink_gain * sc.pursuers.max_speed * sc.dt
-        moved = np.hypot(*(pursuers - self._previous).T).mean()
+            return self._speed_step
+        moved = np.sqrt(((pursuers - self._previous) ** 2).sum(axis=1)).mean()
         return self.params.shrink_gain * float(moved)
 
-    def _box_half(self, obs: Observation) -> np.ndarray:
+    def _box_half(self, obs: Observation) -> tuple[float, float]:
         """Δ of E: Eq. (8) while encircling, Eq. (15) while capturing (ALGORITHM.md §4)."""
-        eq8 = eq8_box_half(obs.pursuers, obs.evader)
+        hx, hy = eq8_half(obs.pursuers, obs.evader)
         d_e = obs.encirclement_distance
         if self.phase == CAPTURING and d_e > self.params.loss_hysteresis:
             self.phase = ENCIRCLING
             self.losses += 1
         elif self.phase == ENCIRCLING and d_e < 0.0:
             self.phase = CAPTURING
-            self.half = eq8
+            self.half = (hx, hy)
         if self.phase == ENCIRCLING:
-            return eq8
-        self.half = np.maximum(self._min_half, np.minimum(self.half - self._shrink_step(obs.pursuers), eq8))
+            return hx, hy
+        step = self._shrink_step(obs.pursuers)
+        lo = self._min_half
+        self.half = (max(lo, min(self.half[0] - step, hx)), max(lo, min(self.half[1] - step, hy)))
         return self.half
 
     def plan(self, obs: Observation) -> Plan:
-        half = self._box_half(obs)
-        self._previous = obs.pursuers.copy()
+        hx, hy = self._box_half(obs)
+        if self.params.shrink == "displacement":
+            self._previous = obs.pursuers.copy()
         e = obs.evader
-        box = np.array([e[0] - half[0], e[1] - half[1], e[0] + half[0], e[1] + half[1]])
-        sx, sy, sk, cx, cy, ck, goals, flags = pursuer_buffers(obs.pursuers.shape[0], self.scene.max_vertices)
-        pursuer_cells_kernel(obs.pursuers, self._radii, e, box, *self.scene.obstacle_args, sx, sy, sk, cx, cy, ck, goals, flags)
-        return Plan(goals, sx, sy, sk, (cx, cy, ck), {"phase": self.phase, "box": box, "goal_flags": flags})
+        box = np.array([e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy])
+        polygons, goals, counts = pursuer_cells_kernel(obs.pursuers, self._radii, e, box, *self._packed, self._K)
+        info = {"phase": self.phase, "box": box, "goal_flags": counts[:, 2]}
+        return Plan(goals, polygons[:, 0:2], counts[:, 0], polygons[:, 2:4], counts[:, 1], info)
