@@ -197,6 +197,22 @@ def strategies():
             click.echo(f"{side:8s} {name:17s} {info.summary}" + (f"  [params: {params}]" if params else ""))
 
 
+# Sub-commands that live in their own modules under encircle/commands/ (each module
+# defines a click command named ``command``); one line each. Heavy imports stay inside
+# the command functions so `encircle --help` stays fast.
+COMMAND_MODULES: list[str] = []
+
+
+def _add_commands() -> None:
+    import importlib
+
+    for name in COMMAND_MODULES:
+        cli.add_command(importlib.import_module(name).command)
+
+
+_add_commands()
+
+
 def main() -> None:
     cli()
 

@@ -18,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from ..control.clamp import ClampedSingleIntegrator
+from ..control import MOVERS
+from ..errors import unknown_name
 from ..geometry._kernels import encirclement_distance
 from ..metrics import Metrics, compute_metrics
 from ..strategies.base import Observation, Plan, Scene, Strategy, make_strategy
@@ -63,6 +64,7 @@ def simulate(
     pursuer_params: dict[str, Any] | None = None,
     evader_params: dict[str, Any] | None = None,
     max_time: float | None = None,
+    dynamics: str | None = None,
 ) -> Result:
     """Run one trial and return its trajectory and metrics.
 
@@ -75,6 +77,8 @@ def simulate(
     pursuer_params, evader_params : strategy parameters by name (merged over the
         scenario's ``params``).
     max_time : overrides the scenario's ``max_time`` [s].
+    dynamics : robot model of both sides (a name in ``encircle.control.MOVERS``);
+        default the scenario's ``dynamics`` (``single``).
     """
     if not isinstance(scenario, Scenario):
         from ..world.loader import load_scenario
@@ -98,8 +102,11 @@ def simulate(
     d_e_hist = np.empty(steps + 1)
     phase = np.full(steps + 1, -1, dtype=np.int8)
     box = np.full((steps + 1, 4), np.nan)
-    p_mover = ClampedSingleIntegrator(sc.pursuers.positions, sc.pursuers.max_speed, dt)
-    e_mover = ClampedSingleIntegrator(sc.evader.positions, sc.evader.max_speed, dt)
+    dyn = dynamics or sc.dynamics
+    if dyn not in MOVERS:
+        raise unknown_name("dynamics", dyn, MOVERS)
+    p_mover = MOVERS[dyn](sc.pursuers.positions, sc.pursuers.max_speed, dt)
+    e_mover = MOVERS[dyn](sc.evader.positions, sc.evader.max_speed, dt)
     P_hist[0] = p_mover.positions
     E_hist[0] = e_mover.positions[0]
     r_c2 = sc.capture_radius**2
@@ -144,7 +151,7 @@ def simulate(
         phase=phase[:T],
         box=box[:T],
         cells=cells,
-        meta={"pursuers": p_strategy.name, "evader": e_strategy.name, "seed": seed},
+        meta={"pursuers": p_strategy.name, "evader": e_strategy.name, "seed": seed, "dynamics": dyn},
     )
     metrics = compute_metrics(traj, scene.obstacles, 1e3 * planning / max(k, 1))
     return Result(traj, metrics, p_plan, e_plan)

@@ -11,6 +11,7 @@ from .base import (
     register,
     strategy_names,
 )
+from . import evaders, oa_ecbvc  # noqa: E402,F401  (register the built-ins)
 
 __all__ = [
     "STRATEGIES",

@@ -1,0 +1,1 @@
+"""CLI sub-commands, one module each (registered in encircle.cli.COMMAND_MODULES)."""
