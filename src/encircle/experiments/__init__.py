@@ -1,0 +1,1 @@
+"""Experiments: trials as data, comparisons, sweeps, stores and reports."""
