@@ -9,7 +9,9 @@ Equation-to-code map
 =====================  ==================================================================
 Eqs. (6)–(7) box E     ``box`` argument, ``[x_lo, y_lo, x_hi, y_hi]``
 Eq. (8) half-sizes     :func:`eq8_half` (absolute values, not a 2-norm of a scalar)
-Eq. (10) bisector      ``_site_polygon``: a = (p_j − p_i)/‖p_j − p_i‖, a·p ≤ a·(p_i+p_j)/2 − r_i
+Eq. (10) bisector      ``_site_polygon``: a = (p_j − p_i)/‖p_j − p_i‖,
+                       a·(p − p_i) ≤ (‖p_j − p_i‖ − r_i − r_j)/2 (= a·(p_i+p_j)/2 − r_i
+                       for equal radii; splits the free gap for unequal ones)
 Eq. (11) obstacle QP   closed form: q = closest point of O to p_i, a = (q − p_i)/‖q − p_i‖,
                        a·p ≤ a·q − r_i (``closest_point_polygon``); no QP solver
 Eq. (12) OA-ECBVC      V_i = S_i ∩ E (:func:`pursuer_cells_kernel`), evader cell with
@@ -89,11 +91,15 @@ def _clip(xs, ys, k, ax, ay, b, tx, ty):
 
 
 @njit(cache=True, error_model="numpy")
-def _site_polygon(sx, sy, site_buffer, nbr, nbr_buffered, skip, box, obstacle_buffer, floats, ints, seen, cand, xs, ys, tx, ty):
+def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buffer, floats, ints, seen, cand, xs, ys, tx, ty):
     """Clip box ∩ bisectors ∩ obstacle half-planes around site s, in s's frame.
 
-    Bisector with neighbour q (Eq. 10, corrected): a = (q − s)/‖q − s‖,
-    a·x ≤ ‖q − s‖/2 − β with β = site_buffer for buffered neighbours, else 0.
+    Separating line with neighbour q (Eq. 10, corrected): a = (q − s)/‖q − s‖ and
+    a·x ≤ (‖q − s‖ − r_s − r_q)/2, the line that splits the free gap between the two
+    discs equally. For equal radii it is ALGORITHM.md's a·p ≤ a·(p_s + p_q)/2 − r_s;
+    unlike that form it keeps s in its own set for unequal radii whenever
+    ‖q − s‖ ≥ r_s + r_q. Neighbours with a negative ``nbr_radius`` are unbuffered
+    (a·x ≤ ‖q − s‖/2, the evader's bisectors of Eq. 12).
     Obstacle (Eq. 11 in closed form): a = (c − s)/‖c − s‖ with c the closest point,
     a·x ≤ ‖c − s‖ − obstacle_buffer. Offsets are floored at 0 so the site stays in its
     own set when round-off has put it a hair inside a buffer. Half-planes whose line
@@ -119,7 +125,10 @@ def _site_polygon(sx, sy, site_buffer, nbr, nbr_buffered, skip, box, obstacle_bu
         d = math.sqrt(dx * dx + dy * dy)
         if d <= 0.0:
             continue  # coincident robots: no defined bisector, the state is already invalid
-        b = max(0.5 * d - (site_buffer if nbr_buffered[j] else 0.0), 0.0)
+        if nbr_radius[j] < 0.0:
+            b = 0.5 * d
+        else:
+            b = max(0.5 * (d - site_radius - nbr_radius[j]), 0.0)
         if b >= reach:
             continue
         kk = clip_halfplane(xs, ys, k, dx / d, dy / d, b, tx, ty)
@@ -192,11 +201,12 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
     goals = np.empty((n, 2))
     counts = np.zeros((n, 3), dtype=np.int64)
     nbr = np.empty((n + 1, 2))
-    buffered = np.ones(n + 1, dtype=np.bool_)
+    nbr_radius = np.empty(n + 1)
+    nbr_radius[:n] = radii
+    nbr_radius[n] = -1.0  # the evader's bisector is unbuffered (Eq. 12)
     nbr[:n] = pursuers
     nbr[n, 0] = evader[0]
     nbr[n, 1] = evader[1]
-    buffered[n] = False
     m = ints[0]
     seen = np.zeros(max(m, 1), dtype=np.bool_)
     cand = np.empty(max(m, 1), dtype=np.int64)
@@ -212,7 +222,7 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         bb[1] = min(box[1], sy)
         bb[2] = max(box[2], sx)
         bb[3] = max(box[3], sy)
-        k = _site_polygon(sx, sy, radii[i], nbr, buffered, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
         counts[i, 0] = k
         for t in range(k):
             polygons[i, 0, t] = xs[t] + sx
@@ -260,7 +270,7 @@ def evader_cell_kernel(pursuers, evader, evader_radius, bound, floats, ints, pol
     (k, cx, cy, ok) with the area centroid (the vertex mean when ok is False).
     """
     n = pursuers.shape[0]
-    buffered = np.zeros(n, dtype=np.bool_)
+    unbuffered = np.full(n, -1.0)
     m = ints[0]
     seen = np.zeros(max(m, 1), dtype=np.bool_)
     cand = np.empty(max(m, 1), dtype=np.int64)
@@ -271,7 +281,7 @@ def evader_cell_kernel(pursuers, evader, evader_radius, bound, floats, ints, pol
     ty = np.empty(K)
     sx = evader[0]
     sy = evader[1]
-    k = _site_polygon(sx, sy, 0.0, pursuers, buffered, -1, bound, evader_radius, floats, ints, seen, cand, xs, ys, tx, ty)
+    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, floats, ints, seen, cand, xs, ys, tx, ty)
     gx = math.nan
     gy = math.nan
     ok = False
