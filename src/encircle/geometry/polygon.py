@@ -50,6 +50,8 @@ def as_convex_polygon(vertices, name: str = "polygon", tol: float = 1e-12) -> np
         raise ValueError(f"{name}: needs at least 3 distinct vertices, got {len(np.unique(p, axis=0))}")
     if len(np.unique(p, axis=0)) != len(p):
         raise ValueError(f"{name}: self-intersecting (a vertex repeats)")
+    if _edges_cross(p):
+        raise ValueError(f"{name}: self-intersecting (two edges cross)")
     scale = float(np.abs(p - p.mean(axis=0)).max())
     q = p - p[0]
     area2 = float(np.sum(q[:-1, 0] * q[1:, 1] - q[1:, 0] * q[:-1, 1]))
@@ -67,6 +69,24 @@ def as_convex_polygon(vertices, name: str = "polygon", tol: float = 1e-12) -> np
     if abs(winding - 2 * math.pi) > 1e-6:
         raise ValueError(f"{name}: self-intersecting")
     return np.ascontiguousarray(p)
+
+
+def _edges_cross(p: np.ndarray) -> bool:
+    """True when two non-adjacent edges of the closed polygon ``p`` properly cross."""
+    k = len(p)
+
+    def orient(a, b, c):
+        return np.sign((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+
+    for i in range(k):
+        a, b = p[i], p[(i + 1) % k]
+        for j in range(i + 2, k):
+            if i == 0 and j == k - 1:
+                continue
+            c, d = p[j], p[(j + 1) % k]
+            if orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0:
+                return True
+    return False
 
 
 def clip_halfplane(polygon, normal, offset: float) -> np.ndarray:
