@@ -12,6 +12,7 @@ from .base import (
     strategy_names,
 )
 from . import evaders, oa_ecbvc  # noqa: E402,F401  (register the built-ins)
+from . import am, greedy, oavc, sh  # noqa: E402,F401  (the baselines, ALGORITHM.md §6)
 
 __all__ = [
     "STRATEGIES",

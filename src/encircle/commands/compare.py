@@ -1,0 +1,208 @@
+"""``encircle compare``: pursuer strategies on the same seeds, a paired table."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from typing import Any
+
+import click
+
+from ..errors import InputError, suggest
+
+__all__ = ["command", "route_params", "summary_table"]
+
+
+def _parse_value(text: str) -> Any:
+    import yaml
+
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def route_params(pairs, scenario_names, strategies, evader: str):
+    """Route ``KEY=VALUE`` pairs to the scenario, the pursuer strategies or the evader.
+
+    ``STRATEGY.KEY`` targets one pursuer strategy; ``pursuers.KEY`` (or an unprefixed
+    pursuer key) every listed strategy that has ``KEY``; ``scenario.`` and ``evader.``
+    as in ``encircle run``. Returns (scenario, {strategy: params}, evader) dicts.
+    """
+    from ..strategies.base import STRATEGIES
+
+    fields = {s: {f.name for f in dataclasses.fields(STRATEGIES[s].params_type)} for s in strategies}
+    every_pursuer = set().union(*fields.values()) if fields else set()
+    owners = {
+        "scenario": set(scenario_names),
+        "pursuers": every_pursuer,
+        "evader": {f.name for f in dataclasses.fields(STRATEGIES[evader].params_type)},
+    }
+    scenario: dict[str, Any] = {}
+    pursuers: dict[str, dict[str, Any]] = {s: {} for s in strategies}
+    evader_params: dict[str, Any] = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise InputError(f"--param {pair!r}: expected KEY=VALUE")
+        key, text = (part.strip() for part in pair.split("=", 1))
+        value = _parse_value(text)
+        prefix, _, name = key.rpartition(".")
+        if prefix in fields:
+            if name not in fields[prefix]:
+                raise InputError(f"--param {key}: {prefix} has no parameter {name!r}{suggest(name, fields[prefix])}")
+            pursuers[prefix][name] = value
+            continue
+        if prefix and prefix in owners:
+            owner = prefix
+            if name not in owners[owner]:
+                raise InputError(f"--param {key}: {owner} have no parameter {name!r}{suggest(name, owners[owner])}")
+        elif prefix:
+            raise InputError(
+                f"--param {key}: unknown prefix {prefix!r}{suggest(prefix, ['scenario', 'pursuers', 'evader', *strategies])}"
+            )
+        else:
+            having = [o for o, names in owners.items() if key in names]
+            if not having:
+                raise InputError(f"--param {key}: unknown parameter{suggest(key, set().union(*owners.values()))}")
+            if len(having) > 1:
+                raise InputError(f"--param {key}: ambiguous, prefix it with {' or '.join(h + '.' for h in having)}")
+            owner, name = having[0], key
+        if owner == "scenario":
+            scenario[name] = value
+        elif owner == "evader":
+            evader_params[name] = value
+        else:
+            for s in strategies:
+                if name in fields[s]:
+                    pursuers[s][name] = value
+    return scenario, pursuers, evader_params
+
+
+def _num(x, fmt: str = ".2f", unit: str = "") -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "—"
+    return f"{x:{fmt}}{unit}"
+
+
+def summary_table(comparison):
+    """A rich Table: one row per metric, one column per strategy."""
+    from rich.table import Table
+
+    c = comparison
+    title = (
+        f"{c.scenario}: {len(c.seeds)} seeds, evader {c.evader}, dynamics {c.dynamics or 'scenario default'}"
+        + (", UNSAFE (raw laws)" if c.unsafe else "")
+    )
+    table = Table(title=title, header_style="bold")
+    table.add_column("metric")
+    for s in c.summary:
+        table.add_column(s["strategy"], justify="right")
+    ref = c.summary[0]["strategy"]
+
+    def row(label, fn):
+        table.add_row(label, *(fn(s) for s in c.summary))
+
+    row("captured", lambda s: f"{s['captured']}/{s['trials']}")
+    row(
+        "capture rate [Wilson 95%]",
+        lambda s: f"{100 * s['capture_rate']:.0f}% [{100 * s['capture_ci'][0]:.0f}–{100 * s['capture_ci'][1]:.0f}]",
+    )
+    row("t_c mean [s]", lambda s: _num(s["tc_mean"]))
+    row("t_c median [s]", lambda s: _num(s["tc_median"]))
+
+    def ratio(s):
+        r = s["tc_ratio"]
+        if r["ratio"] is None:
+            return "—"
+        return f"{r['ratio']:.3f} [{r['lo']:.3f}–{r['hi']:.3f}] n={r['n']}"
+
+    row(f"t_c ratio vs {ref} [bootstrap 95%]", ratio)
+    row("encircled", lambda s: f"{s['encircled']}/{s['trials']} ({100 * s['encirclement_rate']:.0f}%)")
+    row("t_e mean [s]", lambda s: _num(s["te_mean"]))
+    row("escapes", lambda s: str(s["escapes"]))
+    row("timeouts", lambda s: str(s["timeouts"]))
+    row("collisions (trials)", lambda s: f"{s['collisions']} ({s['trials_with_collisions']})")
+    row("d_mo min / mean [m]", lambda s: f"{_num(s['d_mo_min'], '.3f')} / {_num(s['d_mo_mean'], '.3f')}")
+    row("d_mp min / mean [m]", lambda s: f"{_num(s['d_mp_min'], '.3f')} / {_num(s['d_mp_mean'], '.3f')}")
+    row("planner [ms/step]", lambda s: _num(s["planner_ms"], ".3f"))
+    return table
+
+
+@click.command("compare")
+@click.argument("scenario", metavar="SCENARIO|FILE")
+@click.option(
+    "--strategies",
+    default="oa-ecbvc,oavc,sh",
+    show_default=True,
+    help="comma-separated pursuer strategies; the first is the reference of the t_c ratio",
+)
+@click.option("--seeds", default="0:100", show_default=True, help="START:STOP[:STEP] or a comma list")
+@click.option("--evader", default=None, help="evader strategy (default: the scenario's, else voronoi-centroid)")
+@click.option("--dynamics", default=None, help="robot model of both sides (default: the scenario's)")
+@click.option(
+    "--param",
+    "params",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="scenario or strategy parameter; prefix scenario., evader., pursuers. or a strategy name (oa-ecbvc.shrink_gain=1.5)",
+)
+@click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
+@click.option("--jobs", type=int, default=None, help="worker processes [default: every core]")
+@click.option("--unsafe", is_flag=True, help="run sh, am, greedy raw (no projection into S_i); collisions are counted")
+@click.option("--json", "as_json", is_flag=True, help="print the summary and every trial as one JSON object")
+def command(scenario, strategies, seeds, evader, dynamics, params, max_time, jobs, unsafe, as_json):
+    """Run pursuer strategies on exactly the same seeds and print a paired table.
+
+    Every strategy meets the same scenario, evader, dynamics and metrics; the t_c ratio
+    is Σ t_c / Σ t_c of the first strategy over the seeds both captured (> 1: slower).
+    """
+    import sys
+
+    from ..experiments.compare import compare, parse_seeds
+    from ..strategies.base import strategy_names
+    from ..world import BUILTIN_SCENARIOS, load_scenario
+
+    names = [s.strip() for s in strategies.split(",") if s.strip()]
+    for name in names:
+        if name not in strategy_names("pursuer"):
+            raise InputError(f"--strategies: unknown pursuer strategy {name!r}{suggest(name, strategy_names('pursuer'))}")
+    seed_list = parse_seeds(seeds)
+    builtin = BUILTIN_SCENARIOS.get(scenario)
+    sc_file = None if builtin else load_scenario(scenario)
+    e_name = evader or (sc_file and sc_file.evader.strategy) or "voronoi-centroid"
+    if e_name not in strategy_names("evader"):
+        raise InputError(f"--evader: unknown evader strategy {e_name!r}{suggest(e_name, strategy_names('evader'))}")
+    s_kw, p_kw, e_kw = route_params(params, builtin.params if builtin else {}, names, e_name)
+    progress = None
+    if not as_json and sys.stderr.isatty():
+        from rich.progress import Progress
+
+        bar = Progress(transient=True)
+        task = bar.add_task("trials", total=len(seed_list) * len(names))
+        bar.start()
+        progress = lambda done, total: bar.update(task, completed=done)  # noqa: E731
+    try:
+        result = compare(
+            scenario,
+            names,
+            seed_list,
+            evader=e_name,
+            scenario_params=s_kw,
+            pursuer_params=p_kw,
+            evader_params=e_kw,
+            dynamics=dynamics,
+            max_time=max_time,
+            unsafe=unsafe,
+            jobs=jobs,
+            progress=progress,
+        )
+    finally:
+        if progress is not None:
+            bar.stop()
+    if as_json:
+        click.echo(json.dumps(result.to_dict()))
+        return
+    from rich.console import Console
+
+    Console().print(summary_table(result))

@@ -1,0 +1,252 @@
+"""Paired comparison of pursuer strategies: same scenario, seeds, evader, dynamics, metrics.
+
+Every strategy runs the trial :class:`~encircle.experiments.trials.TrialSpec` of every
+seed (only ``pursuers`` differs), so each row of the summary is paired with the first
+strategy's by seed.
+
+>>> from encircle.experiments.compare import compare
+>>> result = compare("open", ["oa-ecbvc", "greedy"], range(4), jobs=1)  # doctest: +SKIP
+>>> result.summary[1]["tc_ratio"]                                        # doctest: +SKIP
+
+Summary fields (one dict per strategy, in order): ``trials``, ``captured``,
+``capture_rate`` and its Wilson 95 % interval ``capture_ci``; ``tc_mean``, ``tc_median``
+[s] over captured trials; ``tc_ratio`` = Σ t_c / Σ t_c of the first strategy over the
+seeds both captured, with a bootstrap 95 % interval (> 1: slower than the first);
+``encircled``, ``encirclement_rate``, ``te_mean`` [s]; ``escapes``, ``timeouts``,
+``collisions`` (events, summed) and ``trials_with_collisions``; ``d_mo_min``,
+``d_mo_mean``, ``d_mp_min``, ``d_mp_mean`` [m] (min and mean over trials of each trial's
+minimum); ``planner_ms`` (mean per step).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from .stats import paired_ratio, wilson_interval
+from .trials import TrialSpec, run_trial
+
+__all__ = ["Comparison", "compare", "parse_seeds", "summarise"]
+
+
+def parse_seeds(text: str) -> list[int]:
+    """Seeds from ``"0:100"`` (a half-open range, optional ``:step``), ``"1,5,9"`` or a
+    mix ``"0:10,42"``. Duplicates and empty sets are errors (seeds pair the strategies).
+
+    >>> parse_seeds("0:3,10")
+    [0, 1, 2, 10]
+    """
+    seeds: list[int] = []
+    for item in str(text).split(","):
+        item = item.strip()
+        try:
+            if ":" in item:
+                parts = [int(p) for p in item.split(":")]
+                if len(parts) > 3 or (len(parts) == 3 and parts[2] <= 0):
+                    raise ValueError
+                seeds.extend(range(*parts))
+            else:
+                seeds.append(int(item))
+        except ValueError:
+            raise InputError(f"--seeds {text!r}: expected START:STOP[:STEP] or a comma list of integers") from None
+    if not seeds:
+        raise InputError(f"--seeds {text!r}: no seeds")
+    if any(s < 0 for s in seeds):
+        raise InputError(f"--seeds {text!r}: seeds must be non-negative")
+    if len(set(seeds)) != len(seeds):
+        raise InputError(f"--seeds {text!r}: a seed appears twice")
+    return seeds
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """The outcome of :func:`compare`: the trials (metric dicts in seed order, per
+    strategy) and one summary dict per strategy (see the module docstring)."""
+
+    scenario: str
+    strategies: tuple[str, ...]
+    seeds: tuple[int, ...]
+    evader: str
+    dynamics: str | None
+    unsafe: bool
+    trials: dict[str, list[dict[str, Any]]]
+    summary: list[dict[str, Any]]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "scenario": self.scenario,
+            "strategies": list(self.strategies),
+            "seeds": list(self.seeds),
+            "evader": self.evader,
+            "dynamics": self.dynamics,
+            "unsafe": self.unsafe,
+            "summary": self.summary,
+            "trials": {s: rows for s, rows in self.trials.items()},
+        }
+
+
+def _mean(xs: Sequence[float]) -> float | None:
+    return float(np.mean(xs)) if len(xs) else None
+
+
+def _median(xs: Sequence[float]) -> float | None:
+    return float(np.median(xs)) if len(xs) else None
+
+
+def summarise(trials: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
+    """One summary dict per strategy (insertion order; the first is the reference)."""
+    names = list(trials)
+    reference = trials[names[0]]
+    out = []
+    for name in names:
+        rows = trials[name]
+        n = len(rows)
+        tc = [r["capture_time"] for r in rows if r["captured"]]
+        te = [r["encirclement_time"] for r in rows if r["encirclement_time"] is not None]
+        both = [(a["capture_time"], b["capture_time"]) for a, b in zip(reference, rows) if a["captured"] and b["captured"]]
+        ratio = paired_ratio([a for a, _ in both], [b for _, b in both])
+        lo, hi = wilson_interval(len(tc), n)
+        d_mo = [r["min_obstacle_distance"] for r in rows if r["min_obstacle_distance"] is not None]
+        d_mp = [r["min_pursuer_distance"] for r in rows if r["min_pursuer_distance"] is not None]
+        planner = [r["planner_ms_per_step"] for r in rows if math.isfinite(r["planner_ms_per_step"])]
+        out.append(
+            {
+                "strategy": name,
+                "trials": n,
+                "captured": len(tc),
+                "capture_rate": len(tc) / n if n else None,
+                "capture_ci": [lo, hi],
+                "tc_mean": _mean(tc),
+                "tc_median": _median(tc),
+                "tc_ratio": ratio.to_dict(),
+                "encircled": len(te),
+                "encirclement_rate": len(te) / n if n else None,
+                "te_mean": _mean(te),
+                "escapes": sum(bool(r["escaped"]) for r in rows),
+                "timeouts": sum(bool(r["timed_out"]) for r in rows),
+                "collisions": sum(int(r["collisions"]) for r in rows),
+                "trials_with_collisions": sum(int(r["collisions"]) > 0 for r in rows),
+                "d_mo_min": min(d_mo) if d_mo else None,
+                "d_mo_mean": _mean(d_mo),
+                "d_mp_min": min(d_mp) if d_mp else None,
+                "d_mp_mean": _mean(d_mp),
+                "planner_ms": _mean(planner),
+            }
+        )
+    return out
+
+
+def _check(scenario: str, strategies: Sequence[str], seeds: Sequence[int], evader: str, pursuer_params, evader_params, scenario_params, dynamics):
+    """Fail early, in this process, with one line naming the bad item."""
+    from ..control import MOVERS
+    from ..errors import unknown_name
+    from ..strategies.base import make_strategy
+    from ..world import load_scenario
+
+    if not strategies:
+        raise InputError("--strategies: give at least one pursuer strategy")
+    if len(set(strategies)) != len(strategies):
+        raise InputError(f"--strategies: a strategy appears twice in {','.join(strategies)}")
+    for name in strategies:
+        make_strategy(name, "pursuer", pursuer_params.get(name))
+    make_strategy(evader, "evader", evader_params)
+    if dynamics is not None and dynamics not in MOVERS:
+        raise unknown_name("dynamics", dynamics, MOVERS)
+    load_scenario(scenario, seed=seeds[0], **scenario_params)
+
+
+def compare(
+    scenario: str,
+    strategies: Sequence[str],
+    seeds: Iterable[int],
+    *,
+    evader: str = "voronoi-centroid",
+    scenario_params: dict[str, Any] | None = None,
+    pursuer_params: dict[str, dict[str, Any]] | None = None,
+    evader_params: dict[str, Any] | None = None,
+    dynamics: str | None = None,
+    max_time: float | None = None,
+    unsafe: bool = False,
+    jobs: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> Comparison:
+    """Run every strategy on every seed and summarise, paired by seed.
+
+    Parameters
+    ----------
+    scenario : built-in name or scenario file; strategies : pursuer strategy names, the
+        first is the reference of the t_c ratios; seeds : trial seeds.
+    evader : evader strategy; scenario_params : built-in scenario parameters;
+    pursuer_params : {strategy: {param: value}}; evader_params : {param: value}.
+    dynamics : mover name (None: the scenario's); max_time : override [s].
+    unsafe : run laws that are made safe by projection (those with a ``safe``
+        parameter: sh, am, greedy) raw, so their collisions show.
+    jobs : worker processes (None: every core; 1: this process, so strategies
+        registered at run time are found). progress : called with (done, total).
+    """
+    from ..strategies.base import STRATEGIES
+
+    strategies = tuple(strategies)
+    seeds = tuple(int(s) for s in seeds)
+    if not seeds:
+        raise InputError("--seeds: no seeds")
+    pursuer_params = {k: dict(v) for k, v in (pursuer_params or {}).items()}
+    scenario_params = dict(scenario_params or {})
+    evader_params = dict(evader_params or {})
+    if jobs is not None and jobs < 1:
+        raise InputError(f"--jobs: must be at least 1, got {jobs}")
+    if max_time is not None and not max_time > 0:
+        raise InputError(f"--max-time: must be positive, got {max_time}")
+    _check(scenario, strategies, seeds, evader, pursuer_params, evader_params, scenario_params, dynamics)
+    if unsafe:
+        for name in strategies:
+            if any(f.name == "safe" for f in dataclasses.fields(STRATEGIES[name].params_type)):
+                pursuer_params[name] = pursuer_params.get(name, {}) | {"safe": False}
+    specs = [
+        TrialSpec.make(
+            scenario,
+            seed,
+            name,
+            evader,
+            scenario_params=scenario_params,
+            pursuer_params=pursuer_params.get(name),
+            evader_params=evader_params,
+            dynamics=dynamics,
+            max_time=max_time,
+        )
+        for seed in seeds
+        for name in strategies
+    ]
+    results = _run(specs, jobs or os.cpu_count() or 1, progress)
+    trials: dict[str, list[dict[str, Any]]] = {name: [] for name in strategies}
+    for spec, row in zip(specs, results):
+        trials[spec.pursuers].append({"seed": spec.seed} | row)
+    return Comparison(scenario, strategies, seeds, evader, dynamics, unsafe, trials, summarise(trials))
+
+
+def _run(specs: list[TrialSpec], jobs: int, progress) -> list[dict[str, Any]]:
+    total = len(specs)
+    if jobs == 1 or total == 1:
+        out = []
+        for i, spec in enumerate(specs):
+            out.append(run_trial(spec))
+            if progress:
+                progress(i + 1, total)
+        return out
+    from concurrent.futures import ProcessPoolExecutor
+
+    out = []
+    chunk = max(1, total // (jobs * 16))
+    with ProcessPoolExecutor(max_workers=min(jobs, total)) as pool:
+        for i, row in enumerate(pool.map(run_trial, specs, chunksize=chunk)):
+            out.append(row)
+            if progress:
+                progress(i + 1, total)
+    return out

@@ -1,0 +1,23 @@
+"""``greedy``: every pursuer heads straight at the evader (ALGORITHM.md §6).
+
+v_i = v_p,max (p_e − p_i)/‖p_e − p_i‖ — the naive baseline, made safe by projecting the
+step into S_i (:mod:`encircle.strategies.safety`; ``safe=false`` runs it raw).
+"""
+
+from __future__ import annotations
+
+from .base import Observation, register
+from .safety import ProjectedPursuer, step_toward
+
+__all__ = ["Greedy"]
+
+
+@register
+class Greedy(ProjectedPursuer):
+    """Straight at the evader at full speed, projected into S_i."""
+
+    name = "greedy"
+    summary = "straight at the evader at full speed, step projected into S_i (baseline)"
+
+    def desired(self, obs: Observation):
+        return step_toward(obs.pursuers, obs.evader[None, :], self._reach)

@@ -1,0 +1,152 @@
+"""Make a pursuit law safe: project each desired step into the safe set S_i (ALGORITHM.md §2).
+
+Laws without their own collision avoidance (``sh``, ``am``, ``greedy``) say where each
+pursuer would like to be after one step. :func:`safe_steps_kernel` builds, per pursuer,
+
+    S_i ∩ R_i,   R_i = [p_i − v_max Δt, p_i + v_max Δt]²  (the reachable box),
+
+with S_i the buffered bisectors with the other pursuers (a·p ≤ a·(p_i + p_j)/2 − r_i),
+the unbuffered evader bisector and the obstacle half-planes buffered by r_i, every normal
+a unit vector (``cells._site_polygon``), and moves the desired point to its nearest point
+of that polygon. The polygon is convex and contains p_i (collision-free state), so the
+clamped step p_i → goal stays in S_i: the same guarantee as OA-ECBVC. R_i only keeps the
+polygon small (cheap clipping, few obstacles); it never binds a step of length ≤ v_max Δt.
+
+:class:`ProjectedPursuer` is the base of such laws: subclasses implement
+:meth:`ProjectedPursuer.desired`; ``safe=False`` (``encircle compare --unsafe``) skips
+the projection and runs the law raw, so its collisions show in the metrics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..cells import _site_polygon
+from ..geometry._kernels import closest_point_polygon
+from .base import Observation, Plan, Scene, Strategy
+
+__all__ = ["safe_steps_kernel", "step_toward", "ProjectedPursuer"]
+
+
+@njit(cache=True, error_model="numpy")
+def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
+    """Every pursuer's S_i ∩ R_i and its desired point projected into it.
+
+    Parameters
+    ----------
+    pursuers : (n, 2) [m]; radii : (n,) r_i [m]; evader : (2,) [m];
+    reach : half-size of the reachable box R_i, v_max·Δt [m];
+    desired : (n, 2) points the law wants to reach [m];
+    floats, ints : ``ObstacleSet.packed``; K : vertex capacity (``cells.max_vertices``).
+
+    Returns
+    -------
+    polygons : (n, 2, K) absolute x, y of S_i ∩ R_i (CCW); counts : (n,) int64 vertex
+    counts; goals : (n, 2) the nearest point of the polygon to ``desired`` (itself when
+    inside; p_i when the polygon is empty, which a collision-free state never gives).
+    """
+    n = pursuers.shape[0]
+    polygons = np.zeros((n, 2, K))
+    counts = np.zeros(n, dtype=np.int64)
+    goals = np.empty((n, 2))
+    nbr = np.empty((n + 1, 2))
+    buffered = np.ones(n + 1, dtype=np.bool_)
+    nbr[:n] = pursuers
+    nbr[n, 0] = evader[0]
+    nbr[n, 1] = evader[1]
+    buffered[n] = False
+    m = ints[0]
+    seen = np.zeros(max(m, 1), dtype=np.bool_)
+    cand = np.empty(max(m, 1), dtype=np.int64)
+    xs = np.empty(K)
+    ys = np.empty(K)
+    tx = np.empty(K)
+    ty = np.empty(K)
+    bb = np.empty(4)
+    for i in range(n):
+        sx = pursuers[i, 0]
+        sy = pursuers[i, 1]
+        bb[0] = sx - reach
+        bb[1] = sy - reach
+        bb[2] = sx + reach
+        bb[3] = sy + reach
+        k = _site_polygon(sx, sy, radii[i], nbr, buffered, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        counts[i] = k
+        for t in range(k):
+            polygons[i, 0, t] = xs[t] + sx
+            polygons[i, 1, t] = ys[t] + sy
+        if k == 0:
+            goals[i, 0] = sx
+            goals[i, 1] = sy
+            continue
+        qx, qy, d = closest_point_polygon(xs, ys, 0, k, desired[i, 0] - sx, desired[i, 1] - sy)
+        if d > 0.0:
+            goals[i, 0] = sx + qx
+            goals[i, 1] = sy + qy
+        else:
+            goals[i, 0] = desired[i, 0]
+            goals[i, 1] = desired[i, 1]
+    return polygons, counts, goals
+
+
+def step_toward(positions: np.ndarray, targets: np.ndarray, reach: float) -> np.ndarray:
+    """(n, 2): each position moved toward its target by at most ``reach`` [m] (full
+    speed unless the target is nearer). Positions equal to their target stay put."""
+    d = targets - positions
+    norm = np.hypot(d[:, 0], d[:, 1])
+    scale = np.where(norm > reach, reach / np.where(norm > 0.0, norm, 1.0), 1.0)
+    return positions + d * scale[:, None]
+
+
+def _box_polygons(positions: np.ndarray, reach: float, K: int) -> tuple[np.ndarray, np.ndarray]:
+    """The reachable boxes R_i as (n, 2, K) CCW polygons: the raw laws' 'safe' polygons."""
+    n = positions.shape[0]
+    out = np.zeros((n, 2, K))
+    corners = np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]) * reach
+    for c in range(4):
+        out[:, 0, c] = positions[:, 0] + corners[c, 0]
+        out[:, 1, c] = positions[:, 1] + corners[c, 1]
+    return out, np.full(n, 4, dtype=np.int64)
+
+
+class ProjectedPursuer(Strategy):
+    """A pursuit law made safe by projecting its desired step into S_i ∩ R_i.
+
+    Subclasses implement :meth:`desired` and may extend ``Params`` (subclass
+    ``ProjectedPursuer.Params`` to keep ``safe``).
+    """
+
+    side = "pursuer"
+
+    @dataclass(frozen=True)
+    class Params:
+        """safe: project each step into S_i (False: the raw law, collisions possible)."""
+
+        safe: bool = True
+
+    def reset(self, scene: Scene, rng: np.random.Generator) -> None:
+        super().reset(scene, rng)
+        sc = scene.scenario
+        self._radii = np.ascontiguousarray(sc.pursuers.radii, dtype=np.float64)
+        self._reach = float(sc.pursuers.max_speed * sc.dt)
+        self._packed = scene.packed
+        self._K = scene.max_vertices
+
+    def desired(self, obs: Observation) -> np.ndarray:
+        """(n, 2) where each pursuer would like to be after this step, within v_max·Δt."""
+        raise NotImplementedError  # pragma: no cover
+
+    def plan(self, obs: Observation) -> Plan:
+        want = np.ascontiguousarray(self.desired(obs), dtype=np.float64)
+        if not self.params.safe:
+            safe, k = _box_polygons(obs.pursuers, self._reach * (1.0 + 1e-9), self._K)
+            return Plan(want, safe, k, info={"projected": np.zeros(len(want), dtype=bool)})
+        polygons, counts, goals = safe_steps_kernel(
+            obs.pursuers, self._radii, obs.evader, self._reach, want, *self._packed, self._K
+        )
+        moved = np.hypot(*(goals - want).T) > 1e-12 * max(1.0, math.hypot(*obs.evader))
+        return Plan(goals, polygons, counts, info={"projected": moved})
