@@ -200,7 +200,9 @@ def strategies():
 # Sub-commands that live in their own modules under encircle/commands/ (each module
 # defines a click command named ``command``); one line each. Heavy imports stay inside
 # the command functions so `encircle --help` stays fast.
-COMMAND_MODULES: list[str] = []
+COMMAND_MODULES: list[str] = [
+    "encircle.commands.compare",
+]
 
 
 def _add_commands() -> None:
