@@ -126,7 +126,9 @@ def _metrics_table(metrics, title: str):
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object instead of a table")
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="draw the paper-style figure to FILE.png")
-def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot):
+@click.option("--animate", "animation", type=click.Path(dir_okay=False), default=None, help="render the run to FILE.mp4 or FILE.gif")
+@click.option("--html", "html", type=click.Path(dir_okay=False), default=None, help="write the interactive replay to FILE.html")
+def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot, animation=None, html=None):
     """Simulate one trial and print its metrics.
 
     SCENARIO is a built-in name (see `encircle scenarios`) or a YAML/JSON/TOML file.
@@ -137,6 +139,10 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot)
 
     if max_time is not None and not max_time > 0:
         raise InputError(f"--max-time: must be positive, got {max_time}")
+    if animation:
+        from .viz.animate import check_animation_path
+
+        check_animation_path(animation)
     builtin = BUILTIN_SCENARIOS.get(scenario)
     sc_params = {k: v[0] for k, v in builtin.params.items()} if builtin else {}
     # Strategy names may also come from a scenario file; resolve after loading.
@@ -160,6 +166,14 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot)
         from .viz.static import plot_trajectory, save_figure
 
         save_figure(plot_trajectory(result.trajectory, m), plot)
+    if animation:
+        from .viz.animate import animate
+
+        animate(result.trajectory, animation, metrics=m, progress=not as_json)
+    if html:
+        from .viz.replay import write_replay
+
+        write_replay(result.trajectory, html, m)
     if as_json:
         out = m.to_dict() | {"scenario": sc.name, "pursuers": p_name, "evader": e_name, "seed": seed}
         click.echo(json.dumps(out))
@@ -168,7 +182,7 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot)
 
     console = Console()
     console.print(_metrics_table(m, f"{sc.name}: {p_name} vs {e_name}, seed {seed}"))
-    for path, what in ((save, "trajectory"), (plot, "figure")):
+    for path, what in ((save, "trajectory"), (plot, "figure"), (animation, "animation"), (html, "replay")):
         if path:
             console.print(f"{what} written to {path}")
 
@@ -202,6 +216,8 @@ def strategies():
 # the command functions so `encircle --help` stays fast.
 COMMAND_MODULES: list[str] = [
     "encircle.commands.compare",
+    "encircle.commands.animate",
+    "encircle.commands.replay",
 ]
 
 

@@ -1,5 +1,23 @@
-"""Figures of trials (matplotlib imported lazily)."""
+"""Figures, animations and the HTML replay of trials (matplotlib imported lazily).
 
-from .static import plot_scene, plot_trajectory, save_figure
+:mod:`.static` paper-style figures, :mod:`.animate` MP4 / GIF, :mod:`.replay` the
+self-contained HTML replay, :mod:`.frames` the per-sample cells and distances they draw.
+"""
 
-__all__ = ["plot_scene", "plot_trajectory", "save_figure"]
+from .static import plot_distances, plot_scene, plot_snapshots, plot_trajectory, save_figure
+
+__all__ = ["plot_scene", "plot_trajectory", "plot_snapshots", "plot_distances", "save_figure", "animate", "write_replay"]
+
+
+def animate(traj, path, **kwargs):
+    """Render an MP4 or GIF of ``traj`` (see :func:`encircle.viz.animate.animate`)."""
+    from .animate import animate as _animate
+
+    return _animate(traj, path, **kwargs)
+
+
+def write_replay(traj, path, metrics=None):
+    """Write the HTML replay of ``traj`` (see :func:`encircle.viz.replay.write_replay`)."""
+    from .replay import write_replay as _write
+
+    return _write(traj, path, metrics)

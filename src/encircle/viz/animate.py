@@ -19,9 +19,20 @@ from ..errors import InputError
 from .frames import capture_index, frame_cells, optional_array, phase_labels
 from .static import BOX_COLOUR, EVADER_COLOUR, OBSTACLE_COLOUR, PURSUER_COLOUR, trajectory_limits
 
-__all__ = ["FrameRenderer", "animate", "default_fps", "FORMATS"]
+__all__ = ["FrameRenderer", "animate", "check_animation_path", "default_fps", "FORMATS"]
 
 FORMATS = (".mp4", ".gif")
+
+
+def check_animation_path(path: str | Path) -> str:
+    """The lower-case suffix of ``path`` if it is an animation format this module
+    writes (and ffmpeg is on PATH for ``.mp4``); otherwise an InputError naming it."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in FORMATS:
+        raise InputError(f"{path}: animation format must be one of {', '.join(FORMATS)}, got {suffix or 'no suffix'!r}")
+    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
+        raise InputError(f"{path}: writing MP4 needs ffmpeg on PATH (or write a .gif)")
+    return suffix
 
 
 def default_fps(traj, every: int = 1) -> float:
@@ -218,9 +229,7 @@ def animate(
     Returns the path.
     """
     path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix not in FORMATS:
-        raise InputError(f"{path}: animation format must be one of {', '.join(FORMATS)}, got {suffix or 'no suffix'!r}")
+    suffix = check_animation_path(path)
     if int(every) != every or every < 1:
         raise InputError(f"--every: must be a positive integer, got {every}")
     every = int(every)

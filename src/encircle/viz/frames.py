@@ -34,8 +34,11 @@ __all__ = [
     "capture_index",
     "phase_labels",
     "optional_array",
+    "load_with_extras",
     "PHASE_NAMES",
 ]
+
+_KNOWN = {"t", "pursuers", "evader", "encirclement_distance", "phase", "box", "scenario", "meta"}
 
 #: ``traj.phase`` codes of the oa-ecbvc strategy.
 PHASE_NAMES = {0: "encircling", 1: "capturing"}
@@ -52,6 +55,25 @@ def optional_array(traj, *names: str) -> np.ndarray | None:
         if value is not None:
             return np.asarray(value, dtype=np.float64)
     return None
+
+
+def load_with_extras(path):
+    """:func:`encircle.load_trajectory`, plus any further per-sample arrays of the file
+    (velocities, headings of other dynamics) in ``meta``, where :func:`optional_array`
+    finds them."""
+    import dataclasses
+
+    from ..sim.trajectory import load_trajectory
+
+    traj = load_trajectory(path)
+    T = traj.t.shape[0]
+    with np.load(path, allow_pickle=False) as z:
+        extras = {
+            k: z[k]
+            for k in z.files
+            if k not in _KNOWN and not k.startswith("cell_") and z[k].ndim >= 1 and z[k].shape[0] == T
+        }
+    return dataclasses.replace(traj, meta=dict(traj.meta) | extras) if extras else traj
 
 
 def frame_boxes(traj) -> tuple[np.ndarray, np.ndarray]:

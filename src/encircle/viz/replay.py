@@ -1,0 +1,99 @@
+"""An interactive replay: one self-contained HTML file (no network) drawing on a canvas.
+
+The page embeds, per sample, the positions, the cells and the box E recomputed with
+the planner's kernels (:mod:`encircle.viz.frames`), the hull, each robot's speed and
+distances, the phase, and the run's metrics; the template
+(``replay_template.html``, package data) only draws them. The page exposes its state
+as ``window.replay`` (``frame``, ``playing``, ``setFrame(k)``, ``play()``, ``pause()``)
+and as ``data-frame`` / ``data-playing`` on ``<body>``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .frames import capture_index, clearances, frame_cells, optional_array, phase_labels, speeds
+from .static import trajectory_limits
+
+__all__ = ["replay_data", "replay_html", "write_replay"]
+
+_PLACEHOLDER = "/*__REPLAY_DATA__*/null"
+
+
+def _rounded(a, digits: int = 3):
+    """Nested lists of ``a`` rounded to ``digits``, non-finite values as None."""
+    a = np.asarray(a, dtype=np.float64)
+    out = np.round(a, digits).astype(object)
+    out[~np.isfinite(a)] = None
+    return out.tolist()
+
+
+def replay_data(traj, metrics=None) -> dict:
+    """Everything the page draws, as plain JSON-ready data (coordinates in mm steps)."""
+    from ..geometry.polygon import convex_hull
+    from ..metrics import compute_metrics
+
+    if metrics is None:
+        metrics = compute_metrics(traj)
+    sc = traj.scenario
+    fc = frame_cells(traj)
+    cl = clearances(traj)
+    capture_k = capture_index(traj, metrics)
+    T, n, _ = traj.pursuers.shape
+    cells = [[_rounded(fc.polygon(k, i).reshape(-1)) for i in range(n + 1)] for k in range(T)]
+    hulls = [convex_hull(np.ascontiguousarray(traj.pursuers[k])).tolist() if n >= 3 else list(range(n)) for k in range(T)]
+    headings = optional_array(traj, "pursuer_headings", "headings")
+    m = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.to_dict().items()}
+    return {
+        "scenario": {
+            "name": sc.name,
+            "description": sc.description,
+            "dt": sc.dt,
+            "capture_radius": sc.capture_radius,
+            "world": sc.world.as_array().tolist(),
+            "pursuer_radii": np.asarray(sc.pursuers.radii).tolist(),
+            "evader_radius": float(sc.evader.radii[0]),
+        },
+        "meta": traj.meta,
+        "view": list(trajectory_limits(traj)),
+        "obstacles": [_rounded(np.asarray(o).reshape(-1)) for o in sc.obstacles],
+        "t": _rounded(traj.t, 6),
+        "pursuers": _rounded(traj.pursuers),
+        "evader": _rounded(traj.evader),
+        "headings": _rounded(headings) if headings is not None and headings.shape == (T, n) else None,
+        "cells": cells,
+        "box": _rounded(fc.boxes),
+        "box_from_eq8": fc.from_eq8.tolist(),
+        "hull": hulls,
+        "phase": phase_labels(traj, capture_k),
+        "encirclement_distance": _rounded(traj.encirclement_distance),
+        "speed": _rounded(speeds(traj)),
+        "d_obstacle": _rounded(np.where(np.isfinite(cl.obstacle), cl.obstacle, np.nan)),
+        "d_pursuer": _rounded(cl.pursuer),
+        "d_evader": _rounded(cl.evader),
+        "capture_frame": capture_k,
+        "metrics": m,
+    }
+
+
+def replay_html(traj, metrics=None) -> str:
+    """The replay page as one HTML string (see the module docstring)."""
+    template = resources.files("encircle.viz").joinpath("replay_template.html").read_text(encoding="utf-8")
+    payload = json.dumps(replay_data(traj, metrics), separators=(",", ":"), allow_nan=False)
+    # Inside <script>, "</" could end the element early; JSON allows "<\/".
+    payload = payload.replace("</", "<\\/")
+    if _PLACEHOLDER not in template:  # pragma: no cover - a broken package
+        raise RuntimeError("replay_template.html has no data placeholder")
+    return template.replace(_PLACEHOLDER, payload)
+
+
+def write_replay(traj, path: str | Path, metrics=None) -> Path:
+    """Write the replay page to ``path`` and return it."""
+    path = Path(path)
+    path.write_text(replay_html(traj, metrics), encoding="utf-8")
+    return path
