@@ -196,7 +196,6 @@ def oavc_kernel(pursuers, radii, evader, world, sigma, floats, ints, K, rule):
     polygons = np.zeros((n, 2, K))
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
-    buffered = np.ones(n, dtype=np.bool_)
     m = ints[0]
     seen = np.zeros(max(m, 1), dtype=np.bool_)
     cand = np.empty(max(m, 1), dtype=np.int64)
@@ -212,7 +211,7 @@ def oavc_kernel(pursuers, radii, evader, world, sigma, floats, ints, K, rule):
         bb[1] = min(world[1], sy)
         bb[2] = max(world[2], sx)
         bb[3] = max(world[3], sy)
-        k = _site_polygon(sx, sy, radii[i], pursuers, buffered, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        k = _site_polygon(sx, sy, radii[i], pursuers, radii, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
         counts[i] = k
         for t in range(k):
             polygons[i, 0, t] = xs[t] + sx

@@ -5,7 +5,8 @@ pursuer would like to be after one step. :func:`safe_steps_kernel` builds, per p
 
     S_i ∩ R_i,   R_i = [p_i − v_max Δt, p_i + v_max Δt]²  (the reachable box),
 
-with S_i the buffered bisectors with the other pursuers (a·p ≤ a·(p_i + p_j)/2 − r_i),
+with S_i the buffered separating lines with the other pursuers (a·(p − p_i) ≤
+(‖p_j − p_i‖ − r_i − r_j)/2, i.e. a·p ≤ a·(p_i + p_j)/2 − r_i for equal radii),
 the unbuffered evader bisector and the obstacle half-planes buffered by r_i, every normal
 a unit vector (``cells._site_polygon``), and moves the desired point to its nearest point
 of that polygon. The polygon is convex and contains p_i (collision-free state), so the
@@ -54,11 +55,12 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
     nbr = np.empty((n + 1, 2))
-    buffered = np.ones(n + 1, dtype=np.bool_)
+    nbr_radius = np.empty(n + 1)
+    nbr_radius[:n] = radii
+    nbr_radius[n] = -1.0  # the evader's bisector is unbuffered
     nbr[:n] = pursuers
     nbr[n, 0] = evader[0]
     nbr[n, 1] = evader[1]
-    buffered[n] = False
     m = ints[0]
     seen = np.zeros(max(m, 1), dtype=np.bool_)
     cand = np.empty(max(m, 1), dtype=np.int64)
@@ -74,7 +76,7 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
         bb[1] = sy - reach
         bb[2] = sx + reach
         bb[3] = sy + reach
-        k = _site_polygon(sx, sy, radii[i], nbr, buffered, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
         counts[i] = k
         for t in range(k):
             polygons[i, 0, t] = xs[t] + sx
