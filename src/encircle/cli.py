@@ -218,6 +218,9 @@ COMMAND_MODULES: list[str] = [
     "encircle.commands.compare",
     "encircle.commands.animate",
     "encircle.commands.replay",
+    "encircle.commands.sweep",
+    "encircle.commands.export",
+    "encircle.commands.report",
 ]
 
 

@@ -1,0 +1,19 @@
+"""``encircle report results.sqlite --out DIR``."""
+
+from __future__ import annotations
+
+import click
+
+__all__ = ["command"]
+
+
+@click.command("report")
+@click.argument("db", type=click.Path(dir_okay=False))
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="directory for the figures and report.md")
+def command(db, out_dir):
+    """Draw the paper's figures from a results database (Fig. 4b, Fig. 5, Fig. 6-style
+    paired capture times) as PNG, with report.md holding the tables behind them."""
+    from ..experiments.report import write_report
+
+    for path in write_report(db, out_dir):
+        click.echo(f"written {path}")

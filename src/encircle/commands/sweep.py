@@ -1,0 +1,79 @@
+"""``encircle sweep EXPERIMENT.yaml --db results.sqlite --jobs N [--scheduler tcp://HOST:PORT]``."""
+
+from __future__ import annotations
+
+import click
+
+__all__ = ["command"]
+
+
+def _progress_bar(console):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, ProgressColumn, TextColumn, TimeRemainingColumn
+    from rich.text import Text
+
+    class Rate(ProgressColumn):
+        def render(self, task):
+            speed = task.finished_speed or task.speed
+            return Text(f"{speed:.1f} trials/s" if speed else "– trials/s", style="progress.data.speed")
+
+    return Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        Rate(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        TextColumn("[red]{task.fields[failed]} failed"),
+        console=console,
+        speed_estimate_period=60.0,
+    )
+
+
+@click.command("sweep")
+@click.argument("experiment", type=click.Path(dir_okay=False))
+@click.option("--db", required=True, type=click.Path(dir_okay=False), help="SQLite results database (created if new)")
+@click.option("--jobs", "-j", default=1, show_default=True, type=int, help="local worker processes")
+@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler")
+@click.option("--retry-failed", is_flag=True, help="also rerun trials stored as failed")
+@click.option("--quiet", "-q", is_flag=True, help="no progress bar, only the closing line")
+def command(experiment, db, jobs, scheduler, retry_failed, quiet):
+    """Run every trial of EXPERIMENT (a YAML file) not yet in the database.
+
+    Each finished trial is committed on its own, so after a crash the same command
+    finishes the rest without redoing, losing or duplicating a trial. A trial that
+    raises is stored as failed with its error, and the sweep goes on.
+    """
+    from rich.console import Console
+
+    from ..experiments.spec import load_experiment
+    from ..experiments.sweep import run_sweep
+
+    exp = load_experiment(experiment)
+    console = Console(stderr=True)
+    bar = None if quiet else _progress_bar(console)
+    task = None
+    failed = 0
+
+    def on_start(total, todo):
+        nonlocal task
+        where = scheduler or (f"{jobs} local processes" if jobs > 1 else "this process")
+        console.print(f"{exp.name}: {total} trials, {total - todo} already in {db}, {todo} to run on {where}")
+        if bar is not None:
+            bar.start()
+            task = bar.add_task(exp.name, total=todo, failed=0)
+
+    def on_result(spec, outcome):
+        nonlocal failed
+        failed += outcome["status"] != "ok"
+        if bar is not None:
+            bar.update(task, advance=1, failed=failed)
+
+    try:
+        summary = run_sweep(exp, db, jobs, scheduler, retry_failed, on_start, on_result)
+    finally:
+        if bar is not None:
+            bar.stop()
+    console.print(
+        f"{exp.name}: ran {summary.ran} trials in {summary.wall_time_s:.1f} s "
+        f"({summary.failed} failed), skipped {summary.skipped} already stored"
+    )

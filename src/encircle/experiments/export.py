@@ -1,0 +1,77 @@
+"""Export a results database to Parquet for pandas, DuckDB or polars.
+
+``trials.parquet`` has every column of the ``trials`` table, the parameter mappings as
+JSON text and also flattened into one column each, named ``scenario_<name>``,
+``pursuers_<name>`` and ``evader_<name>`` (null where a trial does not set it);
+``experiments.parquet`` has the ``experiments`` table.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+from .store import BOOL_COLUMNS, ResultStore
+
+__all__ = ["export_parquet", "flat_param_columns"]
+
+_PREFIX = {"scenario_params": "scenario_", "pursuer_params": "pursuers_", "evader_params": "evader_"}
+
+
+def flat_param_columns(rows: list[dict[str, Any]]) -> dict[str, list[Any]]:
+    """One column per parameter seen in ``rows`` (whose parameter fields are dicts)."""
+    cols: dict[str, list[Any]] = {}
+    for field, prefix in _PREFIX.items():
+        names = sorted({k for r in rows for k in r[field]})
+        for k in names:
+            cols[prefix + k] = [r[field].get(k) for r in rows]
+    return cols
+
+
+def _array(values: list[Any], sql_type: str | None = None):
+    import pyarrow as pa
+
+    arrow_type = {"TEXT": pa.string(), "REAL": pa.float64(), "INTEGER": pa.int64(), "BOOL": pa.bool_()}.get(sql_type)
+    try:
+        return pa.array(values, type=arrow_type)
+    except (pa.ArrowInvalid, pa.ArrowTypeError):  # mixed types: keep them as text
+        return pa.array([None if v is None else json.dumps(v) if not isinstance(v, str) else v for v in values])
+
+
+def _cell(name: str, value: Any) -> Any:
+    return json.dumps(value, sort_keys=True) if name in _PREFIX else value
+
+
+def _table(cur: sqlite3.Cursor):
+    import pyarrow as pa
+
+    names = [c[0] for c in cur.description]
+    data = cur.fetchall()
+    return pa.table({n: _array([r[i] for r in data]) for i, n in enumerate(names)})
+
+
+def export_parquet(db: str | Path, out_dir: str | Path) -> list[Path]:
+    """Write ``trials.parquet`` and ``experiments.parquet`` into ``out_dir``; returns the paths."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        raise InputError("--parquet: needs pyarrow; pip install 'encircle[experiments]'") from None
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--parquet {out}: not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    with ResultStore(db, readonly=True) as store:
+        rows = store.rows(status=None)
+        cols = {n: [_cell(n, r[n]) for r in rows] for n in store.columns}
+        types = {n: "BOOL" if n in BOOL_COLUMNS else t for n, t in store.column_types.items()}
+        cols = {k: _array(v, types.get(k)) for k, v in cols.items()}
+        trials = pa.table(cols | {k: _array(v) for k, v in flat_param_columns(rows).items()})
+        experiments = _table(store.conn.execute("SELECT * FROM experiments ORDER BY first_run_at"))
+    paths = [out / "trials.parquet", out / "experiments.parquet"]
+    pq.write_table(trials, paths[0])
+    pq.write_table(experiments, paths[1])
+    return paths

@@ -1,0 +1,305 @@
+"""The paper's figures and the tables behind them, from a results database.
+
+=====================  ==================================================================
+:func:`fig4b_table`    mean (and std, min) d_mo and d_mp per obstacle count and series
+:func:`fig5_table`     capture rate per obstacle count and series, Wilson 95 % interval
+:func:`fig6_table`     paired capture times: each strategy against the reference
+                       (``oa-ecbvc``) on the seeds both captured, Σ t_c ratio with a
+                       bootstrap 95 % interval
+:func:`write_report`   fig4b.png, fig5.png, fig6.png, report.md and report.json
+=====================  ==================================================================
+
+Only trials stored as ``ok`` count. A *series* is one pursuer strategy (with its
+parameters) in one *setting*: scenario, scenario parameters other than ``obstacles``,
+evader, dynamics and max_time. Fig. 4b and Fig. 5 use the trials whose scenario has an
+``obstacles`` parameter; Fig. 6 compares strategies within each full setting (all
+scenario parameters), paired by seed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .stats import paired_ratio, wilson_interval
+from .store import ResultStore
+
+__all__ = ["load_rows", "fig4b_table", "fig5_table", "fig6_table", "write_report", "REFERENCE"]
+
+#: The strategy every other is compared with in Fig. 6.
+REFERENCE = "oa-ecbvc"
+DEFAULT_EVADER = "voronoi-centroid"
+
+
+def load_rows(db: str | Path) -> list[dict[str, Any]]:
+    """The ``ok`` trials of a results database, as dicts (see :class:`ResultStore.rows`)."""
+    with ResultStore(db, readonly=True) as store:
+        return store.rows("ok")
+
+
+def _params_text(params: dict[str, Any]) -> str:
+    return ", ".join(f"{k}={v}" for k, v in sorted(params.items()))
+
+
+def strategy_label(row: dict[str, Any]) -> str:
+    p = _params_text(row["pursuer_params"])
+    return row["pursuers"] + (f" ({p})" if p else "")
+
+
+def setting_label(row: dict[str, Any], drop: tuple[str, ...] = ()) -> str:
+    params = {k: v for k, v in row["scenario_params"].items() if k not in drop}
+    parts = [row["scenario"] + (f" {_params_text(params)}" if params else "")]
+    if row["evader"] != DEFAULT_EVADER or row["evader_params"]:
+        e = _params_text(row["evader_params"])
+        parts.append(f"evader {row['evader']}" + (f" ({e})" if e else ""))
+    if row["dynamics"]:
+        parts.append(f"dynamics {row['dynamics']}")
+    if row["max_time"] is not None:
+        parts.append(f"max_time {row['max_time']:g} s")
+    return ", ".join(parts)
+
+
+def _sortable(v: Any) -> tuple:
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return (0, float(v), "")
+    return (1, 0.0, str(v))
+
+
+def _setting_order(row: dict[str, Any]) -> tuple:
+    params = tuple((k, _sortable(v)) for k, v in sorted(row["scenario_params"].items()))
+    return (row["scenario"], params, row["evader"], str(row["evader_params"]), str(row["dynamics"]),
+            _sortable(row["max_time"]))
+
+
+def _series(rows: list[dict[str, Any]]) -> dict[str, dict[int, list[dict[str, Any]]]]:
+    """{series label: {obstacle count: rows}} over the rows with an ``obstacles`` parameter."""
+    rows = [r for r in rows if "obstacles" in r["scenario_params"]]
+    settings = {setting_label(r, ("obstacles",)) for r in rows}
+    out: dict[str, dict[int, list]] = defaultdict(lambda: defaultdict(list))
+    for r in rows:
+        label = strategy_label(r)
+        if len(settings) > 1:
+            label += f" — {setting_label(r, ('obstacles',))}"
+        out[label][int(r["scenario_params"]["obstacles"])].append(r)
+    return {k: dict(sorted(v.items())) for k, v in sorted(out.items())}
+
+
+def _stats(values: list[float | None]) -> tuple[float | None, float | None, float | None]:
+    x = np.array([v for v in values if v is not None], dtype=float)
+    if x.size == 0:
+        return None, None, None
+    return float(x.mean()), float(x.std(ddof=1)) if x.size > 1 else 0.0, float(x.min())
+
+
+def fig4b_table(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One dict per (series, obstacles): ``n``, ``d_mo_mean``, ``d_mo_std``, ``d_mo_min``,
+    ``d_mp_mean``, ``d_mp_std``, ``d_mp_min`` [m], ``collisions`` (summed)."""
+    out = []
+    for label, by_count in _series(rows).items():
+        for count, group in by_count.items():
+            mo = _stats([r["min_obstacle_distance"] for r in group])
+            mp = _stats([r["min_pursuer_distance"] for r in group])
+            out.append(
+                {
+                    "series": label,
+                    "obstacles": count,
+                    "n": len(group),
+                    "d_mo_mean": mo[0],
+                    "d_mo_std": mo[1],
+                    "d_mo_min": mo[2],
+                    "d_mp_mean": mp[0],
+                    "d_mp_std": mp[1],
+                    "d_mp_min": mp[2],
+                    "collisions": int(sum(r["collisions"] for r in group)),
+                }
+            )
+    return out
+
+
+def fig5_table(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One dict per (series, obstacles): ``n``, ``captured``, ``capture_rate`` and its
+    Wilson 95 % interval ``ci_lo``, ``ci_hi``; ``escaped``, ``timed_out``."""
+    out = []
+    for label, by_count in _series(rows).items():
+        for count, group in by_count.items():
+            k = sum(bool(r["captured"]) for r in group)
+            lo, hi = wilson_interval(k, len(group))
+            out.append(
+                {
+                    "series": label,
+                    "obstacles": count,
+                    "n": len(group),
+                    "captured": k,
+                    "capture_rate": k / len(group),
+                    "ci_lo": lo,
+                    "ci_hi": hi,
+                    "escaped": sum(bool(r["escaped"]) for r in group),
+                    "timed_out": sum(bool(r["timed_out"]) for r in group),
+                }
+            )
+    return out
+
+
+def fig6_table(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[dict[str, Any]]:
+    """One dict per (setting, strategy ≠ reference) where the setting has the reference
+    and another strategy: ``seeds`` both ran, ``pairs`` (seeds both captured),
+    ``reference_captured``, ``other_captured`` on the common seeds, ``reference_tc_mean``
+    and ``other_tc_mean`` [s] over the pairs, ``tc_ratio`` = Σ t_c(other) / Σ t_c(reference)
+    with its bootstrap 95 % interval ``ci_lo``, ``ci_hi`` (> 1: the other is slower).
+
+    Without a ``reference`` strategy in a setting, its first strategy (by name) is the
+    reference.
+    """
+    settings: dict[str, dict[str, dict[int, dict]]] = defaultdict(lambda: defaultdict(dict))
+    order: dict[str, tuple] = {}
+    for r in rows:
+        label = setting_label(r)
+        settings[label][strategy_label(r)][int(r["seed"])] = r
+        order.setdefault(label, _setting_order(r))
+    out = []
+    for setting, by_strategy in sorted(settings.items(), key=lambda kv: order[kv[0]]):
+        if len(by_strategy) < 2:
+            continue
+        names = sorted(by_strategy)
+        ref = reference if reference in by_strategy else names[0]
+        for other in names:
+            if other == ref:
+                continue
+            seeds = sorted(set(by_strategy[ref]) & set(by_strategy[other]))
+            a = [by_strategy[ref][s] for s in seeds]
+            b = [by_strategy[other][s] for s in seeds]
+            pairs = [(x["capture_time"], y["capture_time"]) for x, y in zip(a, b) if x["captured"] and y["captured"]]
+            ta = np.array([p[0] for p in pairs], dtype=float)
+            tb = np.array([p[1] for p in pairs], dtype=float)
+            ratio = paired_ratio(ta, tb)
+            out.append(
+                {
+                    "setting": setting,
+                    "reference": ref,
+                    "other": other,
+                    "seeds": len(seeds),
+                    "pairs": len(pairs),
+                    "reference_captured": sum(bool(x["captured"]) for x in a),
+                    "other_captured": sum(bool(y["captured"]) for y in b),
+                    "reference_tc_mean": float(ta.mean()) if pairs else None,
+                    "other_tc_mean": float(tb.mean()) if pairs else None,
+                    "tc_ratio": _finite(ratio.ratio),
+                    "ci_lo": _finite(ratio.lo),
+                    "ci_hi": _finite(ratio.hi),
+                }
+            )
+    return out
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if x is not None and math.isfinite(x) else None
+
+
+# --- the markdown report -------------------------------------------------------------------
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "—"
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    return str(v)
+
+
+def _markdown_table(table: list[dict[str, Any]], columns: list[tuple[str, str]]) -> str:
+    if not table:
+        return "_no trials for this figure in the database_\n"
+    lines = ["| " + " | ".join(h for _, h in columns) + " |", "|" + "---|" * len(columns)]
+    for r in table:
+        lines.append("| " + " | ".join(_fmt(r[k]) for k, _ in columns) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _overview(store: ResultStore) -> str:
+    counts = store.counts()
+    lines = [
+        f"Trials: {counts.get('ok', 0)} ok, {counts.get('failed', 0)} failed "
+        "(only ok trials enter the figures).",
+        "",
+    ]
+    exps = store.experiments()
+    if exps:
+        lines += ["| experiment | hash | trials | package | git commit | first run (UTC) |", "|---|---|---|---|---|---|"]
+        for e in exps:
+            lines.append(
+                f"| {e['name']} | `{e['hash']}` | {e['trials']} | {e['package_version']} | "
+                f"{e['git_commit'] or '—'} | {e['first_run_at']} |"
+            )
+        lines.append("")
+    failed = store.conn.execute(
+        "SELECT scenario, pursuers, seed, error FROM trials WHERE status = 'failed' ORDER BY key LIMIT 20"
+    ).fetchall()
+    if failed:
+        lines += ["Failed trials (first 20):", ""]
+        lines += [f"- {sc} / {p} / seed {s}: `{err}`" for sc, p, s, err in failed]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_report(db: str | Path, out_dir: str | Path) -> list[Path]:
+    """Write fig4b.png, fig5.png, fig6.png (each only when the database has trials for
+    it), report.md and report.json (the tables) into ``out_dir``; returns the paths."""
+    from ..viz.report_plots import plot_fig4b, plot_fig5, plot_fig6, save
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with ResultStore(db, readonly=True) as store:
+        rows = store.rows("ok")
+        overview = _overview(store)
+    tables = {"fig4b": fig4b_table(rows), "fig5": fig5_table(rows), "fig6": fig6_table(rows)}
+    plots = {"fig4b": plot_fig4b, "fig5": plot_fig5, "fig6": plot_fig6}
+    written = []
+    for name, table in tables.items():
+        if table:
+            written.append(save(plots[name](table), out / f"{name}.png"))
+
+    def image(name: str) -> str:
+        return f"![{name}]({name}.png)\n\n" if tables[name] else ""
+
+    md = [
+        f"# Results of {Path(db).name}\n",
+        overview,
+        "## Fig. 4b: minimum distances vs obstacle count\n",
+        "d_mo: centre-to-obstacle (Eq. 3), d_mp: centre-to-centre between pursuers (Eq. 4); "
+        "per trial the minimum over time, then mean, std and min over the trials.\n",
+        image("fig4b"),
+        _markdown_table(
+            tables["fig4b"],
+            [("series", "series"), ("obstacles", "obstacles"), ("n", "n"), ("d_mo_mean", "d_mo mean [m]"),
+             ("d_mo_std", "d_mo std"), ("d_mo_min", "d_mo min"), ("d_mp_mean", "d_mp mean [m]"),
+             ("d_mp_std", "d_mp std"), ("d_mp_min", "d_mp min"), ("collisions", "collisions")],
+        ),
+        "\n## Fig. 5: capture rate vs obstacle count\n",
+        "Capture rate with its Wilson 95 % interval.\n",
+        image("fig5"),
+        _markdown_table(
+            tables["fig5"],
+            [("series", "series"), ("obstacles", "obstacles"), ("n", "n"), ("captured", "captured"),
+             ("capture_rate", "rate"), ("ci_lo", "95 % lo"), ("ci_hi", "95 % hi"), ("escaped", "escaped"),
+             ("timed_out", "timed out")],
+        ),
+        "\n## Fig. 6: paired capture times\n",
+        "On the seeds both strategies captured: mean t_c of each, and Σ t_c(other) / Σ t_c(reference) "
+        "with a paired bootstrap 95 % interval (> 1: the other strategy is slower).\n",
+        image("fig6"),
+        _markdown_table(
+            tables["fig6"],
+            [("setting", "setting"), ("reference", "reference"), ("other", "other"), ("seeds", "seeds"),
+             ("reference_captured", "ref captured"), ("other_captured", "other captured"), ("pairs", "pairs"),
+             ("reference_tc_mean", "ref t_c [s]"), ("other_tc_mean", "other t_c [s]"), ("tc_ratio", "t_c ratio"),
+             ("ci_lo", "95 % lo"), ("ci_hi", "95 % hi")],
+        ),
+    ]
+    (out / "report.md").write_text("\n".join(md), encoding="utf-8")
+    (out / "report.json").write_text(json.dumps(tables, indent=1), encoding="utf-8")
+    return written + [out / "report.md", out / "report.json"]

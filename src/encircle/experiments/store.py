@@ -1,0 +1,195 @@
+"""The results store: one SQLite row per trial, keyed by :attr:`TrialSpec.key`.
+
+Only the sweep's driver writes; it commits each finished trial on its own (WAL mode), so
+a crash at any moment loses at most the trials still running, never a committed one,
+and a re-run skips every key already present. A row holds the trial's identity (scenario,
+strategies, parameters as JSON, dynamics, max_time, seed), ``status`` (``ok`` or
+``failed``, with ``error``), every field of :class:`~encircle.metrics.Metrics`, the
+trial's ``wall_time_s`` and ``sim_time_s``, and provenance: ``package_version``,
+``git_commit`` (when the package runs from a git checkout), ``experiment`` and
+``experiment_hash``, ``host`` and ``finished_at`` (UTC, ISO 8601).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sqlite3
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+from ..metrics import Metrics
+from .trials import TrialSpec
+
+__all__ = ["ResultStore", "BOOL_COLUMNS", "METRIC_COLUMNS", "TIMING_COLUMNS", "IDENTITY_COLUMNS", "PROVENANCE_COLUMNS"]
+
+SCHEMA_VERSION = 1
+
+
+def _sql_type(annotation: str) -> str:
+    a = str(annotation)
+    if a.startswith("bool") or a.startswith("int"):
+        return "INTEGER"
+    if a.startswith("float"):
+        return "REAL"
+    return "TEXT"
+
+
+#: Metric columns and their SQLite types: every Metrics field, then the trial's timings.
+METRIC_COLUMNS: dict[str, str] = {f.name: _sql_type(f.type) for f in dataclasses.fields(Metrics)} | {
+    "wall_time_s": "REAL",
+    "sim_time_s": "REAL",
+}
+#: Columns that measure the machine rather than the trial (they differ between runs).
+TIMING_COLUMNS = ("planner_ms_per_step", "wall_time_s", "sim_time_s")
+IDENTITY_COLUMNS: dict[str, str] = {
+    "scenario": "TEXT",
+    "scenario_params": "TEXT",
+    "pursuers": "TEXT",
+    "pursuer_params": "TEXT",
+    "evader": "TEXT",
+    "evader_params": "TEXT",
+    "dynamics": "TEXT",
+    "max_time": "REAL",
+    "seed": "INTEGER",
+}
+PROVENANCE_COLUMNS: dict[str, str] = {
+    "experiment": "TEXT",
+    "experiment_hash": "TEXT",
+    "package_version": "TEXT",
+    "git_commit": "TEXT",
+    "host": "TEXT",
+    "finished_at": "TEXT",
+}
+BOOL_COLUMNS = {f.name for f in dataclasses.fields(Metrics) if str(f.type).startswith("bool")}
+
+
+def identity(spec: TrialSpec) -> dict[str, Any]:
+    """The identity columns of a trial (parameter mappings as sorted JSON)."""
+    d = spec.to_dict()
+    for k in ("scenario_params", "pursuer_params", "evader_params"):
+        d[k] = json.dumps(d[k], sort_keys=True, default=str)
+    return d
+
+
+class ResultStore:
+    """An open results database. ``ResultStore(path)`` creates it if needed (and adds
+    columns for metrics that a newer package defines); ``readonly`` opens an existing
+    one without touching its schema. Use as a context manager."""
+
+    def __init__(self, path: str | Path, readonly: bool = False):
+        self.path = Path(path)
+        if readonly and not self.path.exists():
+            raise InputError(f"{self.path}: no such database")
+        try:
+            self.conn = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
+            self.conn.execute("PRAGMA busy_timeout = 30000")
+            if not readonly:
+                self.conn.execute("PRAGMA journal_mode = WAL")
+                self.conn.execute("PRAGMA synchronous = NORMAL")
+                self._create()
+            info = self.conn.execute("PRAGMA table_info(trials)").fetchall()
+        except sqlite3.DatabaseError as e:
+            raise InputError(f"{self.path}: not a results database ({e})") from None
+        #: Column names of the trials table, in order, and their declared SQLite types.
+        self.column_types: dict[str, str] = {r[1]: r[2].split()[0] for r in info}
+        self.columns = list(self.column_types)
+        if not self.columns:
+            raise InputError(f"{self.path}: not a results database (no trials table)")
+
+    def _create(self) -> None:
+        cols = {"key": "TEXT PRIMARY KEY", "status": "TEXT NOT NULL", "error": "TEXT"}
+        cols |= IDENTITY_COLUMNS | METRIC_COLUMNS | PROVENANCE_COLUMNS
+        body = ", ".join(f'"{k}" {t}' for k, t in cols.items())
+        with self.conn:
+            self.conn.execute("BEGIN")
+            self.conn.execute(f"CREATE TABLE IF NOT EXISTS trials ({body})")
+            self.conn.execute(
+                "CREATE TABLE IF NOT EXISTS experiments (hash TEXT PRIMARY KEY, name TEXT, source TEXT, "
+                "description TEXT, trials INTEGER, package_version TEXT, git_commit TEXT, first_run_at TEXT)"
+            )
+            self.conn.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            self.conn.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+            have = {r[1] for r in self.conn.execute("PRAGMA table_info(trials)")}
+            for k, t in cols.items():
+                if k not in have:
+                    self.conn.execute(f'ALTER TABLE trials ADD COLUMN "{k}" {t}')
+
+    def __enter__(self) -> ResultStore:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        self.conn.close()
+
+    def keys(self, status: str | None = None) -> set[str]:
+        """Keys of the stored trials (all, or those with ``status``)."""
+        if status is None:
+            return {r[0] for r in self.conn.execute("SELECT key FROM trials")}
+        return {r[0] for r in self.conn.execute("SELECT key FROM trials WHERE status = ?", (status,))}
+
+    def record_experiment(self, experiment, n_trials: int, provenance: dict[str, Any]) -> None:
+        from datetime import datetime, timezone
+
+        with self.conn:
+            self.conn.execute("BEGIN")
+            self.conn.execute(
+                "INSERT OR IGNORE INTO experiments VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                (
+                    experiment.hash,
+                    experiment.name,
+                    experiment.source,
+                    experiment.description,
+                    n_trials,
+                    provenance.get("package_version"),
+                    provenance.get("git_commit"),
+                    datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                ),
+            )
+
+    def record(self, spec: TrialSpec, outcome: dict[str, Any], experiment: str | None, experiment_hash: str | None):
+        """Store one finished trial and commit. A stored ``ok`` row is never replaced; a
+        stored ``failed`` row is replaced by the new outcome (a retry)."""
+        row = {"key": spec.key} | identity(spec) | {"experiment": experiment, "experiment_hash": experiment_hash}
+        for k, v in outcome.items():
+            if k in self.columns and k not in row:
+                row[k] = int(v) if k in BOOL_COLUMNS and v is not None else v
+        names = ", ".join(f'"{k}"' for k in row)
+        marks = ", ".join("?" for _ in row)
+        update = ", ".join(f'"{k}" = excluded."{k}"' for k in row if k != "key")
+        with self.conn:
+            self.conn.execute("BEGIN IMMEDIATE")
+            self.conn.execute(
+                f"INSERT INTO trials ({names}) VALUES ({marks}) "
+                f"ON CONFLICT(key) DO UPDATE SET {update} WHERE trials.status = 'failed'",
+                tuple(row.values()),
+            )
+
+    def rows(self, status: str | None = "ok") -> list[dict[str, Any]]:
+        """Stored trials as dicts (booleans as bool, parameter JSON decoded), by key."""
+        cur = self.conn.execute(
+            "SELECT * FROM trials" + (" WHERE status = ?" if status else "") + " ORDER BY key",
+            (status,) if status else (),
+        )
+        names = [c[0] for c in cur.description]
+        out = []
+        for values in cur:
+            r = dict(zip(names, values))
+            for k in BOOL_COLUMNS:
+                if r.get(k) is not None:
+                    r[k] = bool(r[k])
+            for k in ("scenario_params", "pursuer_params", "evader_params"):
+                r[k] = json.loads(r[k]) if r.get(k) else {}
+            out.append(r)
+        return out
+
+    def experiments(self) -> list[dict[str, Any]]:
+        cur = self.conn.execute("SELECT * FROM experiments ORDER BY first_run_at")
+        names = [c[0] for c in cur.description]
+        return [dict(zip(names, v)) for v in cur]
+
+    def counts(self) -> dict[str, int]:
+        return dict(self.conn.execute("SELECT status, COUNT(*) FROM trials GROUP BY status").fetchall())

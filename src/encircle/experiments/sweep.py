@@ -1,0 +1,294 @@
+"""Run an experiment's trials in parallel and store each one as it finishes.
+
+The driver (this process) owns the database: workers only run trials
+(:func:`execute`, which never raises: a trial that raises comes back as a ``failed``
+outcome with its error) and the driver commits each outcome on its own. Trials whose key
+is already stored are skipped, so re-running after a crash finishes the rest.
+
+Executors
+---------
+``jobs == 1`` and no scheduler
+    in this process, one trial after another.
+``jobs > 1``
+    a local process pool (forkserver where available). If a worker dies (kill -9, a
+    crash in compiled code) the pool is rebuilt and the trials it was running are
+    retried; a trial running during three deaths is stored as failed.
+``scheduler="tcp://HOST:PORT"``
+    a Dask distributed cluster; the workers need the same ``encircle`` installed.
+    A trial whose worker dies repeatedly (Dask's ``KilledWorker``) is stored as failed.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import signal
+import socket
+import subprocess
+import threading
+import time
+import traceback
+from collections import deque
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from ..errors import InputError
+from .spec import Experiment
+from .store import ResultStore
+from .trials import TrialSpec, run_trial
+
+__all__ = ["execute", "provenance", "run_sweep", "SweepSummary", "iter_local", "iter_dask", "iter_inline"]
+
+#: A trial running when its pool's workers died this many times is stored as failed.
+MAX_WORKER_DEATHS = 3
+
+Outcome = dict[str, Any]
+
+
+@functools.cache
+def _git_commit() -> str | None:
+    """HEAD of the git checkout the package runs from (``+dirty`` if the package's files
+    differ from it), or None when it is not a tracked checkout."""
+    here = Path(__file__).resolve().parent.parent
+
+    def git(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            ("git", "-C", str(here), *args), capture_output=True, text=True, timeout=10, check=False
+        )
+
+    try:
+        if git("ls-files", "--error-unmatch", "__init__.py").returncode != 0:
+            return None
+        head = git("rev-parse", "HEAD")
+        if head.returncode != 0:
+            return None
+        dirty = git("diff", "--quiet", "HEAD", "--", ".").returncode != 0
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head.stdout.strip() + ("+dirty" if dirty else "")
+
+
+@functools.cache
+def provenance() -> dict[str, Any]:
+    """Package version, git commit (or None) and host name of this process."""
+    from .. import __version__
+
+    return {"package_version": __version__, "git_commit": _git_commit(), "host": socket.gethostname()}
+
+
+def execute(spec: TrialSpec) -> Outcome:
+    """Run one trial wherever this is called; never raises. Returns ``status`` ("ok" or
+    "failed"), ``error`` (one line, or None), the metrics and timings of
+    :func:`run_trial`, and this process's provenance with ``finished_at``."""
+    t0 = time.perf_counter()
+    try:
+        out: Outcome = {"status": "ok", "error": None} | run_trial(spec)
+    except Exception as e:  # a failing trial is data, not a crash of the sweep
+        where = traceback.extract_tb(e.__traceback__)[-1]
+        msg = f"{type(e).__name__}: {e}".splitlines()[0]
+        out = {
+            "status": "failed",
+            "error": f"{msg} ({Path(where.filename).name}:{where.lineno})",
+            "wall_time_s": time.perf_counter() - t0,
+        }
+    return out | provenance() | {"finished_at": datetime.now(timezone.utc).isoformat(timespec="milliseconds")}
+
+
+def _failed(error: str) -> Outcome:
+    now = datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+    return {"status": "failed", "error": error, "finished_at": now} | provenance()
+
+
+# --- executors: each yields (spec, outcome) as trials finish -----------------------------
+
+
+def iter_inline(specs: Iterable[TrialSpec]) -> Iterator[tuple[TrialSpec, Outcome]]:
+    """One trial after another in this process."""
+    for spec in specs:
+        yield spec, execute(spec)
+
+
+def _watch_driver(driver_pid: int, parent_pid: int) -> None:
+    while True:
+        time.sleep(0.5)
+        try:
+            os.kill(driver_pid, 0)
+        except ProcessLookupError:
+            os._exit(3)
+        except PermissionError:  # pragma: no cover
+            pass
+        if os.getppid() != parent_pid:
+            os._exit(3)
+
+
+def _worker_init(driver_pid: int) -> None:
+    """Pool workers leave Ctrl-C to the driver and exit when the driver is gone (even
+    after kill -9, which no cleanup handler sees)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_driver, args=(driver_pid, os.getppid()), daemon=True).start()
+
+
+def _context():
+    import multiprocessing as mp
+
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        # Workers fork from a server that has imported the simulator once.
+        ctx.set_forkserver_preload(["encircle.experiments.sweep", "encircle.sim", "encircle.world"])
+        return ctx
+    return mp.get_context("spawn")  # pragma: no cover
+
+
+def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpec, Outcome]]:
+    """Trials on a pool of ``jobs`` local processes, a few in flight per worker."""
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    pending = deque(specs)
+    deaths: dict[str, int] = {}
+    window = 2 * jobs
+    ctx = _context()
+    while pending:
+        pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),))
+        running: dict[Any, TrialSpec] = {}
+        lost: list[TrialSpec] = []
+        try:
+            while (pending or running) and not lost:
+                while pending and len(running) < window:
+                    spec = pending.popleft()
+                    try:
+                        running[pool.submit(execute, spec)] = spec
+                    except BrokenProcessPool:
+                        pending.appendleft(spec)
+                        break
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for future in done:
+                    spec = running.pop(future)
+                    try:
+                        outcome = future.result()
+                    except BrokenProcessPool:
+                        lost.append(spec)
+                        continue
+                    yield spec, outcome
+                if lost:
+                    lost.extend(running.values())
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        for spec in reversed(lost):
+            deaths[spec.key] = deaths.get(spec.key, 0) + 1
+            if deaths[spec.key] >= MAX_WORKER_DEATHS:
+                yield spec, _failed(f"worker process died {MAX_WORKER_DEATHS} times while running this trial")
+            else:
+                pending.appendleft(spec)
+
+
+def iter_dask(specs: Iterable[TrialSpec], scheduler: str) -> Iterator[tuple[TrialSpec, Outcome]]:
+    """Trials on the Dask cluster at ``scheduler`` (``tcp://HOST:PORT``)."""
+    try:
+        from distributed import Client, as_completed
+        from distributed.scheduler import KilledWorker
+    except ImportError:
+        raise InputError("--scheduler: needs dask distributed; pip install 'encircle[experiments]'") from None
+    try:
+        client = Client(scheduler, timeout="20s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as e:
+        raise InputError(f"--scheduler {scheduler}: cannot connect ({e})") from None
+    try:
+        threads = sum(client.nthreads().values()) or 1
+        window = max(32, 4 * threads)
+        todo = iter(specs)
+        running: dict[Any, TrialSpec] = {}
+
+        def submit(n: int) -> list:
+            out = []
+            for spec in todo:
+                future = client.submit(execute, spec, pure=False)
+                running[future] = spec
+                out.append(future)
+                if len(out) >= n:
+                    break
+            return out
+
+        queue = as_completed(submit(window))
+        for future in queue:
+            spec = running.pop(future)
+            if future.status == "error":
+                exc = future.exception()
+                if isinstance(exc, KilledWorker):
+                    outcome = _failed(f"KilledWorker: Dask workers died while running this trial ({exc})")
+                else:
+                    msg = f"{type(exc).__name__}: {exc}".splitlines()[0]
+                    raise InputError(f"--scheduler {scheduler}: a worker cannot run trials ({msg}); "
+                                     "is the same encircle installed on the workers?")
+            else:
+                outcome = future.result()
+            future.release()
+            for f in submit(1):
+                queue.add(f)
+            yield spec, outcome
+    finally:
+        client.close()
+
+
+# --- the driver ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SweepSummary:
+    """What a sweep did: ``total`` trials in the experiment, ``skipped`` (already stored),
+    ``ran`` now, of which ``failed`` failed; ``wall_time_s`` of the whole run."""
+
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+    wall_time_s: float
+
+
+def run_sweep(
+    experiment: Experiment,
+    db: str | Path,
+    jobs: int = 1,
+    scheduler: str | None = None,
+    retry_failed: bool = False,
+    on_start: Callable[[int, int], None] | None = None,
+    on_result: Callable[[TrialSpec, Outcome], None] | None = None,
+) -> SweepSummary:
+    """Run every trial of ``experiment`` not yet stored in ``db`` and store it.
+
+    ``retry_failed`` also reruns trials stored as failed. ``on_start(total, todo)`` is
+    called once before the first trial and ``on_result(spec, outcome)`` after each
+    stored one (the progress bar).
+    """
+    if jobs < 1:
+        raise InputError(f"--jobs: must be >= 1, got {jobs}")
+    t0 = time.perf_counter()
+    specs = experiment.trials()
+    with ResultStore(db) as store:
+        store.record_experiment(experiment, len(specs), provenance())
+        done = store.keys("ok") if retry_failed else store.keys()
+        todo = [s for s in specs if s.key not in done]
+        if on_start:
+            on_start(len(specs), len(todo))
+        if scheduler:
+            results = iter_dask(todo, scheduler)
+        elif jobs == 1 or len(todo) <= 1:
+            results = iter_inline(todo)
+        else:
+            results = iter_local(todo, min(jobs, len(todo)))
+        failed = 0
+        name, digest = experiment.name, experiment.hash
+        try:
+            for spec, outcome in results:
+                store.record(spec, outcome, name, digest)
+                failed += outcome["status"] != "ok"
+                if on_result:
+                    on_result(spec, outcome)
+        finally:
+            close = getattr(results, "close", None)
+            if close:
+                close()
+    return SweepSummary(len(specs), len(specs) - len(todo), len(todo), failed, time.perf_counter() - t0)

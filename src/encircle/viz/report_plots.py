@@ -1,0 +1,125 @@
+"""The paper's sweep figures from the tables of :mod:`encircle.experiments.report`.
+
+matplotlib is imported lazily; each function takes a table (a list of dicts) and
+``ax=None`` and returns the Figure. Lines carry their series as ``label``, so the plotted
+numbers can be read back (``line.get_ydata()``).
+
+- :func:`plot_fig4b`: mean d_mo (solid) and d_mp (dashed) vs obstacle count (Fig. 4b);
+- :func:`plot_fig5`: capture rate vs obstacle count, Wilson 95 % bars, one line per series (Fig. 5);
+- :func:`plot_fig6`: paired mean capture times and the t_c ratio with its 95 % interval (Fig. 6).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["plot_fig4b", "plot_fig5", "plot_fig6", "save"]
+
+
+def _plt():
+    import matplotlib
+
+    if matplotlib.get_backend().lower() not in ("agg", "module://matplotlib_inline.backend_inline"):
+        matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _axes(ax, figsize=(6.4, 4.2)):
+    if ax is None:
+        _, ax = _plt().subplots(figsize=figsize, layout="constrained")
+    return ax
+
+
+def _by_series(table):
+    out: dict[str, list[dict]] = {}
+    for r in table:
+        out.setdefault(r["series"], []).append(r)
+    return {k: sorted(v, key=lambda r: r["obstacles"]) for k, v in out.items()}
+
+
+def _nan(v):
+    return float("nan") if v is None else v
+
+
+def plot_fig4b(table, ax=None):
+    """Mean d_mo and d_mp [m] vs obstacle count; lines labelled ``"d_mo: SERIES"`` and
+    ``"d_mp: SERIES"``."""
+    ax = _axes(ax)
+    colours = _plt().rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (series, rows) in enumerate(_by_series(table).items()):
+        x = [r["obstacles"] for r in rows]
+        c = colours[i % len(colours)]
+        ax.plot(x, [_nan(r["d_mo_mean"]) for r in rows], "o-", color=c, label=f"d_mo: {series}")
+        ax.plot(x, [_nan(r["d_mp_mean"]) for r in rows], "s--", color=c, label=f"d_mp: {series}")
+    ax.set_xlabel("number of obstacles")
+    ax.set_ylabel("mean minimum distance [m]")
+    ax.set_title("Fig. 4b: minimum collision distances")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+    return ax.figure
+
+
+def plot_fig5(table, ax=None):
+    """Capture rate vs obstacle count with Wilson 95 % error bars; a line per series,
+    each shifted sideways by a fraction of an obstacle so the bars do not hide each other."""
+    ax = _axes(ax)
+    groups = _by_series(table)
+    counts = sorted({r["obstacles"] for r in table})
+    spacing = min((b - a for a, b in zip(counts, counts[1:])), default=1)
+    for i, (series, rows) in enumerate(groups.items()):
+        shift = (i - (len(groups) - 1) / 2) * 0.06 * spacing
+        x = [r["obstacles"] + shift for r in rows]
+        y = [r["capture_rate"] for r in rows]
+        err = [[r["capture_rate"] - r["ci_lo"] for r in rows], [r["ci_hi"] - r["capture_rate"] for r in rows]]
+        ax.errorbar(x, y, yerr=err, fmt="o-", capsize=3, label=series)
+    ax.set_xlabel("number of obstacles")
+    ax.set_ylabel("capture rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title("Fig. 5: capture rate (Wilson 95 % interval)")
+    ax.set_xticks(counts)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small", loc="best")
+    return ax.figure
+
+
+def plot_fig6(table, axes=None):
+    """Left: mean t_c of the reference and the other strategy on their paired seeds;
+    right: Σ t_c ratio (other / reference) with its bootstrap 95 % interval. One row
+    per comparison; bars labelled ``"reference"`` / ``"other"``, the ratio points line
+    labelled ``"ratio"``."""
+    plt = _plt()
+    if axes is None:
+        height = 1.2 + 0.45 * max(len(table), 1)
+        _, axes = plt.subplots(1, 2, figsize=(10, height), layout="constrained", sharey=True)
+    left, right = axes
+    names = [f"{r['setting']}\n{r['other']} vs {r['reference']} ({r['pairs']} pairs)" for r in table]
+    y = list(range(len(table)))[::-1]
+    h = 0.38
+    left.barh([v + h / 2 for v in y], [_nan(r["reference_tc_mean"]) for r in table], h, label="reference")
+    left.barh([v - h / 2 for v in y], [_nan(r["other_tc_mean"]) for r in table], h, label="other")
+    left.set_yticks(y, names, fontsize="small")
+    left.set_xlabel("mean capture time t_c [s] (paired seeds)")
+    left.legend(fontsize="small", loc="lower right")
+    ratios = [_nan(r["tc_ratio"]) for r in table]
+    err = [
+        [_nan(r["tc_ratio"]) - _nan(r["ci_lo"]) for r in table],
+        [_nan(r["ci_hi"]) - _nan(r["tc_ratio"]) for r in table],
+    ]
+    right.errorbar(ratios, y, xerr=err, fmt="o", capsize=3, color="k", label="ratio")
+    right.axvline(1.0, color="0.5", linestyle=":")
+    right.set_xlabel("t_c ratio other / reference (95 % interval)")
+    for ax in axes:
+        ax.grid(alpha=0.3, axis="x")
+    left.figure.suptitle("Fig. 6: paired capture times")
+    return left.figure
+
+
+def save(fig, path: str | Path, dpi: int = 130) -> Path:
+    """Write ``fig`` to ``path`` (PNG) and close it; returns the path."""
+    path = Path(path)
+    fig.savefig(path, dpi=dpi)
+    _plt().close(fig)
+    return path
