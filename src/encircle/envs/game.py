@@ -1,0 +1,387 @@
+"""The pursuit–evasion game behind the PettingZoo and Gymnasium adapters.
+
+:class:`PursuitGame` holds the rules: the state of both teams, one step of the closed
+loop, events and rewards, observations. The API adapters (:mod:`.parallel`,
+:mod:`.gym_evader`) only translate dictionaries and spaces. The game runs the same
+pieces as :func:`encircle.simulate` — the registered strategies, the movers of
+:data:`encircle.control.MOVERS`, :func:`encircle.sim.simulator.observe` — in the same
+order and with the same seeding, so an episode whose learning agents command
+:meth:`PursuitGame.default_velocity` reproduces ``simulate`` (same capture step,
+same positions).
+
+Robots are named ``pursuer_0`` … ``pursuer_{n-1}`` and ``evader_0``. Any subset of them
+can be *learners*: each step a learner commands a velocity; every other robot follows
+its side's strategy.
+
+Action of a learner: ``(vx, vy)`` [m/s] in the world frame, the desired velocity,
+float32. Its norm is clipped to the robot's top speed, and the robot moves
+``v·Δt`` (the world box is no wall: as in ``simulate``, pursuers may leave it). With
+``safe_actions=True`` the target is projected into the robot's safe polygon from the
+OA-ECBVC plan (pursuers) or the evader's own cell (evader), which makes every learner
+collision-free by construction (ALGORITHM.md §3). Default ``False``: a learner's move
+that would end inside an obstacle, or overlapping a pursuer, is rejected (the robot
+stays put) and costs it the ``collision`` penalty.
+
+Observation of robot a (float32, world axes, metres and seconds), in this order:
+
+======================  =====  ========================================================
+entries                 size   meaning
+======================  =====  ========================================================
+own position            2      (x, y) of a in the world frame [m]
+own velocity            2      (vx, vy) of a's last step [m/s]
+others                  2n     (Δx, Δy) = p_b − p_a of every other robot b [m]: the
+                               other pursuers in index order, then the evader; for the
+                               evader, the n pursuers
+nearest obstacles       3s     for the s = ``obstacle_slots`` nearest obstacles, the
+                               closest point q − p_a (Δx, Δy) [m] and a flag 1 (0 and
+                               zeros for an empty slot, fewer than s obstacles)
+walls                   4      x − x_min, x_max − x, y − y_min, y_max − y of the world
+                               box [m]
+encirclement distance   1      d_e (Eq. 1) [m], negative when the evader is encircled
+time left               1      fraction of ``max_time`` left, in [0, 1]
+======================  =====  ========================================================
+
+Every entry is clipped to the observation space's finite bounds (±2 world diagonals).
+
+Rewards (:class:`Rewards`, per step, per learner; defaults in brackets): capture —
+``+capture`` [10] to each pursuer, ``−capture`` to the evader; escape — ``+escape`` [10]
+to the evader, ``−escape`` to each pursuer; ``−collision`` [1] to a learner whose move
+was rejected; time — ``−step`` [0.01] to each pursuer and ``+step`` to the evader every
+step. Capture and escape terminate the episode; reaching ``max_time`` truncates it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ..cells import project_into
+from ..control import MOVERS
+from ..control.clamp import clamped_step
+from ..errors import InputError, unknown_name
+from ..geometry._kernels import closest_point_polygon
+from ..geometry.obstacles import nearest_obstacle_distance, unpack
+from ..ros.motion import integrate, landing_velocity, saturate
+from ..sim.simulator import DEFAULT_EVADER, DEFAULT_PURSUERS, observe
+from ..sim.trajectory import Trajectory
+from ..strategies.base import Plan, Scene, Strategy, make_strategy
+from ..world.loader import load_scenario
+from ..world.scenario import Scenario
+
+__all__ = ["Rewards", "EnvConfig", "PursuitGame", "robot_names", "EVADER"]
+
+EVADER = "evader_0"
+
+
+@dataclass(frozen=True)
+class Rewards:
+    """Reward terms (see the module docstring for who gets what)."""
+
+    capture: float = 10.0  # [-] pursuers +, evader −
+    escape: float = 10.0  # [-] evader +, pursuers −
+    collision: float = 1.0  # [-] penalty for a rejected (colliding) move
+    step: float = 0.01  # [-] per step: pursuers −, evader +
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything about an environment but the scenario and the learners.
+
+    pursuers, evader : strategy names of the non-learning robots (default the
+    scenario's, else ``oa-ecbvc`` / ``voronoi-centroid``); pursuer_params,
+    evader_params : their parameters; scenario_params : parameters of a built-in
+    scenario (``obstacles`` of ``fig5``); max_time : episode length [s] (default the
+    scenario's); safe_actions : project learners' moves into their safe sets;
+    obstacle_slots : how many nearest obstacles each observation lists.
+    """
+
+    pursuers: str | None = None
+    evader: str | None = None
+    pursuer_params: dict[str, Any] = field(default_factory=dict)
+    evader_params: dict[str, Any] = field(default_factory=dict)
+    scenario_params: dict[str, Any] = field(default_factory=dict)
+    max_time: float | None = None
+    safe_actions: bool = False
+    obstacle_slots: int = 4
+    rewards: Rewards = Rewards()
+
+    def __post_init__(self):
+        if not (isinstance(self.obstacle_slots, int) and self.obstacle_slots >= 0):
+            raise InputError(f"obstacle_slots: expected a non-negative integer, got {self.obstacle_slots!r}")
+        if self.max_time is not None and not self.max_time > 0:
+            raise InputError(f"max_time: must be positive, got {self.max_time}")
+
+
+def robot_names(n_pursuers: int) -> list[str]:
+    """``pursuer_0`` … ``pursuer_{n-1}``, then ``evader_0``."""
+    return [f"pursuer_{i}" for i in range(n_pursuers)] + [EVADER]
+
+
+@njit(cache=True, error_model="numpy")
+def _nearest_obstacles(floats, ints, px, py, slots, out):
+    """Fill ``out`` (slots, 3) with (q − p, 1) for the ``slots`` obstacles nearest p."""
+    out[:] = 0.0
+    m = ints[0]
+    if m == 0 or slots == 0:
+        return
+    vx, vy, _, _, _, _, offsets, _, _ = unpack(floats, ints)
+    d = np.empty(m)
+    qx = np.empty(m)
+    qy = np.empty(m)
+    for o in range(m):
+        qx[o], qy[o], d[o] = closest_point_polygon(vx, vy, offsets[o], offsets[o + 1], px, py)
+    order = np.argsort(d)
+    for s in range(min(slots, m)):
+        o = order[s]
+        out[s, 0] = qx[o] - px
+        out[s, 1] = qy[o] - py
+        out[s, 2] = 1.0
+
+
+class PursuitGame:
+    """One team of pursuers, one evader, some of them learners; the rules of a step.
+
+    Parameters
+    ----------
+    scenario : a Scenario, or a built-in name / scenario file (loaded per seed).
+    learners : names of the learning robots (see :func:`robot_names`).
+    config : :class:`EnvConfig`.
+    """
+
+    def __init__(self, scenario: Scenario | str = "forest", learners=(EVADER,), config: EnvConfig | None = None):
+        self.spec = scenario
+        self.config = config or EnvConfig()
+        self.scenario = self._load(0)
+        self.names = robot_names(self.scenario.pursuers.size)
+        learners = list(learners)
+        for name in learners:
+            if name not in self.names:
+                raise unknown_name("robot", name, self.names)
+        if len(set(learners)) != len(learners):
+            raise InputError(f"learners: repeated names in {learners}")
+        self.learners = [n for n in self.names if n in learners]
+        n = self.scenario.pursuers.size
+        self.obs_size = 4 + 2 * n + 3 * self.config.obstacle_slots + 4 + 2
+        w = self.scenario.world
+        self._span = 2.0 * math.hypot(w.xmax - w.xmin, w.ymax - w.ymin)
+        self.k = -1
+
+    # -- set-up -------------------------------------------------------------------------
+    def _load(self, seed: int) -> Scenario:
+        if isinstance(self.spec, Scenario):
+            return self.spec
+        return load_scenario(self.spec, seed=seed, **self.config.scenario_params)
+
+    def _strategy(self, side: str) -> Strategy:
+        sc, cfg = self.scenario, self.config
+        team = sc.pursuers if side == "pursuer" else sc.evader
+        name = (cfg.pursuers if side == "pursuer" else cfg.evader) or team.strategy
+        default = DEFAULT_PURSUERS if side == "pursuer" else DEFAULT_EVADER
+        params = dict(team.params) | dict(cfg.pursuer_params if side == "pursuer" else cfg.evader_params)
+        return make_strategy(name or default, side, params)  # type: ignore[arg-type]
+
+    def reset(self, seed: int) -> None:
+        """Start an episode: the scenario's layout and every strategy's generator from ``seed``
+        (exactly as :func:`encircle.simulate` does)."""
+        sc = self.scenario = self._load(seed)
+        if sc.pursuers.size + 1 != len(self.names):
+            raise InputError("scenario: the number of pursuers changed between seeds")
+        self.seed = seed
+        self.scene = Scene.from_scenario(sc)
+        self.p_strategy = self._strategy("pursuer")
+        self.e_strategy = self._strategy("evader")
+        p_rng, e_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
+        self.p_strategy.reset(self.scene, p_rng)
+        self.e_strategy.reset(self.scene, e_rng)
+        if sc.dynamics not in MOVERS:
+            raise unknown_name("dynamics", sc.dynamics, MOVERS)
+        self.p_mover = MOVERS[sc.dynamics](sc.pursuers.positions, sc.pursuers.max_speed, sc.dt)
+        self.e_mover = MOVERS[sc.dynamics](sc.evader.positions, sc.evader.max_speed, sc.dt)
+        max_time = self.config.max_time or sc.max_time
+        self.max_steps = int(np.ceil(max_time / sc.dt - 1e-9))
+        self.k = 0
+        self.done = False
+        self.outcome = "running"
+        self.rejected = dict.fromkeys(self.learners, False)
+        self._plans: tuple[Plan, Plan] | None = None
+        self._obs = observe(0.0, 0, self.p_mover.positions, self.e_mover.positions[0])
+        self._history = [(self.p_mover.positions.copy(), self.e_mover.positions[0].copy(), self._obs.encirclement_distance, -1, None)]
+        self._velocity = np.zeros((len(self.names), 2))
+
+    # -- state --------------------------------------------------------------------------
+    @property
+    def pursuers(self) -> np.ndarray:
+        """(n, 2) pursuer positions [m]."""
+        return self.p_mover.positions
+
+    @property
+    def evader(self) -> np.ndarray:
+        """(2,) evader position [m]."""
+        return self.e_mover.positions[0]
+
+    def position(self, name: str) -> np.ndarray:
+        i = self.names.index(name)
+        return self.evader if name == EVADER else self.pursuers[i]
+
+    def plans(self) -> tuple[Plan, Plan]:
+        """Both sides' plans for the current step (planned once per step, as in simulate)."""
+        if self._plans is None:
+            self._plans = (self.p_strategy.plan(self._obs), self.e_strategy.plan(self._obs))
+        return self._plans
+
+    def default_velocity(self, name: str) -> np.ndarray:
+        """(2,) the velocity [m/s] the robot's own strategy commands now (an expert action).
+
+        Its Euler step lands exactly where the strategy's mover would put the robot
+        (:func:`encircle.ros.motion.landing_velocity`), so expert actions replay
+        :func:`encircle.simulate`.
+        """
+        p_plan, e_plan = self.plans()
+        goal = e_plan.goals[0] if name == EVADER else p_plan.goals[self.names.index(name)]
+        team = self.scenario.evader if name == EVADER else self.scenario.pursuers
+        p = self.position(name)
+        target = clamped_step(p[None, :], goal[None, :], team.max_speed, self.scenario.dt)[0]
+        return landing_velocity(p, target, self.scenario.dt)
+
+    # -- the step -----------------------------------------------------------------------
+    def step(self, velocities: dict[str, np.ndarray]) -> dict[str, float]:
+        """Advance one Δt with the learners' velocities [m/s]; return each learner's reward."""
+        if self.done or self.k < 0:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        sc, dt = self.scenario, self.scenario.dt
+        p_plan, e_plan = self.plans()
+        p_goals, e_goals = p_plan.goals.copy(), e_plan.goals.copy()
+        before = {name: self.position(name).copy() for name in self.learners}
+        targets: dict[str, np.ndarray] = {}
+        for name in self.learners:
+            if name not in velocities:
+                raise InputError(f"actions: no action for learner {name!r}")
+            v = np.asarray(velocities[name], dtype=np.float64).reshape(2)
+            if not np.all(np.isfinite(v)):
+                raise InputError(f"actions[{name!r}]: not finite: {v.tolist()}")
+            team, plan, goals, i = (
+                (sc.evader, e_plan, e_goals, 0) if name == EVADER else (sc.pursuers, p_plan, p_goals, self.names.index(name))
+            )
+            p = before[name]
+            target = integrate(p, saturate(v, team.max_speed), dt)
+            if self.config.safe_actions:
+                target = project_into(plan.safe[i], plan.safe_k[i], p, target)
+            goals[i] = target
+            targets[name] = target
+        self.p_mover.move(Plan(p_goals, p_plan.safe, p_plan.safe_k, info=p_plan.info))
+        self.e_mover.move(Plan(e_goals, e_plan.safe, e_plan.safe_k))
+        self.rejected = dict.fromkeys(self.learners, False)
+        for name in self.learners:
+            moved = self.position(name)
+            # A full-speed target can sit an ulp beyond the mover's reach: land on it.
+            if math.hypot(*(moved - targets[name])) <= 1e-12:
+                moved[:] = targets[name]
+            if self._collides(name):
+                self.rejected[name] = True
+                self.position(name)[:] = before[name]
+        P, e = self.pursuers, self.evader
+        self._velocity[:-1] = (P - self._history[-1][0]) / dt
+        self._velocity[-1] = (e - self._history[-1][1]) / dt
+        self.k += 1
+        self._plans = None
+        self._obs = observe(self.k * dt, self.k, P, e)
+        box = p_plan.info.get("box")
+        self._history.append((P.copy(), e.copy(), self._obs.encirclement_distance, int(p_plan.info.get("phase", -1)), box))
+        dc2 = np.min((P[:, 0] - e[0]) ** 2 + (P[:, 1] - e[1]) ** 2)
+        escape = sc.escape
+        if dc2 <= sc.capture_radius**2:
+            self.outcome = "captured"
+        elif escape is not None and not escape.contains(e):
+            self.outcome = "escaped"
+        elif self.k >= self.max_steps:
+            self.outcome = "timeout"
+        self.done = self.outcome != "running"
+        return {name: self._reward(name) for name in self.learners}
+
+    def _collides(self, name: str) -> bool:
+        sc = self.scenario
+        p = self.position(name)
+        floats, ints = self.scene.packed
+        if name == EVADER:
+            return nearest_obstacle_distance(floats, ints, p[0], p[1]) < sc.evader.radii[0]
+        i = self.names.index(name)
+        r = sc.pursuers.radii
+        if nearest_obstacle_distance(floats, ints, p[0], p[1]) < r[i]:
+            return True
+        d = np.hypot(*(self.pursuers - p).T)
+        d[i] = np.inf
+        return bool(np.any(d < r + r[i]))
+
+    def _reward(self, name: str) -> float:
+        rw = self.config.rewards
+        sign = -1.0 if name == EVADER else 1.0
+        r = -sign * rw.step
+        if self.outcome == "captured":
+            r += sign * rw.capture
+        elif self.outcome == "escaped":
+            r -= sign * rw.escape
+        if self.rejected.get(name):
+            r -= rw.collision
+        return float(r)
+
+    # -- observations -------------------------------------------------------------------
+    def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) float32 arrays of the observation space."""
+        n, s, L = self.scenario.pursuers.size, self.config.obstacle_slots, self._span
+        w = self.scenario.world
+        vmax = max(self.scenario.pursuers.max_speed, self.scenario.evader.max_speed)
+        low = np.concatenate([[w.xmin - L, w.ymin - L], [-vmax, -vmax], np.full(2 * n, -L), np.tile([-L, -L, 0.0], s), np.full(4, -L), [-L, 0.0]])
+        high = np.concatenate([[w.xmax + L, w.ymax + L], [vmax, vmax], np.full(2 * n, L), np.tile([L, L, 1.0], s), np.full(4, L), [L, 1.0]])
+        return low.astype(np.float32), high.astype(np.float32)
+
+    def observation(self, name: str) -> np.ndarray:
+        """(obs_size,) float32 observation of robot ``name`` (layout in the module docstring)."""
+        i = self.names.index(name)
+        positions = np.vstack([self.pursuers, self.evader[None, :]])
+        p = positions[i]
+        others = np.delete(positions, i, axis=0) - p
+        slots = np.zeros((self.config.obstacle_slots, 3))
+        _nearest_obstacles(*self.scene.packed, p[0], p[1], self.config.obstacle_slots, slots)
+        w = self.scenario.world
+        walls = [p[0] - w.xmin, w.xmax - p[0], p[1] - w.ymin, w.ymax - p[1]]
+        left = 1.0 - self.k / self.max_steps
+        vec = np.concatenate([p, self._velocity[i], others.ravel(), slots.ravel(), walls, [self._obs.encirclement_distance, left]])
+        low, high = self._bounds
+        return np.clip(vec.astype(np.float32), low, high)
+
+    @property
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        if not hasattr(self, "_bounds_cache"):
+            self._bounds_cache = self.observation_bounds()
+        return self._bounds_cache
+
+    # -- records ------------------------------------------------------------------------
+    def trajectory(self) -> Trajectory:
+        """The episode so far as a :class:`~encircle.Trajectory` (for ``compute_metrics``)."""
+        T = len(self._history)
+        box = np.full((T, 4), np.nan)
+        phase = np.full(T, -1, dtype=np.int8)
+        for k in range(1, T):  # sample k − 1 holds the plan made there
+            phase[k - 1] = self._history[k][3]
+            if self._history[k][4] is not None:
+                box[k - 1] = self._history[k][4]
+        return Trajectory(
+            scenario=self.scenario,
+            t=np.round(np.arange(T) * self.scenario.dt, 9),
+            pursuers=np.array([h[0] for h in self._history]),
+            evader=np.array([h[1] for h in self._history]),
+            encirclement_distance=np.array([h[2] for h in self._history]),
+            phase=phase,
+            box=box,
+            meta={"pursuers": self.p_strategy.name, "evader": self.e_strategy.name, "seed": self.seed, "learners": self.learners},
+        )
+
+    def cells(self) -> tuple[np.ndarray, ...]:
+        """The current plans' cells (n + 1 arrays (k, 2)), for drawing."""
+        p_plan, e_plan = self.plans()
+        n = self.scenario.pursuers.size
+        return tuple(p_plan.cell_polygon(i) for i in range(n)) + (e_plan.cell_polygon(0),)

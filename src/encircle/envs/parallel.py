@@ -1,0 +1,98 @@
+"""A PettingZoo ``ParallelEnv`` over :class:`~encircle.envs.game.PursuitGame`.
+
+>>> from encircle.envs import parallel_env
+>>> env = parallel_env("forest", learners=["pursuer_0", "evader_0"])   # doctest: +SKIP
+>>> observations, infos = env.reset(seed=0)                             # doctest: +SKIP
+
+The agents are the learners only (``possible_agents``); the other robots are part of the
+environment and follow their strategies. Observations, actions and rewards are
+documented in :mod:`encircle.envs.game`. ``reset(seed=s)`` fixes the episode (the
+scenario's random layout and every strategy's generator, as ``simulate(seed=s)``);
+``reset()`` without a seed draws the next episode's seed from a generator seeded by the
+last given seed (fresh entropy before any).
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+
+from .game import EVADER, EnvConfig, PursuitGame
+
+__all__ = ["EncircleParallelEnv", "parallel_env"]
+
+
+class EncircleParallelEnv(ParallelEnv):
+    """Pursuers and an evader; the ``learners`` act, everyone else follows its strategy."""
+
+    metadata = {"name": "encircle_v0", "render_modes": ["rgb_array"], "render_fps": 10, "is_parallelizable": True}
+
+    def __init__(self, scenario="forest", learners=(EVADER,), config: EnvConfig | None = None, render_mode: str | None = None):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
+        self.game = PursuitGame(scenario, learners, config)
+        self.possible_agents = list(self.game.learners)
+        self.agents: list[str] = []
+        self.render_mode = render_mode
+        self._seeds = np.random.default_rng()
+        self._renderer = None
+        low, high = self.game.observation_bounds()
+        self._observation_space = {a: spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents}
+        self._action_space = {}
+        for a in self.possible_agents:
+            vmax = self.game.scenario.evader.max_speed if a == EVADER else self.game.scenario.pursuers.max_speed
+            self._action_space[a] = spaces.Box(-vmax, vmax, shape=(2,), dtype=np.float32)
+
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent):
+        return self._observation_space[agent]
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent):
+        return self._action_space[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self._seeds = np.random.default_rng(seed)
+            episode_seed = int(seed)
+        else:
+            episode_seed = int(self._seeds.integers(2**31))
+        self.game.reset(episode_seed)
+        self.agents = list(self.possible_agents)
+        observations = {a: self.game.observation(a) for a in self.agents}
+        return observations, {a: {} for a in self.agents}
+
+    def step(self, actions):
+        game = self.game
+        rewards = game.step({a: actions[a] for a in self.agents if a in actions} | {a: np.zeros(2) for a in self.agents if a not in actions})
+        terminated = game.outcome in ("captured", "escaped")
+        truncated = game.outcome == "timeout"
+        observations = {a: game.observation(a) for a in self.agents}
+        terminations = dict.fromkeys(self.agents, terminated)
+        truncations = dict.fromkeys(self.agents, truncated)
+        infos = {a: {"outcome": game.outcome, "collision": game.rejected[a]} for a in self.agents}
+        if game.done:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            from .render import Renderer
+
+            self._renderer = Renderer()
+        return self._renderer.frame(self.game)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def parallel_env(scenario="forest", learners=(EVADER,), config: EnvConfig | None = None, render_mode: str | None = None):
+    """Build an :class:`EncircleParallelEnv` (the PettingZoo convention's factory)."""
+    return EncircleParallelEnv(scenario, learners, config, render_mode)

@@ -1,0 +1,17 @@
+"""A ROS 2 runtime over DDS, without a ROS install (optional extra ``encircle[ros]``).
+
+- :mod:`.messages`: ``geometry_msgs/msg/PoseStamped``, ``Twist`` and friends as
+  cyclonedds IDL types with their ROS 2 type names;
+- :mod:`.node`: one robot's planner (subscribes to every robot's pose, publishes its own
+  pose and ``cmd_vel``);
+- :mod:`.world`: integrates the motion and publishes ground truth (a stand-in for
+  motion capture);
+- :mod:`.launch`: starts everything on loopback (``encircle ros run``);
+- :mod:`.motion`: velocity commands that replay the centralised simulation exactly.
+
+Only :mod:`.motion` is imported here; the DDS modules import ``cyclonedds``.
+"""
+
+from .motion import integrate, landing_velocity, saturate
+
+__all__ = ["integrate", "landing_velocity", "saturate"]

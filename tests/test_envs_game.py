@@ -1,0 +1,163 @@
+"""The game behind the environments: it replays simulate, is deterministic per seed,
+and its observations, rewards and safe actions mean what the docs say."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pettingzoo")
+pytest.importorskip("gymnasium")
+
+import encircle
+from encircle.envs import EnvConfig, EvaderEnv, PursuitGame, parallel_env
+from encircle.errors import InputError
+
+
+def _expert_episode(scenario, learners, seed, config=None):
+    env = parallel_env(scenario, learners, config)
+    env.reset(seed=seed)
+    rewards = []
+    while env.agents:
+        _, r, *_ = env.step({a: env.game.default_velocity(a) for a in env.agents})
+        rewards.append(r)
+    return env.game, rewards
+
+
+@pytest.mark.parametrize(
+    "scenario, seed, learners",
+    [
+        ("forest", 0, ["pursuer_0", "evader_0"]),
+        ("fig5", 3, ["pursuer_1", "pursuer_2"]),
+        ("tunnel", 0, ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3", "evader_0"]),
+    ],
+)
+def test_expert_actions_replay_simulate(scenario, seed, learners):
+    ref = encircle.simulate(scenario, seed=seed).trajectory
+    game, rewards = _expert_episode(scenario, learners, seed)
+    traj = game.trajectory()
+    assert traj.steps == ref.steps
+    np.testing.assert_allclose(traj.pursuers, ref.pursuers, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(traj.evader, ref.evader, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(traj.phase[:-1], ref.phase[:-1])
+    m, m_ref = encircle.compute_metrics(traj), encircle.compute_metrics(ref)
+    assert (m.outcome, m.capture_time) == (m_ref.outcome, m_ref.capture_time)
+    # Rewards: the time cost each step, then the capture bonus (defaults 0.01 and 10).
+    if m.captured:
+        last = rewards[-1]
+        for a in learners:
+            expected = -10.0 + 0.01 if a == "evader_0" else 10.0 - 0.01
+            assert last[a] == pytest.approx(expected)
+        assert rewards[0][learners[0]] == pytest.approx(0.01 if learners[0] == "evader_0" else -0.01)
+
+
+def _random_rollout(seed, steps=60, scenario="fig5"):
+    env = parallel_env(scenario, ["pursuer_0", "evader_0"], EnvConfig(max_time=20.0))
+    obs, _ = env.reset(seed=seed)
+    for i, a in enumerate(env.agents):
+        env.action_space(a).seed(seed + i)
+    out = [np.concatenate([obs[a] for a in sorted(obs)])]
+    for _ in range(steps):
+        if not env.agents:
+            break
+        obs, *_ = env.step({a: env.action_space(a).sample() for a in env.agents})
+        out.append(np.concatenate([obs[a] for a in sorted(obs)]) if obs else np.zeros(0))
+    return out
+
+
+def test_same_seed_same_episode_other_seed_other_episode():
+    a, b, c = _random_rollout(5), _random_rollout(5), _random_rollout(6)
+    assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not np.array_equal(a[0], c[0])  # fig5 draws its layout from the seed
+
+
+def test_reset_without_seed_follows_the_last_seed():
+    env = parallel_env("fig5", ["evader_0"])
+    env.reset(seed=11)
+    first = env.reset()[0]["evader_0"]
+    env.reset(seed=11)
+    again = env.reset()[0]["evader_0"]
+    np.testing.assert_array_equal(first, again)
+
+
+def test_observation_layout_by_hand():
+    game = PursuitGame("forest", ["pursuer_2"], EnvConfig(obstacle_slots=3))
+    game.reset(0)
+    shapely = pytest.importorskip("shapely")
+    sc = game.scenario
+    n = sc.pursuers.size
+    obs = game.observation("pursuer_2").astype(np.float64)
+    p = sc.pursuers.positions[2]
+    np.testing.assert_allclose(obs[0:2], p, atol=1e-5)
+    np.testing.assert_array_equal(obs[2:4], 0.0)  # nothing has moved yet
+    others = np.vstack([np.delete(sc.pursuers.positions, 2, axis=0), sc.evader.positions]) - p
+    np.testing.assert_allclose(obs[4 : 4 + 2 * n].reshape(-1, 2), others, atol=1e-5)
+    slots = obs[4 + 2 * n : 4 + 2 * n + 9].reshape(3, 3)
+    dist = sorted(shapely.Polygon(o).distance(shapely.Point(p)) for o in sc.obstacles)
+    np.testing.assert_allclose(np.hypot(slots[:, 0], slots[:, 1]), dist[:3], atol=1e-5)
+    np.testing.assert_array_equal(slots[:, 2], 1.0)
+    w = sc.world
+    walls = obs[4 + 2 * n + 9 : 4 + 2 * n + 13]
+    np.testing.assert_allclose(walls, [p[0] - w.xmin, w.xmax - p[0], p[1] - w.ymin, w.ymax - p[1]], atol=1e-5)
+    d_e = encircle.geometry.encirclement_distance(sc.pursuers.positions, sc.evader.positions[0])
+    assert obs[-2] == pytest.approx(d_e, abs=1e-5)
+    assert obs[-1] == 1.0
+    # After one step: the velocity entry is the step taken over Δt.
+    game.step({"pursuer_2": np.array([0.5, -0.25])})
+    obs = game.observation("pursuer_2")
+    np.testing.assert_allclose(obs[2:4], [0.5, -0.25], atol=1e-5)
+    np.testing.assert_allclose(obs[0:2], p + np.array([0.5, -0.25]) * sc.dt, atol=1e-5)
+
+
+def test_actions_are_clipped_to_top_speed():
+    game = PursuitGame("open", ["evader_0"])
+    game.reset(0)
+    e0 = game.evader.copy()
+    game.step({"evader_0": np.array([30.0, 40.0])})
+    step = game.evader - e0
+    np.testing.assert_allclose(step, np.array([0.6, 0.8]) * game.scenario.evader.max_speed * game.scenario.dt)
+
+
+def _random_pursuers(safe, seed=0, steps=150):
+    learners = ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"]
+    env = parallel_env("fig5", learners, EnvConfig(safe_actions=safe, max_time=steps * 0.1, scenario_params={"obstacles": 32}))
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    rejected = 0
+    while env.agents:
+        _, _, _, _, infos = env.step({a: rng.uniform(-1, 1, 2) for a in env.agents})
+        rejected += sum(i["collision"] for i in infos.values())
+    return encircle.compute_metrics(env.game.trajectory()), rejected
+
+
+def test_safe_actions_keep_random_learners_collision_free():
+    m, rejected = _random_pursuers(safe=True)
+    assert m.collisions == 0 and rejected == 0
+    # Unsafe learners are stopped before overlapping anything, and penalised for it.
+    m, rejected = _random_pursuers(safe=False, seed=1, steps=400)
+    assert m.collisions == 0
+
+
+def test_rejected_move_is_penalised():
+    game = PursuitGame("forest", ["pursuer_0"])
+    game.reset(0)
+    p = game.pursuers[0].copy()
+    # Drive straight at the nearest obstacle until a move is rejected.
+    slots = game.observation("pursuer_0")[4 + 2 * 7 : 4 + 2 * 7 + 3]
+    heading = slots[:2] / np.hypot(*slots[:2])
+    for _ in range(200):
+        reward = game.step({"pursuer_0": heading})["pursuer_0"]
+        if game.rejected["pursuer_0"]:
+            break
+    assert game.rejected["pursuer_0"]
+    assert reward == pytest.approx(-0.01 - 1.0)
+    assert not np.array_equal(game.pursuers[0], p)
+
+
+def test_bad_input_is_named():
+    with pytest.raises(InputError, match="pursuer_9"):
+        parallel_env("forest", ["pursuer_9"])
+    with pytest.raises(InputError, match="obstacle_slots"):
+        EnvConfig(obstacle_slots=-1)
+    env = EvaderEnv("forest")
+    env.reset(seed=0)
+    with pytest.raises(InputError, match="evader_0"):
+        env.step(np.array([np.nan, 0.0]))
