@@ -45,8 +45,8 @@ __all__ = [
     "project_into",
 ]
 
-#: Goal flags written by the kernels: the cell's area centroid; the vertex mean of a
-#: zero-area cell; the point of the safe polygon nearest the evader (empty cell, §3).
+#: Goal flags written by the kernels: the cell's area centroid; a zero-area cell and an
+#: empty one, both aiming at the point of S_i nearest the evader (ALGORITHM.md §3).
 GOAL_CENTROID, GOAL_DEGENERATE, GOAL_EMPTY = 0, 1, 2
 
 
@@ -191,8 +191,9 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
     polygons : (n, 4, K) — rows 0–1 the x, y of S_i ∩ B_i, with B_i the smallest box
         holding E and p_i (it contains p_i and V_i, so a controller kept inside it is
         safe, ALGORITHM.md §2); rows 2–3 the x, y of V_i = S_i ∩ E (Eq. 12).
-    goals : (n, 2) — centroid of V_i (Eqs. 13–14); the vertex mean of a zero-area V_i;
-        for an empty V_i the point of the safe polygon nearest the evader (§3).
+    goals : (n, 2) — centroid of V_i (Eqs. 13–14); for an empty or zero-area V_i the
+        point of S_i nearest the evader (ALGORITHM.md §3), and then the safe polygon is
+        S_i clipped to the square of half-size ‖p_e − p_i‖ about p_e (it holds both).
     counts : (n, 3) int64 — vertex counts of the two polygons, and the goal flag
         (GOAL_CENTROID, GOAL_DEGENERATE or GOAL_EMPTY).
     """
@@ -240,25 +241,36 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         for t in range(k):
             polygons[i, 2, t] = xs[t] + sx
             polygons[i, 3, t] = ys[t] + sy
+        ok = False
         if k > 0:
             _, gx, gy, ok = area_centroid(xs, ys, k)
+        if ok:
             goals[i, 0] = sx + gx
             goals[i, 1] = sy + gy
-            counts[i, 2] = GOAL_CENTROID if ok else GOAL_DEGENERATE
-        elif counts[i, 0] == 0:
+            counts[i, 2] = GOAL_CENTROID
+            continue
+        # Empty or zero-area V_i (ALGORITHM.md §3): aim at the point of S_i nearest p_e.
+        # It lies within ‖p_e − p_i‖ of p_e (p_i ∈ S_i), so S_i clipped to that square
+        # around p_e holds it, and holds p_i: that clipped set is the safe polygon.
+        counts[i, 2] = GOAL_DEGENERATE if k > 0 else GOAL_EMPTY
+        reach_e = math.sqrt((evader[0] - sx) ** 2 + (evader[1] - sy) ** 2) * (1.0 + 1e-9) + 1e-12
+        bb[0] = evader[0] - reach_e
+        bb[1] = evader[1] - reach_e
+        bb[2] = evader[0] + reach_e
+        bb[3] = evader[1] + reach_e
+        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        counts[i, 0] = ks
+        for t in range(ks):
+            polygons[i, 0, t] = xs[t] + sx
+            polygons[i, 1, t] = ys[t] + sy
+        if ks == 0:
             # Unreachable from a collision-free state (S_i ∋ p_i); stay put, which is safe.
             goals[i, 0] = sx
             goals[i, 1] = sy
-            counts[i, 2] = GOAL_EMPTY
-        else:
-            ks = counts[i, 0]
-            for t in range(ks):
-                xs[t] = polygons[i, 0, t] - sx
-                ys[t] = polygons[i, 1, t] - sy
-            qx, qy, _ = closest_point_polygon(xs, ys, 0, ks, evader[0] - sx, evader[1] - sy)
-            goals[i, 0] = sx + qx
-            goals[i, 1] = sy + qy
-            counts[i, 2] = GOAL_EMPTY
+            continue
+        qx, qy, _ = closest_point_polygon(xs, ys, 0, ks, evader[0] - sx, evader[1] - sy)
+        goals[i, 0] = sx + qx
+        goals[i, 1] = sy + qy
     return polygons, goals, counts
 
 

@@ -45,12 +45,18 @@ class OAECBVC(Strategy):
     class Params:
         """shrink: "speed" or "displacement" (how D of Eq. 15 is set);
         shrink_gain: multiplies D [-]; min_box_half: Δ_min [m], None for r_c/√2;
-        loss_hysteresis: ε [m] beyond the hull before encirclement counts as lost."""
+        loss_hysteresis: ε [m] beyond the hull before encirclement counts as lost;
+        encircle_min_half: floor [m] on Δx, Δy of Eq. (8) while encircling, None for
+        none (the paper); default 0.5 m, chosen by measurement (benchmarks/fig5.py
+        --floor-study). Without it, E can collapse to a segment when every pursuer
+        reaches the evader's x or y: the cells become segments and the team can
+        freeze in a line behind an obstacle."""
 
         shrink: str = "speed"
         shrink_gain: float = 1.0
         min_box_half: float | None = None
         loss_hysteresis: float = 0.05
+        encircle_min_half: float | None = 0.5
 
         def __post_init__(self):
             if self.shrink not in ("speed", "displacement"):
@@ -59,6 +65,8 @@ class OAECBVC(Strategy):
                 raise InputError(f"shrink_gain: must be positive, got {self.shrink_gain}")
             if self.min_box_half is not None and not self.min_box_half > 0:
                 raise InputError(f"min_box_half: must be positive, got {self.min_box_half}")
+            if self.encircle_min_half is not None and not self.encircle_min_half > 0:
+                raise InputError(f"encircle_min_half: must be positive, got {self.encircle_min_half}")
             if not self.loss_hysteresis >= 0:
                 raise InputError(f"loss_hysteresis: must be non-negative, got {self.loss_hysteresis}")
 
@@ -84,6 +92,9 @@ class OAECBVC(Strategy):
     def _box_half(self, obs: Observation) -> tuple[float, float]:
         """Δ of E: Eq. (8) while encircling, Eq. (15) while capturing (ALGORITHM.md §4)."""
         hx, hy = eq8_half(obs.pursuers, obs.evader)
+        if self.params.encircle_min_half is not None:
+            hx = max(hx, self.params.encircle_min_half)
+            hy = max(hy, self.params.encircle_min_half)
         d_e = obs.encirclement_distance
         if self.phase == CAPTURING and d_e > self.params.loss_hysteresis:
             self.phase = ENCIRCLING
