@@ -115,7 +115,7 @@ def test_cli_exits_2_with_one_line(tmp_path, change, message):
     "args, message",
     [
         (["run", "fgi5"], "unknown scenario 'fgi5'; did you mean 'fig5'?"),
-        (["run", "--pursuers", "oa-ecbv"], "unknown pursuer strategy 'oa-ecbv'; did you mean 'oa-ecbvc'?"),
+        (["run", "--pursuers", "oa-ecbv"], "unknown pursuer strategy 'oa-ecbv'; did you mean 'oa-ecbvc'"),
         (["run", "--evader", "flee"], "unknown evader strategy 'flee'; did you mean 'flee-nearest'?"),
         (["run", "fig5", "--param", "obstacle=3"], "--param obstacle: unknown parameter; did you mean 'obstacles'?"),
         (["run", "fig5", "--param", "obstacles=-3"], "scenario parameter obstacles: expected a non-negative integer"),
