@@ -1,0 +1,123 @@
+"""Animations: frame count and size (ffprobe for MP4, Pillow for GIF), the streamed GIF
+decodes to the rendered frames, and the CLI paths (``encircle animate``, ``run --animate``)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from PIL import Image
+
+import encircle
+from encircle.cli import cli
+from encircle.viz.animate import FrameRenderer, animate, default_fps
+from encircle.viz.gif import GifStream
+
+
+@pytest.fixture(scope="module")
+def short():
+    return encircle.simulate("forest", max_time=2.0)  # 21 samples
+
+
+def _ffprobe(path) -> dict:
+    assert shutil.which("ffprobe"), "ffprobe (Debian package ffmpeg) is required"
+    out = subprocess.run(
+        ["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
+         "stream=codec_name,width,height,nb_read_frames,avg_frame_rate", "-of", "json", str(path)],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    return json.loads(out.stdout)["streams"][0]
+
+
+def test_mp4_has_one_frame_per_sample_and_the_renderer_size(short, tmp_path):
+    traj, m = short.trajectory, short.metrics
+    path = animate(traj, tmp_path / "a.mp4", metrics=m, dpi=40)
+    info = _ffprobe(path)
+    renderer = FrameRenderer(traj, m, dpi=40)
+    assert info["codec_name"] == "h264"
+    assert int(info["nb_read_frames"]) == traj.t.shape[0] == 21
+    assert (info["width"], info["height"]) == (renderer.width, renderer.height)
+    assert renderer.width % 2 == 0 and renderer.height % 2 == 0
+    assert info["avg_frame_rate"] == "10/1"  # real time at Δt = 0.1 s
+
+
+def test_every_and_fps_set_the_frame_count_and_rate(short, tmp_path):
+    traj = short.trajectory
+    info = _ffprobe(animate(traj, tmp_path / "b.mp4", every=3, fps=5, dpi=30))
+    # Samples 0, 3, ..., 18 and the last one (20).
+    assert int(info["nb_read_frames"]) == 8
+    assert info["avg_frame_rate"] == "5/1"
+    assert default_fps(traj, 1) == 10.0 and default_fps(traj, 3) == pytest.approx(10 / 3)
+
+
+def test_gif_streams_frames_that_decode_to_the_rendered_ones(short, tmp_path):
+    traj, m = short.trajectory, short.metrics
+    path = animate(traj, tmp_path / "a.gif", metrics=m, every=2, dpi=40)
+    renderer = FrameRenderer(traj, m, dpi=40)
+    with Image.open(path) as gif:
+        assert gif.n_frames == 11  # samples 0, 2, ..., 20
+        assert gif.size == (renderer.width, renderer.height)
+        assert gif.info["loop"] == 0 and gif.info["duration"] == 200  # ms: 5 frames per second
+        for frame_no, sample in ((0, 0), (5, 10), (10, 20)):
+            gif.seek(frame_no)
+            decoded = np.asarray(gif.convert("RGB"), dtype=np.int16)
+            rendered = renderer.render(sample).astype(np.int16)
+            # Quantised to a fixed palette: nearly every pixel within a small colour error.
+            close = (np.abs(decoded - rendered).max(axis=2) <= 24).mean()
+            assert close > 0.99, (frame_no, close)
+    # Consecutive frames differ (the robots move), and the time label changes.
+    a, b = renderer.render(0), renderer.render(20)
+    assert (np.abs(a.astype(int) - b).max(axis=2) > 0).mean() > 0.001
+
+
+def test_gif_stream_crops_to_the_change_and_keeps_the_rest(tmp_path):
+    frames = [np.zeros((20, 30, 3), np.uint8) for _ in range(3)]
+    frames[1][5:8, 10:12] = (255, 0, 0)
+    frames[2][:] = frames[1]
+    frames[2][15, 25] = (0, 0, 255)
+    path = tmp_path / "tiny.gif"
+    with GifStream(path, fps=10, palette_frames=frames) as gif:
+        for f in frames:
+            gif.append(f)
+    data = path.read_bytes()
+    with Image.open(path) as im:
+        assert im.n_frames == 3
+        for i, f in enumerate(frames):
+            im.seek(i)
+            assert np.array_equal(np.asarray(im.convert("RGB")), f), i
+    # The second frame's image block covers only the changed 2 x 3 pixels.
+    blocks = [j for j in range(len(data) - 10) if data[j] == 0x2C and data[j - 8 : j - 5] == b"!\xf9\x04"]
+    assert len(blocks) == 3
+    left, top, width, height = np.frombuffer(data[blocks[1] + 1 : blocks[1] + 9], "<u2")
+    assert (left, top, width, height) == (10, 5, 2, 3)
+
+
+def test_encircle_animate_renders_a_saved_run(short, tmp_path):
+    npz = tmp_path / "run.npz"
+    short.trajectory.save(npz)
+    out = tmp_path / "run.gif"
+    res = CliRunner().invoke(cli, ["animate", str(npz), str(out), "--every", "4", "--dpi", "30"])
+    assert res.exit_code == 0, res.output
+    with Image.open(out) as gif:
+        assert gif.n_frames == 6  # 0, 4, ..., 20
+
+
+def test_run_animate_and_bad_input(tmp_path):
+    runner = CliRunner()
+    out = tmp_path / "r.mp4"
+    res = runner.invoke(cli, ["run", "open", "--max-time", "0.5", "--animate", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    assert int(_ffprobe(out)["nb_read_frames"]) == 6
+    for args, message in (
+        (["run", "open", "--animate", str(tmp_path / "x.avi")], "x.avi: animation format must be one of .mp4, .gif"),
+        (["animate", str(tmp_path / "missing.npz"), str(tmp_path / "x.gif")], "missing.npz: not a readable trajectory"),
+        (["animate", str(tmp_path / "missing.npz"), str(tmp_path / "x.gif"), "--every", "0"], "--every: must be a positive"),
+        (["animate", str(tmp_path / "missing.npz"), str(tmp_path / "x.gif"), "--fps", "-2"], "--fps: must be positive"),
+    ):
+        res = runner.invoke(cli, args)
+        assert res.exit_code == 2, (args, res.output)
+        assert message in res.output and "Traceback" not in res.output
