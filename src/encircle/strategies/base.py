@@ -162,7 +162,8 @@ def coerce_params(params_type: type, values: dict[str, Any], where: str) -> Any:
         if k not in fields:
             raise InputError(f"{where}: unknown parameter {k!r}{suggest(k, fields)}")
         default = fields[k].default
-        kwargs[k] = _coerce(v, default, f"{where}.{k}")
+        optional = default is None or "None" in str(fields[k].type)
+        kwargs[k] = None if v is None and optional else _coerce(v, default, f"{where}.{k}")
     try:
         return params_type(**kwargs)
     except (TypeError, ValueError) as e:
@@ -170,34 +171,37 @@ def coerce_params(params_type: type, values: dict[str, Any], where: str) -> Any:
 
 
 def _coerce(v: Any, default: Any, where: str) -> Any:
+    """Convert ``v`` to the type of the field's default (numbers may come as text)."""
     import math
 
+    if v is None:
+        raise InputError(f"{where}: a value is required")
     if isinstance(default, bool):
-        if isinstance(v, str) and v.lower() in ("true", "false", "1", "0", "yes", "no"):
-            return v.lower() in ("true", "1", "yes")
-        if isinstance(v, bool):
-            return v
-        raise InputError(f"{where}: expected true or false, got {v!r}")
-    if isinstance(default, (int, float)) or default is None and not isinstance(v, (list, tuple)):
+        if isinstance(v, str) and v.lower() in ("true", "false", "yes", "no"):
+            return v.lower() in ("true", "yes")
+        if not isinstance(v, bool):
+            raise InputError(f"{where}: expected true or false, got {v!r}")
+        return v
+    if isinstance(default, (int, float)) or default is None:
         try:
             x = float(v) if not isinstance(v, bool) else math.nan
         except (TypeError, ValueError):
-            if default is None and isinstance(v, str):
-                return v
             raise InputError(f"{where}: expected a number, got {v!r}") from None
         if not math.isfinite(x):
-            raise InputError(f"{where}: must be finite, got {v!r}")
-        if isinstance(default, int) and not isinstance(default, bool):
+            raise InputError(f"{where}: expected a finite number, got {v!r}")
+        if isinstance(default, int):
             if x != int(x):
                 raise InputError(f"{where}: expected an integer, got {v!r}")
             return int(x)
         return x
     if isinstance(default, str):
-        return str(v)
-    if isinstance(v, str):
-        import yaml
-
-        return yaml.safe_load(v)
+        if not isinstance(v, str):
+            raise InputError(f"{where}: expected text, got {v!r}")
+        return v
+    if isinstance(default, tuple):
+        if not isinstance(v, (list, tuple)):
+            raise InputError(f"{where}: expected a list, got {v!r}")
+        return tuple(v)
     return v
 
 
