@@ -16,12 +16,13 @@ import numpy as np
 
 from ..errors import InputError, suggest
 from ..geometry.polygon import as_convex_polygon, signed_distance
+from .uncertainty import Uncertainty, uncertainty_from_dict
 
 __all__ = ["Box", "Team", "Scenario", "scenario_from_dict", "validate", "DYNAMICS"]
 
 #: Robot models a scenario can name (``dynamics`` key); ``single`` is the clamped
 #: single integrator of ALGORITHM.md §3.
-DYNAMICS = ("single",)
+DYNAMICS = ("single", "triple", "unicycle")
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,11 @@ class Team:
     max_speed: float
     strategy: str | None = None
     params: dict[str, Any] = field(default_factory=dict)
+    #: Higher-order limits (None: the mover's defaults): a_max [m/s²], j_max [m/s³],
+    #: ω_max [rad/s] (triple integrator, unicycle).
+    max_acceleration: float | None = None
+    max_jerk: float | None = None
+    max_turn_rate: float | None = None
 
     @property
     def size(self) -> int:
@@ -78,6 +84,7 @@ class Scenario:
     escape: Box | None = None
     dynamics: str = "single"
     description: str = ""
+    uncertainty: Uncertainty | None = None
 
     @property
     def max_steps(self) -> int:
@@ -97,6 +104,9 @@ class Scenario:
                 d["strategy"] = t.strategy
             if t.params:
                 d["params"] = dict(t.params)
+            for k in _LIMITS:
+                if getattr(t, k) is not None:
+                    d[k] = getattr(t, k)
             return d
 
         d: dict[str, Any] = {
@@ -114,14 +124,17 @@ class Scenario:
             d["escape"] = self.escape.to_dict()
         if self.description:
             d["description"] = self.description
+        if self.uncertainty is not None and self.uncertainty.active:
+            d["uncertainty"] = self.uncertainty.to_dict()
         return d
 
 
-_TOP = {"name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "obstacles", "dynamics"}
+_TOP = {"name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "obstacles", "dynamics", "uncertainty"}
 _REQUIRED = ("dt", "max_time", "capture_radius", "world", "pursuers", "evader")
 _BOX = ("xmin", "ymin", "xmax", "ymax")
-_PURSUERS = {"radius", "max_speed", "positions", "strategy", "params"}
-_EVADER = {"radius", "max_speed", "position", "strategy", "params"}
+_LIMITS = ("max_acceleration", "max_jerk", "max_turn_rate")
+_PURSUERS = {"radius", "max_speed", "positions", "strategy", "params", *_LIMITS}
+_EVADER = {"radius", "max_speed", "position", "strategy", "params", *_LIMITS}
 
 
 def _keys(d: Any, where: str, allowed: set[str], required: tuple[str, ...]) -> dict[str, Any]:
@@ -185,6 +198,10 @@ def _strategy_fields(d: dict[str, Any], where: str) -> tuple[str | None, dict[st
     return s, dict(p)
 
 
+def _limits(d: dict[str, Any], where: str) -> dict[str, float]:
+    return {k: _number(d[k], f"{where}.{k}", positive=True) for k in _LIMITS if d.get(k) is not None}
+
+
 def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
     """Parse and validate a scenario mapping (the YAML schema in the README)."""
     d = _keys(d, "", _TOP, _REQUIRED)
@@ -204,6 +221,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         _radii(pd["radius"], len(ppos), "pursuers.radius"),
         _number(pd["max_speed"], "pursuers.max_speed", positive=True),
         *_strategy_fields(pd, "pursuers"),
+        **_limits(pd, "pursuers"),
     )
     ed = _keys(d["evader"], "evader", _EVADER, ("radius", "max_speed", "position"))
     evader = Team(
@@ -211,6 +229,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         _radii(ed["radius"], 1, "evader.radius"),
         _number(ed["max_speed"], "evader.max_speed", positive=True),
         *_strategy_fields(ed, "evader"),
+        **_limits(ed, "evader"),
     )
     obs_raw = d.get("obstacles", []) or []
     if not isinstance(obs_raw, (list, tuple)):
@@ -237,6 +256,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         escape=_box(d["escape"], "escape") if d.get("escape") is not None else None,
         dynamics=dyn,
         description=str(d.get("description", "")),
+        uncertainty=uncertainty_from_dict(d["uncertainty"]) if d.get("uncertainty") is not None else None,
     )
     validate(sc)
     return sc

@@ -1,0 +1,222 @@
+"""Safe sets of moving robots: ALGORITHM.md §2 applied to committed braking plans.
+
+A robot with velocity cannot stop on the spot, so the safe set S_i computed from the
+current positions alone may exclude every trajectory it can still fly. Each robot of a
+side therefore carries a *committed* plan that ends at rest; T_i = conv(control points
+of that plan) holds its whole remaining continuous-time path. The safe set used for
+planning, :func:`committed_halfplanes`, is Eq. (10)–(11) with the points p_i replaced by
+the sets T_i:
+
+- other robot j: (c_i, c_j) the closest points of T_i and T_j, d = ‖c_j − c_i‖,
+  a = (c_j − c_i)/d: a·p ≤ a·c_i + (d − r_i − r_j)/2 for i (and the mirror for j), the
+  line that splits the free gap, exactly the kernel's bisector when T_i, T_j are points;
+- obstacle O: (c_i, q) the closest points of T_i and O: a·p ≤ a·q − r_i;
+- a box |p − p_i|∞ ≤ R around the robot (R = v_max·N·Δt, which no plan leaves);
+- each edge of the strategy's safe polygon that T_i satisfies (S_i wherever it is
+  consistent with what the robot can still do).
+
+Every T_i lies in its own set (a·p ≤ a·c_i on T_i by the closest-point property), and
+the sets of two robots are ≥ r_i + r_j apart, of a robot and an obstacle ≥ r_i.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..geometry._kernels import clip_halfplane, convex_hull
+from ..geometry.obstacles import unpack
+
+__all__ = ["committed_halfplanes", "closest_pair", "REDUNDANCY_TOLERANCE"]
+
+#: A half-plane is kept unless every vertex of the clipped set is this far [m] inside it.
+REDUNDANCY_TOLERANCE = 1e-6
+
+
+@njit(cache=True, error_model="numpy")
+def _point_segment(px, py, ax, ay, bx, by):
+    ex = bx - ax
+    ey = by - ay
+    ee = ex * ex + ey * ey
+    t = 0.0
+    if ee > 0.0:
+        t = ((px - ax) * ex + (py - ay) * ey) / ee
+        t = min(max(t, 0.0), 1.0)
+    cx = ax + t * ex
+    cy = ay + t * ey
+    return cx, cy, (px - cx) ** 2 + (py - cy) ** 2
+
+
+@njit(cache=True, error_model="numpy")
+def closest_pair(ax, ay, na, bx, by, nb):
+    """Closest points (ca_x, ca_y, cb_x, cb_y, distance) of two disjoint convex
+    polygons given by their vertices (any count ≥ 1; 1 = a point, 2 = a segment)."""
+    best = math.inf
+    r0 = ax[0]
+    r1 = ay[0]
+    r2 = bx[0]
+    r3 = by[0]
+    for i in range(na):
+        for e in range(nb):
+            f = e + 1 if e + 1 < nb else 0
+            cx, cy, d2 = _point_segment(ax[i], ay[i], bx[e], by[e], bx[f], by[f])
+            if d2 < best:
+                best = d2
+                r0, r1, r2, r3 = ax[i], ay[i], cx, cy
+    for i in range(nb):
+        for e in range(na):
+            f = e + 1 if e + 1 < na else 0
+            cx, cy, d2 = _point_segment(bx[i], by[i], ax[e], ay[e], ax[f], ay[f])
+            if d2 < best:
+                best = d2
+                r0, r1, r2, r3 = cx, cy, bx[i], by[i]
+    return r0, r1, r2, r3, math.sqrt(best)
+
+
+@njit(cache=True, error_model="numpy")
+def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints, out):
+    """Half-planes [n_x, n_y, h] (n·p ≤ h, absolute) of every robot's planning set.
+
+    Parameters
+    ----------
+    tails : (n, M, 2) control points of each robot's committed plan [m];
+    radii : (n,) safety radii [m]; origin : (n, 2) current positions [m];
+    reach : (n,) half-size R of the box around each robot [m];
+    safe, safe_k : the strategy's safe polygons (n, 2, K) and counts (n,);
+    floats, ints : ``ObstacleSet.packed``; out : (n, H, 3) with
+    H ≥ 4 + (n − 1) + obstacles + K.
+
+    Returns counts (n,): rows ``out[i, :counts[i]]`` (redundant ones dropped).
+    """
+    n, M, _ = tails.shape
+    hx = np.empty((n, M))
+    hy = np.empty((n, M))
+    hk = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        idx = convex_hull(tails[i, :, 0].copy(), tails[i, :, 1].copy())
+        if idx.shape[0] == 0:
+            idx = np.zeros(1, dtype=np.int64)
+        hk[i] = idx.shape[0]
+        for t in range(idx.shape[0]):
+            hx[i, t] = tails[i, idx[t], 0]
+            hy[i, t] = tails[i, idx[t], 1]
+    H = out.shape[1]
+    raw = np.empty((n, H, 3))
+    cnt = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        R = reach[i]
+        ox = origin[i, 0]
+        oy = origin[i, 1]
+        for s in range(4):
+            ax = 1.0 if s == 0 else (-1.0 if s == 2 else 0.0)
+            ay = 1.0 if s == 1 else (-1.0 if s == 3 else 0.0)
+            raw[i, cnt[i], 0] = ax
+            raw[i, cnt[i], 1] = ay
+            raw[i, cnt[i], 2] = ax * ox + ay * oy + R
+            cnt[i] += 1
+    # Other robots: one closest pair per couple, shared, so the two sets agree.
+    for i in range(n):
+        for j in range(i + 1, n):
+            cix, ciy, cjx, cjy, d = closest_pair(hx[i], hy[i], hk[i], hx[j], hy[j], hk[j])
+            if d <= 0.0:
+                continue  # overlapping plans: already in collision, no separating line
+            ax = (cjx - cix) / d
+            ay = (cjy - ciy) / d
+            gap = max(0.5 * (d - radii[i] - radii[j]), 0.0)
+            raw[i, cnt[i], 0] = ax
+            raw[i, cnt[i], 1] = ay
+            raw[i, cnt[i], 2] = ax * cix + ay * ciy + gap
+            cnt[i] += 1
+            raw[j, cnt[j], 0] = -ax
+            raw[j, cnt[j], 1] = -ay
+            raw[j, cnt[j], 2] = -(ax * cjx + ay * cjy) + gap
+            cnt[j] += 1
+    m = ints[0]
+    if m > 0:
+        vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(floats, ints)
+        for i in range(n):
+            ox = origin[i, 0]
+            oy = origin[i, 1]
+            lim = reach[i] * math.sqrt(2.0) + radii[i]
+            for o in range(m):
+                if math.sqrt((cx[o] - ox) ** 2 + (cy[o] - oy) ** 2) - obs_r[o] > lim:
+                    continue
+                a0 = offsets[o]
+                k = offsets[o + 1] - a0
+                cix, ciy, qx, qy, d = closest_pair(hx[i], hy[i], hk[i], vx[a0 : a0 + k], vy[a0 : a0 + k], k)
+                if d <= 0.0:
+                    continue
+                ax = (qx - cix) / d
+                ay = (qy - ciy) / d
+                raw[i, cnt[i], 0] = ax
+                raw[i, cnt[i], 1] = ay
+                raw[i, cnt[i], 2] = ax * cix + ay * ciy + max(d - radii[i], 0.0)
+                cnt[i] += 1
+    # The strategy's own polygon, edge by edge, where the committed plan satisfies it.
+    for i in range(n):
+        k = safe_k[i]
+        for e in range(k):
+            f = e + 1 if e + 1 < k else 0
+            ex = safe[i, 0, f] - safe[i, 0, e]
+            ey = safe[i, 1, f] - safe[i, 1, e]
+            L = math.sqrt(ex * ex + ey * ey)
+            if L <= 1e-12:
+                continue
+            ax = ey / L
+            ay = -ex / L
+            b = ax * safe[i, 0, e] + ay * safe[i, 1, e]
+            ok = True
+            for t in range(hk[i]):
+                if ax * hx[i, t] + ay * hy[i, t] > b:
+                    ok = False
+                    break
+            if ok:
+                raw[i, cnt[i], 0] = ax
+                raw[i, cnt[i], 1] = ay
+                raw[i, cnt[i], 2] = b
+                cnt[i] += 1
+    # Drop redundant half-planes: clip the box (in the robot's frame) by all of them.
+    counts = np.zeros(n, dtype=np.int64)
+    xs = np.empty(H + 4)
+    ys = np.empty(H + 4)
+    tx = np.empty(H + 4)
+    ty = np.empty(H + 4)
+    for i in range(n):
+        ox = origin[i, 0]
+        oy = origin[i, 1]
+        R = reach[i] * 1.5 + 1.0
+        xs[0] = -R
+        ys[0] = -R
+        xs[1] = R
+        ys[1] = -R
+        xs[2] = R
+        ys[2] = R
+        xs[3] = -R
+        ys[3] = R
+        k = 4
+        for h in range(cnt[i]):
+            b = raw[i, h, 2] - raw[i, h, 0] * ox - raw[i, h, 1] * oy
+            kk = clip_halfplane(xs, ys, k, raw[i, h, 0], raw[i, h, 1], b, tx, ty)
+            if kk == 0:
+                k = 0
+                break
+            if kk > 0:
+                k = kk
+                for t in range(k):
+                    xs[t] = tx[t]
+                    ys[t] = ty[t]
+        for h in range(cnt[i]):
+            keep = k == 0
+            b = raw[i, h, 2] - raw[i, h, 0] * ox - raw[i, h, 1] * oy
+            for t in range(k):
+                if raw[i, h, 0] * xs[t] + raw[i, h, 1] * ys[t] - b >= -REDUNDANCY_TOLERANCE:
+                    keep = True
+                    break
+            if keep:
+                out[i, counts[i], 0] = raw[i, h, 0]
+                out[i, counts[i], 1] = raw[i, h, 1]
+                out[i, counts[i], 2] = raw[i, h, 2]
+                counts[i] += 1
+    return counts
