@@ -221,6 +221,7 @@ COMMAND_MODULES: list[str] = [
     "encircle.commands.sweep",
     "encircle.commands.export",
     "encircle.commands.report",
+    "encircle.commands.ros",
 ]
 
 

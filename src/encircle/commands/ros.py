@@ -1,0 +1,233 @@
+"""``encircle ros``: the decentralised ROS 2 runtime over DDS (extra ``encircle[ros]``).
+
+``run`` starts everything on loopback; ``node`` is one robot's planner (run it alone
+against a real robot's topics); ``world`` is the simulated world process.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import click
+
+from ..errors import InputError
+
+__all__ = ["command"]
+
+
+def _need_cyclonedds() -> None:
+    try:
+        import cyclonedds  # noqa: F401
+    except ImportError:
+        raise InputError("the ROS 2 runtime needs the cyclonedds package: pip install 'encircle[ros]'") from None
+
+
+def _scenario(spec: str, seed: int, scenario_params: dict):
+    from ..world import load_scenario
+
+    return load_scenario(spec, seed=seed, **scenario_params)
+
+
+def _parse_pairs(pairs, what: str, convert) -> dict:
+    out = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise InputError(f"--{what} {pair!r}: expected ROBOT=VALUE")
+        k, v = pair.split("=", 1)
+        try:
+            out[k.strip()] = convert(v)
+        except ValueError:
+            raise InputError(f"--{what} {pair!r}: bad value {v!r}") from None
+    return out
+
+
+def _strategy_params(pairs) -> dict:
+    from ..cli import _parse_value
+
+    out = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise InputError(f"--param {pair!r}: expected KEY=VALUE")
+        k, v = pair.split("=", 1)
+        out[k.strip()] = _parse_value(v)
+    return out
+
+
+@click.group(name="ros")
+def command() -> None:
+    """Decentralised runtime: one process per robot, positions exchanged over ROS 2 (DDS)."""
+
+
+@command.command()
+@click.argument("scenario", default="forest", metavar="[SCENARIO|FILE]")
+@click.option("--seed", default=0, show_default=True, type=int)
+@click.option("--pursuers", default=None, help="pursuer strategy (default: the scenario's, else oa-ecbvc)")
+@click.option("--evader", default=None, help="evader strategy (default: the scenario's, else voronoi-centroid)")
+@click.option("--param", "params", multiple=True, metavar="KEY=VALUE", help="scenario or strategy parameter, as in `encircle run`")
+@click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id (ROS_DOMAIN_ID)")
+@click.option("--pose-timeout", default=0.1, show_default=True, type=float, help="[s] how long a planner waits for teammates' current poses; inf = exact lock-step")
+@click.option("--delay", "delays", multiple=True, metavar="ROBOT=STEPS", help="publish ROBOT's own pose STEPS steps late")
+@click.option("--drop", "drops", multiple=True, metavar="ROBOT=P", help="drop each of ROBOT's pose messages with probability P")
+@click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
+@click.option("--progress-every", default=50, show_default=True, type=int, help="print a status line every N steps")
+@click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object at the end")
+@click.option("--timeout", default=600.0, show_default=True, type=float, help="[s] wall-clock limit of the whole run")
+def run(scenario, seed, pursuers, evader, params, domain, pose_timeout, delays, drops, max_time, progress_every, save, as_json, timeout):
+    """Run SCENARIO with one process per robot and a world process, on loopback."""
+    _need_cyclonedds()
+    from ..cli import split_params
+    from ..strategies.base import STRATEGIES, strategy_names
+    from ..world import BUILTIN_SCENARIOS, load_scenario
+    from ..errors import suggest
+    from ..ros.launch import run_runtime
+
+    if not pose_timeout >= 0:
+        raise InputError(f"--pose-timeout: must be non-negative, got {pose_timeout}")
+    if max_time is not None and not max_time > 0:
+        raise InputError(f"--max-time: must be positive, got {max_time}")
+    if progress_every < 1:
+        raise InputError(f"--progress-every: must be at least 1, got {progress_every}")
+    builtin = BUILTIN_SCENARIOS.get(scenario)
+    sc_params = {k: v[0] for k, v in builtin.params.items()} if builtin else {}
+    sc_file = None if builtin else load_scenario(scenario)
+    p_name = pursuers or (sc_file and sc_file.pursuers.strategy) or "oa-ecbvc"
+    e_name = evader or (sc_file and sc_file.evader.strategy) or "voronoi-centroid"
+    for name, side in ((p_name, "pursuer"), (e_name, "evader")):
+        if name not in strategy_names(side):
+            raise InputError(f"unknown {side} strategy {name!r}{suggest(name, strategy_names(side))}")
+    s_kw, p_kw, e_kw = split_params(params, sc_params, STRATEGIES[p_name].params_type, STRATEGIES[e_name].params_type)
+    sc = sc_file if sc_file is not None else _scenario(scenario, seed, s_kw)
+    delay_steps = _parse_pairs(delays, "delay", int)
+    drop = _parse_pairs(drops, "drop", float)
+    for k, v in delay_steps.items():
+        if v < 0:
+            raise InputError(f"--delay {k}={v}: steps must be non-negative")
+    for k, v in drop.items():
+        if not 0 <= v <= 1:
+            raise InputError(f"--drop {k}={v}: probability must be in [0, 1]")
+    echo = (lambda line: click.echo(line, err=True)) if as_json else click.echo
+    n = sc.pursuers.size
+    echo(f"{sc.name}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process; DDS domain {domain} on loopback")
+    try:
+        result = run_runtime(
+            sc, seed=seed, pursuers=p_name, evader=e_name, pursuer_params=p_kw, evader_params=e_kw, domain=domain,
+            pose_timeout=pose_timeout, delay_steps=delay_steps, drop=drop, max_time=max_time, timeout=timeout,
+            progress=echo, progress_every=progress_every, save=save,
+        )
+    except KeyboardInterrupt:
+        echo("stopped; all processes ended")
+        raise SystemExit(130)
+    except (RuntimeError, TimeoutError) as e:
+        raise InputError(f"ros run: {e}") from None
+    lat = result.latency
+    if as_json:
+        click.echo(json.dumps(result.metrics | {"outcome": result.outcome, "latency": lat, "wall_time": result.wall_time}))
+        return
+    m = result.metrics
+    echo(f"{result.outcome} after {result.steps} steps ({result.steps * sc.dt:.1f} s simulated, {result.wall_time:.1f} s wall)")
+    echo(f"collisions {m['collisions']}, d_mp {m['min_pursuer_distance']:.3f} m, d_mo {m['min_obstacle_distance']:.3f} m")
+    echo(f"pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms over {lat['samples']} commands")
+    if save:
+        echo(f"trajectory written to {save}")
+
+
+def _names(value: str | None):
+    return [s.strip() for s in value.split(",")] if value else None
+
+
+@command.command()
+@click.argument("scenario", metavar="SCENARIO|FILE")
+@click.option("--robot", required=True, help="which robot this node plans for: pursuer_<i> or evader_0 (or its name in --names)")
+@click.option("--seed", default=0, show_default=True, type=int, help="seeds the side's strategy as in `encircle run`")
+@click.option("--pursuers", default=None, help="pursuer strategy (for a pursuer node)")
+@click.option("--evader", default=None, help="evader strategy (for the evader node)")
+@click.option("--param", "params", multiple=True, metavar="KEY=VALUE", help="a parameter of this robot's strategy")
+@click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id (ROS_DOMAIN_ID)")
+@click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evader")
+@click.option("--clock", type=click.Choice(["world", "wall"]), default="world", show_default=True, help="world: lock-step on the localisation stamps; wall: plan every dt of wall time (real robots)")
+@click.option("--localisation", default=None, help="ROS topic of this robot's own pose (default /mocap/<robot>/pose)")
+@click.option("--pose-timeout", default=0.1, show_default=True, type=float, help="[s] wait for teammates' poses of the current step; inf = exact lock-step")
+@click.option("--delay-steps", default=0, show_default=True, type=int, help="fault injection: publish the own pose N steps late")
+@click.option("--drop", default=0.0, show_default=True, type=float, help="fault injection: drop own-pose messages with this probability")
+@click.option("--fault-seed", default=0, type=int, hidden=True)
+@click.option("--idle-timeout", default=math.inf, type=float, help="[s] stop after this long without localisation")
+@click.option("--loopback", is_flag=True, help="use a loopback-only DDS configuration")
+def node(scenario, robot, seed, pursuers, evader, params, domain, names, clock, localisation, pose_timeout, delay_steps, drop, fault_seed, idle_timeout, loopback):
+    """One robot's planner: subscribe to every robot's pose, publish this robot's cmd_vel."""
+    _need_cyclonedds()
+    import os
+
+    from ..strategies.base import make_strategy
+    from ..ros.messages import loopback_config, ros_topic
+    from ..ros.node import NodeOptions, PlannerNode, robot_ros_names
+    from ..ros.planner import RobotPlanner
+
+    if loopback:
+        os.environ["CYCLONEDDS_URI"] = loopback_config()
+    sc = _scenario(scenario, seed, {})
+    try:
+        ros_names = robot_ros_names(sc, _names(names))
+    except ValueError as e:
+        raise InputError(f"--names: {e}") from None
+    if robot not in ros_names:
+        raise InputError(f"--robot {robot}: no such robot; robots are {', '.join(ros_names)}")
+    if not 0 <= drop <= 1 or delay_steps < 0 or not pose_timeout >= 0:
+        raise InputError("--drop must be in [0, 1], --delay-steps and --pose-timeout non-negative")
+    index = ros_names.index(robot)
+    side = "evader" if index == sc.pursuers.size else "pursuer"
+    team = sc.evader if side == "evader" else sc.pursuers
+    default = "voronoi-centroid" if side == "evader" else "oa-ecbvc"
+    name = (evader if side == "evader" else pursuers) or team.strategy or default
+    strategy = make_strategy(name, side, dict(team.params) | _strategy_params(params))
+    options = NodeOptions(
+        clock=clock, pose_timeout=pose_timeout, localisation=ros_topic(localisation) if localisation else None,
+        delay_steps=delay_steps, drop=drop, idle_timeout=idle_timeout, fault_seed=fault_seed,
+    )
+    PlannerNode(RobotPlanner(sc, index, strategy, seed), ros_names, domain, options).run()
+
+
+@command.command()
+@click.argument("scenario", metavar="SCENARIO|FILE")
+@click.option("--seed", default=0, show_default=True, type=int, help="seeds a built-in's random layout")
+@click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id")
+@click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evader")
+@click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
+@click.option("--progress-every", default=50, show_default=True, type=int)
+@click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
+@click.option("--result", type=click.Path(dir_okay=False), default=None, help="write outcome, metrics and latencies to FILE.json")
+@click.option("--startup-timeout", default=60.0, show_default=True, type=float, help="[s] wait this long for every node")
+@click.option("--loopback", is_flag=True, help="use a loopback-only DDS configuration")
+def world(scenario, seed, domain, names, max_time, progress_every, save, result, startup_timeout, loopback):
+    """The simulated world: integrate every cmd_vel, publish ground truth on /mocap/<robot>/pose."""
+    _need_cyclonedds()
+    import os
+
+    from ..ros.messages import loopback_config
+    from ..ros.node import robot_ros_names
+    from ..ros.world import WorldProcess
+
+    if loopback:
+        os.environ["CYCLONEDDS_URI"] = loopback_config()
+    sc = _scenario(scenario, seed, {})
+    try:
+        ros_names = robot_ros_names(sc, _names(names))
+    except ValueError as e:
+        raise InputError(f"--names: {e}") from None
+    proc = WorldProcess(sc, ros_names, domain, max_time)
+    try:
+        proc.wait_for_robots(startup_timeout)
+    except TimeoutError as e:
+        raise InputError(f"ros world: {e}") from None
+    click.echo(f"all {len(ros_names)} robots up; running")
+    try:
+        out = proc.run(progress=click.echo, progress_every=progress_every)
+    except TimeoutError as e:
+        raise InputError(f"ros world: {e}") from None
+    if save:
+        out.trajectory.save(save)
+    if result:
+        with open(result, "w") as f:
+            json.dump({"outcome": out.outcome, "steps": out.trajectory.steps, "metrics": out.metrics.to_dict(), "latency": out.latency_summary(), "wall_time": out.wall_time}, f)
+    click.echo(f"{out.outcome} at step {out.trajectory.steps}")

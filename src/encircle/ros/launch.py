@@ -1,0 +1,177 @@
+"""Start the whole decentralised runtime on loopback: one world process and one planner
+process per robot (``encircle ros run``).
+
+Every process gets a loopback-only DDS configuration (:func:`.messages.loopback_config`)
+and the same domain id. The scenario is resolved once and handed to every process as a
+JSON scenario file, so all of them plan on the same obstacles. Children are always
+reaped: on return, on error and on Ctrl-C they are terminated, then killed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+from ..errors import InputError
+from ..sim.trajectory import load_trajectory
+from ..world.scenario import Scenario
+from .messages import loopback_config
+
+__all__ = ["RuntimeResult", "run_runtime", "spawn_command"]
+
+
+@dataclass(frozen=True, eq=False)
+class RuntimeResult:
+    """What the world process reported: outcome, metrics, latencies [ms], trajectory."""
+
+    outcome: str
+    steps: int
+    metrics: dict[str, Any]
+    latency: dict[str, float]
+    trajectory: Any
+    wall_time: float
+    logs: dict[str, str] = field(default_factory=dict)
+
+
+def spawn_command(*args: str) -> list[str]:
+    """The argv that runs ``encircle ros ARGS...`` with this interpreter."""
+    return [sys.executable, "-m", "encircle.ros", *args]
+
+
+def _param_args(params: dict[str, Any] | None) -> list[str]:
+    out: list[str] = []
+    for k, v in (params or {}).items():
+        out += ["--param", f"{k}={json.dumps(v)}"]
+    return out
+
+
+def _reap(procs: list[subprocess.Popen], grace: float = 3.0) -> None:
+    for p in procs:
+        if p.poll() is None:
+            p.terminate()
+    deadline = time.monotonic() + grace
+    for p in procs:
+        try:
+            p.wait(timeout=max(deadline - time.monotonic(), 0.1))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def run_runtime(
+    scenario: Scenario,
+    *,
+    seed: int = 0,
+    pursuers: str | None = None,
+    evader: str | None = None,
+    pursuer_params: dict[str, Any] | None = None,
+    evader_params: dict[str, Any] | None = None,
+    domain: int = 0,
+    pose_timeout: float = 0.1,
+    delay_steps: dict[str, int] | None = None,
+    drop: dict[str, float] | None = None,
+    max_time: float | None = None,
+    timeout: float = 600.0,
+    progress: Callable[[str], None] | None = print,
+    progress_every: int = 50,
+    save: str | Path | None = None,
+) -> RuntimeResult:
+    """Run ``scenario`` with separate processes on loopback and return the world's report.
+
+    delay_steps, drop : per robot name (``pursuer_2``, ``evader_0``), the node's own-pose
+    messages are published that many steps late / dropped with that probability.
+    timeout : wall-clock limit [s] for the whole run.
+    """
+    from .node import robot_ros_names
+
+    names = robot_ros_names(scenario)
+    for what, faults in (("delay", delay_steps), ("drop", drop)):
+        for name in faults or {}:
+            if name not in names:
+                raise InputError(f"--{what} {name}: no such robot; robots are {', '.join(names)}")
+    if not 0 <= domain <= 232:
+        raise InputError(f"--domain: expected 0..232, got {domain}")
+    env = dict(os.environ, CYCLONEDDS_URI=loopback_config(max_participants=len(names) + 8))
+    with tempfile.TemporaryDirectory(prefix="encircle-ros-") as tmp:
+        tmp_path = Path(tmp)
+        sc_file = tmp_path / "scenario.json"
+        sc_file.write_text(json.dumps(scenario.to_dict()))
+        result_file = tmp_path / "result.json"
+        traj_file = Path(save) if save else tmp_path / "trajectory.npz"
+        common = [str(sc_file), "--domain", str(domain)]
+        world_cmd = spawn_command("world", *common, "--result", str(result_file), "--save", str(traj_file), "--progress-every", str(progress_every))
+        if max_time is not None:
+            world_cmd += ["--max-time", repr(max_time)]
+        procs: list[subprocess.Popen] = []
+        logs: dict[str, Path] = {}
+        try:
+            world_log = tmp_path / "world.err"
+            logs["world"] = world_log
+            world = subprocess.Popen(world_cmd, env=env, stdout=subprocess.PIPE, stderr=world_log.open("w"), text=True, bufsize=1)
+            procs.append(world)
+            for i, name in enumerate(names):
+                cmd = spawn_command("node", *common, "--robot", name, "--seed", str(seed), "--pose-timeout", repr(pose_timeout))
+                cmd += ["--idle-timeout", "120"]
+                if i < scenario.pursuers.size:
+                    cmd += (["--pursuers", pursuers] if pursuers else []) + _param_args(pursuer_params)
+                else:
+                    cmd += (["--evader", evader] if evader else []) + _param_args(evader_params)
+                if delay_steps and name in delay_steps:
+                    cmd += ["--delay-steps", str(int(delay_steps[name]))]
+                if drop and name in drop:
+                    cmd += ["--drop", repr(float(drop[name])), "--fault-seed", str(seed)]
+                logs[name] = tmp_path / f"{name}.err"
+                procs.append(subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=logs[name].open("w")))
+            deadline = time.monotonic() + timeout
+            assert world.stdout is not None
+            os.set_blocking(world.stdout.fileno(), False)
+            while world.poll() is None:
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"the runtime did not finish within {timeout:.0f} s")
+                for p, name in zip(procs[1:], names):
+                    if p.poll() not in (None, 0):
+                        raise RuntimeError(f"node {name} exited with status {p.returncode}: {_tail(logs[name])}")
+                _forward(world.stdout, progress)
+                time.sleep(0.05)
+            _forward(world.stdout, progress)
+            if world.returncode != 0:
+                raise RuntimeError(f"the world process exited with status {world.returncode}: {_tail(world_log)}")
+            report = json.loads(result_file.read_text())
+            traj = load_trajectory(traj_file)
+        finally:
+            _reap(procs)
+            texts = {k: _tail(v, 4000) for k, v in logs.items()}
+    return RuntimeResult(
+        outcome=report["outcome"],
+        steps=report["steps"],
+        metrics=report["metrics"],
+        latency=report["latency"],
+        trajectory=traj,
+        wall_time=report["wall_time"],
+        logs=texts,
+    )
+
+
+def _forward(stream, progress) -> None:
+    try:
+        text = stream.read()
+    except (BlockingIOError, TypeError, ValueError):
+        return
+    if text and progress is not None:
+        for line in text.splitlines():
+            progress(line)
+
+
+def _tail(path: Path, limit: int = 600) -> str:
+    try:
+        text = path.read_text(errors="replace").strip()
+    except OSError:
+        return ""
+    return text[-limit:]

@@ -1,0 +1,101 @@
+"""One robot's planner, free of DDS: poses in, a velocity command out.
+
+A :class:`RobotPlanner` owns its side's strategy (OA-ECBVC for a pursuer, a registered
+evader policy for the evader), seeded exactly as :func:`encircle.simulate` seeds that
+side, and keeps only its own row of the side's :class:`~encircle.Plan`. Every robot
+therefore runs the same deterministic computation on the same poses as the centralised
+loop, and the team's commands reproduce it.
+
+Stale teammates. A pursuer that last heard of teammate j ``age_j`` seconds ago only
+knows that j lies within δ_j = age_j · v_max of the reported pose. It then tightens its
+safe polygon by the half-plane a·(x − p_i) ≤ max((‖p_j − p_i‖ − r_i − r_j)/2 − δ_j, 0),
+a = (p_j − p_i)/‖p_j − p_i‖ — the buffered bisector of Eq. (10) moved back by δ_j — and
+projects its goal into it. The polygon still contains p_i, so the step stays inside
+the original safe set as well. With fresh poses (all ages 0) nothing changes.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control.clamp import clamped_step
+from ..geometry.polygon import clip_halfplane, closest_point
+from ..sim.simulator import observe
+from ..strategies.base import Scene, Strategy
+from ..world.scenario import Scenario
+from .motion import landing_velocity
+
+__all__ = ["RobotPlanner", "Command"]
+
+
+@dataclass(frozen=True)
+class Command:
+    """A planned step: velocity (2,) [m/s], goal (2,) [m], tightened by stale teammates."""
+
+    velocity: np.ndarray
+    goal: np.ndarray
+    tightened: bool
+
+
+class RobotPlanner:
+    """Plans for robot ``index`` (0 … n−1 a pursuer, n the evader) with ``strategy``.
+
+    ``strategy`` is the side's Strategy instance (``make_strategy``); ``seed`` the trial
+    seed, split per side as in ``simulate``.
+    """
+
+    def __init__(self, scenario: Scenario, index: int, strategy: Strategy, seed: int = 0):
+        n = scenario.pursuers.size
+        if not 0 <= index <= n:
+            raise ValueError(f"robot index {index} out of range 0..{n}")
+        self.scenario = scenario
+        self.index = index
+        self.is_evader = index == n
+        if strategy.side != ("evader" if self.is_evader else "pursuer"):
+            raise ValueError(f"strategy {strategy.name!r} plans for the {strategy.side}s")
+        self.strategy = strategy
+        rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)]
+        self.scene = Scene.from_scenario(scenario)
+        strategy.reset(self.scene, rngs[1 if self.is_evader else 0])
+        team = scenario.evader if self.is_evader else scenario.pursuers
+        self.max_speed = team.max_speed
+        self.radius = float(team.radii[0 if self.is_evader else index])
+
+    def command(self, step: int, positions: np.ndarray, ages: np.ndarray | None = None) -> Command:
+        """Plan step ``step`` on ``positions`` (n + 1, 2) [m] (pursuers, then the evader).
+
+        ages : (n + 1,) how old each pose is [s] (0 = current); only a pursuer uses them.
+        """
+        sc = self.scenario
+        n = sc.pursuers.size
+        P = np.ascontiguousarray(positions[:n], dtype=np.float64)
+        e = np.ascontiguousarray(positions[n], dtype=np.float64)
+        plan = self.strategy.plan(observe(step * sc.dt, step, P, e))
+        row = 0 if self.is_evader else self.index
+        goal = plan.goals[row]
+        p = e if self.is_evader else P[self.index]
+        tightened = False
+        if not self.is_evader and ages is not None and np.any(ages[:n] > 0):
+            goal, tightened = self._tighten(plan.safe_polygon(row), goal, p, P, ages[:n])
+        target = clamped_step(p[None, :], goal[None, :], self.max_speed, sc.dt)[0]
+        return Command(landing_velocity(p, target, sc.dt), goal, tightened)
+
+    def _tighten(self, polygon, goal, p, P, ages):
+        radii = self.scenario.pursuers.radii
+        local = polygon - p
+        for j in np.flatnonzero(ages > 0):
+            if j == self.index:
+                continue
+            d_vec = P[j] - p
+            d = math.hypot(d_vec[0], d_vec[1])
+            if d <= 0.0:
+                continue
+            slack = ages[j] * self.scenario.pursuers.max_speed
+            offset = max(0.5 * (d - self.radius - radii[j]) - slack, 0.0)
+            local = clip_halfplane(local, d_vec / d, offset)
+        if len(local) == 0:
+            return p.copy(), True
+        return p + closest_point(local, goal - p), True

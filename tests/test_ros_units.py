@@ -1,0 +1,140 @@
+"""The runtime's parts without processes: message types, velocity round trips, the
+per-robot planner, the stale-teammate tightening, and one DDS round trip."""
+
+import os
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cyclonedds")
+
+import encircle
+from encircle.errors import InputError
+from encircle.ros import messages as msg
+from encircle.ros.motion import integrate, landing_velocity, saturate
+from encircle.ros.planner import RobotPlanner
+from encircle.strategies.base import make_strategy
+
+
+def test_ros2_type_names():
+    names = {
+        msg.PoseStamped: "geometry_msgs::msg::dds_::PoseStamped_",
+        msg.Twist: "geometry_msgs::msg::dds_::Twist_",
+        msg.Header: "std_msgs::msg::dds_::Header_",
+        msg.Time: "builtin_interfaces::msg::dds_::Time_",
+        msg.String: "std_msgs::msg::dds_::String_",
+    }
+    for cls, name in names.items():
+        assert cls.__idl__.idl_transformed_typename == name
+    # Field layout of geometry_msgs/PoseStamped and Twist (rosidl order).
+    p = msg.pose_stamped(1.25, -3.5, 12.3)
+    assert (p.header.stamp.sec, p.header.stamp.nanosec, p.header.frame_id) == (12, 300_000_000, "world")
+    assert (p.pose.position.x, p.pose.position.y, p.pose.position.z) == (1.25, -3.5, 0.0)
+    assert p.pose.orientation.w == 1.0
+    assert msg.stamp_seconds(p) == pytest.approx(12.3, abs=1e-9)
+    # Serialisation round trip keeps float64 positions bit for bit.
+    q = msg.PoseStamped.deserialize(msg.pose_stamped(0.1 + 0.2, 1 / 3, 0.0).serialize())
+    assert q.pose.position.x == 0.1 + 0.2 and q.pose.position.y == 1 / 3
+    assert msg.ros_topic("/robot/pose") == "rt/robot/pose" and msg.ros_topic("rt/x") == "rt/x"
+
+
+def test_landing_velocity_lands_exactly():
+    rng = np.random.default_rng(0)
+    misses = 0
+    for _ in range(2000):
+        p = rng.uniform(-20, 20, 2)
+        target = p + rng.uniform(-0.1, 0.1, 2)
+        v = landing_velocity(p, target, 0.1)
+        misses += not np.array_equal(integrate(p, v, 0.1), target)
+        assert np.abs(v * 0.1 - (target - p)).max() < 1e-12
+    assert misses == 0
+    v = np.array([3.0, 4.0])
+    np.testing.assert_allclose(saturate(v, 1.0), [0.6, 0.8])
+    assert saturate(v * (1 + 1e-14) / 5, 1.0) is not None
+
+
+@pytest.mark.parametrize("scenario", ["forest", "tunnel"])
+def test_one_planner_per_robot_replays_simulate(scenario):
+    """Every robot plans alone on the shared poses; integrating their velocity commands
+    reproduces the centralised loop bit for bit (the tunnel amplifies round-off)."""
+    sc = encircle.load_scenario(scenario)
+    ref = encircle.simulate(sc, seed=0).trajectory
+    n = sc.pursuers.size
+    planners = [RobotPlanner(sc, i, make_strategy("oa-ecbvc", "pursuer"), 0) for i in range(n)]
+    planners.append(RobotPlanner(sc, n, make_strategy("voronoi-centroid", "evader"), 0))
+    X = np.vstack([sc.pursuers.positions, sc.evader.positions])
+    for k in range(ref.steps):
+        v = np.array([pl.command(k, X).velocity for pl in planners])
+        speed = [sc.pursuers.max_speed] * n + [sc.evader.max_speed]
+        X = np.array([integrate(X[r], saturate(v[r], speed[r]), sc.dt) for r in range(n + 1)])
+    np.testing.assert_array_equal(X[:n], ref.pursuers[-1])
+    np.testing.assert_array_equal(X[n], ref.evader[-1])
+
+
+def test_stale_teammate_tightens_the_step():
+    """Two pursuers heading at each other: with j's pose 5 steps old, i keeps the
+    distance j can have closed since, while with fresh poses it does not."""
+    sc = encircle.scenario_from_dict(
+        {
+            "name": "pair",
+            "dt": 0.1,
+            "max_time": 10,
+            "capture_radius": 0.5,
+            "world": {"xmin": -10, "ymin": -10, "xmax": 10, "ymax": 10},
+            "pursuers": {"radius": 0.3, "max_speed": 1.0, "positions": [[-0.5, -3.0], [0.5, -3.0], [0.0, 4.0]]},
+            "evader": {"radius": 0.3, "max_speed": 0.5, "position": [0.0, -1.0]},
+        }
+    )
+    X = np.vstack([sc.pursuers.positions, sc.evader.positions])
+    fresh = RobotPlanner(sc, 0, make_strategy("oa-ecbvc", "pursuer"), 0).command(0, X)
+    ages = np.array([0.0, 0.5, 0.0, 0.0])
+    stale = RobotPlanner(sc, 0, make_strategy("oa-ecbvc", "pursuer"), 0).command(0, X, ages)
+    assert not fresh.tightened and stale.tightened
+    a = (X[1] - X[0]) / np.linalg.norm(X[1] - X[0])
+    offset = max(0.5 * (1.0 - 0.6) - 0.5 * 1.0, 0.0)  # bisector moved back by δ = 0.5 m
+    assert a @ (stale.goal - X[0]) <= offset + 1e-12
+    assert a @ (fresh.goal - X[0]) <= 0.5 * (1.0 - 0.6) + 1e-12
+
+
+def test_dds_round_trip_on_loopback(monkeypatch):
+    monkeypatch.setenv("CYCLONEDDS_URI", msg.loopback_config())
+    from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+    from cyclonedds.util import duration
+
+    dp = DomainParticipant(200 + os.getpid() % 30)
+    qos = msg.lockstep_qos()
+    topic = Topic(dp, msg.cmd_topic("pursuer_0"), msg.Twist, qos=qos)
+    reader = DataReader(dp, topic, qos=qos)
+    writer = DataWriter(dp, topic, qos=qos)
+    ws = WaitSet(dp)
+    ws.attach(ReadCondition(reader, SampleState.Any | ViewState.Any | InstanceState.Any))
+    writer.write(msg.twist(0.25, -0.5))
+    ws.wait(duration(seconds=5))
+    got = reader.take(4)
+    assert [(t.linear.x, t.linear.y, t.angular.z) for t in got] == [(0.25, -0.5, 0.0)]
+
+
+def test_cli_rejects_bad_input():
+    from click.testing import CliRunner
+
+    from encircle.cli import cli
+
+    runner = CliRunner()
+    for args, needle in [
+        (["ros", "run", "forest", "--delay", "pursuer_9=2"], "pursuer_9"),
+        (["ros", "run", "forest", "--drop", "pursuer_1=2"], "--drop"),
+        (["ros", "run", "forest", "--domain", "999"], "--domain"),
+        (["ros", "node", "forest", "--robot", "robot_7"], "robot_7"),
+        (["ros", "run", "nowhere"], "nowhere"),
+    ]:
+        result = runner.invoke(cli, args)
+        assert result.exit_code == 2, (args, result.output)
+        assert needle in result.output and "Traceback" not in result.output
+    with pytest.raises(InputError):
+        from encircle.ros.launch import run_runtime
+
+        run_runtime(encircle.load_scenario("forest"), delay_steps={"nobody": 1}, progress=None)
