@@ -13,6 +13,7 @@ from click.testing import CliRunner
 from PIL import Image
 
 import encircle
+import encircle.control
 from encircle.cli import cli
 from encircle.viz.animate import FrameRenderer, animate, default_fps
 from encircle.viz.gif import GifStream
@@ -121,3 +122,23 @@ def test_run_animate_and_bad_input(tmp_path):
         res = runner.invoke(cli, args)
         assert res.exit_code == 2, (args, res.output)
         assert message in res.output and "Traceback" not in res.output
+
+
+@pytest.mark.parametrize("dynamics", sorted(encircle.control.MOVERS))
+def test_frames_and_replay_data_for_every_dynamics(dynamics):
+    from encircle.viz.frames import speeds
+    from encircle.viz.replay import replay_data
+
+    result = encircle.simulate("forest", max_time=1.0, dynamics=dynamics)
+    traj = result.trajectory
+    renderer = FrameRenderer(traj, result.metrics, dpi=30)
+    first, last = renderer.render(0), renderer.render(traj.steps)
+    assert first.shape == (renderer.height, renderer.width, 3) and not np.array_equal(first, last)
+    data = replay_data(traj, result.metrics)
+    headings = getattr(traj, "pursuer_headings", None)
+    if headings is not None:  # models with a heading draw it
+        assert renderer.headings is not None and data["headings"] is not None
+        assert np.allclose(data["headings"], np.round(headings, 3))
+    velocities = getattr(traj, "pursuer_velocities", None)
+    if velocities is not None:  # recorded velocities are the speeds shown
+        assert np.allclose(speeds(traj)[:, :-1], np.hypot(velocities[..., 0], velocities[..., 1]))

@@ -82,7 +82,9 @@ class FrameRenderer:
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        ax.set_title(f"{sc.name}: {traj.meta.get('pursuers', 'pursuers')} vs {traj.meta.get('evader', 'evader')}")
+        dynamics = traj.meta.get("dynamics", "single")
+        title = f"{sc.name}: {traj.meta.get('pursuers', 'pursuers')} vs {traj.meta.get('evader', 'evader')}"
+        ax.set_title(title + (f" ({dynamics})" if dynamics != "single" else ""))
         for o in sc.obstacles:
             ax.add_patch(Polygon(o, closed=True, fc=OBSTACLE_COLOUR, ec="0.3", lw=0.6, zorder=2))
         w = sc.world
