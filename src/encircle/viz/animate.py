@@ -84,7 +84,9 @@ class FrameRenderer:
         ax.set_ylabel("y [m]")
         dynamics = traj.meta.get("dynamics", "single")
         title = f"{sc.name}: {traj.meta.get('pursuers', 'pursuers')} vs {traj.meta.get('evader', 'evader')}"
-        ax.set_title(title + (f" ({dynamics})" if dynamics != "single" else ""))
+        title += f" ({dynamics})" if dynamics != "single" else ""
+        # Shrink the title to the frame's width (a character is about 0.55 em wide).
+        ax.set_title(title, fontsize=min(12.0, 0.9 * w_px / (len(title) * 0.55 * dpi / 72)))
         for o in sc.obstacles:
             ax.add_patch(Polygon(o, closed=True, fc=OBSTACLE_COLOUR, ec="0.3", lw=0.6, zorder=2))
         w = sc.world
