@@ -34,9 +34,10 @@ def _progress_bar(console):
 @click.option("--db", required=True, type=click.Path(dir_okay=False), help="SQLite results database (created if new)")
 @click.option("--jobs", "-j", default=1, show_default=True, type=int, help="local worker processes")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler")
+@click.option("--connect-timeout", default=20.0, show_default=True, type=float, help="seconds to wait for the scheduler")
 @click.option("--retry-failed", is_flag=True, help="also rerun trials stored as failed")
 @click.option("--quiet", "-q", is_flag=True, help="no progress bar, only the closing line")
-def command(experiment, db, jobs, scheduler, retry_failed, quiet):
+def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quiet):
     """Run every trial of EXPERIMENT (a YAML file) not yet in the database.
 
     Each finished trial is committed on its own, so after a crash the same command
@@ -69,7 +70,7 @@ def command(experiment, db, jobs, scheduler, retry_failed, quiet):
             bar.update(task, advance=1, failed=failed)
 
     try:
-        summary = run_sweep(exp, db, jobs, scheduler, retry_failed, on_start, on_result)
+        summary = run_sweep(exp, db, jobs, scheduler, retry_failed, on_start, on_result, connect_timeout)
     finally:
         if bar is not None:
             bar.stop()

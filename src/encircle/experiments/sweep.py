@@ -185,15 +185,21 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
                 pending.appendleft(spec)
 
 
-def iter_dask(specs: Iterable[TrialSpec], scheduler: str) -> Iterator[tuple[TrialSpec, Outcome]]:
-    """Trials on the Dask cluster at ``scheduler`` (``tcp://HOST:PORT``)."""
+def iter_dask(
+    specs: Iterable[TrialSpec], scheduler: str, connect_timeout: float = 20.0
+) -> Iterator[tuple[TrialSpec, Outcome]]:
+    """Trials on the Dask cluster at ``scheduler`` (``tcp://HOST:PORT``); gives up
+    connecting after ``connect_timeout`` [s]."""
+    specs = list(specs)
+    if not specs:
+        return
     try:
         from distributed import Client, as_completed
         from distributed.scheduler import KilledWorker
     except ImportError:
         raise InputError("--scheduler: needs dask distributed; pip install 'encircle[experiments]'") from None
     try:
-        client = Client(scheduler, timeout="20s", set_as_default=False)
+        client = Client(scheduler, timeout=f"{connect_timeout}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as e:
         raise InputError(f"--scheduler {scheduler}: cannot connect ({e})") from None
     try:
@@ -212,7 +218,7 @@ def iter_dask(specs: Iterable[TrialSpec], scheduler: str) -> Iterator[tuple[Tria
                     break
             return out
 
-        queue = as_completed(submit(window))
+        queue = as_completed(submit(window), loop=client.loop)
         for future in queue:
             spec = running.pop(future)
             if future.status == "error":
@@ -256,12 +262,14 @@ def run_sweep(
     retry_failed: bool = False,
     on_start: Callable[[int, int], None] | None = None,
     on_result: Callable[[TrialSpec, Outcome], None] | None = None,
+    connect_timeout: float = 20.0,
 ) -> SweepSummary:
     """Run every trial of ``experiment`` not yet stored in ``db`` and store it.
 
     ``retry_failed`` also reruns trials stored as failed. ``on_start(total, todo)`` is
     called once before the first trial and ``on_result(spec, outcome)`` after each
-    stored one (the progress bar).
+    stored one (the progress bar). ``connect_timeout`` [s] bounds the wait for the
+    scheduler.
     """
     if jobs < 1:
         raise InputError(f"--jobs: must be >= 1, got {jobs}")
@@ -274,7 +282,7 @@ def run_sweep(
         if on_start:
             on_start(len(specs), len(todo))
         if scheduler:
-            results = iter_dask(todo, scheduler)
+            results = iter_dask(todo, scheduler, connect_timeout)
         elif jobs == 1 or len(todo) <= 1:
             results = iter_inline(todo)
         else:

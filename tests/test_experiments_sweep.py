@@ -1,0 +1,274 @@
+"""Sweeps: one row per trial, resuming after kill -9 of the driver or a worker, failures
+recorded as data, and a real Dask cluster giving the same rows as the local pool."""
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from encircle.experiments.spec import experiment_from_dict, load_experiment
+from encircle.experiments.store import PROVENANCE_COLUMNS, TIMING_COLUMNS, ResultStore
+from encircle.experiments.sweep import run_sweep
+from encircle.experiments.trials import run_trial
+
+SMALL = {
+    "name": "small",
+    "scenarios": {"fig5": {"obstacles": [0, 8]}},
+    "pursuers": ["oa-ecbvc", "greedy"],
+    "seeds": 5,
+    "max_time": 30,
+}
+
+
+def rows_by_key(db):
+    conn = sqlite3.connect(db)
+    conn.row_factory = sqlite3.Row
+    try:
+        return {r["key"]: dict(r) for r in conn.execute("SELECT * FROM trials")}
+    finally:
+        conn.close()
+
+
+def comparable(row):
+    """A row without what measures the machine or the moment (timings, provenance)."""
+    return {k: v for k, v in row.items() if k not in TIMING_COLUMNS and k not in PROVENANCE_COLUMNS}
+
+
+def children(pid):
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def descendants(pid):
+    out, todo = [], [pid]
+    while todo:
+        kids = children(todo.pop())
+        out += kids
+        todo += kids
+    return out
+
+
+def alive(pid):
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def wait_gone(pids, timeout=15.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and any(alive(p) for p in pids):
+        time.sleep(0.1)
+    return [p for p in pids if alive(p)]
+
+
+def sweep_cmd(exp_path, db, jobs):
+    return [sys.executable, "-m", "encircle.cli", "sweep", str(exp_path), "--db", str(db), "--jobs", str(jobs), "-q"]
+
+
+def test_rows_match_run_trial_and_a_rerun_adds_nothing(tmp_path):
+    exp = experiment_from_dict(SMALL)
+    db = tmp_path / "r.sqlite"
+    first = run_sweep(exp, db, jobs=2)
+    assert (first.total, first.ran, first.skipped, first.failed) == (20, 20, 0, 0)
+    rows = rows_by_key(db)
+    assert set(rows) == {t.key for t in exp.trials()}
+    # Each stored row holds exactly what run_trial computes for its spec in this process.
+    for spec in exp.trials()[::3]:
+        expected = run_trial(spec)
+        row = rows[spec.key]
+        assert row["status"] == "ok" and row["seed"] == spec.seed and row["pursuers"] == spec.pursuers
+        for k, v in expected.items():
+            if k not in TIMING_COLUMNS:
+                assert row[k] == (int(v) if isinstance(v, bool) else v), k
+    assert {r["experiment_hash"] for r in rows.values()} == {exp.hash}
+    assert {r["package_version"] for r in rows.values()} == {__import__("encircle").__version__}
+    again = run_sweep(exp, db, jobs=2)
+    assert (again.ran, again.skipped) == (0, 20)
+    assert rows_by_key(db) == rows
+
+
+def test_a_raising_trial_is_stored_as_failed_and_the_sweep_goes_on(tmp_path):
+    # Not validated (experiment_from_dict checks no names): loading the missing scenario
+    # file raises in the worker.
+    exp = experiment_from_dict(SMALL | {"scenarios": ["fig5", "missing/scene.yaml"], "pursuers": ["oa-ecbvc"]})
+    db = tmp_path / "r.sqlite"
+    summary = run_sweep(exp, db, jobs=2)
+    assert (summary.ran, summary.failed) == (10, 5)
+    rows = rows_by_key(db).values()
+    failed = [r for r in rows if r["status"] == "failed"]
+    assert len(failed) == 5 and all(r["scenario"] == "missing/scene.yaml" for r in failed)
+    assert all(r["error"].startswith("InputError: missing/scene.yaml: no such file") for r in failed)
+    assert all(r["captured"] is None and r["capture_time"] is None for r in failed)
+    assert sum(r["status"] == "ok" for r in rows) == 5
+    # A rerun skips the failed trials too; --retry-failed reruns (and here re-fails) them.
+    assert run_sweep(exp, db, jobs=1).ran == 0
+    retry = run_sweep(exp, db, jobs=1, retry_failed=True)
+    assert (retry.ran, retry.failed) == (5, 5)
+    assert len(rows_by_key(db)) == 10
+
+
+def test_an_ok_row_is_never_replaced_and_a_failed_one_is(tmp_path):
+    exp = experiment_from_dict(SMALL)
+    spec = exp.trials()[0]
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        store.record(spec, {"status": "failed", "error": "boom"}, "e", "h")
+        store.record(spec, {"status": "ok", "error": None, "steps": 5}, "e", "h")
+        store.record(spec, {"status": "ok", "error": None, "steps": 7}, "e", "h")
+        store.record(spec, {"status": "failed", "error": "late"}, "e", "h")
+        (row,) = store.rows(status=None)
+    assert (row["status"], row["steps"], row["error"]) == ("ok", 5, None)
+
+
+def test_resume_after_kill_9_of_the_driver(tmp_path):
+    exp_path = tmp_path / "long.yaml"
+    data = SMALL | {"name": "long", "scenarios": {"fig5": {"obstacles": [16]}}, "pursuers": ["oa-ecbvc"],
+                    "seeds": 80, "max_time": 60}
+    exp_path.write_text(yaml.safe_dump(data))
+    total = len(load_experiment(exp_path).trials())
+    db = tmp_path / "r.sqlite"
+    driver = subprocess.Popen(sweep_cmd(exp_path, db, 2), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    workers = []
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and driver.poll() is None:
+            if db.exists():
+                try:
+                    n = sqlite3.connect(db).execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+                except sqlite3.OperationalError:  # the table is being created
+                    n = 0
+                if n >= 5:
+                    break
+            time.sleep(0.02)
+        assert driver.poll() is None, driver.stderr.read().decode()
+        workers = descendants(driver.pid)
+        os.kill(driver.pid, signal.SIGKILL)
+        driver.wait(10)
+    finally:
+        if driver.poll() is None:
+            driver.kill()
+            driver.wait()
+    # The driver's pool goes away on its own after kill -9.
+    assert wait_gone(workers) == []
+    before = rows_by_key(db)
+    assert 5 <= len(before) < total, "the sweep must be killed mid-run"
+    rerun = subprocess.run(sweep_cmd(exp_path, db, 2), capture_output=True, text=True, timeout=120)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"skipped {len(before)} already stored" in rerun.stderr
+    after = rows_by_key(db)
+    conn = sqlite3.connect(db)
+    assert conn.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM trials").fetchone() == (total, total)
+    assert set(after) == {t.key for t in load_experiment(exp_path).trials()}
+    assert all(after[k] == row for k, row in before.items())  # not recomputed: same timings, same instant
+    assert all(r["status"] == "ok" for r in after.values())
+
+
+def test_a_killed_worker_is_replaced_and_no_trial_is_lost(tmp_path):
+    exp_path = tmp_path / "w.yaml"
+    data = SMALL | {"name": "w", "scenarios": {"fig5": {"obstacles": [16]}}, "pursuers": ["oa-ecbvc"],
+                    "seeds": 80, "max_time": 60}
+    exp_path.write_text(yaml.safe_dump(data))
+    db = tmp_path / "r.sqlite"
+    driver = subprocess.Popen(sweep_cmd(exp_path, db, 2), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        victim = None
+        deadline = time.monotonic() + 60
+        while victim is None and time.monotonic() < deadline and driver.poll() is None:
+            # pool workers are the grandchildren (children of the fork server)
+            grandchildren = [g for c in children(driver.pid) for g in children(c)]
+            n = sqlite3.connect(db).execute("SELECT COUNT(*) FROM trials").fetchone()[0] if db.exists() else 0
+            if grandchildren and n >= 3:
+                victim = grandchildren[0]
+            time.sleep(0.02)
+        assert victim is not None and driver.poll() is None
+        os.kill(victim, signal.SIGKILL)
+        _, err = driver.communicate(timeout=120)
+    finally:
+        if driver.poll() is None:
+            driver.kill()
+            driver.wait()
+    assert driver.returncode == 0, err.decode()
+    rows = rows_by_key(db)
+    assert len(rows) == 80 and all(r["status"] == "ok" for r in rows.values())
+
+
+def _start(args, **kw):
+    return subprocess.Popen([sys.executable, "-m", *args], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, **kw)
+
+
+@pytest.fixture
+def dask_cluster(tmp_path):
+    """A scheduler and two single-threaded workers on 127.0.0.1, each its own process."""
+    pytest.importorskip("distributed")
+    info = tmp_path / "scheduler.json"
+    procs = [
+        _start(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                "--scheduler-file", str(info)])
+    ]
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < deadline:
+            assert procs[0].poll() is None, procs[0].stderr.read().decode()
+            time.sleep(0.1)
+        import json
+
+        time.sleep(0.2)
+        address = json.loads(info.read_text())["address"]
+        for i in range(2):
+            procs.append(
+                _start(["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
+                        "--host", "127.0.0.1", "--name", f"w{i}", "--death-timeout", "60"])
+            )
+        from distributed import Client
+
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def test_a_dask_cluster_gives_the_same_rows_as_the_local_pool(tmp_path, dask_cluster):
+    exp = experiment_from_dict(SMALL)
+    local, remote = tmp_path / "local.sqlite", tmp_path / "dask.sqlite"
+    run_sweep(exp, local, jobs=2)
+    summary = run_sweep(exp, remote, scheduler=dask_cluster)
+    assert (summary.ran, summary.failed) == (20, 0)
+    a, b = rows_by_key(local), rows_by_key(remote)
+    assert set(a) == set(b) == {t.key for t in exp.trials()}
+    assert all(comparable(a[k]) == comparable(b[k]) for k in a)
+    # The rows say where they ran: the workers' provenance, not the driver's.
+    assert {r["host"] for r in b.values()} and all(r["package_version"] for r in b.values())
+    assert run_sweep(exp, remote, scheduler=dask_cluster).ran == 0
+
+
+def test_an_unreachable_scheduler_is_a_one_line_error(tmp_path):
+    exp_path = tmp_path / "s.yaml"
+    exp_path.write_text(yaml.safe_dump(SMALL))
+    out = subprocess.run(
+        [*sweep_cmd(exp_path, tmp_path / "r.sqlite", 1), "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1"],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines()[-1].startswith("error: --scheduler tcp://127.0.0.1:9: cannot connect")
