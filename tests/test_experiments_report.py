@@ -1,0 +1,157 @@
+"""The report's figures and tables hold the database's numbers (checked with independent
+SQL and scipy), and the Parquet export holds the database's rows."""
+
+import json
+import math
+import sqlite3
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from scipy.stats import binomtest
+
+from encircle.cli import cli
+from encircle.experiments.report import fig4b_table, fig5_table, fig6_table, load_rows
+from encircle.experiments.spec import experiment_from_dict
+from encircle.experiments.sweep import run_sweep
+from encircle.viz.report_plots import plot_fig4b, plot_fig5, plot_fig6
+
+EXPERIMENT = {
+    "name": "report",
+    "scenarios": {"fig5": {"obstacles": [0, 8]}},
+    "pursuers": ["oa-ecbvc", "greedy"],
+    "seeds": 6,
+    "max_time": 12,  # short enough that some trials time out
+}
+
+
+@pytest.fixture(scope="module")
+def db(tmp_path_factory):
+    path = tmp_path_factory.mktemp("report") / "r.sqlite"
+    exp = experiment_from_dict(EXPERIMENT)
+    run_sweep(exp, path, jobs=1)
+    # A failed trial must not enter the figures.
+    bad = experiment_from_dict(EXPERIMENT | {"name": "bad", "scenarios": ["missing/scene.yaml"], "seeds": 1})
+    assert run_sweep(bad, path, jobs=1).failed == 2
+    return path
+
+
+def sql(db, query):
+    conn = sqlite3.connect(db)
+    try:
+        return conn.execute(query).fetchall()
+    finally:
+        conn.close()
+
+
+GROUPS = (
+    "SELECT pursuers, CAST(json_extract(scenario_params, '$.obstacles') AS INTEGER) AS m, COUNT(*), "
+    "SUM(captured), AVG(min_obstacle_distance), AVG(min_pursuer_distance), MIN(min_pursuer_distance) "
+    "FROM trials WHERE status = 'ok' GROUP BY pursuers, m ORDER BY pursuers, m"
+)
+
+
+def test_the_tables_hold_the_databases_numbers(db):
+    rows = load_rows(db)
+    f4 = {(r["series"], r["obstacles"]): r for r in fig4b_table(rows)}
+    f5 = {(r["series"], r["obstacles"]): r for r in fig5_table(rows)}
+    expected = sql(db, GROUPS)
+    assert len(expected) == 4 and set(f4) == set(f5) == {(p, m) for p, m, *_ in expected}
+    some_misses = False
+    for p, m, n, k, d_mo, d_mp, d_mp_min in expected:
+        assert f5[p, m]["n"] == f4[p, m]["n"] == n == 6
+        assert f5[p, m]["captured"] == k and f5[p, m]["capture_rate"] == pytest.approx(k / n)
+        ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+        assert (f5[p, m]["ci_lo"], f5[p, m]["ci_hi"]) == pytest.approx((ci.low, ci.high), abs=1e-9)
+        if m == 0:
+            assert d_mo is None and f4[p, m]["d_mo_mean"] is None  # no obstacles, no d_mo
+        else:
+            assert f4[p, m]["d_mo_mean"] == pytest.approx(d_mo)
+        assert f4[p, m]["d_mp_mean"] == pytest.approx(d_mp) and f4[p, m]["d_mp_min"] == pytest.approx(d_mp_min)
+        some_misses |= k < n
+    assert some_misses, "the fixture should have uncaptured trials, so rates differ from 1"
+
+
+def test_paired_capture_times_match_a_self_join(db):
+    (comparison, second) = fig6_table(load_rows(db))
+    assert comparison["reference"] == "oa-ecbvc" and comparison["other"] == "greedy"
+    assert comparison["setting"].startswith("fig5 obstacles=0") and second["setting"].startswith("fig5 obstacles=8")
+    pairs = sql(
+        db,
+        "SELECT a.capture_time, b.capture_time FROM trials a JOIN trials b ON a.seed = b.seed "
+        "AND a.scenario_params = b.scenario_params WHERE a.pursuers = 'oa-ecbvc' AND b.pursuers = 'greedy' "
+        "AND a.captured AND b.captured AND json_extract(a.scenario_params, '$.obstacles') = 0",
+    )
+    ta, tb = np.array(pairs).T
+    assert comparison["pairs"] == len(pairs) > 0
+    assert comparison["reference_tc_mean"] == pytest.approx(ta.mean())
+    assert comparison["other_tc_mean"] == pytest.approx(tb.mean())
+    assert comparison["tc_ratio"] == pytest.approx(tb.sum() / ta.sum())
+    assert comparison["ci_lo"] <= comparison["tc_ratio"] <= comparison["ci_hi"]
+
+
+def test_the_figures_plot_the_tables(db):
+    rows = load_rows(db)
+    f4, f5, f6 = fig4b_table(rows), fig5_table(rows), fig6_table(rows)
+    ax = plot_fig4b(f4).axes[0]
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    for r in f4:
+        i = [0, 8].index(r["obstacles"])
+        assert lines[f"d_mp: {r['series']}"].get_ydata()[i] == pytest.approx(r["d_mp_mean"])
+        y = lines[f"d_mo: {r['series']}"].get_ydata()[i]
+        assert math.isnan(y) if r["d_mo_mean"] is None else y == pytest.approx(r["d_mo_mean"])
+    ax = plot_fig5(f5).axes[0]
+    bars = {c.get_label(): c for c in ax.containers}
+    for r in f5:
+        i = [0, 8].index(r["obstacles"])
+        x, y = bars[r["series"]].lines[0].get_data()
+        assert round(x[i]) == r["obstacles"] and y[i] == pytest.approx(r["capture_rate"])
+    fig = plot_fig6(f6)
+    ratio = fig.axes[1].get_lines()[0]
+    assert list(ratio.get_xdata()) == pytest.approx([r["tc_ratio"] for r in f6])
+    left = {c.get_label(): [b.get_width() for b in c] for c in fig.axes[0].containers}
+    assert left["reference"] == pytest.approx([r["reference_tc_mean"] for r in f6])
+    assert left["other"] == pytest.approx([r["other_tc_mean"] for r in f6])
+
+
+def test_report_command_writes_pngs_markdown_and_json(db, tmp_path):
+    out = tmp_path / "report"
+    result = CliRunner().invoke(cli, ["report", str(db), "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    for name in ("fig4b", "fig5", "fig6"):
+        data = (out / f"{name}.png").read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000
+    tables = json.loads((out / "report.json").read_text())
+    rows = load_rows(db)
+    assert tables == json.loads(json.dumps({"fig4b": fig4b_table(rows), "fig5": fig5_table(rows),
+                                            "fig6": fig6_table(rows)}))
+    md = (out / "report.md").read_text()
+    assert "Trials: 24 ok, 2 failed" in md and "![fig5](fig5.png)" in md
+    for r in tables["fig5"]:
+        assert f"| {r['series']} | {r['obstacles']} | {r['n']} | {r['captured']} | {r['capture_rate']:.3f} |" in md
+
+
+def test_export_round_trips_every_row(db, tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    result = CliRunner().invoke(cli, ["export", str(db), "--parquet", str(tmp_path / "pq")])
+    assert result.exit_code == 0, result.output
+    table = pq.read_table(tmp_path / "pq" / "trials.parquet").to_pylist()
+    conn = sqlite3.connect(db)
+    conn.row_factory = sqlite3.Row
+    stored = {r["key"]: dict(r) for r in conn.execute("SELECT * FROM trials")}
+    assert len(table) == len(stored) == 26
+    for row in table:
+        ref = stored[row["key"]]
+        for k, v in ref.items():
+            assert row[k] == (bool(v) if isinstance(row[k], bool) else v), k
+        params = json.loads(ref["scenario_params"])
+        assert row["scenario_obstacles"] == params.get("obstacles")
+    experiments = pq.read_table(tmp_path / "pq" / "experiments.parquet").to_pylist()
+    assert {e["name"] for e in experiments} == {"report", "bad"}
+
+
+@pytest.mark.parametrize("args", [["report", "nothing.sqlite", "--out", "x"], ["export", "nothing.sqlite", "--parquet", "x"]])
+def test_a_missing_database_is_a_one_line_error(tmp_path, args):
+    result = CliRunner().invoke(cli, [args[0], str(tmp_path / args[1]), args[2], str(tmp_path / args[3])])
+    assert result.exit_code == 2
+    assert result.output.strip().splitlines() == [f"error: {tmp_path / 'nothing.sqlite'}: no such database"]
