@@ -65,6 +65,7 @@ from ..control.clamp import clamped_step
 from ..errors import InputError, unknown_name
 from ..geometry._kernels import closest_point_polygon
 from ..geometry.obstacles import nearest_obstacle_distance, unpack
+from ..metrics import COLLISION_TOLERANCE
 from ..ros.motion import integrate, landing_velocity, saturate
 from ..sim.simulator import DEFAULT_EVADER, DEFAULT_PURSUERS, observe
 from ..sim.trajectory import Trajectory
@@ -122,24 +123,65 @@ def robot_names(n_pursuers: int) -> list[str]:
 
 
 @njit(cache=True, error_model="numpy")
-def _nearest_obstacles(floats, ints, px, py, slots, out):
-    """Fill ``out`` (slots, 3) with (q − p, 1) for the ``slots`` obstacles nearest p."""
-    out[:] = 0.0
+def _observations(positions, velocities, floats, ints, slots, world, d_e, left, low, high):
+    """Every robot's observation (R, size) as float32 (layout in the module docstring).
+
+    positions, velocities : (R, 2), pursuers then the evader; world : (4,) box.
+    """
+    R = positions.shape[0]
+    size = 4 + 2 * (R - 1) + 3 * slots + 4 + 2
+    out = np.zeros((R, size))
     m = ints[0]
-    if m == 0 or slots == 0:
-        return
     vx, vy, _, _, _, _, offsets, _, _ = unpack(floats, ints)
-    d = np.empty(m)
-    qx = np.empty(m)
-    qy = np.empty(m)
-    for o in range(m):
-        qx[o], qy[o], d[o] = closest_point_polygon(vx, vy, offsets[o], offsets[o + 1], px, py)
-    order = np.argsort(d)
-    for s in range(min(slots, m)):
-        o = order[s]
-        out[s, 0] = qx[o] - px
-        out[s, 1] = qy[o] - py
-        out[s, 2] = 1.0
+    d = np.empty(max(m, 1))
+    qx = np.empty(max(m, 1))
+    qy = np.empty(max(m, 1))
+    for a in range(R):
+        px = positions[a, 0]
+        py = positions[a, 1]
+        out[a, 0] = px
+        out[a, 1] = py
+        out[a, 2] = velocities[a, 0]
+        out[a, 3] = velocities[a, 1]
+        c = 4
+        for b in range(R):
+            if b != a:
+                out[a, c] = positions[b, 0] - px
+                out[a, c + 1] = positions[b, 1] - py
+                c += 2
+        if m > 0 and slots > 0:
+            for o in range(m):
+                qx[o], qy[o], d[o] = closest_point_polygon(vx, vy, offsets[o], offsets[o + 1], px, py)
+            order = np.argsort(d[:m])
+            for s in range(min(slots, m)):
+                o = order[s]
+                out[a, c + 3 * s] = qx[o] - px
+                out[a, c + 3 * s + 1] = qy[o] - py
+                out[a, c + 3 * s + 2] = 1.0
+        c += 3 * slots
+        out[a, c] = px - world[0]
+        out[a, c + 1] = world[2] - px
+        out[a, c + 2] = py - world[1]
+        out[a, c + 3] = world[3] - py
+        out[a, c + 4] = d_e
+        out[a, c + 5] = left
+        for t in range(size):
+            out[a, t] = min(max(out[a, t], low[t]), high[t])
+    return out.astype(np.float32)
+
+
+@njit(cache=True, error_model="numpy")
+def _overlaps(pursuers, p, index, radii, radius, floats, ints):
+    """p (radius) inside an obstacle, or within r_i + r_j of pursuer j ≠ index."""
+    tol = COLLISION_TOLERANCE
+    if nearest_obstacle_distance(floats, ints, p[0], p[1]) < radius - tol:
+        return True
+    if index < 0:
+        return False
+    for j in range(pursuers.shape[0]):
+        if j != index and math.hypot(pursuers[j, 0] - p[0], pursuers[j, 1] - p[1]) < radius + radii[j] - tol:
+            return True
+    return False
 
 
 class PursuitGame:
@@ -211,6 +253,7 @@ class PursuitGame:
         self._obs = observe(0.0, 0, self.p_mover.positions, self.e_mover.positions[0])
         self._history = [(self.p_mover.positions.copy(), self.e_mover.positions[0].copy(), self._obs.encirclement_distance, -1, None)]
         self._velocity = np.zeros((len(self.names), 2))
+        self._obs_cache: tuple[int, np.ndarray] | None = None
 
     # -- state --------------------------------------------------------------------------
     @property
@@ -261,7 +304,7 @@ class PursuitGame:
             if name not in velocities:
                 raise InputError(f"actions: no action for learner {name!r}")
             v = np.asarray(velocities[name], dtype=np.float64).reshape(2)
-            if not np.all(np.isfinite(v)):
+            if not (math.isfinite(v[0]) and math.isfinite(v[1])):
                 raise InputError(f"actions[{name!r}]: not finite: {v.tolist()}")
             team, plan, goals, i = (
                 (sc.evader, e_plan, e_goals, 0) if name == EVADER else (sc.pursuers, p_plan, p_goals, self.names.index(name))
@@ -303,18 +346,13 @@ class PursuitGame:
         return {name: self._reward(name) for name in self.learners}
 
     def _collides(self, name: str) -> bool:
+        """Whether robot ``name`` overlaps an obstacle or (a pursuer) another pursuer,
+        beyond round-off (the metrics' ``COLLISION_TOLERANCE``)."""
         sc = self.scenario
-        p = self.position(name)
-        floats, ints = self.scene.packed
-        if name == EVADER:
-            return nearest_obstacle_distance(floats, ints, p[0], p[1]) < sc.evader.radii[0]
         i = self.names.index(name)
-        r = sc.pursuers.radii
-        if nearest_obstacle_distance(floats, ints, p[0], p[1]) < r[i]:
-            return True
-        d = np.hypot(*(self.pursuers - p).T)
-        d[i] = np.inf
-        return bool(np.any(d < r + r[i]))
+        if name == EVADER:
+            return _overlaps(self.pursuers, self.evader, -1, sc.pursuers.radii, float(sc.evader.radii[0]), *self.scene.packed)
+        return _overlaps(self.pursuers, self.pursuers[i], i, sc.pursuers.radii, float(sc.pursuers.radii[i]), *self.scene.packed)
 
     def _reward(self, name: str) -> float:
         rw = self.config.rewards
@@ -340,18 +378,16 @@ class PursuitGame:
 
     def observation(self, name: str) -> np.ndarray:
         """(obs_size,) float32 observation of robot ``name`` (layout in the module docstring)."""
-        i = self.names.index(name)
-        positions = np.vstack([self.pursuers, self.evader[None, :]])
-        p = positions[i]
-        others = np.delete(positions, i, axis=0) - p
-        slots = np.zeros((self.config.obstacle_slots, 3))
-        _nearest_obstacles(*self.scene.packed, p[0], p[1], self.config.obstacle_slots, slots)
-        w = self.scenario.world
-        walls = [p[0] - w.xmin, w.xmax - p[0], p[1] - w.ymin, w.ymax - p[1]]
-        left = 1.0 - self.k / self.max_steps
-        vec = np.concatenate([p, self._velocity[i], others.ravel(), slots.ravel(), walls, [self._obs.encirclement_distance, left]])
-        low, high = self._bounds
-        return np.clip(vec.astype(np.float32), low, high)
+        if self._obs_cache is None or self._obs_cache[0] != self.k:
+            positions = np.vstack([self.pursuers, self.evader[None, :]])
+            low, high = self._bounds
+            left = 1.0 - self.k / self.max_steps
+            table = _observations(
+                positions, self._velocity, *self.scene.packed, self.config.obstacle_slots,
+                self.scenario.world.as_array(), self._obs.encirclement_distance, left, low.astype(np.float64), high.astype(np.float64),
+            )
+            self._obs_cache = (self.k, table)
+        return self._obs_cache[1][self.names.index(name)].copy()
 
     @property
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:

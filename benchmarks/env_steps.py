@@ -1,0 +1,72 @@
+"""Steps per second of the PettingZoo environment: 4 pursuers, 16 obstacles (``fig5``).
+
+    python benchmarks/env_steps.py            # 3 repeats of 2,000 steps per case
+    python benchmarks/env_steps.py --steps 500
+
+Cases: every robot learning (random actions: the adapter's own cost, observations for
+five agents), the evader learning against OA-ECBVC pursuers (the Gymnasium setting),
+and no learners driven through ``PursuitGame`` directly. The reference in the same
+process is ``encircle.simulate`` on the same scenes (steps per second of the
+centralised loop, no observations). Episodes restart with the next seed when they end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+import encircle
+from encircle.envs import EnvConfig, parallel_env
+
+CONFIG = EnvConfig(scenario_params={"obstacles": 16})
+ALL = ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3", "evader_0"]
+
+
+def env_rate(learners, steps: int, seed: int) -> float:
+    env = parallel_env("fig5", learners, CONFIG)
+    env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    done, episode = 0, seed
+    t0 = time.perf_counter()
+    while done < steps:
+        if not env.agents:
+            episode += 1
+            env.reset(seed=episode)
+        env.step({a: rng.uniform(-1.0, 1.0, 2) for a in env.agents})
+        done += 1
+    return steps / (time.perf_counter() - t0)
+
+
+def simulate_rate(steps: int, seed: int) -> float:
+    done, episode, elapsed = 0, seed, 0.0
+    while done < steps:
+        sc = encircle.load_scenario("fig5", seed=episode, obstacles=16)
+        t0 = time.perf_counter()
+        r = encircle.simulate(sc, seed=episode)
+        elapsed += time.perf_counter() - t0
+        done += r.metrics.steps
+        episode += 1
+    return done / elapsed
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=2000)
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    env_rate(ALL, 50, 0)  # warm-up: compile and load the kernels
+    simulate_rate(50, 0)
+    cases = [("all 5 robots learning (random actions)", ALL), ("evader learning vs OA-ECBVC", ["evader_0"]), ("pursuer_0 learning", ["pursuer_0"])]
+    ref = statistics.median(simulate_rate(args.steps, 100 + r) for r in range(args.repeats))
+    print(f"fig5, 4 pursuers, 16 obstacles; median of {args.repeats} runs of {args.steps} steps")
+    print(f"  {"encircle.simulate (reference)":54s} {ref:9.0f} steps/s")
+    for label, learners in cases:
+        rate = statistics.median(env_rate(learners, args.steps, 100 + r) for r in range(args.repeats))
+        print(f"  {"ParallelEnv: " + label:54s} {rate:9.0f} steps/s  ({rate / ref:.2f}× simulate)")
+
+
+if __name__ == "__main__":
+    main()
