@@ -62,10 +62,10 @@ def main() -> None:
     cases = [("all 5 robots learning (random actions)", ALL), ("evader learning vs OA-ECBVC", ["evader_0"]), ("pursuer_0 learning", ["pursuer_0"])]
     ref = statistics.median(simulate_rate(args.steps, 100 + r) for r in range(args.repeats))
     print(f"fig5, 4 pursuers, 16 obstacles; median of {args.repeats} runs of {args.steps} steps")
-    print(f"  {"encircle.simulate (reference)":54s} {ref:9.0f} steps/s")
+    print(f"  {'encircle.simulate (reference)':54s} {ref:9.0f} steps/s")
     for label, learners in cases:
         rate = statistics.median(env_rate(learners, args.steps, 100 + r) for r in range(args.repeats))
-        print(f"  {"ParallelEnv: " + label:54s} {rate:9.0f} steps/s  ({rate / ref:.2f}× simulate)")
+        print(f"  {'ParallelEnv: ' + label:54s} {rate:9.0f} steps/s  ({rate / ref:.2f}× simulate)")
 
 
 if __name__ == "__main__":
