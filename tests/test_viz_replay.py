@@ -208,3 +208,24 @@ def test_cli_writes_replays(tmp_path):
     assert '"name":"open"' in html.read_text()
     res = runner.invoke(cli, ["replay", str(tmp_path / "none.npz"), "--html", str(html)])
     assert res.exit_code == 2 and "none.npz: not a readable trajectory" in res.output
+
+
+@pytest.mark.parametrize(
+    "name, params", [("open", {"pursuers": 2}), ("tunnel", {}), ("fig5", {"obstacles": 3})], ids=["open-2", "tunnel", "fig5"]
+)
+def test_other_scenes_replay_without_errors(browser, tmp_path, name, params):
+    sc = encircle.load_scenario(name, **params)
+    result = encircle.simulate(sc, max_time=3.0)
+    path = write_replay(result.trajectory, tmp_path / f"{name}.html", result.metrics)
+    page = browser.new_page()
+    errors = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(path.as_uri())
+    page.wait_for_function("window.replay !== undefined")
+    page.keyboard.press("End")
+    assert _frame(page) == result.trajectory.steps
+    page.uncheck("#show-hull")
+    page.check("#show-hull")
+    assert errors == []
+    page.close()
