@@ -55,6 +55,11 @@ class Metrics:
     mean_path_length: float
     evader_path_length: float
     planner_ms_per_step: float
+    #: Receding-horizon solver statistics (triple integrator; None otherwise): median and
+    #: 95th percentile OSQP time per robot per step [ms], and fallbacks to the braking plan.
+    solve_ms_median: float | None = None
+    solve_ms_p95: float | None = None
+    fallbacks: int | None = None
 
     def to_dict(self) -> dict:
         return asdict(self)

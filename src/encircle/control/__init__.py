@@ -12,8 +12,10 @@ Movers are registered by name in :data:`MOVERS` (the scenario's ``dynamics`` key
 """
 
 from .clamp import ClampedSingleIntegrator, clamped_step
+from .triple import TripleIntegratorMover
+from .unicycle import UnicycleMover
 
 #: Registered movers by dynamics name.
-MOVERS = {"single": ClampedSingleIntegrator}
+MOVERS = {"single": ClampedSingleIntegrator, "triple": TripleIntegratorMover, "unicycle": UnicycleMover}
 
-__all__ = ["MOVERS", "ClampedSingleIntegrator", "clamped_step"]
+__all__ = ["MOVERS", "ClampedSingleIntegrator", "clamped_step", "TripleIntegratorMover", "UnicycleMover"]

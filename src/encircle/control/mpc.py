@@ -71,21 +71,23 @@ class MPCSettings:
     horizon_steps: N; position_weight, terminal_weight: w_p on p_1..p_{N−1} and on p_N
     [1/m²]; velocity_weight, acceleration_weight, jerk_weight: regularisers;
     limit_shape: "octagon" or "box" (inner polygons of the norm balls, see the module
-    docstring); margin: tightening of every inequality in the QP (units of the row),
-    relative for the limits; eps: OSQP's absolute and relative tolerances;
+    docstring); margin: tightening [m] of the containment rows in the QP (never beyond
+    the committed plan's slack); limit_margin: relative tightening of the limit rows in
+    the QP (the exact check uses the true limits); eps: OSQP's absolute and relative tolerances;
     max_iter: OSQP iteration cap.
     """
 
     horizon_steps: int = 10
     position_weight: float = 1.0
     terminal_weight: float = 5.0
-    velocity_weight: float = 0.05
-    acceleration_weight: float = 0.01
+    velocity_weight: float = 0.0
+    acceleration_weight: float = 0.001
     jerk_weight: float = 1e-4
     limit_shape: str = "octagon"
-    margin: float = 1e-4
+    margin: float = 1e-3
+    limit_margin: float = 1e-2
     eps: float = 1e-4
-    max_iter: int = 400
+    max_iter: int = 60
 
     def __post_init__(self):
         from ..errors import InputError
@@ -97,7 +99,7 @@ class MPCSettings:
         for name in ("position_weight", "terminal_weight", "eps"):
             if not getattr(self, name) > 0:
                 raise InputError(f"{name}: must be positive, got {getattr(self, name)!r}")
-        for name in ("velocity_weight", "acceleration_weight", "jerk_weight", "margin"):
+        for name in ("velocity_weight", "acceleration_weight", "jerk_weight", "margin", "limit_margin"):
             if not getattr(self, name) >= 0:
                 raise InputError(f"{name}: must be non-negative, got {getattr(self, name)!r}")
 
@@ -331,6 +333,8 @@ class TripleMPC:
         self._lim_hi = self._upper[starts[3][0] :].copy()
         self._solver = None
         self._last_x: np.ndarray | None = None
+        self._last_origin = np.zeros(2)
+        self._position_index = np.array([[_state(m, 0), _state(m, 1)] for m in range(1, N + 1)])
 
     def _set_normals(self, normals: np.ndarray) -> None:
         a, b = self._cont_trip
@@ -355,6 +359,21 @@ class TripleMPC:
         """Plan from state x0 (6,) toward ``goal`` (2,) inside ``halfplanes`` (H, 3) rows
         [n_x, n_y, h] meaning n·p ≤ h (absolute coordinates). ``fallback_jerks`` (N, 2)
         drive the committed braking plan from x0, which must satisfy every constraint."""
+        # Solve in the robot's frame: tolerances then scale with the motion, not the arena.
+        origin = x0[0:2].copy()
+        local = x0.copy()
+        local[0:2] = 0.0
+        hp = halfplanes.copy()
+        hp[:, 2] -= hp[:, :2] @ origin
+        if self._last_x is not None:
+            self._last_x[self._position_index] += self._last_origin - origin
+        self._last_origin = origin
+        res = self._solve_local(local, np.asarray(goal, dtype=np.float64) - origin, hp, fallback_jerks)
+        states = res.states.copy()
+        states[:, 0:2] += origin
+        return PlanResult(states, res.jerks, res.status, res.blend, res.solve_ms, res.iterations)
+
+    def _solve_local(self, x0: np.ndarray, goal: np.ndarray, halfplanes: np.ndarray, fallback_jerks: np.ndarray) -> PlanResult:
         import osqp
 
         H = halfplanes.shape[0]
@@ -369,17 +388,15 @@ class TripleMPC:
         Xf = rollout(x0, fallback_jerks, self.dt)
         Xf[-1, 2:] = 0.0
         zf = self._z(Xf, fallback_jerks)
-        # Tighten every inequality by the margin, never beyond the committed plan's slack.
-        Az = self._A @ zf
-        e = self._eq_rows
-        mu = np.full(self.m - e, self.settings.margin)
+        # Tighten the containment rows by the margin, never beyond the committed plan's
+        # slack (so it stays feasible); the limit rows by a fixed fraction (the committed
+        # plan was planned with the same tightening).
         a, b = self._cont_rows
-        mu[b - e :] *= np.abs(self._upper[b:])
+        Az = self._A[a:b] @ zf
         lo_t, hi_t = lo.copy(), hi.copy()
-        finite = hi[e:] < OSQP_INFINITY
-        hi_t[e:] = np.where(finite, hi[e:] - np.minimum(mu, np.maximum(hi[e:] - Az[e:], 0.0)), hi[e:])
-        finite = lo[e:] > -OSQP_INFINITY
-        lo_t[e:] = np.where(finite, lo[e:] + np.minimum(mu, np.maximum(Az[e:] - lo[e:], 0.0)), lo[e:])
+        hi_t[a:b] = np.where(hi[a:b] < OSQP_INFINITY, hi[a:b] - np.minimum(self.settings.margin, np.maximum(hi[a:b] - Az, 0.0)), hi[a:b])
+        hi_t[b:] = hi[b:] * (1.0 - self.settings.limit_margin)
+        lo_t[b:] = lo[b:] * (1.0 - self.settings.limit_margin)
         target = np.zeros(self.nz)
         target[: 6 * self.N] = np.tile(np.concatenate([goal, np.zeros(4)]), self.N)
         q = -self._w * target
@@ -397,7 +414,6 @@ class TripleMPC:
         res = self._solver.solve()
         solve_ms = 1e3 * float(res.info.solve_time + res.info.update_time)
         iters = int(res.info.iter)
-        self._solver_status = int(res.info.status_val)
         ok = res.info.status_val in (1, 2, 7) and res.x is not None and np.all(np.isfinite(res.x))
         if ok:
             jerks = res.x[6 * self.N :].reshape(self.N, 2)

@@ -12,6 +12,7 @@ side), so a scenario and seed give a bit-identical trajectory.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -24,6 +25,8 @@ from ..geometry._kernels import encirclement_distance
 from ..metrics import Metrics, compute_metrics
 from ..strategies.base import Observation, Plan, Scene, Strategy, make_strategy
 from ..world.scenario import Scenario
+from ..world.uncertainty import Uncertainty, uncertainty_from_dict
+from .sensing import Sensing
 from .trajectory import Trajectory
 
 __all__ = ["simulate", "Result", "observe", "DEFAULT_PURSUERS", "DEFAULT_EVADER"]
@@ -65,6 +68,7 @@ def simulate(
     evader_params: dict[str, Any] | None = None,
     max_time: float | None = None,
     dynamics: str | None = None,
+    uncertainty: Uncertainty | dict[str, Any] | None = None,
 ) -> Result:
     """Run one trial and return its trajectory and metrics.
 
@@ -79,6 +83,8 @@ def simulate(
     max_time : overrides the scenario's ``max_time`` [s].
     dynamics : robot model of both sides (a name in ``encircle.control.MOVERS``);
         default the scenario's ``dynamics`` (``single``).
+    uncertainty : sensing/actuation uncertainty (:class:`~encircle.world.uncertainty.Uncertainty`
+        or its mapping); default the scenario's ``uncertainty`` (none).
     """
     if not isinstance(scenario, Scenario):
         from ..world.loader import load_scenario
@@ -90,6 +96,13 @@ def simulate(
     p_strategy = _strategy(pursuers or sc.pursuers.strategy, "pursuer", DEFAULT_PURSUERS, p_params)
     e_strategy = _strategy(evader or sc.evader.strategy, "evader", DEFAULT_EVADER, e_params)
     scene = Scene.from_scenario(sc)
+    if uncertainty is not None:
+        sc = scenario = dataclasses.replace(sc, uncertainty=uncertainty_from_dict(uncertainty))
+    sensing = None
+    if sc.uncertainty is not None and sc.uncertainty.active:
+        sensing = Sensing(sc.uncertainty, np.random.default_rng(np.random.SeedSequence(seed).spawn(3)[2]))
+        if sc.uncertainty.inflation > 0:
+            scene = Scene(_inflated(sc, sc.uncertainty.inflation), scene.obstacles, scene.max_vertices)
     p_rng, e_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     p_strategy.reset(scene, p_rng)
     e_strategy.reset(scene, e_rng)
@@ -105,10 +118,13 @@ def simulate(
     dyn = dynamics or sc.dynamics
     if dyn not in MOVERS:
         raise unknown_name("dynamics", dyn, MOVERS)
-    p_mover = MOVERS[dyn](sc.pursuers.positions, sc.pursuers.max_speed, dt)
-    e_mover = MOVERS[dyn](sc.evader.positions, sc.evader.max_speed, dt)
+    if dyn != sc.dynamics:
+        sc = dataclasses.replace(sc, dynamics=dyn)
+    p_mover = _mover(MOVERS[dyn], scene.scenario.pursuers, scene, dt)
+    e_mover = _mover(MOVERS[dyn], scene.scenario.evader, scene, dt)
     P_hist[0] = p_mover.positions
     E_hist[0] = e_mover.positions[0]
+    derivatives = _DerivativeHistory(p_mover, e_mover, steps + 1) if dyn != "single" else None
     r_c2 = sc.capture_radius**2
     escape = sc.escape.as_array() if sc.escape is not None else None
     planning = 0.0
@@ -119,16 +135,27 @@ def simulate(
         d_e_hist[k] = obs.encirclement_distance
         if k == steps:
             break
+        p_obs = e_obs = obs
+        if sensing is not None:
+            sensing.record(obs.pursuers, obs.evader)
+            p_obs = observe(k * dt, k, *sensing.observe("pursuer"))
+            e_obs = observe(k * dt, k, *sensing.observe("evader"))
         t0 = time.perf_counter()
-        p_plan = p_strategy.plan(obs)
-        e_plan = e_strategy.plan(obs)
+        p_plan = p_strategy.plan(p_obs)
+        e_plan = e_strategy.plan(e_obs)
         planning += time.perf_counter() - t0
         phase[k] = p_plan.info.get("phase", -1)
         if "box" in p_plan.info:
             box[k] = p_plan.info["box"]
-        P = p_mover.move(p_plan)
-        e = e_mover.move(e_plan)[0]
+        if sensing is None:
+            P = p_mover.move(p_plan)
+            e = e_mover.move(e_plan)[0]
+        else:
+            P = _move(p_mover, p_plan, p_obs.pursuers, sensing)
+            e = _move(e_mover, e_plan, e_obs.evader[None, :], sensing)[0]
         k += 1
+        if derivatives is not None:
+            derivatives.record(k)
         P_hist[k] = P
         E_hist[k] = e
         dc2 = np.min((P[:, 0] - e[0]) ** 2 + (P[:, 1] - e[1]) ** 2)
@@ -152,6 +179,77 @@ def simulate(
         box=box[:T],
         cells=cells,
         meta={"pursuers": p_strategy.name, "evader": e_strategy.name, "seed": seed, "dynamics": dyn},
+        **(derivatives.fields(T) if derivatives is not None else {}),
     )
     metrics = compute_metrics(traj, scene.obstacles, 1e3 * planning / max(k, 1))
+    if derivatives is not None:
+        metrics = dataclasses.replace(metrics, **_solver_stats(p_mover, e_mover))
     return Result(traj, metrics, p_plan, e_plan)
+
+
+def _inflated(sc: Scenario, by: float) -> Scenario:
+    """The scenario the planners see under a declared error bound: every radius + ``by``."""
+    return dataclasses.replace(
+        sc,
+        pursuers=dataclasses.replace(sc.pursuers, radii=sc.pursuers.radii + by),
+        evader=dataclasses.replace(sc.evader, radii=sc.evader.radii + by),
+    )
+
+
+def _mover(cls: Any, team: Any, scene: Scene, dt: float) -> Any:
+    """A side's mover; models that declare ``accepts`` get their limits and the scene."""
+    accepts = getattr(cls, "accepts", None)
+    if accepts is None:
+        return cls(team.positions, team.max_speed, dt)
+    extra = {"radii": team.radii, "obstacles": scene.obstacles}
+    kwargs = {key: extra[key] if key in extra else getattr(team, key) for key in accepts}
+    return cls(team.positions, team.max_speed, dt, **kwargs)
+
+
+def _move(mover: Any, plan: Plan, observed: np.ndarray, sensing: Sensing) -> np.ndarray:
+    """Move under uncertainty: movers that plan from the sensed positions get them; then
+    actuation noise displaces every robot."""
+    if getattr(mover, "plans_from_observed", False):
+        mover.move(plan, observed=observed)
+    else:
+        mover.move(plan)
+    if sensing.u.actuation_noise > 0.0:
+        d = sensing.actuation(mover.positions.shape[0])
+        if hasattr(mover, "disturb"):
+            mover.disturb(d)
+        else:
+            mover.positions = mover.positions + d
+    return mover.positions
+
+
+class _DerivativeHistory:
+    """Velocities (and accelerations, headings when the model has them) per sample."""
+
+    def __init__(self, p_mover: Any, e_mover: Any, size: int):
+        self.movers = {"pursuer": p_mover, "evader": e_mover}
+        self.arrays: dict[str, np.ndarray] = {}
+        for side, m in self.movers.items():
+            for name in ("velocities", "accelerations", "headings"):
+                value = getattr(m, name, None)
+                if value is not None:
+                    value = np.asarray(value)
+                    self.arrays[f"{side}_{name}"] = np.zeros((size,) + value.shape)
+        self.record(0)
+
+    def record(self, k: int) -> None:
+        for key, arr in self.arrays.items():
+            side, name = key.split("_", 1)
+            arr[k] = getattr(self.movers[side], name)
+
+    def fields(self, T: int) -> dict[str, np.ndarray]:
+        """Trajectory fields: pursuers (T, n, …), evader (T, …) without the robot axis."""
+        return {k: (v[:T] if k.startswith("pursuer") else v[:T, 0]) for k, v in self.arrays.items()}
+
+
+def _solver_stats(p_mover: Any, e_mover: Any) -> dict[str, Any]:
+    times = [t for m in (p_mover, e_mover) for t in getattr(m, "solve_ms", [])]
+    fallbacks = sum(getattr(m, "fallbacks", 0) for m in (p_mover, e_mover))
+    if not times:
+        return {"fallbacks": fallbacks}
+    t = np.asarray(times)
+    return {"solve_ms_median": float(np.median(t)), "solve_ms_p95": float(np.percentile(t, 95)), "fallbacks": int(fallbacks)}

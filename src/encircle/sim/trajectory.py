@@ -11,7 +11,17 @@ import numpy as np
 from ..errors import InputError
 from ..world.scenario import Scenario, scenario_from_dict
 
-__all__ = ["Trajectory", "load_trajectory"]
+__all__ = ["Trajectory", "load_trajectory", "DERIVATIVE_FIELDS"]
+
+#: Optional per-sample arrays of models with more state than positions.
+DERIVATIVE_FIELDS = (
+    "pursuer_velocities",
+    "evader_velocities",
+    "pursuer_accelerations",
+    "evader_accelerations",
+    "pursuer_headings",
+    "evader_headings",
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -24,6 +34,12 @@ class Trajectory:
     the step *from* that sample was planned in; box : (T+1, 4) E as
     [x_lo, y_lo, x_hi, y_hi] (NaN when the strategy has none), planned at that sample;
     cells : the last plan's cells (n + 1 arrays (k, 2), pursuers then evader), for figures.
+
+    Models with more state than positions also record, per sample (None otherwise):
+    pursuer_velocities (T+1, n, 2) / evader_velocities (T+1, 2) [m/s];
+    pursuer_accelerations / evader_accelerations [m/s²] (triple integrator);
+    pursuer_headings (T+1, n) / evader_headings (T+1,) [rad] (unicycle). A sample's
+    velocity is the model's at the end of the step into it (0 at t = 0).
     """
 
     scenario: Scenario
@@ -35,6 +51,12 @@ class Trajectory:
     box: np.ndarray
     cells: tuple[np.ndarray, ...] = field(default=())
     meta: dict = field(default_factory=dict)
+    pursuer_velocities: np.ndarray | None = None
+    evader_velocities: np.ndarray | None = None
+    pursuer_accelerations: np.ndarray | None = None
+    evader_accelerations: np.ndarray | None = None
+    pursuer_headings: np.ndarray | None = None
+    evader_headings: np.ndarray | None = None
 
     @property
     def steps(self) -> int:
@@ -44,6 +66,7 @@ class Trajectory:
         """Write ``.npz`` with arrays t, pursuers, evader, encirclement_distance, phase, box,
         the final cells, and the scenario (and run metadata) as JSON text."""
         cells = {f"cell_{i}": c for i, c in enumerate(self.cells)}
+        cells |= {k: getattr(self, k) for k in DERIVATIVE_FIELDS if getattr(self, k) is not None}
         np.savez_compressed(
             path,
             t=self.t,
@@ -81,4 +104,5 @@ def load_trajectory(path: str | Path) -> Trajectory:
         box=data.get("box", np.full((T, 4), np.nan)),
         cells=tuple(data[f"cell_{i}"] for i in range(ncell)),
         meta=json.loads(str(data["meta"])) if "meta" in data else {},
+        **{k: data[k] for k in DERIVATIVE_FIELDS if k in data},
     )

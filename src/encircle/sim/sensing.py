@@ -1,0 +1,87 @@
+"""Sensing and actuation uncertainty (paper §VII "uncertainties"; ALGORITHM.md §8).
+
+Each side plans on its own observation, made from the true positions by, in order:
+
+1. **delay** k: the positions of k steps ago (the start positions until then);
+2. **drop**: with probability p the update is lost and the side plans on the last
+   observation it received;
+3. **noise**: every position gets an independent N(0, σ²) per axis, each noise vector
+   truncated to ``noise_bound`` when one is given.
+
+After both sides move, **actuation noise** displaces every robot by N(0, σ_a²) per axis
+(truncated to ``actuation_bound``).
+
+Declared error bound β (``error_bound``): every planner's radius is inflated by β.
+If each sensed position is within β_s of the truth at planning time and each actuation
+displacement within β_a, then every robot's motion over a step lies within β_s + β_a of
+the safe polygon it was planned in (the polygon contains the sensed position and the
+goal; the true path is the planned one shifted by the sensing error, plus the
+displacement) — so with β ≥ β_s + β_a the inflated polygons' gaps absorb the error
+whenever the sensed positions are at least the inflated radii apart. The kernels keep a
+robot in its own set (buffers floored at 0) when noise puts two sensed positions closer
+than that; there the guarantee is empirical, and the metrics count collisions from the
+true positions only. What to declare: β_s = noise_bound + delay·v_max·Δt (no drops), β_a
+= actuation_bound. Without a bound (plain Gaussian, drops), collisions are reported, not
+prevented.
+
+Noise is per side (one shared localisation, as with the motion capture of the paper's
+hardware): all pursuers plan on the same noisy positions, so their cells still tile.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..world.uncertainty import Uncertainty
+
+__all__ = ["Sensing", "truncated_gaussian"]
+
+
+def truncated_gaussian(rng: np.random.Generator, sigma: float, bound: float | None, shape: tuple[int, ...]) -> np.ndarray:
+    """(…, 2) N(0, σ²) per axis; vectors longer than ``bound`` are scaled back onto it."""
+    if sigma <= 0.0:
+        return np.zeros(shape)
+    x = rng.normal(0.0, sigma, size=shape)
+    if bound is not None:
+        norm = np.hypot(x[..., 0], x[..., 1])
+        scale = np.where(norm > bound, bound / np.maximum(norm, 1e-300), 1.0)
+        x = x * scale[..., None]
+    return x
+
+
+class Sensing:
+    """The uncertainty models of one trial; ``rng`` drives all of them.
+
+    ``record(P, e)`` once per step with the true positions, then ``observe(side)`` for
+    each side; ``actuation(k)`` after the moves.
+    """
+
+    def __init__(self, uncertainty: Uncertainty, rng: np.random.Generator):
+        self.u = uncertainty
+        self.rng = rng
+        self._history: list[tuple[np.ndarray, np.ndarray]] = []
+        self._last: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.drops = 0
+
+    def record(self, pursuers: np.ndarray, evader: np.ndarray) -> None:
+        self._history.append((pursuers.copy(), evader.copy()))
+        if len(self._history) > self.u.delay + 1:
+            self._history.pop(0)
+
+    def observe(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """(pursuers (n, 2), evader (2,)) as ``side`` senses them now."""
+        u = self.u
+        if side in self._last and u.drop_probability > 0.0 and self.rng.random() < u.drop_probability:
+            self.drops += 1
+            return self._last[side]
+        P, e = self._history[0]
+        if u.position_noise > 0.0:
+            noise = truncated_gaussian(self.rng, u.position_noise, u.noise_bound, (P.shape[0] + 1, 2))
+            P = P + noise[:-1]
+            e = e + noise[-1]
+        self._last[side] = (P, e)
+        return P, e
+
+    def actuation(self, k: int) -> np.ndarray:
+        """(k, 2) displacements [m] for one side's robots this step."""
+        return truncated_gaussian(self.rng, self.u.actuation_noise, self.u.actuation_bound, (k, 2))
