@@ -128,7 +128,16 @@ def _metrics_table(metrics, title: str):
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="draw the paper-style figure to FILE.png")
 @click.option("--animate", "animation", type=click.Path(dir_okay=False), default=None, help="render the run to FILE.mp4 or FILE.gif")
 @click.option("--html", "html", type=click.Path(dir_okay=False), default=None, help="write the interactive replay to FILE.html")
-def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot, animation=None, html=None):
+@click.option("--dynamics", type=click.Choice(["single", "triple", "unicycle"]), default=None, help="robot model (default: the scenario's, else single)")
+@click.option(
+    "--uncertainty",
+    "uncertainty",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="sensing/actuation uncertainty, e.g. position_noise=0.05 noise_bound=0.1 error_bound=0.1 "
+    "delay=2 drop_probability=0.1 actuation_noise=0.01",
+)
+def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot, animation=None, html=None, dynamics=None, uncertainty=()):
     """Simulate one trial and print its metrics.
 
     SCENARIO is a built-in name (see `encircle scenarios`) or a YAML/JSON/TOML file.
@@ -158,7 +167,8 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
         import dataclasses
 
         sc = dataclasses.replace(sc, max_time=max_time)
-    result = simulate(sc, p_name, e_name, seed=seed, pursuer_params=p_kw, evader_params=e_kw)
+    unc = _uncertainty_option(uncertainty, sc)
+    result = simulate(sc, p_name, e_name, seed=seed, pursuer_params=p_kw, evader_params=e_kw, dynamics=dynamics, uncertainty=unc)
     m = result.metrics
     if save:
         result.trajectory.save(save)
@@ -176,6 +186,7 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
         write_replay(result.trajectory, html, m)
     if as_json:
         out = m.to_dict() | {"scenario": sc.name, "pursuers": p_name, "evader": e_name, "seed": seed}
+        out["dynamics"] = result.trajectory.scenario.dynamics
         click.echo(json.dumps(out))
         return
     from rich.console import Console
@@ -185,6 +196,27 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
     for path, what in ((save, "trajectory"), (plot, "figure"), (animation, "animation"), (html, "replay")):
         if path:
             console.print(f"{what} written to {path}")
+
+
+def _uncertainty_option(items: tuple[str, ...], sc) -> dict | None:
+    """``--uncertainty KEY=VALUE`` items merged over the scenario's own, or None."""
+    if not items:
+        return None
+    import yaml
+
+    from .world.uncertainty import uncertainty_from_dict
+
+    values = dict(sc.uncertainty.to_dict()) if sc.uncertainty is not None else {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise InputError(f"--uncertainty: expected KEY=VALUE, got {item!r}")
+        try:
+            values[key.strip()] = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise InputError(f"--uncertainty {key}: cannot read {text!r}") from None
+    uncertainty_from_dict(values)  # errors name the key
+    return values
 
 
 @cli.command()
