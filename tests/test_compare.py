@@ -145,7 +145,7 @@ def test_cli_json_and_table():
         assert key in data["summary"][1]
     table = _run(["open", "--strategies", "oa-ecbvc,greedy", "--seeds", "0", "--jobs", "1", "--max-time", "20"])
     assert table.exit_code == 0
-    assert "capture rate" in table.output and "t_c ratio vs oa-ecbvc" in table.output
+    assert "capture rate" in table.output and "t_c ratio vs oa-ecbvc" in table.output and "t_c mean [s]" in table.output
 
 
 def test_cli_unsafe_reports_the_raw_laws_collisions(tmp_path):

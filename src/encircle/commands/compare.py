@@ -87,6 +87,7 @@ def _num(x, fmt: str = ".2f", unit: str = "") -> str:
 
 def summary_table(comparison):
     """A rich Table: one row per metric, one column per strategy."""
+    from rich.markup import escape
     from rich.table import Table
 
     c = comparison
@@ -94,14 +95,14 @@ def summary_table(comparison):
         f"{c.scenario}: {len(c.seeds)} seeds, evader {c.evader}, dynamics {c.dynamics or 'scenario default'}"
         + (", UNSAFE (raw laws)" if c.unsafe else "")
     )
-    table = Table(title=title, header_style="bold")
+    table = Table(title=escape(title), header_style="bold")
     table.add_column("metric")
     for s in c.summary:
         table.add_column(s["strategy"], justify="right")
     ref = c.summary[0]["strategy"]
 
     def row(label, fn):
-        table.add_row(label, *(fn(s) for s in c.summary))
+        table.add_row(escape(label), *(escape(fn(s)) for s in c.summary))
 
     row("captured", lambda s: f"{s['captured']}/{s['trials']}")
     row(
