@@ -105,9 +105,9 @@ def test_dds_round_trip_on_loopback(monkeypatch):
     from cyclonedds.topic import Topic
     from cyclonedds.util import duration
 
-    dp = DomainParticipant(200 + os.getpid() % 30)
+    dp = DomainParticipant(231)  # outside the runtime tests' domains, and a topic of its own
     qos = msg.lockstep_qos()
-    topic = Topic(dp, msg.cmd_topic("pursuer_0"), msg.Twist, qos=qos)
+    topic = Topic(dp, msg.cmd_topic(f"unit_test_{os.getpid()}"), msg.Twist, qos=qos)
     reader = DataReader(dp, topic, qos=qos)
     writer = DataWriter(dp, topic, qos=qos)
     ws = WaitSet(dp)

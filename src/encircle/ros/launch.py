@@ -9,11 +9,14 @@ reaped: on return, on error and on Ctrl-C they are terminated, then killed.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -99,6 +102,28 @@ def run_runtime(
     if not 0 <= domain <= 232:
         raise InputError(f"--domain: expected 0..232, got {domain}")
     env = dict(os.environ, CYCLONEDDS_URI=loopback_config(max_participants=len(names) + 8))
+    with _terminate_as_interrupt():
+        return _run(scenario, names, env, seed, pursuers, evader, pursuer_params, evader_params, domain, pose_timeout, delay_steps, drop, max_time, timeout, progress, progress_every, save)
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt while the runtime runs, so its children are reaped."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run(scenario, names, env, seed, pursuers, evader, pursuer_params, evader_params, domain, pose_timeout, delay_steps, drop, max_time, timeout, progress, progress_every, save) -> RuntimeResult:
     with tempfile.TemporaryDirectory(prefix="encircle-ros-") as tmp:
         tmp_path = Path(tmp)
         sc_file = tmp_path / "scenario.json"
