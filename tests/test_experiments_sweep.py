@@ -76,6 +76,19 @@ def wait_gone(pids, timeout=15.0):
     return [p for p in pids if alive(p)]
 
 
+def count_rows(db):
+    """Rows stored so far (0 while the driver has not created the table yet)."""
+    if not db.exists():
+        return 0
+    conn = sqlite3.connect(db)
+    try:
+        return conn.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+    finally:
+        conn.close()
+
+
 def sweep_cmd(exp_path, db, jobs):
     return [sys.executable, "-m", "encircle.cli", "sweep", str(exp_path), "--db", str(db), "--jobs", str(jobs), "-q"]
 
@@ -146,13 +159,8 @@ def test_resume_after_kill_9_of_the_driver(tmp_path):
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and driver.poll() is None:
-            if db.exists():
-                try:
-                    n = sqlite3.connect(db).execute("SELECT COUNT(*) FROM trials").fetchone()[0]
-                except sqlite3.OperationalError:  # the table is being created
-                    n = 0
-                if n >= 5:
-                    break
+            if count_rows(db) >= 5:
+                break
             time.sleep(0.02)
         assert driver.poll() is None, driver.stderr.read().decode()
         workers = descendants(driver.pid)
@@ -190,12 +198,12 @@ def test_a_killed_worker_is_replaced_and_no_trial_is_lost(tmp_path):
         while victim is None and time.monotonic() < deadline and driver.poll() is None:
             # pool workers are the grandchildren (children of the fork server)
             grandchildren = [g for c in children(driver.pid) for g in children(c)]
-            n = sqlite3.connect(db).execute("SELECT COUNT(*) FROM trials").fetchone()[0] if db.exists() else 0
-            if grandchildren and n >= 3:
+            if grandchildren and count_rows(db) >= 3:
                 victim = grandchildren[0]
             time.sleep(0.02)
         assert victim is not None and driver.poll() is None
         os.kill(victim, signal.SIGKILL)
+        assert count_rows(db) < 80, "the worker must be killed mid-run"
         _, err = driver.communicate(timeout=120)
     finally:
         if driver.poll() is None:
