@@ -38,6 +38,7 @@ usual case.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -62,6 +63,9 @@ __all__ = [
 
 #: OSQP treats bounds beyond this as infinite.
 OSQP_INFINITY = 1e30
+
+#: QP structures by (horizon, Δt, limits, settings, slots), shared by every robot.
+_TEMPLATES: dict[tuple, dict] = {}
 
 
 @dataclass(frozen=True)
@@ -238,13 +242,27 @@ def cost_matrices(N: int, s: MPCSettings) -> tuple[sp.csc_matrix, np.ndarray]:
     return sp.diags(2.0 * diag, format="csc"), 2.0 * w
 
 
-def rollout(x0: np.ndarray, jerks: np.ndarray, dt: float) -> np.ndarray:
-    """States (N + 1, 6) from x0 under jerks (N, 2), exactly (closed-form ZOH)."""
-    N = jerks.shape[0]
-    X = np.empty((N + 1, 6))
-    X[0] = x0
+@functools.lru_cache(maxsize=32)
+def prediction_matrices(N: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Φ (6(N+1), 6), Γ (6(N+1), 2N)): the stacked states x_0..x_N = Φ x_0 + Γ j of the
+    exact ZOH model (x_m = A^m x_0 + Σ_{l<m} A^{m−1−l} B j_l)."""
+    A, B = triple.discretize(dt)
+    Phi = np.zeros((N + 1, 6, 6))
+    Gam = np.zeros((N + 1, 6, N, 2))
+    Phi[0] = np.eye(6)
     for m in range(N):
-        X[m + 1] = triple.step(X[m], jerks[m], dt)
+        Phi[m + 1] = A @ Phi[m]
+        Gam[m + 1] = np.einsum("ij,jlk->ilk", A, Gam[m])
+        Gam[m + 1, :, m, :] = B
+    return Phi.reshape(6 * (N + 1), 6), Gam.reshape(6 * (N + 1), 2 * N)
+
+
+def rollout(x0: np.ndarray, jerks: np.ndarray, dt: float) -> np.ndarray:
+    """States (N + 1, 6) from x0 under jerks (N, 2) (exact ZOH, prediction matrices)."""
+    N = jerks.shape[0]
+    Phi, Gam = prediction_matrices(N, float(dt))
+    X = (Phi @ x0 + Gam @ jerks.reshape(-1)).reshape(N + 1, 6)
+    X[0] = x0
     return X
 
 
@@ -297,6 +315,18 @@ class TripleMPC:
         self._build(slots)
 
     def _build(self, slots: int) -> None:
+        key = (self.N, self.dt, self.limits, self.settings, slots)
+        if key not in _TEMPLATES:
+            _TEMPLATES[key] = self._template(slots)
+        t = _TEMPLATES[key]
+        for name, value in t.items():
+            setattr(self, name, value.copy() if isinstance(value, (np.ndarray, sp.spmatrix)) else value)
+        self._solver = None
+        self._last_x: np.ndarray | None = None
+        self._last_origin = np.zeros(2)
+
+    def _template(self, slots: int) -> dict:
+        """Build the QP structure (cached across robots: only values change per step)."""
         N, dt, s = self.N, self.dt, self.settings
         self.slots = slots
         blocks = [dynamics_rows(N, dt), terminal_rows(N)]
@@ -331,10 +361,10 @@ class TripleMPC:
         self._P, self._w = cost_matrices(N, s)
         self._lim_lo = self._lower[starts[3][0] :].copy()
         self._lim_hi = self._upper[starts[3][0] :].copy()
-        self._solver = None
-        self._last_x: np.ndarray | None = None
-        self._last_origin = np.zeros(2)
         self._position_index = np.array([[_state(m, 0), _state(m, 1)] for m in range(1, N + 1)])
+        names = ("slots", "m", "nz", "_cont_rows", "_cont_trip", "_eq_rows", "_vals", "_lower", "_upper", "_order",
+                 "_A", "_P", "_w", "_lim_lo", "_lim_hi", "_position_index", "_slot", "_axis", "_coef")
+        return {k: getattr(self, k) for k in names}
 
     def _set_normals(self, normals: np.ndarray) -> None:
         a, b = self._cont_trip
@@ -392,7 +422,7 @@ class TripleMPC:
         # slack (so it stays feasible); the limit rows by a fixed fraction (the committed
         # plan was planned with the same tightening).
         a, b = self._cont_rows
-        Az = self._A[a:b] @ zf
+        Az = (self._A @ zf)[a:b]
         lo_t, hi_t = lo.copy(), hi.copy()
         hi_t[a:b] = np.where(hi[a:b] < OSQP_INFINITY, hi[a:b] - np.minimum(self.settings.margin, np.maximum(hi[a:b] - Az, 0.0)), hi[a:b])
         hi_t[b:] = hi[b:] * (1.0 - self.settings.limit_margin)
@@ -446,9 +476,8 @@ class TripleMPC:
     def _blend(self, zc: np.ndarray, zf: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
         """Largest λ ∈ [0, 1] with λ·zc + (1 − λ)·zf within the true inequality bounds."""
         e = self._eq_rows
-        A = self._A[e:]
-        gc = A @ zc
-        gf = A @ zf
+        gc = (self._A @ zc)[e:]
+        gf = (self._A @ zf)[e:]
         tol = self.TOLERANCE
         lam = 1.0
         for g_c, g_f, bound, sign in ((gc, gf, hi[e:], 1.0), (gc, gf, lo[e:], -1.0)):

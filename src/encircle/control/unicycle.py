@@ -59,6 +59,8 @@ class UnicycleMover:
 
     name = "unicycle"
     accepts = ("max_turn_rate",)
+    #: The simulator passes the sensed own positions to :meth:`move`.
+    plans_from_observed = True
 
     def __init__(self, positions: np.ndarray, max_speed: float, dt: float, *, max_turn_rate: float | None = None, headings=None):
         self._positions = np.array(positions, dtype=np.float64).reshape(-1, 2)
