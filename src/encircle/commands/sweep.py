@@ -61,7 +61,7 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
         console.print(f"{exp.name}: {total} trials, {total - todo} already in {db}, {todo} to run on {where}")
         if bar is not None:
             bar.start()
-            task = bar.add_task(exp.name, total=todo, failed=0)
+            task = bar.add_task(exp.name, total=total, completed=total - todo, failed=0)
 
     def on_result(spec, outcome):
         nonlocal failed

@@ -136,8 +136,8 @@ def _context():
 
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        # Workers fork from a server that has imported the simulator once.
-        ctx.set_forkserver_preload(["encircle.experiments.sweep", "encircle.sim", "encircle.world"])
+        # Workers fork from a server that has imported the simulator and run a trial once.
+        ctx.set_forkserver_preload(["encircle.experiments._warm"])
         return ctx
     return mp.get_context("spawn")  # pragma: no cover
 
@@ -153,6 +153,14 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
     ctx = _context()
     while pending:
         pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),))
+        try:  # a pool that cannot start a worker is the set-up's fault, not the trials'
+            pool.submit(os.getpid).result()
+        except BrokenProcessPool:
+            pool.shutdown(wait=True)
+            raise InputError(
+                "--jobs: the worker processes cannot start (see the traceback above); a script "
+                "that calls run_sweep must guard it with `if __name__ == '__main__':`"
+            ) from None
         running: dict[Any, TrialSpec] = {}
         lost: list[TrialSpec] = []
         try:
