@@ -34,8 +34,10 @@ def test_lockstep_reproduces_the_centralised_run(forest):
     assert lat["samples"] == 8 * traj.steps and 0 < lat["median_ms"] <= lat["p95_ms"]
 
 
-@pytest.mark.parametrize("fault", [{"delay_steps": {"pursuer_2": 3}}, {"drop": {"pursuer_4": 0.5}}], ids=["delayed", "dropped"])
-def test_a_faulty_robot_keeps_the_team_safe_and_capturing(forest, fault):
+def test_a_late_and_lossy_robot_keeps_the_team_safe_and_capturing(forest):
+    """pursuer_2's poses reach its teammates three steps late, and half of them never
+    arrive (one run covers both faults: the process start-up dominates the cost)."""
+    fault = {"delay_steps": {"pursuer_2": 3}, "drop": {"pursuer_2": 0.5}}
     got = run_runtime(forest, seed=0, domain=_domain(), pose_timeout=0.02, timeout=170, progress=None, **fault)
     m = encircle.compute_metrics(got.trajectory)  # recomputed from positions alone
     assert got.outcome == "captured" and m.captured

@@ -91,9 +91,9 @@ def test_stale_teammate_tightens_the_step():
     stale = RobotPlanner(sc, 0, make_strategy("oa-ecbvc", "pursuer"), 0).command(0, X, ages)
     assert not fresh.tightened and stale.tightened
     a = (X[1] - X[0]) / np.linalg.norm(X[1] - X[0])
-    offset = max(0.5 * (1.0 - 0.6) - 0.5 * 1.0, 0.0)  # bisector moved back by δ = 0.5 m
+    offset = max(0.5 * (1.0 - 0.6 - 0.5 * 1.0), 0.0)  # j grown by δ = 0.5 m
     assert a @ (stale.goal - X[0]) <= offset + 1e-12
-    assert a @ (fresh.goal - X[0]) <= 0.5 * (1.0 - 0.6) + 1e-12
+    assert offset + 0.1 < a @ (fresh.goal - X[0]) <= 0.5 * (1.0 - 0.6) + 1e-12  # fresh: up to Eq. (10)
 
 
 def test_dds_round_trip_on_loopback(monkeypatch):

@@ -7,10 +7,10 @@ therefore runs the same deterministic computation on the same poses as the centr
 loop, and the team's commands reproduce it.
 
 Stale teammates. A pursuer that last heard of teammate j ``age_j`` seconds ago only
-knows that j lies within δ_j = age_j · v_max of the reported pose. It then tightens its
-safe polygon by the half-plane a·(x − p_i) ≤ max((‖p_j − p_i‖ − r_i − r_j)/2 − δ_j, 0),
-a = (p_j − p_i)/‖p_j − p_i‖ — the buffered bisector of Eq. (10) moved back by δ_j — and
-projects its goal into it. The polygon still contains p_i, so the step stays inside
+knows that j lies within δ_j = age_j · v_max of the reported pose, so it treats j as a
+disc of radius r_j + δ_j: it tightens its safe polygon by the half-plane
+a·(x − p_i) ≤ max((‖p_j − p_i‖ − r_i − r_j − δ_j)/2, 0), a = (p_j − p_i)/‖p_j − p_i‖ —
+the gap-splitting line of Eq. (10) for the grown disc — and projects its goal into it. The polygon still contains p_i, so the step stays inside
 the original safe set as well. With fresh poses (all ages 0) nothing changes.
 """
 
@@ -94,7 +94,7 @@ class RobotPlanner:
             if d <= 0.0:
                 continue
             slack = ages[j] * self.scenario.pursuers.max_speed
-            offset = max(0.5 * (d - self.radius - radii[j]) - slack, 0.0)
+            offset = max(0.5 * (d - self.radius - radii[j] - slack), 0.0)
             local = clip_halfplane(local, d_vec / d, offset)
         if len(local) == 0:
             return p.copy(), True
