@@ -57,7 +57,7 @@ def test_route_params():
     assert e == {"turn_sigma": 0.2}
     for bad, match in [
         ("nonsense=1", "unknown parameter"),
-        ("sh.sigma=1", "sh has no parameter 'sigma'; choose from deviation, gain, safe"),
+        ("sh.sigma=1", "sh has no parameter 'sigma'; choose from deviation, gain, lookahead, safe"),
         ("sigma", "expected KEY=VALUE"),
         ("oops.sigma=1", "unknown prefix"),
     ]:
@@ -119,6 +119,15 @@ def test_a_users_strategy_registered_at_run_time_is_compared_by_name():
         assert half["collisions"] == 0
     finally:
         del STRATEGIES["test-half-speed"]
+
+
+def test_horizon_movers_get_a_lookahead_and_unsafe_is_recorded():
+    result = compare("open", ["oa-ecbvc", "greedy"], [0], dynamics="triple", unsafe=True, jobs=1, max_time=1.0)
+    assert result.pursuer_params == {"oa-ecbvc": {}, "greedy": {"lookahead": 1.0, "safe": False}}
+    kept = compare("open", ["greedy"], [0], pursuer_params={"greedy": {"lookahead": 0.3}}, dynamics="triple", jobs=1, max_time=1.0)
+    assert kept.pursuer_params["greedy"] == {"lookahead": 0.3}
+    single = compare("open", ["greedy"], [0], jobs=1, max_time=1.0)
+    assert single.pursuer_params["greedy"] == {}
 
 
 def test_parallel_runs_give_the_same_trials():

@@ -33,7 +33,11 @@ from ..errors import InputError
 from .stats import paired_ratio, wilson_interval
 from .trials import TrialSpec, run_trial
 
-__all__ = ["Comparison", "compare", "parse_seeds", "summarise"]
+__all__ = ["Comparison", "compare", "parse_seeds", "summarise", "LOOKAHEAD_HORIZON_MOVERS"]
+
+#: Look-ahead [s] given to projected laws (sh, am, greedy: parameter ``lookahead``) when
+#: the dynamics are not the single integrator, unless set explicitly.
+LOOKAHEAD_HORIZON_MOVERS = 1.0
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -68,7 +72,8 @@ def parse_seeds(text: str) -> list[int]:
 @dataclass(frozen=True)
 class Comparison:
     """The outcome of :func:`compare`: the trials (metric dicts in seed order, per
-    strategy) and one summary dict per strategy (see the module docstring)."""
+    strategy), one summary dict per strategy (see the module docstring) and the
+    parameters each strategy ran with."""
 
     scenario: str
     strategies: tuple[str, ...]
@@ -78,6 +83,7 @@ class Comparison:
     unsafe: bool
     trials: dict[str, list[dict[str, Any]]]
     summary: list[dict[str, Any]]
+    pursuer_params: dict[str, dict[str, Any]] = dataclasses.field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -87,6 +93,7 @@ class Comparison:
             "evader": self.evader,
             "dynamics": self.dynamics,
             "unsafe": self.unsafe,
+            "pursuer_params": self.pursuer_params,
             "summary": self.summary,
             "trials": {s: rows for s, rows in self.trials.items()},
         }
@@ -159,7 +166,7 @@ def _check(scenario: str, strategies: Sequence[str], seeds: Sequence[int], evade
     make_strategy(evader, "evader", evader_params)
     if dynamics is not None and dynamics not in MOVERS:
         raise unknown_name("dynamics", dynamics, MOVERS)
-    load_scenario(scenario, seed=seeds[0], **scenario_params)
+    return load_scenario(scenario, seed=seeds[0], **scenario_params)
 
 
 def compare(
@@ -188,6 +195,9 @@ def compare(
     dynamics : mover name (None: the scenario's); max_time : override [s].
     unsafe : run laws that are made safe by projection (those with a ``safe``
         parameter: sh, am, greedy) raw, so their collisions show.
+        With dynamics other than ``single``, laws with a ``lookahead`` parameter get
+        :data:`LOOKAHEAD_HORIZON_MOVERS` unless it is set (their goal is then the
+        law's motion over 1 s, not one step, which a braking planner would creep to).
     jobs : worker processes (None: every core; 1: this process, so strategies
         registered at run time are found). progress : called with (done, total).
     """
@@ -204,11 +214,15 @@ def compare(
         raise InputError(f"--jobs: must be at least 1, got {jobs}")
     if max_time is not None and not max_time > 0:
         raise InputError(f"--max-time: must be positive, got {max_time}")
-    _check(scenario, strategies, seeds, evader, pursuer_params, evader_params, scenario_params, dynamics)
-    if unsafe:
-        for name in strategies:
-            if any(f.name == "safe" for f in dataclasses.fields(STRATEGIES[name].params_type)):
-                pursuer_params[name] = pursuer_params.get(name, {}) | {"safe": False}
+    sc = _check(scenario, strategies, seeds, evader, pursuer_params, evader_params, scenario_params, dynamics)
+    for name in strategies:
+        fields = {f.name for f in dataclasses.fields(STRATEGIES[name].params_type)}
+        own = pursuer_params.setdefault(name, {})
+        if unsafe and "safe" in fields:
+            own["safe"] = False
+        if (dynamics or sc.dynamics) != "single" and "lookahead" in fields and own.get("lookahead") is None:
+            # Movers that plan over a horizon stop at their goal: a one-step goal creeps.
+            own["lookahead"] = LOOKAHEAD_HORIZON_MOVERS
     specs = [
         TrialSpec.make(
             scenario,
@@ -228,7 +242,7 @@ def compare(
     trials: dict[str, list[dict[str, Any]]] = {name: [] for name in strategies}
     for spec, row in zip(specs, results):
         trials[spec.pursuers].append({"seed": spec.seed} | row)
-    return Comparison(scenario, strategies, seeds, evader, dynamics, unsafe, trials, summarise(trials))
+    return Comparison(scenario, strategies, seeds, evader, dynamics, unsafe, trials, summarise(trials), pursuer_params)
 
 
 def _run(specs: list[TrialSpec], jobs: int, progress) -> list[dict[str, Any]]:

@@ -3,15 +3,16 @@
 Laws without their own collision avoidance (``sh``, ``am``, ``greedy``) say where each
 pursuer would like to be after one step. :func:`safe_steps_kernel` builds, per pursuer,
 
-    S_i ∩ R_i,   R_i = [p_i − v_max Δt, p_i + v_max Δt]²  (the reachable box),
+    S_i ∩ R_i,   R_i = [p_i − v_max τ, p_i + v_max τ]²  (the reachable box),
 
 with S_i the buffered separating lines with the other pursuers (a·(p − p_i) ≤
 (‖p_j − p_i‖ − r_i − r_j)/2, i.e. a·p ≤ a·(p_i + p_j)/2 − r_i for equal radii),
 the unbuffered evader bisector and the obstacle half-planes buffered by r_i, every normal
 a unit vector (``cells._site_polygon``), and moves the desired point to its nearest point
-of that polygon. The polygon is convex and contains p_i (collision-free state), so the
-clamped step p_i → goal stays in S_i: the same guarantee as OA-ECBVC. R_i only keeps the
-polygon small (cheap clipping, few obstacles); it never binds a step of length ≤ v_max Δt.
+of that polygon; τ is the look-ahead, one step Δt by default. The polygon is convex and
+contains p_i (collision-free state), so the clamped step p_i → goal stays in S_i: the
+same guarantee as OA-ECBVC. R_i only keeps the polygon small (cheap clipping, few
+obstacles); it never binds a motion of length ≤ v_max τ.
 
 :class:`ProjectedPursuer` is the base of such laws: subclasses implement
 :meth:`ProjectedPursuer.desired`; ``safe=False`` (``encircle compare --unsafe``) skips
@@ -28,6 +29,7 @@ from numba import njit
 
 from ..cells import _site_polygon
 from ..geometry._kernels import closest_point_polygon
+from ..errors import InputError
 from .base import Observation, Plan, Scene, Strategy
 
 __all__ = ["safe_steps_kernel", "step_toward", "ProjectedPursuer"]
@@ -40,7 +42,7 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
     Parameters
     ----------
     pursuers : (n, 2) [m]; radii : (n,) r_i [m]; evader : (2,) [m];
-    reach : half-size of the reachable box R_i, v_max·Δt [m];
+    reach : half-size of the reachable box R_i, v_max·τ [m];
     desired : (n, 2) points the law wants to reach [m];
     floats, ints : ``ObstacleSet.packed``; K : vertex capacity (``cells.max_vertices``).
 
@@ -126,20 +128,31 @@ class ProjectedPursuer(Strategy):
 
     @dataclass(frozen=True)
     class Params:
-        """safe: project each step into S_i (False: the raw law, collisions possible)."""
+        """safe: project each step into S_i (False: the raw law, collisions possible);
+        lookahead: how far ahead the law's motion is projected [s], None for one
+        step Δt (the exact law for the single integrator; movers that plan over a
+        horizon and stop at their goal, such as ``triple``, want about 1 s)."""
 
         safe: bool = True
+        lookahead: float | None = None
+
+        def __post_init__(self):
+            if self.lookahead is not None and not self.lookahead > 0:
+                raise InputError(f"lookahead: must be positive, got {self.lookahead}")
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
         sc = scene.scenario
         self._radii = np.ascontiguousarray(sc.pursuers.radii, dtype=np.float64)
-        self._reach = float(sc.pursuers.max_speed * sc.dt)
+        #: The look-ahead [s] and the distance v_max · look-ahead [m] the law moves in it.
+        self._horizon = float(self.params.lookahead or sc.dt)
+        self._reach = float(sc.pursuers.max_speed * self._horizon)
         self._packed = scene.packed
         self._K = scene.max_vertices
 
     def desired(self, obs: Observation) -> np.ndarray:
-        """(n, 2) where each pursuer would like to be after this step, within v_max·Δt."""
+        """(n, 2) where each pursuer would like to be one look-ahead from now, within
+        ``self._reach`` = v_max · look-ahead of its position (one step Δt by default)."""
         raise NotImplementedError  # pragma: no cover
 
     def plan(self, obs: Observation) -> Plan:

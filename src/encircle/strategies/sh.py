@@ -87,5 +87,5 @@ class SurroundHunt(ProjectedPursuer):
                 raise InputError(f"gain: must be non-negative, got {self.gain}")
 
     def desired(self, obs: Observation):
-        v, _ = sh_velocities(obs.pursuers, obs.evader, self._reach / self.scene.scenario.dt, self.params.deviation, self.params.gain)
-        return obs.pursuers + v * self.scene.scenario.dt
+        v, _ = sh_velocities(obs.pursuers, obs.evader, self._reach / self._horizon, self.params.deviation, self.params.gain)
+        return obs.pursuers + v * self._horizon
