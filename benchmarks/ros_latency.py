@@ -27,7 +27,6 @@ from encircle.strategies.base import make_strategy
 
 
 def planning_ms(sc, steps: int = 200) -> float:
-    n = sc.pursuers.size
     planner = RobotPlanner(sc, 0, make_strategy("oa-ecbvc", "pursuer"), 0)
     X = np.vstack([sc.pursuers.positions, sc.evader.positions])
     planner.command(0, X)

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import collections
 import math
-import sys
 import time
 from dataclasses import dataclass
 
@@ -232,9 +231,3 @@ class PlannerNode:
                 next_tick += self.dt
             self._wait(max(next_tick - time.monotonic(), 0.001))
 
-
-def main_loop(node: PlannerNode, quiet: bool = True) -> int:
-    steps = node.run()
-    if not quiet:
-        print(f"{node.me}: {steps} commands sent", file=sys.stderr)
-    return steps
