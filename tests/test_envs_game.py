@@ -161,3 +161,20 @@ def test_bad_input_is_named():
     env.reset(seed=0)
     with pytest.raises(InputError, match="evader_0"):
         env.step(np.array([np.nan, 0.0]))
+
+
+@pytest.mark.parametrize("dynamics", ["unicycle", "triple"])
+def test_other_dynamics_keep_random_learners_safe(dynamics):
+    from encircle.control import MOVERS
+
+    if dynamics not in MOVERS:
+        pytest.fail(f"mover {dynamics!r} is not registered")
+    env = parallel_env("forest", ["pursuer_0", "pursuer_1", "evader_0"], EnvConfig(dynamics=dynamics, max_time=6.0))
+    obs, _ = env.reset(seed=2)
+    rng = np.random.default_rng(2)
+    while env.agents:
+        obs, *_ = env.step({a: rng.uniform(-1, 1, 2) for a in env.agents})
+        for a, o in obs.items():
+            assert env.observation_space(a).contains(o)
+    m = encircle.compute_metrics(env.game.trajectory())
+    assert m.collisions == 0 and env.game.k == 60

@@ -20,7 +20,9 @@ float32. Its norm is clipped to the robot's top speed, and the robot moves
 OA-ECBVC plan (pursuers) or the evader's own cell (evader), which makes every learner
 collision-free by construction (ALGORITHM.md §3). Default ``False``: a learner's move
 that would end inside an obstacle, or overlapping a pursuer, is rejected (the robot
-stays put) and costs it the ``collision`` penalty.
+stays put) and costs it the ``collision`` penalty. With dynamics other than ``single``
+the learner's target is the mover's goal, and the mover (which keeps every robot in
+its safe polygon) decides the motion.
 
 Observation of robot a (float32, world axes, metres and seconds), in this order:
 
@@ -67,7 +69,7 @@ from ..geometry._kernels import closest_point_polygon
 from ..geometry.obstacles import nearest_obstacle_distance, unpack
 from ..metrics import COLLISION_TOLERANCE
 from ..ros.motion import integrate, landing_velocity, saturate
-from ..sim.simulator import DEFAULT_EVADER, DEFAULT_PURSUERS, observe
+from ..sim.simulator import DEFAULT_EVADER, DEFAULT_PURSUERS, _mover, observe
 from ..sim.trajectory import Trajectory
 from ..strategies.base import Plan, Scene, Strategy, make_strategy
 from ..world.loader import load_scenario
@@ -96,6 +98,7 @@ class EnvConfig:
     scenario's, else ``oa-ecbvc`` / ``voronoi-centroid``); pursuer_params,
     evader_params : their parameters; scenario_params : parameters of a built-in
     scenario (``obstacles`` of ``fig5``); max_time : episode length [s] (default the
+    scenario's); dynamics : a name in ``encircle.control.MOVERS`` (default the
     scenario's); safe_actions : project learners' moves into their safe sets;
     obstacle_slots : how many nearest obstacles each observation lists.
     """
@@ -106,6 +109,7 @@ class EnvConfig:
     evader_params: dict[str, Any] = field(default_factory=dict)
     scenario_params: dict[str, Any] = field(default_factory=dict)
     max_time: float | None = None
+    dynamics: str | None = None
     safe_actions: bool = False
     obstacle_slots: int = 4
     rewards: Rewards = Rewards()
@@ -239,10 +243,14 @@ class PursuitGame:
         p_rng, e_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
         self.p_strategy.reset(self.scene, p_rng)
         self.e_strategy.reset(self.scene, e_rng)
-        if sc.dynamics not in MOVERS:
-            raise unknown_name("dynamics", sc.dynamics, MOVERS)
-        self.p_mover = MOVERS[sc.dynamics](sc.pursuers.positions, sc.pursuers.max_speed, sc.dt)
-        self.e_mover = MOVERS[sc.dynamics](sc.evader.positions, sc.evader.max_speed, sc.dt)
+        if getattr(sc, "uncertainty", None) is not None and sc.uncertainty.active:
+            raise InputError("scenario: sensing and actuation uncertainty are not modelled by the environments")
+        dynamics = self.config.dynamics or sc.dynamics
+        if dynamics not in MOVERS:
+            raise unknown_name("dynamics", dynamics, MOVERS)
+        self.single = dynamics == "single"
+        self.p_mover = _mover(MOVERS[dynamics], sc.pursuers, self.scene, sc.dt)
+        self.e_mover = _mover(MOVERS[dynamics], sc.evader, self.scene, sc.dt)
         max_time = self.config.max_time or sc.max_time
         self.max_steps = int(np.ceil(max_time / sc.dt - 1e-9))
         self.k = 0
@@ -318,7 +326,8 @@ class PursuitGame:
         self.p_mover.move(Plan(p_goals, p_plan.safe, p_plan.safe_k, info=p_plan.info))
         self.e_mover.move(Plan(e_goals, e_plan.safe, e_plan.safe_k))
         self.rejected = dict.fromkeys(self.learners, False)
-        for name in self.learners:
+        # Other movers keep every robot in its safe polygon themselves (and own their state).
+        for name in self.learners if self.single else ():
             moved = self.position(name)
             # A full-speed target can sit an ulp beyond the mover's reach: land on it.
             if math.hypot(*(moved - targets[name])) <= 1e-12:
