@@ -99,6 +99,10 @@ def run_runtime(
         for name in faults or {}:
             if name not in names:
                 raise InputError(f"--{what} {name}: no such robot; robots are {', '.join(names)}")
+    if scenario.dynamics != "single":
+        raise InputError(f"scenario dynamics {scenario.dynamics!r}: the world integrates velocity commands (single integrator) only")
+    if getattr(scenario, "uncertainty", None) is not None and scenario.uncertainty.active:
+        raise InputError("scenario uncertainty: not modelled by the ROS runtime (its faults are --delay and --drop)")
     if not 0 <= domain <= 232:
         raise InputError(f"--domain: expected 0..232, got {domain}")
     env = dict(os.environ, CYCLONEDDS_URI=loopback_config(max_participants=len(names) + 8))
