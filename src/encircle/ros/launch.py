@@ -106,8 +106,17 @@ def run_runtime(
     if not 0 <= domain <= 232:
         raise InputError(f"--domain: expected 0..232, got {domain}")
     env = dict(os.environ, CYCLONEDDS_URI=loopback_config(max_participants=len(names) + 8))
+    _warm_kernels(scenario)
     with _terminate_as_interrupt():
         return _run(scenario, names, env, seed, pursuers, evader, pursuer_params, evader_params, domain, pose_timeout, delay_steps, drop, max_time, timeout, progress, progress_every, save)
+
+
+def _warm_kernels(scenario: Scenario) -> None:
+    """Compile (or load) the numba kernels once here, so the children load them from the
+    cache instead of each compiling them at start-up."""
+    from ..sim.simulator import simulate
+
+    simulate(scenario, max_time=2 * scenario.dt)
 
 
 @contextlib.contextmanager
