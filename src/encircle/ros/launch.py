@@ -144,7 +144,7 @@ def _run(scenario, names, env, seed, pursuers, evader, pursuer_params, evader_pa
         result_file = tmp_path / "result.json"
         traj_file = Path(save) if save else tmp_path / "trajectory.npz"
         common = [str(sc_file), "--domain", str(domain)]
-        world_cmd = spawn_command("world", *common, "--result", str(result_file), "--save", str(traj_file), "--progress-every", str(progress_every))
+        world_cmd = spawn_command("world", *common, "--result", str(result_file), "--save", str(traj_file), "--progress-every", str(progress_every), "--startup-timeout", repr(timeout))
         if max_time is not None:
             world_cmd += ["--max-time", repr(max_time)]
         procs: list[subprocess.Popen] = []
@@ -156,7 +156,7 @@ def _run(scenario, names, env, seed, pursuers, evader, pursuer_params, evader_pa
             procs.append(world)
             for i, name in enumerate(names):
                 cmd = spawn_command("node", *common, "--robot", name, "--seed", str(seed), "--pose-timeout", repr(pose_timeout))
-                cmd += ["--idle-timeout", "120"]
+                cmd += ["--idle-timeout", repr(timeout)]  # orphans end themselves
                 if i < scenario.pursuers.size:
                     cmd += (["--pursuers", pursuers] if pursuers else []) + _param_args(pursuer_params)
                 else:
