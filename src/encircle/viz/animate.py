@@ -43,8 +43,9 @@ def default_fps(traj, every: int = 1) -> float:
 class FrameRenderer:
     """Draws sample k of a trajectory to an RGB array (H, W, 3) uint8.
 
-    size : figure width and height [in]; dpi : pixels per inch (the pixel size is
-    rounded to even numbers, as H.264 needs); trail : seconds of fading trail.
+    size : frame height [in], the width follows the view's aspect ratio; dpi : pixels
+    per inch (both pixel sizes are rounded to even numbers, as H.264 needs); trail :
+    seconds of fading trail. ``width``, ``height`` : the frame's pixel size.
     """
 
     def __init__(self, traj, metrics=None, *, size: float = 6.4, dpi: int = 100, trail: float = 4.0):
@@ -119,8 +120,9 @@ class FrameRenderer:
         self.canvas.draw()
         self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.width, self.height = self.canvas.get_width_height()
-        rgb = np.array([(0.12, 0.47, 0.71)] * n + [(0.84, 0.15, 0.16)])  # tab:blue ×n, tab:red
-        self._trail_rgb = rgb
+        from matplotlib.colors import to_rgb
+
+        self._trail_rgb = np.array([to_rgb(PURSUER_COLOUR)] * n + [to_rgb(EVADER_COLOUR)])
 
     @property
     def samples(self) -> int:
@@ -228,7 +230,7 @@ def animate(
     """Render the trajectory to ``path`` (``.mp4`` through ffmpeg, or ``.gif``).
 
     every : draw every N-th sample (the last sample is always drawn); fps : frames per
-    second, default :func:`default_fps`; size [in] × dpi gives the pixel size;
+    second, default :func:`default_fps`; size : frame height [in] (× dpi pixels);
     trail : fading trail length [s]; progress : show a progress bar (rich, on stderr).
     Returns the path.
     """
