@@ -53,6 +53,7 @@ def plot_fig4b(table, ax=None):
         c = colours[i % len(colours)]
         ax.plot(x, [_nan(r["d_mo_mean"]) for r in rows], "o-", color=c, label=f"d_mo: {series}")
         ax.plot(x, [_nan(r["d_mp_mean"]) for r in rows], "s--", color=c, label=f"d_mp: {series}")
+    ax.set_xticks(sorted({r["obstacles"] for r in table}))
     ax.set_xlabel("number of obstacles")
     ax.set_ylabel("mean minimum distance [m]")
     ax.set_title("Fig. 4b: minimum collision distances")
