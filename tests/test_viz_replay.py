@@ -229,3 +229,21 @@ def test_other_scenes_replay_without_errors(browser, tmp_path, name, params):
     page.check("#show-hull")
     assert errors == []
     page.close()
+
+
+def test_replay_of_a_saved_run_with_extra_arrays(run, tmp_path):
+    traj = run.trajectory
+    npz = tmp_path / "extra.npz"
+    traj.save(npz)
+    with np.load(npz) as z:
+        arrays = {k: z[k] for k in z.files}
+    T, n = traj.pursuers.shape[:2]
+    headings = np.linspace(-3, 3, T * n).reshape(T, n)
+    np.savez(npz, **arrays, pursuer_headings=headings)
+    html = tmp_path / "extra.html"
+    res = CliRunner().invoke(cli, ["replay", str(npz), "--html", str(html)])
+    assert res.exit_code == 0, res.output
+    blob = re.search(r'<script id="replay-data" type="application/json">(.*?)</script>', html.read_text(), re.S).group(1)
+    data = json.loads(blob)
+    assert np.allclose(data["headings"], np.round(headings, 3))
+    assert data["meta"]["pursuers"] == "oa-ecbvc"
