@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from encircle.errors import InputError
 from encircle.experiments.spec import experiment_from_dict, load_experiment
 from encircle.experiments.store import PROVENANCE_COLUMNS, TIMING_COLUMNS, ResultStore
 from encircle.experiments.sweep import run_sweep
@@ -280,3 +281,24 @@ def test_an_unreachable_scheduler_is_a_one_line_error(tmp_path):
     )
     assert out.returncode == 2
     assert out.stderr.strip().splitlines()[-1].startswith("error: --scheduler tcp://127.0.0.1:9: cannot connect")
+
+
+def test_opening_an_older_database_adds_the_missing_metric_columns(tmp_path):
+    db = tmp_path / "old.sqlite"
+    conn = sqlite3.connect(db)
+    conn.execute("CREATE TABLE trials (key TEXT PRIMARY KEY, status TEXT NOT NULL, error TEXT, captured INTEGER)")
+    conn.execute("INSERT INTO trials VALUES ('k', 'ok', NULL, 1)")
+    conn.commit()
+    conn.close()
+    with ResultStore(db) as store:
+        assert {"capture_time", "min_obstacle_distance", "git_commit", "seed"} <= set(store.columns)
+        (row,) = store.rows()
+    assert row["key"] == "k" and row["captured"] is True and row["capture_time"] is None
+    assert sqlite3.connect(db).execute("PRAGMA journal_mode").fetchone() == ("wal",)
+
+
+def test_a_file_that_is_not_a_database_is_a_clear_error(tmp_path):
+    path = tmp_path / "notes.sqlite"
+    path.write_text("not sqlite at all, " * 100)
+    with pytest.raises(InputError, match="notes.sqlite: not a results database"):
+        ResultStore(path)
