@@ -71,7 +71,11 @@ def load_with_extras(path):
         extras = {
             k: z[k]
             for k in z.files
-            if k not in _KNOWN and not k.startswith("cell_") and z[k].ndim >= 1 and z[k].shape[0] == T
+            if k not in _KNOWN
+            and not k.startswith("cell_")
+            and getattr(traj, k, None) is None  # not already read by load_trajectory
+            and z[k].ndim >= 1
+            and z[k].shape[0] == T
         }
     return dataclasses.replace(traj, meta=dict(traj.meta) | extras) if extras else traj
 
