@@ -150,7 +150,9 @@ def test_export_round_trips_every_row(db, tmp_path):
     assert {e["name"] for e in experiments} == {"report", "bad"}
 
 
-@pytest.mark.parametrize("args", [["report", "nothing.sqlite", "--out", "x"], ["export", "nothing.sqlite", "--parquet", "x"]])
+@pytest.mark.parametrize(
+    "args", [["report", "nothing.sqlite", "--out", "x"], ["export", "nothing.sqlite", "--parquet", "x"]]
+)
 def test_a_missing_database_is_a_one_line_error(tmp_path, args):
     result = CliRunner().invoke(cli, [args[0], str(tmp_path / args[1]), args[2], str(tmp_path / args[3])])
     assert result.exit_code == 2

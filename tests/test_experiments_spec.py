@@ -165,4 +165,9 @@ def test_recipes_validate_and_have_the_papers_grid(recipe):
         assert {dict(t.scenario_params)["obstacles"] for t in trials} == set(range(0, 33, 4))
     else:
         pairs = {(t.scenario, dict(t.scenario_params).get("obstacles"), t.pursuers) for t in trials}
-        assert pairs == {("fig5", 16, "oa-ecbvc"), ("fig5", 16, "oavc"), ("open", None, "oa-ecbvc"), ("open", None, "sh")}
+        assert pairs == {
+            ("fig5", 16, "oa-ecbvc"),
+            ("fig5", 16, "oavc"),
+            ("open", None, "oa-ecbvc"),
+            ("open", None, "sh"),
+        }

@@ -9,7 +9,9 @@ __all__ = ["command"]
 
 @click.command("report")
 @click.argument("db", type=click.Path(dir_okay=False))
-@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False), help="directory for the figures and report.md")
+@click.option(
+    "--out", "out_dir", required=True, type=click.Path(file_okay=False), help="directory for the figures and report.md"
+)
 def command(db, out_dir):
     """Draw the paper's figures from a results database (Fig. 4b, Fig. 5, Fig. 6-style
     paired capture times) as PNG, with report.md holding the tables behind them."""

@@ -34,7 +34,9 @@ def _progress_bar(console):
 @click.option("--db", required=True, type=click.Path(dir_okay=False), help="SQLite results database (created if new)")
 @click.option("--jobs", "-j", default=1, show_default=True, type=int, help="local worker processes")
 @click.option("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler")
-@click.option("--connect-timeout", default=20.0, show_default=True, type=float, help="seconds to wait for the scheduler")
+@click.option(
+    "--connect-timeout", default=20.0, show_default=True, type=float, help="seconds to wait for the scheduler"
+)
 @click.option("--retry-failed", is_flag=True, help="also rerun trials stored as failed")
 @click.option("--quiet", "-q", is_flag=True, help="no progress bar, only the closing line")
 def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quiet):

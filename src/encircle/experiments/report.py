@@ -229,7 +229,7 @@ def _overview(store: ResultStore) -> str:
     ]
     exps = store.experiments()
     if exps:
-        lines += ["| experiment | hash | trials | package | git commit | first run (UTC) |", "|---|---|---|---|---|---|"]
+        lines += ["| experiment | hash | trials | package | git commit | first run (UTC) |", "|---|" * 6]
         for e in exps:
             lines.append(
                 f"| {e['name']} | `{e['hash']}` | {e['trials']} | {e['package_version']} | "
