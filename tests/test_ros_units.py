@@ -138,3 +138,56 @@ def test_cli_rejects_bad_input():
         from encircle.ros.launch import run_runtime
 
         run_runtime(encircle.load_scenario("forest"), delay_steps={"nobody": 1}, progress=None)
+
+
+def test_wall_clock_node_against_robot_topics(monkeypatch):
+    """The node as it runs on a robot: custom ROS names, localisation on the robot's own
+    pose topic (so no republishing), best-effort readers, planning every Δt of wall time.
+    Poses stamped in the future count as fresh, so its command must equal the planner's."""
+    import threading
+    import time
+
+    monkeypatch.setenv("CYCLONEDDS_URI", msg.loopback_config())
+    from cyclonedds.domain import DomainParticipant
+    from cyclonedds.pub import DataWriter
+    from cyclonedds.sub import DataReader
+    from cyclonedds.topic import Topic
+
+    from encircle.ros.node import NodeOptions, PlannerNode
+
+    sc = encircle.load_scenario("tunnel")
+    tag = f"t{os.getpid()}"
+    names = [f"{tag}_tb3_{i}" for i in range(sc.pursuers.size)] + [f"{tag}_target"]
+    me = names[1]
+    node = PlannerNode(
+        RobotPlanner(sc, 1, make_strategy("oa-ecbvc", "pursuer"), 0),
+        names,
+        230,
+        NodeOptions(clock="wall", localisation=msg.pose_topic(me), idle_timeout=20.0),
+    )
+    assert node.pose_writer is None  # the localisation is the robot's own pose topic
+    thread = threading.Thread(target=node.run, daemon=True)
+    thread.start()
+    try:
+        dp = DomainParticipant(230)
+        qos = msg.lockstep_qos()
+        writers = [DataWriter(dp, Topic(dp, msg.pose_topic(n), msg.PoseStamped, qos=qos), qos=qos) for n in names]
+        cmd = DataReader(dp, Topic(dp, msg.cmd_topic(me), msg.Twist, qos=qos), qos=qos)
+        X = np.vstack([sc.pursuers.positions, sc.evader.positions]) + 0.05
+        got = []
+        deadline = time.monotonic() + 15
+        while len(got) < 3 and time.monotonic() < deadline:
+            for w, p in zip(writers, X):
+                w.write(msg.pose_stamped(p[0], p[1], time.time() + 60.0))
+            time.sleep(0.05)
+            got += [(t.linear.x, t.linear.y) for t in cmd.take(16)]
+        assert len(got) >= 3
+        expected = RobotPlanner(sc, 1, make_strategy("oa-ecbvc", "pursuer"), 0).command(0, X).velocity
+        np.testing.assert_allclose(got[-1], expected, rtol=0, atol=1e-12)
+        status = DataWriter(dp, Topic(dp, msg.STATUS_TOPIC, msg.String, qos=msg.lockstep_qos(4)), qos=msg.lockstep_qos(4))
+        status.write(msg.String("done stopped 0"))
+        thread.join(timeout=10)
+        assert not thread.is_alive()
+    finally:
+        node.stopped = True
+        thread.join(timeout=5)
