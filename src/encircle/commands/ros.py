@@ -66,7 +66,7 @@ def command() -> None:
 @click.option("--evader", default=None, help="evader strategy (default: the scenario's, else voronoi-centroid)")
 @click.option("--param", "params", multiple=True, metavar="KEY=VALUE", help="scenario or strategy parameter, as in `encircle run`")
 @click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id (ROS_DOMAIN_ID)")
-@click.option("--pose-timeout", default=0.1, show_default=True, type=float, help="[s] how long a planner waits for teammates' current poses; inf = exact lock-step")
+@click.option("--pose-timeout", default=None, type=float, help="[s] how long a planner waits for teammates' current poses (default: inf, exact lock-step; 0.1 with --delay or --drop)")
 @click.option("--delay", "delays", multiple=True, metavar="ROBOT=STEPS", help="publish ROBOT's own pose STEPS steps late")
 @click.option("--drop", "drops", multiple=True, metavar="ROBOT=P", help="drop each of ROBOT's pose messages with probability P")
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
@@ -83,7 +83,7 @@ def run(scenario, seed, pursuers, evader, params, domain, pose_timeout, delays, 
     from ..errors import suggest
     from ..ros.launch import run_runtime
 
-    if not pose_timeout >= 0:
+    if pose_timeout is not None and not pose_timeout >= 0:
         raise InputError(f"--pose-timeout: must be non-negative, got {pose_timeout}")
     if max_time is not None and not max_time > 0:
         raise InputError(f"--max-time: must be positive, got {max_time}")
@@ -107,6 +107,8 @@ def run(scenario, seed, pursuers, evader, params, domain, pose_timeout, delays, 
     for k, v in drop.items():
         if not 0 <= v <= 1:
             raise InputError(f"--drop {k}={v}: probability must be in [0, 1]")
+    if pose_timeout is None:
+        pose_timeout = 0.1 if delay_steps or drop else math.inf
     echo = (lambda line: click.echo(line, err=True)) if as_json else click.echo
     n = sc.pursuers.size
     echo(f"{sc.name}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process; DDS domain {domain} on loopback")
