@@ -441,7 +441,7 @@ class TripleMPC:
             self._solver.update(q=q, l=lo_t, u=hi_t, Ax=self._A.data)
         # Warm start: the committed plan (feasible) unless the last answer, shifted, is better known.
         self._solver.warm_start(x=zf if self._last_x is None else self._last_x)
-        res = self._solver.solve()
+        res = self._solver.solve(raise_error=False)
         solve_ms = 1e3 * float(res.info.solve_time + res.info.update_time)
         iters = int(res.info.iter)
         ok = res.info.status_val in (1, 2, 7) and res.x is not None and np.all(np.isfinite(res.x))
@@ -470,8 +470,9 @@ class TripleMPC:
         J = z[6 * N :].reshape(N, 2)
         return np.concatenate([X[1:].ravel(), X[-1], J[1:].ravel(), np.zeros(2)])
 
-    #: Tolerance [row units] of the exact feasibility check.
-    TOLERANCE = 1e-10
+    #: Tolerance [row units] of the exact feasibility check: none, so that round-off
+    #: cannot ratchet a robot that slides along its boundary step after step.
+    TOLERANCE = 0.0
 
     def _blend(self, zc: np.ndarray, zf: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
         """Largest λ ∈ [0, 1] with λ·zc + (1 − λ)·zf within the true inequality bounds."""

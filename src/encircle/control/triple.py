@@ -38,7 +38,8 @@ always available. After N fallbacks in a row the robot is at rest and the plan i
 
 *Round-off.* OSQP answers to its tolerance only; :meth:`TripleMPC.solve` rolls the jerks
 out exactly, zeroes v_N and a_N exactly and accepts a plan only if every inequality
-holds to 1e-10, blending it with the committed plan otherwise (the constraints are
+holds exactly (no tolerance, so round-off cannot ratchet a robot sliding along its
+boundary), blending it with the committed plan otherwise (the constraints are
 linear in the jerks).
 
 For robots at rest the planning set is the paper's S_i (closest points of two points
