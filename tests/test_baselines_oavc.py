@@ -10,8 +10,8 @@ from scipy.integrate import dblquad
 from shapely.geometry import Polygon, box
 from shapely.ops import nearest_points
 
-from encircle.strategies.oavc import RULE_DEGREE, _RULE, gaussian_centroid, oavc_kernel, triangle_rule
 from encircle.geometry.obstacles import pack_obstacles
+from encircle.strategies.oavc import _RULE, RULE_DEGREE, gaussian_centroid, oavc_kernel, triangle_rule
 
 PENTAGON = np.array([[0.0, 0.0], [6.0, -1.0], [8.0, 4.0], [3.0, 7.0], [-1.0, 3.0]])
 
@@ -34,7 +34,7 @@ def _dblquad_centroid(poly, e, sigma):
         jac = abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
         for j, g in enumerate((lambda x, y: 1.0, lambda x, y: x, lambda x, y: y)):
 
-            def f(v, u, g=g):
+            def f(v, u, g=g, a=a, b=b, c=c):
                 x = a[0] + u * (b[0] - a[0]) + v * (c[0] - a[0])
                 y = a[1] + u * (b[1] - a[1]) + v * (c[1] - a[1])
                 return g(x, y) * phi(x, y)

@@ -131,7 +131,7 @@ def test_horizon_movers_get_a_lookahead_and_unsafe_is_recorded():
 
 
 def test_parallel_runs_give_the_same_trials():
-    kw = dict(max_time=15.0, scenario_params={"obstacles": 6})
+    kw = {"max_time": 15.0, "scenario_params": {"obstacles": 6}}
     one = compare("fig5", ["oa-ecbvc", "sh"], [4, 5, 6], jobs=1, **kw)
     two = compare("fig5", ["oa-ecbvc", "sh"], [4, 5, 6], jobs=2, **kw)
     for name in one.trials:

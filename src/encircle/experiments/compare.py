@@ -33,7 +33,7 @@ from ..errors import InputError
 from .stats import paired_ratio, wilson_interval
 from .trials import TrialSpec, run_trial
 
-__all__ = ["Comparison", "compare", "parse_seeds", "summarise", "LOOKAHEAD_HORIZON_MOVERS"]
+__all__ = ["LOOKAHEAD_HORIZON_MOVERS", "Comparison", "compare", "parse_seeds", "summarise"]
 
 #: Look-ahead [s] given to projected laws (sh, am, greedy: parameter ``lookahead``) when
 #: the dynamics are not the single integrator, unless set explicitly.

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Z95", "wilson_interval", "PairedRatio", "paired_ratio", "BOOTSTRAP_SEED"]
+__all__ = ["BOOTSTRAP_SEED", "Z95", "PairedRatio", "paired_ratio", "wilson_interval"]
 
 #: Φ⁻¹(0.975), the two-sided 95 % normal quantile.
 Z95 = 1.959963984540054

@@ -24,7 +24,7 @@ from ..geometry.obstacles import pack_obstacles
 from .base import Observation, Scene, register
 from .safety import ProjectedPursuer, step_toward
 
-__all__ = ["AreaMinimisation", "shared_edges", "evader_voronoi_cell"]
+__all__ = ["AreaMinimisation", "evader_voronoi_cell", "shared_edges"]
 
 _NO_OBSTACLES = pack_obstacles([])
 

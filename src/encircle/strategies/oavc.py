@@ -37,7 +37,7 @@ from ..errors import InputError
 from ..geometry._kernels import area_centroid, closest_point_polygon
 from .base import Observation, Plan, Scene, Strategy, register
 
-__all__ = ["OAVC", "triangle_rule", "gaussian_centroid", "oavc_kernel", "RULE_DEGREE"]
+__all__ = ["OAVC", "RULE_DEGREE", "gaussian_centroid", "oavc_kernel", "triangle_rule"]
 
 #: Points per direction of the conical-product rule; exact to degree 2·N − 1.
 _RULE_POINTS = 8

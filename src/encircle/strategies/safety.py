@@ -28,11 +28,11 @@ import numpy as np
 from numba import njit
 
 from ..cells import _site_polygon
-from ..geometry._kernels import closest_point_polygon
 from ..errors import InputError
+from ..geometry._kernels import closest_point_polygon
 from .base import Observation, Plan, Scene, Strategy
 
-__all__ = ["safe_steps_kernel", "step_toward", "ProjectedPursuer"]
+__all__ = ["ProjectedPursuer", "safe_steps_kernel", "step_toward"]
 
 
 @njit(cache=True, error_model="numpy")
