@@ -59,7 +59,11 @@ def main() -> None:
     args = ap.parse_args()
     env_rate(ALL, 50, 0)  # warm-up: compile and load the kernels
     simulate_rate(50, 0)
-    cases = [("all 5 robots learning (random actions)", ALL), ("evader learning vs OA-ECBVC", ["evader_0"]), ("pursuer_0 learning", ["pursuer_0"])]
+    cases = [
+        ("all 5 robots learning (random actions)", ALL),
+        ("evader learning vs OA-ECBVC", ["evader_0"]),
+        ("pursuer_0 learning", ["pursuer_0"]),
+    ]
     ref = statistics.median(simulate_rate(args.steps, 100 + r) for r in range(args.repeats))
     print(f"fig5, 4 pursuers, 16 obstacles; median of {args.repeats} runs of {args.steps} steps")
     print(f"  {'encircle.simulate (reference)':54s} {ref:9.0f} steps/s")

@@ -49,8 +49,12 @@ def main() -> None:
     result = run_runtime(sc, domain=domain, pose_timeout=args.pose_timeout, progress=None)
     lat = result.latency
     n = sc.pursuers.size
-    print(f"{sc.name}: {n + 2} processes on loopback DDS, {result.outcome} after {result.steps} steps, {result.wall_time:.2f} s wall")
-    print(f"  pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms ({lat['samples']} commands)")
+    print(
+        f"{sc.name}: {n + 2} processes on loopback DDS, {result.outcome} after {result.steps} steps, {result.wall_time:.2f} s wall"
+    )
+    print(
+        f"  pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms ({lat['samples']} commands)"
+    )
     print(f"  one robot's planning alone (in process): median {planning_ms(sc):.3f} ms")
     print(f"  lock-step rate: {result.steps / result.wall_time:.0f} steps/s")
 

@@ -25,7 +25,9 @@ def test_parallel_api():
 
 def test_parallel_api_safe_actions_and_fig5():
     config = EnvConfig(max_time=8.0, safe_actions=True, scenario_params={"obstacles": 16})
-    parallel_api_test(parallel_env("fig5", ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"], config), num_cycles=200)
+    parallel_api_test(
+        parallel_env("fig5", ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"], config), num_cycles=200
+    )
 
 
 def test_parallel_seed():

@@ -118,7 +118,9 @@ def test_actions_are_clipped_to_top_speed():
 
 def _random_pursuers(safe, seed=0, steps=150):
     learners = ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"]
-    env = parallel_env("fig5", learners, EnvConfig(safe_actions=safe, max_time=steps * 0.1, scenario_params={"obstacles": 32}))
+    env = parallel_env(
+        "fig5", learners, EnvConfig(safe_actions=safe, max_time=steps * 0.1, scenario_params={"obstacles": 32})
+    )
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     rejected = 0

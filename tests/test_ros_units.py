@@ -184,7 +184,9 @@ def test_wall_clock_node_against_robot_topics(monkeypatch):
         assert len(got) >= 3
         expected = RobotPlanner(sc, 1, make_strategy("oa-ecbvc", "pursuer"), 0).command(0, X).velocity
         np.testing.assert_allclose(got[-1], expected, rtol=0, atol=1e-12)
-        status = DataWriter(dp, Topic(dp, msg.STATUS_TOPIC, msg.String, qos=msg.lockstep_qos(4)), qos=msg.lockstep_qos(4))
+        status = DataWriter(
+            dp, Topic(dp, msg.STATUS_TOPIC, msg.String, qos=msg.lockstep_qos(4)), qos=msg.lockstep_qos(4)
+        )
         status.write(msg.String("done stopped 0"))
         thread.join(timeout=10)
         assert not thread.is_alive()

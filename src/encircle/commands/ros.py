@@ -64,24 +64,50 @@ def command() -> None:
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--pursuers", default=None, help="pursuer strategy (default: the scenario's, else oa-ecbvc)")
 @click.option("--evader", default=None, help="evader strategy (default: the scenario's, else voronoi-centroid)")
-@click.option("--param", "params", multiple=True, metavar="KEY=VALUE", help="scenario or strategy parameter, as in `encircle run`")
+@click.option(
+    "--param", "params", multiple=True, metavar="KEY=VALUE", help="scenario or strategy parameter, as in `encircle run`"
+)
 @click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id (ROS_DOMAIN_ID)")
-@click.option("--pose-timeout", default=None, type=float, help="[s] how long a planner waits for teammates' current poses (default: inf, exact lock-step; 0.1 with --delay or --drop)")
-@click.option("--delay", "delays", multiple=True, metavar="ROBOT=STEPS", help="publish ROBOT's own pose STEPS steps late")
-@click.option("--drop", "drops", multiple=True, metavar="ROBOT=P", help="drop each of ROBOT's pose messages with probability P")
+@click.option(
+    "--pose-timeout",
+    default=None,
+    type=float,
+    help="[s] how long a planner waits for teammates' current poses (default: inf, exact lock-step; 0.1 with --delay or --drop)",
+)
+@click.option(
+    "--delay", "delays", multiple=True, metavar="ROBOT=STEPS", help="publish ROBOT's own pose STEPS steps late"
+)
+@click.option(
+    "--drop", "drops", multiple=True, metavar="ROBOT=P", help="drop each of ROBOT's pose messages with probability P"
+)
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
 @click.option("--progress-every", default=50, show_default=True, type=int, help="print a status line every N steps")
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object at the end")
 @click.option("--timeout", default=600.0, show_default=True, type=float, help="[s] wall-clock limit of the whole run")
-def run(scenario, seed, pursuers, evader, params, domain, pose_timeout, delays, drops, max_time, progress_every, save, as_json, timeout):
+def run(
+    scenario,
+    seed,
+    pursuers,
+    evader,
+    params,
+    domain,
+    pose_timeout,
+    delays,
+    drops,
+    max_time,
+    progress_every,
+    save,
+    as_json,
+    timeout,
+):
     """Run SCENARIO with one process per robot and a world process, on loopback."""
     _need_cyclonedds()
     from ..cli import split_params
-    from ..strategies.base import STRATEGIES, strategy_names
-    from ..world import BUILTIN_SCENARIOS, load_scenario
     from ..errors import suggest
     from ..ros.launch import run_runtime
+    from ..strategies.base import STRATEGIES, strategy_names
+    from ..world import BUILTIN_SCENARIOS, load_scenario
 
     if pose_timeout is not None and not pose_timeout >= 0:
         raise InputError(f"--pose-timeout: must be non-negative, got {pose_timeout}")
@@ -111,12 +137,26 @@ def run(scenario, seed, pursuers, evader, params, domain, pose_timeout, delays, 
         pose_timeout = 0.1 if delay_steps or drop else math.inf
     echo = (lambda line: click.echo(line, err=True)) if as_json else click.echo
     n = sc.pursuers.size
-    echo(f"{sc.name}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process; DDS domain {domain} on loopback")
+    echo(
+        f"{sc.name}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process; DDS domain {domain} on loopback"
+    )
     try:
         result = run_runtime(
-            sc, seed=seed, pursuers=p_name, evader=e_name, pursuer_params=p_kw, evader_params=e_kw, domain=domain,
-            pose_timeout=pose_timeout, delay_steps=delay_steps, drop=drop, max_time=max_time, timeout=timeout,
-            progress=echo, progress_every=progress_every, save=save,
+            sc,
+            seed=seed,
+            pursuers=p_name,
+            evader=e_name,
+            pursuer_params=p_kw,
+            evader_params=e_kw,
+            domain=domain,
+            pose_timeout=pose_timeout,
+            delay_steps=delay_steps,
+            drop=drop,
+            max_time=max_time,
+            timeout=timeout,
+            progress=echo,
+            progress_every=progress_every,
+            save=save,
         )
     except KeyboardInterrupt:
         echo("stopped; all processes ended")
@@ -125,12 +165,20 @@ def run(scenario, seed, pursuers, evader, params, domain, pose_timeout, delays, 
         raise InputError(f"ros run: {e}") from None
     lat = result.latency
     if as_json:
-        click.echo(json.dumps(result.metrics | {"outcome": result.outcome, "latency": lat, "wall_time": result.wall_time}))
+        click.echo(
+            json.dumps(result.metrics | {"outcome": result.outcome, "latency": lat, "wall_time": result.wall_time})
+        )
         return
     m = result.metrics
-    echo(f"{result.outcome} after {result.steps} steps ({result.steps * sc.dt:.1f} s simulated, {result.wall_time:.1f} s wall)")
-    echo(f"collisions {m['collisions']}, d_mp {m['min_pursuer_distance']:.3f} m, d_mo {m['min_obstacle_distance']:.3f} m")
-    echo(f"pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms over {lat['samples']} commands")
+    echo(
+        f"{result.outcome} after {result.steps} steps ({result.steps * sc.dt:.1f} s simulated, {result.wall_time:.1f} s wall)"
+    )
+    echo(
+        f"collisions {m['collisions']}, d_mp {m['min_pursuer_distance']:.3f} m, d_mo {m['min_obstacle_distance']:.3f} m"
+    )
+    echo(
+        f"pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms over {lat['samples']} commands"
+    )
     if save:
         echo(f"trajectory written to {save}")
 
@@ -141,30 +189,69 @@ def _names(value: str | None):
 
 @command.command()
 @click.argument("scenario", metavar="SCENARIO|FILE")
-@click.option("--robot", required=True, help="which robot this node plans for: pursuer_<i> or evader_0 (or its name in --names)")
+@click.option(
+    "--robot", required=True, help="which robot this node plans for: pursuer_<i> or evader_0 (or its name in --names)"
+)
 @click.option("--seed", default=0, show_default=True, type=int, help="seeds the side's strategy as in `encircle run`")
 @click.option("--pursuers", default=None, help="pursuer strategy (for a pursuer node)")
 @click.option("--evader", default=None, help="evader strategy (for the evader node)")
 @click.option("--param", "params", multiple=True, metavar="KEY=VALUE", help="a parameter of this robot's strategy")
 @click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id (ROS_DOMAIN_ID)")
 @click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evader")
-@click.option("--clock", type=click.Choice(["world", "wall"]), default="world", show_default=True, help="world: lock-step on the localisation stamps; wall: plan every dt of wall time (real robots)")
+@click.option(
+    "--clock",
+    type=click.Choice(["world", "wall"]),
+    default="world",
+    show_default=True,
+    help="world: lock-step on the localisation stamps; wall: plan every dt of wall time (real robots)",
+)
 @click.option("--localisation", default=None, help="ROS topic of this robot's own pose (default /mocap/<robot>/pose)")
-@click.option("--pose-timeout", default=0.1, show_default=True, type=float, help="[s] wait for teammates' poses of the current step; inf = exact lock-step")
-@click.option("--delay-steps", default=0, show_default=True, type=int, help="fault injection: publish the own pose N steps late")
-@click.option("--drop", default=0.0, show_default=True, type=float, help="fault injection: drop own-pose messages with this probability")
+@click.option(
+    "--pose-timeout",
+    default=0.1,
+    show_default=True,
+    type=float,
+    help="[s] wait for teammates' poses of the current step; inf = exact lock-step",
+)
+@click.option(
+    "--delay-steps", default=0, show_default=True, type=int, help="fault injection: publish the own pose N steps late"
+)
+@click.option(
+    "--drop",
+    default=0.0,
+    show_default=True,
+    type=float,
+    help="fault injection: drop own-pose messages with this probability",
+)
 @click.option("--fault-seed", default=0, type=int, hidden=True)
 @click.option("--idle-timeout", default=math.inf, type=float, help="[s] stop after this long without localisation")
 @click.option("--loopback", is_flag=True, help="use a loopback-only DDS configuration")
-def node(scenario, robot, seed, pursuers, evader, params, domain, names, clock, localisation, pose_timeout, delay_steps, drop, fault_seed, idle_timeout, loopback):
+def node(
+    scenario,
+    robot,
+    seed,
+    pursuers,
+    evader,
+    params,
+    domain,
+    names,
+    clock,
+    localisation,
+    pose_timeout,
+    delay_steps,
+    drop,
+    fault_seed,
+    idle_timeout,
+    loopback,
+):
     """One robot's planner: subscribe to every robot's pose, publish this robot's cmd_vel."""
     _need_cyclonedds()
     import os
 
-    from ..strategies.base import make_strategy
     from ..ros.messages import loopback_config, ros_topic
     from ..ros.node import NodeOptions, PlannerNode, robot_ros_names
     from ..ros.planner import RobotPlanner
+    from ..strategies.base import make_strategy
 
     if loopback:
         os.environ["CYCLONEDDS_URI"] = loopback_config()
@@ -184,8 +271,13 @@ def node(scenario, robot, seed, pursuers, evader, params, domain, names, clock, 
     name = (evader if side == "evader" else pursuers) or team.strategy or default
     strategy = make_strategy(name, side, dict(team.params) | _strategy_params(params))
     options = NodeOptions(
-        clock=clock, pose_timeout=pose_timeout, localisation=ros_topic(localisation) if localisation else None,
-        delay_steps=delay_steps, drop=drop, idle_timeout=idle_timeout, fault_seed=fault_seed,
+        clock=clock,
+        pose_timeout=pose_timeout,
+        localisation=ros_topic(localisation) if localisation else None,
+        delay_steps=delay_steps,
+        drop=drop,
+        idle_timeout=idle_timeout,
+        fault_seed=fault_seed,
     )
     PlannerNode(RobotPlanner(sc, index, strategy, seed), ros_names, domain, options).run()
 
@@ -198,8 +290,12 @@ def node(scenario, robot, seed, pursuers, evader, params, domain, names, clock, 
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
 @click.option("--progress-every", default=50, show_default=True, type=int)
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
-@click.option("--result", type=click.Path(dir_okay=False), default=None, help="write outcome, metrics and latencies to FILE.json")
-@click.option("--startup-timeout", default=60.0, show_default=True, type=float, help="[s] wait this long for every node")
+@click.option(
+    "--result", type=click.Path(dir_okay=False), default=None, help="write outcome, metrics and latencies to FILE.json"
+)
+@click.option(
+    "--startup-timeout", default=60.0, show_default=True, type=float, help="[s] wait this long for every node"
+)
 @click.option("--loopback", is_flag=True, help="use a loopback-only DDS configuration")
 def world(scenario, seed, domain, names, max_time, progress_every, save, result, startup_timeout, loopback):
     """The simulated world: integrate every cmd_vel, publish ground truth on /mocap/<robot>/pose."""
@@ -231,5 +327,14 @@ def world(scenario, seed, domain, names, max_time, progress_every, save, result,
         out.trajectory.save(save)
     if result:
         with open(result, "w") as f:
-            json.dump({"outcome": out.outcome, "steps": out.trajectory.steps, "metrics": out.metrics.to_dict(), "latency": out.latency_summary(), "wall_time": out.wall_time}, f)
+            json.dump(
+                {
+                    "outcome": out.outcome,
+                    "steps": out.trajectory.steps,
+                    "metrics": out.metrics.to_dict(),
+                    "latency": out.latency_summary(),
+                    "wall_time": out.wall_time,
+                },
+                f,
+            )
     click.echo(f"{out.outcome} at step {out.trajectory.steps}")

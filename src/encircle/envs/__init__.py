@@ -16,7 +16,16 @@ from .game import EVADER, EnvConfig, PursuitGame, Rewards, robot_names
 from .gym_evader import EvaderEnv
 from .parallel import EncircleParallelEnv, parallel_env
 
-__all__ = ["EVADER", "EnvConfig", "EncircleParallelEnv", "EvaderEnv", "PursuitGame", "Rewards", "parallel_env", "robot_names"]
+__all__ = [
+    "EVADER",
+    "EncircleParallelEnv",
+    "EnvConfig",
+    "EvaderEnv",
+    "PursuitGame",
+    "Rewards",
+    "parallel_env",
+    "robot_names",
+]
 
 EVADER_ENV_ID = "encircle/Evader-v0"
 

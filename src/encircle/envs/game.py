@@ -72,7 +72,7 @@ from ..world.loader import load_scenario
 from ..world.scenario import Scenario
 from .kernels import observation_table, overlaps
 
-__all__ = ["Rewards", "EnvConfig", "PursuitGame", "robot_names", "EVADER"]
+__all__ = ["EVADER", "EnvConfig", "PursuitGame", "Rewards", "robot_names"]
 
 EVADER = "evader_0"
 
@@ -194,7 +194,9 @@ class PursuitGame:
         self.rejected = dict.fromkeys(self.learners, False)
         self._plans: tuple[Plan, Plan] | None = None
         self._obs = observe(0.0, 0, self.p_mover.positions, self.e_mover.positions[0])
-        self._history = [(self.p_mover.positions.copy(), self.e_mover.positions[0].copy(), self._obs.encirclement_distance, -1, None)]
+        self._history = [
+            (self.p_mover.positions.copy(), self.e_mover.positions[0].copy(), self._obs.encirclement_distance, -1, None)
+        ]
         self._velocity = np.zeros((len(self.names), 2))
         self._obs_cache: tuple[int, np.ndarray] | None = None
 
@@ -250,7 +252,9 @@ class PursuitGame:
             if not (math.isfinite(v[0]) and math.isfinite(v[1])):
                 raise InputError(f"actions[{name!r}]: not finite: {v.tolist()}")
             team, plan, goals, i = (
-                (sc.evader, e_plan, e_goals, 0) if name == EVADER else (sc.pursuers, p_plan, p_goals, self.names.index(name))
+                (sc.evader, e_plan, e_goals, 0)
+                if name == EVADER
+                else (sc.pursuers, p_plan, p_goals, self.names.index(name))
             )
             p = before[name]
             target = integrate(p, saturate(v, team.max_speed), dt)
@@ -277,7 +281,9 @@ class PursuitGame:
         self._plans = None
         self._obs = observe(self.k * dt, self.k, P, e)
         box = p_plan.info.get("box")
-        self._history.append((P.copy(), e.copy(), self._obs.encirclement_distance, int(p_plan.info.get("phase", -1)), box))
+        self._history.append(
+            (P.copy(), e.copy(), self._obs.encirclement_distance, int(p_plan.info.get("phase", -1)), box)
+        )
         dc2 = np.min((P[:, 0] - e[0]) ** 2 + (P[:, 1] - e[1]) ** 2)
         escape = sc.escape
         if dc2 <= sc.capture_radius**2:
@@ -295,8 +301,12 @@ class PursuitGame:
         sc = self.scenario
         i = self.names.index(name)
         if name == EVADER:
-            return overlaps(self.pursuers, self.evader, -1, sc.pursuers.radii, float(sc.evader.radii[0]), *self.scene.packed)
-        return overlaps(self.pursuers, self.pursuers[i], i, sc.pursuers.radii, float(sc.pursuers.radii[i]), *self.scene.packed)
+            return overlaps(
+                self.pursuers, self.evader, -1, sc.pursuers.radii, float(sc.evader.radii[0]), *self.scene.packed
+            )
+        return overlaps(
+            self.pursuers, self.pursuers[i], i, sc.pursuers.radii, float(sc.pursuers.radii[i]), *self.scene.packed
+        )
 
     def _reward(self, name: str) -> float:
         rw = self.config.rewards
@@ -316,8 +326,26 @@ class PursuitGame:
         n, s, L = self.scenario.pursuers.size, self.config.obstacle_slots, self._span
         w = self.scenario.world
         vmax = max(self.scenario.pursuers.max_speed, self.scenario.evader.max_speed)
-        low = np.concatenate([[w.xmin - L, w.ymin - L], [-vmax, -vmax], np.full(2 * n, -L), np.tile([-L, -L, 0.0], s), np.full(4, -L), [-L, 0.0]])
-        high = np.concatenate([[w.xmax + L, w.ymax + L], [vmax, vmax], np.full(2 * n, L), np.tile([L, L, 1.0], s), np.full(4, L), [L, 1.0]])
+        low = np.concatenate(
+            [
+                [w.xmin - L, w.ymin - L],
+                [-vmax, -vmax],
+                np.full(2 * n, -L),
+                np.tile([-L, -L, 0.0], s),
+                np.full(4, -L),
+                [-L, 0.0],
+            ]
+        )
+        high = np.concatenate(
+            [
+                [w.xmax + L, w.ymax + L],
+                [vmax, vmax],
+                np.full(2 * n, L),
+                np.tile([L, L, 1.0], s),
+                np.full(4, L),
+                [L, 1.0],
+            ]
+        )
         return low.astype(np.float32), high.astype(np.float32)
 
     def observation(self, name: str) -> np.ndarray:
@@ -327,8 +355,15 @@ class PursuitGame:
             low, high = self._bounds
             left = 1.0 - self.k / self.max_steps
             table = observation_table(
-                positions, self._velocity, *self.scene.packed, self.config.obstacle_slots,
-                self.scenario.world.as_array(), self._obs.encirclement_distance, left, low.astype(np.float64), high.astype(np.float64),
+                positions,
+                self._velocity,
+                *self.scene.packed,
+                self.config.obstacle_slots,
+                self.scenario.world.as_array(),
+                self._obs.encirclement_distance,
+                left,
+                low.astype(np.float64),
+                high.astype(np.float64),
             )
             self._obs_cache = (self.k, table)
         return self._obs_cache[1][self.names.index(name)].copy()
@@ -357,7 +392,12 @@ class PursuitGame:
             encirclement_distance=np.array([h[2] for h in self._history]),
             phase=phase,
             box=box,
-            meta={"pursuers": self.p_strategy.name, "evader": self.e_strategy.name, "seed": self.seed, "learners": self.learners},
+            meta={
+                "pursuers": self.p_strategy.name,
+                "evader": self.e_strategy.name,
+                "seed": self.seed,
+                "learners": self.learners,
+            },
         )
 
     def cells(self) -> tuple[np.ndarray, ...]:

@@ -12,8 +12,10 @@ scenario's layout and the pursuers' generator, as ``simulate(seed=s)``).
 
 from __future__ import annotations
 
-import numpy as np
+from typing import ClassVar
+
 import gymnasium
+import numpy as np
 from gymnasium import spaces
 
 from .game import EVADER, EnvConfig, PursuitGame
@@ -24,7 +26,7 @@ __all__ = ["EvaderEnv"]
 class EvaderEnv(gymnasium.Env):
     """The evader learns; the pursuers follow ``config.pursuers`` (OA-ECBVC by default)."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(self, scenario="forest", config: EnvConfig | None = None, render_mode: str | None = None):
         if render_mode not in (None, "rgb_array"):

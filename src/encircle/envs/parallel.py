@@ -14,7 +14,7 @@ last given seed (fresh entropy before any).
 
 from __future__ import annotations
 
-import functools
+from typing import ClassVar
 
 import numpy as np
 from gymnasium import spaces
@@ -28,9 +28,16 @@ __all__ = ["EncircleParallelEnv", "parallel_env"]
 class EncircleParallelEnv(ParallelEnv):
     """Pursuers and an evader; the ``learners`` act, everyone else follows its strategy."""
 
-    metadata = {"name": "encircle_v0", "render_modes": ["rgb_array"], "render_fps": 10, "is_parallelizable": True}
+    metadata: ClassVar[dict] = {
+        "name": "encircle_v0",
+        "render_modes": ["rgb_array"],
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
 
-    def __init__(self, scenario="forest", learners=(EVADER,), config: EnvConfig | None = None, render_mode: str | None = None):
+    def __init__(
+        self, scenario="forest", learners=(EVADER,), config: EnvConfig | None = None, render_mode: str | None = None
+    ):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         self.game = PursuitGame(scenario, learners, config)
@@ -46,11 +53,9 @@ class EncircleParallelEnv(ParallelEnv):
             vmax = self.game.scenario.evader.max_speed if a == EVADER else self.game.scenario.pursuers.max_speed
             self._action_space[a] = spaces.Box(-vmax, vmax, shape=(2,), dtype=np.float32)
 
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent):
-        return self._observation_space[agent]
+        return self._observation_space[agent]  # the same object every call (seeding)
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent):
         return self._action_space[agent]
 
@@ -67,7 +72,10 @@ class EncircleParallelEnv(ParallelEnv):
 
     def step(self, actions):
         game = self.game
-        rewards = game.step({a: actions[a] for a in self.agents if a in actions} | {a: np.zeros(2) for a in self.agents if a not in actions})
+        rewards = game.step(
+            {a: actions[a] for a in self.agents if a in actions}
+            | {a: np.zeros(2) for a in self.agents if a not in actions}
+        )
         terminated = game.outcome in ("captured", "escaped")
         truncated = game.outcome == "timeout"
         observations = {a: game.observation(a) for a in self.agents}
@@ -93,6 +101,8 @@ class EncircleParallelEnv(ParallelEnv):
             self._renderer = None
 
 
-def parallel_env(scenario="forest", learners=(EVADER,), config: EnvConfig | None = None, render_mode: str | None = None):
+def parallel_env(
+    scenario="forest", learners=(EVADER,), config: EnvConfig | None = None, render_mode: str | None = None
+):
     """Build an :class:`EncircleParallelEnv` (the PettingZoo convention's factory)."""
     return EncircleParallelEnv(scenario, learners, config, render_mode)

@@ -18,9 +18,10 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from ..errors import InputError
 from ..sim.trajectory import load_trajectory
@@ -100,7 +101,9 @@ def run_runtime(
             if name not in names:
                 raise InputError(f"--{what} {name}: no such robot; robots are {', '.join(names)}")
     if scenario.dynamics != "single":
-        raise InputError(f"scenario dynamics {scenario.dynamics!r}: the world integrates velocity commands (single integrator) only")
+        raise InputError(
+            f"scenario dynamics {scenario.dynamics!r}: the world integrates velocity commands (single integrator) only"
+        )
     if getattr(scenario, "uncertainty", None) is not None and scenario.uncertainty.active:
         raise InputError("scenario uncertainty: not modelled by the ROS runtime (its faults are --delay and --drop)")
     if not 0 <= domain <= 232:
@@ -108,7 +111,25 @@ def run_runtime(
     env = dict(os.environ, CYCLONEDDS_URI=loopback_config(max_participants=len(names) + 8))
     _warm_kernels(scenario)
     with _terminate_as_interrupt():
-        return _run(scenario, names, env, seed, pursuers, evader, pursuer_params, evader_params, domain, pose_timeout, delay_steps, drop, max_time, timeout, progress, progress_every, save)
+        return _run(
+            scenario,
+            names,
+            env,
+            seed,
+            pursuers,
+            evader,
+            pursuer_params,
+            evader_params,
+            domain,
+            pose_timeout,
+            delay_steps,
+            drop,
+            max_time,
+            timeout,
+            progress,
+            progress_every,
+            save,
+        )
 
 
 def _warm_kernels(scenario: Scenario) -> None:
@@ -136,7 +157,25 @@ def _terminate_as_interrupt():
         signal.signal(signal.SIGTERM, previous)
 
 
-def _run(scenario, names, env, seed, pursuers, evader, pursuer_params, evader_params, domain, pose_timeout, delay_steps, drop, max_time, timeout, progress, progress_every, save) -> RuntimeResult:
+def _run(
+    scenario,
+    names,
+    env,
+    seed,
+    pursuers,
+    evader,
+    pursuer_params,
+    evader_params,
+    domain,
+    pose_timeout,
+    delay_steps,
+    drop,
+    max_time,
+    timeout,
+    progress,
+    progress_every,
+    save,
+) -> RuntimeResult:
     with tempfile.TemporaryDirectory(prefix="encircle-ros-") as tmp:
         tmp_path = Path(tmp)
         sc_file = tmp_path / "scenario.json"
@@ -144,7 +183,18 @@ def _run(scenario, names, env, seed, pursuers, evader, pursuer_params, evader_pa
         result_file = tmp_path / "result.json"
         traj_file = Path(save) if save else tmp_path / "trajectory.npz"
         common = [str(sc_file), "--domain", str(domain)]
-        world_cmd = spawn_command("world", *common, "--result", str(result_file), "--save", str(traj_file), "--progress-every", str(progress_every), "--startup-timeout", repr(timeout))
+        world_cmd = spawn_command(
+            "world",
+            *common,
+            "--result",
+            str(result_file),
+            "--save",
+            str(traj_file),
+            "--progress-every",
+            str(progress_every),
+            "--startup-timeout",
+            repr(timeout),
+        )
         if max_time is not None:
             world_cmd += ["--max-time", repr(max_time)]
         procs: list[subprocess.Popen] = []
@@ -152,10 +202,14 @@ def _run(scenario, names, env, seed, pursuers, evader, pursuer_params, evader_pa
         try:
             world_log = tmp_path / "world.err"
             logs["world"] = world_log
-            world = subprocess.Popen(world_cmd, env=env, stdout=subprocess.PIPE, stderr=world_log.open("w"), text=True, bufsize=1)
+            world = subprocess.Popen(
+                world_cmd, env=env, stdout=subprocess.PIPE, stderr=world_log.open("w"), text=True, bufsize=1
+            )
             procs.append(world)
             for i, name in enumerate(names):
-                cmd = spawn_command("node", *common, "--robot", name, "--seed", str(seed), "--pose-timeout", repr(pose_timeout))
+                cmd = spawn_command(
+                    "node", *common, "--robot", name, "--seed", str(seed), "--pose-timeout", repr(pose_timeout)
+                )
                 cmd += ["--idle-timeout", repr(timeout)]  # orphans end themselves
                 if i < scenario.pursuers.size:
                     cmd += (["--pursuers", pursuers] if pursuers else []) + _param_args(pursuer_params)

@@ -24,32 +24,31 @@ import math
 from dataclasses import dataclass, field
 
 import cyclonedds.idl.annotations as annotate
-import cyclonedds.idl.types as types
 from cyclonedds.core import Policy, Qos
-from cyclonedds.idl import IdlStruct
+from cyclonedds.idl import IdlStruct, types
 from cyclonedds.util import duration
 
 __all__ = [
-    "Time",
+    "STATUS_TOPIC",
     "Header",
     "Point",
-    "Quaternion",
     "Pose",
     "PoseStamped",
-    "Vector3",
-    "Twist",
+    "Quaternion",
     "String",
+    "Time",
+    "Twist",
+    "Vector3",
+    "cmd_topic",
+    "lockstep_qos",
+    "loopback_config",
+    "mocap_topic",
     "pose_stamped",
+    "pose_topic",
+    "ros_topic",
+    "sensor_qos",
     "stamp_seconds",
     "twist",
-    "ros_topic",
-    "pose_topic",
-    "cmd_topic",
-    "mocap_topic",
-    "STATUS_TOPIC",
-    "lockstep_qos",
-    "sensor_qos",
-    "loopback_config",
 ]
 
 
@@ -122,8 +121,8 @@ class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
 def pose_stamped(x: float, y: float, t: float, frame_id: str = "world") -> PoseStamped:
     """A planar pose at (x, y) [m], stamped ``t`` [s]."""
     sec = math.floor(t)
-    nanosec = min(int(round((t - sec) * 1e9)), 999_999_999)
-    return PoseStamped(Header(Time(int(sec), nanosec), frame_id), Pose(Point(float(x), float(y), 0.0)))
+    nanosec = min(round((t - sec) * 1e9), 999_999_999)
+    return PoseStamped(Header(Time(sec, nanosec), frame_id), Pose(Point(float(x), float(y), 0.0)))
 
 
 def stamp_seconds(msg: PoseStamped) -> float:

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-__all__ = ["landing_velocity", "integrate", "saturate", "SPEED_SLACK"]
+__all__ = ["SPEED_SLACK", "integrate", "landing_velocity", "saturate"]
 
 #: Relative slack on the top speed before a velocity is scaled down (round-off only).
 SPEED_SLACK = 1e-12

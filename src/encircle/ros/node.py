@@ -164,7 +164,9 @@ class PlannerNode:
         self.positions[i] = (msg.pose.position.x, msg.pose.position.y)
         self.stamps[i] = stamp_seconds(msg)
         if self.republish:
-            self._publish_own(pose_stamped(msg.pose.position.x, msg.pose.position.y, stamp_seconds(msg), msg.header.frame_id))
+            self._publish_own(
+                pose_stamped(msg.pose.position.x, msg.pose.position.y, stamp_seconds(msg), msg.header.frame_id)
+            )
         return self.stamps[i]
 
     # -- loops --------------------------------------------------------------------------
@@ -191,7 +193,7 @@ class PlannerNode:
                 continue
             last_heard = time.monotonic()
             t = self._take_localisation(msg)
-            step = int(round(t / self.dt))
+            step = round(t / self.dt)
             if step <= last_step:
                 continue
             last_step = step
@@ -230,4 +232,3 @@ class PlannerNode:
                 step += 1
                 next_tick += self.dt
             self._wait(max(next_tick - time.monotonic(), 0.001))
-

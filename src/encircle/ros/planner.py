@@ -28,7 +28,7 @@ from ..strategies.base import Scene, Strategy
 from ..world.scenario import Scenario
 from .motion import landing_velocity
 
-__all__ = ["RobotPlanner", "Command"]
+__all__ = ["Command", "RobotPlanner"]
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,7 @@ localisation, the pose exchange and planning).
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -65,12 +66,14 @@ class WorldProcess:
 
         self.scenario = scenario
         self.names = names
-        self.max_steps = scenario.max_steps if max_time is None else int(math.ceil(max_time / scenario.dt - 1e-9))
+        self.max_steps = scenario.max_steps if max_time is None else math.ceil(max_time / scenario.dt - 1e-9)
         self.participant = dp = DomainParticipant(domain)
         qos = lockstep_qos()
         self.mocap = [DataWriter(dp, Topic(dp, mocap_topic(n), PoseStamped, qos=qos), qos=qos) for n in names]
         self.commands = [DataReader(dp, Topic(dp, cmd_topic(n), Twist, qos=qos), qos=qos) for n in names]
-        self.status = DataWriter(dp, Topic(dp, STATUS_TOPIC, String, qos=lockstep_qos(depth=4)), qos=lockstep_qos(depth=4))
+        self.status = DataWriter(
+            dp, Topic(dp, STATUS_TOPIC, String, qos=lockstep_qos(depth=4)), qos=lockstep_qos(depth=4)
+        )
         self.waitset = WaitSet(dp)
         mask = SampleState.Any | ViewState.Any | InstanceState.Any
         self._conditions = [ReadCondition(r, mask) for r in self.commands]
@@ -87,7 +90,14 @@ class WorldProcess:
             if ready:
                 return
             if time.monotonic() > deadline:
-                missing = [n for n, w, r in zip(self.names, self.mocap, self.commands) if not (w.get_publication_matched_status().current_count and r.get_subscription_matched_status().current_count)]
+                missing = [
+                    n
+                    for n, w, r in zip(self.names, self.mocap, self.commands)
+                    if not (
+                        w.get_publication_matched_status().current_count
+                        and r.get_subscription_matched_status().current_count
+                    )
+                ]
                 raise TimeoutError(f"robots not up after {timeout:.0f} s: {', '.join(missing)}")
             time.sleep(0.02)
 
@@ -117,7 +127,9 @@ class WorldProcess:
                 while np.isnan(v[:, 0]).any():
                     if time.monotonic() > deadline:
                         late = [self.names[r] for r in range(R) if np.isnan(v[r, 0])]
-                        raise TimeoutError(f"no command of step {k} from {', '.join(late)} within {command_timeout:.0f} s")
+                        raise TimeoutError(
+                            f"no command of step {k} from {', '.join(late)} within {command_timeout:.0f} s"
+                        )
                     self.waitset.wait(duration(seconds=1))
                     for r, reader in enumerate(self.commands):
                         for s in reader.take(64):
@@ -140,17 +152,18 @@ class WorldProcess:
                 if dc2 <= r_c2:
                     outcome = "captured"
                     break
-                if sc.escape is not None and not (sc.escape.xmin <= e[0] <= sc.escape.xmax and sc.escape.ymin <= e[1] <= sc.escape.ymax):
+                if sc.escape is not None and not (
+                    sc.escape.xmin <= e[0] <= sc.escape.xmax and sc.escape.ymin <= e[1] <= sc.escape.ymax
+                ):
                     outcome = "escaped"
                     break
         except KeyboardInterrupt:
             outcome = "stopped"
         finally:
             self.status.write(String(f"done {outcome} {k}"))
-            try:
+            # Best effort: the launcher reaps the nodes anyway.
+            with contextlib.suppress(Exception):
                 self.status.wait_for_acks(duration(seconds=1))
-            except Exception:  # noqa: BLE001 - best effort: the launcher reaps the nodes anyway
-                pass
         wall = time.perf_counter() - start
         T = len(P_hist)
         traj = Trajectory(
