@@ -38,6 +38,19 @@ def test_ros2_type_names():
     assert msg.ros_topic("/robot/pose") == "rt/robot/pose" and msg.ros_topic("rt/x") == "rt/x"
 
 
+def test_wire_format_is_classic_cdr_as_rmw_cyclonedds_reads_it():
+    """Hand-computed XCDR1 (little-endian CDR) layouts of PoseStamped and Twist."""
+    import struct
+
+    b = msg.pose_stamped(1.0, 2.0, 3.5).serialize()
+    assert b[:4] == b"\x00\x01\x00\x00"  # encapsulation CDR_LE
+    # stamp.sec, stamp.nanosec, frame_id (length with NUL, bytes), padding to 8, 7 doubles.
+    assert struct.unpack("<iiI6s", b[4:22]) == (3, 500_000_000, 6, b"world\x00")
+    assert struct.unpack("<7d", b[28:84]) == (1.0, 2.0, 0.0, 0.0, 0.0, 0.0, 1.0) and len(b) == 84
+    t = msg.twist(0.5, -0.25).serialize()
+    assert t[:4] == b"\x00\x01\x00\x00" and struct.unpack("<6d", t[4:]) == (0.5, -0.25, 0.0, 0.0, 0.0, 0.0)
+
+
 def test_landing_velocity_lands_exactly():
     rng = np.random.default_rng(0)
     misses = 0
