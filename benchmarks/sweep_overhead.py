@@ -55,7 +55,10 @@ def overhead(n: int, jobs: int, tmp: Path) -> None:
         f"({1e3 * machinery:.2f} ms beyond run_trial's own wall time)"
     )
     if jobs > 1:
-        print(f"  the driver's own CPU per trial (dispatch, result, commit): {1e3 * cpu / n:.2f} ms")
+        print(
+            f"  the driver's own CPU per trial (dispatch, result, commit): {1e3 * cpu / n:.2f} ms; "
+            f"first trial stored {stamps[0] - t0:.2f} s after the start (the pool's start-up)"
+        )
 
 
 def fig5(jobs: int, tmp: Path) -> None:

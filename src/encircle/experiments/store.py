@@ -67,9 +67,9 @@ BOOL_COLUMNS = {f.name for f in dataclasses.fields(Metrics) if str(f.type).start
 
 def identity(spec: TrialSpec) -> dict[str, Any]:
     """The identity columns of a trial (parameter mappings as sorted JSON)."""
-    d = spec.to_dict()
+    d = {k: getattr(spec, k) for k in IDENTITY_COLUMNS}
     for k in ("scenario_params", "pursuer_params", "evader_params"):
-        d[k] = json.dumps(d[k], sort_keys=True, default=str)
+        d[k] = json.dumps(dict(d[k]), sort_keys=True, default=str)
     return d
 
 
@@ -150,10 +150,18 @@ class ResultStore:
                 ),
             )
 
-    def record(self, spec: TrialSpec, outcome: dict[str, Any], experiment: str | None, experiment_hash: str | None):
+    def record(
+        self,
+        spec: TrialSpec,
+        outcome: dict[str, Any],
+        experiment: str | None,
+        experiment_hash: str | None,
+        key: str | None = None,
+    ) -> None:
         """Store one finished trial and commit. A stored ``ok`` row is never replaced; a
-        stored ``failed`` row is replaced by the new outcome (a retry)."""
-        row = {"key": spec.key} | identity(spec) | {"experiment": experiment, "experiment_hash": experiment_hash}
+        stored ``failed`` row is replaced by the new outcome (a retry). ``key`` saves
+        recomputing ``spec.key``."""
+        row = {"key": key or spec.key} | identity(spec) | {"experiment": experiment, "experiment_hash": experiment_hash}
         for k, v in outcome.items():
             if k in self.columns and k not in row:
                 row[k] = int(v) if k in BOOL_COLUMNS and v is not None else v

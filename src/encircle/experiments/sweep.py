@@ -286,7 +286,8 @@ def run_sweep(
     with ResultStore(db) as store:
         store.record_experiment(experiment, len(specs), provenance())
         done = store.keys("ok") if retry_failed else store.keys()
-        todo = [s for s in specs if s.key not in done]
+        keys = {id(s): s.key for s in specs}
+        todo = [s for s in specs if keys[id(s)] not in done]
         if on_start:
             on_start(len(specs), len(todo))
         if scheduler:
@@ -299,7 +300,7 @@ def run_sweep(
         name, digest = experiment.name, experiment.hash
         try:
             for spec, outcome in results:
-                store.record(spec, outcome, name, digest)
+                store.record(spec, outcome, name, digest, keys[id(spec)])
                 failed += outcome["status"] != "ok"
                 if on_result:
                     on_result(spec, outcome)
