@@ -130,3 +130,12 @@ def _halfplane(a, b, size=1e3):
     t = np.array([-a[1], a[0]])
     base = a * b
     return Polygon([base + size * t, base - size * t, base - size * t - size * a, base + size * t - size * a])
+
+
+def test_a_cell_much_larger_than_sigma_centres_on_the_evader():
+    # The evader 10σ or more inside an 80 m cell: φ is symmetric about it up to e^-50.
+    big = np.array([[0.0, 0.0], [60.0, -10.0], [80.0, 40.0], [30.0, 70.0], [-10.0, 30.0]])
+    for e in ([20.0, 20.0], [45.0, 30.0], [25.0, 50.0]):
+        got, ok = _centroid(big, e, 2.0)
+        assert ok
+        np.testing.assert_allclose(got, e, atol=1e-8)

@@ -14,13 +14,16 @@ V_i = W ∩ {buffered bisectors} ∩ {obstacles}    ``cells._site_polygon`` in :
 C_i = ∫_V q φ dq / ∫_V φ dq                     :func:`gaussian_centroid`
 ==============================================  ==========================================
 
-The integrals are exact to round-off, not sampled: the cell is fanned into triangles,
-each is subdivided until the exponent of φ changes by at most 6 across it, and each piece is
-integrated with a Stroud conical-product Gauss rule (Gauss–Jacobi × Gauss–Legendre,
-8 × 8 points) that integrates polynomials of total degree ≤ 15 exactly. φ is scaled by
-its largest value on the cell (at the cell's nearest point to p_e), so a cell far from
-the evader keeps its digits instead of underflowing. As σ → ∞ the goal tends to the plain
-area centroid.
+The integrals are computed by quadrature, not sampled: the cell is fanned into
+triangles, each is split in four until the exponent of φ changes by at most 12 across a
+piece (nearest pieces first; a piece whose whole weight is below 1e-15 of the mass found
+so far is taken as it is — the rule's weights are positive, so its error is below that
+weight), and each piece is integrated with a Stroud conical-product Gauss rule
+(Gauss–Jacobi × Gauss–Legendre, 8 × 8 points) that integrates polynomials of total
+degree ≤ 15 exactly. The centroid is then good to about 1e-8 m on a 10 m cell. φ is
+scaled by its largest value on the cell (at the cell's nearest point to p_e), so a cell
+far from the evader keeps its digits instead of underflowing. As σ → ∞ the goal tends to
+the plain area centroid.
 """
 
 from __future__ import annotations
@@ -44,10 +47,15 @@ _RULE_POINTS = 8
 RULE_DEGREE = 2 * _RULE_POINTS - 1
 #: A triangle is integrated whole once ``h · g / σ² ≤ _SPAN`` (h its longest edge, g its
 #: farthest vertex from p_e, which bounds ‖q − p_e‖ on it): the exponent of φ then changes
-#: by at most _SPAN across it, which a degree-15 rule integrates to ~1e-12.
-_SPAN = 6.0
+#: by at most _SPAN across it; with the degree-15 rule the centroid is good to ~1e-8 m
+#: on cells of 10 m (6 gives ~1e-11 m at three times the cost).
+_SPAN = 12.0
 #: Triangles where the scaled φ is provably below e^−80 everywhere are dropped.
 _NEGLIGIBLE = 80.0
+#: A triangle whose whole weight (bound on φ × area) is below this fraction of the mass
+#: found so far is integrated without subdividing: the rule's weights are positive, so
+#: its error cannot exceed that weight.
+_SMALL_PART = 1e-15
 _MAX_DEPTH = 24
 
 
@@ -91,8 +99,9 @@ def _density_moments(ax, ay, bx, by, cx, cy, ex, ey, inv2s2, shift, rule):
 
 
 @njit(cache=True, error_model="numpy")
-def _triangle_moments(ax, ay, bx, by, cx, cy, ex, ey, sigma, shift, rule, stack):
-    """Moments over one triangle, subdividing (4-way, depth-first) where φ varies fast."""
+def _triangle_moments(ax, ay, bx, by, cx, cy, ex, ey, sigma, shift, rule, stack, prior):
+    """Moments over one triangle, subdividing (4-way, depth-first, nearest piece first)
+    where φ varies fast; ``prior`` is the mass already found on the cell."""
     inv2s2 = 0.5 / (sigma * sigma)
     m0 = 0.0
     mx = 0.0
@@ -119,11 +128,14 @@ def _triangle_moments(ax, ay, bx, by, cx, cy, ex, ey, sigma, shift, rule, stack)
         d1 = math.hypot(x1 - ex, y1 - ey)
         d2 = math.hypot(x2 - ex, y2 - ey)
         d3 = math.hypot(x3 - ex, y3 - ey)
-        near = max(min(d1, d2, d3) - h, 0.0)  # every point is within h of each vertex
-        if shift - near * near * inv2s2 < -_NEGLIGIBLE:
+        near = _triangle_distance(x1, y1, x2, y2, x3, y3, ex, ey)
+        bound = shift - near * near * inv2s2
+        if bound < -_NEGLIGIBLE:
             continue
         far = max(d1, d2, d3)
-        if h * far <= _SPAN * sigma * sigma or depth >= _MAX_DEPTH:
+        area = 0.5 * abs((x2 - x1) * (y3 - y1) - (y2 - y1) * (x3 - x1))
+        small = math.exp(bound) * area <= _SMALL_PART * (prior + m0)
+        if small or h * far <= _SPAN * sigma * sigma or depth >= _MAX_DEPTH:
             a, b, c = _density_moments(x1, y1, x2, y2, x3, y3, ex, ey, inv2s2, shift, rule)
             m0 += a
             mx += b
@@ -135,11 +147,30 @@ def _triangle_moments(ax, ay, bx, by, cx, cy, ex, ey, sigma, shift, rule, stack)
         m23y = 0.5 * (y2 + y3)
         m31x = 0.5 * (x3 + x1)
         m31y = 0.5 * (y3 + y1)
+        # The corner pieces go on the stack farthest first, so the nearest is taken next.
+        top = _push(stack, top, m12x, m12y, m23x, m23y, m31x, m31y, depth + 1)
+        first = top
         top = _push(stack, top, x1, y1, m12x, m12y, m31x, m31y, depth + 1)
         top = _push(stack, top, m12x, m12y, x2, y2, m23x, m23y, depth + 1)
         top = _push(stack, top, m31x, m31y, m23x, m23y, x3, y3, depth + 1)
-        top = _push(stack, top, m12x, m12y, m23x, m23y, m31x, m31y, depth + 1)
+        _order_corners(stack, first, d1, d2, d3)
     return m0, mx, my
+
+
+@njit(cache=True, error_model="numpy")
+def _order_corners(stack, first, d1, d2, d3):
+    """Sort the three corner pieces at stack[first:first + 3] by decreasing distance of
+    their corner vertex to p_e (insertion sort on three rows)."""
+    key = np.array([d1, d2, d3])
+    for i in range(1, 3):
+        j = i
+        while j > 0 and key[j - 1] < key[j]:
+            key[j - 1], key[j] = key[j], key[j - 1]
+            for c in range(7):
+                tmp = stack[first + j - 1, c]
+                stack[first + j - 1, c] = stack[first + j, c]
+                stack[first + j, c] = tmp
+            j -= 1
 
 
 @njit(cache=True, error_model="numpy")
@@ -152,6 +183,31 @@ def _push(stack, top, x1, y1, x2, y2, x3, y3, depth):
     stack[top, 5] = y3
     stack[top, 6] = depth
     return top + 1
+
+
+@njit(cache=True, error_model="numpy")
+def _segment_distance(ax, ay, bx, by, px, py):
+    """Distance from p to the segment ab."""
+    ux = bx - ax
+    uy = by - ay
+    uu = ux * ux + uy * uy
+    t = 0.0 if uu <= 0.0 else min(max(((px - ax) * ux + (py - ay) * uy) / uu, 0.0), 1.0)
+    return math.hypot(ax + t * ux - px, ay + t * uy - py)
+
+
+@njit(cache=True, error_model="numpy")
+def _triangle_distance(x1, y1, x2, y2, x3, y3, px, py):
+    """Distance from p to the triangle (0 inside)."""
+    c1 = (x2 - x1) * (py - y1) - (y2 - y1) * (px - x1)
+    c2 = (x3 - x2) * (py - y2) - (y3 - y2) * (px - x2)
+    c3 = (x1 - x3) * (py - y3) - (y1 - y3) * (px - x3)
+    if (c1 >= 0.0 and c2 >= 0.0 and c3 >= 0.0) or (c1 <= 0.0 and c2 <= 0.0 and c3 <= 0.0):
+        return 0.0
+    return min(
+        _segment_distance(x1, y1, x2, y2, px, py),
+        _segment_distance(x2, y2, x3, y3, px, py),
+        _segment_distance(x3, y3, x1, y1, px, py),
+    )
 
 
 @njit(cache=True, error_model="numpy")
@@ -172,8 +228,12 @@ def gaussian_centroid(xs, ys, k, ex, ey, sigma, rule):
     m0 = 0.0
     mx = 0.0
     my = 0.0
+    # Fan triangles nearest p_e first: the mass found early lets the far ones be cheap.
+    near = np.empty(k - 2)
     for t in range(1, k - 1):
-        a, b, c = _triangle_moments(xs[0], ys[0], xs[t], ys[t], xs[t + 1], ys[t + 1], ex, ey, sigma, shift, rule, stack)
+        near[t - 1] = _segment_distance(xs[t], ys[t], xs[t + 1], ys[t + 1], ex, ey)
+    for t in np.argsort(near) + 1:
+        a, b, c = _triangle_moments(xs[0], ys[0], xs[t], ys[t], xs[t + 1], ys[t + 1], ex, ey, sigma, shift, rule, stack, m0)
         m0 += a
         mx += b
         my += c
