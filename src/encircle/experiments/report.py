@@ -152,21 +152,25 @@ def fig6_table(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[d
     and ``other_tc_mean`` [s] over the pairs, ``tc_ratio`` = Σ t_c(other) / Σ t_c(reference)
     with its bootstrap 95 % interval ``ci_lo``, ``ci_hi`` (> 1: the other is slower).
 
-    Without a ``reference`` strategy in a setting, its first strategy (by name) is the
-    reference.
+    The reference is ``reference`` as it ran (its first variant by label when it ran
+    with parameters); without it in a setting, the setting's first strategy by label.
     """
     settings: dict[str, dict[str, dict[int, dict]]] = defaultdict(lambda: defaultdict(dict))
     order: dict[str, tuple] = {}
+    strategy_name: dict[str, str] = {}
     for r in rows:
         label = setting_label(r)
         settings[label][strategy_label(r)][int(r["seed"])] = r
         order.setdefault(label, _setting_order(r))
+        strategy_name[strategy_label(r)] = r["pursuers"]
     out = []
     for setting, by_strategy in sorted(settings.items(), key=lambda kv: order[kv[0]]):
         if len(by_strategy) < 2:
             continue
         names = sorted(by_strategy)
-        ref = reference if reference in by_strategy else names[0]
+        # the reference without parameters if it ran so, else its first variant
+        candidates = [n for n in names if strategy_name[n] == reference]
+        ref = candidates[0] if candidates else names[0]
         for other in names:
             if other == ref:
                 continue

@@ -39,6 +39,16 @@ def _by_series(table):
     return {k: sorted(v, key=lambda r: r["obstacles"]) for k, v in out.items()}
 
 
+def _legend(ax, entries: int) -> None:
+    """Inside the axes for a few entries, below them for many."""
+    if entries <= 4:
+        ax.legend(fontsize="small", loc="best")
+    else:
+        w, h = ax.figure.get_size_inches()
+        ax.figure.set_size_inches(w, h + 0.2 * entries)
+        ax.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.15), ncols=1)
+
+
 def _nan(v):
     return float("nan") if v is None else v
 
@@ -59,7 +69,7 @@ def plot_fig4b(table, ax=None):
     ax.set_title("Fig. 4b: minimum collision distances")
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small")
+    _legend(ax, 2 * len(_by_series(table)))
     return ax.figure
 
 
@@ -71,7 +81,7 @@ def plot_fig5(table, ax=None):
     counts = sorted({r["obstacles"] for r in table})
     spacing = min((b - a for a, b in zip(counts, counts[1:])), default=1)
     for i, (series, rows) in enumerate(groups.items()):
-        shift = (i - (len(groups) - 1) / 2) * 0.06 * spacing
+        shift = (i - (len(groups) - 1) / 2) * min(0.06, 0.5 / len(groups)) * spacing
         x = [r["obstacles"] + shift for r in rows]
         y = [r["capture_rate"] for r in rows]
         err = [[r["capture_rate"] - r["ci_lo"] for r in rows], [r["ci_hi"] - r["capture_rate"] for r in rows]]
@@ -82,7 +92,7 @@ def plot_fig5(table, ax=None):
     ax.set_title("Fig. 5: capture rate (Wilson 95 % interval)")
     ax.set_xticks(counts)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize="small", loc="best")
+    _legend(ax, len(groups))
     return ax.figure
 
 
