@@ -362,8 +362,24 @@ class TripleMPC:
         self._lim_lo = self._lower[starts[3][0] :].copy()
         self._lim_hi = self._upper[starts[3][0] :].copy()
         self._position_index = np.array([[_state(m, 0), _state(m, 1)] for m in range(1, N + 1)])
+        # Condensed QP for OSQP: z = M_x x_0 + M_j j eliminates the dynamics rows, so the
+        # solver sees the 2N jerks only (far better conditioned than the sparse form).
+        Phi, Gam = prediction_matrices(N, dt)
+        self._Mx = np.vstack([Phi[6:], np.zeros((2 * N, 6))])
+        self._Mj = np.vstack([Gam[6:], np.eye(2 * N)])
+        Pd = self._P.diagonal()
+        self._Pd = Pd
+        Pc = self._Mj.T @ (Pd[:, None] * self._Mj)
+        self._Pc = sp.csc_matrix(np.triu(Pc))
+        pattern = abs(A) @ np.abs(self._Mj)
+        pattern = sp.csc_matrix(pattern[6 * N :] > 0)
+        pattern.sort_indices()
+        self._pat_rows = pattern.indices.copy()
+        self._pat_cols = np.repeat(np.arange(2 * N), np.diff(pattern.indptr))
+        self._Ac = sp.csc_matrix((np.ones(pattern.nnz), pattern.indices.copy(), pattern.indptr.copy()), shape=pattern.shape)
         names = ("slots", "m", "nz", "_cont_rows", "_cont_trip", "_eq_rows", "_vals", "_lower", "_upper", "_order",
-                 "_A", "_P", "_w", "_lim_lo", "_lim_hi", "_position_index", "_slot", "_axis", "_coef")
+                 "_A", "_P", "_w", "_lim_lo", "_lim_hi", "_position_index", "_slot", "_axis", "_coef",
+                 "_Mx", "_Mj", "_Pd", "_Pc", "_pat_rows", "_pat_cols", "_Ac")
         return {k: getattr(self, k) for k in names}
 
     def _set_normals(self, normals: np.ndarray) -> None:
@@ -395,9 +411,6 @@ class TripleMPC:
         local[0:2] = 0.0
         hp = halfplanes.copy()
         hp[:, 2] -= hp[:, :2] @ origin
-        if self._last_x is not None:
-            self._last_x[self._position_index] += self._last_origin - origin
-        self._last_origin = origin
         res = self._solve_local(local, np.asarray(goal, dtype=np.float64) - origin, hp, fallback_jerks)
         states = res.states.copy()
         states[:, 0:2] += origin
@@ -429,24 +442,34 @@ class TripleMPC:
         lo_t[b:] = lo[b:] * (1.0 - self.settings.limit_margin)
         target = np.zeros(self.nz)
         target[: 6 * self.N] = np.tile(np.concatenate([goal, np.zeros(4)]), self.N)
-        q = -self._w * target
+        q_s = -self._w * target
+        # Condense: rows from 6N on (terminal, containment, limits) in the jerks alone.
+        e0 = 6 * self.N
+        free = self._Mx @ x0
+        offset = (self._A @ free)[e0:]
+        lo_c = np.maximum(lo_t[e0:] - offset, -OSQP_INFINITY)
+        hi_c = np.minimum(hi_t[e0:] - offset, OSQP_INFINITY)
+        q = self._Mj.T @ (self._Pd * free + q_s)
+        Ad = self._A @ self._Mj
+        Ax = Ad[e0:][self._pat_rows, self._pat_cols]
         if self._solver is None:
             self._solver = osqp.OSQP()
             s = self.settings
+            self._Ac.data[:] = Ax
             self._solver.setup(
-                self._P, q, self._A, lo_t, hi_t, verbose=False, warm_starting=True, polishing=False,
+                self._Pc, q, self._Ac, lo_c, hi_c, verbose=False, warm_starting=True, polishing=False,
                 eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
             )
         else:
-            self._solver.update(q=q, l=lo_t, u=hi_t, Ax=self._A.data)
-        # Warm start: the committed plan (feasible) unless the last answer, shifted, is better known.
-        self._solver.warm_start(x=zf if self._last_x is None else self._last_x)
+            self._solver.update(q=q, l=lo_c, u=hi_c, Ax=Ax)
+        # Warm start: the last answer shifted by a step, else the committed plan.
+        self._solver.warm_start(x=fallback_jerks.reshape(-1) if self._last_x is None else self._last_x)
         res = self._solver.solve(raise_error=False)
         solve_ms = 1e3 * float(res.info.solve_time + res.info.update_time)
         iters = int(res.info.iter)
         ok = res.info.status_val in (1, 2, 7) and res.x is not None and np.all(np.isfinite(res.x))
         if ok:
-            jerks = res.x[6 * self.N :].reshape(self.N, 2)
+            jerks = res.x.reshape(self.N, 2).copy()
             X, jerks = _brake_exactly(x0, jerks, self.dt)
             zc = self._z(X, jerks)
             lam = self._blend(zc, zf, lo, hi)
@@ -458,7 +481,7 @@ class TripleMPC:
                     if self._blend(self._z(X, jerks), zf, lo, hi) < 1.0:
                         lam = 0.0
                 if lam > 0.0:
-                    self._last_x = self._shift(self._z(X, jerks))
+                    self._last_x = np.concatenate([jerks[1:].ravel(), np.zeros(2)])
                     return PlanResult(X, jerks, "solved" if lam == 1.0 else "repaired", lam, solve_ms, iters)
         self._last_x = None
         return PlanResult(Xf, fallback_jerks.copy(), "fallback", 0.0, solve_ms, iters)
