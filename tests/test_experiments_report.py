@@ -157,3 +157,25 @@ def test_a_missing_database_is_a_one_line_error(tmp_path, args):
     result = CliRunner().invoke(cli, [args[0], str(tmp_path / args[1]), args[2], str(tmp_path / args[3])])
     assert result.exit_code == 2
     assert result.output.strip().splitlines() == [f"error: {tmp_path / 'nothing.sqlite'}: no such database"]
+
+
+def _row(pursuers, seed, captured, tc, params=None):
+    return {
+        "scenario": "open", "scenario_params": {}, "pursuers": pursuers, "pursuer_params": params or {},
+        "evader": "voronoi-centroid", "evader_params": {}, "dynamics": None, "max_time": None, "seed": seed,
+        "captured": captured, "capture_time": tc if captured else None,
+    }
+
+
+def test_fig6_pairs_by_seed_and_keeps_oa_ecbvc_as_the_reference_with_parameters():
+    gain = {"shrink_gain": 1.5}
+    rows = [
+        _row("oa-ecbvc", 0, True, 10.0, gain), _row("oa-ecbvc", 1, True, 20.0, gain), _row("oa-ecbvc", 2, False, 0, gain),
+        _row("am", 0, True, 12.0), _row("am", 1, True, 24.0), _row("am", 2, True, 5.0), _row("am", 3, True, 7.0),
+    ]
+    (only,) = fig6_table(rows)
+    assert (only["reference"], only["other"]) == ("oa-ecbvc (shrink_gain=1.5)", "am")
+    # seed 3 ran for one strategy only, seed 2 was captured by one only: 2 pairs
+    assert (only["seeds"], only["pairs"], only["reference_captured"], only["other_captured"]) == (3, 2, 2, 3)
+    assert only["tc_ratio"] == pytest.approx(36.0 / 30.0)
+    assert (only["reference_tc_mean"], only["other_tc_mean"]) == (15.0, 18.0)
