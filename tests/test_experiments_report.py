@@ -170,7 +170,9 @@ def _row(pursuers, seed, captured, tc, params=None):
 def test_fig6_pairs_by_seed_and_keeps_oa_ecbvc_as_the_reference_with_parameters():
     gain = {"shrink_gain": 1.5}
     rows = [
-        _row("oa-ecbvc", 0, True, 10.0, gain), _row("oa-ecbvc", 1, True, 20.0, gain), _row("oa-ecbvc", 2, False, 0, gain),
+        _row("oa-ecbvc", 0, True, 10.0, gain),
+        _row("oa-ecbvc", 1, True, 20.0, gain),
+        _row("oa-ecbvc", 2, False, 0, gain),
         _row("am", 0, True, 12.0), _row("am", 1, True, 24.0), _row("am", 2, True, 5.0), _row("am", 3, True, 7.0),
     ]
     (only,) = fig6_table(rows)
