@@ -377,9 +377,30 @@ class TripleMPC:
         self._pat_rows = pattern.indices.copy()
         self._pat_cols = np.repeat(np.arange(2 * N), np.diff(pattern.indptr))
         self._Ac = sp.csc_matrix((np.ones(pattern.nnz), pattern.indices.copy(), pattern.indptr.copy()), shape=pattern.shape)
+        # Values of the condensed A in CSC order: constant rows once; containment rows as
+        # normal[slot, axis] · G[point, axis, jerk column] (G: control point per jerk).
+        rows = self._pat_rows + 6 * N
+        cont = (rows >= self._cont_rows[0]) & (rows < self._cont_rows[1])
+        A_true = A.copy()
+        A_true.data[:] = self._vals[self._order]
+        self._Ax_base = (A_true @ self._Mj)[rows, self._pat_cols]
+        k = rows[cont] - self._cont_rows[0]
+        self._ax_at = np.flatnonzero(cont)
+        self._ax_slot = k % slots
+        point = k // slots
+        pts = position_points(N, dt)
+        G = np.zeros((len(pts), 2, 2 * N))
+        for qi, pt in enumerate(pts):
+            for m, comp, c in pt:
+                for ax in range(2):
+                    G[qi, ax] += c * self._Mj[_state(m, comp + ax)]
+        ax_of = self._pat_cols[cont] % 2
+        self._ax_axis = ax_of
+        self._ax_g = G[point, ax_of, self._pat_cols[cont]]
         names = ("slots", "m", "nz", "_cont_rows", "_cont_trip", "_eq_rows", "_vals", "_lower", "_upper", "_order",
                  "_A", "_P", "_w", "_lim_lo", "_lim_hi", "_position_index", "_slot", "_axis", "_coef",
-                 "_Mx", "_Mj", "_Pd", "_Pc", "_pat_rows", "_pat_cols", "_Ac")
+                 "_Mx", "_Mj", "_Pd", "_Pc", "_pat_rows", "_pat_cols", "_Ac",
+                 "_Ax_base", "_ax_at", "_ax_slot", "_ax_axis", "_ax_g")
         return {k: getattr(self, k) for k in names}
 
     def _set_normals(self, normals: np.ndarray) -> None:
@@ -450,8 +471,8 @@ class TripleMPC:
         lo_c = np.maximum(lo_t[e0:] - offset, -OSQP_INFINITY)
         hi_c = np.minimum(hi_t[e0:] - offset, OSQP_INFINITY)
         q = self._Mj.T @ (self._Pd * free + q_s)
-        Ad = self._A @ self._Mj
-        Ax = Ad[e0:][self._pat_rows, self._pat_cols]
+        Ax = self._Ax_base.copy()
+        Ax[self._ax_at] = normals[self._ax_slot, self._ax_axis] * self._ax_g
         if self._solver is None:
             self._solver = osqp.OSQP()
             s = self.settings
