@@ -103,7 +103,7 @@ def test_triple_integrator_never_collides_in_continuous_time():
     worst_o = worst_p = math.inf
     fallbacks = 0
     for seed in range(300):
-        sc = near_contact_scene(seed)
+        sc = near_contact_scene(seed, max_time=1.5)
         r = simulate(sc, dynamics="triple", seed=seed)
         tr, m = r.trajectory, r.metrics
         dt = sc.dt
