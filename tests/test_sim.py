@@ -118,3 +118,16 @@ def test_readme_python_examples_run():
     assert blocks
     for block in blocks:
         exec(compile(block, "README.md", "exec"), {})
+
+
+def test_scenario_params_belong_to_the_scenario_strategy():
+    import dataclasses
+
+    sc = encircle.load_scenario("fig5", seed=4)
+    tuned = dataclasses.replace(sc, pursuers=dataclasses.replace(sc.pursuers, params={"shrink_gain": 3.0}))
+    # Another pursuer strategy runs without inheriting oa-ecbvc's parameters...
+    assert encircle.simulate(tuned, "greedy", seed=4).metrics.steps > 0
+    # ...and oa-ecbvc runs with them (the scenario names no strategy: the default one).
+    with pytest.raises(encircle.InputError, match="shrink_gain"):
+        bad = dataclasses.replace(sc, pursuers=dataclasses.replace(sc.pursuers, params={"shrink_gain": -1.0}))
+        encircle.simulate(bad, seed=4)

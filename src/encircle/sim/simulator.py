@@ -50,12 +50,17 @@ def observe(t: float, step: int, pursuers: np.ndarray, evader: np.ndarray) -> Ob
     return Observation(t, step, pursuers, evader, encirclement_distance(pursuers, evader[0], evader[1]))
 
 
-def _strategy(spec: str | Strategy | None, side: str, default: str, params: dict[str, Any] | None) -> Strategy:
+def _strategy(spec: str | Strategy | None, team: Any, side: str, default: str, params: dict[str, Any] | None) -> Strategy:
+    """The side's strategy. A scenario's ``params`` belong to the scenario's own strategy
+    (or the default one): they are merged under ``params`` only when that one runs."""
     if isinstance(spec, Strategy):
         if params:
             raise ValueError("pass params to the Strategy's constructor, not to simulate")
         return spec
-    return make_strategy(spec or default, side, params)  # type: ignore[arg-type]
+    own = team.strategy or default
+    name = spec or own
+    merged = (dict(team.params) if name == own else {}) | dict(params or {})
+    return make_strategy(name, side, merged)  # type: ignore[arg-type]
 
 
 def simulate(
@@ -91,10 +96,8 @@ def simulate(
 
         scenario = load_scenario(scenario, seed=seed)
     sc = scenario
-    p_params = dict(sc.pursuers.params) | dict(pursuer_params or {}) if not isinstance(pursuers, Strategy) else None
-    e_params = dict(sc.evader.params) | dict(evader_params or {}) if not isinstance(evader, Strategy) else None
-    p_strategy = _strategy(pursuers or sc.pursuers.strategy, "pursuer", DEFAULT_PURSUERS, p_params)
-    e_strategy = _strategy(evader or sc.evader.strategy, "evader", DEFAULT_EVADER, e_params)
+    p_strategy = _strategy(pursuers, sc.pursuers, "pursuer", DEFAULT_PURSUERS, pursuer_params)
+    e_strategy = _strategy(evader, sc.evader, "evader", DEFAULT_EVADER, evader_params)
     scene = Scene.from_scenario(sc)
     if uncertainty is not None:
         sc = scenario = dataclasses.replace(sc, uncertainty=uncertainty_from_dict(uncertainty))
