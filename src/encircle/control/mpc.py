@@ -307,23 +307,40 @@ class TripleMPC:
     settings : :class:`MPCSettings`; slots : number of half-plane slots (grows on demand).
     """
 
-    def __init__(self, dt: float, max_speed: float, max_acceleration: float, max_jerk: float, settings: MPCSettings, slots: int = 8):
+    def __init__(self, dt: float, max_speed: float, max_acceleration: float, max_jerk: float, settings: MPCSettings, slots: int = 6):
         self.dt = float(dt)
         self.limits = (float(max_speed), float(max_acceleration), float(max_jerk))
         self.settings = settings
         self.N = settings.horizon_steps
+        self._sizes: dict[int, dict] = {}
         self._build(slots)
 
     def _build(self, slots: int) -> None:
+        """Switch to the QP with ``slots`` half-plane slots (one OSQP instance per size,
+        kept with its warm start, so a robot whose set briefly has more edges does not
+        pay for the larger QP afterwards)."""
+        if getattr(self, "slots", None) == slots:
+            return
+        last = getattr(self, "_last_x", None)  # the jerks: the same in every size
+        if hasattr(self, "slots"):
+            self._sizes[self.slots] = {k: getattr(self, k) for k in self._names + ("_solver",)}
+        if slots in self._sizes:
+            for name, value in self._sizes[slots].items():
+                setattr(self, name, value)
+            self._last_x = last
+            return
         key = (self.N, self.dt, self.limits, self.settings, slots)
         if key not in _TEMPLATES:
             _TEMPLATES[key] = self._template(slots)
         t = _TEMPLATES[key]
+        self._names = tuple(t)
         for name, value in t.items():
             setattr(self, name, value.copy() if isinstance(value, (np.ndarray, sp.spmatrix)) else value)
         self._solver = None
-        self._last_x: np.ndarray | None = None
-        self._last_origin = np.zeros(2)
+        self._last_x = last
+
+    #: Half-plane slot counts of the QPs a robot may use.
+    SIZES = (6, 8, 12, 16, 24, 32)
 
     def _template(self, slots: int) -> dict:
         """Build the QP structure (cached across robots: only values change per step)."""
@@ -441,8 +458,7 @@ class TripleMPC:
         import osqp
 
         H = halfplanes.shape[0]
-        if H > self.slots:
-            self._build(int(4 * math.ceil(H / 4)))
+        self._build(next((k for k in self.SIZES if k >= H), int(8 * math.ceil(H / 8))))
         normals = np.zeros((self.slots, 2))
         offsets = np.full(self.slots, OSQP_INFINITY)
         normals[:H] = halfplanes[:, :2]
