@@ -28,12 +28,12 @@ the plain area centroid.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from scipy.special import roots_jacobi, roots_legendre
 
 from ..cells import _site_polygon
 from ..errors import InputError
@@ -63,6 +63,8 @@ def triangle_rule(points: int = _RULE_POINTS) -> np.ndarray:
     """(points², 3) rows (λ_1, λ_2, w) of a Gauss rule on the reference triangle
     {λ_1, λ_2 ≥ 0, λ_1 + λ_2 ≤ 1}, weights summing to its area 1/2; exact for
     polynomials of total degree ≤ 2·points − 1 (Stroud's conical product)."""
+    from scipy.special import roots_jacobi, roots_legendre  # imported here: keeps `import encircle` light
+
     xj, wj = roots_jacobi(points, 1.0, 0.0)  # weight (1 − x) on [−1, 1]
     xl, wl = roots_legendre(points)
     s = 0.5 * (1.0 + xj)
@@ -72,7 +74,9 @@ def triangle_rule(points: int = _RULE_POINTS) -> np.ndarray:
     return np.column_stack([S.ravel(), ((1.0 - S) * T).ravel(), W.ravel()])
 
 
-_RULE = np.ascontiguousarray(triangle_rule())
+@functools.cache
+def _rule() -> np.ndarray:
+    return np.ascontiguousarray(triangle_rule())
 
 
 @njit(cache=True, error_model="numpy")
@@ -314,6 +318,6 @@ class OAVC(Strategy):
 
     def plan(self, obs: Observation) -> Plan:
         polygons, counts, goals = oavc_kernel(
-            obs.pursuers, self._radii, obs.evader, self._world, float(self.params.sigma), *self._packed, self._K, _RULE
+            obs.pursuers, self._radii, obs.evader, self._world, float(self.params.sigma), *self._packed, self._K, _rule()
         )
         return Plan(goals, polygons, counts)
