@@ -37,13 +37,11 @@ def run(scenario: str, seed: int, horizon: int, steps: int) -> dict:
     pm = TripleIntegratorMover(sc.pursuers.positions, sc.pursuers.max_speed, sc.dt, radii=sc.pursuers.radii, **kw)
     em = TripleIntegratorMover(sc.evader.positions, sc.evader.max_speed, sc.dt, radii=sc.evader.radii, **kw)
     wall: list[float] = []
-    cpu: list[float] = []
     original = TripleMPC.solve
 
     def timed(self, *a, **k):
-        t0, c0 = time.perf_counter(), time.thread_time()
+        t0 = time.perf_counter()
         out = original(self, *a, **k)
-        cpu.append(1e3 * (time.thread_time() - c0))
         wall.append(1e3 * (time.perf_counter() - t0))
         return out
 
@@ -64,7 +62,7 @@ def run(scenario: str, seed: int, horizon: int, steps: int) -> dict:
     osqp_ms = np.array(pm.solve_ms + em.solve_ms)
     fallbacks = pm.statuses["fallback"] + em.statuses["fallback"]
     repairs = pm.statuses["repaired"] + em.statuses["repaired"]
-    return {"osqp": osqp_ms, "wall": np.array(wall), "cpu": np.array(cpu), "plan": np.array(plan_ms), "fallbacks": fallbacks, "repairs": repairs}
+    return {"osqp": osqp_ms, "wall": np.array(wall), "plan": np.array(plan_ms), "fallbacks": fallbacks, "repairs": repairs}
 
 
 def main() -> None:
@@ -75,24 +73,22 @@ def main() -> None:
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     run("forest", 0, 10, 5)  # compile the kernels, warm the caches
     print(f"{'horizon':>7} {'scenario':>8} {'solves':>7} {'OSQP med':>9} {'OSQP p95':>9} {'call med':>9} {'call p95':>9} "
-          f"{'cpu med':>9} {'cpu p95':>9} "
           f"{'plan/step':>9} {'ratio':>6} {'repairs':>7} {'fallbacks':>9}")
     for horizon in (10, 20):
         for scenario in ("forest", "fig5"):
             rs = [run(scenario, s, horizon, args.steps) for s in range(args.seeds)]
             osqp_ms = np.concatenate([r["osqp"] for r in rs])
             wall = np.concatenate([r["wall"] for r in rs])
-            cpu = np.concatenate([r["cpu"] for r in rs])
             plan = np.concatenate([r["plan"] for r in rs])
             med = float(np.median(osqp_ms))
             print(
                 f"{horizon:>7} {scenario:>8} {osqp_ms.size:>7} {med:>8.3f}m {np.percentile(osqp_ms, 95):>8.3f}m "
                 f"{np.median(wall):>8.3f}m {np.percentile(wall, 95):>8.3f}m "
-                f"{np.median(cpu):>8.3f}m {np.percentile(cpu, 95):>8.3f}m {np.median(plan):>8.3f}m "
+                f"{np.median(plan):>8.3f}m "
                 f"{med / np.median(plan):>6.2f} {sum(r['repairs'] for r in rs):>7} {sum(r['fallbacks'] for r in rs):>9}"
             )
     print("OSQP = update + solve time reported by OSQP per robot per step [ms] (wall clock); call = the whole")
-    print("TripleMPC.solve (wall clock); cpu = its thread CPU time (unaffected by other processes);")
+    print("TripleMPC.solve (wall clock), with the exact check and the repair;")
     print("plan/step = one strategy plan call (all cells of a side); ratio = OSQP median / plan median.")
 
 
