@@ -177,6 +177,29 @@ def _settle(xs, ys, tx, ty, k, swapped):
 
 
 @njit(cache=True, error_model="numpy")
+def pursuer_neighbours(pursuers, radii, evader):
+    """Every robot a pursuer's cell is cut by: (n + 1, 2) positions, pursuers then the
+    evader, and their radii for ``_site_polygon`` (-1: the unbuffered evader, Eq. 12)."""
+    n = pursuers.shape[0]
+    nbr = np.empty((n + 1, 2))
+    nbr_radius = np.empty(n + 1)
+    nbr_radius[:n] = radii
+    nbr_radius[n] = -1.0
+    nbr[:n] = pursuers
+    nbr[n, 0] = evader[0]
+    nbr[n, 1] = evader[1]
+    return nbr, nbr_radius
+
+
+@njit(cache=True, error_model="numpy")
+def clip_workspace(K, ints):
+    """Scratch arrays for ``_site_polygon``: obstacle marks and candidates for the packed
+    obstacles ``ints``, and two ping-pong vertex buffers of capacity K."""
+    m = max(ints[0], 1)
+    return np.zeros(m, dtype=np.bool_), np.empty(m, dtype=np.int64), np.empty(K), np.empty(K), np.empty(K), np.empty(K)
+
+
+@njit(cache=True, error_model="numpy")
 def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
     """Every pursuer's safe polygon, OA-ECBVC and goal, in one call.
 
@@ -201,20 +224,8 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
     polygons = np.empty((n, 4, K))
     goals = np.empty((n, 2))
     counts = np.zeros((n, 3), dtype=np.int64)
-    nbr = np.empty((n + 1, 2))
-    nbr_radius = np.empty(n + 1)
-    nbr_radius[:n] = radii
-    nbr_radius[n] = -1.0  # the evader's bisector is unbuffered (Eq. 12)
-    nbr[:n] = pursuers
-    nbr[n, 0] = evader[0]
-    nbr[n, 1] = evader[1]
-    m = ints[0]
-    seen = np.zeros(max(m, 1), dtype=np.bool_)
-    cand = np.empty(max(m, 1), dtype=np.int64)
-    xs = np.empty(K)
-    ys = np.empty(K)
-    tx = np.empty(K)
-    ty = np.empty(K)
+    nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
+    seen, cand, xs, ys, tx, ty = clip_workspace(K, ints)
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
@@ -283,14 +294,7 @@ def evader_cell_kernel(pursuers, evader, evader_radius, bound, floats, ints, pol
     """
     n = pursuers.shape[0]
     unbuffered = np.full(n, -1.0)
-    m = ints[0]
-    seen = np.zeros(max(m, 1), dtype=np.bool_)
-    cand = np.empty(max(m, 1), dtype=np.int64)
-    K = polygon.shape[1]
-    xs = np.empty(K)
-    ys = np.empty(K)
-    tx = np.empty(K)
-    ty = np.empty(K)
+    seen, cand, xs, ys, tx, ty = clip_workspace(polygon.shape[1], ints)
     sx = evader[0]
     sy = evader[1]
     k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, floats, ints, seen, cand, xs, ys, tx, ty)

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..cells import _site_polygon
+from ..cells import _site_polygon, clip_workspace
 from ..errors import InputError
 from ..geometry._kernels import area_centroid, closest_point_polygon
 from .base import Observation, Plan, Scene, Strategy, register
@@ -260,13 +260,7 @@ def oavc_kernel(pursuers, radii, evader, world, sigma, floats, ints, K, rule):
     polygons = np.zeros((n, 2, K))
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
-    m = ints[0]
-    seen = np.zeros(max(m, 1), dtype=np.bool_)
-    cand = np.empty(max(m, 1), dtype=np.int64)
-    xs = np.empty(K)
-    ys = np.empty(K)
-    tx = np.empty(K)
-    ty = np.empty(K)
+    seen, cand, xs, ys, tx, ty = clip_workspace(K, ints)
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..cells import _site_polygon
+from ..cells import _site_polygon, clip_workspace, pursuer_neighbours
 from ..errors import InputError
 from ..geometry._kernels import closest_point_polygon
 from .base import Observation, Plan, Scene, Strategy
@@ -56,20 +56,8 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
     polygons = np.zeros((n, 2, K))
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
-    nbr = np.empty((n + 1, 2))
-    nbr_radius = np.empty(n + 1)
-    nbr_radius[:n] = radii
-    nbr_radius[n] = -1.0  # the evader's bisector is unbuffered
-    nbr[:n] = pursuers
-    nbr[n, 0] = evader[0]
-    nbr[n, 1] = evader[1]
-    m = ints[0]
-    seen = np.zeros(max(m, 1), dtype=np.bool_)
-    cand = np.empty(max(m, 1), dtype=np.int64)
-    xs = np.empty(K)
-    ys = np.empty(K)
-    tx = np.empty(K)
-    ty = np.empty(K)
+    nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
+    seen, cand, xs, ys, tx, ty = clip_workspace(K, ints)
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
