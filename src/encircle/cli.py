@@ -14,7 +14,7 @@ import click
 
 from .errors import InputError, suggest
 
-__all__ = ["main", "cli", "split_params"]
+__all__ = ["cli", "main", "resolve_trial", "split_params"]
 
 
 class _Group(click.Group):
@@ -81,6 +81,30 @@ def split_params(pairs: tuple[str, ...], scenario_params: dict, pursuer_params: 
     return out["scenario"], out["pursuers"], out["evader"]
 
 
+def resolve_trial(scenario: str, pursuers: str | None, evader: str | None, seed: int, params: tuple[str, ...]):
+    """The scenario, strategy names and strategy parameters a command line asks for.
+
+    Strategy names default to the scenario file's own, else oa-ecbvc and
+    voronoi-centroid; ``params`` are ``KEY=VALUE`` pairs routed by :func:`split_params`.
+    Returns ``(scenario, pursuer_name, evader_name, pursuer_params, evader_params)``.
+    """
+    from .strategies.base import STRATEGIES, strategy_names
+    from .world import BUILTIN_SCENARIOS, load_scenario
+
+    builtin = BUILTIN_SCENARIOS.get(scenario)
+    sc_params = {k: v[0] for k, v in builtin.params.items()} if builtin else {}
+    # Strategy names may also come from a scenario file; resolve after loading it.
+    sc_file = None if builtin else load_scenario(scenario)
+    p_name = pursuers or (sc_file and sc_file.pursuers.strategy) or "oa-ecbvc"
+    e_name = evader or (sc_file and sc_file.evader.strategy) or "voronoi-centroid"
+    for name, side in ((p_name, "pursuer"), (e_name, "evader")):
+        if name not in strategy_names(side):
+            raise InputError(f"unknown {side} strategy {name!r}{suggest(name, strategy_names(side))}")
+    s_kw, p_kw, e_kw = split_params(params, sc_params, STRATEGIES[p_name].params_type, STRATEGIES[e_name].params_type)
+    sc = sc_file if sc_file is not None else load_scenario(scenario, seed=seed, **s_kw)
+    return sc, p_name, e_name, p_kw, e_kw
+
+
 def _metrics_table(metrics, title: str):
     from rich.table import Table
 
@@ -143,8 +167,6 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
     SCENARIO is a built-in name (see `encircle scenarios`) or a YAML/JSON/TOML file.
     """
     from .sim import simulate
-    from .strategies.base import STRATEGIES, strategy_names
-    from .world import BUILTIN_SCENARIOS, load_scenario
 
     if max_time is not None and not max_time > 0:
         raise InputError(f"--max-time: must be positive, got {max_time}")
@@ -152,17 +174,7 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
         from .viz.animate import check_animation_path
 
         check_animation_path(animation)
-    builtin = BUILTIN_SCENARIOS.get(scenario)
-    sc_params = {k: v[0] for k, v in builtin.params.items()} if builtin else {}
-    # Strategy names may also come from a scenario file; resolve after loading.
-    sc_file = None if builtin else load_scenario(scenario)
-    p_name = pursuers or (sc_file and sc_file.pursuers.strategy) or "oa-ecbvc"
-    e_name = evader or (sc_file and sc_file.evader.strategy) or "voronoi-centroid"
-    for name, side in ((p_name, "pursuer"), (e_name, "evader")):
-        if name not in strategy_names(side):
-            raise InputError(f"unknown {side} strategy {name!r}{suggest(name, strategy_names(side))}")
-    s_kw, p_kw, e_kw = split_params(params, sc_params, STRATEGIES[p_name].params_type, STRATEGIES[e_name].params_type)
-    sc = sc_file if sc_file is not None else load_scenario(scenario, seed=seed, **s_kw)
+    sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
     if max_time is not None:
         import dataclasses
 

@@ -103,11 +103,8 @@ def run(
 ):
     """Run SCENARIO with one process per robot and a world process, on loopback."""
     _need_cyclonedds()
-    from ..cli import split_params
-    from ..errors import suggest
+    from ..cli import resolve_trial
     from ..ros.launch import run_runtime
-    from ..strategies.base import STRATEGIES, strategy_names
-    from ..world import BUILTIN_SCENARIOS, load_scenario
 
     if pose_timeout is not None and not pose_timeout >= 0:
         raise InputError(f"--pose-timeout: must be non-negative, got {pose_timeout}")
@@ -115,16 +112,7 @@ def run(
         raise InputError(f"--max-time: must be positive, got {max_time}")
     if progress_every < 1:
         raise InputError(f"--progress-every: must be at least 1, got {progress_every}")
-    builtin = BUILTIN_SCENARIOS.get(scenario)
-    sc_params = {k: v[0] for k, v in builtin.params.items()} if builtin else {}
-    sc_file = None if builtin else load_scenario(scenario)
-    p_name = pursuers or (sc_file and sc_file.pursuers.strategy) or "oa-ecbvc"
-    e_name = evader or (sc_file and sc_file.evader.strategy) or "voronoi-centroid"
-    for name, side in ((p_name, "pursuer"), (e_name, "evader")):
-        if name not in strategy_names(side):
-            raise InputError(f"unknown {side} strategy {name!r}{suggest(name, strategy_names(side))}")
-    s_kw, p_kw, e_kw = split_params(params, sc_params, STRATEGIES[p_name].params_type, STRATEGIES[e_name].params_type)
-    sc = sc_file if sc_file is not None else _scenario(scenario, seed, s_kw)
+    sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
     delay_steps = _parse_pairs(delays, "delay", int)
     drop = _parse_pairs(drops, "drop", float)
     for k, v in delay_steps.items():
