@@ -240,7 +240,8 @@ def dask_cluster(tmp_path):
         for i in range(2):
             procs.append(
                 _start(["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny", "--no-dashboard",
-                        "--host", "127.0.0.1", "--name", f"w{i}", "--death-timeout", "60"])
+                        "--host", "127.0.0.1", "--name", f"w{i}", "--death-timeout", "60",
+                        "--local-directory", str(tmp_path / f"w{i}")])
             )
         from distributed import Client
 
