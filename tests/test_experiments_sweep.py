@@ -303,3 +303,29 @@ def test_a_file_that_is_not_a_database_is_a_clear_error(tmp_path):
     path.write_text("not sqlite at all, " * 100)
     with pytest.raises(InputError, match="notes.sqlite: not a results database"):
         ResultStore(path)
+
+
+def test_the_command_reports_failures_and_stores_them(tmp_path, monkeypatch):
+    from click.testing import CliRunner
+
+    import encircle.experiments.sweep as sweep_module
+    from encircle.cli import cli
+
+    real = sweep_module.run_trial
+
+    def flaky(spec):
+        if spec.seed == 1:
+            raise RuntimeError("boom")
+        return real(spec)
+
+    monkeypatch.setattr(sweep_module, "run_trial", flaky)
+    exp_path = tmp_path / "e.yaml"
+    exp_path.write_text(yaml.safe_dump(SMALL | {"pursuers": ["oa-ecbvc"], "scenarios": ["open"], "seeds": 3}))
+    db = tmp_path / "r.sqlite"
+    result = CliRunner().invoke(cli, ["sweep", str(exp_path), "--db", str(db), "--jobs", "1", "-q"])
+    assert result.exit_code == 0, result.output
+    assert "ran 3 trials" in result.output and "(1 failed)" in result.output
+    assert "1 failed with: RuntimeError: boom (test_experiments_sweep.py:" in result.output
+    stored = {r["seed"]: r for r in rows_by_key(db).values()}
+    assert stored[1]["status"] == "failed" and stored[1]["error"].startswith("RuntimeError: boom")
+    assert stored[0]["status"] == stored[2]["status"] == "ok"

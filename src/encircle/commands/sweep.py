@@ -65,9 +65,13 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
             bar.start()
             task = bar.add_task(exp.name, total=total, completed=total - todo, failed=0)
 
+    errors: dict[str, int] = {}
+
     def on_result(spec, outcome):
         nonlocal failed
-        failed += outcome["status"] != "ok"
+        if outcome["status"] != "ok":
+            failed += 1
+            errors[outcome["error"]] = errors.get(outcome["error"], 0) + 1
         if bar is not None:
             bar.update(task, advance=1, failed=failed)
 
@@ -80,3 +84,5 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
         f"{exp.name}: ran {summary.ran} trials in {summary.wall_time_s:.1f} s "
         f"({summary.failed} failed), skipped {summary.skipped} already stored"
     )
+    for error, count in sorted(errors.items(), key=lambda kv: -kv[1])[:3]:
+        console.print(f"  {count} failed with: {error}", markup=False, highlight=False)
