@@ -162,27 +162,32 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
                 "that calls run_sweep must guard it with `if __name__ == '__main__':`"
             ) from None
         running: dict[Any, TrialSpec] = {}
-        lost: list[TrialSpec] = []
+        lost: list[TrialSpec] = []  # running when the pool broke
+        broken = False
         try:
-            while (pending or running) and not lost:
+            while (pending or running) and not broken:
                 while pending and len(running) < window:
-                    spec = pending.popleft()
                     try:
-                        running[pool.submit(execute, spec)] = spec
+                        running[pool.submit(execute, pending[0])] = pending[0]
                     except BrokenProcessPool:
-                        pending.appendleft(spec)
+                        broken = True
                         break
+                    pending.popleft()
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in done:
                     spec = running.pop(future)
                     try:
                         outcome = future.result()
                     except BrokenProcessPool:
+                        broken = True
                         lost.append(spec)
                         continue
                     yield spec, outcome
-                if lost:
-                    lost.extend(running.values())
+            for future, spec in running.items():  # the pool broke: keep what finished
+                if future.done() and not future.cancelled() and future.exception() is None:
+                    yield spec, future.result()
+                else:
+                    lost.append(spec)
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
         for spec in reversed(lost):
