@@ -35,19 +35,25 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=40)
     ap.add_argument("--noise-seeds", type=int, default=40)
     ap.add_argument("--max-time", type=float, default=None)
+    ap.add_argument("--models", default="single,triple,unicycle", help="rows of the first table ('' to skip it)")
+    ap.add_argument("--noise-dynamics", default="single", help="robot model of the noise table ('' to skip it)")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    print(f"fig5, 16 obstacles, oa-ecbvc vs voronoi-centroid, seeds 0..{args.seeds - 1}")
-    print("| dynamics     | trials | capture | t_c [s] | collisions | fallbacks |")
-    print("|--------------|--------|---------|---------|------------|-----------|")
-    for dyn in ("single", "triple", "unicycle"):
+    models = [m for m in args.models.split(",") if m]
+    if models:
+        print(f"fig5, 16 obstacles, oa-ecbvc vs voronoi-centroid, seeds 0..{args.seeds - 1}")
+        print("| dynamics     | trials | capture | t_c [s] | collisions | fallbacks |")
+        print("|--------------|--------|---------|---------|------------|-----------|")
+    for dyn in models:
         ms = [
             run_trial(TrialSpec.make("fig5", s, scenario_params={"obstacles": 16}, dynamics=dyn, max_time=args.max_time))
             for s in range(args.seeds)
         ]
         print(_row(dyn, ms), flush=True)
+    if not args.noise_dynamics:
+        return
     print()
-    print(f"sensing noise (single integrator, |ε| ≤ 2σ), seeds 0..{args.noise_seeds - 1}")
+    print(f"sensing noise ({args.noise_dynamics}, |ε| ≤ 2σ), seeds 0..{args.noise_seeds - 1}")
     print("| σ [m] | inflation [m] | capture | t_c [s] | collisions | trials with a collision |")
     print("|-------|---------------|---------|---------|------------|-------------------------|")
     for sigma in (0.0, 0.02, 0.05, 0.1):
@@ -60,7 +66,7 @@ def main() -> None:
                 unc = {"position_noise": sigma, "noise_bound": 2 * sigma} if sigma > 0 else None
                 if unc and inflate:
                     unc["error_bound"] = 2 * sigma
-                ms.append(simulate(sc, seed=s, max_time=args.max_time, uncertainty=unc).metrics.to_dict())
+                ms.append(simulate(sc, seed=s, max_time=args.max_time, uncertainty=unc, dynamics=args.noise_dynamics).metrics.to_dict())
             tc = [m["capture_time"] for m in ms if m["captured"]]
             hit = sum(m["collisions"] > 0 for m in ms)
             print(
