@@ -48,17 +48,17 @@ import scipy.sparse as sp
 from ..dynamics import triple
 
 __all__ = [
-    "MPCSettings",
-    "TripleMPC",
-    "PlanResult",
-    "limit_directions",
-    "dynamics_rows",
-    "terminal_rows",
-    "containment_rows",
-    "limit_rows",
-    "cost_matrices",
-    "rollout",
     "OSQP_INFINITY",
+    "MPCSettings",
+    "PlanResult",
+    "TripleMPC",
+    "containment_rows",
+    "cost_matrices",
+    "dynamics_rows",
+    "limit_directions",
+    "limit_rows",
+    "rollout",
+    "terminal_rows",
 ]
 
 #: OSQP treats bounds beyond this as infinite.

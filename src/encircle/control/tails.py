@@ -29,7 +29,7 @@ from numba import njit
 from ..geometry._kernels import clip_halfplane, convex_hull
 from ..geometry.obstacles import unpack
 
-__all__ = ["committed_halfplanes", "closest_pair", "REDUNDANCY_TOLERANCE"]
+__all__ = ["REDUNDANCY_TOLERANCE", "closest_pair", "committed_halfplanes"]
 
 #: A half-plane is kept unless every vertex of the clipped set is this far [m] inside it.
 REDUNDANCY_TOLERANCE = 1e-6
@@ -135,7 +135,7 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints
             cnt[j] += 1
     m = ints[0]
     if m > 0:
-        vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(floats, ints)
+        vx, vy, cx, cy, obs_r, _meta, offsets, _start, _items = unpack(floats, ints)
         for i in range(n):
             ox = origin[i, 0]
             oy = origin[i, 1]

@@ -25,7 +25,7 @@ import numpy as np
 from ..dynamics import unicycle
 from ..strategies.base import Plan
 
-__all__ = ["UnicycleMover", "DEFAULT_TURN_RATE", "inside_polygon"]
+__all__ = ["DEFAULT_TURN_RATE", "UnicycleMover", "inside_polygon"]
 
 #: ω_max [rad/s] when the scenario gives none.
 DEFAULT_TURN_RATE = 2.0

@@ -19,14 +19,14 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "STATE_SIZE",
     "INPUT_SIZE",
+    "STATE_SIZE",
     "continuous_matrices",
     "discretize",
-    "step",
     "position_control_points",
-    "velocity_control_points",
     "sample_piece",
+    "step",
+    "velocity_control_points",
 ]
 
 STATE_SIZE = 6

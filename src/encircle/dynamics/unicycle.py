@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["step", "arc_apex", "sinc_terms"]
+__all__ = ["arc_apex", "sinc_terms", "step"]
 
 
 def sinc_terms(phi: float) -> tuple[float, float]:
