@@ -193,7 +193,7 @@ def test_embedded_data_are_the_planners_cells(run):
     assert data["metrics"]["capture_time"] == run.metrics.capture_time
     # The page carries the data verbatim (strict JSON: no NaN).
     html = replay_html(traj, run.metrics)
-    blob = re.search(r'<script id="replay-data" type="application/json">(.*?)</script>', html, re.S).group(1)
+    blob = re.search(r'<script id="replay-data" type="application/json">(.*?)</script>', html, re.DOTALL).group(1)
     assert json.loads(blob)["phase"] == data["phase"]
 
 
@@ -243,7 +243,7 @@ def test_replay_of_a_saved_run_with_extra_arrays(run, tmp_path):
     html = tmp_path / "extra.html"
     res = CliRunner().invoke(cli, ["replay", str(npz), "--html", str(html)])
     assert res.exit_code == 0, res.output
-    blob = re.search(r'<script id="replay-data" type="application/json">(.*?)</script>', html.read_text(), re.S).group(1)
+    blob = re.search(r'<script id="replay-data" type="application/json">(.*?)</script>', html.read_text(), re.DOTALL).group(1)
     data = json.loads(blob)
     assert np.allclose(data["headings"], np.round(headings, 3))
     assert data["meta"]["pursuers"] == "oa-ecbvc"

@@ -37,12 +37,12 @@ __all__ = [
     "GOAL_CENTROID",
     "GOAL_DEGENERATE",
     "GOAL_EMPTY",
-    "oa_ecbvc_cells",
     "eq8_half",
-    "max_vertices",
-    "pursuer_cells_kernel",
     "evader_cell_kernel",
+    "max_vertices",
+    "oa_ecbvc_cells",
     "project_into",
+    "pursuer_cells_kernel",
 ]
 
 #: Goal flags written by the kernels: the cell's area centroid; a zero-area cell and an
@@ -74,8 +74,7 @@ def _radius(xs, ys, k):
     r2 = 0.0
     for t in range(k):
         d2 = xs[t] * xs[t] + ys[t] * ys[t]
-        if d2 > r2:
-            r2 = d2
+        r2 = max(r2, d2)
     return math.sqrt(r2)
 
 

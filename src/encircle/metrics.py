@@ -25,7 +25,7 @@ from numba import njit
 from .geometry._kernels import closest_point_polygon
 from .geometry.obstacles import ObstacleSet, grid_candidates, nearest_obstacle_distance, pack_obstacles, unpack
 
-__all__ = ["Metrics", "compute_metrics", "COLLISION_TOLERANCE", "LOSS_HYSTERESIS"]
+__all__ = ["COLLISION_TOLERANCE", "LOSS_HYSTERESIS", "Metrics", "compute_metrics"]
 
 #: Penetration [m] tolerated as round-off before a contact counts as a collision.
 COLLISION_TOLERANCE = 1e-9
@@ -80,8 +80,7 @@ def _obstacle_clearance(traj, radii, tol, floats, ints):
             px = traj[t, i, 0]
             py = traj[t, i, 1]
             d = nearest_obstacle_distance(floats, ints, px, py)
-            if d < best:
-                best = d
+            best = min(best, d)
             if d < radii[i] - tol:
                 c = grid_candidates(meta, start, items, px, py, radii[i], seen, cand)
                 for s in range(c):

@@ -18,4 +18,4 @@ from .unicycle import UnicycleMover
 #: Registered movers by dynamics name.
 MOVERS = {"single": ClampedSingleIntegrator, "triple": TripleIntegratorMover, "unicycle": UnicycleMover}
 
-__all__ = ["MOVERS", "ClampedSingleIntegrator", "clamped_step", "TripleIntegratorMover", "UnicycleMover"]
+__all__ = ["MOVERS", "ClampedSingleIntegrator", "TripleIntegratorMover", "UnicycleMover", "clamped_step"]

@@ -15,7 +15,7 @@ from numba import njit
 
 from ..strategies.base import Plan
 
-__all__ = ["clamped_step", "ClampedSingleIntegrator"]
+__all__ = ["ClampedSingleIntegrator", "clamped_step"]
 
 
 @njit(cache=True, error_model="numpy")

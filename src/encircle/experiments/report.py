@@ -29,7 +29,7 @@ import numpy as np
 from .stats import paired_ratio, wilson_interval
 from .store import ResultStore
 
-__all__ = ["load_rows", "fig4b_table", "fig5_table", "fig6_table", "write_report", "REFERENCE"]
+__all__ = ["REFERENCE", "fig4b_table", "fig5_table", "fig6_table", "load_rows", "write_report"]
 
 #: The strategy every other is compared with in Fig. 6.
 REFERENCE = "oa-ecbvc"

@@ -35,7 +35,7 @@ from typing import Any
 from ..errors import InputError, suggest
 from .trials import TrialSpec
 
-__all__ = ["Experiment", "Group", "load_experiment", "experiment_from_dict", "check_names"]
+__all__ = ["Experiment", "Group", "check_names", "experiment_from_dict", "load_experiment"]
 
 GRID_KEYS = ("scenarios", "pursuers", "evaders", "seeds", "dynamics", "max_time")
 TOP_KEYS = ("name", "description", *GRID_KEYS, "groups")

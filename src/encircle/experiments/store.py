@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import sqlite3
+from datetime import UTC
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +23,7 @@ from ..errors import InputError
 from ..metrics import Metrics
 from .trials import TrialSpec
 
-__all__ = ["ResultStore", "BOOL_COLUMNS", "METRIC_COLUMNS", "TIMING_COLUMNS", "IDENTITY_COLUMNS", "PROVENANCE_COLUMNS"]
+__all__ = ["BOOL_COLUMNS", "IDENTITY_COLUMNS", "METRIC_COLUMNS", "PROVENANCE_COLUMNS", "TIMING_COLUMNS", "ResultStore"]
 
 SCHEMA_VERSION = 1
 
@@ -132,7 +133,7 @@ class ResultStore:
         return {r[0] for r in self.conn.execute("SELECT key FROM trials WHERE status = ?", (status,))}
 
     def record_experiment(self, experiment, n_trials: int, provenance: dict[str, Any]) -> None:
-        from datetime import datetime, timezone
+        from datetime import datetime
 
         with self.conn:
             self.conn.execute("BEGIN")
@@ -146,7 +147,7 @@ class ResultStore:
                     n_trials,
                     provenance.get("package_version"),
                     provenance.get("git_commit"),
-                    datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                    datetime.now(UTC).isoformat(timespec="seconds"),
                 ),
             )
 

@@ -31,7 +31,7 @@ import traceback
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +40,7 @@ from .spec import Experiment
 from .store import ResultStore
 from .trials import TrialSpec, run_trial
 
-__all__ = ["execute", "provenance", "run_sweep", "SweepSummary", "iter_local", "iter_dask", "iter_inline"]
+__all__ = ["SweepSummary", "execute", "iter_dask", "iter_inline", "iter_local", "provenance", "run_sweep"]
 
 #: A trial running when its pool's workers died this many times is stored as failed.
 MAX_WORKER_DEATHS = 3
@@ -94,11 +94,11 @@ def execute(spec: TrialSpec) -> Outcome:
             "error": f"{msg} ({Path(where.filename).name}:{where.lineno})",
             "wall_time_s": time.perf_counter() - t0,
         }
-    return out | provenance() | {"finished_at": datetime.now(timezone.utc).isoformat(timespec="milliseconds")}
+    return out | provenance() | {"finished_at": datetime.now(UTC).isoformat(timespec="milliseconds")}
 
 
 def _failed(error: str) -> Outcome:
-    now = datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+    now = datetime.now(UTC).isoformat(timespec="milliseconds")
     return {"status": "failed", "error": error, "finished_at": now} | provenance()
 
 

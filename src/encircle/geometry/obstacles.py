@@ -18,7 +18,7 @@ from numba import njit
 
 from ._kernels import closest_point_polygon
 
-__all__ = ["ObstacleSet", "pack_obstacles", "nearest_obstacle_distance", "grid_candidates", "unpack"]
+__all__ = ["ObstacleSet", "grid_candidates", "nearest_obstacle_distance", "pack_obstacles", "unpack"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -209,8 +209,7 @@ def nearest_obstacle_distance(floats, ints, px, py):
             if dc >= best:
                 continue
             _, _, d = closest_point_polygon(vx, vy, offsets[o], offsets[o + 1], px, py)
-            if d < best:
-                best = d
+            best = min(best, d)
         if best <= reach or c == m:
             return best
         reach *= 2.0

@@ -13,14 +13,14 @@ import numpy as np
 from . import _kernels as K
 
 __all__ = [
+    "area_centroid",
     "as_convex_polygon",
     "clip_halfplane",
-    "area_centroid",
     "closest_point",
-    "signed_distance",
     "convex_hull",
-    "in_hull",
     "encirclement_distance",
+    "in_hull",
+    "signed_distance",
 ]
 
 

@@ -29,7 +29,7 @@ from ..world.uncertainty import Uncertainty, uncertainty_from_dict
 from .sensing import Sensing
 from .trajectory import Trajectory
 
-__all__ = ["simulate", "Result", "observe", "DEFAULT_PURSUERS", "DEFAULT_EVADER"]
+__all__ = ["DEFAULT_EVADER", "DEFAULT_PURSUERS", "Result", "observe", "simulate"]
 
 DEFAULT_PURSUERS = "oa-ecbvc"
 DEFAULT_EVADER = "voronoi-centroid"

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import InputError
 from ..world.scenario import Scenario, scenario_from_dict
 
-__all__ = ["Trajectory", "load_trajectory", "DERIVATIVE_FIELDS"]
+__all__ = ["DERIVATIVE_FIELDS", "Trajectory", "load_trajectory"]
 
 #: Optional per-sample arrays of models with more state than positions.
 DERIVATIVE_FIELDS = (

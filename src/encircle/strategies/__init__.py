@@ -1,5 +1,6 @@
 """Where to go: pursuer and evader strategies, registered by name."""
 
+from . import am, evaders, greedy, oa_ecbvc, oavc, sh  # noqa: E402,F401  (register the built-ins and the §6 baselines)
 from .base import (
     STRATEGIES,
     Observation,
@@ -11,8 +12,6 @@ from .base import (
     register,
     strategy_names,
 )
-from . import evaders, oa_ecbvc  # noqa: E402,F401  (register the built-ins)
-from . import am, greedy, oavc, sh  # noqa: E402,F401  (the baselines, ALGORITHM.md §6)
 
 __all__ = [
     "STRATEGIES",

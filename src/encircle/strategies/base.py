@@ -21,16 +21,16 @@ from ..geometry.obstacles import ObstacleSet, pack_obstacles
 from ..world.scenario import Scenario
 
 __all__ = [
-    "Scene",
+    "STRATEGIES",
     "Observation",
     "Plan",
+    "Scene",
     "Strategy",
     "StrategyInfo",
-    "STRATEGIES",
-    "register",
-    "make_strategy",
-    "strategy_names",
     "coerce_params",
+    "make_strategy",
+    "register",
+    "strategy_names",
 ]
 
 Side = Literal["pursuer", "evader"]
@@ -224,8 +224,9 @@ def _load_plugins() -> None:
     if _plugins_loaded:
         return
     _plugins_loaded = True
-    from . import evaders, oa_ecbvc  # noqa: F401  (registration side effects)
     from importlib.metadata import entry_points
+
+    from . import evaders, oa_ecbvc  # noqa: F401  (registration side effects)
 
     for ep in entry_points(group="encircle.strategies"):
         cls = ep.load()

@@ -25,7 +25,7 @@ from ..cells import evader_cell_kernel, project_into
 from ..errors import InputError
 from .base import Observation, Plan, Scene, Strategy, register
 
-__all__ = ["EvaderStrategy", "VoronoiCentroid", "FleeNearest", "RandomWalk", "Static", "Waypoints"]
+__all__ = ["EvaderStrategy", "FleeNearest", "RandomWalk", "Static", "VoronoiCentroid", "Waypoints"]
 
 
 class EvaderStrategy(Strategy):

@@ -28,7 +28,7 @@ from ..cells import eq8_half, pursuer_cells_kernel
 from ..errors import InputError
 from .base import Observation, Plan, Scene, Strategy, register
 
-__all__ = ["OAECBVC", "ENCIRCLING", "CAPTURING"]
+__all__ = ["CAPTURING", "ENCIRCLING", "OAECBVC"]
 
 ENCIRCLING, CAPTURING = 0, 1
 

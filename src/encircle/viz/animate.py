@@ -19,7 +19,7 @@ from ..errors import InputError
 from .frames import capture_index, frame_cells, optional_array, phase_labels
 from .static import BOX_COLOUR, EVADER_COLOUR, OBSTACLE_COLOUR, PURSUER_COLOUR, trajectory_limits
 
-__all__ = ["FrameRenderer", "animate", "check_animation_path", "default_fps", "FORMATS"]
+__all__ = ["FORMATS", "FrameRenderer", "animate", "check_animation_path", "default_fps"]
 
 FORMATS = (".mp4", ".gif")
 

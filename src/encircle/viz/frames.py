@@ -25,17 +25,17 @@ from ..cells import eq8_half, evader_cell_kernel, max_vertices, pursuer_cells_ke
 from ..geometry.obstacles import nearest_obstacle_distance, pack_obstacles
 
 __all__ = [
-    "FrameCells",
-    "frame_cells",
-    "frame_boxes",
-    "Clearances",
-    "clearances",
-    "speeds",
-    "capture_index",
-    "phase_labels",
-    "optional_array",
-    "load_with_extras",
     "PHASE_NAMES",
+    "Clearances",
+    "FrameCells",
+    "capture_index",
+    "clearances",
+    "frame_boxes",
+    "frame_cells",
+    "load_with_extras",
+    "optional_array",
+    "phase_labels",
+    "speeds",
 ]
 
 _KNOWN = {"t", "pursuers", "evader", "encirclement_distance", "phase", "box", "scenario", "meta"}

@@ -21,13 +21,13 @@ from pathlib import Path
 import numpy as np
 
 __all__ = [
-    "plot_scene",
-    "plot_trajectory",
-    "plot_snapshots",
-    "plot_distances",
-    "trajectory_limits",
-    "save_figure",
     "new_figure",
+    "plot_distances",
+    "plot_scene",
+    "plot_snapshots",
+    "plot_trajectory",
+    "save_figure",
+    "trajectory_limits",
 ]
 
 PURSUER_COLOUR = "tab:blue"

@@ -6,8 +6,8 @@ from .scenario import DYNAMICS, Box, Scenario, Team, scenario_from_dict, validat
 
 __all__ = [
     "BUILTIN_SCENARIOS",
-    "Box",
     "DYNAMICS",
+    "Box",
     "Scenario",
     "Team",
     "builtin_scenario",

@@ -17,7 +17,7 @@ import numpy as np
 from ..errors import InputError, unknown_name
 from .scenario import Box, Scenario, Team, validate
 
-__all__ = ["BuiltinScenario", "BUILTIN_SCENARIOS", "builtin_scenario", "random_convex_polygon"]
+__all__ = ["BUILTIN_SCENARIOS", "BuiltinScenario", "builtin_scenario", "random_convex_polygon"]
 
 # Paper defaults (ALGORITHM.md §1).
 SIM = {"radius": 0.15, "pursuer_speed": 1.0, "evader_speed": 0.9, "dt": 0.1, "capture_radius": 1.0}

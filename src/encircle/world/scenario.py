@@ -18,7 +18,7 @@ from ..errors import InputError, suggest
 from ..geometry.polygon import as_convex_polygon, signed_distance
 from .uncertainty import Uncertainty, uncertainty_from_dict
 
-__all__ = ["Box", "Team", "Scenario", "scenario_from_dict", "validate", "DYNAMICS"]
+__all__ = ["DYNAMICS", "Box", "Scenario", "Team", "scenario_from_dict", "validate"]
 
 #: Robot models a scenario can name (``dynamics`` key); ``single`` is the clamped
 #: single integrator of ALGORITHM.md §3.
