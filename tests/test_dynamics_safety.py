@@ -165,8 +165,7 @@ def test_bounded_noise_with_inflated_radii_never_collides():
     """Triple integrators under bounded sensing noise (σ = 2 cm, |ε| ≤ 3 cm), a one-step
     delay, 10 % dropped updates and bounded actuation noise (≤ 5 mm per step), radii
     inflated by the declared 3.5 cm. Sensing error moves the goals only; actuation error
-    moves the robots off their plans, which the inflation absorbs. (The single
-    integrator and the unicycle can collide in this regime: docs/dynamics.md, "Uncertainty".)"""
+    moves the robots off their plans, which the inflation absorbs."""
     unc = {
         "position_noise": 0.02, "noise_bound": 0.03, "delay": 1, "drop_probability": 0.1,
         "actuation_noise": 0.003, "actuation_bound": 0.005, "error_bound": 0.035,
@@ -174,6 +173,20 @@ def test_bounded_noise_with_inflated_radii_never_collides():
     for seed in range(200):
         sc = near_contact_scene(5000 + seed, max_time=1.5, clearance=0.04)
         r = simulate(sc, dynamics="triple", seed=seed, uncertainty=unc)
+        d_o, d_p = _clearances(r.trajectory.pursuers, sc)
+        assert d_o >= -TOL and d_p >= -TOL, (seed, d_o, d_p)
+        assert r.metrics.collisions == 0
+
+
+def test_single_integrator_under_bounded_noise_with_inflated_radii_never_collides():
+    """Clamped single integrators that sense every position (their own too) with bounded
+    noise (σ = 2 cm, |ε| ≤ 4 cm) and plan with radii inflated by the 4 cm bound: the robot
+    commands its step from the sensed position, and a sensed position inside an inflated
+    buffer has to move out (cells.ROUND_OFF), so the true clearance never drops below r."""
+    unc = {"position_noise": 0.02, "noise_bound": 0.04, "error_bound": 0.04}
+    for seed in range(200):
+        sc = near_contact_scene(9000 + seed, max_time=2.0, clearance=0.04)
+        r = simulate(sc, dynamics="single", seed=seed, uncertainty=unc)
         d_o, d_p = _clearances(r.trajectory.pursuers, sc)
         assert d_o >= -TOL and d_p >= -TOL, (seed, d_o, d_p)
         assert r.metrics.collisions == 0

@@ -78,6 +78,17 @@ def _radius(xs, ys, k):
     return math.sqrt(r2)
 
 
+#: Offsets between −ROUND_OFF and 0 [m] are round-off: floored at 0 so the robot keeps
+#: itself in its set. Deeper violations (a sensed position inside an inflated buffer,
+#: ALGORITHM.md §8 uncertainty) are kept: the robot must then move out.
+ROUND_OFF = 1e-9
+
+
+@njit(cache=True, error_model="numpy")
+def _floor(b):
+    return 0.0 if -ROUND_OFF < b < 0.0 else b
+
+
 @njit(cache=True, error_model="numpy")
 def _clip(xs, ys, k, ax, ay, b, tx, ty):
     m = clip_halfplane(xs, ys, k, ax, ay, b, tx, ty)
@@ -127,7 +138,7 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
         if nbr_radius[j] < 0.0:
             b = 0.5 * d
         else:
-            b = max(0.5 * (d - site_radius - nbr_radius[j]), 0.0)
+            b = _floor(0.5 * (d - site_radius - nbr_radius[j]))
         if b >= reach:
             continue
         kk = clip_halfplane(xs, ys, k, dx / d, dy / d, b, tx, ty)
@@ -150,7 +161,7 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
         qx, qy, d = closest_point_polygon(vx, vy, offsets[o], offsets[o + 1], sx, sy)
         if d <= 0.0:
             continue  # site inside the obstacle: no separating line exists
-        b = max(d - obstacle_buffer, 0.0)
+        b = _floor(d - obstacle_buffer)
         if b >= reach:
             continue
         kk = clip_halfplane(xs, ys, k, (qx - sx) / d, (qy - sy) / d, b, tx, ty)

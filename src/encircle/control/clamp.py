@@ -47,6 +47,9 @@ class ClampedSingleIntegrator:
     """
 
     name = "single"
+    #: Under sensing uncertainty the robot commands v = sat((C − p̂)/Δt) from the position
+    #: p̂ it senses, as a real robot does; its true position moves by v Δt.
+    plans_from_observed = True
 
     def __init__(self, positions: np.ndarray, max_speed: float, dt: float):
         self.positions = np.array(positions, dtype=np.float64)
@@ -58,7 +61,10 @@ class ClampedSingleIntegrator:
     def velocities(self) -> np.ndarray:
         return (self.positions - self._previous) / self.dt
 
-    def move(self, plan: Plan) -> np.ndarray:
+    def move(self, plan: Plan, observed: np.ndarray | None = None) -> np.ndarray:
         self._previous = self.positions
-        self.positions = clamped_step(self.positions, plan.goals, self.max_speed, self.dt)
+        if observed is None:
+            self.positions = clamped_step(self.positions, plan.goals, self.max_speed, self.dt)
+        else:
+            self.positions = self.positions + (clamped_step(observed, plan.goals, self.max_speed, self.dt) - observed)
         return self.positions
