@@ -30,7 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from .geometry._kernels import area_centroid, clip_halfplane, closest_point_polygon
+from .geometry._kernels import MERGE_TOL, area_centroid, clip_halfplane, closest_point_polygon
 from .geometry.obstacles import ObstacleSet, grid_candidates, pack_obstacles, unpack
 
 __all__ = [
@@ -101,7 +101,7 @@ def _clip(xs, ys, k, ax, ay, b, tx, ty):
 
 
 @njit(cache=True, error_model="numpy")
-def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buffer, floats, ints, seen, cand, xs, ys, tx, ty):
+def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buffer, floats, ints, seen, cand, W, xs, ys):
     """Clip box ∩ bisectors ∩ obstacle half-planes around site s, in s's frame.
 
     Separating line with neighbour q (Eq. 10, corrected): a = (q − s)/‖q − s‖ and
@@ -114,19 +114,22 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
     a·x ≤ ‖c − s‖ − obstacle_buffer. Offsets are floored at 0 so the site stays in its
     own set when round-off has put it a hair inside a buffer. Half-planes whose line
     is farther from s than the polygon's farthest vertex cannot cut it and are skipped.
-    Returns the vertex count; the polygon is in xs/ys relative to s.
+    ``seen``, ``cand`` and the (4, K) work array ``W`` come from :func:`clip_workspace`.
+    Returns the vertex count; the polygon is in xs/ys (K,) relative to s.
     """
-    xs[0] = box[0] - sx
-    ys[0] = box[1] - sy
-    xs[1] = box[2] - sx
-    ys[1] = box[1] - sy
-    xs[2] = box[2] - sx
-    ys[2] = box[3] - sy
-    xs[3] = box[0] - sx
-    ys[3] = box[3] - sy
+    # Rows (0, 1) and (2, 3) of W hold the two ping-pong polygons, picked by an index:
+    # swapping array variables instead costs reference-count updates on every clip.
+    W[0, 0] = box[0] - sx
+    W[1, 0] = box[1] - sy
+    W[0, 1] = box[2] - sx
+    W[1, 1] = box[1] - sy
+    W[0, 2] = box[2] - sx
+    W[1, 2] = box[3] - sy
+    W[0, 3] = box[0] - sx
+    W[1, 3] = box[3] - sy
     k = 4
-    swapped = False
-    reach = _radius(xs, ys, k)
+    cur = 0
+    reach = _radius_rows(W, cur, k)
     for j in range(nbr.shape[0]):
         if j == skip:
             continue
@@ -141,49 +144,79 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
             b = _floor(0.5 * (d - site_radius - nbr_radius[j]))
         if b >= reach:
             continue
-        kk = clip_halfplane(xs, ys, k, dx / d, dy / d, b, tx, ty)
-        if kk == 0:
-            return 0
-        if kk > 0:  # ping-pong: the clipped polygon is in the other buffer
-            k = kk
-            xs, tx = tx, xs
-            ys, ty = ty, ys
-            swapped = not swapped
-            reach = _radius(xs, ys, k)
-    if ints[0] == 0:
-        return _settle(xs, ys, tx, ty, k, swapped)
-    vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(floats, ints)
-    c = grid_candidates(meta, start, items, sx, sy, reach + obstacle_buffer, seen, cand)
-    for t in range(c):
-        o = cand[t]
-        if math.sqrt((cx[o] - sx) ** 2 + (cy[o] - sy) ** 2) - obs_r[o] - obstacle_buffer >= reach:
-            continue
-        qx, qy, d = closest_point_polygon(vx, vy, offsets[o], offsets[o + 1], sx, sy)
-        if d <= 0.0:
-            continue  # site inside the obstacle: no separating line exists
-        b = _floor(d - obstacle_buffer)
-        if b >= reach:
-            continue
-        kk = clip_halfplane(xs, ys, k, (qx - sx) / d, (qy - sy) / d, b, tx, ty)
+        kk = _clip_rows(W, cur, k, dx / d, dy / d, b)
         if kk == 0:
             return 0
         if kk > 0:
             k = kk
-            xs, tx = tx, xs
-            ys, ty = ty, ys
-            swapped = not swapped
-            reach = _radius(xs, ys, k)
-    return _settle(xs, ys, tx, ty, k, swapped)
+            cur = 2 - cur
+            reach = _radius_rows(W, cur, k)
+    if ints[0] > 0:
+        vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(floats, ints)
+        c = grid_candidates(meta, start, items, sx, sy, reach + obstacle_buffer, seen, cand)
+        for t in range(c):
+            o = cand[t]
+            if math.sqrt((cx[o] - sx) ** 2 + (cy[o] - sy) ** 2) - obs_r[o] - obstacle_buffer >= reach:
+                continue
+            qx, qy, d = closest_point_polygon(vx, vy, offsets[o], offsets[o + 1], sx, sy)
+            if d <= 0.0:
+                continue  # site inside the obstacle: no separating line exists
+            b = _floor(d - obstacle_buffer)
+            if b >= reach:
+                continue
+            kk = _clip_rows(W, cur, k, (qx - sx) / d, (qy - sy) / d, b)
+            if kk == 0:
+                return 0
+            if kk > 0:
+                k = kk
+                cur = 2 - cur
+                reach = _radius_rows(W, cur, k)
+    for t in range(k):
+        xs[t] = W[cur, t]
+        ys[t] = W[cur + 1, t]
+    return k
 
 
 @njit(cache=True, error_model="numpy")
-def _settle(xs, ys, tx, ty, k, swapped):
-    """After ping-pong clipping, put the polygon back in the caller's first buffers."""
-    if swapped:
-        for t in range(k):
-            tx[t] = xs[t]
-            ty[t] = ys[t]
-    return k
+def _radius_rows(W, r, k):
+    r2 = 0.0
+    for t in range(k):
+        r2 = max(r2, W[r, t] * W[r, t] + W[r + 1, t] * W[r + 1, t])
+    return math.sqrt(r2)
+
+
+@njit(cache=True, error_model="numpy")
+def _clip_rows(W, r, k, ax, ay, b):
+    """:func:`clip_halfplane` on the polygon in rows (r, r+1) of W into rows (2−r, 3−r)."""
+    o = 2 - r
+    m = 0
+    cut = False
+    s_i = ax * W[r, 0] + ay * W[r + 1, 0] - b
+    for i in range(k):
+        j = i + 1
+        if j == k:
+            j = 0
+        s_j = ax * W[r, j] + ay * W[r + 1, j] - b
+        if s_i <= 0.0:
+            m = _emit_rows(W, o, m, W[r, i], W[r + 1, i])
+        else:
+            cut = True
+        if (s_i < 0.0 < s_j) or (s_j < 0.0 < s_i):
+            t = s_i / (s_i - s_j)
+            m = _emit_rows(W, o, m, W[r, i] + t * (W[r, j] - W[r, i]), W[r + 1, i] + t * (W[r + 1, j] - W[r + 1, i]))
+        s_i = s_j
+    if not cut:
+        return -1
+    return m
+
+
+@njit(cache=True, error_model="numpy")
+def _emit_rows(W, o, m, x, y):
+    if m > 0 and abs(W[o, m - 1] - x) <= MERGE_TOL and abs(W[o + 1, m - 1] - y) <= MERGE_TOL:
+        return m
+    W[o, m] = x
+    W[o + 1, m] = y
+    return m + 1
 
 
 @njit(cache=True, error_model="numpy")
@@ -204,9 +237,9 @@ def pursuer_neighbours(pursuers, radii, evader):
 @njit(cache=True, error_model="numpy")
 def clip_workspace(K, ints):
     """Scratch arrays for ``_site_polygon``: obstacle marks and candidates for the packed
-    obstacles ``ints``, and two ping-pong vertex buffers of capacity K."""
+    obstacles ``ints``, the (4, K) ping-pong work array, and the (K,) output x and y."""
     m = max(ints[0], 1)
-    return np.zeros(m, dtype=np.bool_), np.empty(m, dtype=np.int64), np.empty(K), np.empty(K), np.empty(K), np.empty(K)
+    return np.zeros(m, dtype=np.bool_), np.empty(m, dtype=np.int64), np.empty((4, K)), np.empty(K), np.empty(K)
 
 
 @njit(cache=True, error_model="numpy")
@@ -235,7 +268,9 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
     goals = np.empty((n, 2))
     counts = np.zeros((n, 3), dtype=np.int64)
     nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
-    seen, cand, xs, ys, tx, ty = clip_workspace(K, ints)
+    seen, cand, W, xs, ys = clip_workspace(K, ints)
+    tx = W[0]  # scratch for clipping V_i to E, free between _site_polygon calls
+    ty = W[1]
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
@@ -244,7 +279,7 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         bb[1] = min(box[1], sy)
         bb[2] = max(box[2], sx)
         bb[3] = max(box[3], sy)
-        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
         counts[i, 0] = k
         for t in range(k):
             polygons[i, 0, t] = xs[t] + sx
@@ -279,7 +314,7 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         bb[1] = evader[1] - reach_e
         bb[2] = evader[0] + reach_e
         bb[3] = evader[1] + reach_e
-        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
         counts[i, 0] = ks
         for t in range(ks):
             polygons[i, 0, t] = xs[t] + sx
@@ -304,10 +339,10 @@ def evader_cell_kernel(pursuers, evader, evader_radius, bound, floats, ints, pol
     """
     n = pursuers.shape[0]
     unbuffered = np.full(n, -1.0)
-    seen, cand, xs, ys, tx, ty = clip_workspace(polygon.shape[1], ints)
+    seen, cand, W, xs, ys = clip_workspace(polygon.shape[1], ints)
     sx = evader[0]
     sy = evader[1]
-    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, floats, ints, seen, cand, xs, ys, tx, ty)
+    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, floats, ints, seen, cand, W, xs, ys)
     gx = math.nan
     gy = math.nan
     ok = False

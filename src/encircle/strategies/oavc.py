@@ -260,7 +260,7 @@ def oavc_kernel(pursuers, radii, evader, world, sigma, floats, ints, K, rule):
     polygons = np.zeros((n, 2, K))
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
-    seen, cand, xs, ys, tx, ty = clip_workspace(K, ints)
+    seen, cand, W, xs, ys = clip_workspace(K, ints)
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
@@ -269,7 +269,7 @@ def oavc_kernel(pursuers, radii, evader, world, sigma, floats, ints, K, rule):
         bb[1] = min(world[1], sy)
         bb[2] = max(world[2], sx)
         bb[3] = max(world[3], sy)
-        k = _site_polygon(sx, sy, radii[i], pursuers, radii, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        k = _site_polygon(sx, sy, radii[i], pursuers, radii, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
         counts[i] = k
         for t in range(k):
             polygons[i, 0, t] = xs[t] + sx

@@ -57,7 +57,7 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
     nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
-    seen, cand, xs, ys, tx, ty = clip_workspace(K, ints)
+    seen, cand, W, xs, ys = clip_workspace(K, ints)
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
@@ -66,7 +66,7 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
         bb[1] = sy - reach
         bb[2] = sx + reach
         bb[3] = sy + reach
-        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, xs, ys, tx, ty)
+        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
         counts[i] = k
         for t in range(k):
             polygons[i, 0, t] = xs[t] + sx
