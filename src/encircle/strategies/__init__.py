@@ -1,6 +1,6 @@
 """Where to go: pursuer and evader strategies, registered by name."""
 
-from . import am, evaders, greedy, oa_ecbvc, oavc, sh  # noqa: E402,F401  (register the built-ins and the §6 baselines)
+from . import am, evaders, greedy, oa_ecbvc, oavc, sh  # noqa: F401  (register the built-ins and the §6 baselines)
 from .base import (
     STRATEGIES,
     Observation,
