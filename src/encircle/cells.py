@@ -220,6 +220,24 @@ def _emit_rows(W, o, m, x, y):
 
 
 @njit(cache=True, error_model="numpy")
+def store_polygon(dst, row, xs, ys, k, sx, sy):
+    """Write the polygon xs/ys[:k] (in the frame of s) into rows (row, row + 1) of ``dst``
+    (R, K), in absolute coordinates."""
+    for t in range(k):
+        dst[row, t] = xs[t] + sx
+        dst[row + 1, t] = ys[t] + sy
+
+
+@njit(cache=True, error_model="numpy")
+def box_holding(out, box, sx, sy):
+    """Write into ``out`` (4,) the smallest box [x_lo, y_lo, x_hi, y_hi] holding ``box`` and (sx, sy)."""
+    out[0] = min(box[0], sx)
+    out[1] = min(box[1], sy)
+    out[2] = max(box[2], sx)
+    out[3] = max(box[3], sy)
+
+
+@njit(cache=True, error_model="numpy")
 def pursuer_neighbours(pursuers, radii, evader):
     """Every robot a pursuer's cell is cut by: (n + 1, 2) positions, pursuers then the
     evader, and their radii for ``_site_polygon`` (-1: the unbuffered evader, Eq. 12)."""
@@ -275,15 +293,10 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
     for i in range(n):
         sx = pursuers[i, 0]
         sy = pursuers[i, 1]
-        bb[0] = min(box[0], sx)
-        bb[1] = min(box[1], sy)
-        bb[2] = max(box[2], sx)
-        bb[3] = max(box[3], sy)
+        box_holding(bb, box, sx, sy)
         k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
         counts[i, 0] = k
-        for t in range(k):
-            polygons[i, 0, t] = xs[t] + sx
-            polygons[i, 1, t] = ys[t] + sy
+        store_polygon(polygons[i], 0, xs, ys, k, sx, sy)
         # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E.
         if sx < box[0]:
             k, _ = _clip(xs, ys, k, -1.0, 0.0, sx - box[0], tx, ty)
@@ -294,9 +307,7 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         if sy > box[3]:
             k, _ = _clip(xs, ys, k, 0.0, 1.0, box[3] - sy, tx, ty)
         counts[i, 1] = k
-        for t in range(k):
-            polygons[i, 2, t] = xs[t] + sx
-            polygons[i, 3, t] = ys[t] + sy
+        store_polygon(polygons[i], 2, xs, ys, k, sx, sy)
         ok = False
         if k > 0:
             _, gx, gy, ok = area_centroid(xs, ys, k)
@@ -316,9 +327,7 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         bb[3] = evader[1] + reach_e
         ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
         counts[i, 0] = ks
-        for t in range(ks):
-            polygons[i, 0, t] = xs[t] + sx
-            polygons[i, 1, t] = ys[t] + sy
+        store_polygon(polygons[i], 0, xs, ys, ks, sx, sy)
         if ks == 0:
             # Unreachable from a collision-free state (S_i ∋ p_i); stay put, which is safe.
             goals[i, 0] = sx
@@ -350,9 +359,7 @@ def evader_cell_kernel(pursuers, evader, evader_radius, bound, floats, ints, pol
         _, gx, gy, ok = area_centroid(xs, ys, k)
         gx += sx
         gy += sy
-    for t in range(k):
-        polygon[0, t] = xs[t] + sx
-        polygon[1, t] = ys[t] + sy
+    store_polygon(polygon, 0, xs, ys, k, sx, sy)
     return k, gx, gy, ok
 
 

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..cells import _site_polygon, clip_workspace
+from ..cells import _site_polygon, box_holding, clip_workspace, store_polygon
 from ..errors import InputError
 from ..geometry._kernels import area_centroid, closest_point_polygon
 from .base import Observation, Plan, Scene, Strategy, register
@@ -265,15 +265,10 @@ def oavc_kernel(pursuers, radii, evader, world, sigma, floats, ints, K, rule):
     for i in range(n):
         sx = pursuers[i, 0]
         sy = pursuers[i, 1]
-        bb[0] = min(world[0], sx)
-        bb[1] = min(world[1], sy)
-        bb[2] = max(world[2], sx)
-        bb[3] = max(world[3], sy)
+        box_holding(bb, world, sx, sy)
         k = _site_polygon(sx, sy, radii[i], pursuers, radii, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
         counts[i] = k
-        for t in range(k):
-            polygons[i, 0, t] = xs[t] + sx
-            polygons[i, 1, t] = ys[t] + sy
+        store_polygon(polygons[i], 0, xs, ys, k, sx, sy)
         if k == 0:
             goals[i, 0] = sx
             goals[i, 1] = sy

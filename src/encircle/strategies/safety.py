@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..cells import _site_polygon, clip_workspace, pursuer_neighbours
+from ..cells import _site_polygon, clip_workspace, pursuer_neighbours, store_polygon
 from ..errors import InputError
 from ..geometry._kernels import closest_point_polygon
 from .base import Observation, Plan, Scene, Strategy
@@ -68,9 +68,7 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
         bb[3] = sy + reach
         k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
         counts[i] = k
-        for t in range(k):
-            polygons[i, 0, t] = xs[t] + sx
-            polygons[i, 1, t] = ys[t] + sy
+        store_polygon(polygons[i], 0, xs, ys, k, sx, sy)
         if k == 0:
             goals[i, 0] = sx
             goals[i, 1] = sy
