@@ -29,6 +29,23 @@ def _scenario(spec: str, seed: int, scenario_params: dict):
     return load_scenario(spec, seed=seed, **scenario_params)
 
 
+def _robots(scenario: str, seed: int, names: str | None, loopback: bool):
+    """The scenario and its robots' ROS names, for a node or the world process; with
+    ``loopback`` this process's DDS is confined to the loopback interface."""
+    import os
+
+    from ..ros.messages import loopback_config
+    from ..ros.node import robot_ros_names
+
+    if loopback:
+        os.environ["CYCLONEDDS_URI"] = loopback_config()
+    sc = _scenario(scenario, seed, {})
+    try:
+        return sc, robot_ros_names(sc, _names(names))
+    except ValueError as e:
+        raise InputError(f"--names: {e}") from None
+
+
 def _parse_pairs(pairs, what: str, convert) -> dict:
     out = {}
     for pair in pairs:
@@ -234,20 +251,13 @@ def node(
 ):
     """One robot's planner: subscribe to every robot's pose, publish this robot's cmd_vel."""
     _need_cyclonedds()
-    import os
 
-    from ..ros.messages import loopback_config, ros_topic
-    from ..ros.node import NodeOptions, PlannerNode, robot_ros_names
+    from ..ros.messages import ros_topic
+    from ..ros.node import NodeOptions, PlannerNode
     from ..ros.planner import RobotPlanner
-    from ..strategies.base import make_strategy
+    from ..sim.simulator import team_strategy
 
-    if loopback:
-        os.environ["CYCLONEDDS_URI"] = loopback_config()
-    sc = _scenario(scenario, seed, {})
-    try:
-        ros_names = robot_ros_names(sc, _names(names))
-    except ValueError as e:
-        raise InputError(f"--names: {e}") from None
+    sc, ros_names = _robots(scenario, seed, names, loopback)
     if robot not in ros_names:
         raise InputError(f"--robot {robot}: no such robot; robots are {', '.join(ros_names)}")
     if not 0 <= drop <= 1 or delay_steps < 0 or not pose_timeout >= 0:
@@ -255,9 +265,7 @@ def node(
     index = ros_names.index(robot)
     side = "evader" if index == sc.pursuers.size else "pursuer"
     team = sc.evader if side == "evader" else sc.pursuers
-    default = "voronoi-centroid" if side == "evader" else "oa-ecbvc"
-    name = (evader if side == "evader" else pursuers) or team.strategy or default
-    strategy = make_strategy(name, side, dict(team.params) | _strategy_params(params))
+    strategy = team_strategy(evader if side == "evader" else pursuers, team, side, _strategy_params(params))
     options = NodeOptions(
         clock=clock,
         pose_timeout=pose_timeout,
@@ -288,19 +296,10 @@ def node(
 def world(scenario, seed, domain, names, max_time, progress_every, save, result, startup_timeout, loopback):
     """The simulated world: integrate every cmd_vel, publish ground truth on /mocap/<robot>/pose."""
     _need_cyclonedds()
-    import os
 
-    from ..ros.messages import loopback_config
-    from ..ros.node import robot_ros_names
     from ..ros.world import WorldProcess
 
-    if loopback:
-        os.environ["CYCLONEDDS_URI"] = loopback_config()
-    sc = _scenario(scenario, seed, {})
-    try:
-        ros_names = robot_ros_names(sc, _names(names))
-    except ValueError as e:
-        raise InputError(f"--names: {e}") from None
+    sc, ros_names = _robots(scenario, seed, names, loopback)
     proc = WorldProcess(sc, ros_names, domain, max_time)
     try:
         proc.wait_for_robots(startup_timeout)

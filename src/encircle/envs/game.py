@@ -65,9 +65,9 @@ from ..control import MOVERS
 from ..control.clamp import clamped_step
 from ..errors import InputError, unknown_name
 from ..ros.motion import integrate, landing_velocity, saturate
-from ..sim.simulator import DEFAULT_EVADER, DEFAULT_PURSUERS, _mover, observe
+from ..sim.simulator import _mover, observe, team_strategy
 from ..sim.trajectory import Trajectory
-from ..strategies.base import Plan, Scene, Strategy, make_strategy
+from ..strategies.base import Plan, Scene, Strategy
 from ..world.loader import load_scenario
 from ..world.scenario import Scenario
 from .kernels import observation_table, overlaps
@@ -158,12 +158,10 @@ class PursuitGame:
         return load_scenario(self.spec, seed=seed, **self.config.scenario_params)
 
     def _strategy(self, side: str) -> Strategy:
-        sc, cfg = self.scenario, self.config
-        team = sc.pursuers if side == "pursuer" else sc.evader
-        name = (cfg.pursuers if side == "pursuer" else cfg.evader) or team.strategy
-        default = DEFAULT_PURSUERS if side == "pursuer" else DEFAULT_EVADER
-        params = dict(team.params) | dict(cfg.pursuer_params if side == "pursuer" else cfg.evader_params)
-        return make_strategy(name or default, side, params)  # type: ignore[arg-type]
+        cfg = self.config
+        if side == "pursuer":
+            return team_strategy(cfg.pursuers, self.scenario.pursuers, side, dict(cfg.pursuer_params))
+        return team_strategy(cfg.evader, self.scenario.evader, side, dict(cfg.evader_params))
 
     def reset(self, seed: int) -> None:
         """Start an episode: the scenario's layout and every strategy's generator from ``seed``

@@ -29,7 +29,7 @@ from ..world.uncertainty import Uncertainty, uncertainty_from_dict
 from .sensing import Sensing
 from .trajectory import Trajectory
 
-__all__ = ["DEFAULT_EVADER", "DEFAULT_PURSUERS", "Result", "observe", "simulate"]
+__all__ = ["DEFAULT_EVADER", "DEFAULT_PURSUERS", "Result", "observe", "simulate", "team_strategy"]
 
 DEFAULT_PURSUERS = "oa-ecbvc"
 DEFAULT_EVADER = "voronoi-centroid"
@@ -50,14 +50,16 @@ def observe(t: float, step: int, pursuers: np.ndarray, evader: np.ndarray) -> Ob
     return Observation(t, step, pursuers, evader, encirclement_distance(pursuers, evader[0], evader[1]))
 
 
-def _strategy(spec: str | Strategy | None, team: Any, side: str, default: str, params: dict[str, Any] | None) -> Strategy:
-    """The side's strategy. A scenario's ``params`` belong to the scenario's own strategy
-    (or the default one): they are merged under ``params`` only when that one runs."""
+def team_strategy(spec: str | Strategy | None, team: Any, side: str, params: dict[str, Any] | None = None) -> Strategy:
+    """The strategy one side runs: ``spec`` (a name or an instance), else the scenario
+    team's ``strategy``, else the default (oa-ecbvc / voronoi-centroid). The team's
+    ``params`` belong to the team's own strategy (or the default one): they are merged
+    under ``params`` only when that one runs."""
     if isinstance(spec, Strategy):
         if params:
             raise ValueError("pass params to the Strategy's constructor, not to simulate")
         return spec
-    own = team.strategy or default
+    own = team.strategy or (DEFAULT_PURSUERS if side == "pursuer" else DEFAULT_EVADER)
     name = spec or own
     merged = (dict(team.params) if name == own else {}) | dict(params or {})
     return make_strategy(name, side, merged)  # type: ignore[arg-type]
@@ -96,8 +98,8 @@ def simulate(
 
         scenario = load_scenario(scenario, seed=seed)
     sc = scenario
-    p_strategy = _strategy(pursuers, sc.pursuers, "pursuer", DEFAULT_PURSUERS, pursuer_params)
-    e_strategy = _strategy(evader, sc.evader, "evader", DEFAULT_EVADER, evader_params)
+    p_strategy = team_strategy(pursuers, sc.pursuers, "pursuer", pursuer_params)
+    e_strategy = team_strategy(evader, sc.evader, "evader", evader_params)
     scene = Scene.from_scenario(sc)
     if uncertainty is not None:
         sc = scenario = dataclasses.replace(sc, uncertainty=uncertainty_from_dict(uncertainty))
