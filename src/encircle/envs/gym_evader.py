@@ -19,11 +19,12 @@ import numpy as np
 from gymnasium import spaces
 
 from .game import EVADER, EnvConfig, PursuitGame
+from .render import RenderedGame
 
 __all__ = ["EvaderEnv"]
 
 
-class EvaderEnv(gymnasium.Env):
+class EvaderEnv(RenderedGame, gymnasium.Env):
     """The evader learns; the pursuers follow ``config.pursuers`` (OA-ECBVC by default)."""
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -50,17 +51,3 @@ class EvaderEnv(gymnasium.Env):
         outcome = self.game.outcome
         info = {"outcome": outcome, "collision": self.game.rejected[EVADER]}
         return self.game.observation(EVADER), reward, outcome in ("captured", "escaped"), outcome == "timeout", info
-
-    def render(self):
-        if self.render_mode is None:
-            return None
-        if self._renderer is None:
-            from .render import Renderer
-
-            self._renderer = Renderer()
-        return self._renderer.frame(self.game)
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None

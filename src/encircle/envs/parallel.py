@@ -21,11 +21,12 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 
 from .game import EVADER, EnvConfig, PursuitGame
+from .render import RenderedGame
 
 __all__ = ["EncircleParallelEnv", "parallel_env"]
 
 
-class EncircleParallelEnv(ParallelEnv):
+class EncircleParallelEnv(RenderedGame, ParallelEnv):
     """Pursuers and an evader; the ``learners`` act, everyone else follows its strategy."""
 
     metadata: ClassVar[dict] = {
@@ -86,19 +87,6 @@ class EncircleParallelEnv(ParallelEnv):
             self.agents = []
         return observations, rewards, terminations, truncations, infos
 
-    def render(self):
-        if self.render_mode is None:
-            return None
-        if self._renderer is None:
-            from .render import Renderer
-
-            self._renderer = Renderer()
-        return self._renderer.frame(self.game)
-
-    def close(self):
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
 
 
 def parallel_env(

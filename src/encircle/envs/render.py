@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Renderer"]
+__all__ = ["RenderedGame", "Renderer"]
 
 
 class Renderer:
@@ -34,3 +34,22 @@ class Renderer:
 
     def close(self) -> None:
         self.figure.clear()
+
+
+class RenderedGame:
+    """``render`` and ``close`` for an env that holds a ``game`` and a ``render_mode``:
+    frames of ``render_mode="rgb_array"`` come from a :class:`Renderer` made on first use."""
+
+    _renderer: Renderer | None = None
+
+    def render(self):
+        if self.render_mode is None:
+            return None
+        if self._renderer is None:
+            self._renderer = Renderer()
+        return self._renderer.frame(self.game)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
