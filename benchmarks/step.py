@@ -133,6 +133,24 @@ def time_reference(sc: Scenario) -> float:
     return (time.perf_counter() - t0) * 1e6
 
 
+def kernel_only(sc: Scenario, repeats: int) -> float:
+    """The compiled pursuer-cell kernel alone (Eq. 8 box), best of ``repeats`` × 200 calls [µs]."""
+    from encircle.cells import eq8_half, pursuer_cells_kernel
+
+    scene = Scene.from_scenario(sc)
+    P, e, r = sc.pursuers.positions, sc.evader.positions[0], np.ascontiguousarray(sc.pursuers.radii)
+    hx, hy = eq8_half(P, e)
+    box = np.array([e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy])
+    pursuer_cells_kernel(P, r, e, box, *scene.packed, scene.max_vertices)
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(200):
+            pursuer_cells_kernel(P, r, e, box, *scene.packed, scene.max_vertices)
+        best = min(best, (time.perf_counter() - t0) / 200)
+    return best * 1e6
+
+
 def whole_step(repeats: int) -> float:
     sc = encircle.load_scenario("forest")
     encircle.simulate(sc)
@@ -166,6 +184,8 @@ def main() -> None:
     for n in ns:
         if (n, 16) in table and (n, ms[-1]) in table:
             print(f"n={n}: m={ms[-1]} costs {table[n, ms[-1]] / table[n, 16]:.2f}× m=16")
+    for n, m in ((7, 16), (20, 200)):
+        print(f"compiled pursuer-cell kernel alone, n={n}, m={m}: {kernel_only(random_scene(n, m), 10):.1f} µs")
     print(f"whole simulated step, forest (n=7, m=16): {whole_step(max(3, args.repeats // 3)):.1f} µs")
 
 
