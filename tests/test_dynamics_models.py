@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 from encircle import simulate
 from encircle.cli import cli
 from encircle.control import MOVERS
-from encircle.control.mpc import MPCSettings, TripleMPC, limit_directions, prediction_matrices, rollout
+from encircle.control.mpc import SOLVERS, MPCSettings, TripleMPC, limit_directions, prediction_matrices, rollout
 from encircle.control.tails import closest_pair, committed_halfplanes
 from encircle.dynamics import triple, unicycle
 from encircle.errors import InputError
@@ -157,9 +157,10 @@ def test_committed_sets_are_the_kernel_cells_at_rest_and_separate_moving_plans()
                     assert np.max((tails[j] @ H[:, :2].T - H[:, 2]).min(axis=0)) >= 0.2 - 1e-12
 
 
-def test_mpc_plan_respects_every_constraint_exactly():
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_mpc_plan_respects_every_constraint_exactly(solver):
     dt = 0.1
-    mpc = TripleMPC(dt, 1.0, 2.0, 10.0, MPCSettings())
+    mpc = TripleMPC(dt, 1.0, 2.0, 10.0, MPCSettings(solver=solver))
     x0 = np.zeros(6)
     jerks = np.zeros((10, 2))  # at rest: "stay" is the committed plan
     # A triangle that the goal lies outside of.
@@ -180,6 +181,71 @@ def test_mpc_plan_respects_every_constraint_exactly():
     assert "solved" in statuses
     # It went toward the goal, as far as the set allows (the edge x + y = 0.8·√2).
     assert x0[0] + x0[1] > 0.5
+
+
+def _reference_plan(x0, goal, halfplanes, dt, N, limits, s):
+    """The QP of Eq. 19 written out independently — states rolled with triple.step, control
+    points from triple's Bézier formulas, the octagon by angle — solved by SLSQP."""
+    import scipy.optimize
+
+    vmax, amax, jmax = limits
+    angles = np.pi / 4 * np.arange(4)
+    D = np.c_[np.cos(angles), np.sin(angles)]
+    c = math.cos(math.pi / 8)
+
+    def states(j):
+        X = [x0]
+        for m in range(N):
+            X.append(triple.step(X[-1], j[2 * m : 2 * m + 2], dt))
+        return np.array(X)
+
+    def cost(j):
+        X = states(j)
+        w = np.full(N, s.position_weight)
+        w[-1] = s.terminal_weight
+        return (np.sum(w * np.sum((X[1:, 0:2] - goal) ** 2, axis=1)) + s.acceleration_weight * np.sum(X[1:, 4:6] ** 2)
+                + s.velocity_weight * np.sum(X[1:, 2:4] ** 2) + s.jerk_weight * np.sum(j**2))
+
+    def inequalities(j):  # all ≥ 0
+        X = states(j)
+        pts = [triple.position_control_points(X[m], j[2 * m : 2 * m + 2], dt)[1 if m else 3 :] for m in range(N)]
+        pts = np.concatenate(pts)
+        g = [(halfplanes[:, 2] - pts @ halfplanes[:, :2].T).ravel()]
+        vel = np.concatenate([triple.velocity_control_points(X[m], j[2 * m : 2 * m + 2], dt)[:2] for m in range(1, N)])
+        for vectors, limit in ((vel, vmax), (X[1:N, 4:6], amax), (j.reshape(N, 2), jmax)):
+            g.append((c * limit - np.abs(vectors @ D.T)).ravel())
+        return np.concatenate(g)
+
+    def terminal(j):
+        return states(j)[-1, 2:]
+
+    c0 = cost(np.zeros(2 * N))  # solved in scaled units: jerks / j_max, cost / its value at rest
+    res = scipy.optimize.minimize(lambda u: cost(jmax * u) / c0, np.zeros(2 * N), method="SLSQP",
+                                  options={"maxiter": 1000, "ftol": 1e-12},
+                                  constraints=[{"type": "ineq", "fun": lambda u: inequalities(jmax * u)},
+                                               {"type": "eq", "fun": lambda u: terminal(jmax * u)}])
+    assert res.success, res.message
+    return jmax * res.x.reshape(N, 2), cost
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_mpc_optimum_matches_an_independent_qp_solve(solver):
+    dt, N, limits = 0.1, 10, (1.0, 2.0, 10.0)
+    s = MPCSettings(solver=solver, eps=1e-7, max_iter=5000)
+    mpc = TripleMPC(dt, *limits, s)
+    # The reference solves the QP as tightened: containment by the margin (every plan
+    # here keeps more slack than that), limits by the fraction limit_margin.
+    tight = 1.0 - s.limit_margin
+    halfplanes = np.array([[0.0, -1.0, 0.3], [-1.0, 0.0, 0.3], [math.sqrt(0.5), math.sqrt(0.5), 0.6], [1.0, -0.2, 0.7]])
+    x0, jerks, goal = np.zeros(6), np.zeros((N, 2)), np.array([2.0, 1.0])
+    for _ in range(4):  # from rest, then from moving states
+        res = mpc.solve(x0, goal, halfplanes, jerks)
+        inner = halfplanes - [0.0, 0.0, s.margin]
+        ref, cost = _reference_plan(x0, goal, inner, dt, N, tuple(tight * v for v in limits), s)
+        assert res.status == "solved"
+        assert cost(res.jerks.ravel()) <= cost(ref.ravel()) * (1.0 + 1e-7)
+        assert np.allclose(res.jerks, ref, atol=1e-3 * limits[2])
+        x0, jerks = res.states[1], np.vstack([res.jerks[1:], np.zeros((1, 2))])
 
 
 def test_every_registered_mover_is_a_scenario_model_and_runs():

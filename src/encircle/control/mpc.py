@@ -1,24 +1,26 @@
-"""Receding-horizon QP for one triple-integrator robot (paper Eq. 19), solved with OSQP.
+"""Receding-horizon QP for one triple-integrator robot (paper Eq. 19).
 
-Decision variables z = [x_1 … x_N, j_0 … j_{N−1}]: the states after each step (6 each,
-:mod:`encircle.dynamics.triple` layout) and the jerks held over each step (2 each).
-The QP is assembled from small builders, once per (horizon, number of half-plane
-slots); every step only vectors and the values of the containment rows change.
+The decision variables are the 2N jerks j = [j_0 … j_{N−1}] held over the N steps; the
+states are eliminated with the prediction matrices of the exact ZOH model, so every
+quantity the QP constrains is affine in j for the robot's start state x_0. The QP is
+dense and small (2N variables, a few hundred rows at N = 10) and its half-plane normals
+change every step; it is solved with DAQP (a dual active-set solver for small dense QPs,
+the default) or OSQP (``MPCSettings.solver``).
 
 Equation-to-code map
 --------------------
 =============================================  =====================================================
-x_{m+1} = A x_m + B j_m (Eq. 18, exact ZOH)    :func:`dynamics_rows`
-position in S_i for all τ (Eq. 19)             :func:`containment_rows`: Bézier control points
-                                               b1, b2, b3 of every piece m ≥ 1 in every half-plane
-                                               n·p ≤ h of the safe polygon (the convex hull of the
-                                               control points holds the cubic; piece 0's b0..b2
-                                               depend only on x_0)
-|v| ≤ v_max for all τ                          :func:`limit_rows` on the velocity control points
+x_{m+1} = A x_m + B j_m (Eq. 18, exact ZOH)    :func:`prediction_matrices`: x_m = Φ_m x_0 + Γ_m j
+position in S_i for all τ (Eq. 19)             :func:`point_map`: Bézier control points b1, b2, b3
+                                               of every piece m ≥ 1 and b3 of piece 0, each in
+                                               every half-plane n·p ≤ h of the safe polygon (the
+                                               convex hull of the control points holds the cubic;
+                                               piece 0's b0..b2 depend only on x_0)
+|v| ≤ v_max for all τ                          :func:`limit_map` on the velocity control points
                                                v_m, v_m + a_mΔt/2 (quadratic piece)
-|a| ≤ a_max, |j| ≤ j_max                       :func:`limit_rows` on a_m (linear piece), j_m
-terminal braking v_N = a_N = 0                 :func:`terminal_rows`
-cost Σ w_p‖p_m − g‖² + w_v‖v‖² + w_a‖a‖² + …   :func:`cost_matrices`
+|a| ≤ a_max, |j| ≤ j_max                       :func:`limit_map` on a_m (linear piece), j_m
+terminal braking v_N = a_N = 0                 :class:`Condensed` ``T``, equality rows
+cost Σ w_p‖p_m − g‖² + w_v‖v‖² + w_a‖a‖² + …   :class:`Condensed` ``H``, ``Fx``, ``Fg``
 =============================================  =====================================================
 
 Norm limits use an inner polygon of the disc: ``limit_shape="octagon"`` (default) asks
@@ -26,14 +28,16 @@ Norm limits use an inner polygon of the disc: ``limit_shape="octagon"`` (default
 octagon inscribed in the circle of radius L, so ‖x‖ ≤ L exactly, losing at most 7.6 % of
 the limit on the diagonals; ``"box"`` asks |x|, |y| ≤ L/√2 (two rows instead of four).
 
-OSQP is a first-order solver: its answers satisfy the constraints only to its
-tolerances. :meth:`TripleMPC.solve` therefore never trusts them: it rolls the jerks
-out exactly, zeroes the terminal velocity and acceleration exactly (last two jerks),
-checks every inequality against the true bounds, and if one is violated blends the
-candidate with a known feasible plan (the committed braking plan, ``fallback``):
-the constraints are linear in the jerks for a fixed x_0, so the blend is feasible
-for the largest λ that the check allows. Tightened bounds (``margin``) make λ = 1 the
-usual case.
+A solver's answer is never trusted as it stands: :meth:`TripleMPC.solve` rolls the
+jerks out exactly, zeroes the terminal velocity and acceleration exactly (last two
+jerks), checks every inequality on the rolled-out states against the true bounds (with a
+depth of ``SAFETY`` to spare, so that round-off in any other evaluation cannot cross
+them), and if one is violated blends the candidate with a known feasible plan (the committed
+braking plan, ``fallback``): the constraints are affine in the jerks for a fixed x_0, so
+the blend is feasible for the largest λ that the check allows. The QP's bounds are
+tightened (containment by ``margin``, never beyond the committed plan's slack; limits by
+the fraction ``limit_margin``, with which the committed plan was planned), which makes
+λ = 1 the usual case.
 """
 
 from __future__ import annotations
@@ -48,24 +52,27 @@ import scipy.sparse as sp
 from ..dynamics import triple
 
 __all__ = [
-    "OSQP_INFINITY",
+    "SOLVERS",
+    "Condensed",
     "MPCSettings",
     "PlanResult",
     "TripleMPC",
-    "containment_rows",
-    "cost_matrices",
-    "dynamics_rows",
     "limit_directions",
-    "limit_rows",
+    "limit_map",
+    "point_map",
+    "prediction_matrices",
     "rollout",
-    "terminal_rows",
 ]
 
-#: OSQP treats bounds beyond this as infinite.
-OSQP_INFINITY = 1e30
+#: QP solvers :class:`TripleMPC` can call.
+SOLVERS = ("daqp", "osqp")
 
-#: QP structures by (horizon, Δt, limits, settings, slots), shared by every robot.
-_TEMPLATES: dict[tuple, dict] = {}
+#: Both solvers treat bounds beyond this as infinite.
+INFINITY = 1e30
+
+#: Depth [m per m of distance from the origin, at least 1 m; relative for the limits] by
+#: which an accepted plan satisfies every row in the exact check.
+SAFETY = 1e-12
 
 
 @dataclass(frozen=True)
@@ -77,8 +84,8 @@ class MPCSettings:
     limit_shape: "octagon" or "box" (inner polygons of the norm balls, see the module
     docstring); margin: tightening [m] of the containment rows in the QP (never beyond
     the committed plan's slack); limit_margin: relative tightening of the limit rows in
-    the QP (the exact check uses the true limits); eps: OSQP's absolute and relative tolerances;
-    max_iter: OSQP iteration cap.
+    the QP (the exact check uses the true limits); solver: "daqp" or "osqp";
+    eps, max_iter: OSQP's absolute and relative tolerances and its iteration cap.
     """
 
     horizon_steps: int = 10
@@ -90,6 +97,7 @@ class MPCSettings:
     limit_shape: str = "octagon"
     margin: float = 1e-3
     limit_margin: float = 1e-2
+    solver: str = "daqp"
     eps: float = 1e-4
     max_iter: int = 60
 
@@ -100,6 +108,8 @@ class MPCSettings:
             raise InputError(f"horizon_steps: must be an integer ≥ 2, got {self.horizon_steps!r}")
         if self.limit_shape not in ("octagon", "box"):
             raise InputError(f"limit_shape: expected 'octagon' or 'box', got {self.limit_shape!r}")
+        if self.solver not in SOLVERS:
+            raise InputError(f"solver: expected one of {', '.join(SOLVERS)}, got {self.solver!r}")
         for name in ("position_weight", "terminal_weight", "eps"):
             if not getattr(self, name) > 0:
                 raise InputError(f"{name}: must be positive, got {getattr(self, name)!r}")
@@ -116,132 +126,6 @@ def limit_directions(shape: str) -> tuple[np.ndarray, float]:
     return np.array([[1.0, 0.0], [h, h], [0.0, 1.0], [-h, h]]), math.cos(math.pi / 8)
 
 
-class _Rows:
-    """Triplets (row, col, value) and bounds of a block of constraint rows."""
-
-    def __init__(self):
-        self.rows: list[int] = []
-        self.cols: list[int] = []
-        self.vals: list[float] = []
-        self.lower: list[float] = []
-        self.upper: list[float] = []
-
-    def add(self, entries: list[tuple[int, float]], lo: float, hi: float) -> int:
-        r = len(self.lower)
-        for c, v in entries:
-            self.rows.append(r)
-            self.cols.append(c)
-            self.vals.append(v)
-        self.lower.append(lo)
-        self.upper.append(hi)
-        return r
-
-
-def _state(m: int, comp: int) -> int:
-    """Index in z of component ``comp`` of x_m (m ≥ 1)."""
-    return 6 * (m - 1) + comp
-
-
-def _jerk(N: int, m: int, axis: int) -> int:
-    return 6 * N + 2 * m + axis
-
-
-def dynamics_rows(N: int, dt: float) -> _Rows:
-    """6N equality rows x_{m+1} − A x_m − B j_m = 0 (the first: x_1 − B j_0 = A x_0,
-    whose right-hand side :meth:`TripleMPC.solve` fills in)."""
-    A, B = triple.discretize(dt)
-    out = _Rows()
-    for m in range(N):
-        for r in range(6):
-            entries = [(_state(m + 1, r), 1.0)]
-            if m > 0:
-                entries += [(_state(m, c), -A[r, c]) for c in range(6) if A[r, c] != 0.0]
-            entries += [(_jerk(N, m, c), -B[r, c]) for c in range(2) if B[r, c] != 0.0]
-            out.add(entries, 0.0, 0.0)
-    return out
-
-
-def terminal_rows(N: int) -> _Rows:
-    """4 rows v_N = 0, a_N = 0: the plan ends at rest, so it can be held forever."""
-    out = _Rows()
-    for comp in range(2, 6):
-        out.add([(_state(N, comp), 1.0)], 0.0, 0.0)
-    return out
-
-
-def position_points(N: int, dt: float) -> list[list[tuple[int, float]]]:
-    """The control points constrained in S_i, per axis offset 0: lists of (component,
-    coefficient) over x_m. b3 of every piece (p_1..p_N) and b1, b2 of pieces 1..N−1."""
-    pts = []
-    for m in range(1, N + 1):
-        pts.append([(m, 0, 1.0)])
-    for m in range(1, N):
-        pts.append([(m, 0, 1.0), (m, 2, dt / 3.0)])
-        pts.append([(m, 0, 1.0), (m, 2, 2.0 * dt / 3.0), (m, 4, dt * dt / 6.0)])
-    return pts
-
-
-def containment_rows(N: int, dt: float, slots: int) -> tuple[_Rows, np.ndarray, np.ndarray, np.ndarray]:
-    """Rows n_h·b ≤ u_h for every constrained control point b and half-plane slot h.
-
-    Returns the rows (with placeholder values) and, per triplet, its slot, axis and
-    coefficient, so that the values are ``normals[slot, axis] · coefficient``.
-    """
-    out = _Rows()
-    slot, axis, coef = [], [], []
-    for point in position_points(N, dt):
-        for h in range(slots):
-            entries = []
-            for ax in range(2):
-                for m, comp, c in point:
-                    entries.append((_state(m, comp + ax), c))
-                    slot.append(h)
-                    axis.append(ax)
-                    coef.append(c)
-            out.add(entries, -OSQP_INFINITY, OSQP_INFINITY)
-    return out, np.array(slot), np.array(axis), np.array(coef)
-
-
-def limit_rows(N: int, dt: float, shape: str, max_speed: float, max_acceleration: float, max_jerk: float) -> _Rows:
-    """Inner-polygon norm limits on v_m, v_m + a_mΔt/2 (m = 1..N−1), a_m (m = 1..N−1),
-    j_m (m = 0..N−1). Piece 0's own velocity control points depend on x_0 only."""
-    D, c = limit_directions(shape)
-    out = _Rows()
-
-    def add(points: list[list[tuple[int, float]]], limit: float) -> None:
-        for point in points:
-            for d in D:
-                entries = [(col_of(ax), v * d[ax]) for ax in range(2) if d[ax] != 0.0 for col_of, v in point]
-                out.add(entries, -c * limit, c * limit)
-
-    vel = []
-    for m in range(1, N):
-        vel.append([(lambda ax, m=m: _state(m, 2 + ax), 1.0)])
-        vel.append([(lambda ax, m=m: _state(m, 2 + ax), 1.0), (lambda ax, m=m: _state(m, 4 + ax), 0.5 * dt)])
-    add(vel, max_speed)
-    add([[(lambda ax, m=m: _state(m, 4 + ax), 1.0)] for m in range(1, N)], max_acceleration)
-    add([[(lambda ax, m=m: _jerk(N, m, ax), 1.0)] for m in range(N)], max_jerk)
-    return out
-
-
-def cost_matrices(N: int, s: MPCSettings) -> tuple[sp.csc_matrix, np.ndarray]:
-    """(P diagonal, w (nz,) the position weights): ½zᵀPz + qᵀz with q = −w∘ĝ."""
-    nz = 8 * N
-    diag = np.zeros(nz)
-    w = np.zeros(nz)
-    for m in range(1, N + 1):
-        wp = s.terminal_weight if m == N else s.position_weight
-        for ax in range(2):
-            w[_state(m, ax)] = wp
-            diag[_state(m, ax)] = wp
-            diag[_state(m, 2 + ax)] = s.velocity_weight
-            diag[_state(m, 4 + ax)] = s.acceleration_weight
-    for m in range(N):
-        for ax in range(2):
-            diag[_jerk(N, m, ax)] = s.jerk_weight
-    return sp.diags(2.0 * diag, format="csc"), 2.0 * w
-
-
 @functools.lru_cache(maxsize=32)
 def prediction_matrices(N: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
     """(Φ (6(N+1), 6), Γ (6(N+1), 2N)): the stacked states x_0..x_N = Φ x_0 + Γ j of the
@@ -255,6 +139,105 @@ def prediction_matrices(N: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
         Gam[m + 1] = np.einsum("ij,jlk->ilk", A, Gam[m])
         Gam[m + 1, :, m, :] = B
     return Phi.reshape(6 * (N + 1), 6), Gam.reshape(6 * (N + 1), 2 * N)
+
+
+def _x(m: int, comp: int) -> int:
+    """Index of component ``comp`` of x_m in the stacked states."""
+    return 6 * m + comp
+
+
+def point_map(N: int, dt: float) -> np.ndarray:
+    """(q, 2, 6(N+1)) map from the stacked states to the constrained position control
+    points: b3 of every piece (p_1..p_N), then b1 = p_m + v_mΔt/3 and
+    b2 = p_m + 2v_mΔt/3 + a_mΔt²/6 of pieces m = 1..N−1."""
+    terms = [[(m, 0, 1.0)] for m in range(1, N + 1)]
+    for m in range(1, N):
+        terms.append([(m, 0, 1.0), (m, 2, dt / 3.0)])
+        terms.append([(m, 0, 1.0), (m, 2, 2.0 * dt / 3.0), (m, 4, dt * dt / 6.0)])
+    out = np.zeros((len(terms), 2, 6 * (N + 1)))
+    for q, point in enumerate(terms):
+        for m, comp, c in point:
+            for ax in range(2):
+                out[q, ax, _x(m, comp + ax)] = c
+    return out
+
+
+def limit_map(N: int, dt: float, shape: str, max_speed: float, max_acceleration: float, max_jerk: float) -> tuple[np.ndarray, np.ndarray]:
+    """(L (l, 6(N+1) + 2N), bound (l,)): rows |L z| ≤ bound over z = [stacked states, jerks]
+    — the inner-polygon norm limits on v_m and v_m + a_mΔt/2 (m = 1..N−1), a_m
+    (m = 1..N−1) and j_m (m = 0..N−1). Piece 0's own velocity control points and a_0
+    depend on x_0 only."""
+    D, c = limit_directions(shape)
+    nx = 6 * (N + 1)
+    vectors: list[tuple[list[tuple[int, float]], float]] = []  # (axis-0 columns with weights, limit)
+    for m in range(1, N):
+        vectors.append(([(_x(m, 2), 1.0)], max_speed))
+        vectors.append(([(_x(m, 2), 1.0), (_x(m, 4), 0.5 * dt)], max_speed))
+    vectors += [([(_x(m, 4), 1.0)], max_acceleration) for m in range(1, N)]
+    vectors += [([(nx + 2 * m, 1.0)], max_jerk) for m in range(N)]
+    L = np.zeros((len(vectors) * len(D), nx + 2 * N))
+    bound = np.empty(L.shape[0])
+    for r, ((cols, limit), d) in enumerate((v, d) for v in vectors for d in D):
+        for col, w in cols:
+            for ax in range(2):
+                L[r, col + ax] += w * d[ax]
+        bound[r] = c * limit
+    return L, bound
+
+
+class Condensed:
+    """The QP in the jerks for one (horizon, Δt, limits, settings), shared by every robot.
+
+    With x_0 the start state and j the jerks (2N,):
+
+    - control points  b = Pp x_0 + Pj j, as (q, 2) points (``Pp`` (q, 2, 6), ``Pj`` (q, 2, 2N));
+    - limit rows      |Lx x_0 + Lj j| ≤ bound;
+    - terminal rows   T j = −T0 x_0 (v_N = a_N = 0);
+    - cost            ½ jᵀ H j + (Fx x_0 − Fg g)ᵀ j  for goal g.
+
+    ``B`` and ``L`` evaluate the control points and limit rows on stacked states and
+    jerks (the exact check).
+    """
+
+    def __init__(self, N: int, dt: float, limits: tuple[float, float, float], s: MPCSettings):
+        self.N, self.dt = N, dt
+        Phi, Gam = prediction_matrices(N, dt)
+        self.Phi, self.Gam = Phi, Gam
+        nx = 6 * (N + 1)
+        self.B = point_map(N, dt)
+        self.q = self.B.shape[0]
+        self.Pp = self.B @ Phi
+        self.Pj = self.B @ Gam
+        self.L, self.bound = limit_map(N, dt, s.limit_shape, *limits)
+        self.Lx = self.L[:, :nx] @ Phi
+        self.Lj = self.L[:, :nx] @ Gam + self.L[:, nx:]
+        end = slice(_x(N, 2), _x(N, 6))
+        self.T, self.T0 = Gam[end], Phi[end]
+        w = np.zeros(nx)  # state weights
+        for m in range(1, N + 1):
+            w[_x(m, 0) : _x(m, 2)] = s.terminal_weight if m == N else s.position_weight
+            w[_x(m, 2) : _x(m, 4)] = s.velocity_weight
+            w[_x(m, 4) : _x(m, 6)] = s.acceleration_weight
+        self.H = 2.0 * (Gam.T @ (w[:, None] * Gam)) + 2.0 * s.jerk_weight * np.eye(2 * N)
+        self.Fx = 2.0 * Gam.T @ (w[:, None] * Phi)
+        S = np.zeros((nx, 2))  # the goal in the position slots
+        for m in range(1, N + 1):
+            S[_x(m, 0), 0] = S[_x(m, 1), 1] = 1.0
+        self.Fg = 2.0 * Gam.T @ (w[:, None] * S)
+        # Joint sparsity of a containment row of each point (both axes: any normal).
+        self.point_pattern = np.abs(self.Pj).sum(axis=1) > 0.0
+
+    def points(self, states: np.ndarray) -> np.ndarray:
+        """(q, 2) constrained control points of the plan with these stacked states."""
+        return self.B @ states.reshape(-1)
+
+    def limit_values(self, states: np.ndarray, jerks: np.ndarray) -> np.ndarray:
+        return self.L @ np.concatenate([states.reshape(-1), jerks.reshape(-1)])
+
+
+@functools.lru_cache(maxsize=16)
+def condensed(N: int, dt: float, limits: tuple[float, float, float], settings: MPCSettings) -> Condensed:
+    return Condensed(N, dt, limits, settings)
 
 
 def rollout(x0: np.ndarray, jerks: np.ndarray, dt: float) -> np.ndarray:
@@ -287,7 +270,8 @@ class PlanResult:
 
     status: "solved" (the QP's answer, exactly feasible), "repaired" (blended with the
     committed plan, factor ``blend`` < 1), "fallback" (the committed plan itself: the
-    QP was infeasible or the solver failed); solve_ms: OSQP's solve time [ms].
+    QP was infeasible or the solver failed); solve_ms: the solver's own time [ms] (DAQP:
+    set-up + solve; OSQP: update + solve); iterations: the solver's iterations.
     """
 
     states: np.ndarray
@@ -298,146 +282,94 @@ class PlanResult:
     iterations: int
 
 
+@dataclass(frozen=True)
+class QP:
+    """min ½ jᵀHj + fᵀj  s.t.  T j = t,  lo ≤ C j ≤ hi  (dense; C holds containment then
+    limit rows; ``slots`` half-planes per control point in the containment rows)."""
+
+    H: np.ndarray
+    f: np.ndarray
+    T: np.ndarray
+    t: np.ndarray
+    C: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+
+
+def _daqp(qp: QP, warm: np.ndarray | None) -> tuple[np.ndarray | None, float, int]:
+    """(jerks or None, solver time [ms], iterations) from DAQP."""
+    import daqp
+
+    A = np.vstack([qp.T, qp.C])
+    upper = np.concatenate([qp.t, qp.hi])
+    lower = np.concatenate([qp.t, qp.lo])
+    sense = np.zeros(upper.size, dtype=np.intc)
+    sense[: qp.t.size] = 5  # equality
+    x, _, flag, info = daqp.solve(qp.H, qp.f, A, upper, lower, sense)
+    ms = 1e3 * (info["setup_time"] + info["solve_time"])
+    ok = flag in (1, 2) and np.all(np.isfinite(x))
+    return (np.asarray(x) if ok else None), ms, int(info["iterations"])
+
+
+class _OSQP:
+    """OSQP on the condensed QP: one instance per number of half-plane slots, set up once
+    (fixed sparsity: the joint pattern of each point's rows), then updated every step with
+    q, l, u and the values of A, which forces a refactorisation."""
+
+    def __init__(self, c: Condensed, settings: MPCSettings):
+        self.c, self.settings = c, settings
+        self.solvers: dict[int, tuple] = {}
+
+    def __call__(self, qp: QP, slots: int, warm: np.ndarray | None) -> tuple[np.ndarray | None, float, int]:
+        import osqp
+
+        c, s = self.c, self.settings
+        A = np.vstack([qp.T, qp.C])
+        lo = np.concatenate([qp.t, qp.lo])
+        hi = np.concatenate([qp.t, qp.hi])
+        if slots not in self.solvers:
+            pattern = np.vstack([c.T != 0.0, np.repeat(c.point_pattern, slots, axis=0), c.Lj != 0.0])
+            At = sp.csc_matrix(pattern.astype(np.float64))
+            At.sort_indices()
+            take = np.flatnonzero(pattern.T)  # CSC order: column by column, rows ascending
+            solver = osqp.OSQP()
+            At.data[:] = A.T.reshape(-1)[take]
+            solver.setup(
+                sp.csc_matrix(np.triu(qp.H)), qp.f, At, lo, hi, verbose=False, warm_starting=True, polishing=False,
+                eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
+            )
+            self.solvers[slots] = (solver, take)
+        else:
+            solver, take = self.solvers[slots]
+            solver.update(q=qp.f, l=lo, u=hi, Ax=A.T.reshape(-1)[take])
+        if warm is not None:
+            solver.warm_start(x=warm)
+        res = solver.solve(raise_error=False)
+        ms = 1e3 * float(res.info.solve_time + res.info.update_time)
+        ok = res.info.status_val in (1, 2, 7) and res.x is not None and np.all(np.isfinite(res.x))
+        return (res.x.copy() if ok else None), ms, int(res.info.iter)
+
+
 class TripleMPC:
     """The QP of one robot; build once, call :meth:`solve` every step.
 
     Parameters
     ----------
     dt : step [s]; max_speed, max_acceleration, max_jerk : limits [m/s, m/s², m/s³];
-    settings : :class:`MPCSettings`; slots : number of half-plane slots (grows on demand).
+    settings : :class:`MPCSettings`.
     """
 
-    def __init__(self, dt: float, max_speed: float, max_acceleration: float, max_jerk: float, settings: MPCSettings, slots: int = 6):
+    #: Half-plane slot counts of the OSQP instances (its sparsity pattern is fixed).
+    SIZES = (6, 8, 12, 16, 24, 32)
+
+    def __init__(self, dt: float, max_speed: float, max_acceleration: float, max_jerk: float, settings: MPCSettings):
         self.dt = float(dt)
         self.limits = (float(max_speed), float(max_acceleration), float(max_jerk))
         self.settings = settings
         self.N = settings.horizon_steps
-        self._sizes: dict[int, dict] = {}
-        self._build(slots)
-
-    def _build(self, slots: int) -> None:
-        """Switch to the QP with ``slots`` half-plane slots (one OSQP instance per size,
-        kept with its warm start, so a robot whose set briefly has more edges does not
-        pay for the larger QP afterwards)."""
-        if getattr(self, "slots", None) == slots:
-            return
-        last = getattr(self, "_last_x", None)  # the jerks: the same in every size
-        if hasattr(self, "slots"):
-            self._sizes[self.slots] = {k: getattr(self, k) for k in self._names + ("_solver",)}
-        if slots in self._sizes:
-            for name, value in self._sizes[slots].items():
-                setattr(self, name, value)
-            self._last_x = last
-            return
-        key = (self.N, self.dt, self.limits, self.settings, slots)
-        if key not in _TEMPLATES:
-            _TEMPLATES[key] = self._template(slots)
-        t = _TEMPLATES[key]
-        self._names = tuple(t)
-        for name, value in t.items():
-            setattr(self, name, value.copy() if isinstance(value, (np.ndarray, sp.spmatrix)) else value)
-        self._solver = None
-        self._last_x = last
-
-    #: Half-plane slot counts of the QPs a robot may use.
-    SIZES = (6, 8, 12, 16, 24, 32)
-
-    def _template(self, slots: int) -> dict:
-        """Build the QP structure (cached across robots: only values change per step)."""
-        N, dt, s = self.N, self.dt, self.settings
-        self.slots = slots
-        blocks = [dynamics_rows(N, dt), terminal_rows(N)]
-        cont, self._slot, self._axis, self._coef = containment_rows(N, dt, slots)
-        blocks.append(cont)
-        blocks.append(limit_rows(N, dt, s.limit_shape, *self.limits))
-        rows, cols, vals, lo, hi = [], [], [], [], []
-        offset = 0
-        starts = []
-        for b in blocks:
-            starts.append((offset, len(vals)))
-            rows += [r + offset for r in b.rows]
-            cols += b.cols
-            vals += b.vals
-            lo += b.lower
-            hi += b.upper
-            offset += len(b.lower)
-        self.m = offset
-        self.nz = 8 * N
-        self._cont_rows = (starts[2][0], starts[3][0])
-        self._cont_trip = (starts[2][1], starts[3][1])
-        self._eq_rows = starts[2][0]  # rows below this are equalities
-        self._vals = np.array(vals, dtype=np.float64)
-        self._lower = np.array(lo)
-        self._upper = np.array(hi)
-        # Triplet order → CSC order, through integer placeholders.
-        nnz = len(vals)
-        A = sp.csc_matrix((np.arange(1, nnz + 1, dtype=np.float64), (rows, cols)), shape=(self.m, self.nz))
-        A.sort_indices()
-        self._order = A.data.astype(np.int64) - 1
-        self._A = A
-        self._P, self._w = cost_matrices(N, s)
-        self._lim_lo = self._lower[starts[3][0] :].copy()
-        self._lim_hi = self._upper[starts[3][0] :].copy()
-        self._position_index = np.array([[_state(m, 0), _state(m, 1)] for m in range(1, N + 1)])
-        # Condensed QP for OSQP: z = M_x x_0 + M_j j eliminates the dynamics rows, so the
-        # solver sees the 2N jerks only (far better conditioned than the sparse form).
-        Phi, Gam = prediction_matrices(N, dt)
-        self._Mx = np.vstack([Phi[6:], np.zeros((2 * N, 6))])
-        self._Mj = np.vstack([Gam[6:], np.eye(2 * N)])
-        Pd = self._P.diagonal()
-        self._Pd = Pd
-        Pc = self._Mj.T @ (Pd[:, None] * self._Mj)
-        self._Pc = sp.csc_matrix(np.triu(Pc))
-        pattern = abs(A) @ np.abs(self._Mj)
-        pattern = sp.csc_matrix(pattern[6 * N :] > 0)
-        pattern.sort_indices()
-        self._pat_rows = pattern.indices.copy()
-        self._pat_cols = np.repeat(np.arange(2 * N), np.diff(pattern.indptr))
-        self._Ac = sp.csc_matrix((np.ones(pattern.nnz), pattern.indices.copy(), pattern.indptr.copy()), shape=pattern.shape)
-        # Values of the condensed A in CSC order: constant rows once; containment rows as
-        # normal[slot, axis] · G[point, axis, jerk column] (G: control point per jerk).
-        rows = self._pat_rows + 6 * N
-        cont = (rows >= self._cont_rows[0]) & (rows < self._cont_rows[1])
-        A_true = A.copy()
-        A_true.data[:] = self._vals[self._order]
-        self._Ax_base = (A_true @ self._Mj)[rows, self._pat_cols]
-        k = rows[cont] - self._cont_rows[0]
-        self._ax_at = np.flatnonzero(cont)
-        self._ax_slot = k % slots
-        point = k // slots
-        pts = position_points(N, dt)
-        G = np.zeros((len(pts), 2, 2 * N))
-        for qi, pt in enumerate(pts):
-            for m, comp, c in pt:
-                for ax in range(2):
-                    G[qi, ax] += c * self._Mj[_state(m, comp + ax)]
-        ax_of = self._pat_cols[cont] % 2
-        self._ax_axis = ax_of
-        self._ax_g = G[point, ax_of, self._pat_cols[cont]]
-        names = ("slots", "m", "nz", "_cont_rows", "_cont_trip", "_eq_rows", "_vals", "_lower", "_upper", "_order",
-                 "_A", "_P", "_w", "_lim_lo", "_lim_hi", "_position_index", "_slot", "_axis", "_coef",
-                 "_Mx", "_Mj", "_Pd", "_Pc", "_pat_rows", "_pat_cols", "_Ac",
-                 "_Ax_base", "_ax_at", "_ax_slot", "_ax_axis", "_ax_g")
-        return {k: getattr(self, k) for k in names}
-
-    def _set_normals(self, normals: np.ndarray) -> None:
-        a, b = self._cont_trip
-        self._vals[a:b] = normals[self._slot, self._axis] * self._coef
-        self._A.data[:] = self._vals[self._order]
-
-    def _bounds(self, x0: np.ndarray, offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        A, _ = triple.discretize(self.dt)
-        lo = self._lower.copy()
-        hi = self._upper.copy()
-        hi[0:6] = lo[0:6] = A @ x0
-        a, b = self._cont_rows
-        npts = (b - a) // self.slots
-        hi[a:b] = np.tile(offsets, npts)
-        return lo, hi
-
-    @staticmethod
-    def _z(states: np.ndarray, jerks: np.ndarray) -> np.ndarray:
-        return np.concatenate([states[1:].ravel(), jerks.ravel()])
+        self.c = condensed(self.N, self.dt, self.limits, settings)
+        self._osqp = _OSQP(self.c, settings) if settings.solver == "osqp" else None
+        self._last: np.ndarray | None = None  # the last answer shifted by a step
 
     def solve(self, x0: np.ndarray, goal: np.ndarray, halfplanes: np.ndarray, fallback_jerks: np.ndarray) -> PlanResult:
         """Plan from state x0 (6,) toward ``goal`` (2,) inside ``halfplanes`` (H, 3) rows
@@ -447,107 +379,88 @@ class TripleMPC:
         origin = x0[0:2].copy()
         local = x0.copy()
         local[0:2] = 0.0
-        hp = halfplanes.copy()
+        hp = np.array(halfplanes, dtype=np.float64).reshape(-1, 3)
         hp[:, 2] -= hp[:, :2] @ origin
-        res = self._solve_local(local, np.asarray(goal, dtype=np.float64) - origin, hp, fallback_jerks)
-        states = res.states.copy()
-        states[:, 0:2] += origin
-        return PlanResult(states, res.jerks, res.status, res.blend, res.solve_ms, res.iterations)
+        res = self._solve_local(local, np.asarray(goal, dtype=np.float64) - origin, hp, fallback_jerks,
+                                SAFETY * max(1.0, float(np.abs(origin).max())))
+        res.states[:, 0:2] += origin
+        return res
 
-    def _solve_local(self, x0: np.ndarray, goal: np.ndarray, halfplanes: np.ndarray, fallback_jerks: np.ndarray) -> PlanResult:
-        import osqp
+    def _qp(self, x0: np.ndarray, goal: np.ndarray, normals: np.ndarray, offsets: np.ndarray, zf: np.ndarray) -> QP:
+        """The tightened QP from x0 inside the half-planes; ``zf`` the committed plan's jerks."""
+        c, s = self.c, self.settings
+        H = normals.shape[0]
+        # Containment: n_h·(Pp x0 + Pj j) ≤ h for every point and slot.
+        C = np.einsum("hk,qkj->qhj", normals, c.Pj).reshape(c.q * H, -1)
+        hi = (offsets[None, :] - (c.Pp @ x0) @ normals.T).reshape(-1)
+        slack = hi - C @ zf
+        hi_c = np.where(np.isfinite(hi), hi - np.clip(slack, 0.0, s.margin), INFINITY)
+        # Limits: |Lx x0 + Lj j| ≤ bound, tightened by limit_margin (the committed plan was
+        # planned with the same tightening).
+        base = c.Lx @ x0
+        tight = s.limit_margin * c.bound
+        hi_l = c.bound - tight - base
+        lo_l = -c.bound + tight - base
+        f = c.Fx @ x0 - c.Fg @ goal
+        return QP(c.H, f, c.T, -c.T0 @ x0, np.vstack([C, c.Lj]), np.concatenate([np.full(hi_c.size, -INFINITY), lo_l]), np.concatenate([hi_c, hi_l]))
 
-        H = halfplanes.shape[0]
-        self._build(next((k for k in self.SIZES if k >= H), int(8 * math.ceil(H / 8))))
-        normals = np.zeros((self.slots, 2))
-        offsets = np.full(self.slots, OSQP_INFINITY)
-        normals[:H] = halfplanes[:, :2]
-        offsets[:H] = halfplanes[:, 2]
-        self._set_normals(normals)
-        lo, hi = self._bounds(x0, offsets)
+    def _solve_local(self, x0: np.ndarray, goal: np.ndarray, halfplanes: np.ndarray, fallback_jerks: np.ndarray, depth: float) -> PlanResult:
+        slots = halfplanes.shape[0]
+        if self._osqp is not None:  # fixed slot counts: pad with inactive half-planes
+            slots = next((k for k in self.SIZES if k >= slots), int(8 * math.ceil(slots / 8)))
+        normals = np.zeros((slots, 2))
+        offsets = np.full(slots, np.inf)
+        normals[: halfplanes.shape[0]] = halfplanes[:, :2]
+        offsets[: halfplanes.shape[0]] = halfplanes[:, 2]
+        zf = fallback_jerks.reshape(-1)
+        qp = self._qp(x0, goal, normals, offsets, zf)
+        warm = zf if self._last is None else self._last
+        if self._osqp is not None:
+            x, solve_ms, iters = self._osqp(qp, slots, warm)
+        else:
+            x, solve_ms, iters = _daqp(qp, warm)
         Xf = rollout(x0, fallback_jerks, self.dt)
         Xf[-1, 2:] = 0.0
-        zf = self._z(Xf, fallback_jerks)
-        # Tighten the containment rows by the margin, never beyond the committed plan's
-        # slack (so it stays feasible); the limit rows by a fixed fraction (the committed
-        # plan was planned with the same tightening).
-        a, b = self._cont_rows
-        Az = (self._A @ zf)[a:b]
-        lo_t, hi_t = lo.copy(), hi.copy()
-        hi_t[a:b] = np.where(hi[a:b] < OSQP_INFINITY, hi[a:b] - np.minimum(self.settings.margin, np.maximum(hi[a:b] - Az, 0.0)), hi[a:b])
-        hi_t[b:] = hi[b:] * (1.0 - self.settings.limit_margin)
-        lo_t[b:] = lo[b:] * (1.0 - self.settings.limit_margin)
-        target = np.zeros(self.nz)
-        target[: 6 * self.N] = np.tile(np.concatenate([goal, np.zeros(4)]), self.N)
-        q_s = -self._w * target
-        # Condense: rows from 6N on (terminal, containment, limits) in the jerks alone.
-        e0 = 6 * self.N
-        free = self._Mx @ x0
-        offset = (self._A @ free)[e0:]
-        lo_c = np.maximum(lo_t[e0:] - offset, -OSQP_INFINITY)
-        hi_c = np.minimum(hi_t[e0:] - offset, OSQP_INFINITY)
-        q = self._Mj.T @ (self._Pd * free + q_s)
-        Ax = self._Ax_base.copy()
-        Ax[self._ax_at] = normals[self._ax_slot, self._ax_axis] * self._ax_g
-        if self._solver is None:
-            self._solver = osqp.OSQP()
-            s = self.settings
-            self._Ac.data[:] = Ax
-            self._solver.setup(
-                self._Pc, q, self._Ac, lo_c, hi_c, verbose=False, warm_starting=True, polishing=False,
-                eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
-            )
-        else:
-            self._solver.update(q=q, l=lo_c, u=hi_c, Ax=Ax)
-        # Warm start: the last answer shifted by a step, else the committed plan.
-        self._solver.warm_start(x=fallback_jerks.reshape(-1) if self._last_x is None else self._last_x)
-        res = self._solver.solve(raise_error=False)
-        solve_ms = 1e3 * float(res.info.solve_time + res.info.update_time)
-        iters = int(res.info.iter)
-        ok = res.info.status_val in (1, 2, 7) and res.x is not None and np.all(np.isfinite(res.x))
-        if ok:
-            jerks = res.x.reshape(self.N, 2).copy()
-            X, jerks = _brake_exactly(x0, jerks, self.dt)
-            zc = self._z(X, jerks)
-            lam = self._blend(zc, zf, lo, hi)
+        if x is not None:
+            X, jerks = _brake_exactly(x0, x.reshape(self.N, 2), self.dt)
+            # Every row g ≤ 0 must hold with depth to spare (so that any other evaluation of
+            # the plan, and its shift back to world coordinates, still satisfies it), or
+            # with the committed plan's own depth where that is less.
+            gf = self._values(Xf, fallback_jerks, normals, offsets)
+            tau = np.concatenate([np.full(gf.size - 2 * self.c.bound.size, depth), np.tile(SAFETY * self.c.bound, 2)])
+            need = -np.minimum(tau, np.maximum(-gf, 0.0))
+            vf = gf - need
+            lam = self._blend(self._values(X, jerks, normals, offsets) - need, vf)
+            if 0.0 < lam < 1.0:
+                jerks = lam * jerks + (1.0 - lam) * fallback_jerks
+                X = rollout(x0, jerks, self.dt)
+                X[-1, 2:] = 0.0
+                if self._blend(self._values(X, jerks, normals, offsets) - need, vf) < 1.0:
+                    lam = 0.0
             if lam > 0.0:
-                if lam < 1.0:
-                    jerks = lam * jerks + (1.0 - lam) * fallback_jerks
-                    X = rollout(x0, jerks, self.dt)
-                    X[-1, 2:] = 0.0
-                    if self._blend(self._z(X, jerks), zf, lo, hi) < 1.0:
-                        lam = 0.0
-                if lam > 0.0:
-                    self._last_x = np.concatenate([jerks[1:].ravel(), np.zeros(2)])
-                    return PlanResult(X, jerks, "solved" if lam == 1.0 else "repaired", lam, solve_ms, iters)
-        self._last_x = None
+                self._last = np.concatenate([jerks[1:].ravel(), np.zeros(2)])
+                return PlanResult(X, jerks, "solved" if lam == 1.0 else "repaired", lam, solve_ms, iters)
+        self._last = None
         return PlanResult(Xf, fallback_jerks.copy(), "fallback", 0.0, solve_ms, iters)
 
-    def _shift(self, z: np.ndarray) -> np.ndarray:
-        """The plan one step later (warm start): drop x_1 and j_0, hold the end state."""
-        N = self.N
-        X = z[: 6 * N].reshape(N, 6)
-        J = z[6 * N :].reshape(N, 2)
-        return np.concatenate([X[1:].ravel(), X[-1], J[1:].ravel(), np.zeros(2)])
+    def _values(self, X: np.ndarray, jerks: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+        """Every inequality of the plan (X, jerks) as g ≤ 0, evaluated on its states:
+        containment rows, then the limit rows' upper and lower sides."""
+        c = self.c
+        pts = c.points(X).reshape(c.q, 2)
+        lim = c.limit_values(X, jerks)
+        finite = np.isfinite(offsets)
+        cont = pts @ normals[finite].T - offsets[finite]
+        return np.concatenate([cont.ravel(), lim - c.bound, -c.bound - lim])
 
-    #: Tolerance [row units] of the exact feasibility check: none, so that round-off
-    #: cannot ratchet a robot that slides along its boundary step after step.
-    TOLERANCE = 0.0
-
-    def _blend(self, zc: np.ndarray, zf: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
-        """Largest λ ∈ [0, 1] with λ·zc + (1 − λ)·zf within the true inequality bounds."""
-        e = self._eq_rows
-        gc = (self._A @ zc)[e:]
-        gf = (self._A @ zf)[e:]
-        tol = self.TOLERANCE
-        lam = 1.0
-        for g_c, g_f, bound, sign in ((gc, gf, hi[e:], 1.0), (gc, gf, lo[e:], -1.0)):
-            vc = sign * (g_c - bound) - tol
-            vf = sign * (g_f - bound) - tol
-            bad = vc > 0.0
-            if np.any(bad):
-                denom = vc[bad] - vf[bad]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    ratio = np.where(denom > 0.0, -vf[bad] / denom, 0.0)
-                lam = min(lam, float(np.clip(ratio, 0.0, 1.0).min()) * (1.0 - 1e-12))
-        return lam
+    @staticmethod
+    def _blend(vc: np.ndarray, vf: np.ndarray) -> float:
+        """Largest λ ∈ [0, 1] with λ·vc + (1 − λ)·vf ≤ 0 (no tolerance to the outside, so
+        that round-off cannot ratchet a robot that slides along its boundary)."""
+        bad = vc > 0.0
+        if not np.any(bad):
+            return 1.0
+        denom = vc[bad] - vf[bad]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.where(denom > 0.0, -vf[bad] / denom, 0.0)
+        return float(np.clip(ratio, 0.0, 1.0).min()) * (1.0 - 1e-12)
