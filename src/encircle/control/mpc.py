@@ -208,6 +208,7 @@ class Condensed:
         self.q = self.B.shape[0]
         self.Pp = self.B @ Phi
         self.Pj = self.B @ Gam
+        self.Pj_flat = np.ascontiguousarray(self.Pj.transpose(1, 0, 2).reshape(2, -1))  # (2, q·2N)
         self.L, self.bound = limit_map(N, dt, s.limit_shape, *limits)
         self.Lx = self.L[:, :nx] @ Phi
         self.Lj = self.L[:, :nx] @ Gam + self.L[:, nx:]
@@ -226,13 +227,16 @@ class Condensed:
         self.Fg = 2.0 * Gam.T @ (w[:, None] * S)
         # Joint sparsity of a containment row of each point (both axes: any normal).
         self.point_pattern = np.abs(self.Pj).sum(axis=1) > 0.0
+        # Braking: Δa_N = Δt(δ_{N−2} + δ_{N−1}), Δv_N = Δt²(3/2 δ_{N−2} + 1/2 δ_{N−1}).
+        self.brake_gain = np.linalg.inv(np.array([[1.5 * dt * dt, 0.5 * dt * dt], [dt, dt]]))
 
-    def points(self, states: np.ndarray) -> np.ndarray:
-        """(q, 2) constrained control points of the plan with these stacked states."""
-        return self.B @ states.reshape(-1)
-
-    def limit_values(self, states: np.ndarray, jerks: np.ndarray) -> np.ndarray:
-        return self.L @ np.concatenate([states.reshape(-1), jerks.reshape(-1)])
+    def brake(self, x0: np.ndarray, jerks: np.ndarray) -> np.ndarray:
+        """The jerks (N, 2) with the last two changed so that v_N = a_N = 0 (to round-off;
+        :func:`_plan_states` then zeroes them exactly)."""
+        end = self.T @ jerks.reshape(-1) + self.T0 @ x0  # [v_N, a_N]
+        out = jerks.copy()
+        out[-2:] -= self.brake_gain @ end.reshape(2, 2)
+        return out
 
 
 @functools.lru_cache(maxsize=16)
@@ -249,19 +253,11 @@ def rollout(x0: np.ndarray, jerks: np.ndarray, dt: float) -> np.ndarray:
     return X
 
 
-def _brake_exactly(x0: np.ndarray, jerks: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Change the last two jerks so that v_N = a_N = 0 exactly; (states, jerks)."""
-    X = rollout(x0, jerks, dt)
-    v, a = X[-1, 2:4], X[-1, 4:6]
-    # Δa_N = Δt(δ_{N−2} + δ_{N−1}); Δv_N = Δt²(3/2 δ_{N−2} + 1/2 δ_{N−1}).
-    M = np.array([[dt, dt], [1.5 * dt * dt, 0.5 * dt * dt]])
-    delta = np.linalg.solve(M, -np.vstack([a, v]))  # (2, 2): rows = jerk index, cols = axis
-    jerks = jerks.copy()
-    jerks[-2] += delta[0]
-    jerks[-1] += delta[1]
+def _plan_states(x0: np.ndarray, jerks: np.ndarray, dt: float) -> np.ndarray:
+    """The states of a braking plan: rolled out, v_N = a_N = 0 exactly."""
     X = rollout(x0, jerks, dt)
     X[-1, 2:] = 0.0
-    return X, jerks
+    return X
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,28 +280,26 @@ class PlanResult:
 
 @dataclass(frozen=True)
 class QP:
-    """min ½ jᵀHj + fᵀj  s.t.  T j = t,  lo ≤ C j ≤ hi  (dense; C holds containment then
-    limit rows; ``slots`` half-planes per control point in the containment rows)."""
+    """min ½ jᵀHj + fᵀj  s.t.  lo ≤ A j ≤ hi, dense; the first ``eq`` rows are equalities
+    (lo = hi: terminal braking), then the containment rows (slot-major: every point in
+    half-plane 0, then in half-plane 1, …), then the limit rows."""
 
     H: np.ndarray
     f: np.ndarray
-    T: np.ndarray
-    t: np.ndarray
-    C: np.ndarray
+    A: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
+    eq: int
 
 
-def _daqp(qp: QP, warm: np.ndarray | None) -> tuple[np.ndarray | None, float, int]:
-    """(jerks or None, solver time [ms], iterations) from DAQP."""
+def _daqp(qp: QP, slots: int, warm: np.ndarray | None) -> tuple[np.ndarray | None, float, int]:
+    """(jerks or None, solver time [ms], iterations) from DAQP (set up anew each step: its
+    set-up is the factorisation that any change of the half-plane normals needs)."""
     import daqp
 
-    A = np.vstack([qp.T, qp.C])
-    upper = np.concatenate([qp.t, qp.hi])
-    lower = np.concatenate([qp.t, qp.lo])
-    sense = np.zeros(upper.size, dtype=np.intc)
-    sense[: qp.t.size] = 5  # equality
-    x, _, flag, info = daqp.solve(qp.H, qp.f, A, upper, lower, sense)
+    sense = np.zeros(qp.lo.size, dtype=np.intc)
+    sense[: qp.eq] = 5  # equality
+    x, _, flag, info = daqp.solve(qp.H, qp.f, qp.A, qp.hi, qp.lo, sense)
     ms = 1e3 * (info["setup_time"] + info["solve_time"])
     ok = flag in (1, 2) and np.all(np.isfinite(x))
     return (np.asarray(x) if ok else None), ms, int(info["iterations"])
@@ -324,24 +318,21 @@ class _OSQP:
         import osqp
 
         c, s = self.c, self.settings
-        A = np.vstack([qp.T, qp.C])
-        lo = np.concatenate([qp.t, qp.lo])
-        hi = np.concatenate([qp.t, qp.hi])
         if slots not in self.solvers:
-            pattern = np.vstack([c.T != 0.0, np.repeat(c.point_pattern, slots, axis=0), c.Lj != 0.0])
+            pattern = np.vstack([c.T != 0.0, np.tile(c.point_pattern, (slots, 1)), c.Lj != 0.0])
             At = sp.csc_matrix(pattern.astype(np.float64))
             At.sort_indices()
             take = np.flatnonzero(pattern.T)  # CSC order: column by column, rows ascending
             solver = osqp.OSQP()
-            At.data[:] = A.T.reshape(-1)[take]
+            At.data[:] = qp.A.T.reshape(-1)[take]
             solver.setup(
-                sp.csc_matrix(np.triu(qp.H)), qp.f, At, lo, hi, verbose=False, warm_starting=True, polishing=False,
-                eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
+                sp.csc_matrix(np.triu(qp.H)), qp.f, At, qp.lo, qp.hi, verbose=False, warm_starting=True,
+                polishing=False, eps_abs=s.eps, eps_rel=s.eps, max_iter=s.max_iter,
             )
             self.solvers[slots] = (solver, take)
         else:
             solver, take = self.solvers[slots]
-            solver.update(q=qp.f, l=lo, u=hi, Ax=A.T.reshape(-1)[take])
+            solver.update(q=qp.f, l=qp.lo, u=qp.hi, Ax=qp.A.T.reshape(-1)[take])
         if warm is not None:
             solver.warm_start(x=warm)
         res = solver.solve(raise_error=False)
@@ -386,23 +377,36 @@ class TripleMPC:
         res.states[:, 0:2] += origin
         return res
 
-    def _qp(self, x0: np.ndarray, goal: np.ndarray, normals: np.ndarray, offsets: np.ndarray, zf: np.ndarray) -> QP:
-        """The tightened QP from x0 inside the half-planes; ``zf`` the committed plan's jerks."""
+    def _qp(self, x0: np.ndarray, goal: np.ndarray, normals: np.ndarray, offsets: np.ndarray, zf: np.ndarray) -> tuple[QP, np.ndarray, np.ndarray]:
+        """The tightened QP from x0 inside the half-planes, and (G, b): the exact rows as
+        [G j; −G_l j] − b ≤ 0, G = [containment; limits] (the QP's rows after the
+        equalities; G_l its limit rows), b the true bounds. ``zf``: the committed plan's jerks."""
         c, s = self.c, self.settings
-        H = normals.shape[0]
-        # Containment: n_h·(Pp x0 + Pj j) ≤ h for every point and slot.
-        C = np.einsum("hk,qkj->qhj", normals, c.Pj).reshape(c.q * H, -1)
-        hi = (offsets[None, :] - (c.Pp @ x0) @ normals.T).reshape(-1)
-        slack = hi - C @ zf
-        hi_c = np.where(np.isfinite(hi), hi - np.clip(slack, 0.0, s.margin), INFINITY)
-        # Limits: |Lx x0 + Lj j| ≤ bound, tightened by limit_margin (the committed plan was
-        # planned with the same tightening).
-        base = c.Lx @ x0
-        tight = s.limit_margin * c.bound
-        hi_l = c.bound - tight - base
-        lo_l = -c.bound + tight - base
-        f = c.Fx @ x0 - c.Fg @ goal
-        return QP(c.H, f, c.T, -c.T0 @ x0, np.vstack([C, c.Lj]), np.concatenate([np.full(hi_c.size, -INFINITY), lo_l]), np.concatenate([hi_c, hi_l]))
+        H, eq, nq, nl = normals.shape[0], c.T.shape[0], c.q * normals.shape[0], c.Lj.shape[0]
+        A = np.empty((eq + nq + nl, c.Pj.shape[2]))
+        A[:eq] = c.T
+        # Containment: n_h·(Pp x0 + Pj j) ≤ h for every slot h and point.
+        np.matmul(normals, c.Pj_flat, out=A[eq : eq + nq].reshape(H, -1))
+        A[eq + nq :] = c.Lj
+        hi = (offsets[:, None] - normals @ (c.Pp @ x0).T).reshape(-1)
+        G = A[eq:]
+        base = c.Lx @ x0  # limits: |Lx x0 + Lj j| ≤ bound
+        b = np.concatenate([hi, c.bound - base, c.bound + base])
+        slack = hi - G[:nq] @ zf
+        # Tightened: containment by the margin within the committed plan's slack, limits
+        # by limit_margin (the committed plan was planned with the same).
+        bound = (1.0 - s.limit_margin) * c.bound
+        t = -c.T0 @ x0
+        lo = np.concatenate([t, np.full(nq, -INFINITY), -bound - base])
+        up = np.concatenate([t, np.where(np.isfinite(hi), hi - np.clip(slack, 0.0, s.margin), INFINITY), bound - base])
+        return QP(c.H, c.Fx @ x0 - c.Fg @ goal, A, lo, up, eq), G, b
+
+    @staticmethod
+    def _values(G: np.ndarray, b: np.ndarray, jerks: np.ndarray) -> np.ndarray:
+        """Every inequality of the plan with these jerks as g ≤ 0 (see :meth:`_qp`)."""
+        g = G @ jerks.reshape(-1)
+        limits = b.size - G.shape[0]  # the last rows of G, bounded on both sides
+        return np.concatenate([g, -g[G.shape[0] - limits :]]) - b
 
     def _solve_local(self, x0: np.ndarray, goal: np.ndarray, halfplanes: np.ndarray, fallback_jerks: np.ndarray, depth: float) -> PlanResult:
         slots = halfplanes.shape[0]
@@ -413,45 +417,30 @@ class TripleMPC:
         normals[: halfplanes.shape[0]] = halfplanes[:, :2]
         offsets[: halfplanes.shape[0]] = halfplanes[:, 2]
         zf = fallback_jerks.reshape(-1)
-        qp = self._qp(x0, goal, normals, offsets, zf)
+        qp, G, b = self._qp(x0, goal, normals, offsets, zf)
         warm = zf if self._last is None else self._last
-        if self._osqp is not None:
-            x, solve_ms, iters = self._osqp(qp, slots, warm)
-        else:
-            x, solve_ms, iters = _daqp(qp, warm)
-        Xf = rollout(x0, fallback_jerks, self.dt)
-        Xf[-1, 2:] = 0.0
+        x, solve_ms, iters = (self._osqp or _daqp)(qp, slots, warm)
         if x is not None:
-            X, jerks = _brake_exactly(x0, x.reshape(self.N, 2), self.dt)
+            jerks = self.c.brake(x0, x.reshape(self.N, 2))
             # Every row g ≤ 0 must hold with depth to spare (so that any other evaluation of
             # the plan, and its shift back to world coordinates, still satisfies it), or
             # with the committed plan's own depth where that is less.
-            gf = self._values(Xf, fallback_jerks, normals, offsets)
-            tau = np.concatenate([np.full(gf.size - 2 * self.c.bound.size, depth), np.tile(SAFETY * self.c.bound, 2)])
+            gf = self._values(G, b, zf)
+            tau = np.full(gf.size, depth)
+            tau[gf.size - 2 * self.c.bound.size :] = SAFETY * np.tile(self.c.bound, 2)
             need = -np.minimum(tau, np.maximum(-gf, 0.0))
             vf = gf - need
-            lam = self._blend(self._values(X, jerks, normals, offsets) - need, vf)
+            lam = self._blend(self._values(G, b, jerks) - need, vf)
             if 0.0 < lam < 1.0:
                 jerks = lam * jerks + (1.0 - lam) * fallback_jerks
-                X = rollout(x0, jerks, self.dt)
-                X[-1, 2:] = 0.0
-                if self._blend(self._values(X, jerks, normals, offsets) - need, vf) < 1.0:
+                if self._blend(self._values(G, b, jerks) - need, vf) < 1.0:
                     lam = 0.0
             if lam > 0.0:
                 self._last = np.concatenate([jerks[1:].ravel(), np.zeros(2)])
-                return PlanResult(X, jerks, "solved" if lam == 1.0 else "repaired", lam, solve_ms, iters)
+                status = "solved" if lam == 1.0 else "repaired"
+                return PlanResult(_plan_states(x0, jerks, self.dt), jerks, status, lam, solve_ms, iters)
         self._last = None
-        return PlanResult(Xf, fallback_jerks.copy(), "fallback", 0.0, solve_ms, iters)
-
-    def _values(self, X: np.ndarray, jerks: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-        """Every inequality of the plan (X, jerks) as g ≤ 0, evaluated on its states:
-        containment rows, then the limit rows' upper and lower sides."""
-        c = self.c
-        pts = c.points(X).reshape(c.q, 2)
-        lim = c.limit_values(X, jerks)
-        finite = np.isfinite(offsets)
-        cont = pts @ normals[finite].T - offsets[finite]
-        return np.concatenate([cont.ravel(), lim - c.bound, -c.bound - lim])
+        return PlanResult(_plan_states(x0, fallback_jerks, self.dt), fallback_jerks.copy(), "fallback", 0.0, solve_ms, iters)
 
     @staticmethod
     def _blend(vc: np.ndarray, vf: np.ndarray) -> float:
