@@ -287,6 +287,11 @@ def test_scenario_keys_are_validated_by_name():
         ({"uncertainty": {"noise": 0.1}}, "uncertainty.noise"),
         ({"uncertainty": 3}, "uncertainty"),
         ({"dynamics": "tripel"}, "dynamics"),
+        ({"mpc": {"horizon": 20}}, "mpc.horizon"),
+        ({"mpc": {"horizon_steps": 1}}, "mpc.horizon_steps"),
+        ({"mpc": {"solver": "gurobi"}}, "mpc.solver"),
+        ({"mpc": {"position_weight": "high"}}, "mpc.position_weight"),
+        ({"mpc": [10]}, "mpc"),
     ]:
         with pytest.raises(InputError, match=f"^{where.replace('.', '[.]')}"):
             scenario_from_dict(d | bad)
@@ -294,6 +299,19 @@ def test_scenario_keys_are_validated_by_name():
     assert sc.pursuers.max_acceleration == 1.5
     assert scenario_from_dict(sc.to_dict()).pursuers.max_acceleration == 1.5
     assert uncertainty_from_dict({"delay": 2.0}).delay == 2
+
+
+def test_planner_settings_from_the_scenario_reach_the_mover():
+    from encircle.sim.simulator import _mover
+    from encircle.strategies.base import Scene
+
+    d = load_scenario("open").to_dict() | {"dynamics": "triple", "mpc": {"horizon_steps": 14, "solver": "osqp"}}
+    sc = scenario_from_dict(d)
+    assert scenario_from_dict(sc.to_dict()).mpc == sc.mpc and sc.to_dict()["mpc"] == {"horizon_steps": 14, "solver": "osqp"}
+    mover = _mover(MOVERS["triple"], sc.pursuers, Scene.from_scenario(sc), sc.dt)
+    assert mover.settings == MPCSettings(horizon_steps=14, solver="osqp") and mover.plan_jerks.shape[1] == 14
+    r = simulate(sc, max_time=1.0)
+    assert r.metrics.collisions == 0 and r.metrics.solve_ms_median > 0
 
 
 def test_limits_from_the_scenario_reach_the_mover():
@@ -337,3 +355,8 @@ def test_cli_runs_each_model_and_rejects_bad_uncertainty():
     assert out.exit_code == 2 and "uncertainty.sigma" in out.output
     out = runner.invoke(cli, ["run", "open", "--uncertainty", "delay"])
     assert out.exit_code == 2 and "KEY=VALUE" in out.output
+    out = runner.invoke(cli, ["run", "open", "--dynamics", "triple", "--max-time", "1", "--json", "--mpc", "horizon_steps=12",
+                              "--mpc", "solver=osqp"])
+    assert out.exit_code == 0, out.output
+    out = runner.invoke(cli, ["run", "open", "--dynamics", "triple", "--mpc", "horizon=12"])
+    assert out.exit_code == 2 and "mpc.horizon: unknown key; did you mean 'horizon_steps'?" in out.output

@@ -161,7 +161,15 @@ def _metrics_table(metrics, title: str):
     help="sensing/actuation uncertainty, e.g. position_noise=0.05 noise_bound=0.1 error_bound=0.1 "
     "delay=2 drop_probability=0.1 actuation_noise=0.01",
 )
-def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot, animation=None, html=None, dynamics=None, uncertainty=()):
+@click.option(
+    "--mpc",
+    "mpc",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="triple-integrator planner settings, e.g. horizon_steps=20 solver=osqp (see docs/dynamics.md)",
+)
+def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot, animation=None, html=None, dynamics=None,
+        uncertainty=(), mpc=()):
     """Simulate one trial and print its metrics.
 
     SCENARIO is a built-in name (see `encircle scenarios`) or a YAML/JSON/TOML file.
@@ -179,7 +187,15 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
         import dataclasses
 
         sc = dataclasses.replace(sc, max_time=max_time)
-    unc = _uncertainty_option(uncertainty, sc)
+    from .world.uncertainty import uncertainty_from_dict
+
+    unc = _mapping_option("--uncertainty", uncertainty, sc.uncertainty, uncertainty_from_dict)
+    if mpc:
+        import dataclasses
+
+        from .control.mpc import mpc_from_dict
+
+        sc = dataclasses.replace(sc, mpc=mpc_from_dict(_mapping_option("--mpc", mpc, sc.mpc, mpc_from_dict)))
     result = simulate(sc, p_name, e_name, seed=seed, pursuer_params=p_kw, evader_params=e_kw, dynamics=dynamics, uncertainty=unc)
     m = result.metrics
     if save:
@@ -210,24 +226,23 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
             console.print(f"{what} written to {path}")
 
 
-def _uncertainty_option(items: tuple[str, ...], sc) -> dict | None:
-    """``--uncertainty KEY=VALUE`` items merged over the scenario's own, or None."""
+def _mapping_option(flag: str, items: tuple[str, ...], current: Any, parse: Any) -> dict | None:
+    """``flag KEY=VALUE`` items merged over the scenario's own settings ``current`` (an
+    object with ``to_dict`` or None), checked by ``parse``; None without items."""
     if not items:
         return None
     import yaml
 
-    from .world.uncertainty import uncertainty_from_dict
-
-    values = dict(sc.uncertainty.to_dict()) if sc.uncertainty is not None else {}
+    values = dict(current.to_dict()) if current is not None else {}
     for item in items:
         key, sep, text = item.partition("=")
         if not sep or not key:
-            raise InputError(f"--uncertainty: expected KEY=VALUE, got {item!r}")
+            raise InputError(f"{flag}: expected KEY=VALUE, got {item!r}")
         try:
             values[key.strip()] = yaml.safe_load(text)
         except yaml.YAMLError:
-            raise InputError(f"--uncertainty {key}: cannot read {text!r}") from None
-    uncertainty_from_dict(values)  # errors name the key
+            raise InputError(f"{flag} {key}: cannot read {text!r}") from None
+    parse(values)  # errors name the key
     return values
 
 

@@ -44,12 +44,13 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
-import scipy.sparse as sp
 
 from ..dynamics import triple
+from ..errors import InputError, suggest
 
 __all__ = [
     "SOLVERS",
@@ -59,6 +60,7 @@ __all__ = [
     "TripleMPC",
     "limit_directions",
     "limit_map",
+    "mpc_from_dict",
     "point_map",
     "prediction_matrices",
     "rollout",
@@ -66,6 +68,9 @@ __all__ = [
 
 #: QP solvers :class:`TripleMPC` can call.
 SOLVERS = ("daqp", "osqp")
+
+#: Longest horizon accepted [steps].
+MAX_HORIZON = 100
 
 #: Both solvers treat bounds beyond this as infinite.
 INFINITY = 1e30
@@ -102,10 +107,17 @@ class MPCSettings:
     max_iter: int = 60
 
     def __post_init__(self):
-        from ..errors import InputError
-
-        if not (isinstance(self.horizon_steps, int) and self.horizon_steps >= 2):
-            raise InputError(f"horizon_steps: must be an integer ≥ 2, got {self.horizon_steps!r}")
+        for name in ("horizon_steps", "max_iter"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < (2 if name == "horizon_steps" else 1):
+                raise InputError(f"{name}: must be an integer ≥ {2 if name == 'horizon_steps' else 1}, got {v!r}")
+        for name in ("position_weight", "terminal_weight", "velocity_weight", "acceleration_weight", "jerk_weight",
+                     "margin", "limit_margin", "eps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InputError(f"{name}: expected a number, got {v!r}")
+        if self.horizon_steps > MAX_HORIZON:
+            raise InputError(f"horizon_steps: at most {MAX_HORIZON} (the QP grows with its square), got {self.horizon_steps}")
         if self.limit_shape not in ("octagon", "box"):
             raise InputError(f"limit_shape: expected 'octagon' or 'box', got {self.limit_shape!r}")
         if self.solver not in SOLVERS:
@@ -116,6 +128,29 @@ class MPCSettings:
         for name in ("velocity_weight", "acceleration_weight", "jerk_weight", "margin", "limit_margin"):
             if not getattr(self, name) >= 0:
                 raise InputError(f"{name}: must be non-negative, got {getattr(self, name)!r}")
+        if not self.limit_margin < 1:
+            raise InputError(f"limit_margin: must be below 1, got {self.limit_margin!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Only the keys that differ from the defaults."""
+        default = asdict(MPCSettings())
+        return {k: v for k, v in asdict(self).items() if v != default[k]}
+
+
+def mpc_from_dict(d: Any, where: str = "mpc") -> MPCSettings:
+    """Parse the scenario's ``mpc`` mapping (fields of :class:`MPCSettings`); errors name the key."""
+    if isinstance(d, MPCSettings):
+        return d
+    if not isinstance(d, dict):
+        raise InputError(f"{where}: expected a mapping, got {type(d).__name__}")
+    fields = set(MPCSettings.__dataclass_fields__)
+    for k in d:
+        if k not in fields:
+            raise InputError(f"{where}.{k}: unknown key{suggest(str(k), fields)}")
+    try:
+        return MPCSettings(**d)
+    except InputError as e:
+        raise InputError(f"{where}.{e}") from None
 
 
 def limit_directions(shape: str) -> tuple[np.ndarray, float]:
@@ -316,6 +351,7 @@ class _OSQP:
 
     def __call__(self, qp: QP, slots: int, warm: np.ndarray | None) -> tuple[np.ndarray | None, float, int]:
         import osqp
+        import scipy.sparse as sp
 
         c, s = self.c, self.settings
         if slots not in self.solvers:

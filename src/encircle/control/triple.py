@@ -83,7 +83,7 @@ class TripleIntegratorMover:
 
     name = "triple"
     #: Keyword arguments the simulator passes (scenario limits and the scene).
-    accepts = ("max_acceleration", "max_jerk", "radii", "obstacles")
+    accepts = ("max_acceleration", "max_jerk", "radii", "obstacles", "settings")
 
     def __init__(
         self,

@@ -206,7 +206,7 @@ def _mover(cls: Any, team: Any, scene: Scene, dt: float) -> Any:
     accepts = getattr(cls, "accepts", None)
     if accepts is None:
         return cls(team.positions, team.max_speed, dt)
-    extra = {"radii": team.radii, "obstacles": scene.obstacles}
+    extra = {"radii": team.radii, "obstacles": scene.obstacles, "settings": scene.scenario.mpc}
     kwargs = {key: extra[key] if key in extra else getattr(team, key) for key in accepts}
     return cls(team.positions, team.max_speed, dt, **kwargs)
 

@@ -85,6 +85,8 @@ class Scenario:
     dynamics: str = "single"
     description: str = ""
     uncertainty: Uncertainty | None = None
+    #: Receding-horizon planner settings of the triple integrator (``control.mpc.MPCSettings``).
+    mpc: Any = None
 
     @property
     def max_steps(self) -> int:
@@ -126,10 +128,12 @@ class Scenario:
             d["description"] = self.description
         if self.uncertainty is not None and self.uncertainty.active:
             d["uncertainty"] = self.uncertainty.to_dict()
+        if self.mpc is not None and self.mpc.to_dict():
+            d["mpc"] = self.mpc.to_dict()
         return d
 
 
-_TOP = {"name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "obstacles", "dynamics", "uncertainty"}
+_TOP = {"name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "obstacles", "dynamics", "uncertainty", "mpc"}
 _REQUIRED = ("dt", "max_time", "capture_radius", "world", "pursuers", "evader")
 _BOX = ("xmin", "ymin", "xmax", "ymax")
 _LIMITS = ("max_acceleration", "max_jerk", "max_turn_rate")
@@ -202,6 +206,14 @@ def _limits(d: dict[str, Any], where: str) -> dict[str, float]:
     return {k: _number(d[k], f"{where}.{k}", positive=True) for k in _LIMITS if d.get(k) is not None}
 
 
+def _mpc(d: Any) -> Any:
+    if d is None:
+        return None
+    from ..control.mpc import mpc_from_dict
+
+    return mpc_from_dict(d)
+
+
 def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
     """Parse and validate a scenario mapping (the YAML schema in the README)."""
     d = _keys(d, "", _TOP, _REQUIRED)
@@ -257,6 +269,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         dynamics=dyn,
         description=str(d.get("description", "")),
         uncertainty=uncertainty_from_dict(d["uncertainty"]) if d.get("uncertainty") is not None else None,
+        mpc=_mpc(d.get("mpc")),
     )
     validate(sc)
     return sc
