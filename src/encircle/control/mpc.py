@@ -329,12 +329,13 @@ class QP:
 
 def _daqp(qp: QP, slots: int, warm: np.ndarray | None) -> tuple[np.ndarray | None, float, int]:
     """(jerks or None, solver time [ms], iterations) from DAQP (set up anew each step: its
-    set-up is the factorisation that any change of the half-plane normals needs)."""
+    set-up is the factorisation that any change of the half-plane normals needs; ``warm``
+    seeds the active set with the rows it nearly meets)."""
     import daqp
 
     sense = np.zeros(qp.lo.size, dtype=np.intc)
     sense[: qp.eq] = 5  # equality
-    x, _, flag, info = daqp.solve(qp.H, qp.f, qp.A, qp.hi, qp.lo, sense)
+    x, _, flag, info = daqp.solve(qp.H, qp.f, qp.A, qp.hi, qp.lo, sense, primal_start=warm)
     ms = 1e3 * (info["setup_time"] + info["solve_time"])
     ok = flag in (1, 2) and np.all(np.isfinite(x))
     return (np.asarray(x) if ok else None), ms, int(info["iterations"])
