@@ -28,13 +28,14 @@ Norm limits use an inner polygon of the disc: ``limit_shape="octagon"`` (default
 octagon inscribed in the circle of radius L, so ‖x‖ ≤ L exactly, losing at most 7.6 % of
 the limit on the diagonals; ``"box"`` asks |x|, |y| ≤ L/√2 (two rows instead of four).
 
-A solver's answer is never trusted as it stands: :meth:`TripleMPC.solve` rolls the
-jerks out exactly, zeroes the terminal velocity and acceleration exactly (last two
-jerks), checks every inequality on the rolled-out states against the true bounds (with a
-depth of ``SAFETY`` to spare, so that round-off in any other evaluation cannot cross
-them), and if one is violated blends the candidate with a known feasible plan (the committed
-braking plan, ``fallback``): the constraints are affine in the jerks for a fixed x_0, so
-the blend is feasible for the largest λ that the check allows. The QP's bounds are
+A solver's answer is never trusted as it stands: :meth:`TripleMPC.solve` zeroes the
+terminal velocity and acceleration (last two jerks), checks every inequality of the plan
+against the true bounds, with a depth of ``SAFETY`` to spare so that round-off in any
+other evaluation (the rolled-out states shifted back to world coordinates, a test's own
+formulas) cannot cross them, and if one is violated blends the candidate with a known
+feasible plan (the committed braking plan, ``fallback``): the constraints are affine in
+the jerks for a fixed x_0, so the blend is feasible for the largest λ that the check
+allows. The returned states are the jerks rolled out, with v_N = a_N = 0 set exactly. The QP's bounds are
 tightened (containment by ``margin``, never beyond the committed plan's slack; limits by
 the fraction ``limit_margin``, with which the committed plan was planned), which makes
 λ = 1 the usual case.
@@ -230,14 +231,11 @@ class Condensed:
     - terminal rows   T j = −T0 x_0 (v_N = a_N = 0);
     - cost            ½ jᵀ H j + (Fx x_0 − Fg g)ᵀ j  for goal g.
 
-    ``B`` and ``L`` evaluate the control points and limit rows on stacked states and
-    jerks (the exact check).
+    ``B`` and ``L`` are the same maps on the stacked states x_0..x_N (and jerks).
     """
 
     def __init__(self, N: int, dt: float, limits: tuple[float, float, float], s: MPCSettings):
-        self.N, self.dt = N, dt
         Phi, Gam = prediction_matrices(N, dt)
-        self.Phi, self.Gam = Phi, Gam
         nx = 6 * (N + 1)
         self.B = point_map(N, dt)
         self.q = self.B.shape[0]

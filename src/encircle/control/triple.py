@@ -36,11 +36,11 @@ construction lies inside P_i(k + 1), because P_i(k + 1) is built around it. So t
 step k + 1 is always feasible (the committed plan is a solution), and the fallback is
 always available. After N fallbacks in a row the robot is at rest and the plan is "stay".
 
-*Round-off.* OSQP answers to its tolerance only; :meth:`TripleMPC.solve` rolls the jerks
-out exactly, zeroes v_N and a_N exactly and accepts a plan only if every inequality
-holds exactly (no tolerance, so round-off cannot ratchet a robot sliding along its
-boundary), blending it with the committed plan otherwise (the constraints are
-linear in the jerks).
+*Round-off.* A QP solver answers to its own tolerance and arithmetic only;
+:meth:`TripleMPC.solve` zeroes v_N and a_N and accepts a plan only if every inequality
+holds with a round-off depth to spare (never a tolerance to the outside, so round-off
+cannot ratchet a robot sliding along its boundary), blending it with the committed plan
+otherwise (the constraints are affine in the jerks).
 
 For robots at rest the planning set is the paper's S_i (closest points of two points
 are the points), so the single- and triple-integrator guarantees coincide there.
