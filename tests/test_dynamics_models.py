@@ -358,5 +358,7 @@ def test_cli_runs_each_model_and_rejects_bad_uncertainty():
     out = runner.invoke(cli, ["run", "open", "--dynamics", "triple", "--max-time", "1", "--json", "--mpc", "horizon_steps=12",
                               "--mpc", "solver=osqp"])
     assert out.exit_code == 0, out.output
+    out = runner.invoke(cli, ["run", "open", "--mpc", "horizon_steps=12"])
+    assert out.exit_code == 2 and "add --dynamics triple" in out.output
     out = runner.invoke(cli, ["run", "open", "--dynamics", "triple", "--mpc", "horizon=12"])
     assert out.exit_code == 2 and "mpc.horizon: unknown key; did you mean 'horizon_steps'?" in out.output
