@@ -196,7 +196,6 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
         if (dynamics or sc.dynamics) != "triple":
             raise InputError(f"--mpc: sets the triple integrator's planner, but the dynamics are {dynamics or sc.dynamics!r} "
                              "(add --dynamics triple)")
-
         from .control.mpc import mpc_from_dict
 
         sc = dataclasses.replace(sc, mpc=mpc_from_dict(_mapping_option("--mpc", mpc, sc.mpc, mpc_from_dict)))
