@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 
 from ..dynamics import triple
-from ..errors import InputError, suggest
+from ..errors import InputError, check_keys
 
 __all__ = [
     "SOLVERS",
@@ -142,12 +142,7 @@ def mpc_from_dict(d: Any, where: str = "mpc") -> MPCSettings:
     """Parse the scenario's ``mpc`` mapping (fields of :class:`MPCSettings`); errors name the key."""
     if isinstance(d, MPCSettings):
         return d
-    if not isinstance(d, dict):
-        raise InputError(f"{where}: expected a mapping, got {type(d).__name__}")
-    fields = set(MPCSettings.__dataclass_fields__)
-    for k in d:
-        if k not in fields:
-            raise InputError(f"{where}.{k}: unknown key{suggest(str(k), fields)}")
+    check_keys(d, where, MPCSettings.__dataclass_fields__)
     try:
         return MPCSettings(**d)
     except InputError as e:

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError, suggest
+from ..errors import InputError, check_keys, suggest
 from ..geometry.polygon import as_convex_polygon, signed_distance
 from .uncertainty import Uncertainty, uncertainty_from_dict
 
@@ -141,22 +141,6 @@ _PURSUERS = {"radius", "max_speed", "positions", "strategy", "params", *_LIMITS}
 _EVADER = {"radius", "max_speed", "position", "strategy", "params", *_LIMITS}
 
 
-def _keys(d: Any, where: str, allowed: set[str], required: tuple[str, ...]) -> dict[str, Any]:
-    if not isinstance(d, dict):
-        raise InputError(f"{where or 'scenario'}: expected a mapping, got {type(d).__name__}")
-    for k in d:
-        if k not in allowed:
-            raise InputError(f"{_join(where, str(k))}: unknown key{suggest(str(k), allowed)}")
-    for k in required:
-        if k not in d:
-            raise InputError(f"{_join(where, k)}: missing required key")
-    return d
-
-
-def _join(where: str, key: str) -> str:
-    return f"{where}.{key}" if where else key
-
-
 def _number(v: Any, where: str, positive: bool = False) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise InputError(f"{where}: expected a number, got {v!r}")
@@ -175,7 +159,7 @@ def _point(v: Any, where: str) -> np.ndarray:
 
 
 def _box(d: Any, where: str) -> Box:
-    d = _keys(d, where, set(_BOX), _BOX)
+    d = check_keys(d, where, set(_BOX), _BOX)
     b = Box(*(_number(d[k], f"{where}.{k}") for k in _BOX))
     if not b.xmin < b.xmax:
         raise InputError(f"{where}: xmin ({b.xmin}) must be below xmax ({b.xmax})")
@@ -216,14 +200,14 @@ def _mpc(d: Any) -> Any:
 
 def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
     """Parse and validate a scenario mapping (the YAML schema in the README)."""
-    d = _keys(d, "", _TOP, _REQUIRED)
+    d = check_keys(d, "", _TOP, _REQUIRED)
     name = d.get("name", default_name)
     if not isinstance(name, str) or not name:
         raise InputError(f"name: expected a non-empty string, got {name!r}")
     dyn = d.get("dynamics", "single")
     if dyn not in DYNAMICS:
         raise InputError(f"dynamics: unknown model {dyn!r}{suggest(str(dyn), DYNAMICS)}")
-    pd = _keys(d["pursuers"], "pursuers", _PURSUERS, ("radius", "max_speed", "positions"))
+    pd = check_keys(d["pursuers"], "pursuers", _PURSUERS, ("radius", "max_speed", "positions"))
     pos = pd["positions"]
     if not isinstance(pos, (list, tuple)) or len(pos) == 0:
         raise InputError("pursuers.positions: needs at least one pursuer")
@@ -235,7 +219,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         *_strategy_fields(pd, "pursuers"),
         **_limits(pd, "pursuers"),
     )
-    ed = _keys(d["evader"], "evader", _EVADER, ("radius", "max_speed", "position"))
+    ed = check_keys(d["evader"], "evader", _EVADER, ("radius", "max_speed", "position"))
     evader = Team(
         _point(ed["position"], "evader.position")[None, :],
         _radii(ed["radius"], 1, "evader.radius"),

@@ -21,7 +21,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from ..errors import InputError, suggest
+from ..errors import InputError, check_keys
 
 __all__ = ["Uncertainty", "uncertainty_from_dict"]
 
@@ -80,13 +80,7 @@ def uncertainty_from_dict(d: Any, where: str = "uncertainty") -> Uncertainty:
         return Uncertainty()
     if isinstance(d, Uncertainty):
         return d
-    if not isinstance(d, dict):
-        raise InputError(f"{where}: expected a mapping, got {type(d).__name__}")
-    fields = set(Uncertainty.__dataclass_fields__)
-    for k in d:
-        if k not in fields:
-            raise InputError(f"{where}.{k}: unknown key{suggest(str(k), fields)}")
-    values = dict(d)
+    values = dict(check_keys(d, where, Uncertainty.__dataclass_fields__))
     if "delay" in values and isinstance(values["delay"], float) and values["delay"].is_integer():
         values["delay"] = int(values["delay"])
     return Uncertainty(**values)
