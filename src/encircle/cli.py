@@ -198,7 +198,7 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
                              "(add --dynamics triple)")
         from .control.mpc import mpc_from_dict
 
-        sc = dataclasses.replace(sc, mpc=mpc_from_dict(_mapping_option("--mpc", mpc, sc.mpc, mpc_from_dict)))
+        sc = dataclasses.replace(sc, mpc=_mapping_option("--mpc", mpc, sc.mpc, mpc_from_dict))
     result = simulate(sc, p_name, e_name, seed=seed, pursuer_params=p_kw, evader_params=e_kw, dynamics=dynamics, uncertainty=unc)
     m = result.metrics
     if save:
@@ -229,9 +229,10 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
             console.print(f"{what} written to {path}")
 
 
-def _mapping_option(flag: str, items: tuple[str, ...], current: Any, parse: Any) -> dict | None:
+def _mapping_option(flag: str, items: tuple[str, ...], current: Any, parse: Any) -> Any:
     """``flag KEY=VALUE`` items merged over the scenario's own settings ``current`` (an
-    object with ``to_dict`` or None), checked by ``parse``; None without items."""
+    object with ``to_dict`` or None) and parsed by ``parse`` (whose errors name the key);
+    None without items."""
     if not items:
         return None
     import yaml
@@ -245,8 +246,7 @@ def _mapping_option(flag: str, items: tuple[str, ...], current: Any, parse: Any)
             values[key.strip()] = yaml.safe_load(text)
         except yaml.YAMLError:
             raise InputError(f"{flag} {key}: cannot read {text!r}") from None
-    parse(values)  # errors name the key
-    return values
+    return parse(values)
 
 
 @cli.command()

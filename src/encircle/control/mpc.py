@@ -226,20 +226,21 @@ class Condensed:
     - terminal rows   T j = −T0 x_0 (v_N = a_N = 0);
     - cost            ½ jᵀ H j + (Fx x_0 − Fg g)ᵀ j  for goal g.
 
-    ``B`` and ``L`` are the same maps on the stacked states x_0..x_N (and jerks).
     """
 
     def __init__(self, N: int, dt: float, limits: tuple[float, float, float], s: MPCSettings):
         Phi, Gam = prediction_matrices(N, dt)
         nx = 6 * (N + 1)
-        self.B = point_map(N, dt)
-        self.q = self.B.shape[0]
-        self.Pp = self.B @ Phi
-        self.Pj = self.B @ Gam
+        B = point_map(N, dt)
+        self.q = B.shape[0]
+        self.Pp = B @ Phi
+        self.Pj = B @ Gam
         self.Pj_flat = np.ascontiguousarray(self.Pj.transpose(1, 0, 2).reshape(2, -1))  # (2, q·2N)
-        self.L, self.bound = limit_map(N, dt, s.limit_shape, *limits)
-        self.Lx = self.L[:, :nx] @ Phi
-        self.Lj = self.L[:, :nx] @ Gam + self.L[:, nx:]
+        L, self.bound = limit_map(N, dt, s.limit_shape, *limits)
+        self.Lx = L[:, :nx] @ Phi
+        self.Lj = L[:, :nx] @ Gam + L[:, nx:]
+        #: Depth the exact check asks of the limit rows' upper and lower sides.
+        self.limit_depth = SAFETY * np.tile(self.bound, 2)
         end = slice(_x(N, 2), _x(N, 6))
         self.T, self.T0 = Gam[end], Phi[end]
         w = np.zeros(nx)  # state weights
@@ -457,7 +458,7 @@ class TripleMPC:
             # with the committed plan's own depth where that is less.
             gf = self._values(G, b, zf)
             tau = np.full(gf.size, depth)
-            tau[gf.size - 2 * self.c.bound.size :] = SAFETY * np.tile(self.c.bound, 2)
+            tau[gf.size - self.c.limit_depth.size :] = self.c.limit_depth
             need = -np.minimum(tau, np.maximum(-gf, 0.0))
             vf = gf - need
             lam = self._blend(self._values(G, b, jerks) - need, vf)
