@@ -110,73 +110,7 @@ def run_runtime(
         raise InputError(f"--domain: expected 0..232, got {domain}")
     env = dict(os.environ, CYCLONEDDS_URI=loopback_config(max_participants=len(names) + 8))
     _warm_kernels(scenario)
-    with _terminate_as_interrupt():
-        return _run(
-            scenario,
-            names,
-            env,
-            seed,
-            pursuers,
-            evader,
-            pursuer_params,
-            evader_params,
-            domain,
-            pose_timeout,
-            delay_steps,
-            drop,
-            max_time,
-            timeout,
-            progress,
-            progress_every,
-            save,
-        )
-
-
-def _warm_kernels(scenario: Scenario) -> None:
-    """Compile (or load) the numba kernels once here, so the children load them from the
-    cache instead of each compiling them at start-up."""
-    from ..sim.simulator import simulate
-
-    simulate(scenario, max_time=2 * scenario.dt)
-
-
-@contextlib.contextmanager
-def _terminate_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt while the runtime runs, so its children are reaped."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def _run(
-    scenario,
-    names,
-    env,
-    seed,
-    pursuers,
-    evader,
-    pursuer_params,
-    evader_params,
-    domain,
-    pose_timeout,
-    delay_steps,
-    drop,
-    max_time,
-    timeout,
-    progress,
-    progress_every,
-    save,
-) -> RuntimeResult:
-    with tempfile.TemporaryDirectory(prefix="encircle-ros-") as tmp:
+    with _terminate_as_interrupt(), tempfile.TemporaryDirectory(prefix="encircle-ros-") as tmp:
         tmp_path = Path(tmp)
         sc_file = tmp_path / "scenario.json"
         sc_file.write_text(json.dumps(scenario.to_dict()))
@@ -249,6 +183,31 @@ def _run(
         wall_time=report["wall_time"],
         logs=texts,
     )
+
+
+def _warm_kernels(scenario: Scenario) -> None:
+    """Compile (or load) the numba kernels once here, so the children load them from the
+    cache instead of each compiling them at start-up."""
+    from ..sim.simulator import simulate
+
+    simulate(scenario, max_time=2 * scenario.dt)
+
+
+@contextlib.contextmanager
+def _terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt while the runtime runs, so its children are reaped."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _forward(stream, progress) -> None:
