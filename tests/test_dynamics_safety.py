@@ -170,12 +170,7 @@ def test_bounded_noise_with_inflated_radii_never_collides():
         "position_noise": 0.02, "noise_bound": 0.03, "delay": 1, "drop_probability": 0.1,
         "actuation_noise": 0.003, "actuation_bound": 0.005, "error_bound": 0.035,
     }
-    for seed in range(200):
-        sc = near_contact_scene(5000 + seed, max_time=1.5, clearance=0.04)
-        r = simulate(sc, dynamics="triple", seed=seed, uncertainty=unc)
-        d_o, d_p = _clearances(r.trajectory.pursuers, sc)
-        assert d_o >= -TOL and d_p >= -TOL, (seed, d_o, d_p)
-        assert r.metrics.collisions == 0
+    _never_collides_under(unc, "triple", first_scene=5000, max_time=1.5)
 
 
 def test_single_integrator_under_bounded_noise_with_inflated_radii_never_collides():
@@ -184,9 +179,14 @@ def test_single_integrator_under_bounded_noise_with_inflated_radii_never_collide
     commands its step from the sensed position, and a sensed position inside an inflated
     buffer has to move out (cells.ROUND_OFF), so the true clearance never drops below r."""
     unc = {"position_noise": 0.02, "noise_bound": 0.04, "error_bound": 0.04}
-    for seed in range(200):
-        sc = near_contact_scene(9000 + seed, max_time=2.0, clearance=0.04)
-        r = simulate(sc, dynamics="single", seed=seed, uncertainty=unc)
+    _never_collides_under(unc, "single", first_scene=9000, max_time=2.0)
+
+
+def _never_collides_under(unc: dict, dynamics: str, first_scene: int, max_time: float, scenes: int = 200) -> None:
+    """Near-contact scenes (4 cm clearance) under ``unc``: true clearances never below the radii."""
+    for seed in range(scenes):
+        sc = near_contact_scene(first_scene + seed, max_time=max_time, clearance=0.04)
+        r = simulate(sc, dynamics=dynamics, seed=seed, uncertainty=unc)
         d_o, d_p = _clearances(r.trajectory.pursuers, sc)
         assert d_o >= -TOL and d_p >= -TOL, (seed, d_o, d_p)
         assert r.metrics.collisions == 0
