@@ -24,8 +24,8 @@ import numpy as np
 
 import encircle
 from encircle.cells import eq8_half, evader_cell_kernel, project_into
+from encircle.core import Plan
 from encircle.experiments.stats import paired_ratio, wilson_interval
-from encircle.strategies.base import Plan
 from encircle.strategies.evaders import VoronoiCentroid
 from encircle.strategies.oa_ecbvc import CAPTURING, OAECBVC
 from encircle.world import load_scenario

@@ -22,8 +22,9 @@ import numpy as np
 from encircle.control.mpc import MPCSettings, TripleMPC
 from encircle.control.triple import TripleIntegratorMover
 from encircle.sim.simulator import observe
-from encircle.strategies.base import Scene, make_strategy
+from encircle.strategies import make_strategy
 from encircle.world import load_scenario
+from encircle.world.scene import Scene
 
 
 def run(scenario: str, seed: int, horizon: int, steps: int, solver: str = "daqp") -> dict:

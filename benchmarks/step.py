@@ -23,9 +23,10 @@ import numpy as np
 
 import encircle
 from encircle.sim.simulator import observe
-from encircle.strategies.base import Scene, make_strategy
+from encircle.strategies import make_strategy
 from encircle.world.builtin import random_convex_polygon
 from encircle.world.scenario import Box, Scenario, Team
+from encircle.world.scene import Scene
 
 DENSITY = 16 / 400.0  # obstacles per m², as in the forest
 

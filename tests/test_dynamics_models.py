@@ -303,7 +303,7 @@ def test_scenario_keys_are_validated_by_name():
 
 def test_planner_settings_from_the_scenario_reach_the_mover():
     from encircle.sim.simulator import _mover
-    from encircle.strategies.base import Scene
+    from encircle.world.scene import Scene
 
     d = load_scenario("open").to_dict() | {"dynamics": "triple", "mpc": {"horizon_steps": 14, "solver": "osqp"}}
     sc = scenario_from_dict(d)

@@ -16,8 +16,9 @@ import shapely
 import encircle
 from encircle.metrics import compute_metrics
 from encircle.sim.simulator import observe
-from encircle.strategies.base import Scene, make_strategy
+from encircle.strategies import make_strategy
 from encircle.viz import frames as F
+from encircle.world.scene import Scene
 
 
 @pytest.fixture(scope="module")

@@ -5,11 +5,13 @@ The public API: :func:`simulate` a trial, :func:`load_scenario` by name or file,
 """
 
 from .cells import oa_ecbvc_cells
+from .core import Observation, Plan
 from .errors import InputError
 from .metrics import Metrics, compute_metrics
 from .sim import Result, Trajectory, load_trajectory, simulate
-from .strategies import Observation, Plan, Scene, Strategy, make_strategy, register, strategy_names
+from .strategies import Strategy, make_strategy, register, strategy_names
 from .world import Box, Scenario, Team, builtin_scenario, load_scenario, scenario_from_dict
+from .world.scene import Scene
 
 __version__ = "0.1.0"
 

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..strategies.base import Plan
+from ..core import Plan
 
 __all__ = ["ClampedSingleIntegrator", "clamped_step"]
 

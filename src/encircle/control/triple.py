@@ -54,8 +54,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..core import Plan
 from ..geometry.obstacles import ObstacleSet, pack_obstacles
-from ..strategies.base import Plan
 from .mpc import MPCSettings, TripleMPC
 from .tails import committed_halfplanes
 

@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 
+from ..core import Plan
 from ..dynamics import unicycle
-from ..strategies.base import Plan
 
 __all__ = ["DEFAULT_TURN_RATE", "UnicycleMover", "inside_polygon"]
 

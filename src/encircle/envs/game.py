@@ -63,13 +63,15 @@ import numpy as np
 from ..cells import project_into
 from ..control import MOVERS
 from ..control.clamp import clamped_step
+from ..core import Plan
 from ..errors import InputError, unknown_name
 from ..ros.motion import integrate, landing_velocity, saturate
 from ..sim.simulator import _mover, observe, team_strategy
 from ..sim.trajectory import Trajectory
-from ..strategies.base import Plan, Scene, Strategy
+from ..strategies.base import Strategy
 from ..world.loader import load_scenario
 from ..world.scenario import Scenario
+from ..world.scene import Scene
 from .kernels import observation_table, overlaps
 
 __all__ = ["EVADER", "EnvConfig", "PursuitGame", "Rewards", "robot_names"]

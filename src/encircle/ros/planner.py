@@ -24,8 +24,9 @@ import numpy as np
 from ..control.clamp import clamped_step
 from ..geometry.polygon import clip_halfplane, closest_point
 from ..sim.simulator import observe
-from ..strategies.base import Scene, Strategy
+from ..strategies.base import Strategy
 from ..world.scenario import Scenario
+from ..world.scene import Scene
 from .motion import landing_velocity
 
 __all__ = ["Command", "RobotPlanner"]

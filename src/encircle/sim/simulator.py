@@ -20,20 +20,17 @@ from typing import Any
 import numpy as np
 
 from ..control import MOVERS
+from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS, Plan, observe
 from ..errors import unknown_name
-from ..geometry._kernels import encirclement_distance
 from ..metrics import Metrics, compute_metrics
-from ..strategies.base import Observation, Plan, Scene, Strategy, make_strategy
+from ..strategies.base import Strategy, make_strategy
 from ..world.scenario import Scenario
+from ..world.scene import Scene
 from ..world.uncertainty import Uncertainty, uncertainty_from_dict
 from .sensing import Sensing
 from .trajectory import Trajectory
 
 __all__ = ["DEFAULT_EVADER", "DEFAULT_PURSUERS", "Result", "observe", "simulate", "team_strategy"]
-
-DEFAULT_PURSUERS = "oa-ecbvc"
-DEFAULT_EVADER = "voronoi-centroid"
-
 
 @dataclass(frozen=True, eq=False)
 class Result:
@@ -43,11 +40,6 @@ class Result:
     metrics: Metrics
     pursuer_plan: Plan | None = None
     evader_plan: Plan | None = None
-
-
-def observe(t: float, step: int, pursuers: np.ndarray, evader: np.ndarray) -> Observation:
-    """The Observation every planner sees, with d_e (Eq. 1) computed once."""
-    return Observation(t, step, pursuers, evader, encirclement_distance(pursuers, evader[0], evader[1]))
 
 
 def team_strategy(spec: str | Strategy | None, team: Any, side: str, params: dict[str, Any] | None = None) -> Strategy:

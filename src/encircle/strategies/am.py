@@ -20,8 +20,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..cells import evader_cell_kernel
+from ..core import Observation
 from ..geometry.obstacles import pack_obstacles
-from .base import Observation, Scene, register
+from ..world.scene import Scene
+from .base import register
 from .safety import ProjectedPursuer, step_toward
 
 __all__ = ["AreaMinimisation", "evader_voronoi_cell", "shared_edges"]

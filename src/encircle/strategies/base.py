@@ -10,21 +10,17 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
 
-from ..cells import max_vertices
+from ..core import Observation, Plan, Side
 from ..errors import InputError, suggest, unknown_name
-from ..geometry.obstacles import ObstacleSet, pack_obstacles
-from ..world.scenario import Scenario
+from ..world.scene import Scene
 
 __all__ = [
     "STRATEGIES",
-    "Observation",
-    "Plan",
-    "Scene",
     "Strategy",
     "StrategyInfo",
     "coerce_params",
@@ -32,70 +28,6 @@ __all__ = [
     "register",
     "strategy_names",
 ]
-
-Side = Literal["pursuer", "evader"]
-
-
-@dataclass(frozen=True, eq=False)
-class Scene:
-    """The static part of a trial, prepared once: scenario, packed obstacles, buffers' size."""
-
-    scenario: Scenario
-    obstacles: ObstacleSet
-    max_vertices: int
-
-    @classmethod
-    def from_scenario(cls, scenario: Scenario) -> Scene:
-        obs = pack_obstacles(scenario.obstacles)
-        return cls(scenario, obs, max_vertices(scenario.pursuers.size, obs.count))
-
-    @property
-    def packed(self) -> tuple[np.ndarray, np.ndarray]:
-        """The obstacles in the two flat arrays the kernels take."""
-        return self.obstacles.packed
-
-
-@dataclass(frozen=True, eq=False)
-class Observation:
-    """Positions at time ``t`` [s] that every planner plans on (global information, §II).
-
-    pursuers : (n, 2) [m]; evader : (2,) [m]; encirclement_distance : d_e (Eq. 1) [m].
-    """
-
-    t: float
-    step: int
-    pursuers: np.ndarray
-    evader: np.ndarray
-    encirclement_distance: float
-
-
-@dataclass(frozen=True, eq=False)
-class Plan:
-    """Where each robot of one side should go this step.
-
-    goals : (k, 2) [m]. safe : (k, 2, K) and safe_k : (k,) — the convex safe polygon
-    of each robot (x in ``safe[i, 0, :safe_k[i]]``, y in ``safe[i, 1, ...]``, CCW),
-    containing the robot's position and its goal. cell, cell_k : the same layout for
-    the cell drawn in figures (the OA-ECBVC V_i for pursuers), or None to draw the safe
-    polygon. info : small per-step facts (phase, box) for the trajectory.
-    """
-
-    goals: np.ndarray
-    safe: np.ndarray
-    safe_k: np.ndarray
-    cell: np.ndarray | None = None
-    cell_k: np.ndarray | None = None
-    info: dict[str, Any] = field(default_factory=dict)
-
-    def safe_polygon(self, i: int) -> np.ndarray:
-        """(k, 2) vertices of robot ``i``'s safe polygon."""
-        return self.safe[i, :, : self.safe_k[i]].T.copy()
-
-    def cell_polygon(self, i: int) -> np.ndarray:
-        """(k, 2) vertices of robot ``i``'s cell (its safe polygon if no cell is drawn)."""
-        if self.cell is None or self.cell_k is None:
-            return self.safe_polygon(i)
-        return self.cell[i, :, : self.cell_k[i]].T.copy()
 
 
 class Strategy:
@@ -218,15 +150,15 @@ _plugins_loaded = False
 
 
 def _load_plugins() -> None:
-    """Import the built-in strategies, then those of installed packages that declare an
-    ``encircle.strategies`` entry point (each names a Strategy subclass)."""
+    """Register the strategies of installed packages that declare an
+    ``encircle.strategies`` entry point (each names a Strategy subclass); the built-ins
+    are registered by importing :mod:`encircle.strategies`, which every import of this
+    module does first."""
     global _plugins_loaded
     if _plugins_loaded:
         return
     _plugins_loaded = True
     from importlib.metadata import entry_points
-
-    from . import evaders, oa_ecbvc  # noqa: F401  (registration side effects)
 
     for ep in entry_points(group="encircle.strategies"):
         cls = ep.load()

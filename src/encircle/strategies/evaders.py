@@ -22,8 +22,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cells import evader_cell_kernel, project_into
+from ..core import Observation, Plan
 from ..errors import InputError
-from .base import Observation, Plan, Scene, Strategy, register
+from ..world.scene import Scene
+from .base import Strategy, register
 
 __all__ = ["EvaderStrategy", "FleeNearest", "RandomWalk", "Static", "VoronoiCentroid", "Waypoints"]
 

@@ -6,7 +6,8 @@ step into S_i (:mod:`encircle.strategies.safety`; ``safe=false`` runs it raw).
 
 from __future__ import annotations
 
-from .base import Observation, register
+from ..core import Observation
+from .base import register
 from .safety import ProjectedPursuer, step_toward
 
 __all__ = ["Greedy"]

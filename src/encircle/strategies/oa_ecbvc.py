@@ -25,8 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..cells import eq8_half, pursuer_cells_kernel
+from ..core import Observation, Plan
 from ..errors import InputError
-from .base import Observation, Plan, Scene, Strategy, register
+from ..world.scene import Scene
+from .base import Strategy, register
 
 __all__ = ["CAPTURING", "ENCIRCLING", "OAECBVC"]
 

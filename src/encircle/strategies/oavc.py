@@ -36,9 +36,11 @@ import numpy as np
 from numba import njit
 
 from ..cells import _site_polygon, box_holding, clip_workspace, store_polygon
+from ..core import Observation, Plan
 from ..errors import InputError
 from ..geometry._kernels import area_centroid, closest_point_polygon
-from .base import Observation, Plan, Scene, Strategy, register
+from ..world.scene import Scene
+from .base import Strategy, register
 
 __all__ = ["OAVC", "RULE_DEGREE", "gaussian_centroid", "oavc_kernel", "triangle_rule"]
 

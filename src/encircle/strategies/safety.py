@@ -28,9 +28,11 @@ import numpy as np
 from numba import njit
 
 from ..cells import _site_polygon, clip_workspace, pursuer_neighbours, store_polygon
+from ..core import Observation, Plan
 from ..errors import InputError
 from ..geometry._kernels import closest_point_polygon
-from .base import Observation, Plan, Scene, Strategy
+from ..world.scene import Scene
+from .base import Strategy
 
 __all__ = ["ProjectedPursuer", "safe_steps_kernel", "step_toward"]
 

@@ -24,8 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core import Observation
 from ..errors import InputError
-from .base import Observation, register
+from .base import register
 from .safety import ProjectedPursuer
 
 __all__ = ["SurroundHunt", "sh_velocities"]

@@ -1,0 +1,79 @@
+"""The value types every layer shares: what a planner sees and what it returns.
+
+Neutral ground: this module imports only numpy and the geometry kernels, so the world,
+the movers (``control``), the strategies and the loop (``sim``) all import it and none
+imports another through it.
+
+- :class:`Observation`: positions at one step, as a side senses them.
+- :class:`Plan`: one side's goals and convex safe polygons for one step.
+- :func:`observe`: the Observation of positions, with d_e (Eq. 1) computed once.
+- :data:`DEFAULT_STRATEGIES`: the strategy each side runs when nothing else is named.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from .geometry._kernels import encirclement_distance
+
+__all__ = ["DEFAULT_EVADER", "DEFAULT_PURSUERS", "DEFAULT_STRATEGIES", "SIDES", "Observation", "Plan", "Side", "observe"]
+
+Side = Literal["pursuer", "evader"]
+#: The two sides, pursuers first (the order of every per-side tuple).
+SIDES: tuple[Side, Side] = ("pursuer", "evader")
+
+#: The paper's method and its evader (Eq. 20): what runs when no strategy is named.
+DEFAULT_PURSUERS = "oa-ecbvc"
+DEFAULT_EVADER = "voronoi-centroid"
+DEFAULT_STRATEGIES: dict[Side, str] = {"pursuer": DEFAULT_PURSUERS, "evader": DEFAULT_EVADER}
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """Positions at time ``t`` [s] that a side plans on (global information, §II).
+
+    pursuers : (n, 2) [m]; evader : (2,) [m]; encirclement_distance : d_e (Eq. 1) [m].
+    """
+
+    t: float
+    step: int
+    pursuers: np.ndarray
+    evader: np.ndarray
+    encirclement_distance: float
+
+
+def observe(t: float, step: int, pursuers: np.ndarray, evader: np.ndarray) -> Observation:
+    """The Observation of ``pursuers`` (n, 2) and ``evader`` (2,) [m], with d_e (Eq. 1)."""
+    return Observation(t, step, pursuers, evader, encirclement_distance(pursuers, evader[0], evader[1]))
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """Where each robot of one side should go this step.
+
+    goals : (k, 2) [m]. safe : (k, 2, K) and safe_k : (k,) — the convex safe polygon
+    of each robot (x in ``safe[i, 0, :safe_k[i]]``, y in ``safe[i, 1, ...]``, CCW),
+    containing the robot's position and its goal. cell, cell_k : the same layout for
+    the cell drawn in figures (the OA-ECBVC V_i for pursuers), or None to draw the safe
+    polygon. info : small per-step facts (phase, box) for the trajectory.
+    """
+
+    goals: np.ndarray
+    safe: np.ndarray
+    safe_k: np.ndarray
+    cell: np.ndarray | None = None
+    cell_k: np.ndarray | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+    def safe_polygon(self, i: int) -> np.ndarray:
+        """(k, 2) vertices of robot ``i``'s safe polygon."""
+        return self.safe[i, :, : self.safe_k[i]].T.copy()
+
+    def cell_polygon(self, i: int) -> np.ndarray:
+        """(k, 2) vertices of robot ``i``'s cell (its safe polygon if no cell is drawn)."""
+        if self.cell is None or self.cell_k is None:
+            return self.safe_polygon(i)
+        return self.cell[i, :, : self.cell_k[i]].T.copy()
