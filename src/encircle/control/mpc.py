@@ -5,7 +5,8 @@ states are eliminated with the prediction matrices of the exact ZOH model, so ev
 quantity the QP constrains is affine in j for the robot's start state x_0. The QP is
 dense and small (2N variables, a few hundred rows at N = 10) and its half-plane normals
 change every step; it is solved with DAQP (a dual active-set solver for small dense QPs,
-the default) or OSQP (``MPCSettings.solver``).
+the default) or OSQP (``MPCSettings.solver``). The settings are scenario data and live in
+:mod:`encircle.world.planner`; they are re-exported here.
 
 Equation-to-code map
 --------------------
@@ -45,13 +46,12 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..dynamics import triple
-from ..errors import InputError, check_keys
+from ..world.planner import SOLVERS, MPCSettings, mpc_from_dict
 
 __all__ = [
     "SOLVERS",
@@ -67,86 +67,12 @@ __all__ = [
     "rollout",
 ]
 
-#: QP solvers :class:`TripleMPC` can call.
-SOLVERS = ("daqp", "osqp")
-
-#: Longest horizon accepted [steps].
-MAX_HORIZON = 100
-
 #: Both solvers treat bounds beyond this as infinite.
 INFINITY = 1e30
 
 #: Depth [m per m of distance from the origin, at least 1 m; relative for the limits] by
 #: which an accepted plan satisfies every row in the exact check.
 SAFETY = 1e-12
-
-
-@dataclass(frozen=True)
-class MPCSettings:
-    """Horizon, weights and solver settings of the receding-horizon QP.
-
-    horizon_steps: N; position_weight, terminal_weight: w_p on p_1..p_{N−1} and on p_N
-    [1/m²]; velocity_weight, acceleration_weight, jerk_weight: regularisers;
-    limit_shape: "octagon" or "box" (inner polygons of the norm balls, see the module
-    docstring); margin: tightening [m] of the containment rows in the QP (never beyond
-    the committed plan's slack); limit_margin: relative tightening of the limit rows in
-    the QP (the exact check uses the true limits); solver: "daqp" or "osqp";
-    eps, max_iter: OSQP's absolute and relative tolerances and its iteration cap.
-    """
-
-    horizon_steps: int = 10
-    position_weight: float = 1.0
-    terminal_weight: float = 5.0
-    velocity_weight: float = 0.0
-    acceleration_weight: float = 0.001
-    jerk_weight: float = 1e-4
-    limit_shape: str = "octagon"
-    margin: float = 1e-3
-    limit_margin: float = 1e-2
-    solver: str = "daqp"
-    eps: float = 1e-4
-    max_iter: int = 60
-
-    def __post_init__(self):
-        for name in ("horizon_steps", "max_iter"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < (2 if name == "horizon_steps" else 1):
-                raise InputError(f"{name}: must be an integer ≥ {2 if name == 'horizon_steps' else 1}, got {v!r}")
-        for name in ("position_weight", "terminal_weight", "velocity_weight", "acceleration_weight", "jerk_weight",
-                     "margin", "limit_margin", "eps"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise InputError(f"{name}: expected a number, got {v!r}")
-        if self.horizon_steps > MAX_HORIZON:
-            raise InputError(f"horizon_steps: at most {MAX_HORIZON} (the QP grows with its square), got {self.horizon_steps}")
-        if self.limit_shape not in ("octagon", "box"):
-            raise InputError(f"limit_shape: expected 'octagon' or 'box', got {self.limit_shape!r}")
-        if self.solver not in SOLVERS:
-            raise InputError(f"solver: expected one of {', '.join(SOLVERS)}, got {self.solver!r}")
-        for name in ("position_weight", "terminal_weight", "eps"):
-            if not getattr(self, name) > 0:
-                raise InputError(f"{name}: must be positive, got {getattr(self, name)!r}")
-        for name in ("velocity_weight", "acceleration_weight", "jerk_weight", "margin", "limit_margin"):
-            if not getattr(self, name) >= 0:
-                raise InputError(f"{name}: must be non-negative, got {getattr(self, name)!r}")
-        if not self.limit_margin < 1:
-            raise InputError(f"limit_margin: must be below 1, got {self.limit_margin!r}")
-
-    def to_dict(self) -> dict[str, Any]:
-        """Only the keys that differ from the defaults."""
-        default = asdict(MPCSettings())
-        return {k: v for k, v in asdict(self).items() if v != default[k]}
-
-
-def mpc_from_dict(d: Any, where: str = "mpc") -> MPCSettings:
-    """Parse the scenario's ``mpc`` mapping (fields of :class:`MPCSettings`); errors name the key."""
-    if isinstance(d, MPCSettings):
-        return d
-    check_keys(d, where, MPCSettings.__dataclass_fields__)
-    try:
-        return MPCSettings(**d)
-    except InputError as e:
-        raise InputError(f"{where}.{e}") from None
 
 
 def limit_directions(shape: str) -> tuple[np.ndarray, float]:
