@@ -14,8 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError, check_keys, suggest
+from ..errors import InputError, suggest
 from ..geometry.polygon import as_convex_polygon, signed_distance
+from ..settings import check_keys, number
+from .planner import MPCSettings, mpc_from_dict
 from .uncertainty import Uncertainty, uncertainty_from_dict
 
 __all__ = ["DYNAMICS", "Box", "Scenario", "Team", "scenario_from_dict", "validate"]
@@ -85,8 +87,8 @@ class Scenario:
     dynamics: str = "single"
     description: str = ""
     uncertainty: Uncertainty | None = None
-    #: Receding-horizon planner settings of the triple integrator (``control.mpc.MPCSettings``).
-    mpc: Any = None
+    #: Receding-horizon planner settings of the triple integrator (None: the defaults).
+    mpc: MPCSettings | None = None
 
     @property
     def max_steps(self) -> int:
@@ -141,26 +143,15 @@ _PURSUERS = {"radius", "max_speed", "positions", "strategy", "params", *_LIMITS}
 _EVADER = {"radius", "max_speed", "position", "strategy", "params", *_LIMITS}
 
 
-def _number(v: Any, where: str, positive: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{where}: expected a number, got {v!r}")
-    x = float(v)
-    if not math.isfinite(x):
-        raise InputError(f"{where}: must be finite, got {v!r}")
-    if positive and x <= 0:
-        raise InputError(f"{where}: must be positive, got {v!r}")
-    return x
-
-
 def _point(v: Any, where: str) -> np.ndarray:
     if not isinstance(v, (list, tuple)) or len(v) != 2:
         raise InputError(f"{where}: expected [x, y], got {v!r}")
-    return np.array([_number(v[0], f"{where}[0]"), _number(v[1], f"{where}[1]")])
+    return np.array([number(v[0], f"{where}[0]"), number(v[1], f"{where}[1]")])
 
 
 def _box(d: Any, where: str) -> Box:
     d = check_keys(d, where, set(_BOX), _BOX)
-    b = Box(*(_number(d[k], f"{where}.{k}") for k in _BOX))
+    b = Box(*(number(d[k], f"{where}.{k}") for k in _BOX))
     if not b.xmin < b.xmax:
         raise InputError(f"{where}: xmin ({b.xmin}) must be below xmax ({b.xmax})")
     if not b.ymin < b.ymax:
@@ -172,8 +163,8 @@ def _radii(v: Any, n: int, where: str) -> np.ndarray:
     if isinstance(v, (list, tuple)):
         if len(v) != n:
             raise InputError(f"{where}: {len(v)} radii for {n} robots")
-        return np.array([_number(x, f"{where}[{i}]", positive=True) for i, x in enumerate(v)])
-    return np.full(n, _number(v, where, positive=True))
+        return np.array([number(x, f"{where}[{i}]", positive=True) for i, x in enumerate(v)])
+    return np.full(n, number(v, where, positive=True))
 
 
 def _strategy_fields(d: dict[str, Any], where: str) -> tuple[str | None, dict[str, Any]]:
@@ -187,15 +178,7 @@ def _strategy_fields(d: dict[str, Any], where: str) -> tuple[str | None, dict[st
 
 
 def _limits(d: dict[str, Any], where: str) -> dict[str, float]:
-    return {k: _number(d[k], f"{where}.{k}", positive=True) for k in _LIMITS if d.get(k) is not None}
-
-
-def _mpc(d: Any) -> Any:
-    if d is None:
-        return None
-    from ..control.mpc import mpc_from_dict
-
-    return mpc_from_dict(d)
+    return {k: number(d[k], f"{where}.{k}", positive=True) for k in _LIMITS if d.get(k) is not None}
 
 
 def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
@@ -215,7 +198,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
     pursuers = Team(
         ppos,
         _radii(pd["radius"], len(ppos), "pursuers.radius"),
-        _number(pd["max_speed"], "pursuers.max_speed", positive=True),
+        number(pd["max_speed"], "pursuers.max_speed", positive=True),
         *_strategy_fields(pd, "pursuers"),
         **_limits(pd, "pursuers"),
     )
@@ -223,7 +206,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
     evader = Team(
         _point(ed["position"], "evader.position")[None, :],
         _radii(ed["radius"], 1, "evader.radius"),
-        _number(ed["max_speed"], "evader.max_speed", positive=True),
+        number(ed["max_speed"], "evader.max_speed", positive=True),
         *_strategy_fields(ed, "evader"),
         **_limits(ed, "evader"),
     )
@@ -242,9 +225,9 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
             raise InputError(str(e)) from None
     sc = Scenario(
         name=name,
-        dt=_number(d["dt"], "dt", positive=True),
-        max_time=_number(d["max_time"], "max_time", positive=True),
-        capture_radius=_number(d["capture_radius"], "capture_radius", positive=True),
+        dt=number(d["dt"], "dt", positive=True),
+        max_time=number(d["max_time"], "max_time", positive=True),
+        capture_radius=number(d["capture_radius"], "capture_radius", positive=True),
         world=_box(d["world"], "world"),
         pursuers=pursuers,
         evader=evader,
@@ -253,7 +236,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         dynamics=dyn,
         description=str(d.get("description", "")),
         uncertainty=uncertainty_from_dict(d["uncertainty"]) if d.get("uncertainty") is not None else None,
-        mpc=_mpc(d.get("mpc")),
+        mpc=mpc_from_dict(d["mpc"]) if d.get("mpc") is not None else None,
     )
     validate(sc)
     return sc
