@@ -17,11 +17,10 @@ The models themselves are in :mod:`encircle.sim.sensing`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from ..errors import InputError, check_keys
+from ..settings import number, settings_from_dict
 
 __all__ = ["Uncertainty", "uncertainty_from_dict"]
 
@@ -39,16 +38,17 @@ class Uncertainty:
     error_bound: float | None = None
 
     def __post_init__(self):
+        checked = {
+            "delay": number(self.delay, "delay", integer=True, non_negative=True),
+            "drop_probability": number(self.drop_probability, "drop_probability", non_negative=True, below=1),
+        }
         for name in ("position_noise", "actuation_noise"):
-            _non_negative(getattr(self, name), f"uncertainty.{name}")
+            checked[name] = number(getattr(self, name), name, non_negative=True)
         for name in ("noise_bound", "actuation_bound", "error_bound"):
             if getattr(self, name) is not None:
-                _non_negative(getattr(self, name), f"uncertainty.{name}")
-        if isinstance(self.delay, bool) or not isinstance(self.delay, int) or self.delay < 0:
-            raise InputError(f"uncertainty.delay: expected a non-negative integer (steps), got {self.delay!r}")
-        p = _non_negative(self.drop_probability, "uncertainty.drop_probability")
-        if p >= 1.0:
-            raise InputError(f"uncertainty.drop_probability: must be below 1, got {self.drop_probability!r}")
+                checked[name] = number(getattr(self, name), name, non_negative=True)
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
 
     @property
     def active(self) -> bool:
@@ -66,21 +66,8 @@ class Uncertainty:
         return {k: v for k, v in asdict(self).items() if v != default[k]}
 
 
-def _non_negative(v: Any, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise InputError(f"{where}: expected a finite number, got {v!r}")
-    if v < 0:
-        raise InputError(f"{where}: must be non-negative, got {v!r}")
-    return float(v)
-
-
 def uncertainty_from_dict(d: Any, where: str = "uncertainty") -> Uncertainty:
     """Parse the ``uncertainty`` mapping; errors name the key."""
     if d is None:
         return Uncertainty()
-    if isinstance(d, Uncertainty):
-        return d
-    values = dict(check_keys(d, where, Uncertainty.__dataclass_fields__))
-    if "delay" in values and isinstance(values["delay"], float) and values["delay"].is_integer():
-        values["delay"] = int(values["delay"])
-    return Uncertainty(**values)
+    return settings_from_dict(Uncertainty, d, where)
