@@ -1,12 +1,14 @@
-"""The one exception type for bad input, and helpers that suggest near names and check a mapping's keys."""
+"""The one exception type for bad input, and the helpers that suggest near names.
+
+Checking values, mappings and ``KEY=VALUE`` items is :mod:`encircle.settings`.
+"""
 
 from __future__ import annotations
 
 import difflib
 from collections.abc import Iterable
-from typing import Any
 
-__all__ = ["InputError", "check_keys", "suggest", "unknown_name"]
+__all__ = ["InputError", "suggest", "unknown_name"]
 
 
 class InputError(ValueError):
@@ -28,22 +30,3 @@ def suggest(name: str, choices: Iterable[str]) -> str:
 
 def unknown_name(kind: str, name: str, choices: Iterable[str]) -> InputError:
     return InputError(f"unknown {kind} {name!r}{suggest(name, choices)}")
-
-
-def check_keys(d: Any, where: str, allowed: Iterable[str], required: Iterable[str] = ()) -> dict[str, Any]:
-    """``d`` itself if it is a mapping with only ``allowed`` keys and every ``required``
-    one; else an InputError naming ``where`` (``""``: the top level) or the key."""
-    allowed = set(allowed)
-    if not isinstance(d, dict):
-        raise InputError(f"{where or 'scenario'}: expected a mapping, got {type(d).__name__}")
-    for k in d:
-        if k not in allowed:
-            raise InputError(f"{_join(where, str(k))}: unknown key{suggest(str(k), allowed)}")
-    for k in required:
-        if k not in d:
-            raise InputError(f"{_join(where, k)}: missing required key")
-    return d
-
-
-def _join(where: str, key: str) -> str:
-    return f"{where}.{key}" if where else key

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, unknown_name
+from ..settings import check_keys, number
 from .scenario import Box, Scenario, Team, validate
 
 __all__ = ["BUILTIN_SCENARIOS", "BuiltinScenario", "builtin_scenario", "random_convex_polygon"]
@@ -34,16 +35,20 @@ class BuiltinScenario:
     seeded: bool
 
     def __call__(self, seed: int = 0, **params: Any) -> Scenario:
-        for k in params:
-            if k not in self.params:
-                raise unknown_name(f"parameter of scenario {self.name!r}:", k, self.params)
+        return validate(self.build(seed, **self.parameters(params)))
+
+    def parameters(self, params: dict[str, Any], where: str | None = None) -> dict[str, Any]:
+        """Every parameter: the defaults with ``params`` over them, checked (unknown names,
+        counts that are not non-negative integers); errors name ``where.KEY`` (``where``
+        defaults to the scenario's name: ``fig5.obstacles``)."""
+        where = self.name if where is None else where
+        check_keys(params, where, self.params, what="parameter")
         merged = {k: v[0] for k, v in self.params.items()} | params
         for k, v in merged.items():
             default = self.params[k][0]
             if isinstance(default, int) and not isinstance(default, bool):
-                if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
-                    raise InputError(f"scenario parameter {k}: expected a non-negative integer, got {v!r}")
-        return validate(self.build(seed, **merged))
+                merged[k] = number(v, f"{where}.{k}", integer=True, non_negative=True)
+        return merged
 
 
 BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {}
