@@ -16,7 +16,8 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..core import Observation, Plan, Side
-from ..errors import InputError, suggest, unknown_name
+from ..errors import InputError, unknown_name
+from ..settings import check_keys, number
 from ..world.scene import Scene
 
 __all__ = [
@@ -86,26 +87,25 @@ def strategy_names(side: Side | None = None) -> list[str]:
 
 
 def coerce_params(params_type: type, values: dict[str, Any], where: str) -> Any:
-    """Build ``params_type`` from a mapping, converting strings from the CLI; errors name
-    the key and suggest near ones."""
+    """Build ``params_type`` from a mapping, each value converted to its field's type
+    (numbers may come as text); errors name ``where.KEY`` and suggest near keys."""
     fields = {f.name: f for f in dataclasses.fields(params_type)}
+    check_keys(values, where, fields, what="parameter")
     kwargs: dict[str, Any] = {}
     for k, v in values.items():
-        if k not in fields:
-            raise InputError(f"{where}: unknown parameter {k!r}{suggest(k, fields)}")
         default = fields[k].default
         optional = default is None or "None" in str(fields[k].type)
         kwargs[k] = None if v is None and optional else _coerce(v, default, f"{where}.{k}")
     try:
         return params_type(**kwargs)
+    except InputError as e:  # the Params' own checks name the field
+        raise InputError(f"{where}.{e}") from None
     except (TypeError, ValueError) as e:
         raise InputError(f"{where}: {e}") from None
 
 
 def _coerce(v: Any, default: Any, where: str) -> Any:
     """Convert ``v`` to the type of the field's default (numbers may come as text)."""
-    import math
-
     if v is None:
         raise InputError(f"{where}: a value is required")
     if isinstance(default, bool):
@@ -115,17 +115,7 @@ def _coerce(v: Any, default: Any, where: str) -> Any:
             raise InputError(f"{where}: expected true or false, got {v!r}")
         return v
     if isinstance(default, (int, float)) or default is None:
-        try:
-            x = float(v) if not isinstance(v, bool) else math.nan
-        except (TypeError, ValueError):
-            raise InputError(f"{where}: expected a number, got {v!r}") from None
-        if not math.isfinite(x):
-            raise InputError(f"{where}: expected a finite number, got {v!r}")
-        if isinstance(default, int):
-            if x != int(x):
-                raise InputError(f"{where}: expected an integer, got {v!r}")
-            return int(x)
-        return x
+        return number(v, where, integer=isinstance(default, int), text=True)
     if isinstance(default, str):
         if not isinstance(v, str):
             raise InputError(f"{where}: expected text, got {v!r}")
