@@ -73,19 +73,19 @@ def test_hash_follows_the_trials_not_the_layout():
 @pytest.mark.parametrize(
     "change, message",
     [
-        ({"seed": 3}, "unknown key 'seed'; did you mean 'seeds'?"),
+        ({"seed": 3}, "seed: unknown key; did you mean 'seeds'?"),
         ({"name": ""}, "name:"),
         ({"seeds": {"from": 5, "to": 3}}, "seeds.to: must be >= from"),
         ({"seeds": {"from": 0, "to": 9, "step": 0}}, "seeds.step: must be positive"),
-        ({"seeds": {"from": 0, "upto": 9}}, "seeds: unknown key 'upto'"),
+        ({"seeds": {"from": 0, "upto": 9}}, "seeds.upto: unknown key"),
         ({"seeds": [0, 1.5]}, "seeds: seeds must be non-negative integers"),
         ({"seeds": 0}, "seeds: a count of seeds must be >= 1"),
-        ({"seeds": None}, "seeds: missing"),
+        ({"seeds": None}, "seeds: missing required key"),
         ({"scenarios": {"fig5": {"obstacles": {"from": 8, "to": 0}}}}, "scenarios.fig5.obstacles.to"),
         ({"scenarios": {"fig5": {"obstacles": []}}}, "scenarios.fig5.obstacles: empty list"),
         ({"max_time": -1}, "max_time: must be positive"),
         ({"pursuers": 3}, "pursuers: expected a name"),
-        ({"groups": [{"scenario": ["open"]}]}, "groups[0]: unknown key 'scenario'"),
+        ({"groups": [{"scenario": ["open"]}]}, "groups[0].scenario: unknown key; did you mean 'scenarios'?"),
     ],
 )
 def test_structural_errors_name_the_key(change, message):
@@ -100,13 +100,13 @@ def test_structural_errors_name_the_key(change, message):
     [
         ({"pursuers": ["oa-ecbvc", "ovac"]}, "pursuers: unknown pursuer strategy 'ovac'; did you mean 'oavc'"),
         ({"evaders": ["oa-ecbvc"]}, "evaders: unknown evader strategy 'oa-ecbvc'"),
-        ({"pursuers": {"oa-ecbvc": {"shrink_gian": 1.0}}}, "unknown parameter 'shrink_gian'"),
-        ({"pursuers": {"oa-ecbvc": {"shrink_gain": "fast"}}}, "shrink_gain: expected a number"),
-        ({"scenarios": {"fig5": {"obstacle": 3}}}, "scenarios.fig5: unknown parameter of scenario 'fig5'"),
-        ({"scenarios": {"fig5": {"obstacles": -2}}}, "scenarios.fig5: scenario parameter obstacles"),
+        ({"pursuers": {"oa-ecbvc": {"shrink_gian": 1.0}}}, "pursuers.oa-ecbvc.shrink_gian: unknown parameter; did you mean 'shrink_gain'"),
+        ({"pursuers": {"oa-ecbvc": {"shrink_gain": "fast"}}}, "pursuers.oa-ecbvc.shrink_gain: expected a number"),
+        ({"scenarios": {"fig5": {"obstacle": 3}}}, "scenarios.fig5.obstacle: unknown parameter; did you mean 'obstacles'?"),
+        ({"scenarios": {"fig5": {"obstacles": -2}}}, "scenarios.fig5.obstacles: expected a non-negative integer"),
         ({"scenarios": ["forrest"]}, "did you mean 'forest'"),
         ({"scenarios": ["missing/scene.yaml"]}, "scene.yaml: no such file"),
-        ({"dynamics": "teleport"}, "dynamics: unknown dynamics 'teleport'"),
+        ({"dynamics": "teleport"}, "dynamics: unknown model 'teleport'"),
     ],
 )
 def test_name_errors_name_the_key(tmp_path, change, message):

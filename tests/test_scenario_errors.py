@@ -118,7 +118,7 @@ def test_cli_exits_2_with_one_line(tmp_path, change, message):
         (["run", "--pursuers", "oa-ecbv"], "unknown pursuer strategy 'oa-ecbv'; did you mean 'oa-ecbvc'"),
         (["run", "--evader", "flee"], "unknown evader strategy 'flee'; did you mean 'flee-nearest'?"),
         (["run", "fig5", "--param", "obstacle=3"], "--param obstacle: unknown parameter; did you mean 'obstacles'?"),
-        (["run", "fig5", "--param", "obstacles=-3"], "scenario parameter obstacles: expected a non-negative integer"),
+        (["run", "fig5", "--param", "obstacles=-3"], "fig5.obstacles: expected a non-negative integer, got -3"),
         (["run", "--param", "shrink=fast"], "shrink: expected 'speed' or 'displacement'"),
         (["run", "--param", "shrink_gain=abc"], "oa-ecbvc.shrink_gain: expected a number, got 'abc'"),
         (["run", "nonexistent.yaml"], "nonexistent.yaml: no such file"),

@@ -32,14 +32,16 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
+from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS
 from ..errors import InputError, suggest
+from ..settings import check_keys, number
 from .trials import TrialSpec
 
 __all__ = ["Experiment", "Group", "check_names", "experiment_from_dict", "load_experiment"]
 
 GRID_KEYS = ("scenarios", "pursuers", "evaders", "seeds", "dynamics", "max_time")
 TOP_KEYS = ("name", "description", *GRID_KEYS, "groups")
-DEFAULTS: dict[str, Any] = {"pursuers": "oa-ecbvc", "evaders": "voronoi-centroid"}
+DEFAULTS: dict[str, Any] = {"pursuers": DEFAULT_PURSUERS, "evaders": DEFAULT_EVADER}
 
 #: A parameter grid, frozen: ((param, (value, ...)), ...).
 Grid = tuple[tuple[str, tuple[Any, ...]], ...]
@@ -113,33 +115,20 @@ def _points(grid: Grid) -> list[dict[str, Any]]:
     return [dict(zip(names, combo)) for combo in itertools.product(*(v for _, v in grid))]
 
 
-def _number(v: Any, where: str) -> float | int:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise InputError(f"{where}: expected a number, got {v!r}")
-    if not math.isfinite(v):
-        raise InputError(f"{where}: must be finite, got {v!r}")
-    return v
-
-
 def _range(spec: dict, where: str) -> tuple[Any, ...]:
-    for k in spec:
-        if k not in ("from", "to", "step"):
-            raise InputError(f"{where}: unknown key {k!r} in a range{suggest(str(k), ('from', 'to', 'step'))}")
-    for k in ("from", "to"):
-        if k not in spec:
-            raise InputError(f"{where}: a range needs '{k}'")
-    lo = _number(spec["from"], f"{where}.from")
-    hi = _number(spec["to"], f"{where}.to")
-    step = _number(spec.get("step", 1), f"{where}.step")
-    if not step > 0:
-        raise InputError(f"{where}.step: must be positive, got {step!r}")
+    """``{from, to, step}``, inclusive; integers stay integers."""
+    check_keys(spec, where, ("from", "to", "step"), required=("from", "to"))
+    raw = (spec["from"], spec["to"], spec.get("step", 1))
+    lo = number(raw[0], f"{where}.from")
+    hi = number(raw[1], f"{where}.to")
     if hi < lo:
-        raise InputError(f"{where}.to: must be >= from ({lo!r}), got {hi!r}")
-    count = int(math.floor((hi - lo) / step + 1e-9)) + 1
+        raise InputError(f"{where}.to: must be >= from ({raw[0]!r}), got {raw[1]!r}")
+    step = number(raw[2], f"{where}.step", positive=True)
+    count = math.floor((hi - lo) / step + 1e-9) + 1
     if count > 1_000_000:
         raise InputError(f"{where}: {count} values is too many")
-    if all(isinstance(x, int) for x in (lo, hi, step)):
-        return tuple(lo + i * step for i in range(count))
+    if all(isinstance(x, int) for x in raw):
+        return tuple(raw[0] + i * raw[2] for i in range(count))
     return tuple(round(lo + i * step, 12) for i in range(count))
 
 
@@ -232,25 +221,14 @@ def _dynamics(v: Any, where: str) -> tuple[str | None, ...]:
 
 def _max_time(v: Any, where: str) -> tuple[float | None, ...]:
     values = _values(v, where) if v is not None else (None,)
-    out = []
-    for x in values:
-        if x is not None and not _number(x, where) > 0:
-            raise InputError(f"{where}: must be positive, got {x!r}")
-        out.append(None if x is None else float(x))
-    return tuple(out)
-
-
-def _check_keys(d: dict, allowed: tuple[str, ...], where: str) -> None:
-    for k in d:
-        if k not in allowed:
-            raise InputError(f"{where}unknown key {k!r}{suggest(str(k), allowed)}")
+    return tuple(None if x is None else number(x, where, positive=True) for x in values)
 
 
 def _group(d: dict, where: str, base: Path | None) -> Group:
     prefix = f"{where}." if where else ""
     for k in ("scenarios", "seeds"):
         if d.get(k) is None:
-            raise InputError(f"{prefix}{k}: missing")
+            raise InputError(f"{prefix}{k}: missing required key")
     scenarios = _named(d["scenarios"], f"{prefix}scenarios")
     if base is not None:  # scenario files are relative to the experiment file
         scenarios = tuple((_resolve(name, base), grid) for name, grid in scenarios)
@@ -276,10 +254,8 @@ def _resolve(name: str, base: Path) -> str:
 
 def experiment_from_dict(data: Any, source: str = "<experiment>", base: Path | None = None) -> Experiment:
     """Validate the structure of an experiment mapping (not the names it uses)."""
-    if not isinstance(data, dict):
-        raise InputError(f"{source}: expected a mapping at the top level")
     try:
-        _check_keys(data, TOP_KEYS, "")
+        check_keys(data, "", TOP_KEYS)
         name = data.get("name")
         if not isinstance(name, str) or not name.strip():
             raise InputError("name: missing or not a non-empty string")
@@ -295,9 +271,7 @@ def experiment_from_dict(data: Any, source: str = "<experiment>", base: Path | N
                 raise InputError("groups: expected a non-empty list of mappings")
             groups = []
             for i, part in enumerate(parts):
-                if not isinstance(part, dict):
-                    raise InputError(f"groups[{i}]: expected a mapping")
-                _check_keys(part, GRID_KEYS, f"groups[{i}]: ")
+                check_keys(part, f"groups[{i}]", GRID_KEYS)
                 groups.append(_group(top | part, f"groups[{i}]", base))
             groups = tuple(groups)
     except InputError as e:
@@ -308,9 +282,8 @@ def experiment_from_dict(data: Any, source: str = "<experiment>", base: Path | N
 def check_names(experiment: Experiment) -> None:
     """Check that every scenario, strategy, parameter and dynamics name exists and that
     every value is accepted, building each distinct scenario once; InputError naming the key."""
-    from ..control import MOVERS
     from ..strategies.base import STRATEGIES, _load_plugins, coerce_params, strategy_names
-    from ..world import load_scenario
+    from ..world import BUILTIN_SCENARIOS, DYNAMICS, load_scenario
 
     _load_plugins()
     built: set = set()
@@ -323,19 +296,18 @@ def check_names(experiment: Experiment) -> None:
                     choices = strategy_names(side)
                     raise InputError(f"{prefix}{key}: unknown {side} strategy {name!r}{suggest(name, choices)}")
                 for point in _points(grid):
-                    try:
-                        coerce_params(info.params_type, point, name)
-                    except InputError as e:
-                        raise InputError(f"{prefix}{key}.{e}") from None
+                    coerce_params(info.params_type, point, f"{prefix}{key}.{name}")
         for dyn in g.dynamics:
-            if dyn is not None and dyn not in MOVERS:
-                raise InputError(f"{prefix}dynamics: unknown dynamics {dyn!r}{suggest(dyn, MOVERS)}")
+            if dyn is not None and dyn not in DYNAMICS:
+                raise InputError(f"{prefix}dynamics: unknown model {dyn!r}{suggest(dyn, DYNAMICS)}")
         for name, grid in g.scenarios:
             for point in _points(grid):
                 ident = (name, tuple(sorted(point.items())), g.seeds[0])
                 if ident in built:
                     continue
                 built.add(ident)
+                if name in BUILTIN_SCENARIOS:
+                    BUILTIN_SCENARIOS[name].parameters(point, f"{prefix}scenarios.{name}")
                 try:
                     load_scenario(name, seed=g.seeds[0], **point)
                 except InputError as e:
