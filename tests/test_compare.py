@@ -35,7 +35,7 @@ def test_parse_seeds():
     assert parse_seeds("3,1,7") == [3, 1, 7]
     assert parse_seeds("0:10:4, 20") == [0, 4, 8, 20]
     for bad in ("", "a", "5:2", "1,1", "0:4:0", "-1", "1:2:3:4"):
-        with pytest.raises(InputError, match="--seeds"):
+        with pytest.raises(InputError, match=f"^seeds {bad!r}: "):
             parse_seeds(bad)
 
 

@@ -175,7 +175,7 @@ def test_resume_after_kill_9_of_the_driver(tmp_path):
     assert wait_gone(workers) == []
     before = rows_by_key(db)
     assert 5 <= len(before) < total, "the sweep must be killed mid-run"
-    rerun = subprocess.run(sweep_cmd(exp_path, db, 2), capture_output=True, text=True, timeout=120)
+    rerun = subprocess.run(sweep_cmd(exp_path, db, 2), capture_output=True, text=True, timeout=120, check=False)
     assert rerun.returncode == 0, rerun.stderr
     assert f"skipped {len(before)} already stored" in rerun.stderr
     after = rows_by_key(db)
@@ -278,10 +278,10 @@ def test_an_unreachable_scheduler_is_a_one_line_error(tmp_path):
     exp_path.write_text(yaml.safe_dump(SMALL))
     out = subprocess.run(
         [*sweep_cmd(exp_path, tmp_path / "r.sqlite", 1), "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1"],
-        capture_output=True, text=True, timeout=120,
+        capture_output=True, text=True, timeout=120, check=False,
     )
     assert out.returncode == 2
-    assert out.stderr.strip().splitlines()[-1].startswith("error: --scheduler tcp://127.0.0.1:9: cannot connect")
+    assert out.stderr.strip().splitlines()[-1].startswith("error: scheduler tcp://127.0.0.1:9: cannot connect")
 
 
 def test_opening_an_older_database_adds_the_missing_metric_columns(tmp_path):

@@ -152,7 +152,7 @@ def test_unreadable_and_malformed_files(tmp_path):
 def test_real_process_prints_no_traceback(tmp_path):
     f = tmp_path / "bad.yaml"
     f.write_text(yaml.safe_dump(edit("pursuers.radius", 0)))
-    proc = subprocess.run([sys.executable, "-m", "encircle.cli", "run", str(f)], capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, "-m", "encircle.cli", "run", str(f)], capture_output=True, text=True, check=False)
     assert proc.returncode == 2
     assert proc.stderr.strip() == "error: bad.yaml: pursuers.radius: must be positive, got 0"
     assert proc.stdout == ""

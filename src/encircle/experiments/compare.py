@@ -29,7 +29,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InputError
+from ..core import DEFAULT_EVADER
+from ..errors import InputError, suggest
+from ..settings import number
 from .stats import paired_ratio, wilson_interval
 from .trials import TrialSpec, run_trial
 
@@ -59,13 +61,13 @@ def parse_seeds(text: str) -> list[int]:
             else:
                 seeds.append(int(item))
         except ValueError:
-            raise InputError(f"--seeds {text!r}: expected START:STOP[:STEP] or a comma list of integers") from None
+            raise InputError(f"seeds {text!r}: expected START:STOP[:STEP] or a comma list of integers") from None
     if not seeds:
-        raise InputError(f"--seeds {text!r}: no seeds")
+        raise InputError(f"seeds {text!r}: no seeds")
     if any(s < 0 for s in seeds):
-        raise InputError(f"--seeds {text!r}: seeds must be non-negative")
+        raise InputError(f"seeds {text!r}: seeds must be non-negative")
     if len(set(seeds)) != len(seeds):
-        raise InputError(f"--seeds {text!r}: a seed appears twice")
+        raise InputError(f"seeds {text!r}: a seed appears twice")
     return seeds
 
 
@@ -152,20 +154,18 @@ def summarise(trials: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
 
 def _check(scenario: str, strategies: Sequence[str], seeds: Sequence[int], evader: str, pursuer_params, evader_params, scenario_params, dynamics):
     """Fail early, in this process, with one line naming the bad item."""
-    from ..control import MOVERS
-    from ..errors import unknown_name
     from ..strategies.base import make_strategy
-    from ..world import load_scenario
+    from ..world import DYNAMICS, load_scenario
 
     if not strategies:
-        raise InputError("--strategies: give at least one pursuer strategy")
+        raise InputError("strategies: give at least one pursuer strategy")
     if len(set(strategies)) != len(strategies):
-        raise InputError(f"--strategies: a strategy appears twice in {','.join(strategies)}")
+        raise InputError(f"strategies: a strategy appears twice in {', '.join(strategies)}")
     for name in strategies:
         make_strategy(name, "pursuer", pursuer_params.get(name))
     make_strategy(evader, "evader", evader_params)
-    if dynamics is not None and dynamics not in MOVERS:
-        raise unknown_name("dynamics", dynamics, MOVERS)
+    if dynamics is not None and dynamics not in DYNAMICS:
+        raise InputError(f"dynamics: unknown model {dynamics!r}{suggest(str(dynamics), DYNAMICS)}")
     return load_scenario(scenario, seed=seeds[0], **scenario_params)
 
 
@@ -174,7 +174,7 @@ def compare(
     strategies: Sequence[str],
     seeds: Iterable[int],
     *,
-    evader: str = "voronoi-centroid",
+    evader: str = DEFAULT_EVADER,
     scenario_params: dict[str, Any] | None = None,
     pursuer_params: dict[str, dict[str, Any]] | None = None,
     evader_params: dict[str, Any] | None = None,
@@ -206,14 +206,14 @@ def compare(
     strategies = tuple(strategies)
     seeds = tuple(int(s) for s in seeds)
     if not seeds:
-        raise InputError("--seeds: no seeds")
+        raise InputError("seeds: no seeds")
     pursuer_params = {k: dict(v) for k, v in (pursuer_params or {}).items()}
     scenario_params = dict(scenario_params or {})
     evader_params = dict(evader_params or {})
-    if jobs is not None and jobs < 1:
-        raise InputError(f"--jobs: must be at least 1, got {jobs}")
-    if max_time is not None and not max_time > 0:
-        raise InputError(f"--max-time: must be positive, got {max_time}")
+    if jobs is not None:
+        jobs = number(jobs, "jobs", integer=True, positive=True)
+    if max_time is not None:
+        max_time = number(max_time, "max_time", positive=True)
     sc = _check(scenario, strategies, seeds, evader, pursuer_params, evader_params, scenario_params, dynamics)
     for name in strategies:
         fields = {f.name for f in dataclasses.fields(STRATEGIES[name].params_type)}

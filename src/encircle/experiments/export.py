@@ -59,10 +59,10 @@ def export_parquet(db: str | Path, out_dir: str | Path) -> list[Path]:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:
-        raise InputError("--parquet: needs pyarrow; pip install 'encircle[experiments]'") from None
+        raise InputError("Parquet export: needs pyarrow; pip install 'encircle[experiments]'") from None
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        raise InputError(f"--parquet {out}: not a directory")
+        raise InputError(f"{out}: not a directory")
     out.mkdir(parents=True, exist_ok=True)
     with ResultStore(db, readonly=True) as store:
         rows = store.rows(status=None)

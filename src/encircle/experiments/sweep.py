@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..settings import number
 from .spec import Experiment
 from .store import ResultStore
 from .trials import TrialSpec, run_trial
@@ -86,7 +87,7 @@ def execute(spec: TrialSpec) -> Outcome:
     t0 = time.perf_counter()
     try:
         out: Outcome = {"status": "ok", "error": None} | run_trial(spec)
-    except Exception as e:  # a failing trial is data, not a crash of the sweep
+    except Exception as e:  # noqa: BLE001 - a failing trial is data, not a crash of the sweep
         where = traceback.extract_tb(e.__traceback__)[-1]
         msg = f"{type(e).__name__}: {e}".splitlines()[0]
         out = {
@@ -158,7 +159,7 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
         except BrokenProcessPool:
             pool.shutdown(wait=True)
             raise InputError(
-                "--jobs: the worker processes cannot start (see the traceback above); a script "
+                "jobs: the worker processes cannot start (see the traceback above); a script "
                 "that calls run_sweep must guard it with `if __name__ == '__main__':`"
             ) from None
         running: dict[Any, TrialSpec] = {}
@@ -210,11 +211,11 @@ def iter_dask(
         from distributed import Client, as_completed
         from distributed.scheduler import KilledWorker
     except ImportError:
-        raise InputError("--scheduler: needs dask distributed; pip install 'encircle[experiments]'") from None
+        raise InputError("scheduler: needs dask distributed; pip install 'encircle[experiments]'") from None
     try:
         client = Client(scheduler, timeout=f"{connect_timeout}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as e:
-        raise InputError(f"--scheduler {scheduler}: cannot connect ({e})") from None
+        raise InputError(f"scheduler {scheduler}: cannot connect ({e})") from None
     try:
         threads = sum(client.nthreads().values()) or 1
         window = max(32, 4 * threads)
@@ -240,7 +241,7 @@ def iter_dask(
                     outcome = _failed(f"KilledWorker: Dask workers died while running this trial ({exc})")
                 else:
                     msg = f"{type(exc).__name__}: {exc}".splitlines()[0]
-                    raise InputError(f"--scheduler {scheduler}: a worker cannot run trials ({msg}); "
+                    raise InputError(f"scheduler {scheduler}: a worker cannot run trials ({msg}); "
                                      "is the same encircle installed on the workers?")
             else:
                 outcome = future.result()
@@ -284,8 +285,7 @@ def run_sweep(
     stored one (the progress bar). ``connect_timeout`` [s] bounds the wait for the
     scheduler.
     """
-    if jobs < 1:
-        raise InputError(f"--jobs: must be >= 1, got {jobs}")
+    jobs = number(jobs, "jobs", integer=True, positive=True)
     t0 = time.perf_counter()
     specs = experiment.trials()
     with ResultStore(db) as store:

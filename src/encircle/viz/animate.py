@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..settings import number
 from .frames import capture_index, frame_cells, optional_array, phase_labels
 from .static import BOX_COLOUR, EVADER_COLOUR, OBSTACLE_COLOUR, PURSUER_COLOUR, trajectory_limits
 
@@ -65,14 +66,14 @@ class FrameRenderer:
         self.labels = phase_labels(traj, self.capture_k)
         headings = optional_array(traj, "pursuer_headings", "headings")
         self.headings = headings if headings is not None and headings.shape == traj.pursuers.shape[:2] else None
-        self.trail_samples = max(1, int(round(trail / traj.scenario.dt)))
+        self.trail_samples = max(1, round(trail / traj.scenario.dt))
         sc = traj.scenario
         n = traj.pursuers.shape[1]
         x0, y0, x1, y1 = trajectory_limits(traj)
         # The figure takes the view's aspect ratio (within 1:2 and 2:1); ``size`` is its height.
         ratio = float(np.clip((x1 - x0) / (y1 - y0), 0.5, 2.0))
-        h_px = 2 * int(round(size * dpi / 2))
-        w_px = 2 * int(round(size * dpi * (0.12 + 0.86 * ratio) / 2))
+        h_px = 2 * round(size * dpi / 2)
+        w_px = 2 * round(size * dpi * (0.12 + 0.86 * ratio) / 2)
         self.fig = Figure(figsize=(w_px / dpi, h_px / dpi), dpi=dpi)
         self.canvas = FigureCanvasAgg(self.fig)
         left = 0.1 * h_px / w_px
@@ -236,12 +237,8 @@ def animate(
     """
     path = Path(path)
     suffix = check_animation_path(path)
-    if int(every) != every or every < 1:
-        raise InputError(f"--every: must be a positive integer, got {every}")
-    every = int(every)
-    fps = default_fps(traj, every) if fps is None else float(fps)
-    if not (np.isfinite(fps) and fps > 0):
-        raise InputError(f"--fps: must be positive, got {fps}")
+    every = number(every, "every", integer=True, positive=True)
+    fps = default_fps(traj, every) if fps is None else number(fps, "fps", positive=True)
     renderer = FrameRenderer(traj, metrics, size=size, dpi=dpi, trail=trail)
     samples = list(range(0, renderer.samples, every))
     if samples[-1] != renderer.samples - 1:
