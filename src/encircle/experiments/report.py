@@ -26,14 +26,14 @@ from typing import Any
 
 import numpy as np
 
+from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS
 from .stats import paired_ratio, wilson_interval
 from .store import ResultStore
 
 __all__ = ["REFERENCE", "fig4b_table", "fig5_table", "fig6_table", "load_rows", "write_report"]
 
 #: The strategy every other is compared with in Fig. 6.
-REFERENCE = "oa-ecbvc"
-DEFAULT_EVADER = "voronoi-centroid"
+REFERENCE = DEFAULT_PURSUERS
 
 
 def load_rows(db: str | Path) -> list[dict[str, Any]]:
@@ -227,8 +227,10 @@ def _markdown_table(table: list[dict[str, Any]], columns: list[tuple[str, str]])
 def _overview(store: ResultStore) -> str:
     counts = store.counts()
     lines = [
-        f"Trials: {counts.get('ok', 0)} ok, {counts.get('failed', 0)} failed "
-        "(only ok trials enter the figures).",
+        (
+            f"Trials: {counts.get('ok', 0)} ok, {counts.get('failed', 0)} failed "
+            "(only ok trials enter the figures)."
+        ),
         "",
     ]
     exps = store.experiments()
@@ -274,8 +276,10 @@ def write_report(db: str | Path, out_dir: str | Path) -> list[Path]:
         f"# Results of {Path(db).name}\n",
         overview,
         "## Fig. 4b: minimum distances vs obstacle count\n",
-        "d_mo: centre-to-obstacle (Eq. 3), d_mp: centre-to-centre between pursuers (Eq. 4); "
-        "per trial the minimum over time, then mean, std and min over the trials.\n",
+        (
+            "d_mo: centre-to-obstacle (Eq. 3), d_mp: centre-to-centre between pursuers (Eq. 4); "
+            "per trial the minimum over time, then mean, std and min over the trials.\n"
+        ),
         image("fig4b"),
         _markdown_table(
             tables["fig4b"],
@@ -293,8 +297,10 @@ def write_report(db: str | Path, out_dir: str | Path) -> list[Path]:
              ("timed_out", "timed out")],
         ),
         "\n## Fig. 6: paired capture times\n",
-        "On the seeds both strategies captured: mean t_c of each, and Σ t_c(other) / Σ t_c(reference) "
-        "with a paired bootstrap 95 % interval (> 1: the other strategy is slower).\n",
+        (
+            "On the seeds both strategies captured: mean t_c of each, and Σ t_c(other) / Σ t_c(reference) "
+            "with a paired bootstrap 95 % interval (> 1: the other strategy is slower).\n"
+        ),
         image("fig6"),
         _markdown_table(
             tables["fig6"],

@@ -13,6 +13,8 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS
+
 __all__ = ["TrialSpec", "run_trial"]
 
 
@@ -27,8 +29,8 @@ class TrialSpec:
 
     scenario: str
     seed: int
-    pursuers: str = "oa-ecbvc"
-    evader: str = "voronoi-centroid"
+    pursuers: str = DEFAULT_PURSUERS
+    evader: str = DEFAULT_EVADER
     scenario_params: tuple[tuple[str, Any], ...] = field(default=())
     pursuer_params: tuple[tuple[str, Any], ...] = field(default=())
     evader_params: tuple[tuple[str, Any], ...] = field(default=())
@@ -40,8 +42,8 @@ class TrialSpec:
         cls,
         scenario: str,
         seed: int,
-        pursuers: str = "oa-ecbvc",
-        evader: str = "voronoi-centroid",
+        pursuers: str = DEFAULT_PURSUERS,
+        evader: str = DEFAULT_EVADER,
         *,
         scenario_params: dict[str, Any] | None = None,
         pursuer_params: dict[str, Any] | None = None,
