@@ -60,14 +60,14 @@ def _parse_pairs(pairs, what: str, convert) -> dict:
 
 
 def _strategy_params(pairs) -> dict:
-    from ..cli import _parse_value
+    from ..settings import read_value
 
     out = {}
     for pair in pairs:
         if "=" not in pair:
             raise InputError(f"--param {pair!r}: expected KEY=VALUE")
         k, v = pair.split("=", 1)
-        out[k.strip()] = _parse_value(v)
+        out[k.strip()] = read_value(v)
     return out
 
 
@@ -120,8 +120,8 @@ def run(
 ):
     """Run SCENARIO with one process per robot and a world process, on loopback."""
     _need_cyclonedds()
-    from ..cli import resolve_trial
     from ..ros.launch import run_runtime
+    from .trial import resolve_trial
 
     if pose_timeout is not None and not pose_timeout >= 0:
         raise InputError(f"--pose-timeout: must be non-negative, got {pose_timeout}")

@@ -1,0 +1,81 @@
+"""A trial as a command line names it: the scenario, the strategy names, ``--param``.
+
+Shared by ``encircle run``, ``encircle compare`` and ``encircle ros run``: strategy
+names default to the scenario file's own, else to :data:`encircle.core.DEFAULT_STRATEGIES`;
+``--param KEY=VALUE`` items are routed by :func:`encircle.settings.route_params` to the
+scenario's parameters and to each strategy's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Collection, Sequence
+from pathlib import Path
+from typing import Any
+
+from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS, DEFAULT_STRATEGIES, Side
+from ..errors import InputError, suggest
+
+__all__ = ["EVADER_HELP", "PURSUERS_HELP", "param_owners", "resolve_trial", "scenario_source", "strategy_name"]
+
+PURSUERS_HELP = f"pursuer strategy (default: the scenario's, else {DEFAULT_PURSUERS})"
+EVADER_HELP = f"evader strategy (default: the scenario's, else {DEFAULT_EVADER})"
+
+
+def scenario_source(spec: str):
+    """``(builtin, scenario_file)``: the built-in scenario named ``spec`` (its factory,
+    not yet built) or the scenario file ``spec`` loaded; the other is None."""
+    from ..world import BUILTIN_SCENARIOS, load_scenario
+
+    builtin = BUILTIN_SCENARIOS.get(spec)
+    return builtin, (None if builtin else load_scenario(spec))
+
+
+def strategy_name(side: Side, name: str | None, option: str, scenario_file=None, spec: str = "") -> str:
+    """``name``, else the scenario file's ``strategy`` for ``side``, else the default; an
+    unknown name is an InputError naming ``option`` (or the file's key)."""
+    from ..strategies.base import strategy_names
+
+    key = "pursuers" if side == "pursuer" else "evader"
+    own = getattr(scenario_file, key).strategy if scenario_file is not None else None
+    chosen = name or own or DEFAULT_STRATEGIES[side]
+    if chosen not in strategy_names(side):
+        where = option if name else f"{Path(spec).name}: {key}.strategy"
+        raise InputError(f"{where}: unknown {side} strategy {chosen!r}{suggest(chosen, strategy_names(side))}")
+    return chosen
+
+
+def param_owners(
+    scenario_params: Collection[str], pursuers: Sequence[str], evader: str
+) -> dict[str, dict[str, set[str]]]:
+    """What ``--param`` can set (the ``owners`` of :func:`encircle.settings.route_params`):
+    the scenario's parameters, each pursuer strategy's and the evader strategy's."""
+    from ..strategies.base import STRATEGIES
+
+    def keys(name: str) -> set[str]:
+        return {f.name for f in dataclasses.fields(STRATEGIES[name].params_type)}
+
+    return {
+        "scenario": {"scenario": set(scenario_params)},
+        "pursuers": {name: keys(name) for name in pursuers},
+        "evader": {evader: keys(evader)},
+    }
+
+
+def resolve_trial(scenario: str, pursuers: str | None, evader: str | None, seed: int, params: Sequence[str]):
+    """The scenario, strategy names and strategy parameters a command line asks for.
+
+    ``pursuers`` and ``evader`` are the ``--pursuers`` / ``--evader`` names (None: the
+    scenario file's, else the defaults); ``params`` are ``--param KEY=VALUE`` items.
+    Returns ``(scenario, pursuer_name, evader_name, pursuer_params, evader_params)``.
+    """
+    from ..settings import route_params
+    from ..world import load_scenario
+
+    builtin, sc_file = scenario_source(scenario)
+    p_name = strategy_name("pursuer", pursuers, "--pursuers", sc_file, scenario)
+    e_name = strategy_name("evader", evader, "--evader", sc_file, scenario)
+    routed = route_params(params, param_owners(builtin.params if builtin else {}, [p_name], e_name))
+    s_kw: dict[str, Any] = routed["scenario"]["scenario"]
+    sc = sc_file if sc_file is not None else load_scenario(scenario, seed=seed, **s_kw)
+    return sc, p_name, e_name, routed["pursuers"][p_name], routed["evader"][e_name]
