@@ -12,6 +12,7 @@ import math
 import click
 
 from ..errors import InputError
+from ..settings import number, parse_items
 
 __all__ = ["command"]
 
@@ -46,29 +47,10 @@ def _robots(scenario: str, seed: int, names: str | None, loopback: bool):
         raise InputError(f"--names: {e}") from None
 
 
-def _parse_pairs(pairs, what: str, convert) -> dict:
-    out = {}
-    for pair in pairs:
-        if "=" not in pair:
-            raise InputError(f"--{what} {pair!r}: expected ROBOT=VALUE")
-        k, v = pair.split("=", 1)
-        try:
-            out[k.strip()] = convert(v)
-        except ValueError:
-            raise InputError(f"--{what} {pair!r}: bad value {v!r}") from None
-    return out
-
-
-def _strategy_params(pairs) -> dict:
-    from ..settings import read_value
-
-    out = {}
-    for pair in pairs:
-        if "=" not in pair:
-            raise InputError(f"--param {pair!r}: expected KEY=VALUE")
-        k, v = pair.split("=", 1)
-        out[k.strip()] = read_value(v)
-    return out
+def _parse_pairs(pairs, what: str, form: str, **rules) -> dict:
+    """``{ROBOT: value}`` of the ``--what ROBOT=VALUE`` items, each value checked by
+    :func:`encircle.settings.number` with ``rules``."""
+    return {robot: number(v, f"--{what} {robot}", **rules) for robot, v in parse_items(pairs, f"--{what}", form).items()}
 
 
 @click.group(name="ros")
@@ -130,14 +112,8 @@ def run(
     if progress_every < 1:
         raise InputError(f"--progress-every: must be at least 1, got {progress_every}")
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
-    delay_steps = _parse_pairs(delays, "delay", int)
-    drop = _parse_pairs(drops, "drop", float)
-    for k, v in delay_steps.items():
-        if v < 0:
-            raise InputError(f"--delay {k}={v}: steps must be non-negative")
-    for k, v in drop.items():
-        if not 0 <= v <= 1:
-            raise InputError(f"--drop {k}={v}: probability must be in [0, 1]")
+    delay_steps = _parse_pairs(delays, "delay", "ROBOT=STEPS", integer=True, non_negative=True)
+    drop = _parse_pairs(drops, "drop", "ROBOT=P", non_negative=True, at_most=1)
     if pose_timeout is None:
         pose_timeout = 0.1 if delay_steps or drop else math.inf
     echo = (lambda line: click.echo(line, err=True)) if as_json else click.echo
@@ -265,7 +241,7 @@ def node(
     index = ros_names.index(robot)
     side = "evader" if index == sc.pursuers.size else "pursuer"
     team = sc.evader if side == "evader" else sc.pursuers
-    strategy = team_strategy(evader if side == "evader" else pursuers, team, side, _strategy_params(params))
+    strategy = team_strategy(evader if side == "evader" else pursuers, team, side, parse_items(params, "--param"))
     options = NodeOptions(
         clock=clock,
         pose_timeout=pose_timeout,
