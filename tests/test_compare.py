@@ -176,7 +176,7 @@ def test_cli_unsafe_reports_the_raw_laws_collisions(tmp_path):
         (["open", "--param", "sigmaa=1"], "did you mean 'sigma'"),
         (["open", "--param", "obstacles=3"], "obstacles"),
         (["open", "--evader", "ghost"], "unknown evader strategy 'ghost'"),
-        (["open", "--dynamics", "warp"], "unknown dynamics 'warp'"),
+        (["open", "--dynamics", "warp"], "--dynamics: unknown model 'warp'"),
         (["open", "--jobs", "0"], "--jobs"),
         (["open", "--max-time", "-1"], "--max-time"),
         (["nowhere"], "nowhere"),

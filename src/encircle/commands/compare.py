@@ -2,81 +2,29 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
-from typing import Any
 
 import click
 
+from .. import settings
+from ..core import DEFAULT_PURSUERS
 from ..errors import InputError, suggest
+from .trial import EVADER_HELP, param_owners, scenario_source, strategy_name
 
 __all__ = ["command", "route_params", "summary_table"]
 
 
-def _parse_value(text: str) -> Any:
-    import yaml
-
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError:
-        return text
-
-
 def route_params(pairs, scenario_names, strategies, evader: str):
-    """Route ``KEY=VALUE`` pairs to the scenario, the pursuer strategies or the evader.
+    """Route ``--param KEY=VALUE`` items to the scenario, the pursuer strategies or the evader.
 
-    ``STRATEGY.KEY`` targets one pursuer strategy; ``pursuers.KEY`` (or an unprefixed
-    pursuer key) every listed strategy that has ``KEY``; ``scenario.`` and ``evader.``
-    as in ``encircle run``. Returns (scenario, {strategy: params}, evader) dicts.
+    ``STRATEGY.KEY`` targets one strategy; ``pursuers.KEY`` (or an unprefixed pursuer
+    key) every listed strategy that has ``KEY``; ``scenario.`` and ``evader.`` as in
+    ``encircle run`` (:func:`encircle.settings.route_params`). Returns (scenario,
+    {strategy: params}, evader) dicts.
     """
-    from ..strategies.base import STRATEGIES
-
-    fields = {s: {f.name for f in dataclasses.fields(STRATEGIES[s].params_type)} for s in strategies}
-    every_pursuer = set().union(*fields.values()) if fields else set()
-    owners = {
-        "scenario": set(scenario_names),
-        "pursuers": every_pursuer,
-        "evader": {f.name for f in dataclasses.fields(STRATEGIES[evader].params_type)},
-    }
-    scenario: dict[str, Any] = {}
-    pursuers: dict[str, dict[str, Any]] = {s: {} for s in strategies}
-    evader_params: dict[str, Any] = {}
-    for pair in pairs:
-        if "=" not in pair:
-            raise InputError(f"--param {pair!r}: expected KEY=VALUE")
-        key, text = (part.strip() for part in pair.split("=", 1))
-        value = _parse_value(text)
-        prefix, _, name = key.rpartition(".")
-        if prefix in fields:
-            if name not in fields[prefix]:
-                raise InputError(f"--param {key}: {prefix} has no parameter {name!r}{suggest(name, fields[prefix])}")
-            pursuers[prefix][name] = value
-            continue
-        if prefix and prefix in owners:
-            owner = prefix
-            if name not in owners[owner]:
-                raise InputError(f"--param {key}: {owner} have no parameter {name!r}{suggest(name, owners[owner])}")
-        elif prefix:
-            raise InputError(
-                f"--param {key}: unknown prefix {prefix!r}{suggest(prefix, ['scenario', 'pursuers', 'evader', *strategies])}"
-            )
-        else:
-            having = [o for o, names in owners.items() if key in names]
-            if not having:
-                raise InputError(f"--param {key}: unknown parameter{suggest(key, set().union(*owners.values()))}")
-            if len(having) > 1:
-                raise InputError(f"--param {key}: ambiguous, prefix it with {' or '.join(h + '.' for h in having)}")
-            owner, name = having[0], key
-        if owner == "scenario":
-            scenario[name] = value
-        elif owner == "evader":
-            evader_params[name] = value
-        else:
-            for s in strategies:
-                if name in fields[s]:
-                    pursuers[s][name] = value
-    return scenario, pursuers, evader_params
+    routed = settings.route_params(pairs, param_owners(scenario_names, strategies, evader))
+    return routed["scenario"]["scenario"], routed["pursuers"], routed["evader"][evader]
 
 
 def _num(x, fmt: str = ".2f", unit: str = "") -> str:
@@ -134,12 +82,12 @@ def summary_table(comparison):
 @click.argument("scenario", metavar="SCENARIO|FILE")
 @click.option(
     "--strategies",
-    default="oa-ecbvc,oavc,sh",
+    default=f"{DEFAULT_PURSUERS},oavc,sh",
     show_default=True,
     help="comma-separated pursuer strategies; the first is the reference of the t_c ratio",
 )
 @click.option("--seeds", default="0:100", show_default=True, help="START:STOP[:STEP] or a comma list")
-@click.option("--evader", default=None, help="evader strategy (default: the scenario's, else voronoi-centroid)")
+@click.option("--evader", default=None, help=EVADER_HELP)
 @click.option("--dynamics", default=None, help="robot model of both sides (default: the scenario's)")
 @click.option(
     "--param",
@@ -161,19 +109,18 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
     import sys
 
     from ..experiments.compare import compare, parse_seeds
-    from ..strategies.base import strategy_names
-    from ..world import BUILTIN_SCENARIOS, load_scenario
+    from ..world import DYNAMICS
 
-    names = [s.strip() for s in strategies.split(",") if s.strip()]
-    for name in names:
-        if name not in strategy_names("pursuer"):
-            raise InputError(f"--strategies: unknown pursuer strategy {name!r}{suggest(name, strategy_names('pursuer'))}")
-    seed_list = parse_seeds(seeds)
-    builtin = BUILTIN_SCENARIOS.get(scenario)
-    sc_file = None if builtin else load_scenario(scenario)
-    e_name = evader or (sc_file and sc_file.evader.strategy) or "voronoi-centroid"
-    if e_name not in strategy_names("evader"):
-        raise InputError(f"--evader: unknown evader strategy {e_name!r}{suggest(e_name, strategy_names('evader'))}")
+    names = [strategy_name("pursuer", s.strip(), "--strategies") for s in strategies.split(",") if s.strip()]
+    seed_list = parse_seeds(seeds, "--seeds")
+    if dynamics is not None and dynamics not in DYNAMICS:
+        raise InputError(f"--dynamics: unknown model {dynamics!r}{suggest(dynamics, DYNAMICS)}")
+    if jobs is not None:
+        jobs = settings.number(jobs, "--jobs", integer=True, positive=True)
+    if max_time is not None:
+        max_time = settings.number(max_time, "--max-time", positive=True)
+    builtin, sc_file = scenario_source(scenario)
+    e_name = strategy_name("evader", evader, "--evader", sc_file, scenario)
     s_kw, p_kw, e_kw = route_params(params, builtin.params if builtin else {}, names, e_name)
     progress = None
     if not as_json and sys.stderr.isatty():

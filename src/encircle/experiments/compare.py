@@ -42,9 +42,10 @@ __all__ = ["LOOKAHEAD_HORIZON_MOVERS", "Comparison", "compare", "parse_seeds", "
 LOOKAHEAD_HORIZON_MOVERS = 1.0
 
 
-def parse_seeds(text: str) -> list[int]:
+def parse_seeds(text: str, where: str = "seeds") -> list[int]:
     """Seeds from ``"0:100"`` (a half-open range, optional ``:step``), ``"1,5,9"`` or a
-    mix ``"0:10,42"``. Duplicates and empty sets are errors (seeds pair the strategies).
+    mix ``"0:10,42"``. Duplicates and empty sets are errors naming ``where`` (seeds pair
+    the strategies).
 
     >>> parse_seeds("0:3,10")
     [0, 1, 2, 10]
@@ -61,13 +62,13 @@ def parse_seeds(text: str) -> list[int]:
             else:
                 seeds.append(int(item))
         except ValueError:
-            raise InputError(f"seeds {text!r}: expected START:STOP[:STEP] or a comma list of integers") from None
+            raise InputError(f"{where} {text!r}: expected START:STOP[:STEP] or a comma list of integers") from None
     if not seeds:
-        raise InputError(f"seeds {text!r}: no seeds")
+        raise InputError(f"{where} {text!r}: no seeds")
     if any(s < 0 for s in seeds):
-        raise InputError(f"seeds {text!r}: seeds must be non-negative")
+        raise InputError(f"{where} {text!r}: seeds must be non-negative")
     if len(set(seeds)) != len(seeds):
-        raise InputError(f"seeds {text!r}: a seed appears twice")
+        raise InputError(f"{where} {text!r}: a seed appears twice")
     return seeds
 
 
