@@ -266,7 +266,7 @@ def route_params(
                 taken = set().union(*members.values()) if members else set()
                 raise InputError(f"{option} {key}: {prefix} has no parameter {name!r}{suggest(name, taken)}")
         elif prefix:
-            raise InputError(f"{option} {key}: unknown prefix {prefix!r}{suggest(prefix, [*owners, *group_of])}")
+            raise InputError(f"{option} {key}: unknown prefix {prefix!r}{suggest(prefix, {*owners, *group_of})}")
         else:
             groups = [g for g, members in owners.items() if any(key in keys for keys in members.values())]
             if not groups:
