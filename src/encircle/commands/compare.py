@@ -94,7 +94,8 @@ def summary_table(comparison):
     "params",
     multiple=True,
     metavar="KEY=VALUE",
-    help="scenario or strategy parameter; prefix scenario., evader., pursuers. or a strategy name (oa-ecbvc.shrink_gain=1.5)",
+    help="scenario or strategy parameter; prefix scenario., evader., pursuers. or a strategy name "
+    f"({DEFAULT_PURSUERS}.shrink_gain=1.5)",
 )
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
 @click.option("--jobs", type=int, default=None, help="worker processes [default: every core]")
