@@ -21,7 +21,7 @@ import numpy as np
 
 from encircle.control.mpc import MPCSettings, TripleMPC
 from encircle.control.triple import TripleIntegratorMover
-from encircle.sim.simulator import observe
+from encircle.core import observe
 from encircle.strategies import make_strategy
 from encircle.world import load_scenario
 from encircle.world.scene import Scene

@@ -22,7 +22,7 @@ import time
 import numpy as np
 
 import encircle
-from encircle.sim.simulator import observe
+from encircle.core import observe
 from encircle.strategies import make_strategy
 from encircle.world.builtin import random_convex_polygon
 from encircle.world.scenario import Box, Scenario, Team

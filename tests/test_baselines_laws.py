@@ -8,8 +8,8 @@ import shapely
 from shapely.geometry import Polygon, box
 from shapely.ops import nearest_points
 
+from encircle.core import observe
 from encircle.geometry.obstacles import pack_obstacles
-from encircle.sim.simulator import observe
 from encircle.strategies import Scene, make_strategy
 from encircle.strategies.am import evader_voronoi_cell, shared_edges
 from encircle.strategies.safety import safe_steps_kernel, step_toward

@@ -302,13 +302,13 @@ def test_scenario_keys_are_validated_by_name():
 
 
 def test_planner_settings_from_the_scenario_reach_the_mover():
-    from encircle.sim.simulator import _mover
+    from encircle.control import make_mover
     from encircle.world.scene import Scene
 
     d = load_scenario("open").to_dict() | {"dynamics": "triple", "mpc": {"horizon_steps": 14, "solver": "osqp"}}
     sc = scenario_from_dict(d)
     assert scenario_from_dict(sc.to_dict()).mpc == sc.mpc and sc.to_dict()["mpc"] == {"horizon_steps": 14, "solver": "osqp"}
-    mover = _mover(MOVERS["triple"], sc.pursuers, Scene.from_scenario(sc), sc.dt)
+    mover = make_mover("triple", sc.pursuers, Scene.from_scenario(sc), sc.dt)
     assert mover.settings == MPCSettings(horizon_steps=14, solver="osqp") and mover.plan_jerks.shape[1] == 14
     r = simulate(sc, max_time=1.0)
     assert r.metrics.collisions == 0 and r.metrics.solve_ms_median > 0
@@ -330,12 +330,10 @@ def test_sensing_is_seeded_and_delay_means_old_positions():
     s = Sensing(Uncertainty(delay=2), np.random.default_rng(0))
     seen = []
     for k in range(5):
-        s.record(np.array([[float(k), 0.0]]), np.array([0.0, float(k)]))
-        seen.append(s.observe("pursuer")[0][0, 0])
+        seen.append(s.sense(np.array([[float(k), 0.0]]), np.array([0.0, float(k)]))[0][0, 0])
     assert seen == [0.0, 0.0, 0.0, 1.0, 2.0]
     s = Sensing(Uncertainty(position_noise=1.0, noise_bound=0.1), np.random.default_rng(0))
-    s.record(np.zeros((50, 2)), np.zeros(2))
-    P, _ = s.observe("pursuer")
+    P, _ = s.sense(np.zeros((50, 2)), np.zeros(2))
     assert np.hypot(*P.T).max() <= 0.1 + 1e-12
     u = {"position_noise": 0.05, "drop_probability": 0.3}
     a = simulate("open", max_time=2.0, seed=4, uncertainty=u)

@@ -9,9 +9,10 @@ import pytest
 pytest.importorskip("cyclonedds")
 
 import encircle
+from encircle.dynamics.single import landing_velocity, saturate
+from encircle.dynamics.single import step as integrate
 from encircle.errors import InputError
 from encircle.ros import messages as msg
-from encircle.ros.motion import integrate, landing_velocity, saturate
 from encircle.ros.planner import RobotPlanner
 from encircle.strategies.base import make_strategy
 

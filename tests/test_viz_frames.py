@@ -14,8 +14,8 @@ import pytest
 import shapely
 
 import encircle
+from encircle.core import observe
 from encircle.metrics import compute_metrics
-from encircle.sim.simulator import observe
 from encircle.strategies import make_strategy
 from encircle.viz import frames as F
 from encircle.world.scene import Scene

@@ -255,7 +255,7 @@ def node(
     from ..ros.messages import ros_topic
     from ..ros.node import NodeOptions, PlannerNode
     from ..ros.planner import RobotPlanner
-    from ..sim.simulator import team_strategy
+    from ..sim.loop import team_strategy
 
     sc, ros_names = _robots(scenario, seed, names, loopback)
     if robot not in ros_names:

@@ -9,13 +9,17 @@ overshoots the goal.)
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
 from ..core import Plan
+from ..world.scenario import Team
+from ..world.scene import Scene
+from .base import SolverStats
 
-__all__ = ["ClampedSingleIntegrator", "clamped_step"]
+__all__ = ["SingleIntegratorMover", "clamped_step"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -40,31 +44,45 @@ def clamped_step(positions, goals, max_speed, dt):
     return out
 
 
-class ClampedSingleIntegrator:
-    """Mover for one side: single-integrator state (positions), a Plan in, next positions out.
+class SingleIntegratorMover:
+    """Mover for one side of single integrators (:mod:`encircle.dynamics.single`): the
+    state is the positions; a Plan in, the clamped step toward each goal out.
 
-    ``velocities`` (k, 2) [m/s] is the last commanded velocity (p⁺ − p)/Δt.
+    Under sensing uncertainty the robot commands v = sat((C − p̂)/Δt, v_max) from the
+    position p̂ it senses, as a real robot does, and its true position moves by v·Δt.
     """
 
-    name = "single"
-    #: Under sensing uncertainty the robot commands v = sat((C − p̂)/Δt) from the position
-    #: p̂ it senses, as a real robot does; its true position moves by v Δt.
-    plans_from_observed = True
+    name: ClassVar[str] = "single"
 
     def __init__(self, positions: np.ndarray, max_speed: float, dt: float):
-        self.positions = np.array(positions, dtype=np.float64)
+        self._positions = np.array(positions, dtype=np.float64)
         self.max_speed = float(max_speed)
         self.dt = float(dt)
-        self._previous = self.positions
+
+    @classmethod
+    def from_team(cls, team: Team, scene: Scene, dt: float) -> SingleIntegratorMover:
+        return cls(team.positions, team.max_speed, dt)
 
     @property
-    def velocities(self) -> np.ndarray:
-        return (self.positions - self._previous) / self.dt
+    def positions(self) -> np.ndarray:
+        return self._positions.copy()
 
-    def move(self, plan: Plan, observed: np.ndarray | None = None) -> np.ndarray:
-        self._previous = self.positions
-        if observed is None:
-            self.positions = clamped_step(self.positions, plan.goals, self.max_speed, self.dt)
+    def move(self, plan: Plan, sensed: np.ndarray | None = None) -> None:
+        if sensed is None:
+            self._positions = clamped_step(self._positions, plan.goals, self.max_speed, self.dt)
         else:
-            self.positions = self.positions + (clamped_step(observed, plan.goals, self.max_speed, self.dt) - observed)
-        return self.positions
+            self._positions = self._positions + (clamped_step(sensed, plan.goals, self.max_speed, self.dt) - sensed)
+
+    def place(self, i: int, position: np.ndarray) -> None:
+        """Put robot ``i`` at ``position`` (2,) [m] for this step instead: a robot whose
+        velocity someone else commands (a learner of :mod:`encircle.envs`)."""
+        self._positions[i] = position
+
+    def disturb(self, displacement: np.ndarray) -> None:
+        self._positions = self._positions + np.asarray(displacement, dtype=np.float64).reshape(-1, 2)
+
+    def derivatives(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def solver_stats(self) -> SolverStats | None:
+        return None

@@ -52,10 +52,15 @@ P_i(k), which the declared error bound (radius inflation) covers.
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 
 from ..core import Plan
 from ..geometry.obstacles import ObstacleSet, pack_obstacles
+from ..world.scenario import Team
+from ..world.scene import Scene
+from .base import SolverStats
 from .mpc import MPCSettings, TripleMPC
 from .tails import committed_halfplanes
 
@@ -81,9 +86,7 @@ class TripleIntegratorMover:
     settings : :class:`MPCSettings` (horizon, weights, solver tolerances).
     """
 
-    name = "triple"
-    #: Keyword arguments the simulator passes (scenario limits and the scene).
-    accepts = ("max_acceleration", "max_jerk", "radii", "obstacles", "settings")
+    name: ClassVar[str] = "triple"
 
     def __init__(
         self,
@@ -119,8 +122,21 @@ class TripleIntegratorMover:
         self.solve_ms: list[float] = []
         self.statuses = {"solved": 0, "repaired": 0, "fallback": 0}
         self.last_jerks = np.zeros((k, 2))
-        self.planning_sets: np.ndarray | None = None
-        self.planning_counts: np.ndarray | None = None
+
+    @classmethod
+    def from_team(cls, team: Team, scene: Scene, dt: float) -> TripleIntegratorMover:
+        """The side at rest at the team's positions, with its limits (None: defaults), its
+        radii, the scene's obstacles and the scenario's planner settings."""
+        return cls(
+            team.positions,
+            team.max_speed,
+            dt,
+            max_acceleration=team.max_acceleration,
+            max_jerk=team.max_jerk,
+            radii=team.radii,
+            obstacles=scene.obstacles,
+            settings=scene.scenario.mpc,
+        )
 
     @property
     def positions(self) -> np.ndarray:
@@ -150,7 +166,16 @@ class TripleIntegratorMover:
         out[:, -1] = X[:, -1, 0:2]
         return out
 
-    def move(self, plan: Plan) -> np.ndarray:
+    def derivatives(self) -> dict[str, np.ndarray]:
+        return {"velocities": self.velocities, "accelerations": self.accelerations}
+
+    def solver_stats(self) -> SolverStats:
+        return SolverStats(tuple(self.solve_ms), self.statuses["fallback"])
+
+    def move(self, plan: Plan, sensed: np.ndarray | None = None) -> None:
+        """One step inside the planning sets built around the committed plans. ``sensed``
+        is not used: the planner separates robots by their committed plans, which each
+        robot knows exactly; sensing error moves only the goals (module docstring)."""
         k = self.state.shape[0]
         N = self.settings.horizon_steps
         reach = np.full(k, self.max_speed * N * self.dt * (1.0 + 1e-9) + 1e-9)
@@ -162,7 +187,6 @@ class TripleIntegratorMover:
             np.ascontiguousarray(plan.safe), np.ascontiguousarray(plan.safe_k, dtype=np.int64),
             *self.obstacles.packed, out,
         )
-        self.planning_sets, self.planning_counts = out, counts
         new_states = np.empty_like(self.plan_states)
         new_jerks = np.empty_like(self.plan_jerks)
         for i in range(k):
@@ -176,22 +200,9 @@ class TripleIntegratorMover:
             self.last_jerks[i] = res.jerks[0]
         self.plan_states, self.plan_jerks = new_states, new_jerks
         self.state = new_states[:, 0].copy()
-        return self.positions
 
     def disturb(self, displacement: np.ndarray) -> None:
         """Actuation noise: shift each robot (and its committed plan) by (k, 2) [m]."""
         d = np.asarray(displacement, dtype=np.float64).reshape(-1, 2)
         self.state[:, 0:2] += d
         self.plan_states[:, :, 0:2] += d[:, None, :]
-
-    def stats(self) -> dict:
-        """Solver statistics: median and p95 solve time [ms] per robot per step, counts."""
-        t = np.asarray(self.solve_ms)
-        return {
-            "solve_ms_median": float(np.median(t)) if t.size else None,
-            "solve_ms_p95": float(np.percentile(t, 95)) if t.size else None,
-            "solves": int(t.size),
-            "fallbacks": self.statuses["fallback"],
-            "repairs": self.statuses["repaired"],
-        }
-

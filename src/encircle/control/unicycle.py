@@ -19,11 +19,15 @@ The heading starts at 0 rad (facing +x) unless ``headings`` is given.
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 
 from ..core import Plan
 from ..dynamics import unicycle
+from ..world.scenario import Team
+from ..world.scene import Scene
+from .base import SolverStats
 
 __all__ = ["DEFAULT_TURN_RATE", "UnicycleMover", "inside_polygon"]
 
@@ -57,10 +61,7 @@ class UnicycleMover:
     ``headings`` (k,) [rad]; ``speeds`` and ``turn_rates`` the last inputs.
     """
 
-    name = "unicycle"
-    accepts = ("max_turn_rate",)
-    #: The simulator passes the sensed own positions to :meth:`move`.
-    plans_from_observed = True
+    name: ClassVar[str] = "unicycle"
 
     def __init__(self, positions: np.ndarray, max_speed: float, dt: float, *, max_turn_rate: float | None = None, headings=None):
         self._positions = np.array(positions, dtype=np.float64).reshape(-1, 2)
@@ -71,7 +72,11 @@ class UnicycleMover:
         self.headings = np.zeros(k) if headings is None else np.broadcast_to(np.asarray(headings, float), (k,)).copy()
         self.speeds = np.zeros(k)
         self.turn_rates = np.zeros(k)
-        self.observed: np.ndarray | None = None
+
+    @classmethod
+    def from_team(cls, team: Team, scene: Scene, dt: float) -> UnicycleMover:
+        """The side at rest at the team's positions, facing +x, with its turn-rate limit."""
+        return cls(team.positions, team.max_speed, dt, max_turn_rate=team.max_turn_rate)
 
     @property
     def positions(self) -> np.ndarray:
@@ -110,18 +115,23 @@ class UnicycleMover:
                 hi = mid
         return lo, omega
 
-    def move(self, plan: Plan, observed: np.ndarray | None = None) -> np.ndarray:
-        """One step toward ``plan.goals``. ``observed`` (k, 2): the positions the plan was
-        made from (sensed); the arc is checked from there, and driven from the true
-        position — so with sensing error ≤ β the path stays within β of S_i."""
-        start = self._positions if observed is None else np.asarray(observed, dtype=np.float64).reshape(-1, 2)
+    def derivatives(self) -> dict[str, np.ndarray]:
+        return {"velocities": self.velocities, "headings": self.headings.copy()}
+
+    def solver_stats(self) -> SolverStats:
+        return SolverStats()
+
+    def move(self, plan: Plan, sensed: np.ndarray | None = None) -> None:
+        """One step toward ``plan.goals``. ``sensed`` (k, 2): the positions the plan was
+        made from; the arc is checked from there, and driven from the true position — so
+        with sensing error ≤ β the path stays within β of S_i."""
+        start = self._positions if sensed is None else np.asarray(sensed, dtype=np.float64).reshape(-1, 2)
         for i in range(self._positions.shape[0]):
             v, w = self._inputs(start[i], float(self.headings[i]), plan.goals[i], plan.safe[i], int(plan.safe_k[i]))
             self.speeds[i], self.turn_rates[i] = v, w
             x, y, th = unicycle.step(self._positions[i, 0], self._positions[i, 1], float(self.headings[i]), v, w, self.dt)
             self._positions[i] = (x, y)
             self.headings[i] = math.remainder(th, 2.0 * math.pi)
-        return self.positions
 
     def disturb(self, displacement: np.ndarray) -> None:
         """Actuation noise: shift each robot by (k, 2) [m]."""

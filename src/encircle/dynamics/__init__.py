@@ -3,14 +3,15 @@
 ==============  ==========================================================  =====================
 module          state / input                                               paper
 ==============  ==========================================================  =====================
+``single``      x = p ∈ R², velocity v ∈ R²                                 Eq. (16)
 ``triple``      x = [p, v, a] ∈ R⁶ (x, y interleaved), jerk j ∈ R²          Eq. (18)
 ``unicycle``    (x, y, θ), inputs (v, ω)                                    §VII mobile robots
 ==============  ==========================================================  =====================
 
-The single integrator (Eq. 16) needs no model of its own: it is the clamp in
-:mod:`encircle.control.clamp`.
+How each model is driven toward a goal inside its safe set (the movers) is
+:mod:`encircle.control`.
 """
 
-from . import triple, unicycle
+from . import single, triple, unicycle
 
-__all__ = ["triple", "unicycle"]
+__all__ = ["single", "triple", "unicycle"]

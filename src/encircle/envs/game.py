@@ -1,13 +1,12 @@
 """The pursuit–evasion game behind the PettingZoo and Gymnasium adapters.
 
-:class:`PursuitGame` holds the rules: the state of both teams, one step of the closed
-loop, events and rewards, observations. The API adapters (:mod:`.parallel`,
-:mod:`.gym_evader`) only translate dictionaries and spaces. The game runs the same
-pieces as :func:`encircle.simulate` — the registered strategies, the movers of
-:data:`encircle.control.MOVERS`, :func:`encircle.sim.simulator.observe` — in the same
-order and with the same seeding, so an episode whose learning agents command
+:class:`PursuitGame` holds the rules of a learning game: who learns, their actions,
+rewards and observations. The world itself — seeding, sensing, movers, recording and
+the events — is :class:`encircle.sim.loop.World`, the loop :func:`encircle.simulate`
+steps too, so an episode whose learning agents command
 :meth:`PursuitGame.default_velocity` reproduces ``simulate`` (same capture step,
-same positions).
+same positions), and an episode without learners *is* ``simulate``. The API adapters
+(:mod:`.parallel`, :mod:`.gym_evader`) only translate dictionaries and spaces.
 
 Robots are named ``pursuer_0`` … ``pursuer_{n-1}`` and ``evader_0``. Any subset of them
 can be *learners*: each step a learner commands a velocity; every other robot follows
@@ -23,6 +22,9 @@ that would end inside an obstacle, or overlapping a pursuer, is rejected (the ro
 stays put) and costs it the ``collision`` penalty. With dynamics other than ``single``
 the learner's target is the mover's goal, and the mover (which keeps every robot in
 its safe polygon) decides the motion.
+
+A scenario's ``uncertainty`` applies as in ``simulate``: the strategies of the
+non-learning robots plan on the sensed positions; learners observe the true ones.
 
 Observation of robot a (float32, world axes, metres and seconds), in this order:
 
@@ -61,17 +63,15 @@ from typing import Any
 import numpy as np
 
 from ..cells import project_into
-from ..control import MOVERS
-from ..control.clamp import clamped_step
+from ..control.clamp import SingleIntegratorMover, clamped_step
 from ..core import Plan
+from ..dynamics import single
 from ..errors import InputError, unknown_name
-from ..ros.motion import integrate, landing_velocity, saturate
-from ..sim.simulator import _mover, observe, team_strategy
+from ..sim.loop import World, team_strategy
 from ..sim.trajectory import Trajectory
 from ..strategies.base import Strategy
 from ..world.loader import load_scenario
 from ..world.scenario import Scenario
-from ..world.scene import Scene
 from .kernels import observation_table, overlaps
 
 __all__ = ["EVADER", "EnvConfig", "PursuitGame", "Rewards", "robot_names"]
@@ -147,11 +147,9 @@ class PursuitGame:
         if len(set(learners)) != len(learners):
             raise InputError(f"learners: repeated names in {learners}")
         self.learners = [n for n in self.names if n in learners]
-        n = self.scenario.pursuers.size
-        self.obs_size = 4 + 2 * n + 3 * self.config.obstacle_slots + 4 + 2
         w = self.scenario.world
         self._span = 2.0 * math.hypot(w.xmax - w.xmin, w.ymax - w.ymin)
-        self.k = -1
+        self._world: World | None = None
 
     # -- set-up -------------------------------------------------------------------------
     def _load(self, seed: int) -> Scenario:
@@ -166,84 +164,87 @@ class PursuitGame:
         return team_strategy(cfg.evader, self.scenario.evader, side, dict(cfg.evader_params))
 
     def reset(self, seed: int) -> None:
-        """Start an episode: the scenario's layout and every strategy's generator from ``seed``
+        """Start an episode: the scenario's layout and every generator from ``seed``
         (exactly as :func:`encircle.simulate` does)."""
         sc = self.scenario = self._load(seed)
         if sc.pursuers.size + 1 != len(self.names):
             raise InputError("scenario: the number of pursuers changed between seeds")
         self.seed = seed
-        self.scene = Scene.from_scenario(sc)
+        self._world = world = World(sc, seed=seed, dynamics=self.config.dynamics, max_time=self.config.max_time)
+        self.scene = world.scene
         self.p_strategy = self._strategy("pursuer")
         self.e_strategy = self._strategy("evader")
-        p_rng, e_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
-        self.p_strategy.reset(self.scene, p_rng)
-        self.e_strategy.reset(self.scene, e_rng)
-        if getattr(sc, "uncertainty", None) is not None and sc.uncertainty.active:
-            raise InputError("scenario: sensing and actuation uncertainty are not modelled by the environments")
-        dynamics = self.config.dynamics or sc.dynamics
-        if dynamics not in MOVERS:
-            raise unknown_name("dynamics", dynamics, MOVERS)
-        self.single = dynamics == "single"
-        self.p_mover = _mover(MOVERS[dynamics], sc.pursuers, self.scene, sc.dt)
-        self.e_mover = _mover(MOVERS[dynamics], sc.evader, self.scene, sc.dt)
-        max_time = self.config.max_time or sc.max_time
-        self.max_steps = int(np.ceil(max_time / sc.dt - 1e-9))
-        self.k = 0
+        self.p_strategy.reset(world.scene, world.rngs.pursuer)
+        self.e_strategy.reset(world.scene, world.rngs.evader)
+        self.max_steps = world.max_steps
         self.done = False
         self.outcome = "running"
         self.rejected = dict.fromkeys(self.learners, False)
         self._plans: tuple[Plan, Plan] | None = None
-        self._obs = observe(0.0, 0, self.p_mover.positions, self.e_mover.positions[0])
-        self._history = [
-            (self.p_mover.positions.copy(), self.e_mover.positions[0].copy(), self._obs.encirclement_distance, -1, None)
-        ]
         self._velocity = np.zeros((len(self.names), 2))
         self._obs_cache: tuple[int, np.ndarray] | None = None
 
     # -- state --------------------------------------------------------------------------
     @property
+    def world(self) -> World:
+        """The episode's :class:`~encircle.sim.loop.World` (after :meth:`reset`)."""
+        if self._world is None:
+            raise RuntimeError("no episode yet; call reset() first")
+        return self._world
+
+    @property
+    def k(self) -> int:
+        """The current step (sample index); −1 before the first :meth:`reset`."""
+        return -1 if self._world is None else self._world.step
+
+    @property
     def pursuers(self) -> np.ndarray:
         """(n, 2) pursuer positions [m]."""
-        return self.p_mover.positions
+        return self.world.pursuers
 
     @property
     def evader(self) -> np.ndarray:
         """(2,) evader position [m]."""
-        return self.e_mover.positions[0]
+        return self.world.evader
 
     def position(self, name: str) -> np.ndarray:
-        i = self.names.index(name)
-        return self.evader if name == EVADER else self.pursuers[i]
+        """(2,) position [m] of robot ``name`` (a copy)."""
+        return self.evader if name == EVADER else self.pursuers[self.names.index(name)]
 
     def plans(self) -> tuple[Plan, Plan]:
         """Both sides' plans for the current step (planned once per step, as in simulate)."""
         if self._plans is None:
-            self._plans = (self.p_strategy.plan(self._obs), self.e_strategy.plan(self._obs))
+            obs = self.world.observe()
+            self._plans = (self.p_strategy.plan(obs), self.e_strategy.plan(obs))
         return self._plans
 
     def default_velocity(self, name: str) -> np.ndarray:
         """(2,) the velocity [m/s] the robot's own strategy commands now (an expert action).
 
-        Its Euler step lands exactly where the strategy's mover would put the robot
-        (:func:`encircle.ros.motion.landing_velocity`), so expert actions replay
-        :func:`encircle.simulate`.
+        Its step lands exactly where the strategy's mover would put the robot
+        (:func:`encircle.dynamics.single.landing_velocity`), so expert actions replay
+        :func:`encircle.simulate` (to round-off under sensing uncertainty, where the
+        command is computed from the sensed position).
         """
         p_plan, e_plan = self.plans()
         goal = e_plan.goals[0] if name == EVADER else p_plan.goals[self.names.index(name)]
         team = self.scenario.evader if name == EVADER else self.scenario.pursuers
         p = self.position(name)
+        if self.world.sensing is not None:
+            seen = self.world.observe()
+            p = seen.evader if name == EVADER else seen.pursuers[self.names.index(name)]
         target = clamped_step(p[None, :], goal[None, :], team.max_speed, self.scenario.dt)[0]
-        return landing_velocity(p, target, self.scenario.dt)
+        return single.landing_velocity(p, target, self.scenario.dt)
 
     # -- the step -----------------------------------------------------------------------
     def step(self, velocities: dict[str, np.ndarray]) -> dict[str, float]:
         """Advance one Δt with the learners' velocities [m/s]; return each learner's reward."""
         if self.done or self.k < 0:
             raise RuntimeError("step() called on a finished episode; call reset() first")
-        sc, dt = self.scenario, self.scenario.dt
+        sc, dt, world = self.scenario, self.scenario.dt, self.world
         p_plan, e_plan = self.plans()
         p_goals, e_goals = p_plan.goals.copy(), e_plan.goals.copy()
-        before = {name: self.position(name).copy() for name in self.learners}
+        before = {name: self.position(name) for name in self.learners}
         targets: dict[str, np.ndarray] = {}
         for name in self.learners:
             if name not in velocities:
@@ -257,41 +258,32 @@ class PursuitGame:
                 else (sc.pursuers, p_plan, p_goals, self.names.index(name))
             )
             p = before[name]
-            target = integrate(p, saturate(v, team.max_speed), dt)
+            target = single.step(p, single.saturate(v, team.max_speed), dt)
             if self.config.safe_actions:
                 target = project_into(plan.safe[i], plan.safe_k[i], p, target)
             goals[i] = target
             targets[name] = target
-        self.p_mover.move(Plan(p_goals, p_plan.safe, p_plan.safe_k, info=p_plan.info))
-        self.e_mover.move(Plan(e_goals, e_plan.safe, e_plan.safe_k))
+        P0, e0 = self.pursuers, self.evader
+        world.move(Plan(p_goals, p_plan.safe, p_plan.safe_k, info=p_plan.info), Plan(e_goals, e_plan.safe, e_plan.safe_k))
         self.rejected = dict.fromkeys(self.learners, False)
-        # Other movers keep every robot in its safe polygon themselves (and own their state).
-        for name in self.learners if self.single else ():
-            moved = self.position(name)
+        # A learner of a single integrator commands its robot's velocity itself; other movers
+        # keep every robot in its safe polygon themselves (and own their state).
+        for name in self.learners:
+            mover = world.movers[1 if name == EVADER else 0]
+            if not isinstance(mover, SingleIntegratorMover):
+                continue
+            i = 0 if name == EVADER else self.names.index(name)
             # A full-speed target can sit an ulp beyond the mover's reach: land on it.
-            if math.hypot(*(moved - targets[name])) <= 1e-12:
-                moved[:] = targets[name]
+            if math.hypot(*(self.position(name) - targets[name])) <= 1e-12:
+                mover.place(i, targets[name])
             if self._collides(name):
                 self.rejected[name] = True
-                self.position(name)[:] = before[name]
+                mover.place(i, before[name])
+        self.outcome = world.close_step()
         P, e = self.pursuers, self.evader
-        self._velocity[:-1] = (P - self._history[-1][0]) / dt
-        self._velocity[-1] = (e - self._history[-1][1]) / dt
-        self.k += 1
+        self._velocity[:-1] = (P - P0) / dt
+        self._velocity[-1] = (e - e0) / dt
         self._plans = None
-        self._obs = observe(self.k * dt, self.k, P, e)
-        box = p_plan.info.get("box")
-        self._history.append(
-            (P.copy(), e.copy(), self._obs.encirclement_distance, int(p_plan.info.get("phase", -1)), box)
-        )
-        dc2 = np.min((P[:, 0] - e[0]) ** 2 + (P[:, 1] - e[1]) ** 2)
-        escape = sc.escape
-        if dc2 <= sc.capture_radius**2:
-            self.outcome = "captured"
-        elif escape is not None and not escape.contains(e):
-            self.outcome = "escaped"
-        elif self.k >= self.max_steps:
-            self.outcome = "timeout"
         self.done = self.outcome != "running"
         return {name: self._reward(name) for name in self.learners}
 
@@ -360,7 +352,7 @@ class PursuitGame:
                 *self.scene.packed,
                 self.config.obstacle_slots,
                 self.scenario.world.as_array(),
-                self._obs.encirclement_distance,
+                self.world.truth.encirclement_distance,
                 left,
                 low.astype(np.float64),
                 high.astype(np.float64),
@@ -377,28 +369,8 @@ class PursuitGame:
     # -- records ------------------------------------------------------------------------
     def trajectory(self) -> Trajectory:
         """The episode so far as a :class:`~encircle.Trajectory` (for ``compute_metrics``)."""
-        T = len(self._history)
-        box = np.full((T, 4), np.nan)
-        phase = np.full(T, -1, dtype=np.int8)
-        for k in range(1, T):  # sample k − 1 holds the plan made there
-            phase[k - 1] = self._history[k][3]
-            if self._history[k][4] is not None:
-                box[k - 1] = self._history[k][4]
-        return Trajectory(
-            scenario=self.scenario,
-            t=np.round(np.arange(T) * self.scenario.dt, 9),
-            pursuers=np.array([h[0] for h in self._history]),
-            evader=np.array([h[1] for h in self._history]),
-            encirclement_distance=np.array([h[2] for h in self._history]),
-            phase=phase,
-            box=box,
-            meta={
-                "pursuers": self.p_strategy.name,
-                "evader": self.e_strategy.name,
-                "seed": self.seed,
-                "learners": self.learners,
-            },
-        )
+        meta = {"pursuers": self.p_strategy.name, "evader": self.e_strategy.name, "learners": self.learners}
+        return self.world.trajectory(meta)
 
     def cells(self) -> tuple[np.ndarray, ...]:
         """The current plans' cells (n + 1 arrays (k, 2)), for drawing."""

@@ -6,12 +6,7 @@
   pose and ``cmd_vel``);
 - :mod:`.world`: integrates the motion and publishes ground truth (a stand-in for
   motion capture);
-- :mod:`.launch`: starts everything on loopback (``encircle ros run``);
-- :mod:`.motion`: velocity commands that replay the centralised simulation exactly.
+- :mod:`.launch`: starts everything on loopback (``encircle ros run``).
 
-Only :mod:`.motion` is imported here; the DDS modules import ``cyclonedds``.
+Nothing is imported here; the DDS modules import ``cyclonedds``.
 """
-
-from .motion import integrate, landing_velocity, saturate
-
-__all__ = ["integrate", "landing_velocity", "saturate"]

@@ -22,12 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.clamp import clamped_step
+from ..core import observe
+from ..dynamics.single import landing_velocity
 from ..geometry.polygon import clip_halfplane, closest_point
-from ..sim.simulator import observe
 from ..strategies.base import Strategy
 from ..world.scenario import Scenario
 from ..world.scene import Scene
-from .motion import landing_velocity
 
 __all__ = ["Command", "RobotPlanner"]
 

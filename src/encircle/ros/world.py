@@ -22,12 +22,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core import observe
+from ..dynamics.single import saturate
+from ..dynamics.single import step as integrate
 from ..metrics import Metrics, compute_metrics
-from ..sim.simulator import observe
 from ..sim.trajectory import Trajectory
 from ..world.scenario import Scenario
 from .messages import STATUS_TOPIC, PoseStamped, String, Twist, cmd_topic, lockstep_qos, mocap_topic, pose_stamped
-from .motion import integrate, saturate
 
 __all__ = ["WorldProcess", "WorldResult"]
 

@@ -1,6 +1,7 @@
-"""The simulation loop and recorded trajectories."""
+"""The closed loop (:mod:`.loop`), one trial of it (:func:`simulate`) and recorded trajectories."""
 
-from .simulator import DEFAULT_EVADER, DEFAULT_PURSUERS, Result, observe, simulate
+from .loop import World, events, team_strategy, trial_rngs
+from .simulator import Result, simulate
 from .trajectory import Trajectory, load_trajectory
 
-__all__ = ["DEFAULT_EVADER", "DEFAULT_PURSUERS", "Result", "Trajectory", "load_trajectory", "observe", "simulate"]
+__all__ = ["Result", "Trajectory", "World", "events", "load_trajectory", "simulate", "team_strategy", "trial_rngs"]

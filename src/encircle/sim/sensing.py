@@ -1,10 +1,10 @@
 """Sensing and actuation uncertainty (paper §VII "uncertainties"; ALGORITHM.md §8).
 
-Each side plans on its own observation, made from the true positions by, in order:
+Both sides plan on one observation, made from the true positions by, in order:
 
 1. **delay** k: the positions of k steps ago (the start positions until then);
-2. **drop**: with probability p the update is lost and the side plans on the last
-   observation it received;
+2. **drop**: with probability p the update is lost and everyone plans on the last
+   observation received;
 3. **noise**: every position gets an independent N(0, σ²) per axis, each noise vector
    truncated to ``noise_bound`` when one is given.
 
@@ -24,8 +24,10 @@ true positions only. What to declare: β_s = noise_bound + delay·v_max·Δt (no
 = actuation_bound. Without a bound (plain Gaussian, drops), collisions are reported, not
 prevented.
 
-Noise is per side (one shared localisation, as with the motion capture of the paper's
-hardware): all pursuers plan on the same noisy positions, so their cells still tile.
+The observation is shared (one localisation for every robot, as with the motion
+capture of the paper's hardware): all pursuers plan on the same noisy positions, so
+their cells still tile, and the evader sees what they see. The ROS 2 runtime's world
+process publishes exactly this observation as its motion-capture poses.
 """
 
 from __future__ import annotations
@@ -52,34 +54,32 @@ def truncated_gaussian(rng: np.random.Generator, sigma: float, bound: float | No
 class Sensing:
     """The uncertainty models of one trial; ``rng`` drives all of them.
 
-    ``record(P, e)`` once per step with the true positions, then ``observe(side)`` for
-    each side; ``actuation(k)`` after the moves.
+    ``sense(P, e)`` once per step with the true positions, then ``actuation(k)`` for each
+    side after the plans, pursuers first.
     """
 
     def __init__(self, uncertainty: Uncertainty, rng: np.random.Generator):
         self.u = uncertainty
         self.rng = rng
         self._history: list[tuple[np.ndarray, np.ndarray]] = []
-        self._last: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self._last: tuple[np.ndarray, np.ndarray] | None = None
         self.drops = 0
 
-    def record(self, pursuers: np.ndarray, evader: np.ndarray) -> None:
-        self._history.append((pursuers.copy(), evader.copy()))
-        if len(self._history) > self.u.delay + 1:
-            self._history.pop(0)
-
-    def observe(self, side: str) -> tuple[np.ndarray, np.ndarray]:
-        """(pursuers (n, 2), evader (2,)) as ``side`` senses them now."""
+    def sense(self, pursuers: np.ndarray, evader: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(pursuers (n, 2), evader (2,)) [m] as sensed now, from the true positions."""
         u = self.u
-        if side in self._last and u.drop_probability > 0.0 and self.rng.random() < u.drop_probability:
+        self._history.append((pursuers.copy(), evader.copy()))
+        if len(self._history) > u.delay + 1:
+            self._history.pop(0)
+        if self._last is not None and u.drop_probability > 0.0 and self.rng.random() < u.drop_probability:
             self.drops += 1
-            return self._last[side]
+            return self._last
         P, e = self._history[0]
         if u.position_noise > 0.0:
             noise = truncated_gaussian(self.rng, u.position_noise, u.noise_bound, (P.shape[0] + 1, 2))
             P = P + noise[:-1]
             e = e + noise[-1]
-        self._last[side] = (P, e)
+        self._last = (P, e)
         return P, e
 
     def actuation(self, k: int) -> np.ndarray:

@@ -18,11 +18,17 @@ from ..errors import InputError, check_keys, suggest
 from ..geometry.polygon import as_convex_polygon, signed_distance
 from .uncertainty import Uncertainty, uncertainty_from_dict
 
-__all__ = ["DYNAMICS", "Box", "Scenario", "Team", "scenario_from_dict", "validate"]
+__all__ = ["DYNAMICS", "Box", "Scenario", "Team", "scenario_from_dict", "steps_for", "validate"]
 
 #: Robot models a scenario can name (``dynamics`` key); ``single`` is the clamped
 #: single integrator of ALGORITHM.md §3.
 DYNAMICS = ("single", "triple", "unicycle")
+
+
+def steps_for(max_time: float, dt: float) -> int:
+    """The steps a trial of ``max_time`` [s] takes at ``dt`` [s]: ⌈max_time/Δt⌉, a
+    nanostep of round-off forgiven (0.3 s at Δt = 0.1 s is 3 steps)."""
+    return int(math.ceil(max_time / dt - 1e-9))
 
 
 @dataclass(frozen=True)
@@ -90,7 +96,8 @@ class Scenario:
 
     @property
     def max_steps(self) -> int:
-        return int(math.ceil(self.max_time / self.dt - 1e-9))
+        """The most steps a trial may take: :func:`steps_for` of ``max_time`` and ``dt``."""
+        return steps_for(self.max_time, self.dt)
 
     def to_dict(self) -> dict[str, Any]:
         """A plain mapping that :func:`scenario_from_dict` reads back to an equal scenario."""

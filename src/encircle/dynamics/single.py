@@ -1,11 +1,14 @@
-"""Velocity commands ↔ steps of the single integrator, exactly.
+"""Single integrator (paper Eq. 16): ṗ = v, with the velocity v [m/s] as the input.
 
-A planner decides the next position p⁺ (the clamped step of Eqs. 16–17); a robot base
-is sent a velocity v and integrates p + v·Δt. :func:`landing_velocity` picks, among the
-floats next to (p⁺ − p)/Δt, one whose Euler step :func:`integrate` lands on p⁺ bit for
-bit, so a loop closed over velocity messages replays the centralised simulation exactly
-(the OA-ECBVC loop amplifies round-off in some scenes, e.g. the tunnel). Pure numpy;
-no DDS import.
+Held over a step Δt, the exact step is p⁺ = p + v·Δt (:func:`step`). A velocity
+command that must land a robot on a chosen next position p⁺ bit for bit — a robot base
+integrating velocity messages that replays a simulation exactly — is
+:func:`landing_velocity`: among the floats next to (p⁺ − p)/Δt it picks one whose
+:func:`step` lands on p⁺ (the OA-ECBVC loop amplifies round-off in some scenes, e.g.
+the tunnel). :func:`saturate` caps a commanded speed at the robot's top speed.
+
+The controller that picks v (the clamp toward the goal, Eqs. 16–17 corrected) is
+:mod:`encircle.control.clamp`.
 """
 
 from __future__ import annotations
@@ -14,19 +17,19 @@ import math
 
 import numpy as np
 
-__all__ = ["SPEED_SLACK", "integrate", "landing_velocity", "saturate"]
+__all__ = ["SPEED_SLACK", "landing_velocity", "saturate", "step"]
 
 #: Relative slack on the top speed before a velocity is scaled down (round-off only).
 SPEED_SLACK = 1e-12
 
 
-def integrate(p: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:
-    """p + v·Δt, component-wise in float64 ((2,) or (k, 2))."""
+def step(p: np.ndarray, v: np.ndarray, dt: float) -> np.ndarray:
+    """p + v·Δt: positions (2,) or (k, 2) [m] after holding ``v`` [m/s] for ``dt`` [s]."""
     return p + v * dt
 
 
 def landing_velocity(p: np.ndarray, target: np.ndarray, dt: float, max_ulps: int = 8) -> np.ndarray:
-    """(2,) velocity [m/s] whose :func:`integrate` step from ``p`` lands on ``target``.
+    """(2,) velocity [m/s] whose :func:`step` from ``p`` (2,) lands on ``target`` (2,) [m].
 
     Searches up to ``max_ulps`` floats either side of (target − p)/Δt per component;
     keeps the plain quotient when none lands exactly (the error is then one ulp).
@@ -50,7 +53,7 @@ def landing_velocity(p: np.ndarray, target: np.ndarray, dt: float, max_ulps: int
 
 
 def saturate(v: np.ndarray, max_speed: float) -> np.ndarray:
-    """v scaled to ``max_speed`` when faster (beyond round-off, :data:`SPEED_SLACK`)."""
+    """v (2,) [m/s] scaled to ``max_speed`` when faster (beyond round-off, :data:`SPEED_SLACK`)."""
     speed = math.hypot(float(v[0]), float(v[1]))
     if speed > max_speed * (1.0 + SPEED_SLACK):
         return v * (max_speed / speed)

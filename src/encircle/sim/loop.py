@@ -1,0 +1,309 @@
+"""One step of the world, in one place: sense → (the front end plans) → move → record → events.
+
+Every front end advances the world through :class:`World`: :func:`encircle.simulate`
+(both sides planned by their strategies), :class:`encircle.envs.PursuitGame` (some robots
+commanded by learners) and the ROS 2 world process (plans received over DDS from one
+process per robot). One step, from sample k to k + 1::
+
+    obs = world.observe()                  # what the robots sense at sample k (shared)
+    p_plan, e_plan = ...                   # the front end: strategies, learners, nodes
+    outcome = world.advance(p_plan, e_plan)   # move, actuation noise, record, events
+
+The rules live here once each:
+
+==========================  ==================================================================
+rule                        where
+==========================  ==================================================================
+seeding                     :func:`trial_rngs`: ``SeedSequence(seed).spawn(3)``: pursuers'
+                            strategy, evader's strategy, sensing and actuation noise
+the steps a trial may take  :func:`~encircle.world.scenario.steps_for` (``max_time / Δt``
+                            rounded up)
+what the planners see       :func:`planner_scene`: the scene, radii inflated by the declared
+                            error bound
+which strategy a side runs  :func:`team_strategy`
+capture, escape, timeout    :func:`events`
+the recorded trajectory     :class:`Recorder`
+==========================  ==================================================================
+
+State: the movers (each side's dynamic state, :class:`~encircle.control.base.Mover`), the
+sample index ``step`` (time ``step·Δt``), the pursuers' phase and box of the last plan,
+the sensing model with its generator, and the outcome.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..control.base import Mover, SolverStats, make_mover
+from ..core import DEFAULT_STRATEGIES, Observation, Plan, Side, observe
+from ..strategies.base import Strategy, make_strategy
+from ..world.scenario import Scenario, Team, steps_for
+from ..world.scene import Scene
+from ..world.uncertainty import Uncertainty, uncertainty_from_dict
+from .sensing import Sensing
+from .trajectory import Trajectory
+
+__all__ = ["OUTCOMES", "Recorder", "TrialRngs", "World", "events", "planner_scene", "team_strategy", "trial_rngs"]
+
+#: What :func:`events` can say: the trial goes on, or how it ended.
+OUTCOMES = ("running", "captured", "escaped", "timeout")
+
+
+@dataclass(frozen=True, eq=False)
+class TrialRngs:
+    """The independent random streams of one trial (one per consumer)."""
+
+    pursuer: np.random.Generator
+    evader: np.random.Generator
+    sensing: np.random.Generator
+
+    def side(self, side: Side) -> np.random.Generator:
+        return self.pursuer if side == "pursuer" else self.evader
+
+
+def trial_rngs(seed: int) -> TrialRngs:
+    """The generators of trial ``seed``: children 0, 1, 2 of ``SeedSequence(seed)``."""
+    p, e, s = (np.random.default_rng(c) for c in np.random.SeedSequence(seed).spawn(3))
+    return TrialRngs(p, e, s)
+
+
+def planner_scene(scenario: Scenario) -> Scene:
+    """The scene the planners and movers use: under a declared error bound β every robot's
+    radius is inflated by β (ALGORITHM.md §8), so the gaps absorb sensing and actuation
+    error; otherwise the scenario's own."""
+    u = scenario.uncertainty
+    if u is not None and u.active and u.inflation > 0:
+        by = u.inflation
+        scenario = dataclasses.replace(
+            scenario,
+            pursuers=dataclasses.replace(scenario.pursuers, radii=scenario.pursuers.radii + by),
+            evader=dataclasses.replace(scenario.evader, radii=scenario.evader.radii + by),
+        )
+    return Scene.from_scenario(scenario)
+
+
+def team_strategy(spec: str | Strategy | None, team: Team, side: Side, params: dict[str, Any] | None = None) -> Strategy:
+    """The strategy one side runs: ``spec`` (a name or an instance), else the scenario
+    team's ``strategy``, else :data:`~encircle.core.DEFAULT_STRATEGIES`. The team's
+    ``params`` belong to the team's own strategy (or the default one): they are merged
+    under ``params`` only when that one runs."""
+    if isinstance(spec, Strategy):
+        if params:
+            raise ValueError("pass params to the Strategy's constructor, not to simulate")
+        return spec
+    own = team.strategy or DEFAULT_STRATEGIES[side]
+    name = spec or own
+    merged = (dict(team.params) if name == own else {}) | dict(params or {})
+    return make_strategy(name, side, merged)
+
+
+def events(scenario: Scenario, pursuers: np.ndarray, evader: np.ndarray, step: int, max_steps: int) -> str:
+    """The outcome at sample ``step`` with positions ``pursuers`` (n, 2), ``evader`` (2,) [m]:
+
+    ``captured`` when d_c = min_i ‖p_i − p_e‖ ≤ r_c (Eq. 2), else ``escaped`` when the
+    evader is outside the escape window, else ``timeout`` when ``step ≥ max_steps``,
+    else ``running``.
+    """
+    dx = pursuers[:, 0] - evader[0]
+    dy = pursuers[:, 1] - evader[1]
+    if np.min(dx * dx + dy * dy) <= scenario.capture_radius**2:
+        return "captured"
+    if scenario.escape is not None and not scenario.escape.contains(evader):
+        return "escaped"
+    if step >= max_steps:
+        return "timeout"
+    return "running"
+
+
+class Recorder:
+    """The trajectory of one trial, sample by sample, in arrays sized for ``max_steps``.
+
+    Per sample k: positions, d_e (Eq. 1, from the true positions), the phase and box of
+    the pursuers' plan made at k (−1 / NaN at the last sample, which has no plan), and
+    each mover's :meth:`~encircle.control.base.Mover.derivatives`.
+    """
+
+    def __init__(self, movers: tuple[Mover, Mover], max_steps: int):
+        size = max_steps + 1
+        n = movers[0].positions.shape[0]
+        self.movers = movers
+        self.pursuers = np.empty((size, n, 2))
+        self.evader = np.empty((size, 2))
+        self.encirclement_distance = np.empty(size)
+        self.phase = np.full(size, -1, dtype=np.int8)
+        self.box = np.full((size, 4), np.nan)
+        self.derivatives: dict[str, np.ndarray] = {}
+        for side, mover in zip(("pursuer", "evader"), movers):
+            for name, value in mover.derivatives().items():
+                self.derivatives[f"{side}_{name}"] = np.zeros((size, *np.shape(value)))
+        self.samples = 0
+
+    def sample(self, k: int, pursuers: np.ndarray, evader: np.ndarray, encirclement_distance: float) -> None:
+        """Record sample ``k`` (after the move into it)."""
+        self.pursuers[k] = pursuers
+        self.evader[k] = evader
+        self.encirclement_distance[k] = encirclement_distance
+        if self.derivatives:
+            for side, mover in zip(("pursuer", "evader"), self.movers):
+                for name, value in mover.derivatives().items():
+                    self.derivatives[f"{side}_{name}"][k] = value
+        self.samples = k + 1
+
+    def plan(self, k: int, pursuer_plan: Plan) -> None:
+        """Record the phase and box of the pursuers' plan made at sample ``k``."""
+        info = pursuer_plan.info
+        self.phase[k] = info.get("phase", -1)
+        if "box" in info:
+            self.box[k] = info["box"]
+
+    def trajectory(self, scenario: Scenario, cells: tuple[np.ndarray, ...] = (), meta: dict | None = None) -> Trajectory:
+        T = self.samples
+        return Trajectory(
+            scenario=scenario,
+            t=np.round(np.arange(T) * scenario.dt, 9),
+            pursuers=self.pursuers[:T],
+            evader=self.evader[:T],
+            encirclement_distance=self.encirclement_distance[:T],
+            phase=self.phase[:T],
+            box=self.box[:T],
+            cells=cells,
+            meta=dict(meta or {}),
+            **{k: (v[:T] if k.startswith("pursuer") else v[:T, 0]) for k, v in self.derivatives.items()},
+        )
+
+
+class World:
+    """The true state of one trial and its one-Δt step.
+
+    Parameters
+    ----------
+    scenario : the trial's Scenario (its ``dynamics`` and ``uncertainty`` apply).
+    seed : the trial seed (:func:`trial_rngs`); ``rngs`` holds the strategies' streams
+        for the front end to pass to ``Strategy.reset``.
+    dynamics : override of the scenario's robot model.
+    uncertainty : override of the scenario's sensing/actuation uncertainty.
+    max_time : override of the scenario's ``max_time`` [s].
+
+    ``scene`` is what the planners (and movers) see (:func:`planner_scene`);
+    ``scenario`` the truth the metrics are computed on.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        seed: int = 0,
+        dynamics: str | None = None,
+        uncertainty: Uncertainty | dict[str, Any] | None = None,
+        max_time: float | None = None,
+    ):
+        changes: dict[str, Any] = {}
+        if dynamics is not None and dynamics != scenario.dynamics:
+            changes["dynamics"] = dynamics
+        if uncertainty is not None:
+            changes["uncertainty"] = uncertainty_from_dict(uncertainty)
+        self.scenario = sc = dataclasses.replace(scenario, **changes) if changes else scenario
+        self.seed = seed
+        self.rngs = trial_rngs(seed)
+        self.scene = planner_scene(sc)
+        u = sc.uncertainty
+        self.sensing = Sensing(u, self.rngs.sensing) if u is not None and u.active else None
+        planned = self.scene.scenario
+        self.movers: tuple[Mover, Mover] = (
+            make_mover(sc.dynamics, planned.pursuers, self.scene, sc.dt),
+            make_mover(sc.dynamics, planned.evader, self.scene, sc.dt),
+        )
+        self.max_steps = sc.max_steps if max_time is None else steps_for(max_time, sc.dt)
+        self.recorder = Recorder(self.movers, self.max_steps)
+        self.step = 0
+        self.plans: tuple[Plan, Plan] | None = None
+        self._sample()
+
+    # -- state ----------------------------------------------------------------------------
+    @property
+    def pursuers(self) -> np.ndarray:
+        """(n, 2) true pursuer positions [m]."""
+        return self.movers[0].positions
+
+    @property
+    def evader(self) -> np.ndarray:
+        """(2,) true evader position [m]."""
+        return self.movers[1].positions[0]
+
+    @property
+    def time(self) -> float:
+        return self.step * self.scenario.dt
+
+    def observe(self) -> Observation:
+        """What every robot senses at the current sample (the truth when sensing is perfect).
+
+        Call it before :meth:`move` of every step (``move`` does, once): the sensing
+        model draws from its generator once per sample."""
+        if self._observed is None:
+            truth = self.truth
+            if self.sensing is None:
+                self._observed = truth
+            else:
+                P, e = self.sensing.sense(truth.pursuers, truth.evader)
+                self._observed = observe(truth.t, truth.step, P, e)
+        return self._observed
+
+    # -- the step ---------------------------------------------------------------------------
+    def move(self, pursuer_plan: Plan, evader_plan: Plan) -> None:
+        """Both sides move one Δt by their plans, then actuation noise displaces them.
+
+        Movers that steer from the robots' own positions get the sensed ones. Follow it
+        with :meth:`close_step` (or call :meth:`advance` for both)."""
+        if self.outcome != "running":
+            raise RuntimeError(f"the trial has ended ({self.outcome}); start a new World")
+        seen = self.observe()
+        sensing = self.sensing
+        own = (seen.pursuers, seen.evader[None, :])
+        for mover, plan, sensed in zip(self.movers, (pursuer_plan, evader_plan), own):
+            mover.move(plan, None if sensing is None else sensed)
+            if sensing is not None and sensing.u.actuation_noise > 0.0:
+                mover.disturb(sensing.actuation(sensed.shape[0]))
+        self.plans = (pursuer_plan, evader_plan)
+
+    def close_step(self) -> str:
+        """Record the new sample and decide the events; returns the outcome."""
+        assert self.plans is not None, "close_step() follows move()"
+        self.recorder.plan(self.step, self.plans[0])
+        self.step += 1
+        self._sample()
+        return self.outcome
+
+    def advance(self, pursuer_plan: Plan, evader_plan: Plan) -> str:
+        """One Δt: :meth:`move`, then :meth:`close_step`; returns the outcome."""
+        self.move(pursuer_plan, evader_plan)
+        return self.close_step()
+
+    def _sample(self) -> None:
+        P, e = self.pursuers, self.evader
+        self.truth = observe(self.time, self.step, P, e)
+        self._observed: Observation | None = None
+        self.recorder.sample(self.step, P, e, self.truth.encirclement_distance)
+        self.outcome = events(self.scenario, P, e, self.step, self.max_steps) if self.step else "running"
+        if self.step == 0 and self.max_steps == 0:
+            self.outcome = "timeout"
+
+    # -- results ----------------------------------------------------------------------------
+    def trajectory(self, meta: dict | None = None) -> Trajectory:
+        """The trial so far; ``meta`` adds to the seed and the model; the cells of the last
+        plans (pursuers', then the evader's) are kept for figures."""
+        cells: tuple[np.ndarray, ...] = ()
+        if self.plans is not None:
+            p_plan, e_plan = self.plans
+            n = self.scenario.pursuers.size
+            cells = tuple(p_plan.cell_polygon(i) for i in range(n)) + (e_plan.cell_polygon(0),)
+        base = {"seed": self.seed, "dynamics": self.scenario.dynamics}
+        return self.recorder.trajectory(self.scenario, cells, base | dict(meta or {}))
+
+    def solver_stats(self) -> SolverStats | None:
+        """Both movers' :class:`~encircle.control.base.SolverStats`, or None (no solver)."""
+        stats = [s for s in (m.solver_stats() for m in self.movers) if s is not None]
+        return sum(stats[1:], stats[0]) if stats else None
