@@ -180,3 +180,56 @@ def test_other_dynamics_keep_random_learners_safe(dynamics):
             assert env.observation_space(a).contains(o)
     m = encircle.compute_metrics(env.game.trajectory())
     assert m.collisions == 0 and env.game.k == 60
+
+
+@pytest.mark.parametrize(
+    "dynamics, uncertainty",
+    [
+        ("single", None),
+        ("triple", None),
+        ("single", {"position_noise": 0.05, "noise_bound": 0.1, "error_bound": 0.15, "actuation_noise": 0.01,
+                    "actuation_bound": 0.05, "delay": 1, "drop_probability": 0.2}),
+        ("unicycle", {"position_noise": 0.02, "noise_bound": 0.04, "error_bound": 0.04}),
+    ],
+)
+def test_a_game_without_learners_is_simulate(dynamics, uncertainty):
+    """The game steps the same World as simulate: with nobody learning, the episode is the
+    simulated trial bit for bit, for every model and under a scenario's uncertainty."""
+    import dataclasses
+
+    from encircle.world.uncertainty import uncertainty_from_dict
+
+    sc = dataclasses.replace(encircle.load_scenario("fig5", seed=4), dynamics=dynamics, max_time=8.0)
+    if uncertainty:
+        sc = dataclasses.replace(sc, uncertainty=uncertainty_from_dict(uncertainty))
+    ref = encircle.simulate(sc, seed=4).trajectory
+    game = PursuitGame(sc, learners=())
+    game.reset(4)
+    while not game.done:
+        game.step({})
+    got = game.trajectory()
+    assert got.steps == ref.steps and game.outcome == encircle.compute_metrics(ref).outcome
+    np.testing.assert_array_equal(got.pursuers, ref.pursuers)
+    np.testing.assert_array_equal(got.evader, ref.evader)
+    np.testing.assert_array_equal(got.encirclement_distance, ref.encirclement_distance)
+    np.testing.assert_array_equal(got.phase, ref.phase)
+    np.testing.assert_array_equal(got.box, ref.box)
+
+
+def test_learners_under_uncertainty_stay_safe_and_deterministic():
+    import dataclasses
+
+    from encircle.world.uncertainty import uncertainty_from_dict
+
+    u = uncertainty_from_dict({"position_noise": 0.03, "noise_bound": 0.06, "error_bound": 0.06})
+    sc = dataclasses.replace(encircle.load_scenario("forest"), uncertainty=u)
+    runs = []
+    for _ in range(2):
+        env = parallel_env(sc, ["pursuer_0", "evader_0"], EnvConfig(max_time=8.0, safe_actions=True))
+        env.reset(seed=3)
+        rng = np.random.default_rng(3)
+        while env.agents:
+            env.step({a: rng.uniform(-1, 1, 2) for a in env.agents})
+        runs.append(env.game.trajectory())
+    assert np.array_equal(runs[0].pursuers, runs[1].pursuers)
+    assert encircle.compute_metrics(runs[0]).collisions == 0

@@ -1,6 +1,8 @@
 """The decentralised runtime, with separate processes on loopback DDS: lock-step
-reproduces the centralised run; a delayed or lossy robot keeps the team safe."""
+reproduces the centralised run for every robot model and under the scenario's
+uncertainty; a delayed or lossy robot keeps the team safe."""
 
+import dataclasses
 import random
 
 import numpy as np
@@ -10,6 +12,7 @@ pytest.importorskip("cyclonedds")
 
 import encircle
 from encircle.ros.launch import run_runtime
+from encircle.world.uncertainty import uncertainty_from_dict
 
 
 def _domain() -> int:
@@ -21,15 +24,39 @@ def forest():
     return encircle.load_scenario("forest")
 
 
-def test_lockstep_reproduces_the_centralised_run(forest):
-    ref = encircle.simulate(forest, seed=0)
-    got = run_runtime(forest, seed=0, domain=_domain(), pose_timeout=float("inf"), timeout=170, progress=None)
+#: A scenario's uncertainty, every model of it on: bounded noise with its declared bound,
+#: a one-step delay, dropped updates and actuation noise.
+UNCERTAINTY = {
+    "position_noise": 0.02,
+    "noise_bound": 0.04,
+    "delay": 1,
+    "drop_probability": 0.1,
+    "actuation_noise": 0.005,
+    "actuation_bound": 0.01,
+    "error_bound": 0.1,
+}
+
+
+@pytest.mark.parametrize(
+    "dynamics, uncertainty",
+    [("single", None), ("triple", None), ("unicycle", None), ("single", UNCERTAINTY)],
+    ids=["single", "triple", "unicycle", "single-uncertainty"],
+)
+def test_lockstep_reproduces_the_centralised_run(forest, dynamics, uncertainty):
+    changes = {"dynamics": dynamics} | ({"uncertainty": uncertainty_from_dict(uncertainty)} if uncertainty else {})
+    sc = dataclasses.replace(forest, **changes)
+    ref = encircle.simulate(sc, seed=0)
+    got = run_runtime(sc, seed=0, domain=_domain(), pose_timeout=float("inf"), timeout=170, progress=None)
     traj = got.trajectory
     assert got.outcome == ref.metrics.outcome == "captured"
     assert traj.steps == ref.trajectory.steps  # same capture step
     np.testing.assert_allclose(traj.pursuers, ref.trajectory.pursuers, rtol=0, atol=1e-9)
     np.testing.assert_allclose(traj.evader, ref.trajectory.evader, rtol=0, atol=1e-9)
+    np.testing.assert_array_equal(traj.phase, ref.trajectory.phase)
     assert got.metrics["capture_time"] == ref.metrics.capture_time
+    assert traj.scenario.dynamics == dynamics and traj.scenario.uncertainty == sc.uncertainty
+    if dynamics != "single":  # the model's own state was recorded too
+        np.testing.assert_allclose(traj.pursuer_velocities, ref.trajectory.pursuer_velocities, rtol=0, atol=1e-9)
     lat = got.latency
     assert lat["samples"] == 8 * traj.steps and 0 < lat["median_ms"] <= lat["p95_ms"]
 

@@ -85,6 +85,51 @@ def test_one_planner_per_robot_replays_simulate(scenario):
     np.testing.assert_array_equal(X[n], ref.evader[-1])
 
 
+@pytest.mark.parametrize(
+    "dynamics, uncertainty",
+    [
+        ("triple", None),
+        ("unicycle", None),
+        ("single", {"position_noise": 0.05, "noise_bound": 0.1, "error_bound": 0.1, "delay": 1, "drop_probability": 0.2}),
+        ("unicycle", {"position_noise": 0.02, "actuation_noise": 0.01, "actuation_bound": 0.02, "error_bound": 0.06}),
+    ],
+)
+def test_plan_rows_over_the_wire_replay_simulate(dynamics, uncertainty):
+    """What the world process does, without processes: each robot plans alone on the
+    sensed poses, its row crosses the wire as a StepPlan, the rows are put together and
+    the World executes them with the model — the centralised run, bit for bit."""
+    import dataclasses
+
+    from encircle.ros.world import side_plan
+    from encircle.sim.loop import World
+    from encircle.world.uncertainty import uncertainty_from_dict
+
+    sc = encircle.load_scenario("fig5", seed=2)
+    sc = dataclasses.replace(sc, dynamics=dynamics, max_time=6.0)
+    if uncertainty:
+        sc = dataclasses.replace(sc, uncertainty=uncertainty_from_dict(uncertainty))
+    ref = encircle.simulate(sc, seed=2).trajectory
+    n = sc.pursuers.size
+    planners = [RobotPlanner(sc, i, make_strategy("oa-ecbvc", "pursuer"), 2) for i in range(n)]
+    planners.append(RobotPlanner(sc, n, make_strategy("voronoi-centroid", "evader"), 2))
+    world = World(sc, seed=2)
+    while world.outcome == "running":
+        seen = world.observe()
+        X = np.vstack([seen.pursuers, seen.evader])
+        rows = []
+        for planner in planners:
+            c = planner.command(world.step, X)
+            wire = msg.step_plan(world.time, c.goal, c.safe, c.phase, c.box, c.tightened).serialize()
+            rows.append(msg.StepPlan.deserialize(wire))
+        world.advance(side_plan(rows[:n], world.scene.max_vertices), side_plan(rows[n:], world.scene.max_vertices))
+    got = world.trajectory()
+    assert got.steps == ref.steps
+    np.testing.assert_array_equal(got.pursuers, ref.pursuers)
+    np.testing.assert_array_equal(got.evader, ref.evader)
+    np.testing.assert_array_equal(got.phase, ref.phase)
+    np.testing.assert_array_equal(got.box, ref.box)
+
+
 def test_stale_teammate_tightens_the_step():
     """Two pursuers heading at each other: with j's pose 5 steps old, i keeps the
     distance j can have closed since, while with fresh poses it does not."""

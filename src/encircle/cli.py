@@ -187,19 +187,8 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
         import dataclasses
 
         sc = dataclasses.replace(sc, max_time=max_time)
-    from .world.uncertainty import uncertainty_from_dict
-
-    unc = _mapping_option("--uncertainty", uncertainty, sc.uncertainty, uncertainty_from_dict)
-    if mpc:
-        import dataclasses
-
-        if (dynamics or sc.dynamics) != "triple":
-            raise InputError(f"--mpc: sets the triple integrator's planner, but the dynamics are {dynamics or sc.dynamics!r} "
-                             "(add --dynamics triple)")
-        from .control.mpc import mpc_from_dict
-
-        sc = dataclasses.replace(sc, mpc=_mapping_option("--mpc", mpc, sc.mpc, mpc_from_dict))
-    result = simulate(sc, p_name, e_name, seed=seed, pursuer_params=p_kw, evader_params=e_kw, dynamics=dynamics, uncertainty=unc)
+    sc = trial_settings(sc, dynamics, uncertainty, mpc)
+    result = simulate(sc, p_name, e_name, seed=seed, pursuer_params=p_kw, evader_params=e_kw)
     m = result.metrics
     if save:
         result.trajectory.save(save)
@@ -227,6 +216,28 @@ def run(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot,
     for path, what in ((save, "trajectory"), (plot, "figure"), (animation, "animation"), (html, "replay")):
         if path:
             console.print(f"{what} written to {path}")
+
+
+def trial_settings(sc: Any, dynamics: str | None, uncertainty: tuple[str, ...], mpc: tuple[str, ...]) -> Any:
+    """The scenario with ``--dynamics``, ``--uncertainty KEY=VALUE…`` and ``--mpc KEY=VALUE…``
+    applied (the last two merged over the scenario's own settings)."""
+    import dataclasses
+
+    from .control.mpc import mpc_from_dict
+    from .world.uncertainty import uncertainty_from_dict
+
+    changes: dict[str, Any] = {}
+    if dynamics is not None:
+        changes["dynamics"] = dynamics
+    unc = _mapping_option("--uncertainty", uncertainty, sc.uncertainty, uncertainty_from_dict)
+    if unc is not None:
+        changes["uncertainty"] = unc
+    if mpc:
+        if (dynamics or sc.dynamics) != "triple":
+            raise InputError(f"--mpc: sets the triple integrator's planner, but the dynamics are {dynamics or sc.dynamics!r} "
+                             "(add --dynamics triple)")
+        changes["mpc"] = _mapping_option("--mpc", mpc, sc.mpc, mpc_from_dict)
+    return dataclasses.replace(sc, **changes) if changes else sc
 
 
 def _mapping_option(flag: str, items: tuple[str, ...], current: Any, parse: Any) -> Any:

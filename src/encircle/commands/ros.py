@@ -12,6 +12,7 @@ import math
 import click
 
 from ..errors import InputError
+from ..world.scenario import DYNAMICS
 
 __all__ = ["command"]
 
@@ -98,6 +99,22 @@ def command() -> None:
     "--drop", "drops", multiple=True, metavar="ROBOT=P", help="drop each of ROBOT's pose messages with probability P"
 )
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
+@click.option(
+    "--dynamics",
+    type=click.Choice(list(DYNAMICS)),
+    default=None,
+    help="robot model the world process executes (default: the scenario's, else single)",
+)
+@click.option(
+    "--uncertainty",
+    "uncertainty",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="sensing/actuation uncertainty, as in `encircle run` (the world process senses and actuates)",
+)
+@click.option(
+    "--mpc", "mpc", multiple=True, metavar="KEY=VALUE", help="triple-integrator planner settings, as in `encircle run`"
+)
 @click.option("--progress-every", default=50, show_default=True, type=int, help="print a status line every N steps")
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object at the end")
@@ -113,14 +130,21 @@ def run(
     delays,
     drops,
     max_time,
+    dynamics,
+    uncertainty,
+    mpc,
     progress_every,
     save,
     as_json,
     timeout,
 ):
-    """Run SCENARIO with one process per robot and a world process, on loopback."""
+    """Run SCENARIO with one process per robot and a world process, on loopback.
+
+    Every robot model and the scenario's uncertainty work as in `encircle run`; in
+    lock-step (the default) the run reproduces `encircle run` with the same options.
+    """
     _need_cyclonedds()
-    from ..cli import resolve_trial
+    from ..cli import resolve_trial, trial_settings
     from ..ros.launch import run_runtime
 
     if pose_timeout is not None and not pose_timeout >= 0:
@@ -130,6 +154,7 @@ def run(
     if progress_every < 1:
         raise InputError(f"--progress-every: must be at least 1, got {progress_every}")
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
+    sc = trial_settings(sc, dynamics, uncertainty, mpc)
     delay_steps = _parse_pairs(delays, "delay", int)
     drop = _parse_pairs(drops, "drop", float)
     for k, v in delay_steps.items():
@@ -143,7 +168,8 @@ def run(
     echo = (lambda line: click.echo(line, err=True)) if as_json else click.echo
     n = sc.pursuers.size
     echo(
-        f"{sc.name}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process; DDS domain {domain} on loopback"
+        f"{sc.name}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process "
+        f"({sc.dynamics} dynamics); DDS domain {domain} on loopback"
     )
     try:
         result = run_runtime(
@@ -275,12 +301,18 @@ def node(
         idle_timeout=idle_timeout,
         fault_seed=fault_seed,
     )
-    PlannerNode(RobotPlanner(sc, index, strategy, seed), ros_names, domain, options).run()
+    try:
+        node = PlannerNode(RobotPlanner(sc, index, strategy, seed), ros_names, domain, options)
+    except ValueError as e:
+        raise InputError(f"ros node: {e}") from None
+    node.run()
 
 
 @command.command()
 @click.argument("scenario", metavar="SCENARIO|FILE")
-@click.option("--seed", default=0, show_default=True, type=int, help="seeds a built-in's random layout")
+@click.option(
+    "--seed", default=0, show_default=True, type=int, help="seeds the uncertainty models (and a built-in's layout)"
+)
 @click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id")
 @click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evader")
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
@@ -300,7 +332,7 @@ def world(scenario, seed, domain, names, max_time, progress_every, save, result,
     from ..ros.world import WorldProcess
 
     sc, ros_names = _robots(scenario, seed, names, loopback)
-    proc = WorldProcess(sc, ros_names, domain, max_time)
+    proc = WorldProcess(sc, ros_names, domain, max_time, seed)
     try:
         proc.wait_for_robots(startup_timeout)
     except TimeoutError as e:

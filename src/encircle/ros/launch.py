@@ -89,6 +89,9 @@ def run_runtime(
 ) -> RuntimeResult:
     """Run ``scenario`` with separate processes on loopback and return the world's report.
 
+    The scenario's ``dynamics``, ``uncertainty`` and ``mpc`` settings apply as in
+    :func:`encircle.simulate` (set them with ``dataclasses.replace``); ``seed`` seeds the
+    strategies and the uncertainty models as there.
     delay_steps, drop : per robot name (``pursuer_2``, ``evader_0``), the node's own-pose
     messages are published that many steps late / dropped with that probability.
     timeout : wall-clock limit [s] for the whole run.
@@ -100,12 +103,6 @@ def run_runtime(
         for name in faults or {}:
             if name not in names:
                 raise InputError(f"--{what} {name}: no such robot; robots are {', '.join(names)}")
-    if scenario.dynamics != "single":
-        raise InputError(
-            f"scenario dynamics {scenario.dynamics!r}: the world integrates velocity commands (single integrator) only"
-        )
-    if getattr(scenario, "uncertainty", None) is not None and scenario.uncertainty.active:
-        raise InputError("scenario uncertainty: not modelled by the ROS runtime (its faults are --delay and --drop)")
     if not 0 <= domain <= 232:
         raise InputError(f"--domain: expected 0..232, got {domain}")
     env = dict(os.environ, CYCLONEDDS_URI=loopback_config(max_participants=len(names) + 8))
@@ -120,6 +117,8 @@ def run_runtime(
         world_cmd = spawn_command(
             "world",
             *common,
+            "--seed",
+            str(seed),
             "--result",
             str(result_file),
             "--save",

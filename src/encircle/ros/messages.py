@@ -11,8 +11,20 @@ ROS 2 type               DDS type name                                       use
 geometry_msgs/PoseStamped ``geometry_msgs::msg::dds_::PoseStamped_``          ``rt/<robot>/pose``,
                                                                              ``rt/mocap/<robot>/pose``
 geometry_msgs/Twist      ``geometry_msgs::msg::dds_::Twist_``                ``rt/<robot>/cmd_vel``
+encircle_msgs/StepPlan   ``encircle_msgs::msg::dds_::StepPlan_``             ``rt/<robot>/plan``
 std_msgs/String          ``std_msgs::msg::dds_::String_``                    ``rt/encircle/status``
 =======================  ==================================================  =========================
+
+``encircle_msgs/msg/StepPlan`` is the one message of encircle's own: one robot's row of
+its side's :class:`~encircle.core.Plan` for one step, in float64 (``Point32`` of
+``geometry_msgs/Polygon`` would round the polygon to float32). As a ROS 2 ``.msg``::
+
+    std_msgs/Header header        # stamp: the step's time k·Δt (simulated runtime)
+    geometry_msgs/Point goal      # [m]
+    geometry_msgs/Point[] safe    # the convex safe polygon, counter-clockwise [m]
+    int8 phase                    # -1 none, 0 encircling, 1 capturing (pursuers)
+    float64[4] box                # E as x_lo, y_lo, x_hi, y_hi [m]; NaN when none
+    bool tightened                # shrunk for stale teammates' poses
 
 Units are ROS's (REP 103): metres, seconds, m/s, the ``world`` frame (x, y in the
 plane, z = 0). In the simulated runtime a pose's ``header.stamp`` is the simulated time
@@ -35,19 +47,23 @@ __all__ = [
     "Pose",
     "PoseStamped",
     "Quaternion",
+    "StepPlan",
     "String",
     "Time",
     "Twist",
     "Vector3",
     "cmd_topic",
+    "header",
     "lockstep_qos",
     "loopback_config",
     "mocap_topic",
     "pose_stamped",
+    "plan_topic",
     "pose_topic",
     "ros_topic",
     "sensor_qos",
     "stamp_seconds",
+    "step_plan",
     "twist",
 ]
 
@@ -114,18 +130,46 @@ class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
 
 @dataclass
 @annotate.final
+class StepPlan(IdlStruct, typename="encircle_msgs::msg::dds_::StepPlan_"):
+    header: Header = field(default_factory=Header)
+    goal: Point = field(default_factory=Point)
+    safe: types.sequence[Point] = field(default_factory=list)
+    phase: types.int8 = -1
+    box: types.array[types.float64, 4] = field(default_factory=lambda: [math.nan] * 4)
+    tightened: bool = False
+
+
+@dataclass
+@annotate.final
 class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
     data: str = ""
 
 
 def pose_stamped(x: float, y: float, t: float, frame_id: str = "world") -> PoseStamped:
     """A planar pose at (x, y) [m], stamped ``t`` [s]."""
+    return PoseStamped(header(t, frame_id), Pose(Point(float(x), float(y), 0.0)))
+
+
+def header(t: float, frame_id: str = "world") -> Header:
+    """A header stamped ``t`` [s] (whole seconds and nanoseconds, as ROS 2 keeps time)."""
     sec = math.floor(t)
     nanosec = min(round((t - sec) * 1e9), 999_999_999)
-    return PoseStamped(Header(Time(sec, nanosec), frame_id), Pose(Point(float(x), float(y), 0.0)))
+    return Header(Time(sec, nanosec), frame_id)
 
 
-def stamp_seconds(msg: PoseStamped) -> float:
+def step_plan(t: float, goal, safe, phase: int = -1, box=None, tightened: bool = False) -> StepPlan:
+    """A StepPlan stamped ``t`` [s]: ``goal`` (2,), ``safe`` (k, 2) vertices [m]."""
+    return StepPlan(
+        header(t),
+        Point(float(goal[0]), float(goal[1]), 0.0),
+        [Point(float(x), float(y), 0.0) for x, y in safe],
+        int(phase),
+        [math.nan] * 4 if box is None else [float(b) for b in box],
+        bool(tightened),
+    )
+
+
+def stamp_seconds(msg: PoseStamped | StepPlan) -> float:
     """The header stamp of a pose in seconds."""
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
@@ -148,6 +192,10 @@ def pose_topic(robot: str) -> str:
 
 def cmd_topic(robot: str) -> str:
     return f"rt/{robot}/cmd_vel"
+
+
+def plan_topic(robot: str) -> str:
+    return f"rt/{robot}/plan"
 
 
 def mocap_topic(robot: str) -> str:

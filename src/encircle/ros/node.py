@@ -2,17 +2,22 @@
 
 Subscribes to its own localisation (``rt/mocap/<robot>/pose`` by default — the world
 process, or a real motion-capture system), republishes it as ``rt/<robot>/pose`` for its
-teammates, subscribes to every teammate's ``rt/<other>/pose`` and publishes its velocity
-on ``rt/<robot>/cmd_vel`` (``geometry_msgs/Twist``, world frame, m/s).
+teammates, subscribes to every teammate's ``rt/<other>/pose``, and publishes what it
+plans.
 
 Two clocks:
 
 - ``world`` (the simulated runtime, lock-step): the node plans once per new
   localisation stamp k·Δt, on the teammates' poses of step k; it waits up to
   ``pose_timeout`` seconds for them (``inf``: for ever, exact lock-step) and otherwise
-  plans on the latest it has, treating each as ``age`` = (k − its step)·Δt old.
+  plans on the latest it has, treating each as ``age`` = (k − its step)·Δt old. It
+  publishes its plan row on ``rt/<robot>/plan`` (``encircle_msgs/StepPlan``: goal and
+  safe polygon, stamped k·Δt), which the world process executes with the scenario's
+  robot model — any of ``single``, ``triple``, ``unicycle``.
 - ``wall`` (a real robot): every Δt of wall time the node plans on the latest poses,
-  their age taken from their stamps against the wall clock.
+  their age taken from their stamps against the wall clock, and publishes its velocity
+  on ``rt/<robot>/cmd_vel`` (``geometry_msgs/Twist``, world frame, m/s): a holonomic
+  base, so the scenario's model must be the single integrator.
 
 Fault injection for tests and demos: ``delay_steps`` publishes the robot's own pose
 that many steps late, ``drop`` drops each own-pose message with that probability.
@@ -33,15 +38,18 @@ from ..world.scenario import Scenario
 from .messages import (
     STATUS_TOPIC,
     PoseStamped,
+    StepPlan,
     String,
     Twist,
     cmd_topic,
     lockstep_qos,
     mocap_topic,
+    plan_topic,
     pose_stamped,
     pose_topic,
     sensor_qos,
     stamp_seconds,
+    step_plan,
     twist,
 )
 from .planner import RobotPlanner
@@ -82,6 +90,11 @@ class PlannerNode:
         from cyclonedds.sub import DataReader
         from cyclonedds.topic import Topic
 
+        if options.clock == "wall" and planner.scenario.dynamics != "single":
+            raise ValueError(
+                f"clock wall: a real base takes velocity commands (the single integrator), "
+                f"not the {planner.scenario.dynamics!r} model's"
+            )
         self.planner = planner
         self.names = names
         self.me = names[planner.index]
@@ -104,7 +117,9 @@ class PlannerNode:
             if j != planner.index
         }
         self.pose_writer = DataWriter(dp, topic(pose_topic(self.me), PoseStamped), qos=wqos) if self.republish else None
-        self.cmd_writer = DataWriter(dp, topic(cmd_topic(self.me), Twist), qos=wqos)
+        # What the node publishes: its plan row for the world process, or a base's cmd_vel.
+        kind, name = (StepPlan, plan_topic(self.me)) if lockstep else (Twist, cmd_topic(self.me))
+        self.command_writer = DataWriter(dp, topic(name, kind), qos=wqos)
         self.status = DataReader(dp, topic(STATUS_TOPIC, String), qos=lockstep_qos(depth=4))
         self.waitset = WaitSet(dp)
         mask = SampleState.Any | ViewState.Any | InstanceState.Any
@@ -156,7 +171,10 @@ class PlannerNode:
         ages = np.maximum(now - self.stamps, 0.0)
         ages[self.planner.index] = 0.0
         cmd = self.planner.command(step, self.positions, ages)
-        self.cmd_writer.write(twist(cmd.velocity[0], cmd.velocity[1]))
+        if self.options.clock == "world":
+            self.command_writer.write(step_plan(step * self.dt, cmd.goal, cmd.safe, cmd.phase, cmd.box, cmd.tightened))
+        else:
+            self.command_writer.write(twist(cmd.velocity[0], cmd.velocity[1]))
         self.steps += 1
 
     def _take_localisation(self, msg: PoseStamped) -> float:
@@ -223,12 +241,7 @@ class PlannerNode:
             elif time.monotonic() - last_heard > self.options.idle_timeout:
                 return
             if time.monotonic() >= next_tick and np.isfinite(self.stamps[self.planner.index]):
-                now = time.time()
-                ages = np.maximum(now - self.stamps, 0.0)
-                ages[self.planner.index] = 0.0
-                cmd = self.planner.command(step, self.positions, ages)
-                self.cmd_writer.write(twist(cmd.velocity[0], cmd.velocity[1]))
-                self.steps += 1
+                self._plan_and_send(step, time.time())
                 step += 1
                 next_tick += self.dt
             self._wait(max(next_tick - time.monotonic(), 0.001))

@@ -1,10 +1,14 @@
-"""One robot's planner, free of DDS: poses in, a velocity command out.
+"""One robot's planner, free of DDS: poses in, this robot's plan (and velocity command) out.
 
 A :class:`RobotPlanner` owns its side's strategy (OA-ECBVC for a pursuer, a registered
-evader policy for the evader), seeded exactly as :func:`encircle.simulate` seeds that
-side, and keeps only its own row of the side's :class:`~encircle.Plan`. Every robot
-therefore runs the same deterministic computation on the same poses as the centralised
-loop, and the team's commands reproduce it.
+evader policy for the evader), seeded and given the scene exactly as
+:class:`encircle.sim.loop.World` gives them (:func:`~encircle.sim.loop.trial_rngs`,
+:func:`~encircle.sim.loop.planner_scene`), and keeps only its own row of the side's
+:class:`~encircle.Plan`. Every robot therefore runs the same deterministic computation
+on the same poses as the centralised loop, and the team's rows put together are the
+loop's plans. The row (goal and safe polygon) is what the simulated world executes
+with the scenario's robot model; :attr:`Command.velocity` is the single integrator's
+velocity command for a real base.
 
 Stale teammates. A pursuer that last heard of teammate j ``age_j`` seconds ago only
 knows that j lies within δ_j = age_j · v_max of the reported pose, so it treats j as a
@@ -25,27 +29,36 @@ from ..control.clamp import clamped_step
 from ..core import observe
 from ..dynamics.single import landing_velocity
 from ..geometry.polygon import clip_halfplane, closest_point
+from ..sim.loop import planner_scene, trial_rngs
 from ..strategies.base import Strategy
 from ..world.scenario import Scenario
-from ..world.scene import Scene
 
 __all__ = ["Command", "RobotPlanner"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Command:
-    """A planned step: velocity (2,) [m/s], goal (2,) [m], tightened by stale teammates."""
+    """A planned step of one robot.
+
+    velocity (2,) [m/s]: the single integrator's command toward the goal; goal (2,) [m];
+    safe (k, 2) [m]: the convex safe polygon (CCW), tightened when teammates' poses are
+    stale (``tightened``); phase, box: the side's plan facts (pursuers' phase and E).
+    """
 
     velocity: np.ndarray
     goal: np.ndarray
+    safe: np.ndarray
     tightened: bool
+    phase: int = -1
+    box: np.ndarray | None = None
 
 
 class RobotPlanner:
     """Plans for robot ``index`` (0 … n−1 a pursuer, n the evader) with ``strategy``.
 
     ``strategy`` is the side's Strategy instance (``make_strategy``); ``seed`` the trial
-    seed, split per side as in ``simulate``.
+    seed, split per side as in ``simulate``; ``scenario`` carries the model and the
+    uncertainty (whose declared error bound inflates the radii the strategy plans with).
     """
 
     def __init__(self, scenario: Scenario, index: int, strategy: Strategy, seed: int = 0):
@@ -58,10 +71,9 @@ class RobotPlanner:
         if strategy.side != ("evader" if self.is_evader else "pursuer"):
             raise ValueError(f"strategy {strategy.name!r} plans for the {strategy.side}s")
         self.strategy = strategy
-        rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)]
-        self.scene = Scene.from_scenario(scenario)
-        strategy.reset(self.scene, rngs[1 if self.is_evader else 0])
-        team = scenario.evader if self.is_evader else scenario.pursuers
+        self.scene = planner_scene(scenario)
+        strategy.reset(self.scene, trial_rngs(seed).side(strategy.side))
+        team = self.scene.scenario.evader if self.is_evader else self.scene.scenario.pursuers
         self.max_speed = team.max_speed
         self.radius = float(team.radii[0 if self.is_evader else index])
 
@@ -78,14 +90,23 @@ class RobotPlanner:
         row = 0 if self.is_evader else self.index
         goal = plan.goals[row]
         p = e if self.is_evader else P[self.index]
+        safe = plan.safe_polygon(row)
         tightened = False
         if not self.is_evader and ages is not None and np.any(ages[:n] > 0):
-            goal, tightened = self._tighten(plan.safe_polygon(row), goal, p, P, ages[:n])
+            safe, goal, tightened = self._tighten(safe, goal, p, P, ages[:n])
         target = clamped_step(p[None, :], goal[None, :], self.max_speed, sc.dt)[0]
-        return Command(landing_velocity(p, target, sc.dt), goal, tightened)
+        box = plan.info.get("box")
+        return Command(
+            landing_velocity(p, target, sc.dt),
+            goal,
+            safe,
+            tightened,
+            int(plan.info.get("phase", -1)),
+            None if box is None else np.asarray(box, dtype=np.float64),
+        )
 
     def _tighten(self, polygon, goal, p, P, ages):
-        radii = self.scenario.pursuers.radii
+        radii = self.scene.scenario.pursuers.radii  # as the strategy plans: inflated by any error bound
         local = polygon - p
         for j in np.flatnonzero(ages > 0):
             if j == self.index:
@@ -98,5 +119,5 @@ class RobotPlanner:
             offset = max(0.5 * (d - self.radius - radii[j] - slack), 0.0)
             local = clip_halfplane(local, d_vec / d, offset)
         if len(local) == 0:
-            return p.copy(), True
-        return p + closest_point(local, goal - p), True
+            return np.array([p]), p.copy(), True
+        return p + local, p + closest_point(local, goal - p), True

@@ -1,36 +1,50 @@
-"""The world process: integrates every robot's commanded motion and publishes ground
-truth, standing in for the robots' bases and a motion-capture system.
+"""The world process: plays the robots' bases and a motion-capture system for the
+decentralised runtime, stepping :class:`encircle.sim.loop.World` — the loop of
+``encircle run`` — with the plans the robots' nodes send.
 
-Each step k it publishes every robot's pose on ``rt/mocap/<robot>/pose`` stamped k·Δt,
-waits until it holds the k-th ``rt/<robot>/cmd_vel`` of every robot (lock-step), moves
-each robot by p + v·Δt (v saturated at the robot's top speed) and checks the events of
-:func:`encircle.simulate` (capture, escape, timeout) in the same way. It stops on an
-event or Ctrl-C and then says so on ``rt/encircle/status`` (``std_msgs/String``,
-``"done <outcome> <step>"``).
+Each step k it publishes every robot's pose as sensed — the truth, or the scenario's
+``uncertainty`` applied (one shared observation, :mod:`encircle.sim.sensing`) — on
+``rt/mocap/<robot>/pose`` stamped k·Δt, waits until it holds the step-k
+``rt/<robot>/plan`` (``encircle_msgs/StepPlan``) of every robot (lock-step), and
+advances the world: each side's mover (the scenario's robot model, ``--dynamics``)
+executes its robots' goals inside their safe polygons, actuation noise is applied, and
+the events of ``encircle run`` (capture, escape, timeout) are checked by the same
+function. It stops on an event or Ctrl-C and then says so on ``rt/encircle/status``
+(``std_msgs/String``, ``"done <outcome> <step>"``).
 
-Latency: for every robot and step it records the time from publishing the ground-truth
-poses of step k to receiving that robot's command of step k (the round trip through
-localisation, the pose exchange and planning).
+Latency: for every robot and step it records the time from publishing the poses of
+step k to receiving that robot's plan of step k (the round trip through localisation,
+the pose exchange and planning).
 """
 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core import observe
-from ..dynamics.single import saturate
-from ..dynamics.single import step as integrate
+from ..core import Plan
 from ..metrics import Metrics, compute_metrics
+from ..sim.loop import World
 from ..sim.trajectory import Trajectory
 from ..world.scenario import Scenario
-from .messages import STATUS_TOPIC, PoseStamped, String, Twist, cmd_topic, lockstep_qos, mocap_topic, pose_stamped
+from .messages import (
+    STATUS_TOPIC,
+    PoseStamped,
+    StepPlan,
+    String,
+    lockstep_qos,
+    mocap_topic,
+    plan_topic,
+    pose_stamped,
+    stamp_seconds,
+)
 
-__all__ = ["WorldProcess", "WorldResult"]
+__all__ = ["WorldProcess", "WorldResult", "side_plan"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,44 +70,43 @@ class WorldResult:
 
 
 class WorldProcess:
-    """Ground truth for ``scenario``'s robots, published on ``domain``."""
+    """The world of ``scenario``'s robots (trial ``seed``), published on ``domain``."""
 
-    def __init__(self, scenario: Scenario, names: list[str], domain: int, max_time: float | None = None):
+    def __init__(self, scenario: Scenario, names: list[str], domain: int, max_time: float | None = None, seed: int = 0):
         from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
         from cyclonedds.domain import DomainParticipant
         from cyclonedds.pub import DataWriter
         from cyclonedds.sub import DataReader
         from cyclonedds.topic import Topic
 
-        self.scenario = scenario
+        self.world = World(scenario, seed=seed, max_time=max_time)
         self.names = names
-        self.max_steps = scenario.max_steps if max_time is None else math.ceil(max_time / scenario.dt - 1e-9)
         self.participant = dp = DomainParticipant(domain)
         qos = lockstep_qos()
         self.mocap = [DataWriter(dp, Topic(dp, mocap_topic(n), PoseStamped, qos=qos), qos=qos) for n in names]
-        self.commands = [DataReader(dp, Topic(dp, cmd_topic(n), Twist, qos=qos), qos=qos) for n in names]
+        self.plans = [DataReader(dp, Topic(dp, plan_topic(n), StepPlan, qos=qos), qos=qos) for n in names]
         self.status = DataWriter(
             dp, Topic(dp, STATUS_TOPIC, String, qos=lockstep_qos(depth=4)), qos=lockstep_qos(depth=4)
         )
         self.waitset = WaitSet(dp)
         mask = SampleState.Any | ViewState.Any | InstanceState.Any
-        self._conditions = [ReadCondition(r, mask) for r in self.commands]
+        self._conditions = [ReadCondition(r, mask) for r in self.plans]
         for c in self._conditions:
             self.waitset.attach(c)
 
     def wait_for_robots(self, timeout: float = 60.0) -> None:
-        """Block until every robot's node has subscribed to its pose and publishes commands."""
+        """Block until every robot's node has subscribed to its pose and publishes plans."""
         deadline = time.monotonic() + timeout
         while True:
             ready = all(w.get_publication_matched_status().current_count > 0 for w in self.mocap) and all(
-                r.get_subscription_matched_status().current_count > 0 for r in self.commands
+                r.get_subscription_matched_status().current_count > 0 for r in self.plans
             )
             if ready:
                 return
             if time.monotonic() > deadline:
                 missing = [
                     n
-                    for n, w, r in zip(self.names, self.mocap, self.commands)
+                    for n, w, r in zip(self.names, self.mocap, self.plans)
                     if not (
                         w.get_publication_matched_status().current_count
                         and r.get_subscription_matched_status().current_count
@@ -106,76 +119,72 @@ class WorldProcess:
         """Run to capture, escape, timeout or Ctrl-C. ``progress(line)`` gets status lines."""
         from cyclonedds.util import duration
 
-        sc = self.scenario
+        world = self.world
+        sc = world.scenario
         dt, n = sc.dt, sc.pursuers.size
         R = n + 1
-        P = np.array(sc.pursuers.positions, dtype=np.float64)
-        e = np.array(sc.evader.positions[0], dtype=np.float64)
-        P_hist, E_hist, d_e = [P.copy()], [e.copy()], [observe(0.0, 0, P, e).encirclement_distance]
-        latencies = np.full((self.max_steps, R), np.nan)
-        counts = np.zeros(R, dtype=np.int64)
-        r_c2 = sc.capture_radius**2
-        outcome, k = "timeout", 0
+        latencies = np.full((world.max_steps, R), np.nan)
         start = time.perf_counter()
+        outcome = "running"
         try:
-            while k < self.max_steps:
-                positions = np.vstack([P, e[None, :]])
+            while world.outcome == "running":
+                k = world.step
+                seen = world.observe()
+                positions = np.vstack([seen.pursuers, seen.evader[None, :]])
                 t_pub = time.perf_counter()
                 for r in range(R):
                     self.mocap[r].write(pose_stamped(positions[r, 0], positions[r, 1], k * dt))
-                v = np.full((R, 2), np.nan)
+                rows: list[StepPlan | None] = [None] * R
                 deadline = time.monotonic() + command_timeout
-                while np.isnan(v[:, 0]).any():
+                while any(row is None for row in rows):
                     if time.monotonic() > deadline:
-                        late = [self.names[r] for r in range(R) if np.isnan(v[r, 0])]
-                        raise TimeoutError(
-                            f"no command of step {k} from {', '.join(late)} within {command_timeout:.0f} s"
-                        )
+                        late = [self.names[r] for r in range(R) if rows[r] is None]
+                        raise TimeoutError(f"no plan of step {k} from {', '.join(late)} within {command_timeout:.0f} s")
                     self.waitset.wait(duration(seconds=1))
-                    for r, reader in enumerate(self.commands):
+                    for r, reader in enumerate(self.plans):
                         for s in reader.take(64):
-                            if not isinstance(s, Twist):
-                                continue
-                            if counts[r] == k:  # the k-th command of robot r is for step k
-                                v[r] = (s.linear.x, s.linear.y)
+                            if isinstance(s, StepPlan) and rows[r] is None and round(stamp_seconds(s) / dt) == k:
+                                rows[r] = s
                                 latencies[k, r] = time.perf_counter() - t_pub
-                            counts[r] += 1
-                P = np.array([integrate(P[i], saturate(v[i], sc.pursuers.max_speed), dt) for i in range(n)])
-                e = integrate(e, saturate(v[n], sc.evader.max_speed), dt)
-                k += 1
-                P_hist.append(P.copy())
-                E_hist.append(e.copy())
-                d_e.append(observe(k * dt, k, P, e).encirclement_distance)
-                if progress is not None and k % progress_every == 0:
+                p_plan = side_plan(rows[:n], world.scene.max_vertices)  # type: ignore[arg-type]
+                e_plan = side_plan(rows[n:], world.scene.max_vertices)  # type: ignore[arg-type]
+                outcome = world.advance(p_plan, e_plan)
+                if progress is not None and world.step % progress_every == 0:
+                    P, e = world.pursuers, world.evader
                     d_c = float(np.sqrt(np.min(((P - e) ** 2).sum(axis=1))))
-                    progress(f"step {k:5d}  t = {k * dt:6.1f} s  d_c = {d_c:6.2f} m  d_e = {d_e[-1]:6.2f} m")
-                dc2 = np.min((P[:, 0] - e[0]) ** 2 + (P[:, 1] - e[1]) ** 2)
-                if dc2 <= r_c2:
-                    outcome = "captured"
-                    break
-                if sc.escape is not None and not (
-                    sc.escape.xmin <= e[0] <= sc.escape.xmax and sc.escape.ymin <= e[1] <= sc.escape.ymax
-                ):
-                    outcome = "escaped"
-                    break
+                    d_e = world.truth.encirclement_distance
+                    progress(f"step {world.step:5d}  t = {world.time:6.1f} s  d_c = {d_c:6.2f} m  d_e = {d_e:6.2f} m")
         except KeyboardInterrupt:
             outcome = "stopped"
         finally:
-            self.status.write(String(f"done {outcome} {k}"))
+            self.status.write(String(f"done {outcome} {world.step}"))
             # Best effort: the launcher reaps the nodes anyway.
             with contextlib.suppress(Exception):
                 self.status.wait_for_acks(duration(seconds=1))
         wall = time.perf_counter() - start
-        T = len(P_hist)
-        traj = Trajectory(
-            scenario=sc,
-            t=np.round(np.arange(T) * dt, 9),
-            pursuers=np.array(P_hist),
-            evader=np.array(E_hist),
-            encirclement_distance=np.array(d_e),
-            phase=np.full(T, -1, dtype=np.int8),
-            box=np.full((T, 4), np.nan),
-            meta={"runtime": "ros", "names": self.names},
-        )
-        metrics = compute_metrics(traj, planner_ms_per_step=1e3 * wall / max(k, 1))
-        return WorldResult(traj, metrics, outcome, latencies[:k], wall)
+        traj = world.trajectory({"runtime": "ros", "names": self.names})
+        metrics = compute_metrics(traj, world.scene.obstacles, planner_ms_per_step=1e3 * wall / max(world.step, 1))
+        stats = world.solver_stats()
+        if stats is not None:
+            metrics = dataclasses.replace(metrics, **stats.summary())
+        return WorldResult(traj, metrics, outcome, latencies[: world.step], wall)
+
+
+def side_plan(rows: list[StepPlan], capacity: int) -> Plan:
+    """One side's :class:`~encircle.core.Plan` from its robots' StepPlan rows, in robot order
+    (the phase and box of the first row, which every robot of a side plans alike)."""
+    k = len(rows)
+    K = max([capacity, *(len(r.safe) for r in rows)])
+    goals = np.array([(r.goal.x, r.goal.y) for r in rows], dtype=np.float64).reshape(k, 2)
+    safe = np.zeros((k, 2, K))
+    safe_k = np.zeros(k, dtype=np.int64)
+    for i, r in enumerate(rows):
+        m = len(r.safe)
+        safe[i, 0, :m] = [v.x for v in r.safe]
+        safe[i, 1, :m] = [v.y for v in r.safe]
+        safe_k[i] = m
+    info: dict = {"phase": int(rows[0].phase)}
+    box = np.asarray(rows[0].box, dtype=np.float64)
+    if np.isfinite(box).all():
+        info["box"] = box
+    return Plan(goals, safe, safe_k, info=info)
