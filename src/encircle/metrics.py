@@ -55,8 +55,10 @@ class Metrics:
     mean_path_length: float
     evader_path_length: float
     planner_ms_per_step: float
-    #: Receding-horizon solver statistics (triple integrator; None otherwise): median and
-    #: 95th percentile OSQP time per robot per step [ms], and fallbacks to the braking plan.
+    #: Receding-horizon solver statistics (None for the single integrator): median and 95th
+    #: percentile of the QP solver's own time per robot per step [ms] (DAQP by default,
+    #: OSQP with ``mpc.solver: osqp``; triple integrator only), and fallbacks to the
+    #: braking plan (0 for the unicycle).
     solve_ms_median: float | None = None
     solve_ms_p95: float | None = None
     fallbacks: int | None = None

@@ -1,7 +1,7 @@
 """Animations of a trajectory: MP4 through ffmpeg, or a GIF streamed frame by frame.
 
-Each frame redraws the cells, the box E and the hull of that sample (recomputed with
-the planner's kernels, :mod:`encircle.viz.frames`), fading trails, a time and phase
+Each frame redraws the OA-ECBVC cells, the box E and the hull of that sample
+(recomputed from the positions, :mod:`encircle.viz.frames`), fading trails, a time and phase
 label (encircling / capturing / captured) and, from the capture on, the capture
 circle r_c around the evader. The static scene (obstacles, axes) is drawn once and
 blitted. Frame count = samples / ``every``.

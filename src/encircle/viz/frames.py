@@ -1,7 +1,10 @@
 """What every frame of a replay shows, recomputed from a recorded trajectory.
 
-The cells are recomputed with the planner's own kernels, so a figure, an animation
-or the HTML replay shows exactly the cells the planner used at each sample:
+The cells drawn are the OA-ECBVC cells of the recorded positions, recomputed with the
+kernels the ``oa-ecbvc`` strategy plans with — so for that strategy a figure, an
+animation or the HTML replay shows exactly the cells it used at each sample. Other
+pursuer strategies (``sh``, ``greedy``, ``oavc``, ``am``) plan in regions of their own;
+their figures show the OA-ECBVC cells of their positions, for comparison, not their own:
 
 ==========================  ============================================================
 pursuers' OA-ECBVCs V_i     ``cells.pursuer_cells_kernel`` with the recorded box E

@@ -1,7 +1,8 @@
 """An interactive replay: one self-contained HTML file (no network) drawing on a canvas.
 
-The page embeds, per sample, the positions, the cells and the box E recomputed with
-the planner's kernels (:mod:`encircle.viz.frames`), the hull, each robot's speed and
+The page embeds, per sample, the positions, the OA-ECBVC cells and the box E recomputed
+from the positions (:mod:`encircle.viz.frames`, which says what that means for strategies
+other than ``oa-ecbvc``), the hull, each robot's speed and
 distances, the phase, and the run's metrics; the template
 (``replay_template.html``, package data) only draws them. The page exposes its state
 as ``window.replay`` (``frame``, ``playing``, ``setFrame(k)``, ``play()``, ``pause()``)
