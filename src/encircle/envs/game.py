@@ -341,7 +341,7 @@ class PursuitGame:
         return low.astype(np.float32), high.astype(np.float32)
 
     def observation(self, name: str) -> np.ndarray:
-        """(obs_size,) float32 observation of robot ``name`` (layout in the module docstring)."""
+        """(4 + 2n + 3s + 6,) float32 observation of robot ``name`` (layout in the module docstring)."""
         if self._obs_cache is None or self._obs_cache[0] != self.k:
             positions = np.vstack([self.pursuers, self.evader[None, :]])
             low, high = self._bounds
