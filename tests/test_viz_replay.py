@@ -1,6 +1,8 @@
 """The HTML replay, in a real headless browser (Debian's chromium through Playwright).
 
-Chromium missing is a failure, not a skip: CI installs it (``.ci/run``).
+Without chromium on PATH the browser tests skip and say how to install it; with ``CI``
+set they fail instead (``.ci/run`` installs it). The tests of the page's data run
+everywhere.
 """
 
 from __future__ import annotations
@@ -8,11 +10,11 @@ from __future__ import annotations
 import base64
 import io
 import json
-import os
 import re
 
 import numpy as np
 import pytest
+from _programs import require_program
 from click.testing import CliRunner
 
 import encircle
@@ -20,7 +22,6 @@ from encircle.cli import cli
 from encircle.viz import frames as F
 from encircle.viz.replay import replay_data, replay_html, write_replay
 
-CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [
     "--headless",
     "--no-sandbox",
@@ -45,12 +46,11 @@ def page_file(run, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def browser():
-    if not os.path.exists(CHROMIUM):
-        pytest.fail(f"{CHROMIUM} is missing: install Debian's chromium package (see .ci/run)")
+    chromium = require_program("chromium", "the replay tests drive a real browser")
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        b = p.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
         yield b
         b.close()
 
