@@ -1,21 +1,27 @@
-"""Animations: frame count and size (ffprobe for MP4, Pillow for GIF), the streamed GIF
-decodes to the rendered frames, and the CLI paths (``encircle animate``, ``run --animate``)."""
+"""Animations: frame count and size (ffprobe or the bundled ffmpeg for MP4, Pillow for
+GIF), the streamed GIF decodes to the rendered frames, which ffmpeg writes MP4, and the
+CLI paths (``encircle animate``, ``run --animate``)."""
 
 from __future__ import annotations
 
 import json
 import shutil
 import subprocess
+import sys
+from fractions import Fraction
 
+import imageio_ffmpeg
 import numpy as np
 import pytest
+from _programs import require_program
 from click.testing import CliRunner
 from PIL import Image
 
 import encircle
 import encircle.control
 from encircle.cli import cli
-from encircle.viz.animate import FrameRenderer, animate, default_fps
+from encircle.errors import InputError
+from encircle.viz.animate import FrameRenderer, animate, default_fps, ffmpeg_executable
 from encircle.viz.gif import GifStream
 
 
@@ -25,34 +31,82 @@ def short():
 
 
 def _ffprobe(path) -> dict:
-    assert shutil.which("ffprobe"), "ffprobe (Debian package ffmpeg) is required"
     out = subprocess.run(
         ["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0", "-show_entries",
          "stream=codec_name,width,height,nb_read_frames,avg_frame_rate", "-of", "json", str(path)],
         capture_output=True, text=True, check=True,
     )  # fmt: skip
-    return json.loads(out.stdout)["streams"][0]
+    s = json.loads(out.stdout)["streams"][0]
+    return {"codec": s["codec_name"], "size": (s["width"], s["height"]), "frames": int(s["nb_read_frames"]),
+            "fps": Fraction(s["avg_frame_rate"])}  # fmt: skip
+
+
+def _bundled_probe(path) -> dict:
+    """The same facts from the ffmpeg of the imageio-ffmpeg wheel: no system program."""
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    reader.close()
+    frames, _ = imageio_ffmpeg.count_frames_and_secs(str(path))
+    return {"codec": meta["codec"].split()[0], "size": tuple(meta["size"]), "frames": frames,
+            "fps": Fraction(meta["fps"]).limit_denominator(1001)}  # fmt: skip
+
+
+def _probe(path) -> dict:
+    """Codec, (width, height), decoded frame count and frame rate of an MP4: ffprobe when
+    it is on PATH, else the bundled ffmpeg."""
+    return _ffprobe(path) if shutil.which("ffprobe") else _bundled_probe(path)
 
 
 def test_mp4_has_one_frame_per_sample_and_the_renderer_size(short, tmp_path):
     traj, m = short.trajectory, short.metrics
     path = animate(traj, tmp_path / "a.mp4", metrics=m, dpi=40)
-    info = _ffprobe(path)
+    info = _probe(path)
     renderer = FrameRenderer(traj, m, dpi=40)
-    assert info["codec_name"] == "h264"
-    assert int(info["nb_read_frames"]) == traj.t.shape[0] == 21
-    assert (info["width"], info["height"]) == (renderer.width, renderer.height)
+    assert info["codec"] == "h264"
+    assert info["frames"] == traj.t.shape[0] == 21
+    assert info["size"] == (renderer.width, renderer.height)
     assert renderer.width % 2 == 0 and renderer.height % 2 == 0
-    assert info["avg_frame_rate"] == "10/1"  # real time at Δt = 0.1 s
+    assert info["fps"] == 10  # real time at Δt = 0.1 s
 
 
 def test_every_and_fps_set_the_frame_count_and_rate(short, tmp_path):
     traj = short.trajectory
-    info = _ffprobe(animate(traj, tmp_path / "b.mp4", every=3, fps=5, dpi=30))
+    info = _probe(animate(traj, tmp_path / "b.mp4", every=3, fps=5, dpi=30))
     # Samples 0, 3, ..., 18 and the last one (20).
-    assert int(info["nb_read_frames"]) == 8
-    assert info["avg_frame_rate"] == "5/1"
+    assert info["frames"] == 8
+    assert info["fps"] == 5
     assert default_fps(traj, 1) == 10.0 and default_fps(traj, 3) == pytest.approx(10 / 3)
+
+
+def test_mp4_through_debian_ffmpeg_when_it_is_on_path(short, tmp_path):
+    ffmpeg = require_program("ffmpeg", "this test writes MP4 through Debian's ffmpeg (the others use the bundled one)")
+    require_program("ffprobe", "this test counts the frames with ffprobe")
+    assert ffmpeg_executable() == ffmpeg
+    info = _ffprobe(animate(short.trajectory, tmp_path / "d.mp4", every=2, dpi=30))
+    assert (info["codec"], info["frames"], info["fps"]) == ("h264", 11, 5)
+    # The bundled ffmpeg reads the same file the same way.
+    assert _bundled_probe(tmp_path / "d.mp4") == info
+
+
+def test_mp4_without_ffmpeg_on_path_uses_the_bundled_binary(short, tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    assert shutil.which("ffmpeg") is None and shutil.which("ffprobe") is None
+    assert ffmpeg_executable() == imageio_ffmpeg.get_ffmpeg_exe()
+    info = _probe(animate(short.trajectory, tmp_path / "b.mp4", every=4, dpi=30))
+    assert (info["codec"], info["frames"], info["fps"]) == ("h264", 6, Fraction(5, 2))  # 0, 4, ..., 20
+
+
+def test_mp4_without_any_ffmpeg_is_a_one_line_error(short, tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", str(tmp_path / "empty"))
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # not installed
+    assert ffmpeg_executable() is None
+    message = "x.mp4: writing MP4 needs ffmpeg: pip install imageio-ffmpeg, or install Debian's ffmpeg (or write a .gif)"
+    with pytest.raises(InputError, match="writing MP4 needs ffmpeg") as err:
+        animate(short.trajectory, tmp_path / "x.mp4")
+    assert str(err.value).endswith(message)
+    assert not (tmp_path / "x.mp4").exists()
+    res = CliRunner().invoke(cli, ["run", "open", "--max-time", "0.5", "--animate", str(tmp_path / "x.mp4")])
+    assert res.exit_code == 2 and message in res.output and "Traceback" not in res.output
 
 
 def test_gif_streams_frames_that_decode_to_the_rendered_ones(short, tmp_path):
@@ -112,7 +166,7 @@ def test_run_animate_and_bad_input(tmp_path):
     out = tmp_path / "r.mp4"
     res = runner.invoke(cli, ["run", "open", "--max-time", "0.5", "--animate", str(out), "--json"])
     assert res.exit_code == 0, res.output
-    assert int(_ffprobe(out)["nb_read_frames"]) == 6
+    assert _probe(out)["frames"] == 6
     for args, message in (
         (["run", "open", "--animate", str(tmp_path / "x.avi")], "x.avi: animation format must be one of .mp4, .gif"),
         (["animate", str(tmp_path / "missing.npz"), str(tmp_path / "x.gif")], "missing.npz: not a readable trajectory"),

@@ -1,5 +1,9 @@
 """Animations of a trajectory: MP4 through ffmpeg, or a GIF streamed frame by frame.
 
+MP4 frames are piped to ffmpeg (H.264): Debian's ``ffmpeg`` when it is on PATH, else
+the binary that the ``imageio-ffmpeg`` wheel ships (a dependency, so ``pip install``
+alone can write MP4); :func:`ffmpeg_executable` picks it.
+
 Each frame redraws the cells, the box E and the hull of that sample (recomputed with
 the planner's kernels, :mod:`encircle.viz.frames`), fading trails, a time and phase
 label (encircling / capturing / captured) and, from the capture on, the capture
@@ -19,19 +23,39 @@ from ..errors import InputError
 from .frames import capture_index, frame_cells, optional_array, phase_labels
 from .static import BOX_COLOUR, EVADER_COLOUR, OBSTACLE_COLOUR, PURSUER_COLOUR, trajectory_limits
 
-__all__ = ["FORMATS", "FrameRenderer", "animate", "check_animation_path", "default_fps"]
+__all__ = ["FORMATS", "FrameRenderer", "animate", "check_animation_path", "default_fps", "ffmpeg_executable"]
 
 FORMATS = (".mp4", ".gif")
 
 
+def ffmpeg_executable() -> str | None:
+    """The ffmpeg that writes MP4: ``ffmpeg`` on PATH (Debian's package) if there is
+    one, else the binary shipped in the imageio-ffmpeg wheel; None if neither is there."""
+    path = shutil.which("ffmpeg")
+    if path is not None:
+        return path
+    try:
+        import imageio_ffmpeg
+
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
+        return None
+
+
+def _no_ffmpeg(path) -> InputError:
+    return InputError(
+        f"{path}: writing MP4 needs ffmpeg: pip install imageio-ffmpeg, or install Debian's ffmpeg (or write a .gif)"
+    )
+
+
 def check_animation_path(path: str | Path) -> str:
     """The lower-case suffix of ``path`` if it is an animation format this module
-    writes (and ffmpeg is on PATH for ``.mp4``); otherwise an InputError naming it."""
+    writes (and an ffmpeg is available for ``.mp4``); otherwise an InputError naming it."""
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
         raise InputError(f"{path}: animation format must be one of {', '.join(FORMATS)}, got {suffix or 'no suffix'!r}")
-    if suffix == ".mp4" and shutil.which("ffmpeg") is None:
-        raise InputError(f"{path}: writing MP4 needs ffmpeg on PATH (or write a .gif)")
+    if suffix == ".mp4" and ffmpeg_executable() is None:
+        raise _no_ffmpeg(path)
     return suffix
 
 
@@ -187,9 +211,9 @@ class FrameRenderer:
 
 class _Mp4Sink:
     def __init__(self, path: Path, width: int, height: int, fps: float):
-        ffmpeg = shutil.which("ffmpeg")
+        ffmpeg = ffmpeg_executable()
         if ffmpeg is None:
-            raise InputError(f"{path}: writing MP4 needs ffmpeg on PATH (or write a .gif)")
+            raise _no_ffmpeg(path)
         cmd = [
             ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}",
             "-r", f"{fps:g}", "-i", "-", "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "23",
@@ -227,7 +251,7 @@ def animate(
     trail: float = 4.0,
     progress: bool = False,
 ) -> Path:
-    """Render the trajectory to ``path`` (``.mp4`` through ffmpeg, or ``.gif``).
+    """Render the trajectory to ``path`` (``.mp4`` through :func:`ffmpeg_executable`, or ``.gif``).
 
     every : draw every N-th sample (the last sample is always drawn); fps : frames per
     second, default :func:`default_fps`; size : frame height [in] (× dpi pixels);
