@@ -100,7 +100,9 @@ def test_mp4_without_any_ffmpeg_is_a_one_line_error(short, tmp_path, monkeypatch
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # not installed
     assert ffmpeg_executable() is None
-    message = "x.mp4: writing MP4 needs ffmpeg: pip install imageio-ffmpeg, or install Debian's ffmpeg (or write a .gif)"
+    message = (
+        "x.mp4: writing MP4 needs ffmpeg: pip install imageio-ffmpeg, or install Debian's ffmpeg (or write a .gif)"
+    )
     with pytest.raises(InputError, match="writing MP4 needs ffmpeg") as err:
         animate(short.trajectory, tmp_path / "x.mp4")
     assert str(err.value).endswith(message)
