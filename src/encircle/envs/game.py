@@ -56,6 +56,7 @@ step. Capture and escape terminate the episode; reaching ``max_time`` truncates 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -360,11 +361,9 @@ class PursuitGame:
             self._obs_cache = (self.k, table)
         return self._obs_cache[1][self.names.index(name)].copy()
 
-    @property
+    @functools.cached_property
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        if not hasattr(self, "_bounds_cache"):
-            self._bounds_cache = self.observation_bounds()
-        return self._bounds_cache
+        return self.observation_bounds()
 
     # -- records ------------------------------------------------------------------------
     def trajectory(self) -> Trajectory:
