@@ -247,7 +247,10 @@ class World:
         self._events = (sc.capture_radius**2, _NO_WINDOW if sc.escape is None else sc.escape.as_array())
         self.recorder = Recorder(self.movers, self.max_steps)
         self.step = 0
-        self.plans: tuple[Plan, Plan] | None = None
+        self.outcome = "running"
+        self.plans: tuple[Plan, Plan] | None = None  # the last step's, once one was taken
+        self.truth: Observation  # the true positions of the current sample, with d_e
+        self._observed: Observation | None = None
         self._sample()
 
     # -- state ----------------------------------------------------------------------------
@@ -263,6 +266,7 @@ class World:
 
     @property
     def time(self) -> float:
+        """The current sample's time step·Δt [s]."""
         return self.step * self.scenario.dt
 
     def observe(self) -> Observation:
@@ -312,7 +316,7 @@ class World:
     def _sample(self) -> None:
         P, e = self.pursuers, self.evader
         self.truth = observe(self.time, self.step, P, e)
-        self._observed: Observation | None = None
+        self._observed = None
         self.recorder.sample(self.step, P, e, self.truth.encirclement_distance)
         if self.step == 0:  # the trial starts, whatever the start positions (events count after a move)
             self.outcome = "timeout" if self.max_steps == 0 else "running"
