@@ -92,12 +92,9 @@ def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, p
     """
     import dataclasses
 
-    from ..errors import InputError
-    from ..settings import number, update_settings
+    from ..settings import number
     from ..sim import simulate
-    from ..world.planner import mpc_from_dict
-    from ..world.uncertainty import uncertainty_from_dict
-    from .trial import resolve_trial
+    from .trial import resolve_trial, trial_settings
 
     if max_time is not None:
         max_time = number(max_time, "--max-time", positive=True)
@@ -108,13 +105,8 @@ def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, p
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
     if max_time is not None:
         sc = dataclasses.replace(sc, max_time=max_time)
-    unc = update_settings(uncertainty, sc.uncertainty, uncertainty_from_dict, "--uncertainty")
-    if mpc:
-        if (dynamics or sc.dynamics) != "triple":
-            raise InputError(f"--mpc: sets the triple integrator's planner, but the dynamics are {dynamics or sc.dynamics!r} "
-                             "(add --dynamics triple)")
-        sc = dataclasses.replace(sc, mpc=update_settings(mpc, sc.mpc, mpc_from_dict, "--mpc"))
-    result = simulate(sc, p_name, e_name, seed=seed, pursuer_params=p_kw, evader_params=e_kw, dynamics=dynamics, uncertainty=unc)
+    sc = trial_settings(sc, dynamics, uncertainty, mpc)
+    result = simulate(sc, p_name, e_name, seed=seed, pursuer_params=p_kw, evader_params=e_kw)
     m = result.metrics
     if save:
         result.trajectory.save(save)

@@ -1,9 +1,11 @@
-"""A trial as a command line names it: the scenario, the strategy names, ``--param``.
+"""A trial as a command line names it: the scenario, the strategy names, ``--param``,
+``--dynamics``, ``--uncertainty`` and ``--mpc``.
 
 Shared by ``encircle run``, ``encircle compare`` and ``encircle ros run``: strategy
 names default to the scenario file's own, else to :data:`encircle.core.DEFAULT_STRATEGIES`;
 ``--param KEY=VALUE`` items are routed by :func:`encircle.settings.route_params` to the
-scenario's parameters and to each strategy's.
+scenario's parameters and to each strategy's; ``--uncertainty`` and ``--mpc`` items are
+merged over the scenario's own settings by :func:`encircle.settings.update_settings`.
 """
 
 from __future__ import annotations
@@ -16,7 +18,15 @@ from typing import Any
 from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS, DEFAULT_STRATEGIES, Side
 from ..errors import InputError, suggest
 
-__all__ = ["EVADER_HELP", "PURSUERS_HELP", "param_owners", "resolve_trial", "scenario_source", "strategy_name"]
+__all__ = [
+    "EVADER_HELP",
+    "PURSUERS_HELP",
+    "param_owners",
+    "resolve_trial",
+    "scenario_source",
+    "strategy_name",
+    "trial_settings",
+]
 
 PURSUERS_HELP = f"pursuer strategy (default: the scenario's, else {DEFAULT_PURSUERS})"
 EVADER_HELP = f"evader strategy (default: the scenario's, else {DEFAULT_EVADER})"
@@ -79,3 +89,23 @@ def resolve_trial(scenario: str, pursuers: str | None, evader: str | None, seed:
     s_kw: dict[str, Any] = routed["scenario"]["scenario"]
     sc = sc_file if sc_file is not None else load_scenario(scenario, seed=seed, **s_kw)
     return sc, p_name, e_name, routed["pursuers"][p_name], routed["evader"][e_name]
+
+
+def trial_settings(sc, dynamics: str | None, uncertainty: Sequence[str], mpc: Sequence[str]):
+    """The scenario ``sc`` with ``--dynamics``, ``--uncertainty KEY=VALUE…`` and ``--mpc
+    KEY=VALUE…`` applied (the last two merged over the scenario's own settings)."""
+    from ..settings import update_settings
+    from ..world.planner import mpc_from_dict
+    from ..world.uncertainty import uncertainty_from_dict
+
+    changes: dict[str, Any] = {}
+    if dynamics is not None:
+        changes["dynamics"] = dynamics
+    if uncertainty:
+        changes["uncertainty"] = update_settings(uncertainty, sc.uncertainty, uncertainty_from_dict, "--uncertainty")
+    if mpc:
+        if (dynamics or sc.dynamics) != "triple":
+            raise InputError(f"--mpc: sets the triple integrator's planner, but the dynamics are {dynamics or sc.dynamics!r} "
+                             "(add --dynamics triple)")
+        changes["mpc"] = update_settings(mpc, sc.mpc, mpc_from_dict, "--mpc")
+    return dataclasses.replace(sc, **changes) if changes else sc
