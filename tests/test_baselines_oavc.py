@@ -11,14 +11,15 @@ from shapely.geometry import Polygon, box
 from shapely.ops import nearest_points
 
 from encircle.geometry.obstacles import pack_obstacles
-from encircle.strategies.oavc import RULE_DEGREE, _rule, gaussian_centroid, oavc_kernel, triangle_rule
+from encircle.geometry.quadrature import RULE_DEGREE, default_rule, gaussian_centroid, triangle_rule
+from encircle.strategies.oavc import oavc_kernel
 
 PENTAGON = np.array([[0.0, 0.0], [6.0, -1.0], [8.0, 4.0], [3.0, 7.0], [-1.0, 3.0]])
 
 
 def _centroid(poly, e, sigma):
     p = np.ascontiguousarray(poly, dtype=np.float64)
-    cx, cy, ok = gaussian_centroid(p[:, 0].copy(), p[:, 1].copy(), len(p), float(e[0]), float(e[1]), sigma, _rule())
+    cx, cy, ok = gaussian_centroid(p[:, 0].copy(), p[:, 1].copy(), len(p), float(e[0]), float(e[1]), sigma, default_rule())
     return np.array([cx, cy]), ok
 
 
@@ -108,7 +109,7 @@ def test_oavc_cells_match_shapely_construction():
         P = rng.uniform(1.0, 8.0, size=(4, 2))
         radii = np.full(4, 0.2)
         e = rng.uniform(12.0, 19.0, size=2)
-        polygons, counts, goals = oavc_kernel(P, radii, e, world, 2.0, *obs.packed, 16, _rule())
+        polygons, counts, goals = oavc_kernel(P, radii, e, world, 2.0, *obs.packed, 16, default_rule())
         for i in range(4):
             ref = box(*world)
             for j in range(4):

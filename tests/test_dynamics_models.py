@@ -19,7 +19,7 @@ from encircle import simulate
 from encircle.cli import cli
 from encircle.control import MOVERS
 from encircle.control.mpc import SOLVERS, MPCSettings, TripleMPC, limit_directions, prediction_matrices, rollout
-from encircle.control.tails import closest_pair, committed_halfplanes
+from encircle.control.tails import committed_halfplanes
 from encircle.dynamics import triple, unicycle
 from encircle.errors import InputError
 from encircle.geometry.obstacles import pack_obstacles
@@ -50,7 +50,7 @@ def test_step_and_prediction_matrices_agree_with_the_ode():
     A_c, B_c = triple.continuous_matrices()
     x = x0.copy()
     for m in range(5):
-        sol = scipy.integrate.solve_ivp(lambda t, s: A_c @ s + B_c @ jerks[m], (0, dt), x, rtol=1e-12, atol=1e-12)
+        sol = scipy.integrate.solve_ivp(lambda t, s, m=m: A_c @ s + B_c @ jerks[m], (0, dt), x, rtol=1e-12, atol=1e-12)
         x = sol.y[:, -1]
         assert np.allclose(X[m + 1], x, atol=1e-9)
         assert np.allclose(triple.step(X[m], jerks[m], dt), X[m + 1], atol=1e-12)
@@ -77,7 +77,7 @@ def test_unicycle_step_is_the_exact_arc():
     for v, w in [(1.0, 0.0), (0.7, 1.5), (0.3, -2.0), (0.5, 1e-7)]:
         x0 = np.array([1.0, -2.0, 0.4])
         sol = scipy.integrate.solve_ivp(
-            lambda t, s: [v * math.cos(s[2]), v * math.sin(s[2]), w], (0, 0.3), x0, rtol=1e-12, atol=1e-12
+            lambda t, s, v=v, w=w: [v * math.cos(s[2]), v * math.sin(s[2]), w], (0, 0.3), x0, rtol=1e-12, atol=1e-12
         )
         assert np.allclose(unicycle.step(*x0, v, w, 0.3), sol.y[:, -1], atol=1e-9)
 
@@ -106,26 +106,6 @@ def test_limit_polygons_are_inside_the_disc(shape):
         t = c / np.abs(D @ u).max()  # how far along u the rows allow
         assert t <= 1.0 + 1e-12
     assert min(c / np.abs(D @ np.array([math.cos(a), math.sin(a)])).max() for a in ang) >= (0.92 if shape == "octagon" else 0.70)
-
-
-def test_closest_pair_matches_shapely():
-    import shapely
-
-    rng = np.random.default_rng(3)
-    for _ in range(50):
-        a = rng.normal(size=(int(rng.integers(1, 6)), 2))
-        b = rng.normal(size=(int(rng.integers(1, 6)), 2)) + np.array([12.0, 0.0])
-        ha = shapely.MultiPoint(a).convex_hull
-        hb = shapely.MultiPoint(b).convex_hull
-
-        def ring(h):
-            if h.geom_type == "Polygon":
-                return np.array(h.exterior.coords)[:-1]
-            return np.array(h.coords)
-
-        ra, rb = ring(ha), ring(hb)
-        *_, d = closest_pair(ra[:, 0].copy(), ra[:, 1].copy(), len(ra), rb[:, 0].copy(), rb[:, 1].copy(), len(rb))
-        assert abs(d - ha.distance(hb)) < 1e-12
 
 
 def test_committed_sets_are_the_kernel_cells_at_rest_and_separate_moving_plans():

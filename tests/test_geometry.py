@@ -20,6 +20,7 @@ from encircle.geometry import (
     in_hull,
     signed_distance,
 )
+from encircle.geometry._kernels import closest_pair
 from encircle.world.builtin import random_convex_polygon
 
 coords = st.floats(-50, 50, allow_nan=False)
@@ -121,6 +122,24 @@ def test_encirclement_distance_examples():
     assert encirclement_distance(tri, [0, 0]) == pytest.approx(-2 / math.sqrt(20))
     assert encirclement_distance(tri, [0, 3]) == pytest.approx(2.0)
     assert encirclement_distance(tri, [0, -1]) == 0.0 and not in_hull(tri, [0, -1])  # on the boundary
+
+
+def test_closest_pair_matches_shapely():
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        a = rng.normal(size=(int(rng.integers(1, 6)), 2))
+        b = rng.normal(size=(int(rng.integers(1, 6)), 2)) + np.array([12.0, 0.0])
+        ha = shapely.MultiPoint(a).convex_hull
+        hb = shapely.MultiPoint(b).convex_hull
+
+        def ring(h):
+            if h.geom_type == "Polygon":
+                return np.array(h.exterior.coords)[:-1]
+            return np.array(h.coords)
+
+        ra, rb = ring(ha), ring(hb)
+        *_, d = closest_pair(ra[:, 0].copy(), ra[:, 1].copy(), len(ra), rb[:, 0].copy(), rb[:, 1].copy(), len(rb))
+        assert abs(d - ha.distance(hb)) < 1e-12
 
 
 class TestConvexPolygonValidation:

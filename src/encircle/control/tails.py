@@ -26,53 +26,13 @@ import math
 import numpy as np
 from numba import njit
 
-from ..geometry._kernels import clip_halfplane, convex_hull
+from ..geometry._kernels import clip_halfplane, closest_pair, convex_hull
 from ..geometry.obstacles import unpack
 
-__all__ = ["REDUNDANCY_TOLERANCE", "closest_pair", "committed_halfplanes"]
+__all__ = ["REDUNDANCY_TOLERANCE", "committed_halfplanes"]
 
 #: A half-plane is kept unless every vertex of the clipped set is this far [m] inside it.
 REDUNDANCY_TOLERANCE = 1e-6
-
-
-@njit(cache=True, error_model="numpy")
-def _point_segment(px, py, ax, ay, bx, by):
-    ex = bx - ax
-    ey = by - ay
-    ee = ex * ex + ey * ey
-    t = 0.0
-    if ee > 0.0:
-        t = ((px - ax) * ex + (py - ay) * ey) / ee
-        t = min(max(t, 0.0), 1.0)
-    cx = ax + t * ex
-    cy = ay + t * ey
-    return cx, cy, (px - cx) ** 2 + (py - cy) ** 2
-
-
-@njit(cache=True, error_model="numpy")
-def closest_pair(ax, ay, na, bx, by, nb):
-    """Closest points (ca_x, ca_y, cb_x, cb_y, distance) of two disjoint convex
-    polygons given by their vertices (any count ≥ 1; 1 = a point, 2 = a segment)."""
-    best = math.inf
-    r0 = ax[0]
-    r1 = ay[0]
-    r2 = bx[0]
-    r3 = by[0]
-    for i in range(na):
-        for e in range(nb):
-            f = e + 1 if e + 1 < nb else 0
-            cx, cy, d2 = _point_segment(ax[i], ay[i], bx[e], by[e], bx[f], by[f])
-            if d2 < best:
-                best = d2
-                r0, r1, r2, r3 = ax[i], ay[i], cx, cy
-    for i in range(nb):
-        for e in range(na):
-            f = e + 1 if e + 1 < na else 0
-            cx, cy, d2 = _point_segment(bx[i], by[i], ax[e], ay[e], ax[f], ay[f])
-            if d2 < best:
-                best = d2
-                r0, r1, r2, r3 = cx, cy, bx[i], by[i]
-    return r0, r1, r2, r3, math.sqrt(best)
 
 
 @njit(cache=True, error_model="numpy")

@@ -24,30 +24,12 @@ import numpy as np
 
 from ..core import Plan
 from ..dynamics import unicycle
+from ..geometry._kernels import point_in_polygon
 
-__all__ = ["DEFAULT_TURN_RATE", "UnicycleMover", "inside_polygon"]
+__all__ = ["DEFAULT_TURN_RATE", "UnicycleMover"]
 
 #: ω_max [rad/s] when the scenario gives none.
 DEFAULT_TURN_RATE = 2.0
-#: Points this far [m] outside an edge still count as inside (round-off).
-INSIDE_TOLERANCE = 1e-12
-
-
-def inside_polygon(polygon: np.ndarray, k: int, x: float, y: float, origin: np.ndarray) -> bool:
-    """Whether (x, y) is in the convex CCW polygon (2, K) with k vertices, computed
-    relative to ``origin`` (2,)."""
-    if k < 3:
-        return False
-    px = polygon[0, :k] - origin[0]
-    py = polygon[1, :k] - origin[1]
-    qx = x - origin[0]
-    qy = y - origin[1]
-    ex = np.roll(px, -1) - px
-    ey = np.roll(py, -1) - py
-    lens = np.hypot(ex, ey)
-    cross = ex * (qy - py) - ey * (qx - px)
-    ok = lens > 0
-    return bool(np.all(cross[ok] >= -INSIDE_TOLERANCE * lens[ok]))
 
 
 class UnicycleMover:
@@ -97,7 +79,7 @@ class UnicycleMover:
         def fits(speed: float) -> bool:
             x1, y1, _ = unicycle.step(p[0], p[1], theta, speed, omega, dt)
             ax, ay = unicycle.arc_apex(p[0], p[1], theta, speed, omega, dt)
-            return inside_polygon(safe, k, x1, y1, p) and inside_polygon(safe, k, ax, ay, p)
+            return point_in_polygon(safe, k, x1, y1, p) and point_in_polygon(safe, k, ax, ay, p)
 
         if fits(v):
             return v, omega

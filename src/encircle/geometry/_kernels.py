@@ -136,6 +136,117 @@ def closest_point_polygon(vx, vy, start, stop, px, py):
 
 
 @njit(cache=True, error_model="numpy")
+def closest_point_segment(px, py, ax, ay, bx, by):
+    """Closest point of the segment ab to p, and the squared distance.
+
+    All arguments are coordinates [m]. Returns (qx, qy, ‖q − p‖²) [m, m, m²]; a
+    zero-length segment is the point a.
+    """
+    ex = bx - ax
+    ey = by - ay
+    ee = ex * ex + ey * ey
+    t = 0.0
+    if ee > 0.0:
+        t = ((px - ax) * ex + (py - ay) * ey) / ee
+        t = min(max(t, 0.0), 1.0)
+    cx = ax + t * ex
+    cy = ay + t * ey
+    return cx, cy, (px - cx) ** 2 + (py - cy) ** 2
+
+
+@njit(cache=True, error_model="numpy")
+def point_segment_distance(px, py, ax, ay, bx, by):
+    """Distance [m] from p to the segment ab (coordinates [m])."""
+    qx, qy, _ = closest_point_segment(px, py, ax, ay, bx, by)
+    return math.hypot(qx - px, qy - py)
+
+
+@njit(cache=True, error_model="numpy")
+def point_triangle_distance(px, py, x1, y1, x2, y2, x3, y3):
+    """Distance [m] from p to the triangle (x1, y1), (x2, y2), (x3, y3) of either
+    orientation; 0 inside or on it. Coordinates [m]."""
+    c1 = (x2 - x1) * (py - y1) - (y2 - y1) * (px - x1)
+    c2 = (x3 - x2) * (py - y2) - (y3 - y2) * (px - x2)
+    c3 = (x1 - x3) * (py - y3) - (y1 - y3) * (px - x3)
+    if (c1 >= 0.0 and c2 >= 0.0 and c3 >= 0.0) or (c1 <= 0.0 and c2 <= 0.0 and c3 <= 0.0):
+        return 0.0
+    return min(
+        point_segment_distance(px, py, x1, y1, x2, y2),
+        point_segment_distance(px, py, x2, y2, x3, y3),
+        point_segment_distance(px, py, x3, y3, x1, y1),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def closest_pair(ax, ay, na, bx, by, nb):
+    """Closest points of two disjoint convex polygons, and their distance.
+
+    Parameters
+    ----------
+    ax, ay : (≥ na,) float64, vertices of A in order (CCW or CW) [m]; na ≥ 1
+        (1: a point, 2: a segment).
+    bx, by : (≥ nb,) float64, the same for B; nb ≥ 1.
+
+    Returns (ca_x, ca_y, cb_x, cb_y, distance) [m]: c_a ∈ A and c_b ∈ B with
+    ‖c_a − c_b‖ = dist(A, B). For disjoint convex sets the minimum is reached between a
+    vertex of one and an edge of the other, so O(na · nb). Overlapping sets do not give 0.
+    """
+    best = math.inf
+    r0 = ax[0]
+    r1 = ay[0]
+    r2 = bx[0]
+    r3 = by[0]
+    for i in range(na):
+        for e in range(nb):
+            f = e + 1 if e + 1 < nb else 0
+            cx, cy, d2 = closest_point_segment(ax[i], ay[i], bx[e], by[e], bx[f], by[f])
+            if d2 < best:
+                best = d2
+                r0, r1, r2, r3 = ax[i], ay[i], cx, cy
+    for i in range(nb):
+        for e in range(na):
+            f = e + 1 if e + 1 < na else 0
+            cx, cy, d2 = closest_point_segment(bx[i], by[i], ax[e], ay[e], ax[f], ay[f])
+            if d2 < best:
+                best = d2
+                r0, r1, r2, r3 = cx, cy, bx[i], by[i]
+    return r0, r1, r2, r3, math.sqrt(best)
+
+
+#: Points this far [m] outside an edge (per metre of edge length) still count as inside
+#: :func:`point_in_polygon` (round-off).
+INSIDE_TOLERANCE = 1e-12
+
+
+@njit(cache=True, error_model="numpy")
+def point_in_polygon(polygon, k, x, y, origin):
+    """Whether the point (x, y) [m] is in the convex CCW polygon, boundary included.
+
+    polygon : (2, K) float64, x in row 0 and y in row 1 [m], k vertices (k < 3: False).
+    origin : (2,) float64 [m], the frame the test is computed in (a point of or near the
+    polygon, for full precision far from the origin). A point up to
+    :data:`INSIDE_TOLERANCE` times an edge's length outside it counts as inside;
+    zero-length edges are ignored.
+    """
+    if k < 3:
+        return False
+    ox = origin[0]
+    oy = origin[1]
+    qx = x - ox
+    qy = y - oy
+    for i in range(k):
+        j = i + 1 if i + 1 < k else 0
+        xi = polygon[0, i] - ox
+        yi = polygon[1, i] - oy
+        ex = (polygon[0, j] - ox) - xi
+        ey = (polygon[1, j] - oy) - yi
+        length = math.hypot(ex, ey)
+        if length > 0.0 and not (ex * (qy - yi) - ey * (qx - xi) >= -INSIDE_TOLERANCE * length):
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def convex_hull(px, py):
     """Indices of the convex hull of the points, CCW, collinear points dropped (Andrew)."""
     n = px.shape[0]
