@@ -30,7 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from .geometry._kernels import MERGE_TOL, area_centroid, clip_halfplane, closest_point_polygon
+from .geometry._kernels import area_centroid, clip_halfplane, closest_point_polygon, farthest_vertex_distance
 from .geometry.obstacles import ObstacleSet, grid_candidates, pack_obstacles, unpack
 
 __all__ = [
@@ -90,18 +90,20 @@ def _floor(b):
 
 
 @njit(cache=True, error_model="numpy")
-def _clip(xs, ys, k, ax, ay, b, tx, ty):
-    m = clip_halfplane(xs, ys, k, ax, ay, b, tx, ty)
+def _clip_cell(cell, k, ax, ay, b, W):
+    """Clip the polygon in ``cell`` (2, K) by a·p ≤ b in place (rows 0–1 of W as scratch);
+    returns the new vertex count."""
+    m = clip_halfplane(cell, 0, k, ax, ay, b, W, 0)
     if m < 0:
-        return k, False
+        return k
     for t in range(m):
-        xs[t] = tx[t]
-        ys[t] = ty[t]
-    return m, True
+        cell[0, t] = W[0, t]
+        cell[1, t] = W[1, t]
+    return m
 
 
 @njit(cache=True, error_model="numpy")
-def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buffer, floats, ints, seen, cand, W, xs, ys):
+def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buffer, floats, ints, seen, cand, W, cell):
     """Clip box ∩ bisectors ∩ obstacle half-planes around site s, in s's frame.
 
     Separating line with neighbour q (Eq. 10, corrected): a = (q − s)/‖q − s‖ and
@@ -114,8 +116,9 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
     a·x ≤ ‖c − s‖ − obstacle_buffer. Offsets are floored at 0 so the site stays in its
     own set when round-off has put it a hair inside a buffer. Half-planes whose line
     is farther from s than the polygon's farthest vertex cannot cut it and are skipped.
-    ``seen``, ``cand`` and the (4, K) work array ``W`` come from :func:`clip_workspace`.
-    Returns the vertex count; the polygon is in xs/ys (K,) relative to s.
+    ``seen``, ``cand``, the (4, K) work array ``W`` and the (2, K) output ``cell`` come
+    from :func:`clip_workspace`.
+    Returns the vertex count; the polygon is in rows 0 (x) and 1 (y) of ``cell``, relative to s.
     """
     # Rows (0, 1) and (2, 3) of W hold the two ping-pong polygons, picked by an index:
     # swapping array variables instead costs reference-count updates on every clip.
@@ -129,7 +132,7 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
     W[1, 3] = box[3] - sy
     k = 4
     cur = 0
-    reach = _radius_rows(W, cur, k)
+    reach = farthest_vertex_distance(W, cur, k)
     for j in range(nbr.shape[0]):
         if j == skip:
             continue
@@ -144,13 +147,13 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
             b = _floor(0.5 * (d - site_radius - nbr_radius[j]))
         if b >= reach:
             continue
-        kk = _clip_rows(W, cur, k, dx / d, dy / d, b)
+        kk = clip_halfplane(W, cur, k, dx / d, dy / d, b, W, 2 - cur)
         if kk == 0:
             return 0
         if kk > 0:
             k = kk
             cur = 2 - cur
-            reach = _radius_rows(W, cur, k)
+            reach = farthest_vertex_distance(W, cur, k)
     if ints[0] > 0:
         vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(floats, ints)
         c = grid_candidates(meta, start, items, sx, sy, reach + obstacle_buffer, seen, cand)
@@ -164,68 +167,26 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
             b = _floor(d - obstacle_buffer)
             if b >= reach:
                 continue
-            kk = _clip_rows(W, cur, k, (qx - sx) / d, (qy - sy) / d, b)
+            kk = clip_halfplane(W, cur, k, (qx - sx) / d, (qy - sy) / d, b, W, 2 - cur)
             if kk == 0:
                 return 0
             if kk > 0:
                 k = kk
                 cur = 2 - cur
-                reach = _radius_rows(W, cur, k)
+                reach = farthest_vertex_distance(W, cur, k)
     for t in range(k):
-        xs[t] = W[cur, t]
-        ys[t] = W[cur + 1, t]
+        cell[0, t] = W[cur, t]
+        cell[1, t] = W[cur + 1, t]
     return k
 
 
 @njit(cache=True, error_model="numpy")
-def _radius_rows(W, r, k):
-    r2 = 0.0
+def store_polygon(dst, row, cell, k, sx, sy):
+    """Write the polygon in rows 0–1 of ``cell`` (2, K), k vertices in the frame of s,
+    into rows (row, row + 1) of ``dst`` (R, K), in absolute coordinates [m]."""
     for t in range(k):
-        r2 = max(r2, W[r, t] * W[r, t] + W[r + 1, t] * W[r + 1, t])
-    return math.sqrt(r2)
-
-
-@njit(cache=True, error_model="numpy")
-def _clip_rows(W, r, k, ax, ay, b):
-    """:func:`clip_halfplane` on the polygon in rows (r, r+1) of W into rows (2−r, 3−r)."""
-    o = 2 - r
-    m = 0
-    cut = False
-    s_i = ax * W[r, 0] + ay * W[r + 1, 0] - b
-    for i in range(k):
-        j = i + 1
-        if j == k:
-            j = 0
-        s_j = ax * W[r, j] + ay * W[r + 1, j] - b
-        if s_i <= 0.0:
-            m = _emit_rows(W, o, m, W[r, i], W[r + 1, i])
-        else:
-            cut = True
-        if (s_i < 0.0 < s_j) or (s_j < 0.0 < s_i):
-            t = s_i / (s_i - s_j)
-            m = _emit_rows(W, o, m, W[r, i] + t * (W[r, j] - W[r, i]), W[r + 1, i] + t * (W[r + 1, j] - W[r + 1, i]))
-        s_i = s_j
-    if not cut:
-        return -1
-    return m
-
-
-@njit(cache=True, error_model="numpy")
-def _emit_rows(W, o, m, x, y):
-    if m > 0 and abs(W[o, m - 1] - x) <= MERGE_TOL and abs(W[o + 1, m - 1] - y) <= MERGE_TOL:
-        return m
-    W[o, m] = x
-    W[o + 1, m] = y
-    return m + 1
-
-
-@njit(cache=True, error_model="numpy")
-def store_polygon(dst, row, xs, ys, k, sx, sy):
-    """Write the polygon xs/ys[:k] (in the frame of s) into rows (row, row + 1) of ``dst``
-    (R, K), in absolute coordinates."""
-    for t in range(k):
-        dst[row, t] = xs[t] + sx
-        dst[row + 1, t] = ys[t] + sy
+        dst[row, t] = cell[0, t] + sx
+        dst[row + 1, t] = cell[1, t] + sy
 
 
 @njit(cache=True, error_model="numpy")
@@ -255,9 +216,9 @@ def pursuer_neighbours(pursuers, radii, evader):
 @njit(cache=True, error_model="numpy")
 def clip_workspace(K, ints):
     """Scratch arrays for ``_site_polygon``: obstacle marks and candidates for the packed
-    obstacles ``ints``, the (4, K) ping-pong work array, and the (K,) output x and y."""
+    obstacles ``ints``, the (4, K) ping-pong work array and the (2, K) output cell."""
     m = max(ints[0], 1)
-    return np.zeros(m, dtype=np.bool_), np.empty(m, dtype=np.int64), np.empty((4, K)), np.empty(K), np.empty(K)
+    return np.zeros(m, dtype=np.bool_), np.empty(m, dtype=np.int64), np.empty((4, K)), np.empty((2, K))
 
 
 @njit(cache=True, error_model="numpy")
@@ -286,28 +247,28 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
     goals = np.empty((n, 2))
     counts = np.zeros((n, 3), dtype=np.int64)
     nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
-    seen, cand, W, xs, ys = clip_workspace(K, ints)
-    tx = W[0]  # scratch for clipping V_i to E, free between _site_polygon calls
-    ty = W[1]
+    seen, cand, W, cell = clip_workspace(K, ints)
+    xs = cell[0]
+    ys = cell[1]
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
         sy = pursuers[i, 1]
         box_holding(bb, box, sx, sy)
-        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
+        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, cell)
         counts[i, 0] = k
-        store_polygon(polygons[i], 0, xs, ys, k, sx, sy)
-        # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E.
+        store_polygon(polygons[i], 0, cell, k, sx, sy)
+        # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E (W is free here).
         if sx < box[0]:
-            k, _ = _clip(xs, ys, k, -1.0, 0.0, sx - box[0], tx, ty)
+            k = _clip_cell(cell, k, -1.0, 0.0, sx - box[0], W)
         if sx > box[2]:
-            k, _ = _clip(xs, ys, k, 1.0, 0.0, box[2] - sx, tx, ty)
+            k = _clip_cell(cell, k, 1.0, 0.0, box[2] - sx, W)
         if sy < box[1]:
-            k, _ = _clip(xs, ys, k, 0.0, -1.0, sy - box[1], tx, ty)
+            k = _clip_cell(cell, k, 0.0, -1.0, sy - box[1], W)
         if sy > box[3]:
-            k, _ = _clip(xs, ys, k, 0.0, 1.0, box[3] - sy, tx, ty)
+            k = _clip_cell(cell, k, 0.0, 1.0, box[3] - sy, W)
         counts[i, 1] = k
-        store_polygon(polygons[i], 2, xs, ys, k, sx, sy)
+        store_polygon(polygons[i], 2, cell, k, sx, sy)
         ok = False
         if k > 0:
             _, gx, gy, ok = area_centroid(xs, ys, k)
@@ -325,9 +286,9 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         bb[1] = evader[1] - reach_e
         bb[2] = evader[0] + reach_e
         bb[3] = evader[1] + reach_e
-        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
+        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, cell)
         counts[i, 0] = ks
-        store_polygon(polygons[i], 0, xs, ys, ks, sx, sy)
+        store_polygon(polygons[i], 0, cell, ks, sx, sy)
         if ks == 0:
             # Unreachable from a collision-free state (S_i ∋ p_i); stay put, which is safe.
             goals[i, 0] = sx
@@ -348,18 +309,18 @@ def evader_cell_kernel(pursuers, evader, evader_radius, bound, floats, ints, pol
     """
     n = pursuers.shape[0]
     unbuffered = np.full(n, -1.0)
-    seen, cand, W, xs, ys = clip_workspace(polygon.shape[1], ints)
+    seen, cand, W, cell = clip_workspace(polygon.shape[1], ints)
     sx = evader[0]
     sy = evader[1]
-    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, floats, ints, seen, cand, W, xs, ys)
+    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, floats, ints, seen, cand, W, cell)
     gx = math.nan
     gy = math.nan
     ok = False
     if k > 0:
-        _, gx, gy, ok = area_centroid(xs, ys, k)
+        _, gx, gy, ok = area_centroid(cell[0], cell[1], k)
         gx += sx
         gy += sy
-    store_polygon(polygon, 0, xs, ys, k, sx, sy)
+    store_polygon(polygon, 0, cell, k, sx, sy)
     return k, gx, gy, ok
 
 

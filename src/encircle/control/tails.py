@@ -138,40 +138,37 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints
                 raw[i, cnt[i], 2] = b
                 cnt[i] += 1
     # Drop redundant half-planes: clip the box (in the robot's frame) by all of them.
+    # Rows (0, 1) and (2, 3) of W are the two ping-pong polygons; ``cur`` is the current one.
     counts = np.zeros(n, dtype=np.int64)
-    xs = np.empty(H + 4)
-    ys = np.empty(H + 4)
-    tx = np.empty(H + 4)
-    ty = np.empty(H + 4)
+    W = np.empty((4, H + 4))
     for i in range(n):
         ox = origin[i, 0]
         oy = origin[i, 1]
         R = reach[i] * 1.5 + 1.0
-        xs[0] = -R
-        ys[0] = -R
-        xs[1] = R
-        ys[1] = -R
-        xs[2] = R
-        ys[2] = R
-        xs[3] = -R
-        ys[3] = R
+        W[0, 0] = -R
+        W[1, 0] = -R
+        W[0, 1] = R
+        W[1, 1] = -R
+        W[0, 2] = R
+        W[1, 2] = R
+        W[0, 3] = -R
+        W[1, 3] = R
         k = 4
+        cur = 0
         for h in range(cnt[i]):
             b = raw[i, h, 2] - raw[i, h, 0] * ox - raw[i, h, 1] * oy
-            kk = clip_halfplane(xs, ys, k, raw[i, h, 0], raw[i, h, 1], b, tx, ty)
+            kk = clip_halfplane(W, cur, k, raw[i, h, 0], raw[i, h, 1], b, W, 2 - cur)
             if kk == 0:
                 k = 0
                 break
             if kk > 0:
                 k = kk
-                for t in range(k):
-                    xs[t] = tx[t]
-                    ys[t] = ty[t]
+                cur = 2 - cur
         for h in range(cnt[i]):
             keep = k == 0
             b = raw[i, h, 2] - raw[i, h, 0] * ox - raw[i, h, 1] * oy
             for t in range(k):
-                if raw[i, h, 0] * xs[t] + raw[i, h, 1] * ys[t] - b >= -REDUNDANCY_TOLERANCE:
+                if raw[i, h, 0] * W[cur, t] + raw[i, h, 1] * W[cur + 1, t] - b >= -REDUNDANCY_TOLERANCE:
                     keep = True
                     break
             if keep:

@@ -1,8 +1,9 @@
 """Compiled geometry kernels (numba).
 
 Every kernel works on plain float64 arrays and is pure. Polygons are convex and
-counter-clockwise, stored as separate x and y buffers with an explicit vertex count,
-so clipping never allocates. Callers translate coordinates so that the point of
+counter-clockwise with an explicit vertex count k: either separate x and y buffers, or
+rows (r, r + 1) of a (R, K) work array, the form :func:`clip_halfplane` reads and
+writes, so clipping never allocates. Callers translate coordinates so that the point of
 interest is at the origin before clipping (ALGORITHM.md §2 "Numerics"): cell sizes,
 not absolute positions such as 1e4 m, then set the round-off.
 """
@@ -19,28 +20,38 @@ MERGE_TOL = 1e-13
 
 
 @njit(cache=True, error_model="numpy")
-def clip_halfplane(xs, ys, k, ax, ay, b, out_x, out_y):
-    """Clip the convex polygon (xs[:k], ys[:k]) by a·p ≤ b into out_x/out_y.
+def clip_halfplane(src, s, k, ax, ay, b, dst, d):
+    """Clip a convex CCW polygon by the half-plane a·p ≤ b (Sutherland–Hodgman, one plane).
 
-    Returns the new vertex count (0: nothing left), or -1 when the half-plane contains
-    the whole polygon (then out_x/out_y hold a copy and the caller may keep its own).
-    Sutherland–Hodgman for one plane; a convex polygon gains at most one vertex.
+    Parameters
+    ----------
+    src : (R, K) float64, the polygon's x in row ``s`` and y in row ``s + 1`` [m], k vertices.
+    ax, ay, b : the half-plane's normal (any length) and offset [m × |a|].
+    dst : (R', K') float64, receives the clipped polygon in rows ``d`` and ``d + 1``;
+        K' ≥ k + 1 (a convex polygon gains at most one vertex). ``dst`` may be ``src``
+        with other rows (two ping-pong buffers in one work array: no copies, no views).
+
+    Returns the new vertex count (0: nothing left), or -1 when the half-plane holds the
+    whole polygon: then the caller keeps ``src`` and the rows of ``dst`` are scratch.
+    Consecutive output vertices within :data:`MERGE_TOL` are merged.
     """
     m = 0
     cut = False
-    s_i = ax * xs[0] + ay * ys[0] - b
+    s_i = ax * src[s, 0] + ay * src[s + 1, 0] - b
     for i in range(k):
         j = i + 1
         if j == k:
             j = 0
-        s_j = ax * xs[j] + ay * ys[j] - b
+        s_j = ax * src[s, j] + ay * src[s + 1, j] - b
         if s_i <= 0.0:
-            m = _emit(out_x, out_y, m, xs[i], ys[i])
+            m = _emit(dst, d, m, src[s, i], src[s + 1, i])
         else:
             cut = True
         if (s_i < 0.0 < s_j) or (s_j < 0.0 < s_i):
             t = s_i / (s_i - s_j)
-            m = _emit(out_x, out_y, m, xs[i] + t * (xs[j] - xs[i]), ys[i] + t * (ys[j] - ys[i]))
+            x = src[s, i] + t * (src[s, j] - src[s, i])
+            y = src[s + 1, i] + t * (src[s + 1, j] - src[s + 1, i])
+            m = _emit(dst, d, m, x, y)
         s_i = s_j
     if not cut:
         return -1
@@ -48,12 +59,23 @@ def clip_halfplane(xs, ys, k, ax, ay, b, out_x, out_y):
 
 
 @njit(cache=True, error_model="numpy")
-def _emit(out_x, out_y, m, x, y):
-    if m > 0 and abs(out_x[m - 1] - x) <= MERGE_TOL and abs(out_y[m - 1] - y) <= MERGE_TOL:
+def _emit(dst, d, m, x, y):
+    if m > 0 and abs(dst[d, m - 1] - x) <= MERGE_TOL and abs(dst[d + 1, m - 1] - y) <= MERGE_TOL:
         return m
-    out_x[m] = x
-    out_y[m] = y
+    dst[d, m] = x
+    dst[d + 1, m] = y
     return m + 1
+
+
+@njit(cache=True, error_model="numpy")
+def farthest_vertex_distance(polygon, r, k):
+    """Distance [m] from the origin to the farthest of the k vertices in rows r (x) and
+    r + 1 (y) of ``polygon`` (R, K); 0 for k = 0. A line farther than this from the
+    origin cannot cut the polygon."""
+    r2 = 0.0
+    for t in range(k):
+        r2 = max(r2, polygon[r, t] * polygon[r, t] + polygon[r + 1, t] * polygon[r + 1, t])
+    return math.sqrt(r2)
 
 
 @njit(cache=True, error_model="numpy")

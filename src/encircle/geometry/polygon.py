@@ -97,13 +97,14 @@ def clip_halfplane(polygon, normal, offset: float) -> np.ndarray:
     >>> clip_halfplane([[0, 0], [2, 0], [2, 2], [0, 2]], [1.0, 0.0], 1.0).tolist()
     [[0.0, 0.0], [1.0, 0.0], [1.0, 2.0], [0.0, 2.0]]
     """
-    xs, ys = _xy(polygon)
-    k = xs.shape[0]
-    ox, oy = np.empty(k + 1), np.empty(k + 1)
-    m = K.clip_halfplane(xs, ys, k, float(normal[0]), float(normal[1]), float(offset), ox, oy)
+    p = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
+    k = p.shape[0]
+    src = np.ascontiguousarray(p.T)
+    out = np.empty((2, k + 1))
+    m = K.clip_halfplane(src, 0, k, float(normal[0]), float(normal[1]), float(offset), out, 0)
     if m < 0:
-        return np.column_stack([xs, ys])
-    return np.column_stack([ox[:m], oy[:m]])
+        return p.copy()
+    return out[:, :m].T.copy()
 
 
 def area_centroid(polygon) -> tuple[float, np.ndarray]:

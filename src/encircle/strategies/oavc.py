@@ -49,20 +49,20 @@ def oavc_kernel(pursuers, radii, evader, world, sigma, floats, ints, K, rule):
     polygons = np.zeros((n, 2, K))
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
-    seen, cand, W, xs, ys = clip_workspace(K, ints)
+    seen, cand, W, cell = clip_workspace(K, ints)
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
         sy = pursuers[i, 1]
         box_holding(bb, world, sx, sy)
-        k = _site_polygon(sx, sy, radii[i], pursuers, radii, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
+        k = _site_polygon(sx, sy, radii[i], pursuers, radii, i, bb, radii[i], floats, ints, seen, cand, W, cell)
         counts[i] = k
-        store_polygon(polygons[i], 0, xs, ys, k, sx, sy)
+        store_polygon(polygons[i], 0, cell, k, sx, sy)
         if k == 0:
             goals[i, 0] = sx
             goals[i, 1] = sy
             continue
-        gx, gy, _ = gaussian_centroid(xs, ys, k, evader[0] - sx, evader[1] - sy, sigma, rule)
+        gx, gy, _ = gaussian_centroid(cell[0], cell[1], k, evader[0] - sx, evader[1] - sy, sigma, rule)
         goals[i, 0] = sx + gx
         goals[i, 1] = sy + gy
     return polygons, counts, goals

@@ -59,7 +59,7 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
     nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
-    seen, cand, W, xs, ys = clip_workspace(K, ints)
+    seen, cand, W, cell = clip_workspace(K, ints)
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
@@ -68,14 +68,14 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
         bb[1] = sy - reach
         bb[2] = sx + reach
         bb[3] = sy + reach
-        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
+        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, cell)
         counts[i] = k
-        store_polygon(polygons[i], 0, xs, ys, k, sx, sy)
+        store_polygon(polygons[i], 0, cell, k, sx, sy)
         if k == 0:
             goals[i, 0] = sx
             goals[i, 1] = sy
             continue
-        qx, qy, d = closest_point_polygon(xs, ys, 0, k, desired[i, 0] - sx, desired[i, 1] - sy)
+        qx, qy, d = closest_point_polygon(cell[0], cell[1], 0, k, desired[i, 0] - sx, desired[i, 1] - sy)
         if d > 0.0:
             goals[i, 0] = sx + qx
             goals[i, 1] = sy + qy
