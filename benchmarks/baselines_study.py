@@ -59,7 +59,7 @@ class BoxBoundedEvader(VoronoiCentroid):
         e, w = obs.evader, self._world
         box = np.array([max(e[0] - hx, w[0]), max(e[1] - hy, w[1]), min(e[0] + hx, w[2]), min(e[1] + hy, w[3])])
         cell = np.empty((1, 2, self.scene.max_vertices))
-        k, gx, gy, _ = evader_cell_kernel(obs.pursuers, e, self._radius, box, *self.scene.packed, cell[0])
+        k, gx, gy, _ = evader_cell_kernel(obs.pursuers, e, self._radius, box, self.scene.packed, cell[0])
         goal = np.array([gx, gy]) if np.isfinite(gx) else e
         return Plan(project_into(cell[0], k, e, goal)[None, :], cell, np.array([k]))
 

@@ -142,12 +142,12 @@ def kernel_only(sc: Scenario, repeats: int) -> float:
     P, e, r = sc.pursuers.positions, sc.evader.positions[0], np.ascontiguousarray(sc.pursuers.radii)
     hx, hy = eq8_half(P, e)
     box = np.array([e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy])
-    pursuer_cells_kernel(P, r, e, box, *scene.packed, scene.max_vertices)
+    pursuer_cells_kernel(P, r, e, box, scene.packed)
     best = math.inf
     for _ in range(repeats):
         t0 = time.perf_counter()
         for _ in range(200):
-            pursuer_cells_kernel(P, r, e, box, *scene.packed, scene.max_vertices)
+            pursuer_cells_kernel(P, r, e, box, scene.packed)
         best = min(best, (time.perf_counter() - t0) / 200)
     return best * 1e6
 

@@ -166,7 +166,7 @@ def test_safe_set_and_projection_match_shapely():
         if not free or d.min() <= 0:
             continue
         desired = P + rng.normal(0.0, 0.5, size=(5, 2))
-        polygons, counts, goals = safe_steps_kernel(P, radii, e, reach, desired, *obs.packed, 16)
+        polygons, counts, goals = safe_steps_kernel(P, radii, e, reach, desired, obs.packed)
         for i in range(5):
             ref = box(*(P[i] - reach), *(P[i] + reach))
             for j in range(5):

@@ -109,7 +109,7 @@ def test_oavc_cells_match_shapely_construction():
         P = rng.uniform(1.0, 8.0, size=(4, 2))
         radii = np.full(4, 0.2)
         e = rng.uniform(12.0, 19.0, size=2)
-        polygons, counts, goals = oavc_kernel(P, radii, e, world, 2.0, *obs.packed, 16, default_rule())
+        polygons, counts, goals = oavc_kernel(P, radii, e, world, 2.0, obs.packed, default_rule())
         for i in range(4):
             ref = box(*world)
             for j in range(4):

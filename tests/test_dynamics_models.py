@@ -113,7 +113,7 @@ def test_committed_sets_are_the_kernel_cells_at_rest_and_separate_moving_plans()
     tails = np.array([[[0.0, 0.0]] * 4, [[1.0, 0.0]] * 4])
     out = np.empty((2, 4 + 2 + 0 + 0, 3))
     obs = pack_obstacles([])
-    counts = committed_halfplanes(tails, np.array([0.15, 0.15]), tails[:, 0].copy(), np.array([5.0, 5.0]), np.zeros((2, 2, 0)), np.zeros(2, dtype=np.int64), *obs.packed, out)
+    counts = committed_halfplanes(tails, np.array([0.15, 0.15]), tails[:, 0].copy(), np.array([5.0, 5.0]), np.zeros((2, 2, 0)), np.zeros(2, dtype=np.int64), obs.packed, out)
     rows = [tuple(np.round(r, 12)) for r in out[0, : counts[0]]]
     assert (1.0, 0.0, 0.35) in rows  # x ≤ 0.5 − 0.15
     # Moving plans (segments): every plan point in its own set, the sets r_i + r_j apart.
@@ -128,7 +128,7 @@ def test_committed_sets_are_the_kernel_cells_at_rest_and_separate_moving_plans()
             continue
         tested += 1
         out = np.empty((3, 4 + 3, 3))
-        counts = committed_halfplanes(tails, np.full(3, 0.1), tails[:, 0].copy(), np.full(3, 10.0), np.zeros((3, 2, 0)), np.zeros(3, dtype=np.int64), *obs.packed, out)
+        counts = committed_halfplanes(tails, np.full(3, 0.1), tails[:, 0].copy(), np.full(3, 10.0), np.zeros((3, 2, 0)), np.zeros(3, dtype=np.int64), obs.packed, out)
         for i in range(3):
             H = out[i, : counts[i]]
             assert np.all(tails[i] @ H[:, :2].T <= H[:, 2] + 1e-12)  # its own plan is inside

@@ -31,7 +31,7 @@ import numpy as np
 from numba import njit
 
 from .geometry._kernels import area_centroid, clip_halfplane, closest_point_polygon, farthest_vertex_distance
-from .geometry.obstacles import ObstacleSet, grid_candidates, pack_obstacles, unpack
+from .geometry.obstacles import ObstacleSet, grid_candidates, obstacle_count, pack_obstacles, unpack
 
 __all__ = [
     "GOAL_CENTROID",
@@ -50,8 +50,12 @@ __all__ = [
 GOAL_CENTROID, GOAL_DEGENERATE, GOAL_EMPTY = 0, 1, 2
 
 
-def max_vertices(n_pursuers: int, n_obstacles: int) -> int:
-    """Upper bound on a cell's vertex count: 4 box edges plus one per half-plane."""
+@njit(cache=True, error_model="numpy")
+def max_vertices(n_pursuers, n_obstacles):
+    """Vertex capacity K of the cell buffers: a bound on any cell's vertex count, 4 box
+    corners plus one per half-plane (n_pursuers + 1 robots, n_obstacles obstacles, the
+    4 sides of E). The kernels size their buffers with it; callers that pass a buffer
+    (:func:`evader_cell_kernel`) use it too."""
     return 4 + 4 + n_pursuers + 1 + n_obstacles
 
 
@@ -103,7 +107,7 @@ def _clip_cell(cell, k, ax, ay, b, W):
 
 
 @njit(cache=True, error_model="numpy")
-def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buffer, floats, ints, seen, cand, W, cell):
+def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buffer, obstacles, seen, cand, W, cell):
     """Clip box ∩ bisectors ∩ obstacle half-planes around site s, in s's frame.
 
     Separating line with neighbour q (Eq. 10, corrected): a = (q − s)/‖q − s‖ and
@@ -116,8 +120,8 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
     a·x ≤ ‖c − s‖ − obstacle_buffer. Offsets are floored at 0 so the site stays in its
     own set when round-off has put it a hair inside a buffer. Half-planes whose line
     is farther from s than the polygon's farthest vertex cannot cut it and are skipped.
-    ``seen``, ``cand``, the (4, K) work array ``W`` and the (2, K) output ``cell`` come
-    from :func:`clip_workspace`.
+    ``obstacles`` is ``ObstacleSet.packed``; ``seen``, ``cand``, the (4, K) work array
+    ``W`` and the (2, K) output ``cell`` come from :func:`clip_workspace`.
     Returns the vertex count; the polygon is in rows 0 (x) and 1 (y) of ``cell``, relative to s.
     """
     # Rows (0, 1) and (2, 3) of W hold the two ping-pong polygons, picked by an index:
@@ -154,8 +158,8 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
             k = kk
             cur = 2 - cur
             reach = farthest_vertex_distance(W, cur, k)
-    if ints[0] > 0:
-        vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(floats, ints)
+    if obstacle_count(obstacles) > 0:
+        vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(obstacles)
         c = grid_candidates(meta, start, items, sx, sy, reach + obstacle_buffer, seen, cand)
         for t in range(c):
             o = cand[t]
@@ -214,22 +218,22 @@ def pursuer_neighbours(pursuers, radii, evader):
 
 
 @njit(cache=True, error_model="numpy")
-def clip_workspace(K, ints):
+def clip_workspace(K, obstacles):
     """Scratch arrays for ``_site_polygon``: obstacle marks and candidates for the packed
-    obstacles ``ints``, the (4, K) ping-pong work array and the (2, K) output cell."""
-    m = max(ints[0], 1)
+    ``obstacles``, the (4, K) ping-pong work array and the (2, K) output cell."""
+    m = max(obstacle_count(obstacles), 1)
     return np.zeros(m, dtype=np.bool_), np.empty(m, dtype=np.int64), np.empty((4, K)), np.empty((2, K))
 
 
 @njit(cache=True, error_model="numpy")
-def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
+def pursuer_cells_kernel(pursuers, radii, evader, box, obstacles):
     """Every pursuer's safe polygon, OA-ECBVC and goal, in one call.
 
     Parameters
     ----------
     pursuers : (n, 2) positions [m]; radii : (n,) safety radii r_i [m];
     evader : (2,) position [m]; box : (4,) E as ``[x_lo, y_lo, x_hi, y_hi]`` [m];
-    floats, ints : ``ObstacleSet.packed``; K : vertex capacity (:func:`max_vertices`).
+    obstacles : ``ObstacleSet.packed``. The vertex capacity is K = ``max_vertices(n, m)``.
 
     Returns (absolute coordinates)
     ------------------------------
@@ -243,11 +247,12 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         (GOAL_CENTROID, GOAL_DEGENERATE or GOAL_EMPTY).
     """
     n = pursuers.shape[0]
+    K = max_vertices(n, obstacle_count(obstacles))
     polygons = np.empty((n, 4, K))
     goals = np.empty((n, 2))
     counts = np.zeros((n, 3), dtype=np.int64)
     nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
-    seen, cand, W, cell = clip_workspace(K, ints)
+    seen, cand, W, cell = clip_workspace(K, obstacles)
     xs = cell[0]
     ys = cell[1]
     bb = np.empty(4)
@@ -255,7 +260,7 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         sx = pursuers[i, 0]
         sy = pursuers[i, 1]
         box_holding(bb, box, sx, sy)
-        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, cell)
+        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i, 0] = k
         store_polygon(polygons[i], 0, cell, k, sx, sy)
         # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E (W is free here).
@@ -286,7 +291,7 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         bb[1] = evader[1] - reach_e
         bb[2] = evader[0] + reach_e
         bb[3] = evader[1] + reach_e
-        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, cell)
+        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i, 0] = ks
         store_polygon(polygons[i], 0, cell, ks, sx, sy)
         if ks == 0:
@@ -301,18 +306,22 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
 
 
 @njit(cache=True, error_model="numpy")
-def evader_cell_kernel(pursuers, evader, evader_radius, bound, floats, ints, polygon):
+def evader_cell_kernel(pursuers, evader, evader_radius, bound, obstacles, polygon):
     """The evader's cell: unbuffered bisectors with every pursuer, obstacle half-planes
     buffered by r_e, inside ``bound`` ([x_lo, y_lo, x_hi, y_hi], the world box in
-    Eq. 20). Writes the polygon (absolute) into ``polygon`` (2, K) and returns
-    (k, cx, cy, ok) with the area centroid (the vertex mean when ok is False).
+    Eq. 20).
+
+    pursuers : (n, 2) [m]; evader : (2,) [m]; evader_radius : r_e [m]; bound : (4,) [m];
+    obstacles : ``ObstacleSet.packed``; polygon : (2, K) output, K ≥ ``max_vertices(n, m)``.
+    Writes the polygon (absolute) into ``polygon`` and returns (k, cx, cy, ok) with the
+    area centroid (the vertex mean when ok is False, NaN when k = 0).
     """
     n = pursuers.shape[0]
     unbuffered = np.full(n, -1.0)
-    seen, cand, W, cell = clip_workspace(polygon.shape[1], ints)
+    seen, cand, W, cell = clip_workspace(polygon.shape[1], obstacles)
     sx = evader[0]
     sy = evader[1]
-    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, floats, ints, seen, cand, W, cell)
+    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, obstacles, seen, cand, W, cell)
     gx = math.nan
     gy = math.nan
     ok = False
@@ -393,14 +402,13 @@ def oa_ecbvc_cells(
     half = eq8_half(p, e) if box_half is None else np.broadcast_to(np.asarray(box_half, float), (2,))
     box = np.array([e[0] - half[0], e[1] - half[1], e[0] + half[0], e[1] + half[1]])
     obs = pack_obstacles(obstacles)
-    K = max_vertices(n, obs.count)
-    polygons, goals, counts = pursuer_cells_kernel(p, radii, e, box, *obs.packed, K)
+    polygons, goals, counts = pursuer_cells_kernel(p, radii, e, box, obs.packed)
     cells = [polygons[i, 2:4, : counts[i, 1]].T.copy() for i in range(n)]
     centroids = np.full((n + 1, 2), np.nan)
     centroids[:n] = np.where((counts[:, 2] != GOAL_EMPTY)[:, None], goals, np.nan)
     bound = box if world is None else np.asarray(world, dtype=np.float64).reshape(4)
-    ev = np.empty((2, K))
-    k, cx, cy, _ = evader_cell_kernel(p, e, r_e, bound, *obs.packed, ev)
+    ev = np.empty((2, max_vertices(n, obs.count)))
+    k, cx, cy, _ = evader_cell_kernel(p, e, r_e, bound, obs.packed, ev)
     cells.append(ev[:, :k].T.copy())
     centroids[n] = (cx, cy)
     return cells, centroids

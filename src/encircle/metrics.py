@@ -66,9 +66,12 @@ class Metrics:
 
 
 @njit(cache=True, error_model="numpy")
-def _obstacle_clearance(traj, radii, tol, floats, ints):
-    """(min centre-to-obstacle distance, count of (t, i, o) with d_io < r_i − tol)."""
-    vx, vy, _, _, _, meta, offsets, start, items = unpack(floats, ints)
+def _obstacle_clearance(traj, radii, tol, obstacles):
+    """(min centre-to-obstacle distance, count of (t, i, o) with d_io < r_i − tol).
+
+    traj : (T, n, 2) [m]; radii : (n,) [m]; tol [m]; obstacles : ``ObstacleSet.packed``.
+    """
+    vx, vy, _, _, _, meta, offsets, start, items = unpack(obstacles)
     T, n, _ = traj.shape
     m = offsets.shape[0] - 1
     seen = np.zeros(max(m, 1), dtype=np.bool_)
@@ -79,7 +82,7 @@ def _obstacle_clearance(traj, radii, tol, floats, ints):
         for i in range(n):
             px = traj[t, i, 0]
             py = traj[t, i, 1]
-            d = nearest_obstacle_distance(floats, ints, px, py)
+            d = nearest_obstacle_distance(obstacles, px, py)
             best = min(best, d)
             if d < radii[i] - tol:
                 c = grid_candidates(meta, start, items, px, py, radii[i], seen, cand)
@@ -125,11 +128,10 @@ def compute_metrics(traj, obstacles: ObstacleSet | None = None, planner_ms_per_s
     """Every §7 metric of a Trajectory, from its positions and scenario alone."""
     sc = traj.scenario
     obs = obstacles if obstacles is not None else pack_obstacles(sc.obstacles)
-    args = obs.packed
     P = np.ascontiguousarray(traj.pursuers)
     E = np.ascontiguousarray(traj.evader)
-    d_mo, obstacle_hits = _obstacle_clearance(P, np.ascontiguousarray(sc.pursuers.radii), COLLISION_TOLERANCE, *args)
-    d_eo, _ = _obstacle_clearance(E[:, None, :].copy(), sc.evader.radii.copy(), COLLISION_TOLERANCE, *args)
+    d_mo, obstacle_hits = _obstacle_clearance(P, np.ascontiguousarray(sc.pursuers.radii), COLLISION_TOLERANCE, obs.packed)
+    d_eo, _ = _obstacle_clearance(E[:, None, :].copy(), sc.evader.radii.copy(), COLLISION_TOLERANCE, obs.packed)
     d_mp, pursuer_hits = _pursuer_clearance(P, sc.pursuers.radii)
     d_c = np.hypot(*(P - E[:, None, :]).transpose(2, 0, 1)).min(axis=1)
     capture_mask = d_c <= sc.capture_radius

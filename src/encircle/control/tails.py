@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from ..geometry._kernels import clip_halfplane, closest_pair, convex_hull
-from ..geometry.obstacles import unpack
+from ..geometry.obstacles import obstacle_count, unpack
 
 __all__ = ["REDUNDANCY_TOLERANCE", "committed_halfplanes"]
 
@@ -36,7 +36,7 @@ REDUNDANCY_TOLERANCE = 1e-6
 
 
 @njit(cache=True, error_model="numpy")
-def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints, out):
+def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, obstacles, out):
     """Half-planes [n_x, n_y, h] (n·p ≤ h, absolute) of every robot's planning set.
 
     Parameters
@@ -45,7 +45,7 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints
     radii : (n,) safety radii [m]; origin : (n, 2) current positions [m];
     reach : (n,) half-size R of the box around each robot [m];
     safe, safe_k : the strategy's safe polygons (n, 2, K) and counts (n,);
-    floats, ints : ``ObstacleSet.packed``; out : (n, H, 3) with
+    obstacles : ``ObstacleSet.packed``; out : (n, H, 3) with
     H ≥ 4 + (n − 1) + obstacles + K.
 
     Returns counts (n,): rows ``out[i, :counts[i]]`` (redundant ones dropped).
@@ -93,9 +93,9 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints
             raw[j, cnt[j], 1] = -ay
             raw[j, cnt[j], 2] = -(ax * cjx + ay * cjy) + gap
             cnt[j] += 1
-    m = ints[0]
+    m = obstacle_count(obstacles)
     if m > 0:
-        vx, vy, cx, cy, obs_r, _meta, offsets, _start, _items = unpack(floats, ints)
+        vx, vy, cx, cy, obs_r, _meta, offsets, _start, _items = unpack(obstacles)
         for i in range(n):
             ox = origin[i, 0]
             oy = origin[i, 1]

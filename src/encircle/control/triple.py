@@ -160,7 +160,7 @@ class TripleIntegratorMover:
         counts = committed_halfplanes(
             self.control_points(), self.radii, self.state[:, 0:2].copy(), reach,
             np.ascontiguousarray(plan.safe), np.ascontiguousarray(plan.safe_k, dtype=np.int64),
-            *self.obstacles.packed, out,
+            self.obstacles.packed, out,
         )
         self.planning_sets, self.planning_counts = out, counts
         new_states = np.empty_like(self.plan_states)

@@ -302,10 +302,10 @@ class PursuitGame:
         i = self.names.index(name)
         if name == EVADER:
             return overlaps(
-                self.pursuers, self.evader, -1, sc.pursuers.radii, float(sc.evader.radii[0]), *self.scene.packed
+                self.pursuers, self.evader, -1, sc.pursuers.radii, float(sc.evader.radii[0]), self.scene.packed
             )
         return overlaps(
-            self.pursuers, self.pursuers[i], i, sc.pursuers.radii, float(sc.pursuers.radii[i]), *self.scene.packed
+            self.pursuers, self.pursuers[i], i, sc.pursuers.radii, float(sc.pursuers.radii[i]), self.scene.packed
         )
 
     def _reward(self, name: str) -> float:
@@ -357,7 +357,7 @@ class PursuitGame:
             table = observation_table(
                 positions,
                 self._velocity,
-                *self.scene.packed,
+                self.scene.packed,
                 self.config.obstacle_slots,
                 self.scenario.world.as_array(),
                 self._obs.encirclement_distance,

@@ -11,23 +11,24 @@ import numpy as np
 from numba import njit
 
 from ..geometry._kernels import closest_point_polygon
-from ..geometry.obstacles import nearest_obstacle_distance, unpack
+from ..geometry.obstacles import nearest_obstacle_distance, obstacle_count, unpack
 from ..metrics import COLLISION_TOLERANCE
 
 __all__ = ["observation_table", "overlaps"]
 
 
 @njit(cache=True, error_model="numpy")
-def observation_table(positions, velocities, floats, ints, slots, world, d_e, left, low, high):
+def observation_table(positions, velocities, obstacles, slots, world, d_e, left, low, high):
     """Every robot's observation (R, size) as float32 (layout in the module docstring).
 
-    positions, velocities : (R, 2), pursuers then the evader; world : (4,) box.
+    positions, velocities : (R, 2), pursuers then the evader; obstacles :
+    ``ObstacleSet.packed``; world : (4,) box.
     """
     R = positions.shape[0]
     size = 4 + 2 * (R - 1) + 3 * slots + 4 + 2
     out = np.zeros((R, size))
-    m = ints[0]
-    vx, vy, _, _, _, _, offsets, _, _ = unpack(floats, ints)
+    m = obstacle_count(obstacles)
+    vx, vy, _, _, _, _, offsets, _, _ = unpack(obstacles)
     d = np.empty(max(m, 1))
     qx = np.empty(max(m, 1))
     qy = np.empty(max(m, 1))
@@ -66,10 +67,11 @@ def observation_table(positions, velocities, floats, ints, slots, world, d_e, le
 
 
 @njit(cache=True, error_model="numpy")
-def overlaps(pursuers, p, index, radii, radius, floats, ints):
-    """p (radius) inside an obstacle, or within r_i + r_j of pursuer j ≠ index."""
+def overlaps(pursuers, p, index, radii, radius, obstacles):
+    """p (radius) inside an obstacle (``ObstacleSet.packed``), or within r_i + r_j of
+    pursuer j ≠ index."""
     tol = COLLISION_TOLERANCE
-    if nearest_obstacle_distance(floats, ints, p[0], p[1]) < radius - tol:
+    if nearest_obstacle_distance(obstacles, p[0], p[1]) < radius - tol:
         return True
     if index < 0:
         return False

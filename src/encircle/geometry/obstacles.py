@@ -5,6 +5,12 @@ An :class:`ObstacleSet` flattens the vertex arrays of m convex CCW polygons into
 obstacles into a uniform grid. Queries ("every obstacle that could come within
 distance R of p") then touch only nearby obstacles, so the cost of a cell grows
 little with the obstacle count.
+
+The compiled kernels take the whole set as one value, ``ObstacleSet.packed``: a single
+int64 buffer whose parts :func:`unpack` returns by name (:class:`ObstacleArrays`). One
+plain array is the cheapest argument a compiled function can take and caches like any
+array; a named tuple or a structure reference costs about 0.6–0.8 µs more per call
+(``benchmarks/step.py`` makes two such calls per simulated step).
 """
 
 from __future__ import annotations
@@ -12,13 +18,44 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
 from ._kernels import closest_point_polygon
 
-__all__ = ["ObstacleSet", "grid_candidates", "nearest_obstacle_distance", "pack_obstacles", "unpack"]
+__all__ = [
+    "ObstacleArrays",
+    "ObstacleSet",
+    "grid_candidates",
+    "nearest_obstacle_distance",
+    "obstacle_count",
+    "pack_obstacles",
+    "unpack",
+]
+
+#: Leading entries of ``ObstacleSet.packed``: m, V, the bucket count and the item count.
+_HEADER = 4
+
+
+class ObstacleArrays(NamedTuple):
+    """The parts of ``ObstacleSet.packed``, as :func:`unpack` returns them (views).
+
+    vx, vy : (V,) float64 vertices [m]; centre_x, centre_y, radii : (m,) bounding circles
+    [m]; grid_meta : (5,) ``x0, y0, cell, nx, ny``; offsets : (m + 1,) int64;
+    grid_start : (nx · ny + 1,) int64 and grid_items : int64, the buckets (CSR).
+    """
+
+    vx: np.ndarray
+    vy: np.ndarray
+    centre_x: np.ndarray
+    centre_y: np.ndarray
+    radii: np.ndarray
+    grid_meta: np.ndarray
+    offsets: np.ndarray
+    grid_start: np.ndarray
+    grid_items: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,8 +69,8 @@ class ObstacleSet:
     centres, radii : (m, 2), (m,) bounding circle of each polygon [m].
     grid_meta : (5,) float64, ``x0, y0, cell, nx, ny`` of the bucket grid.
     grid_start : (nx * ny + 1,) int64 and grid_items : int64, bucket contents (CSR).
-    packed : ``(floats, ints)``, the same data in two flat arrays, the form the compiled
-        kernels take (fewer arguments, cheaper calls); see :func:`unpack`.
+    packed : (L,) int64, the same data in one buffer, the single value the compiled
+        kernels take (``obstacles`` in their signatures); :func:`unpack` names its parts.
     """
 
     vx: np.ndarray
@@ -44,7 +81,7 @@ class ObstacleSet:
     grid_meta: np.ndarray
     grid_start: np.ndarray
     grid_items: np.ndarray
-    packed: tuple[np.ndarray, np.ndarray]
+    packed: np.ndarray
 
     @property
     def vertices(self) -> np.ndarray:
@@ -89,27 +126,46 @@ def pack_obstacles(polygons: Sequence[np.ndarray] | ObstacleSet) -> ObstacleSet:
     meta, start, items = _build_grid(centres, radii)
     vx = np.ascontiguousarray(vertices[:, 0])
     vy = np.ascontiguousarray(vertices[:, 1])
+    header = np.array([m, vx.shape[0], start.shape[0] - 1, items.shape[0]], dtype=np.int64)
     floats = np.concatenate([vx, vy, centres[:, 0], centres[:, 1], radii, meta])
-    ints = np.concatenate([[m, vx.shape[0], start.shape[0] - 1], offsets, start, items]).astype(np.int64)
-    return ObstacleSet(vx, vy, offsets, centres, radii, meta, start, items, (floats, ints))
+    # One buffer: the integers, then the floats bit for bit (read back as float64 by unpack).
+    packed = np.concatenate([header, offsets, start, items, floats.view(np.int64)])
+    return ObstacleSet(vx, vy, offsets, centres, radii, meta, start, items, packed)
 
 
 @njit(cache=True, error_model="numpy")
-def unpack(floats, ints):
-    """Views (vx, vy, cx, cy, radii, meta, offsets, start, items) of ``ObstacleSet.packed``."""
-    m = ints[0]
-    nv = ints[1]
-    nb = ints[2]
-    offsets = ints[3 : 4 + m]
-    start = ints[4 + m : 5 + m + nb]
-    items = ints[5 + m + nb :]
+def obstacle_count(obstacles):
+    """Number m of obstacles in ``ObstacleSet.packed``."""
+    return obstacles[0]
+
+
+@njit(cache=True, error_model="numpy")
+def unpack(obstacles):
+    """The parts of ``ObstacleSet.packed`` (L,) int64, as an :class:`ObstacleArrays` of views.
+
+    Layout: m, V, B (buckets), I (items); offsets (m + 1); grid_start (B + 1); grid_items
+    (I); then, bit for bit, the float64 vx, vy (V each), centre_x, centre_y, radii (m each)
+    and grid_meta (5).
+    """
+    m = obstacles[0]
+    nv = obstacles[1]
+    nb = obstacles[2]
+    ni = obstacles[3]
+    a = _HEADER
+    offsets = obstacles[a : a + m + 1]
+    a += m + 1
+    start = obstacles[a : a + nb + 1]
+    a += nb + 1
+    items = obstacles[a : a + ni]
+    a += ni
+    floats = obstacles[a:].view(np.float64)
     vx = floats[:nv]
     vy = floats[nv : 2 * nv]
     cx = floats[2 * nv : 2 * nv + m]
     cy = floats[2 * nv + m : 2 * nv + 2 * m]
     radii = floats[2 * nv + 2 * m : 2 * nv + 3 * m]
     meta = floats[2 * nv + 3 * m : 2 * nv + 3 * m + 5]
-    return vx, vy, cx, cy, radii, meta, offsets, start, items
+    return ObstacleArrays(vx, vy, cx, cy, radii, meta, offsets, start, items)
 
 
 def _build_grid(centres: np.ndarray, radii: np.ndarray):
@@ -141,7 +197,7 @@ def _build_grid(centres: np.ndarray, radii: np.ndarray):
 
 
 def _bucket(x: float, x0: float, cell: float, n: int) -> int:
-    return min(max(int(math.floor((x - x0) / cell)), 0), n - 1)
+    return min(max(math.floor((x - x0) / cell), 0), n - 1)
 
 
 @njit(cache=True, error_model="numpy")
@@ -187,13 +243,13 @@ def _clamp_index(f, n):
 
 
 @njit(cache=True, error_model="numpy")
-def nearest_obstacle_distance(floats, ints, px, py):
-    """Centre-to-obstacle distance (Eq. 3) from (px, py) to the nearest obstacle.
+def nearest_obstacle_distance(obstacles, px, py):
+    """Centre-to-obstacle distance (Eq. 3) [m] from (px, py) [m] to the nearest obstacle.
 
-    ``floats, ints`` is ``ObstacleSet.packed``. Negative inside an obstacle (minus the
+    ``obstacles`` is ``ObstacleSet.packed``. Negative inside an obstacle (minus the
     depth); +inf with no obstacles.
     """
-    vx, vy, cx, cy, radii, meta, offsets, start, items = unpack(floats, ints)
+    vx, vy, cx, cy, radii, meta, offsets, start, items = unpack(obstacles)
     m = offsets.shape[0] - 1
     if m == 0:
         return math.inf

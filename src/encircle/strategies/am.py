@@ -37,7 +37,7 @@ def evader_voronoi_cell(pursuers: np.ndarray, evader: np.ndarray, world: np.ndar
     p = np.ascontiguousarray(pursuers, dtype=np.float64)
     e = np.ascontiguousarray(evader, dtype=np.float64)
     polygon = np.empty((2, 4 + 4 + len(p) + 1))
-    k, _, _, _ = evader_cell_kernel(p, e, 0.0, np.asarray(world, dtype=np.float64), *_NO_OBSTACLES.packed, polygon)
+    k, _, _, _ = evader_cell_kernel(p, e, 0.0, np.asarray(world, dtype=np.float64), _NO_OBSTACLES.packed, polygon)
     return polygon[:, :k].T.copy()
 
 

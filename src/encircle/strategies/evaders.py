@@ -48,7 +48,7 @@ class EvaderStrategy(Strategy):
 
     def plan(self, obs: Observation) -> Plan:
         cell = np.empty((1, 2, self.scene.max_vertices))
-        k, gx, gy, _ = evader_cell_kernel(obs.pursuers, obs.evader, self._radius, self._world, *self.scene.packed, cell[0])
+        k, gx, gy, _ = evader_cell_kernel(obs.pursuers, obs.evader, self._radius, self._world, self.scene.packed, cell[0])
         goal = self.wish(obs, np.array([gx, gy]))
         # The cell contains the evader: the projected goal keeps the step inside it.
         goal = project_into(cell[0], k, obs.evader, np.asarray(goal, dtype=np.float64))

@@ -76,8 +76,7 @@ class OAECBVC(Strategy):
         super().reset(scene, rng)
         sc = scene.scenario
         self._radii = np.ascontiguousarray(sc.pursuers.radii)
-        self._packed = scene.packed
-        self._K = scene.max_vertices
+        self._obstacles = scene.packed
         self._min_half = self.params.min_box_half or sc.capture_radius / math.sqrt(2.0)
         self.phase = ENCIRCLING
         self.losses = 0
@@ -117,6 +116,6 @@ class OAECBVC(Strategy):
             self._previous = obs.pursuers.copy()
         e = obs.evader
         box = np.array([e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy])
-        polygons, goals, counts = pursuer_cells_kernel(obs.pursuers, self._radii, e, box, *self._packed, self._K)
+        polygons, goals, counts = pursuer_cells_kernel(obs.pursuers, self._radii, e, box, self._obstacles)
         info = {"phase": self.phase, "box": box, "goal_flags": counts[:, 2]}
         return Plan(goals, polygons[:, 0:2], counts[:, 0], polygons[:, 2:4], counts[:, 1], info)

@@ -26,9 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..cells import _site_polygon, box_holding, clip_workspace, store_polygon
+from ..cells import _site_polygon, box_holding, clip_workspace, max_vertices, store_polygon
 from ..core import Observation, Plan
 from ..errors import InputError
+from ..geometry.obstacles import obstacle_count
 from ..geometry.quadrature import default_rule, gaussian_centroid
 from ..world.scene import Scene
 from .base import Strategy, register
@@ -37,25 +38,27 @@ __all__ = ["OAVC", "oavc_kernel"]
 
 
 @njit(cache=True, error_model="numpy")
-def oavc_kernel(pursuers, radii, evader, world, sigma, floats, ints, K, rule):
+def oavc_kernel(pursuers, radii, evader, world, sigma, obstacles, rule):
     """Every pursuer's OAVC cell and its φ-weighted centroid.
 
     pursuers : (n, 2) [m]; radii : (n,) [m]; evader : (2,) [m]; world : (4,) bounding
-    box [m]; sigma : σ [m]; floats, ints : ``ObstacleSet.packed``; K : vertex capacity;
-    rule : :func:`encircle.geometry.quadrature.default_rule`. Returns polygons (n, 2, K) absolute, counts (n,),
-    goals (n, 2) (p_i for an empty cell, which a collision-free state never gives).
+    box [m]; sigma : σ [m]; obstacles : ``ObstacleSet.packed``; rule : the triangle rule
+    (:func:`encircle.geometry.quadrature.default_rule`). Returns polygons (n, 2, K)
+    absolute with K = ``max_vertices(n, m)``, counts (n,), goals (n, 2) (p_i for an
+    empty cell, which a collision-free state never gives).
     """
     n = pursuers.shape[0]
+    K = max_vertices(n, obstacle_count(obstacles))
     polygons = np.zeros((n, 2, K))
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
-    seen, cand, W, cell = clip_workspace(K, ints)
+    seen, cand, W, cell = clip_workspace(K, obstacles)
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
         sy = pursuers[i, 1]
         box_holding(bb, world, sx, sy)
-        k = _site_polygon(sx, sy, radii[i], pursuers, radii, i, bb, radii[i], floats, ints, seen, cand, W, cell)
+        k = _site_polygon(sx, sy, radii[i], pursuers, radii, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i] = k
         store_polygon(polygons[i], 0, cell, k, sx, sy)
         if k == 0:
@@ -91,11 +94,10 @@ class OAVC(Strategy):
         sc = scene.scenario
         self._radii = np.ascontiguousarray(sc.pursuers.radii, dtype=np.float64)
         self._world = sc.world.as_array()
-        self._packed = scene.packed
-        self._K = scene.max_vertices
+        self._obstacles = scene.packed
 
     def plan(self, obs: Observation) -> Plan:
         polygons, counts, goals = oavc_kernel(
-            obs.pursuers, self._radii, obs.evader, self._world, float(self.params.sigma), *self._packed, self._K, default_rule()
+            obs.pursuers, self._radii, obs.evader, self._world, float(self.params.sigma), self._obstacles, default_rule()
         )
         return Plan(goals, polygons, counts)

@@ -27,10 +27,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..cells import _site_polygon, clip_workspace, pursuer_neighbours, store_polygon
+from ..cells import _site_polygon, clip_workspace, max_vertices, pursuer_neighbours, store_polygon
 from ..core import Observation, Plan
 from ..errors import InputError
 from ..geometry._kernels import closest_point_polygon
+from ..geometry.obstacles import obstacle_count
 from ..world.scene import Scene
 from .base import Strategy
 
@@ -38,7 +39,7 @@ __all__ = ["ProjectedPursuer", "safe_steps_kernel", "step_toward"]
 
 
 @njit(cache=True, error_model="numpy")
-def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
+def safe_steps_kernel(pursuers, radii, evader, reach, desired, obstacles):
     """Every pursuer's S_i ∩ R_i and its desired point projected into it.
 
     Parameters
@@ -46,20 +47,22 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
     pursuers : (n, 2) [m]; radii : (n,) r_i [m]; evader : (2,) [m];
     reach : half-size of the reachable box R_i, v_max·τ [m];
     desired : (n, 2) points the law wants to reach [m];
-    floats, ints : ``ObstacleSet.packed``; K : vertex capacity (``cells.max_vertices``).
+    obstacles : ``ObstacleSet.packed``.
 
     Returns
     -------
-    polygons : (n, 2, K) absolute x, y of S_i ∩ R_i (CCW); counts : (n,) int64 vertex
+    polygons : (n, 2, K) absolute x, y of S_i ∩ R_i (CCW), K = ``cells.max_vertices(n, m)``;
+    counts : (n,) int64 vertex
     counts; goals : (n, 2) the nearest point of the polygon to ``desired`` (itself when
     inside; p_i when the polygon is empty, which a collision-free state never gives).
     """
     n = pursuers.shape[0]
+    K = max_vertices(n, obstacle_count(obstacles))
     polygons = np.zeros((n, 2, K))
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
     nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
-    seen, cand, W, cell = clip_workspace(K, ints)
+    seen, cand, W, cell = clip_workspace(K, obstacles)
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
@@ -68,7 +71,7 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, floats, ints, K):
         bb[1] = sy - reach
         bb[2] = sx + reach
         bb[3] = sy + reach
-        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, cell)
+        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i] = k
         store_polygon(polygons[i], 0, cell, k, sx, sy)
         if k == 0:
@@ -135,7 +138,7 @@ class ProjectedPursuer(Strategy):
         #: The look-ahead [s] and the distance v_max · look-ahead [m] the law moves in it.
         self._horizon = float(self.params.lookahead or sc.dt)
         self._reach = float(sc.pursuers.max_speed * self._horizon)
-        self._packed = scene.packed
+        self._obstacles = scene.packed
         self._K = scene.max_vertices
 
     def desired(self, obs: Observation) -> np.ndarray:
@@ -149,7 +152,7 @@ class ProjectedPursuer(Strategy):
             safe, k = _box_polygons(obs.pursuers, self._reach * (1.0 + 1e-9), self._K)
             return Plan(want, safe, k, info={"projected": np.zeros(len(want), dtype=bool)})
         polygons, counts, goals = safe_steps_kernel(
-            obs.pursuers, self._radii, obs.evader, self._reach, want, *self._packed, self._K
+            obs.pursuers, self._radii, obs.evader, self._reach, want, self._obstacles
         )
         moved = np.hypot(*(goals - want).T) > 1e-12 * max(1.0, math.hypot(*obs.evader))
         return Plan(goals, polygons, counts, info={"projected": moved})

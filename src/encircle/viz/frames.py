@@ -127,7 +127,6 @@ def frame_cells(traj) -> FrameCells:
     """Recompute every sample's cells with the planner's kernels (module docstring)."""
     sc = traj.scenario
     obstacles = pack_obstacles(sc.obstacles)
-    floats, ints = obstacles.packed
     P_all = np.ascontiguousarray(traj.pursuers, dtype=np.float64)
     E_all = np.ascontiguousarray(traj.evader, dtype=np.float64)
     T, n, _ = P_all.shape
@@ -139,10 +138,10 @@ def frame_cells(traj) -> FrameCells:
     vertices = np.zeros((T, n + 1, 2, K))
     counts = np.zeros((T, n + 1), dtype=np.int64)
     for k in range(T):
-        polygons, _, c = pursuer_cells_kernel(P_all[k], radii, E_all[k], boxes[k], floats, ints, K)
+        polygons, _, c = pursuer_cells_kernel(P_all[k], radii, E_all[k], boxes[k], obstacles.packed)
         vertices[k, :n] = polygons[:, 2:4]
         counts[k, :n] = c[:, 1]
-        m, _, _, _ = evader_cell_kernel(P_all[k], E_all[k], r_e, world, floats, ints, vertices[k, n])
+        m, _, _, _ = evader_cell_kernel(P_all[k], E_all[k], r_e, world, obstacles.packed, vertices[k, n])
         counts[k, n] = m
     return FrameCells(vertices, counts, boxes, from_eq8)
 
@@ -173,7 +172,7 @@ class Clearances:
 
 def clearances(traj) -> Clearances:
     """Distances of every robot at every sample (see :class:`Clearances`)."""
-    floats, ints = pack_obstacles(traj.scenario.obstacles).packed
+    packed = pack_obstacles(traj.scenario.obstacles).packed
     P = np.asarray(traj.pursuers, dtype=np.float64)
     E = np.asarray(traj.evader, dtype=np.float64)
     T, n, _ = P.shape
@@ -181,7 +180,7 @@ def clearances(traj) -> Clearances:
     obstacle = np.empty((T, n + 1))
     for k in range(T):
         for i in range(n + 1):
-            obstacle[k, i] = nearest_obstacle_distance(floats, ints, robots[k, i, 0], robots[k, i, 1])
+            obstacle[k, i] = nearest_obstacle_distance(packed, robots[k, i, 0], robots[k, i, 1])
     gap = np.hypot(*(robots[:, :, None, :] - P[:, None, :, :]).transpose(3, 0, 1, 2))  # (T, n+1, n)
     idx = np.arange(n)
     gap[:, idx, idx] = math.inf

@@ -27,6 +27,7 @@ class Scene:
         return cls(scenario, obs, max_vertices(scenario.pursuers.size, obs.count))
 
     @property
-    def packed(self) -> tuple[np.ndarray, np.ndarray]:
-        """The obstacles in the two flat arrays the kernels take."""
+    def packed(self) -> np.ndarray:
+        """The obstacles as the compiled kernels take them: one (L,) int64 buffer
+        (``ObstacleSet.packed``; :func:`encircle.geometry.obstacles.unpack` names its parts)."""
         return self.obstacles.packed
