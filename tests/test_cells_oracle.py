@@ -107,3 +107,20 @@ def test_fixed_box_half_and_scalar_radius():
     cells, c = encircle.oa_ecbvc_cells(P, e, pursuer_radius=0.2, box_half=[0.3, 0.3])
     assert len(cells[0]) == 0 and np.all(np.isnan(c[0]))
     assert len(cells[3]) >= 3 and np.all(np.isfinite(c[3]))
+
+
+def test_zero_area_cells_report_what_the_docstring_says():
+    """E of zero width: pursuer 0 sits on it (a segment cell), the others are off it (empty)."""
+    P = np.array([[0.0, 0.6], [2.0, -0.7], [-1.5, -0.4]])
+    e = np.array([0.0, 0.0])
+    cells, c = encircle.oa_ecbvc_cells(P, e, box_half=[0.0, 1.0])
+    # Zero-area V_0: the fallback goal, the point of S_0 nearest the evader, here the foot
+    # (0, 0.3) of the bisector with the evader on the segment; not the vertex mean.
+    assert len(cells[0]) > 0 and area_centroid(cells[0])[0] == 0.0
+    np.testing.assert_allclose(c[0], [0.0, 0.3], atol=1e-12)
+    assert abs(c[0][1] - cells[0].mean(axis=0)[1]) > 0.1
+    # Empty V_1, V_2: NaN.
+    assert len(cells[1]) == len(cells[2]) == 0 and np.all(np.isnan(c[1:3]))
+    # The evader's zero-area cell: the vertex mean.
+    assert len(cells[3]) > 0 and area_centroid(cells[3])[0] == 0.0
+    np.testing.assert_allclose(c[3], cells[3].mean(axis=0), atol=1e-12)

@@ -73,15 +73,6 @@ def eq8_half(pursuers, evader):
     return hx, hy
 
 
-@njit(cache=True, error_model="numpy")
-def _radius(xs, ys, k):
-    r2 = 0.0
-    for t in range(k):
-        d2 = xs[t] * xs[t] + ys[t] * ys[t]
-        r2 = max(r2, d2)
-    return math.sqrt(r2)
-
-
 #: Offsets between −ROUND_OFF and 0 [m] are round-off: floored at 0 so the robot keeps
 #: itself in its set. Deeper violations (a sensed position inside an inflated buffer,
 #: ALGORITHM.md §8 uncertainty) are kept: the robot must then move out.
@@ -384,8 +375,11 @@ def oa_ecbvc_cells(
     Returns
     -------
     cells : list of n + 1 arrays (k, 2), counter-clockwise; (0, 2) for an empty cell.
-    centroids : (n + 1, 2) area centroids; the vertex mean for a zero-area cell and
-        NaN for an empty one.
+    centroids : (n + 1, 2). Rows 0..n−1, the pursuers: the area centroid of V_i
+        (Eqs. 13–14); for a zero-area V_i the goal :func:`pursuer_cells_kernel` falls
+        back to, the point of S_i nearest the evader (ALGORITHM.md §3); NaN for an
+        empty V_i. Row n, the evader's cell: its area centroid, the vertex mean when it
+        has zero area, NaN when it is empty.
 
     Examples
     --------
