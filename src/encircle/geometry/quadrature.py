@@ -178,11 +178,18 @@ def _push(stack, top, x1, y1, x2, y2, x3, y3, depth):
 
 @njit(cache=True, error_model="numpy")
 def gaussian_centroid(xs, ys, k, ex, ey, sigma, rule):
-    """φ-weighted centroid of the convex CCW polygon (xs[:k], ys[:k]).
+    """φ-weighted centroid C = ∫ q φ dq / ∫ φ dq of a convex CCW polygon.
 
-    φ(q) = exp(−‖q − (ex, ey)‖²/(2σ²)), σ [m] > 0. Returns (cx, cy, ok); when the
-    weighted mass is zero (k < 3, zero area) the plain area centroid (or vertex mean) is
-    returned with ok False. Work in a frame near the polygon for full precision.
+    Parameters
+    ----------
+    xs, ys : (≥ k,) float64, the polygon's vertices [m], k of them; work in a frame near
+        the polygon (e.g. relative to a vertex or a robot) for full precision.
+    ex, ey : the density's centre e [m]; φ(q) = exp(−‖q − e‖²/(2σ²)).
+    sigma : σ [m] > 0.
+    rule : (R, 3) float64 rows (λ_1, λ_2, w) of a triangle rule, :func:`default_rule`.
+
+    Returns (cx, cy, ok) [m, m, -]; when the weighted mass is zero (k < 3, zero area)
+    the plain area centroid (the vertex mean, or NaN for k = 0) with ok False.
     """
     if k < 3:
         _, cx, cy, _ = area_centroid(xs, ys, k)
