@@ -30,8 +30,8 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from .geometry._kernels import MERGE_TOL, area_centroid, clip_halfplane, closest_point_polygon
-from .geometry.obstacles import ObstacleSet, grid_candidates, pack_obstacles, unpack
+from .geometry._kernels import area_centroid, clip_halfplane, closest_point_polygon, farthest_vertex_distance
+from .geometry.obstacles import ObstacleSet, grid_candidates, obstacle_count, pack_obstacles, unpack
 
 __all__ = [
     "GOAL_CENTROID",
@@ -50,8 +50,12 @@ __all__ = [
 GOAL_CENTROID, GOAL_DEGENERATE, GOAL_EMPTY = 0, 1, 2
 
 
-def max_vertices(n_pursuers: int, n_obstacles: int) -> int:
-    """Upper bound on a cell's vertex count: 4 box edges plus one per half-plane."""
+@njit(cache=True, error_model="numpy")
+def max_vertices(n_pursuers, n_obstacles):
+    """Vertex capacity K of the cell buffers: a bound on any cell's vertex count, 4 box
+    corners plus one per half-plane (n_pursuers + 1 robots, n_obstacles obstacles, the
+    4 sides of E). The kernels size their buffers with it; callers that pass a buffer
+    (:func:`evader_cell_kernel`) use it too."""
     return 4 + 4 + n_pursuers + 1 + n_obstacles
 
 
@@ -69,15 +73,6 @@ def eq8_half(pursuers, evader):
     return hx, hy
 
 
-@njit(cache=True, error_model="numpy")
-def _radius(xs, ys, k):
-    r2 = 0.0
-    for t in range(k):
-        d2 = xs[t] * xs[t] + ys[t] * ys[t]
-        r2 = max(r2, d2)
-    return math.sqrt(r2)
-
-
 #: Offsets between −ROUND_OFF and 0 [m] are round-off: floored at 0 so the robot keeps
 #: itself in its set. Deeper violations (a sensed position inside an inflated buffer,
 #: ALGORITHM.md §8 uncertainty) are kept: the robot must then move out.
@@ -90,18 +85,20 @@ def _floor(b):
 
 
 @njit(cache=True, error_model="numpy")
-def _clip(xs, ys, k, ax, ay, b, tx, ty):
-    m = clip_halfplane(xs, ys, k, ax, ay, b, tx, ty)
+def _clip_cell(cell, k, ax, ay, b, W):
+    """Clip the polygon in ``cell`` (2, K) by a·p ≤ b in place (rows 0–1 of W as scratch);
+    returns the new vertex count."""
+    m = clip_halfplane(cell, 0, k, ax, ay, b, W, 0)
     if m < 0:
-        return k, False
+        return k
     for t in range(m):
-        xs[t] = tx[t]
-        ys[t] = ty[t]
-    return m, True
+        cell[0, t] = W[0, t]
+        cell[1, t] = W[1, t]
+    return m
 
 
 @njit(cache=True, error_model="numpy")
-def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buffer, floats, ints, seen, cand, W, xs, ys):
+def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buffer, obstacles, seen, cand, W, cell):
     """Clip box ∩ bisectors ∩ obstacle half-planes around site s, in s's frame.
 
     Separating line with neighbour q (Eq. 10, corrected): a = (q − s)/‖q − s‖ and
@@ -114,8 +111,9 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
     a·x ≤ ‖c − s‖ − obstacle_buffer. Offsets are floored at 0 so the site stays in its
     own set when round-off has put it a hair inside a buffer. Half-planes whose line
     is farther from s than the polygon's farthest vertex cannot cut it and are skipped.
-    ``seen``, ``cand`` and the (4, K) work array ``W`` come from :func:`clip_workspace`.
-    Returns the vertex count; the polygon is in xs/ys (K,) relative to s.
+    ``obstacles`` is ``ObstacleSet.packed``; ``seen``, ``cand``, the (4, K) work array
+    ``W`` and the (2, K) output ``cell`` come from :func:`clip_workspace`.
+    Returns the vertex count; the polygon is in rows 0 (x) and 1 (y) of ``cell``, relative to s.
     """
     # Rows (0, 1) and (2, 3) of W hold the two ping-pong polygons, picked by an index:
     # swapping array variables instead costs reference-count updates on every clip.
@@ -129,7 +127,7 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
     W[1, 3] = box[3] - sy
     k = 4
     cur = 0
-    reach = _radius_rows(W, cur, k)
+    reach = farthest_vertex_distance(W, cur, k)
     for j in range(nbr.shape[0]):
         if j == skip:
             continue
@@ -144,15 +142,15 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
             b = _floor(0.5 * (d - site_radius - nbr_radius[j]))
         if b >= reach:
             continue
-        kk = _clip_rows(W, cur, k, dx / d, dy / d, b)
+        kk = clip_halfplane(W, cur, k, dx / d, dy / d, b, W, 2 - cur)
         if kk == 0:
             return 0
         if kk > 0:
             k = kk
             cur = 2 - cur
-            reach = _radius_rows(W, cur, k)
-    if ints[0] > 0:
-        vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(floats, ints)
+            reach = farthest_vertex_distance(W, cur, k)
+    if obstacle_count(obstacles) > 0:
+        vx, vy, cx, cy, obs_r, meta, offsets, start, items = unpack(obstacles)
         c = grid_candidates(meta, start, items, sx, sy, reach + obstacle_buffer, seen, cand)
         for t in range(c):
             o = cand[t]
@@ -164,68 +162,26 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
             b = _floor(d - obstacle_buffer)
             if b >= reach:
                 continue
-            kk = _clip_rows(W, cur, k, (qx - sx) / d, (qy - sy) / d, b)
+            kk = clip_halfplane(W, cur, k, (qx - sx) / d, (qy - sy) / d, b, W, 2 - cur)
             if kk == 0:
                 return 0
             if kk > 0:
                 k = kk
                 cur = 2 - cur
-                reach = _radius_rows(W, cur, k)
+                reach = farthest_vertex_distance(W, cur, k)
     for t in range(k):
-        xs[t] = W[cur, t]
-        ys[t] = W[cur + 1, t]
+        cell[0, t] = W[cur, t]
+        cell[1, t] = W[cur + 1, t]
     return k
 
 
 @njit(cache=True, error_model="numpy")
-def _radius_rows(W, r, k):
-    r2 = 0.0
+def store_polygon(dst, row, cell, k, sx, sy):
+    """Write the polygon in rows 0–1 of ``cell`` (2, K), k vertices in the frame of s,
+    into rows (row, row + 1) of ``dst`` (R, K), in absolute coordinates [m]."""
     for t in range(k):
-        r2 = max(r2, W[r, t] * W[r, t] + W[r + 1, t] * W[r + 1, t])
-    return math.sqrt(r2)
-
-
-@njit(cache=True, error_model="numpy")
-def _clip_rows(W, r, k, ax, ay, b):
-    """:func:`clip_halfplane` on the polygon in rows (r, r+1) of W into rows (2−r, 3−r)."""
-    o = 2 - r
-    m = 0
-    cut = False
-    s_i = ax * W[r, 0] + ay * W[r + 1, 0] - b
-    for i in range(k):
-        j = i + 1
-        if j == k:
-            j = 0
-        s_j = ax * W[r, j] + ay * W[r + 1, j] - b
-        if s_i <= 0.0:
-            m = _emit_rows(W, o, m, W[r, i], W[r + 1, i])
-        else:
-            cut = True
-        if (s_i < 0.0 < s_j) or (s_j < 0.0 < s_i):
-            t = s_i / (s_i - s_j)
-            m = _emit_rows(W, o, m, W[r, i] + t * (W[r, j] - W[r, i]), W[r + 1, i] + t * (W[r + 1, j] - W[r + 1, i]))
-        s_i = s_j
-    if not cut:
-        return -1
-    return m
-
-
-@njit(cache=True, error_model="numpy")
-def _emit_rows(W, o, m, x, y):
-    if m > 0 and abs(W[o, m - 1] - x) <= MERGE_TOL and abs(W[o + 1, m - 1] - y) <= MERGE_TOL:
-        return m
-    W[o, m] = x
-    W[o + 1, m] = y
-    return m + 1
-
-
-@njit(cache=True, error_model="numpy")
-def store_polygon(dst, row, xs, ys, k, sx, sy):
-    """Write the polygon xs/ys[:k] (in the frame of s) into rows (row, row + 1) of ``dst``
-    (R, K), in absolute coordinates."""
-    for t in range(k):
-        dst[row, t] = xs[t] + sx
-        dst[row + 1, t] = ys[t] + sy
+        dst[row, t] = cell[0, t] + sx
+        dst[row + 1, t] = cell[1, t] + sy
 
 
 @njit(cache=True, error_model="numpy")
@@ -253,22 +209,22 @@ def pursuer_neighbours(pursuers, radii, evader):
 
 
 @njit(cache=True, error_model="numpy")
-def clip_workspace(K, ints):
+def clip_workspace(K, obstacles):
     """Scratch arrays for ``_site_polygon``: obstacle marks and candidates for the packed
-    obstacles ``ints``, the (4, K) ping-pong work array, and the (K,) output x and y."""
-    m = max(ints[0], 1)
-    return np.zeros(m, dtype=np.bool_), np.empty(m, dtype=np.int64), np.empty((4, K)), np.empty(K), np.empty(K)
+    ``obstacles``, the (4, K) ping-pong work array and the (2, K) output cell."""
+    m = max(obstacle_count(obstacles), 1)
+    return np.zeros(m, dtype=np.bool_), np.empty(m, dtype=np.int64), np.empty((4, K)), np.empty((2, K))
 
 
 @njit(cache=True, error_model="numpy")
-def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
+def pursuer_cells_kernel(pursuers, radii, evader, box, obstacles):
     """Every pursuer's safe polygon, OA-ECBVC and goal, in one call.
 
     Parameters
     ----------
     pursuers : (n, 2) positions [m]; radii : (n,) safety radii r_i [m];
     evader : (2,) position [m]; box : (4,) E as ``[x_lo, y_lo, x_hi, y_hi]`` [m];
-    floats, ints : ``ObstacleSet.packed``; K : vertex capacity (:func:`max_vertices`).
+    obstacles : ``ObstacleSet.packed``. The vertex capacity is K = ``max_vertices(n, m)``.
 
     Returns (absolute coordinates)
     ------------------------------
@@ -282,32 +238,33 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         (GOAL_CENTROID, GOAL_DEGENERATE or GOAL_EMPTY).
     """
     n = pursuers.shape[0]
+    K = max_vertices(n, obstacle_count(obstacles))
     polygons = np.empty((n, 4, K))
     goals = np.empty((n, 2))
     counts = np.zeros((n, 3), dtype=np.int64)
     nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
-    seen, cand, W, xs, ys = clip_workspace(K, ints)
-    tx = W[0]  # scratch for clipping V_i to E, free between _site_polygon calls
-    ty = W[1]
+    seen, cand, W, cell = clip_workspace(K, obstacles)
+    xs = cell[0]
+    ys = cell[1]
     bb = np.empty(4)
     for i in range(n):
         sx = pursuers[i, 0]
         sy = pursuers[i, 1]
         box_holding(bb, box, sx, sy)
-        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
+        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i, 0] = k
-        store_polygon(polygons[i], 0, xs, ys, k, sx, sy)
-        # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E.
+        store_polygon(polygons[i], 0, cell, k, sx, sy)
+        # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E (W is free here).
         if sx < box[0]:
-            k, _ = _clip(xs, ys, k, -1.0, 0.0, sx - box[0], tx, ty)
+            k = _clip_cell(cell, k, -1.0, 0.0, sx - box[0], W)
         if sx > box[2]:
-            k, _ = _clip(xs, ys, k, 1.0, 0.0, box[2] - sx, tx, ty)
+            k = _clip_cell(cell, k, 1.0, 0.0, box[2] - sx, W)
         if sy < box[1]:
-            k, _ = _clip(xs, ys, k, 0.0, -1.0, sy - box[1], tx, ty)
+            k = _clip_cell(cell, k, 0.0, -1.0, sy - box[1], W)
         if sy > box[3]:
-            k, _ = _clip(xs, ys, k, 0.0, 1.0, box[3] - sy, tx, ty)
+            k = _clip_cell(cell, k, 0.0, 1.0, box[3] - sy, W)
         counts[i, 1] = k
-        store_polygon(polygons[i], 2, xs, ys, k, sx, sy)
+        store_polygon(polygons[i], 2, cell, k, sx, sy)
         ok = False
         if k > 0:
             _, gx, gy, ok = area_centroid(xs, ys, k)
@@ -325,9 +282,9 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
         bb[1] = evader[1] - reach_e
         bb[2] = evader[0] + reach_e
         bb[3] = evader[1] + reach_e
-        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], floats, ints, seen, cand, W, xs, ys)
+        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i, 0] = ks
-        store_polygon(polygons[i], 0, xs, ys, ks, sx, sy)
+        store_polygon(polygons[i], 0, cell, ks, sx, sy)
         if ks == 0:
             # Unreachable from a collision-free state (S_i ∋ p_i); stay put, which is safe.
             goals[i, 0] = sx
@@ -340,26 +297,30 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, floats, ints, K):
 
 
 @njit(cache=True, error_model="numpy")
-def evader_cell_kernel(pursuers, evader, evader_radius, bound, floats, ints, polygon):
+def evader_cell_kernel(pursuers, evader, evader_radius, bound, obstacles, polygon):
     """The evader's cell: unbuffered bisectors with every pursuer, obstacle half-planes
     buffered by r_e, inside ``bound`` ([x_lo, y_lo, x_hi, y_hi], the world box in
-    Eq. 20). Writes the polygon (absolute) into ``polygon`` (2, K) and returns
-    (k, cx, cy, ok) with the area centroid (the vertex mean when ok is False).
+    Eq. 20).
+
+    pursuers : (n, 2) [m]; evader : (2,) [m]; evader_radius : r_e [m]; bound : (4,) [m];
+    obstacles : ``ObstacleSet.packed``; polygon : (2, K) output, K ≥ ``max_vertices(n, m)``.
+    Writes the polygon (absolute) into ``polygon`` and returns (k, cx, cy, ok) with the
+    area centroid (the vertex mean when ok is False, NaN when k = 0).
     """
     n = pursuers.shape[0]
     unbuffered = np.full(n, -1.0)
-    seen, cand, W, xs, ys = clip_workspace(polygon.shape[1], ints)
+    seen, cand, W, cell = clip_workspace(polygon.shape[1], obstacles)
     sx = evader[0]
     sy = evader[1]
-    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, floats, ints, seen, cand, W, xs, ys)
+    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, obstacles, seen, cand, W, cell)
     gx = math.nan
     gy = math.nan
     ok = False
     if k > 0:
-        _, gx, gy, ok = area_centroid(xs, ys, k)
+        _, gx, gy, ok = area_centroid(cell[0], cell[1], k)
         gx += sx
         gy += sy
-    store_polygon(polygon, 0, xs, ys, k, sx, sy)
+    store_polygon(polygon, 0, cell, k, sx, sy)
     return k, gx, gy, ok
 
 
@@ -414,8 +375,11 @@ def oa_ecbvc_cells(
     Returns
     -------
     cells : list of n + 1 arrays (k, 2), counter-clockwise; (0, 2) for an empty cell.
-    centroids : (n + 1, 2) area centroids; the vertex mean for a zero-area cell and
-        NaN for an empty one.
+    centroids : (n + 1, 2). Rows 0..n−1, the pursuers: the area centroid of V_i
+        (Eqs. 13–14); for a zero-area V_i the goal :func:`pursuer_cells_kernel` falls
+        back to, the point of S_i nearest the evader (ALGORITHM.md §3); NaN for an
+        empty V_i. Row n, the evader's cell: its area centroid, the vertex mean when it
+        has zero area, NaN when it is empty.
 
     Examples
     --------
@@ -432,14 +396,13 @@ def oa_ecbvc_cells(
     half = eq8_half(p, e) if box_half is None else np.broadcast_to(np.asarray(box_half, float), (2,))
     box = np.array([e[0] - half[0], e[1] - half[1], e[0] + half[0], e[1] + half[1]])
     obs = pack_obstacles(obstacles)
-    K = max_vertices(n, obs.count)
-    polygons, goals, counts = pursuer_cells_kernel(p, radii, e, box, *obs.packed, K)
+    polygons, goals, counts = pursuer_cells_kernel(p, radii, e, box, obs.packed)
     cells = [polygons[i, 2:4, : counts[i, 1]].T.copy() for i in range(n)]
     centroids = np.full((n + 1, 2), np.nan)
     centroids[:n] = np.where((counts[:, 2] != GOAL_EMPTY)[:, None], goals, np.nan)
     bound = box if world is None else np.asarray(world, dtype=np.float64).reshape(4)
-    ev = np.empty((2, K))
-    k, cx, cy, _ = evader_cell_kernel(p, e, r_e, bound, *obs.packed, ev)
+    ev = np.empty((2, max_vertices(n, obs.count)))
+    k, cx, cy, _ = evader_cell_kernel(p, e, r_e, bound, obs.packed, ev)
     cells.append(ev[:, :k].T.copy())
     centroids[n] = (cx, cy)
     return cells, centroids

@@ -26,57 +26,17 @@ import math
 import numpy as np
 from numba import njit
 
-from ..geometry._kernels import clip_halfplane, convex_hull
-from ..geometry.obstacles import unpack
+from ..geometry._kernels import clip_halfplane, closest_pair, convex_hull
+from ..geometry.obstacles import obstacle_count, unpack
 
-__all__ = ["REDUNDANCY_TOLERANCE", "closest_pair", "committed_halfplanes"]
+__all__ = ["REDUNDANCY_TOLERANCE", "committed_halfplanes"]
 
 #: A half-plane is kept unless every vertex of the clipped set is this far [m] inside it.
 REDUNDANCY_TOLERANCE = 1e-6
 
 
 @njit(cache=True, error_model="numpy")
-def _point_segment(px, py, ax, ay, bx, by):
-    ex = bx - ax
-    ey = by - ay
-    ee = ex * ex + ey * ey
-    t = 0.0
-    if ee > 0.0:
-        t = ((px - ax) * ex + (py - ay) * ey) / ee
-        t = min(max(t, 0.0), 1.0)
-    cx = ax + t * ex
-    cy = ay + t * ey
-    return cx, cy, (px - cx) ** 2 + (py - cy) ** 2
-
-
-@njit(cache=True, error_model="numpy")
-def closest_pair(ax, ay, na, bx, by, nb):
-    """Closest points (ca_x, ca_y, cb_x, cb_y, distance) of two disjoint convex
-    polygons given by their vertices (any count ≥ 1; 1 = a point, 2 = a segment)."""
-    best = math.inf
-    r0 = ax[0]
-    r1 = ay[0]
-    r2 = bx[0]
-    r3 = by[0]
-    for i in range(na):
-        for e in range(nb):
-            f = e + 1 if e + 1 < nb else 0
-            cx, cy, d2 = _point_segment(ax[i], ay[i], bx[e], by[e], bx[f], by[f])
-            if d2 < best:
-                best = d2
-                r0, r1, r2, r3 = ax[i], ay[i], cx, cy
-    for i in range(nb):
-        for e in range(na):
-            f = e + 1 if e + 1 < na else 0
-            cx, cy, d2 = _point_segment(bx[i], by[i], ax[e], ay[e], ax[f], ay[f])
-            if d2 < best:
-                best = d2
-                r0, r1, r2, r3 = cx, cy, bx[i], by[i]
-    return r0, r1, r2, r3, math.sqrt(best)
-
-
-@njit(cache=True, error_model="numpy")
-def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints, out):
+def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, obstacles, out):
     """Half-planes [n_x, n_y, h] (n·p ≤ h, absolute) of every robot's planning set.
 
     Parameters
@@ -85,7 +45,7 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints
     radii : (n,) safety radii [m]; origin : (n, 2) current positions [m];
     reach : (n,) half-size R of the box around each robot [m];
     safe, safe_k : the strategy's safe polygons (n, 2, K) and counts (n,);
-    floats, ints : ``ObstacleSet.packed``; out : (n, H, 3) with
+    obstacles : ``ObstacleSet.packed``; out : (n, H, 3) with
     H ≥ 4 + (n − 1) + obstacles + K.
 
     Returns counts (n,): rows ``out[i, :counts[i]]`` (redundant ones dropped).
@@ -133,9 +93,9 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints
             raw[j, cnt[j], 1] = -ay
             raw[j, cnt[j], 2] = -(ax * cjx + ay * cjy) + gap
             cnt[j] += 1
-    m = ints[0]
+    m = obstacle_count(obstacles)
     if m > 0:
-        vx, vy, cx, cy, obs_r, _meta, offsets, _start, _items = unpack(floats, ints)
+        vx, vy, cx, cy, obs_r, _meta, offsets, _start, _items = unpack(obstacles)
         for i in range(n):
             ox = origin[i, 0]
             oy = origin[i, 1]
@@ -178,40 +138,37 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, floats, ints
                 raw[i, cnt[i], 2] = b
                 cnt[i] += 1
     # Drop redundant half-planes: clip the box (in the robot's frame) by all of them.
+    # Rows (0, 1) and (2, 3) of W are the two ping-pong polygons; ``cur`` is the current one.
     counts = np.zeros(n, dtype=np.int64)
-    xs = np.empty(H + 4)
-    ys = np.empty(H + 4)
-    tx = np.empty(H + 4)
-    ty = np.empty(H + 4)
+    W = np.empty((4, H + 4))
     for i in range(n):
         ox = origin[i, 0]
         oy = origin[i, 1]
         R = reach[i] * 1.5 + 1.0
-        xs[0] = -R
-        ys[0] = -R
-        xs[1] = R
-        ys[1] = -R
-        xs[2] = R
-        ys[2] = R
-        xs[3] = -R
-        ys[3] = R
+        W[0, 0] = -R
+        W[1, 0] = -R
+        W[0, 1] = R
+        W[1, 1] = -R
+        W[0, 2] = R
+        W[1, 2] = R
+        W[0, 3] = -R
+        W[1, 3] = R
         k = 4
+        cur = 0
         for h in range(cnt[i]):
             b = raw[i, h, 2] - raw[i, h, 0] * ox - raw[i, h, 1] * oy
-            kk = clip_halfplane(xs, ys, k, raw[i, h, 0], raw[i, h, 1], b, tx, ty)
+            kk = clip_halfplane(W, cur, k, raw[i, h, 0], raw[i, h, 1], b, W, 2 - cur)
             if kk == 0:
                 k = 0
                 break
             if kk > 0:
                 k = kk
-                for t in range(k):
-                    xs[t] = tx[t]
-                    ys[t] = ty[t]
+                cur = 2 - cur
         for h in range(cnt[i]):
             keep = k == 0
             b = raw[i, h, 2] - raw[i, h, 0] * ox - raw[i, h, 1] * oy
             for t in range(k):
-                if raw[i, h, 0] * xs[t] + raw[i, h, 1] * ys[t] - b >= -REDUNDANCY_TOLERANCE:
+                if raw[i, h, 0] * W[cur, t] + raw[i, h, 1] * W[cur + 1, t] - b >= -REDUNDANCY_TOLERANCE:
                     keep = True
                     break
             if keep:
