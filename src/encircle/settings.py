@@ -21,6 +21,7 @@ path of the offending item and, for a misspelt name, suggests the near ones::
 
 from __future__ import annotations
 
+import contextlib
 import math
 import numbers
 import re
@@ -76,10 +77,8 @@ def number(
     """
     x = value
     if text and isinstance(x, str):
-        try:
+        with contextlib.suppress(ValueError):
             x = float(x)
-        except ValueError:
-            pass
     is_number = isinstance(x, numbers.Real) and not isinstance(x, bool)
     if integer:
         low, high = _integer_range(positive, non_negative, at_least, at_most, below)

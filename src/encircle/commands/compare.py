@@ -130,7 +130,10 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
         bar = Progress(transient=True)
         task = bar.add_task("trials", total=len(seed_list) * len(names))
         bar.start()
-        progress = lambda done, total: bar.update(task, completed=done)
+
+        def progress(done, total):
+            bar.update(task, completed=done)
+
     try:
         result = compare(
             scenario,

@@ -51,7 +51,8 @@ def _robots(scenario: str, seed: int, names: str | None, loopback: bool):
 def _parse_pairs(pairs, what: str, form: str, **rules) -> dict:
     """``{ROBOT: value}`` of the ``--what ROBOT=VALUE`` items, each value checked by
     :func:`encircle.settings.number` with ``rules``."""
-    return {robot: number(v, f"--{what} {robot}", **rules) for robot, v in parse_items(pairs, f"--{what}", form).items()}
+    items = parse_items(pairs, f"--{what}", form)
+    return {robot: number(v, f"--{what} {robot}", **rules) for robot, v in items.items()}
 
 
 @click.group(name="ros")
@@ -72,7 +73,8 @@ def command() -> None:
     "--pose-timeout",
     default=None,
     type=float,
-    help="[s] how long a planner waits for teammates' current poses (default: inf, exact lock-step; 0.1 with --delay or --drop)",
+    help="[s] how long a planner waits for teammates' current poses "
+    "(default: inf, exact lock-step; 0.1 with --delay or --drop)",
 )
 @click.option(
     "--delay", "delays", multiple=True, metavar="ROBOT=STEPS", help="publish ROBOT's own pose STEPS steps late"
@@ -167,7 +169,7 @@ def run(
         )
     except KeyboardInterrupt:
         echo("stopped; all processes ended")
-        raise SystemExit(130)
+        raise SystemExit(130) from None
     except (RuntimeError, TimeoutError) as e:
         raise InputError(f"ros run: {e}") from None
     lat = result.latency
@@ -178,13 +180,15 @@ def run(
         return
     m = result.metrics
     echo(
-        f"{result.outcome} after {result.steps} steps ({result.steps * sc.dt:.1f} s simulated, {result.wall_time:.1f} s wall)"
+        f"{result.outcome} after {result.steps} steps "
+        f"({result.steps * sc.dt:.1f} s simulated, {result.wall_time:.1f} s wall)"
     )
     echo(
         f"collisions {m['collisions']}, d_mp {m['min_pursuer_distance']:.3f} m, d_mo {m['min_obstacle_distance']:.3f} m"
     )
     echo(
-        f"pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms over {lat['samples']} commands"
+        f"pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms "
+        f"over {lat['samples']} commands"
     )
     if save:
         echo(f"trajectory written to {save}")

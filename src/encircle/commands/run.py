@@ -61,7 +61,11 @@ def metrics_table(metrics, title: str):
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
 @click.option("--plot", type=click.Path(dir_okay=False), default=None, help="draw the paper-style figure to FILE.png")
 @click.option(
-    "--animate", "animation", type=click.Path(dir_okay=False), default=None, help="render the run to FILE.mp4 or FILE.gif"
+    "--animate",
+    "animation",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="render the run to FILE.mp4 or FILE.gif",
 )
 @click.option(
     "--html", "html", type=click.Path(dir_okay=False), default=None, help="write the interactive replay to FILE.html"

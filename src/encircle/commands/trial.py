@@ -105,7 +105,9 @@ def trial_settings(sc, dynamics: str | None, uncertainty: Sequence[str], mpc: Se
         changes["uncertainty"] = update_settings(uncertainty, sc.uncertainty, uncertainty_from_dict, "--uncertainty")
     if mpc:
         if (dynamics or sc.dynamics) != "triple":
-            raise InputError(f"--mpc: sets the triple integrator's planner, but the dynamics are {dynamics or sc.dynamics!r} "
-                             "(add --dynamics triple)")
+            raise InputError(
+                f"--mpc: sets the triple integrator's planner, but the dynamics are {dynamics or sc.dynamics!r} "
+                "(add --dynamics triple)"
+            )
         changes["mpc"] = update_settings(mpc, sc.mpc, mpc_from_dict, "--mpc")
     return dataclasses.replace(sc, **changes) if changes else sc

@@ -119,7 +119,9 @@ def point_map(N: int, dt: float) -> np.ndarray:
     return out
 
 
-def limit_map(N: int, dt: float, shape: str, max_speed: float, max_acceleration: float, max_jerk: float) -> tuple[np.ndarray, np.ndarray]:
+def limit_map(
+    N: int, dt: float, shape: str, max_speed: float, max_acceleration: float, max_jerk: float
+) -> tuple[np.ndarray, np.ndarray]:
     """(L (l, 6(N+1) + 2N), bound (l,)): rows |L z| ≤ bound over z = [stacked states, jerks]
     — the inner-polygon norm limits on v_m and v_m + a_mΔt/2 (m = 1..N−1), a_m
     (m = 1..N−1) and j_m (m = 0..N−1). Piece 0's own velocity control points and a_0
@@ -334,7 +336,9 @@ class TripleMPC:
         res.states[:, 0:2] += origin
         return res
 
-    def _qp(self, x0: np.ndarray, goal: np.ndarray, normals: np.ndarray, offsets: np.ndarray, zf: np.ndarray) -> tuple[QP, np.ndarray, np.ndarray]:
+    def _qp(
+        self, x0: np.ndarray, goal: np.ndarray, normals: np.ndarray, offsets: np.ndarray, zf: np.ndarray
+    ) -> tuple[QP, np.ndarray, np.ndarray]:
         """The tightened QP from x0 inside the half-planes, and (G, b): the exact rows as
         [G j; −G_l j] − b ≤ 0, G = [containment; limits] (the QP's rows after the
         equalities; G_l its limit rows), b the true bounds. ``zf``: the committed plan's jerks."""
@@ -365,7 +369,9 @@ class TripleMPC:
         limits = b.size - G.shape[0]  # the last rows of G, bounded on both sides
         return np.concatenate([g, -g[G.shape[0] - limits :]]) - b
 
-    def _solve_local(self, x0: np.ndarray, goal: np.ndarray, halfplanes: np.ndarray, fallback_jerks: np.ndarray, depth: float) -> PlanResult:
+    def _solve_local(
+        self, x0: np.ndarray, goal: np.ndarray, halfplanes: np.ndarray, fallback_jerks: np.ndarray, depth: float
+    ) -> PlanResult:
         slots = halfplanes.shape[0]
         if self._osqp is not None:  # fixed slot counts: pad with inactive half-planes
             slots = next((k for k in self.SIZES if k >= slots), int(8 * math.ceil(slots / 8)))
@@ -397,7 +403,8 @@ class TripleMPC:
                 status = "solved" if lam == 1.0 else "repaired"
                 return PlanResult(_plan_states(x0, jerks, self.dt), jerks, status, lam, solve_ms, iters)
         self._last = None
-        return PlanResult(_plan_states(x0, fallback_jerks, self.dt), fallback_jerks.copy(), "fallback", 0.0, solve_ms, iters)
+        states = _plan_states(x0, fallback_jerks, self.dt)
+        return PlanResult(states, fallback_jerks.copy(), "fallback", 0.0, solve_ms, iters)
 
     @staticmethod
     def _blend(vc: np.ndarray, vf: np.ndarray) -> float:

@@ -98,7 +98,7 @@ class Comparison:
             "unsafe": self.unsafe,
             "pursuer_params": self.pursuer_params,
             "summary": self.summary,
-            "trials": {s: rows for s, rows in self.trials.items()},
+            "trials": dict(self.trials),
         }
 
 
@@ -120,7 +120,9 @@ def summarise(trials: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
         n = len(rows)
         tc = [r["capture_time"] for r in rows if r["captured"]]
         te = [r["encirclement_time"] for r in rows if r["encirclement_time"] is not None]
-        both = [(a["capture_time"], b["capture_time"]) for a, b in zip(reference, rows) if a["captured"] and b["captured"]]
+        both = [
+            (a["capture_time"], b["capture_time"]) for a, b in zip(reference, rows) if a["captured"] and b["captured"]
+        ]
         ratio = paired_ratio([a for a, _ in both], [b for _, b in both])
         lo, hi = wilson_interval(len(tc), n)
         d_mo = [r["min_obstacle_distance"] for r in rows if r["min_obstacle_distance"] is not None]
@@ -153,7 +155,16 @@ def summarise(trials: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
     return out
 
 
-def _check(scenario: str, strategies: Sequence[str], seeds: Sequence[int], evader: str, pursuer_params, evader_params, scenario_params, dynamics):
+def _check(
+    scenario: str,
+    strategies: Sequence[str],
+    seeds: Sequence[int],
+    evader: str,
+    pursuer_params,
+    evader_params,
+    scenario_params,
+    dynamics,
+):
     """Fail early, in this process, with one line naming the bad item."""
     from ..strategies.base import make_strategy
     from ..world import DYNAMICS, load_scenario

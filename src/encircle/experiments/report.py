@@ -312,4 +312,4 @@ def write_report(db: str | Path, out_dir: str | Path) -> list[Path]:
     ]
     (out / "report.md").write_text("\n".join(md), encoding="utf-8")
     (out / "report.json").write_text(json.dumps(tables, indent=1), encoding="utf-8")
-    return written + [out / "report.md", out / "report.json"]
+    return [*written, out / "report.md", out / "report.json"]

@@ -87,7 +87,7 @@ def execute(spec: TrialSpec) -> Outcome:
     t0 = time.perf_counter()
     try:
         out: Outcome = {"status": "ok", "error": None} | run_trial(spec)
-    except Exception as e:  # noqa: BLE001 - a failing trial is data, not a crash of the sweep
+    except Exception as e:  # a failing trial is data, not a crash of the sweep
         where = traceback.extract_tb(e.__traceback__)[-1]
         msg = f"{type(e).__name__}: {e}".splitlines()[0]
         out = {

@@ -13,6 +13,7 @@ blitted. Frame count = samples / ``every``.
 
 from __future__ import annotations
 
+import contextlib
 import shutil
 import subprocess
 from pathlib import Path
@@ -134,7 +135,9 @@ class FrameRenderer:
             for r in sc.pursuers.radii
         ]
         self.heading_lines = live(ax.add_collection(LineCollection([], color="navy", lw=1.0, zorder=4)))
-        (self.evader,) = ax.plot([], [], marker="^", ms=9, color=EVADER_COLOUR, mec="darkred", ls="none", zorder=5, animated=True)
+        (self.evader,) = ax.plot(
+            [], [], marker="^", ms=9, color=EVADER_COLOUR, mec="darkred", ls="none", zorder=5, animated=True
+        )
         self.capture_ring = live(
             ax.add_patch(Circle((0, 0), sc.capture_radius, fill=False, ec="darkred", lw=1.2, ls="-", zorder=5))
         )
@@ -231,10 +234,8 @@ class _Mp4Sink:
 
     def close(self) -> None:
         if self.proc.stdin and not self.proc.stdin.closed:
-            try:
+            with contextlib.suppress(BrokenPipeError):
                 self.proc.stdin.close()
-            except BrokenPipeError:
-                pass
         err = self.proc.stderr.read().decode(errors="replace").strip() if self.proc.stderr else ""
         if self.proc.wait() != 0:
             raise InputError(f"{self.path}: ffmpeg failed: {err.splitlines()[-1] if err else 'unknown error'}")
@@ -279,7 +280,9 @@ def animate(
             from rich.console import Console
             from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-            columns = (TextColumn("rendering {task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn())
+            columns = (
+                TextColumn("rendering {task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn()
+            )
             with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
                 task = bar.add_task(path.name, total=len(samples))
                 for k in samples:

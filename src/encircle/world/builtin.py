@@ -69,7 +69,9 @@ def builtin_scenario(name: str, seed: int = 0, **params: Any) -> Scenario:
     return BUILTIN_SCENARIOS[name](seed, **params)
 
 
-def random_convex_polygon(rng: np.random.Generator, centre, radius: float, k_min: int = 3, k_max: int = 6) -> np.ndarray:
+def random_convex_polygon(
+    rng: np.random.Generator, centre, radius: float, k_min: int = 3, k_max: int = 6
+) -> np.ndarray:
     """A convex CCW polygon with 3..6 vertices on the circle of ``radius`` about ``centre``.
 
     Points on a circle are always in convex position; angles keep a minimum gap so no
@@ -98,7 +100,9 @@ def _place_robots(rng, lo, hi, n, radius, evader_lo, evader_hi, capture_radius):
 
 def _scatter_obstacles(rng, count, world: Box, robots, clearance, r_range):
     """``count`` random convex obstacles in ``world``, clear of the robots and each other."""
-    polys, centres, radii = [], [], []
+    polys: list[np.ndarray] = []
+    centres: list[np.ndarray] = []
+    radii: list[float] = []
     tries = 0
     while len(polys) < count:
         tries += 1
@@ -155,8 +159,7 @@ def _forest(seed: int) -> Scenario:
     P = np.array(_FOREST_PURSUERS)
     e = np.array(_FOREST_EVADER)
     obs = _scatter_obstacles(np.random.default_rng(3), 16, world, np.vstack([P, e]), 0.6, (0.5, 1.1))
-    sc = _sim_scenario("forest", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
-    return sc
+    return _sim_scenario("forest", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
 
 
 def _sim_scenario(name, world, escape, P, e, obs, max_time) -> Scenario:

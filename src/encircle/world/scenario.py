@@ -142,7 +142,10 @@ class Scenario:
         return d
 
 
-_TOP = {"name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "obstacles", "dynamics", "uncertainty", "mpc"}
+_TOP = {
+    "name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "obstacles",
+    "dynamics", "uncertainty", "mpc",
+}
 _REQUIRED = ("dt", "max_time", "capture_radius", "world", "pursuers", "evader")
 _BOX = ("xmin", "ymin", "xmax", "ymax")
 _LIMITS = ("max_acceleration", "max_jerk", "max_turn_rate")
@@ -184,7 +187,8 @@ def _strategy_fields(d: dict[str, Any], where: str) -> tuple[str | None, dict[st
     return s, dict(p)
 
 
-def _limits(d: dict[str, Any], where: str) -> dict[str, float]:
+def _limits(d: dict[str, Any], where: str) -> dict[str, Any]:
+    """The team's optional limits that are set (``Team`` keyword arguments), each positive."""
     return {k: number(d[k], f"{where}.{k}", positive=True) for k in _LIMITS if d.get(k) is not None}
 
 
