@@ -42,7 +42,14 @@ def test_parse_seeds():
 def test_route_params():
     names = ["oa-ecbvc", "oavc", "sh", "greedy"]
     sc, p, e = route_params(
-        ("obstacles=8", "shrink_gain=1.5", "sigma=0.5", "safe=false", "oa-ecbvc.loss_hysteresis=0.1", "evader.turn_sigma=0.2"),
+        (
+            "obstacles=8",
+            "shrink_gain=1.5",
+            "sigma=0.5",
+            "safe=false",
+            "oa-ecbvc.loss_hysteresis=0.1",
+            "evader.turn_sigma=0.2",
+        ),
         {"obstacles": 16, "pursuers": 4},
         names,
         "random-walk",
@@ -79,7 +86,8 @@ def test_compare_pairs_every_strategy_on_the_same_trials():
             assert _strip(row) == _strip(direct) | {"seed": seed}
     s_ref, s_am = result.summary
     assert s_ref["tc_ratio"] == {"ratio": 1.0, "lo": 1.0, "hi": 1.0, "n": s_ref["captured"]}
-    both = [(a["capture_time"], b["capture_time"]) for a, b in zip(result.trials["greedy"], result.trials["am"]) if a["captured"] and b["captured"]]
+    pairs = zip(result.trials["greedy"], result.trials["am"])
+    both = [(a["capture_time"], b["capture_time"]) for a, b in pairs if a["captured"] and b["captured"]]
     assert s_am["tc_ratio"]["n"] == len(both)
     if both:
         assert s_am["tc_ratio"]["ratio"] == pytest.approx(sum(b for _, b in both) / sum(a for a, _ in both))
@@ -124,7 +132,9 @@ def test_a_users_strategy_registered_at_run_time_is_compared_by_name():
 def test_horizon_movers_get_a_lookahead_and_unsafe_is_recorded():
     result = compare("open", ["oa-ecbvc", "greedy"], [0], dynamics="triple", unsafe=True, jobs=1, max_time=1.0)
     assert result.pursuer_params == {"oa-ecbvc": {}, "greedy": {"lookahead": 1.0, "safe": False}}
-    kept = compare("open", ["greedy"], [0], pursuer_params={"greedy": {"lookahead": 0.3}}, dynamics="triple", jobs=1, max_time=1.0)
+    kept = compare(
+        "open", ["greedy"], [0], pursuer_params={"greedy": {"lookahead": 0.3}}, dynamics="triple", jobs=1, max_time=1.0
+    )
     assert kept.pursuer_params["greedy"] == {"lookahead": 0.3}
     single = compare("open", ["greedy"], [0], jobs=1, max_time=1.0)
     assert single.pursuer_params["greedy"] == {}
@@ -143,7 +153,9 @@ def _run(args):
 
 
 def test_cli_json_and_table():
-    out = _run(["open", "--strategies", "oa-ecbvc,greedy", "--seeds", "0,1", "--jobs", "1", "--max-time", "20", "--json"])
+    out = _run(
+        ["open", "--strategies", "oa-ecbvc,greedy", "--seeds", "0,1", "--jobs", "1", "--max-time", "20", "--json"]
+    )
     assert out.exit_code == 0, out.output
     data = json.loads(out.output)
     assert data["strategies"] == ["oa-ecbvc", "greedy"] and data["seeds"] == [0, 1]
@@ -162,7 +174,7 @@ def test_cli_unsafe_reports_the_raw_laws_collisions(tmp_path):
     path.write_text(WALL)
     base = [str(path), "--strategies", "greedy,sh", "--seeds", "0", "--evader", "static", "--jobs", "1", "--json"]
     safe = json.loads(_run(base).output)
-    raw = json.loads(_run(base + ["--unsafe"]).output)
+    raw = json.loads(_run([*base, "--unsafe"]).output)
     assert [s["collisions"] for s in safe["summary"]] == [0, 0]
     assert raw["unsafe"] and all(s["collisions"] > 0 for s in raw["summary"])
 

@@ -100,9 +100,15 @@ def test_structural_errors_name_the_key(change, message):
     [
         ({"pursuers": ["oa-ecbvc", "ovac"]}, "pursuers: unknown pursuer strategy 'ovac'; did you mean 'oavc'"),
         ({"evaders": ["oa-ecbvc"]}, "evaders: unknown evader strategy 'oa-ecbvc'"),
-        ({"pursuers": {"oa-ecbvc": {"shrink_gian": 1.0}}}, "pursuers.oa-ecbvc.shrink_gian: unknown parameter; did you mean 'shrink_gain'"),
+        (
+            {"pursuers": {"oa-ecbvc": {"shrink_gian": 1.0}}},
+            "pursuers.oa-ecbvc.shrink_gian: unknown parameter; did you mean 'shrink_gain'",
+        ),
         ({"pursuers": {"oa-ecbvc": {"shrink_gain": "fast"}}}, "pursuers.oa-ecbvc.shrink_gain: expected a number"),
-        ({"scenarios": {"fig5": {"obstacle": 3}}}, "scenarios.fig5.obstacle: unknown parameter; did you mean 'obstacles'?"),
+        (
+            {"scenarios": {"fig5": {"obstacle": 3}}},
+            "scenarios.fig5.obstacle: unknown parameter; did you mean 'obstacles'?",
+        ),
         ({"scenarios": {"fig5": {"obstacles": -2}}}, "scenarios.fig5.obstacles: expected a non-negative integer"),
         ({"scenarios": ["forrest"]}, "did you mean 'forest'"),
         ({"scenarios": ["missing/scene.yaml"]}, "scene.yaml: no such file"),

@@ -301,7 +301,7 @@ def test_opening_an_older_database_adds_the_missing_metric_columns(tmp_path):
 def test_a_file_that_is_not_a_database_is_a_clear_error(tmp_path):
     path = tmp_path / "notes.sqlite"
     path.write_text("not sqlite at all, " * 100)
-    with pytest.raises(InputError, match="notes.sqlite: not a results database"):
+    with pytest.raises(InputError, match=r"notes\.sqlite: not a results database"):
         ResultStore(path)
 
 

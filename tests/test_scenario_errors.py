@@ -21,7 +21,11 @@ GOOD = {
     "capture_radius": 1.0,
     "world": {"xmin": 0, "ymin": 0, "xmax": 20, "ymax": 20},
     "escape": {"xmin": 0.1, "ymin": 0.1, "xmax": 19.9, "ymax": 19.9},
-    "pursuers": {"radius": 0.15, "max_speed": 1.0, "positions": [[10.5, 11.0], [13.0, 14.2], [14.1, 10.3], [11.2, 14.0]]},
+    "pursuers": {
+        "radius": 0.15,
+        "max_speed": 1.0,
+        "positions": [[10.5, 11.0], [13.0, 14.2], [14.1, 10.3], [11.2, 14.0]],
+    },
     "evader": {"radius": 0.15, "max_speed": 0.9, "position": [12.5, 12.0]},
     "obstacles": [[[3, 3], [4, 3], [4, 4], [3, 4]]],
 }
@@ -68,8 +72,14 @@ CASES = [
     (("obstacles", [[[3, 3], [4, 4], [4, 3], [3, 4]]]), r"obstacles\[0\]: self-intersecting"),
     (("obstacles", [[[3, 3], [4, 3], [5, 3]]]), r"obstacles\[0\]: degenerate \(zero area\)"),
     (("obstacles", [[[3, 3], [4, 3]]]), r"obstacles\[0\]: needs at least 3 distinct vertices"),
-    (("obstacles", [[[3, 3], [4, 3], [4, 4]], [[10, 10.5], [11, 10.5], [11, 11.5], [10, 11.5]]]), r"pursuers.positions\[0\]: inside obstacles\[1\]"),
-    (("obstacles", [[[10.6, 11.0], [11.5, 11.0], [11.5, 12.0]]]), r"pursuers.positions\[0\]: 0.1 m from \(radius 0.15\) obstacles\[0\]"),
+    (
+        ("obstacles", [[[3, 3], [4, 3], [4, 4]], [[10, 10.5], [11, 10.5], [11, 11.5], [10, 11.5]]]),
+        r"pursuers.positions\[0\]: inside obstacles\[1\]",
+    ),
+    (
+        ("obstacles", [[[10.6, 11.0], [11.5, 11.0], [11.5, 12.0]]]),
+        r"pursuers.positions\[0\]: 0.1 m from \(radius 0.15\) obstacles\[0\]",
+    ),
     (("obstacles", [[[12.4, 11.5], [12.6, 11.5], [12.6, 11.9]]]), r"evader.position: .* obstacles\[0\]"),
     (("pursuers.positions.1", [10.7, 11.0]), r"pursuers.positions\[0\] and \[1\]: overlap"),
     (("evader.position", [11.3, 11.4]), r"pursuers.positions\[0\]: already within capture range"),
@@ -135,11 +145,11 @@ def test_cli_bad_names_and_params(args, message):
 def test_unreadable_and_malformed_files(tmp_path):
     bad = tmp_path / "broken.yaml"
     bad.write_text("dt: [0.1\nmax_time: 3")
-    with pytest.raises(InputError, match="broken.yaml: malformed file"):
+    with pytest.raises(InputError, match=r"broken\.yaml: malformed file"):
         load_scenario(bad)
     binary = tmp_path / "blob.yaml"
     binary.write_bytes(b"\xff\xfe\x00\x81")
-    with pytest.raises(InputError, match="blob.yaml: cannot read"):
+    with pytest.raises(InputError, match=r"blob\.yaml: cannot read"):
         load_scenario(binary)
     with pytest.raises(InputError, match="cannot read"):
         load_scenario(tmp_path)  # a directory
@@ -152,7 +162,9 @@ def test_unreadable_and_malformed_files(tmp_path):
 def test_real_process_prints_no_traceback(tmp_path):
     f = tmp_path / "bad.yaml"
     f.write_text(yaml.safe_dump(edit("pursuers.radius", 0)))
-    proc = subprocess.run([sys.executable, "-m", "encircle.cli", "run", str(f)], capture_output=True, text=True, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "encircle.cli", "run", str(f)], capture_output=True, text=True, check=False
+    )
     assert proc.returncode == 2
     assert proc.stderr.strip() == "error: bad.yaml: pursuers.radius: must be positive, got 0"
     assert proc.stdout == ""

@@ -91,7 +91,8 @@ def test_choice_lists_the_choices_and_suggests_a_near_one():
 def test_check_keys_names_the_path_of_the_key():
     assert check_keys({"a": 1}, "top", ("a", "b")) == {"a": 1}
     assert error(check_keys, {"colour": 1}, "", ("color",)) == "colour: unknown key; did you mean 'color'?"
-    assert error(check_keys, {"xmn": 1}, "world", ("xmin", "xmax")) == "world.xmn: unknown key; did you mean 'xmin' or 'xmax'?"
+    near = "world.xmn: unknown key; did you mean 'xmin' or 'xmax'?"
+    assert error(check_keys, {"xmn": 1}, "world", ("xmin", "xmax")) == near
     assert error(check_keys, {"q": 1}, "world", ("xmin", "xmax")) == "world.q: unknown key; choose from xmax, xmin"
     assert error(check_keys, {}, "world", ("xmin",), required=("xmin",)) == "world.xmin: missing required key"
     assert error(check_keys, {"z": 1}, "sh", ("gain",), what="parameter") == "sh.z: unknown parameter; choose from gain"
@@ -126,7 +127,8 @@ def test_parse_items_names_the_option_and_the_item():
     assert parse_items(["a=1", " b = x ", "a=2"], "--mpc") == {"a": 2, "b": "x"}
     assert error(parse_items, ["delay"], "--uncertainty") == "--uncertainty: expected KEY=VALUE, got 'delay'"
     assert error(parse_items, ["=3"], "--uncertainty") == "--uncertainty: expected KEY=VALUE, got '=3'"
-    assert error(parse_items, ["pursuer_0"], "--delay", "ROBOT=STEPS") == "--delay: expected ROBOT=STEPS, got 'pursuer_0'"
+    robot = "--delay: expected ROBOT=STEPS, got 'pursuer_0'"
+    assert error(parse_items, ["pursuer_0"], "--delay", "ROBOT=STEPS") == robot
 
 
 def test_update_settings_merges_items_over_the_current_settings():
@@ -191,25 +193,55 @@ def _strategies_with_parameters():
 UNKNOWN_KEYS = [
     # (what, call, the path of the misspelt key, the near key it suggests, "key" or "parameter")
     ("scenario", lambda: scenario_from_dict(SCENARIO | {"dtt": 0.1}), "dtt", "dt", "key"),
-    ("scenario team", lambda: scenario_from_dict(SCENARIO | {"pursuers": SCENARIO["pursuers"] | {"max_sped": 1}}),
-     "pursuers.max_sped", "max_speed", "key"),
-    ("scenario box", lambda: scenario_from_dict(SCENARIO | {"world": SCENARIO["world"] | {"xmaxx": 1}}),
-     "world.xmaxx", "xmax", "key"),
-    ("uncertainty", lambda: scenario_from_dict(SCENARIO | {"uncertainty": {"delai": 1}}),
-     "uncertainty.delai", "delay", "key"),
-    ("uncertainty alone", lambda: uncertainty_from_dict({"eror_bound": 0.1}), "uncertainty.eror_bound", "error_bound", "key"),
+    (
+        "scenario team",
+        lambda: scenario_from_dict(SCENARIO | {"pursuers": SCENARIO["pursuers"] | {"max_sped": 1}}),
+        "pursuers.max_sped", "max_speed", "key",
+    ),
+    (
+        "scenario box",
+        lambda: scenario_from_dict(SCENARIO | {"world": SCENARIO["world"] | {"xmaxx": 1}}),
+        "world.xmaxx", "xmax", "key",
+    ),
+    (
+        "uncertainty",
+        lambda: scenario_from_dict(SCENARIO | {"uncertainty": {"delai": 1}}),
+        "uncertainty.delai", "delay", "key",
+    ),
+    (
+        "uncertainty alone",
+        lambda: uncertainty_from_dict({"eror_bound": 0.1}),
+        "uncertainty.eror_bound", "error_bound", "key",
+    ),
     ("mpc", lambda: scenario_from_dict(SCENARIO | {"mpc": {"horizon": 20}}), "mpc.horizon", "horizon_steps", "key"),
     ("mpc alone", lambda: mpc_from_dict({"solvr": "osqp"}), "mpc.solvr", "solver", "key"),
-    ("strategy params", lambda: make_strategy("oa-ecbvc", "pursuer", {"shrink_gian": 1.0}),
-     "oa-ecbvc.shrink_gian", "shrink_gain", "parameter"),
+    (
+        "strategy params",
+        lambda: make_strategy("oa-ecbvc", "pursuer", {"shrink_gian": 1.0}),
+        "oa-ecbvc.shrink_gian", "shrink_gain", "parameter",
+    ),
     ("built-in scenario params", lambda: load_scenario("fig5", obstacle=3), "fig5.obstacle", "obstacles", "parameter"),
     ("experiment file", lambda: experiment(seed=3), "exp.yaml: seed", "seeds", "key"),
-    ("experiment group", lambda: experiment(groups=[{"evader": "static"}]), "exp.yaml: groups[0].evader", "evaders", "key"),
-    ("experiment range", lambda: experiment(seeds={"from": 0, "to": 3, "stpe": 1}), "exp.yaml: seeds.stpe", "step", "key"),
-    ("experiment strategy grid", lambda: check_names(experiment(pursuers={"sh": {"gian": [1, 2]}})),
-     "exp.yaml: pursuers.sh.gian", "gain", "parameter"),
-    ("experiment scenario grid", lambda: check_names(experiment(scenarios={"fig5": {"obstacle": 3}})),
-     "exp.yaml: scenarios.fig5.obstacle", "obstacles", "parameter"),
+    (
+        "experiment group",
+        lambda: experiment(groups=[{"evader": "static"}]),
+        "exp.yaml: groups[0].evader", "evaders", "key",
+    ),
+    (
+        "experiment range",
+        lambda: experiment(seeds={"from": 0, "to": 3, "stpe": 1}),
+        "exp.yaml: seeds.stpe", "step", "key",
+    ),
+    (
+        "experiment strategy grid",
+        lambda: check_names(experiment(pursuers={"sh": {"gian": [1, 2]}})),
+        "exp.yaml: pursuers.sh.gian", "gain", "parameter",
+    ),
+    (
+        "experiment scenario grid",
+        lambda: check_names(experiment(scenarios={"fig5": {"obstacle": 3}})),
+        "exp.yaml: scenarios.fig5.obstacle", "obstacles", "parameter",
+    ),
 ]
 
 
