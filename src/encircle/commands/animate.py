@@ -4,10 +4,18 @@ from __future__ import annotations
 
 import click
 
+from .shell import examples
+
 __all__ = ["command"]
 
 
-@click.command("animate")
+@click.command(
+    "animate",
+    epilog=examples(
+        "encircle run forest --save run.npz && encircle animate run.npz run.mp4",
+        "encircle animate run.npz run.gif --every 2 --dpi 72",
+    ),
+)
 @click.argument("trajectory", type=click.Path(dir_okay=False))
 @click.argument("out", type=click.Path(dir_okay=False))
 @click.option("--every", default=1, show_default=True, type=int, help="draw every N-th sample")

@@ -10,6 +10,7 @@ import click
 from .. import settings
 from ..core import DEFAULT_PURSUERS
 from ..errors import InputError, suggest
+from .shell import complete_evader, complete_pursuer_list, complete_scenario, examples
 from .trial import EVADER_HELP, param_owners, scenario_source, strategy_name
 
 __all__ = ["command", "route_params", "summary_table"]
@@ -78,16 +79,23 @@ def summary_table(comparison):
     return table
 
 
-@click.command("compare")
-@click.argument("scenario", metavar="SCENARIO|FILE")
+@click.command(
+    "compare",
+    epilog=examples(
+        "encircle compare fig5 --param obstacles=16 --strategies oa-ecbvc,oavc,greedy --seeds 0:100",
+        "encircle compare open --strategies oa-ecbvc,sh --seeds 0:40 --format md > table.md",
+    ),
+)
+@click.argument("scenario", metavar="SCENARIO|FILE", shell_complete=complete_scenario)
 @click.option(
     "--strategies",
     default=f"{DEFAULT_PURSUERS},oavc,sh",
     show_default=True,
     help="comma-separated pursuer strategies; the first is the reference of the t_c ratio",
+    shell_complete=complete_pursuer_list,
 )
 @click.option("--seeds", default="0:100", show_default=True, help="START:STOP[:STEP] or a comma list")
-@click.option("--evader", default=None, help=EVADER_HELP)
+@click.option("--evader", default=None, help=EVADER_HELP, shell_complete=complete_evader)
 @click.option("--dynamics", default=None, help="robot model of both sides (default: the scenario's)")
 @click.option(
     "--param",

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import click
 
+from .shell import examples
+
 __all__ = ["command"]
 
 
-@click.command("export")
+@click.command("export", epilog=examples("encircle export results.sqlite --parquet parquet"))
 @click.argument("db", type=click.Path(dir_okay=False))
 @click.option("--parquet", "out_dir", required=True, type=click.Path(file_okay=False), help="directory to write into")
 def command(db, out_dir):

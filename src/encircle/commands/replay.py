@@ -4,12 +4,18 @@ from __future__ import annotations
 
 import click
 
+from .shell import examples
+
 __all__ = ["command"]
 
 
-@click.command("replay")
+@click.command(
+    "replay", epilog=examples("encircle run forest --save run.npz && encircle replay run.npz --html run.html")
+)
 @click.argument("trajectory", type=click.Path(dir_okay=False))
-@click.option("--html", "html", required=True, type=click.Path(dir_okay=False), help="write the replay page to FILE.html")
+@click.option(
+    "--html", "html", required=True, type=click.Path(dir_okay=False), help="write the replay page to FILE.html"
+)
 def command(trajectory, html):
     """Write one self-contained HTML page replaying a saved trajectory (`encircle run --save`).
 

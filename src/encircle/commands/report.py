@@ -4,10 +4,18 @@ from __future__ import annotations
 
 import click
 
+from .shell import examples
+
 __all__ = ["command"]
 
 
-@click.command("report")
+@click.command(
+    "report",
+    epilog=examples(
+        "encircle report results.sqlite --out report",
+        "encircle report results.sqlite --out report --format pdf",
+    ),
+)
 @click.argument("db", type=click.Path(dir_okay=False))
 @click.option(
     "--out", "out_dir", required=True, type=click.Path(file_okay=False), help="directory for the figures and report.md"

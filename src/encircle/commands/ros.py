@@ -14,6 +14,7 @@ import click
 from ..errors import InputError
 from ..settings import number, parse_items
 from ..world.scenario import DYNAMICS
+from .shell import examples
 
 __all__ = ["command"]
 
@@ -55,12 +56,12 @@ def _parse_pairs(pairs, what: str, form: str, **rules) -> dict:
     return {robot: number(v, f"--{what} {robot}", **rules) for robot, v in items.items()}
 
 
-@click.group(name="ros")
+@click.group(name="ros", epilog=examples("encircle ros run forest", "encircle ros world forest --loopback"))
 def command() -> None:
     """Decentralised runtime: one process per robot, positions exchanged over ROS 2 (DDS)."""
 
 
-@command.command()
+@command.command(epilog=examples("encircle ros run forest", "encircle ros run fig5 --param obstacles=8 --json"))
 @click.argument("scenario", default="forest", metavar="[SCENARIO|FILE]")
 @click.option("--seed", default=0, show_default=True, type=int)
 @click.option("--pursuers", default=None, help="pursuer strategy (default: the scenario's, else oa-ecbvc)")
@@ -198,7 +199,12 @@ def _names(value: str | None):
     return [s.strip() for s in value.split(",")] if value else None
 
 
-@command.command()
+@command.command(
+    epilog=examples(
+        "encircle ros node forest --robot pursuer_0",
+        "encircle ros node forest --robot evader_0 --loopback",
+    )
+)
 @click.argument("scenario", metavar="SCENARIO|FILE")
 @click.option(
     "--robot", required=True, help="which robot this node plans for: pursuer_<i> or evader_0 (or its name in --names)"
@@ -288,7 +294,9 @@ def node(
     node.run()
 
 
-@command.command()
+@command.command(
+    epilog=examples("encircle ros world forest", "encircle ros world forest --save run.npz --result run.json")
+)
 @click.argument("scenario", metavar="SCENARIO|FILE")
 @click.option(
     "--seed", default=0, show_default=True, type=int, help="seeds the uncertainty models (and a built-in's layout)"

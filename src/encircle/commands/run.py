@@ -7,6 +7,7 @@ import json
 import click
 
 from ..world.scenario import DYNAMICS
+from .shell import complete_evader, complete_pursuer, complete_scenario, examples
 from .trial import EVADER_HELP, PURSUERS_HELP
 
 __all__ = ["command", "metrics_table"]
@@ -43,10 +44,16 @@ def metrics_table(metrics, title: str):
     return table
 
 
-@click.command("run")
-@click.argument("scenario", default="forest", metavar="[SCENARIO|FILE]")
-@click.option("--pursuers", "pursuers", default=None, help=PURSUERS_HELP)
-@click.option("--evader", default=None, help=EVADER_HELP)
+@click.command(
+    "run",
+    epilog=examples(
+        "encircle run forest --plot forest.png",
+        "encircle run fig5 --seed 3 --param obstacles=32 --evader flee-nearest --json",
+    ),
+)
+@click.argument("scenario", default="forest", metavar="[SCENARIO|FILE]", shell_complete=complete_scenario)
+@click.option("--pursuers", "pursuers", default=None, help=PURSUERS_HELP, shell_complete=complete_pursuer)
+@click.option("--evader", default=None, help=EVADER_HELP, shell_complete=complete_evader)
 @click.option("--seed", default=0, show_default=True, type=int, help="seeds random layouts and strategies")
 @click.option(
     "--param",

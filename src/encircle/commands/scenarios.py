@@ -1,17 +1,37 @@
-"""``encircle scenarios``: the built-in scenarios, one line each."""
+"""``encircle scenarios``: the built-in scenarios, one line each (or one JSON list)."""
 
 from __future__ import annotations
 
+import json
+
 import click
+
+from .shell import examples
 
 __all__ = ["command"]
 
 
-@click.command("scenarios")
-def command():
+@click.command("scenarios", epilog=examples("encircle scenarios", "encircle scenarios --json"))
+@click.option(
+    "--json", "as_json", is_flag=True, help="print a JSON list: name, summary, seeded, params {name: {default, help}}"
+)
+def command(as_json):
     """List the built-in scenarios, one line each."""
     from ..world import BUILTIN_SCENARIOS
 
-    for name, spec in sorted(BUILTIN_SCENARIOS.items()):
+    specs = sorted(BUILTIN_SCENARIOS.items())
+    if as_json:
+        out = [
+            {
+                "name": name,
+                "summary": spec.summary,
+                "seeded": spec.seeded,
+                "params": {k: {"default": v[0], "help": v[1]} for k, v in spec.params.items()},
+            }
+            for name, spec in specs
+        ]
+        click.echo(json.dumps(out))
+        return
+    for name, spec in specs:
         params = ", ".join(f"{k}={v[0]}" for k, v in spec.params.items())
         click.echo(f"{name:10s} {spec.summary}" + (f"  [params: {params}]" if params else ""))

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from .shell import examples
+
 __all__ = ["command"]
 
 
@@ -29,7 +31,13 @@ def _progress_bar(console):
     )
 
 
-@click.command("sweep")
+@click.command(
+    "sweep",
+    epilog=examples(
+        "encircle sweep experiments/paper/fig5.yaml --db results.sqlite --jobs 2",
+        "encircle sweep experiments/paper/fig6.yaml --db results.sqlite --scheduler tcp://HOST:8786",
+    ),
+)
 @click.argument("experiment", type=click.Path(dir_okay=False))
 @click.option("--db", required=True, type=click.Path(dir_okay=False), help="SQLite results database (created if new)")
 @click.option("--jobs", "-j", default=1, show_default=True, type=int, help="local worker processes")
