@@ -8,8 +8,10 @@ obstacle density (16 per 400 m², the arena growing with m, the team in the midd
 times the registered strategies' ``plan`` calls (median over repeats), and — for the
 smaller scenes — a straightforward reference of the same step: each obstacle's
 separating plane from the QP of Eq. (11) solved by scipy (SLSQP), the cells built by
-shapely half-plane intersections. It prints the ratio. Last, the whole simulated step
-(both teams, metrics, recording) of the forest scenario (n = 7, m = 16).
+shapely half-plane intersections. It prints the ratio. Then the public
+``encircle.oa_ecbvc_cells`` on the forest's configuration (n = 7, m = 16) with the
+obstacles as a list, as a packed set, the compiled kernels alone and the reference, in the
+same run; last, the whole simulated step (both teams, metrics, recording) of the forest.
 """
 
 from __future__ import annotations
@@ -41,7 +43,7 @@ def random_scene(n: int, m: int, seed: int = 0) -> Scenario:
         p = c + rng.uniform(-ring, ring, 2)
         if np.hypot(*(p - c)) > 1.5 and all(np.hypot(*(p - q)) > 0.5 for q in P):
             P.append(p)
-    robots = np.vstack(P + [c])
+    robots = np.vstack([*P, c])
     obs = []
     centres: list[np.ndarray] = []
     while len(obs) < m:
@@ -106,7 +108,7 @@ def reference_step(sc: Scenario) -> None:
 
     for i, p in enumerate(P):
         cell = E
-        for j, q in enumerate(list(P) + [e]):
+        for j, q in enumerate([*P, e]):
             if j == i:
                 continue
             a = q - p
@@ -152,6 +154,44 @@ def kernel_only(sc: Scenario, repeats: int) -> float:
     return best * 1e6
 
 
+def public_call(sc: Scenario, repeats: int) -> dict[str, float]:
+    """``encircle.oa_ecbvc_cells`` on ``sc``'s configuration, best of ``repeats`` × 200
+    calls [µs]: with the obstacles as a list of arrays, as a packed set built once, both
+    compiled kernels alone on the packed set (the same cells), and the shapely + scipy
+    reference of the same cells."""
+    from encircle.cells import _cells_of, eq8_half
+    from encircle.geometry.obstacles import pack_obstacles
+
+    P, e = sc.pursuers.positions, sc.evader.positions[0]
+    radius, r_e = float(sc.pursuers.radii[0]), float(sc.evader.radii[0])
+    world = [sc.world.xmin, sc.world.ymin, sc.world.xmax, sc.world.ymax]
+    polygons = [np.array(o) for o in sc.obstacles]
+    packed = pack_obstacles(polygons)
+    radii = np.ascontiguousarray(sc.pursuers.radii)
+    hx, hy = eq8_half(P, e)
+    box = np.array([e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy])
+    bound = np.array(world, dtype=np.float64)
+
+    def best(call) -> float:
+        call()
+        out = math.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(200):
+                call()
+            out = min(out, (time.perf_counter() - t0) / 200)
+        return out * 1e6
+
+    kw = {"pursuer_radius": radius, "evader_radius": r_e, "world": world}
+    return {
+        "public call, list of arrays": best(lambda: encircle.oa_ecbvc_cells(P, e, polygons, **kw)),
+        "public call, packed set": best(lambda: encircle.oa_ecbvc_cells(P, e, packed, **kw)),
+        "compiled kernels alone": best(lambda: _cells_of(P, radii, e, r_e, box, bound, packed.packed)),
+        "pack_obstacles (once per set)": best(lambda: pack_obstacles(polygons)),
+        "shapely + scipy reference": time_reference(sc),
+    }
+
+
 def whole_step(repeats: int) -> float:
     sc = encircle.load_scenario("forest")
     encircle.simulate(sc)
@@ -187,6 +227,13 @@ def main() -> None:
             print(f"n={n}: m={ms[-1]} costs {table[n, ms[-1]] / table[n, 16]:.2f}× m=16")
     for n, m in ((7, 16), (20, 200)):
         print(f"compiled pursuer-cell kernel alone, n={n}, m={m}: {kernel_only(random_scene(n, m), 10):.1f} µs")
+    forest = encircle.load_scenario("forest")
+    rows = public_call(forest, args.repeats)
+    kernels, ref = rows["compiled kernels alone"], rows["shapely + scipy reference"]
+    print("oa_ecbvc_cells, forest (n=7, m=16), every cell and centroid:")
+    for label, us in rows.items():
+        speedup = f"{ref / us:8.0f}× faster than the reference"
+        print(f"  {label:32s} {us:10.1f} µs  {us / kernels:7.2f}× the kernels  {speedup}")
     print(f"whole simulated step, forest (n=7, m=16): {whole_step(max(3, args.repeats // 3)):.1f} µs")
 
 

@@ -1,12 +1,14 @@
 """encircle: cooperative multi-robot pursuit–evasion with OA-ECBVC.
 
 The public API: :func:`simulate` a trial, :func:`load_scenario` by name or file,
-:func:`oa_ecbvc_cells` for your own robot stack, and the strategy registry.
+:func:`oa_ecbvc_cells` for your own robot stack (with
+:func:`pack_obstacles` to pack its obstacles once), and the strategy registry.
 """
 
 from .cells import oa_ecbvc_cells
 from .core import Observation, Plan
 from .errors import InputError
+from .geometry.obstacles import ObstacleSet, pack_obstacles
 from .metrics import Metrics, compute_metrics
 from .sim import Result, Trajectory, load_trajectory, simulate
 from .strategies import Strategy, make_strategy, register, strategy_names
@@ -20,6 +22,7 @@ __all__ = [
     "InputError",
     "Metrics",
     "Observation",
+    "ObstacleSet",
     "Plan",
     "Result",
     "Scenario",
@@ -33,6 +36,7 @@ __all__ = [
     "load_trajectory",
     "make_strategy",
     "oa_ecbvc_cells",
+    "pack_obstacles",
     "register",
     "scenario_from_dict",
     "simulate",

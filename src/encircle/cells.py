@@ -25,6 +25,7 @@ the origin keep their digits (ALGORITHM.md §2 "Numerics").
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Sequence
 
 import numpy as np
@@ -342,11 +343,77 @@ def project_into(polygon, k, origin, point):
     return out
 
 
+@njit(cache=True, error_model="numpy")
+def _cells_of(pursuers, radii, evader, evader_radius, box, bound, obstacles):
+    """Both kernels for :func:`oa_ecbvc_cells`: ``(vertices, centroids, counts)``, the
+    (n + 1, K, 2) cells (the first ``counts[i]`` rows of each hold cell i), the (n + 1, 2)
+    centroids with NaN for an empty pursuer cell, and the (n + 1,) vertex counts."""
+    n = pursuers.shape[0]
+    polygons, goals, counts = pursuer_cells_kernel(pursuers, radii, evader, box, obstacles)
+    K = max(polygons.shape[2], max_vertices(n, obstacle_count(obstacles)))
+    ev = np.empty((2, K))
+    k, cx, cy, _ = evader_cell_kernel(pursuers, evader, evader_radius, bound, obstacles, ev)
+    vertices = np.empty((n + 1, K, 2))
+    centroids = np.empty((n + 1, 2))
+    ks = np.empty(n + 1, dtype=np.int64)
+    for i in range(n):
+        ks[i] = counts[i, 1]
+        for j in range(counts[i, 1]):
+            vertices[i, j, 0] = polygons[i, 2, j]
+            vertices[i, j, 1] = polygons[i, 3, j]
+        empty = counts[i, 2] == GOAL_EMPTY
+        centroids[i, 0] = np.nan if empty else goals[i, 0]
+        centroids[i, 1] = np.nan if empty else goals[i, 1]
+    ks[n] = k
+    for j in range(k):
+        vertices[n, j, 0] = ev[0, j]
+        vertices[n, j, 1] = ev[1, j]
+    centroids[n, 0] = cx
+    centroids[n, 1] = cy
+    return vertices, centroids, ks
+
+
 def _as_radii(value, n: int, name: str) -> np.ndarray:
+    if isinstance(value, float | int):  # the common case, without numpy's overhead
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
+        return np.full(n, float(value))
     r = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
     if not np.all(np.isfinite(r)) or np.any(r < 0):
         raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
     return r
+
+
+#: Obstacle lists packed lately, keyed on their content (see :func:`_packed`).
+_PACKED: dict[tuple, ObstacleSet] = {}
+_PACKED_SIZE = 8
+_dtype = operator.attrgetter("dtype")
+
+
+def _packed(obstacles) -> ObstacleSet:
+    """``obstacles`` packed, reusing the set packed for the same content lately.
+
+    The key is each polygon's vertex count, dtype and bytes, so an array changed in
+    place is packed again; the check costs about as much as one copy of the vertices,
+    against a few hundred µs to pack 16 obstacles.
+    """
+    if isinstance(obstacles, ObstacleSet):
+        return obstacles
+    try:
+        key = (
+            tuple(map(len, obstacles)),
+            tuple(map(_dtype, obstacles)),
+            b"".join(map(np.ndarray.tobytes, obstacles)),
+        )
+    except (AttributeError, TypeError):  # not all arrays (nested lists): pack without caching
+        return pack_obstacles(obstacles)
+    found = _PACKED.get(key)
+    if found is None:
+        found = pack_obstacles(obstacles)
+        if len(_PACKED) >= _PACKED_SIZE:
+            del _PACKED[next(iter(_PACKED))]
+        _PACKED[key] = found
+    return found
 
 
 def oa_ecbvc_cells(
@@ -393,17 +460,14 @@ def oa_ecbvc_cells(
     n = p.shape[0]
     radii = _as_radii(pursuer_radius, n, "pursuer_radius")
     r_e = float(_as_radii(evader_radius, 1, "evader_radius")[0])
-    half = eq8_half(p, e) if box_half is None else np.broadcast_to(np.asarray(box_half, float), (2,))
-    box = np.array([e[0] - half[0], e[1] - half[1], e[0] + half[0], e[1] + half[1]])
-    obs = pack_obstacles(obstacles)
-    polygons, goals, counts = pursuer_cells_kernel(p, radii, e, box, obs.packed)
-    cells = [polygons[i, 2:4, : counts[i, 1]].T.copy() for i in range(n)]
-    centroids = np.full((n + 1, 2), np.nan)
-    centroids[:n] = np.where((counts[:, 2] != GOAL_EMPTY)[:, None], goals, np.nan)
+    if box_half is None:
+        hx, hy = eq8_half(p, e)
+    else:
+        hx, hy = np.broadcast_to(np.asarray(box_half, dtype=np.float64), (2,))
+    box = np.array([e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy])
+    obs = _packed(obstacles)
     bound = box if world is None else np.asarray(world, dtype=np.float64).reshape(4)
-    ev = np.empty((2, max_vertices(n, obs.count)))
-    k, cx, cy, _ = evader_cell_kernel(p, e, r_e, bound, obs.packed, ev)
-    cells.append(ev[:, :k].T.copy())
-    centroids[n] = (cx, cy)
+    vertices, centroids, ks = _cells_of(p, radii, e, r_e, box, bound, obs.packed)
+    cells = [vertices[i, :k] for i, k in enumerate(ks.tolist())]
     return cells, centroids
 
