@@ -34,17 +34,20 @@ def _num(x, fmt: str = ".2f", unit: str = "") -> str:
     return f"{x:{fmt}}{unit}"
 
 
+def _title(c) -> str:
+    return (
+        f"{c.scenario}: {len(c.seeds)} seeds, evader {c.evader}, dynamics {c.dynamics or 'scenario default'}"
+        + (", UNSAFE (raw laws)" if c.unsafe else "")
+    )
+
+
 def summary_table(comparison):
     """A rich Table: one row per metric, one column per strategy."""
     from rich.markup import escape
     from rich.table import Table
 
     c = comparison
-    title = (
-        f"{c.scenario}: {len(c.seeds)} seeds, evader {c.evader}, dynamics {c.dynamics or 'scenario default'}"
-        + (", UNSAFE (raw laws)" if c.unsafe else "")
-    )
-    table = Table(title=escape(title), header_style="bold")
+    table = Table(title=escape(_title(c)), header_style="bold")
     table.add_column("metric")
     for s in c.summary:
         table.add_column(s["strategy"], justify="right")
@@ -60,6 +63,7 @@ def summary_table(comparison):
     )
     row("t_c mean [s]", lambda s: _num(s["tc_mean"]))
     row("t_c median [s]", lambda s: _num(s["tc_median"]))
+    row("t_c median, all trials [s] (Kaplan–Meier)", lambda s: _num(s["tc_km_median"]))
 
     def ratio(s):
         r = s["tc_ratio"]
@@ -109,7 +113,15 @@ def summary_table(comparison):
 @click.option("--jobs", type=int, default=None, help="worker processes [default: every core]")
 @click.option("--unsafe", is_flag=True, help="run sh, am, greedy raw (no projection into S_i); collisions are counted")
 @click.option("--json", "as_json", is_flag=True, help="print the summary and every trial as one JSON object")
-def command(scenario, strategies, seeds, evader, dynamics, params, max_time, jobs, unsafe, as_json):
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["table", "md", "csv", "latex"]),
+    default="table",
+    show_default=True,
+    help="the summary as the terminal table, or one row per strategy as Markdown, CSV or LaTeX",
+)
+def command(scenario, strategies, seeds, evader, dynamics, params, max_time, jobs, unsafe, as_json, fmt):
     """Run pursuer strategies on exactly the same seeds and print a paired table.
 
     Every strategy meets the same scenario, evader, dynamics and metrics; the t_c ratio
@@ -132,6 +144,8 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
     e_name = strategy_name("evader", evader, "--evader", sc_file, scenario)
     s_kw, p_kw, e_kw = route_params(params, builtin.params if builtin else {}, names, e_name)
     progress = None
+    if as_json and fmt != "table":
+        raise InputError(f"--format {fmt}: choose either it or --json")
     if not as_json and sys.stderr.isatty():
         from rich.progress import Progress
 
@@ -162,6 +176,11 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
             bar.stop()
     if as_json:
         click.echo(json.dumps(result.to_dict()))
+        return
+    if fmt != "table":
+        from ..experiments.tables import format_summary
+
+        click.echo(format_summary(result.summary, fmt, caption=_title(result)), nl=False)
         return
     from rich.console import Console
 

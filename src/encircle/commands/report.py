@@ -20,10 +20,18 @@ __all__ = ["command"]
 @click.option(
     "--out", "out_dir", required=True, type=click.Path(file_okay=False), help="directory for the figures and report.md"
 )
-def command(db, out_dir):
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["png", "pdf", "svg"]),
+    default="png",
+    show_default=True,
+    help="file format of the figures",
+)
+def command(db, out_dir, fmt):
     """Draw the paper's figures from a results database (Fig. 4b, Fig. 5, Fig. 6-style
-    paired capture times) as PNG, with report.md holding the tables behind them."""
+    paired capture times) as PNG, PDF or SVG, with report.md holding the tables behind them."""
     from ..experiments.report import write_report
 
-    for path in write_report(db, out_dir):
+    for path in write_report(db, out_dir, fmt):
         click.echo(f"written {path}")

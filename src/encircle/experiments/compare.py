@@ -10,7 +10,9 @@ strategy's by seed.
 
 Summary fields (one dict per strategy, in order): ``trials``, ``captured``,
 ``capture_rate`` and its Wilson 95 % interval ``capture_ci``; ``tc_mean``, ``tc_median``
-[s] over captured trials; ``tc_ratio`` = Σ t_c / Σ t_c of the first strategy over the
+[s] over captured trials; ``tc_km_median`` [s], the Kaplan–Meier median over every
+trial (a trial without a capture is censored, so it is None when half the trials or
+more never captured); ``tc_ratio`` = Σ t_c / Σ t_c of the first strategy over the
 seeds both captured, with a bootstrap 95 % interval (> 1: slower than the first);
 ``encircled``, ``encirclement_rate``, ``te_mean`` [s]; ``escapes``, ``timeouts``,
 ``collisions`` (events, summed) and ``trials_with_collisions``; ``d_mo_min``,
@@ -32,7 +34,7 @@ import numpy as np
 from ..core import DEFAULT_EVADER
 from ..errors import InputError, suggest
 from ..settings import number
-from .stats import paired_ratio, wilson_interval
+from .stats import km_quantile, paired_ratio, wilson_interval
 from .trials import TrialSpec, run_trial
 
 __all__ = ["LOOKAHEAD_HORIZON_MOVERS", "Comparison", "compare", "parse_seeds", "summarise"]
@@ -106,6 +108,10 @@ def _mean(xs: Sequence[float]) -> float | None:
     return float(np.mean(xs)) if len(xs) else None
 
 
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
 def _median(xs: Sequence[float]) -> float | None:
     return float(np.median(xs)) if len(xs) else None
 
@@ -137,6 +143,14 @@ def summarise(trials: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
                 "capture_ci": [lo, hi],
                 "tc_mean": _mean(tc),
                 "tc_median": _median(tc),
+                # Every trial counts: one that ends without a capture is censored after every
+                # capture time (a timeout at max_time; an escape is never captured).
+                "tc_km_median": _finite_or_none(
+                    km_quantile(
+                        [r["capture_time"] if r["captured"] else math.inf for r in rows],
+                        [bool(r["captured"]) for r in rows],
+                    )
+                ),
                 "tc_ratio": ratio.to_dict(),
                 "encircled": len(te),
                 "encirclement_rate": len(te) / n if n else None,

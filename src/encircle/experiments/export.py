@@ -3,7 +3,8 @@
 ``trials.parquet`` has every column of the ``trials`` table, the parameter mappings as
 JSON text and also flattened into one column each, named ``scenario_<name>``,
 ``pursuers_<name>`` and ``evader_<name>`` (null where a trial does not set it);
-``experiments.parquet`` has the ``experiments`` table.
+``experiments.parquet`` has the ``experiments`` table. :func:`load_frame` gives the same
+trials as a pandas DataFrame, without a file (pandas is optional: ``pip install pandas``).
 """
 
 from __future__ import annotations
@@ -16,9 +17,32 @@ from typing import Any
 from ..errors import InputError
 from .store import BOOL_COLUMNS, ResultStore
 
-__all__ = ["export_parquet", "flat_param_columns"]
+__all__ = ["export_parquet", "flat_param_columns", "load_frame"]
 
 _PREFIX = {"scenario_params": "scenario_", "pursuer_params": "pursuers_", "evader_params": "evader_"}
+
+
+def load_frame(db: str | Path, status: str | None = "ok"):
+    """The trials of a results database as a pandas DataFrame, one row per trial.
+
+    The columns of ``trials.parquet`` (see the module docstring): every stored column,
+    booleans as bool, the parameter mappings as dicts, and one flattened column per
+    parameter. ``status``: ``"ok"`` (default), another status, or None for every trial.
+    Raises :class:`encircle.errors.InputError` when pandas is not installed or ``db`` is
+    not there.
+    """
+    try:
+        import pandas as pd
+    except ImportError:
+        raise InputError("load_frame needs pandas: pip install pandas") from None
+    if not Path(db).is_file():
+        raise InputError(f"{db}: no such results database")
+    with ResultStore(db, readonly=True) as store:
+        rows = store.rows(status)
+    frame = pd.DataFrame(rows)
+    for name, values in flat_param_columns(rows).items():
+        frame[name] = values
+    return frame
 
 
 def flat_param_columns(rows: list[dict[str, Any]]) -> dict[str, list[Any]]:

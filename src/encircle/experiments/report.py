@@ -235,7 +235,7 @@ def _overview(store: ResultStore) -> str:
     ]
     exps = store.experiments()
     if exps:
-        lines += ["| experiment | hash | trials | package | git commit | first run (UTC) |", "|---|" * 6]
+        lines += ["| experiment | hash | trials | package | git commit | first run (UTC) |", "|" + "---|" * 6]
         for e in exps:
             lines.append(
                 f"| {e['name']} | `{e['hash']}` | {e['trials']} | {e['package_version']} | "
@@ -252,9 +252,16 @@ def _overview(store: ResultStore) -> str:
     return "\n".join(lines)
 
 
-def write_report(db: str | Path, out_dir: str | Path) -> list[Path]:
-    """Write fig4b.png, fig5.png, fig6.png (each only when the database has trials for
-    it), report.md and report.json (the tables) into ``out_dir``; returns the paths."""
+#: The figure formats :func:`write_report` writes (matplotlib's savefig by extension).
+FIGURE_FORMATS = ("png", "pdf", "svg")
+
+
+def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png") -> list[Path]:
+    """Write fig4b, fig5, fig6 as ``fmt`` files (png, pdf or svg; each only when the
+    database has trials for it), report.md and report.json (the tables) into
+    ``out_dir``; returns the paths."""
+    if fmt not in FIGURE_FORMATS:
+        raise ValueError(f"unknown figure format {fmt!r} (one of {', '.join(FIGURE_FORMATS)})")
     from ..viz.report_plots import plot_fig4b, plot_fig5, plot_fig6, save
 
     out = Path(out_dir)
@@ -267,10 +274,10 @@ def write_report(db: str | Path, out_dir: str | Path) -> list[Path]:
     written = []
     for name, table in tables.items():
         if table:
-            written.append(save(plots[name](table), out / f"{name}.png"))
+            written.append(save(plots[name](table), out / f"{name}.{fmt}"))
 
     def image(name: str) -> str:
-        return f"![{name}]({name}.png)\n\n" if tables[name] else ""
+        return f"![{name}]({name}.{fmt})\n\n" if tables[name] else ""
 
     md = [
         f"# Results of {Path(db).name}\n",

@@ -5,6 +5,8 @@ Shared by ``encircle compare`` and the sweep reports; pure functions of arrays.
 =====================================  ====================================================
 :func:`wilson_interval`                Wilson score interval of a success rate k/n
 :func:`paired_ratio`                   Σ b / Σ a over paired seeds, percentile bootstrap CI
+:func:`kaplan_meier`                   capture-time survival with censored trials
+:func:`km_quantile`                    a quantile (the median) of that distribution
 =====================================  ====================================================
 """
 
@@ -15,7 +17,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["BOOTSTRAP_SEED", "Z95", "PairedRatio", "paired_ratio", "wilson_interval"]
+__all__ = [
+    "BOOTSTRAP_SEED",
+    "Z95",
+    "PairedRatio",
+    "kaplan_meier",
+    "km_quantile",
+    "paired_ratio",
+    "wilson_interval",
+]
 
 #: Φ⁻¹(0.975), the two-sided 95 % normal quantile.
 Z95 = 1.959963984540054
@@ -89,3 +99,44 @@ def paired_ratio(
     tail = 50.0 * (1.0 - level)
     lo, hi = np.percentile(boot, [tail, 100.0 - tail])
     return PairedRatio(ratio, float(lo), float(hi), n)
+
+
+def kaplan_meier(times, observed) -> tuple[np.ndarray, np.ndarray]:
+    """Kaplan–Meier estimate of the survival S(t) = P(T > t) from right-censored samples.
+
+    times : (n,) [s], the event time where ``observed``, else the censoring time (may be
+    +inf: censored after every event); observed : (n,) bool. Returns ``(t, S)``, the
+    distinct event times (k,) ascending and S just after each (k,): S(t) is S[j] on
+    [t[j], t[j + 1]) and 1 before t[0]. A censoring time equal to an event time counts
+    as still at risk at that time (the usual convention).
+
+    >>> t, S = kaplan_meier([2.0, 3.0, 3.0, 5.0], [True, True, False, True])
+    >>> t.tolist(), S.round(4).tolist()
+    ([2.0, 3.0, 5.0], [0.75, 0.5, 0.0])
+    """
+    x = np.asarray(times, dtype=np.float64).ravel()
+    d = np.asarray(observed, dtype=bool).ravel()
+    if x.shape != d.shape:
+        raise ValueError(f"times and observed differ in length: {x.size} and {d.size}")
+    if np.any(np.isnan(x)) or np.any(np.isinf(x) & d):
+        raise ValueError("event times must be finite; censoring times not NaN")
+    t = np.unique(x[d])
+    at_risk = x.size - np.searchsorted(np.sort(x), t, side="left")
+    events = np.searchsorted(np.sort(x[d]), t, side="right") - np.searchsorted(np.sort(x[d]), t, side="left")
+    S = np.cumprod(1.0 - events / at_risk) if t.size else np.zeros(0)
+    return t, S
+
+
+def km_quantile(times, observed, q: float = 0.5) -> float:
+    """The q-quantile of the Kaplan–Meier distribution: the first event time where
+    1 − S(t) ≥ q; NaN when fewer than a fraction q of the samples ever see the event
+    (with censored trials counted, a median over captures alone would hide that).
+
+    >>> km_quantile([2.0, 3.0, 3.0, 5.0], [True, True, False, True])
+    3.0
+    >>> km_quantile([2.0, 9.0, 9.0], [True, False, False])
+    nan
+    """
+    t, survival = kaplan_meier(times, observed)
+    hit = np.nonzero(survival <= 1.0 - q + 1e-12)[0]
+    return float(t[hit[0]]) if hit.size else math.nan
