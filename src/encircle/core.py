@@ -19,7 +19,16 @@ import numpy as np
 
 from .geometry._kernels import encirclement_distance
 
-__all__ = ["DEFAULT_EVADER", "DEFAULT_PURSUERS", "DEFAULT_STRATEGIES", "SIDES", "Observation", "Plan", "Side", "observe"]
+__all__ = [
+    "DEFAULT_EVADER",
+    "DEFAULT_PURSUERS",
+    "DEFAULT_STRATEGIES",
+    "SIDES",
+    "Observation",
+    "Plan",
+    "Side",
+    "observe",
+]
 
 Side = Literal["pursuer", "evader"]
 #: The two sides, pursuers first (the order of every per-side tuple).

@@ -9,7 +9,9 @@ __all__ = ["command"]
 
 @click.command("replay")
 @click.argument("trajectory", type=click.Path(dir_okay=False))
-@click.option("--html", "html", required=True, type=click.Path(dir_okay=False), help="write the replay page to FILE.html")
+@click.option(
+    "--html", "html", required=True, type=click.Path(dir_okay=False), help="write the replay page to FILE.html"
+)
 def command(trajectory, html):
     """Write one self-contained HTML page replaying a saved trajectory (`encircle run --save`).
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 import importlib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-from typing import ClassVar, Protocol, runtime_checkable
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -50,7 +50,7 @@ class SolverStats:
     def __add__(self, other: SolverStats) -> SolverStats:
         return SolverStats(self.solve_ms + other.solve_ms, self.fallbacks + other.fallbacks)
 
-    def summary(self) -> dict[str, float | int]:
+    def summary(self) -> dict[str, Any]:
         """``fallbacks``, and ``solve_ms_median`` / ``solve_ms_p95`` when anything was solved
         (the :class:`~encircle.metrics.Metrics` fields)."""
         if not self.solve_ms:
@@ -84,17 +84,17 @@ class Mover(Protocol):
     def solver_stats(self) -> SolverStats | None: ...
 
 
-class _Movers(Mapping[str, type]):
+class _Movers(Mapping[str, "type[Mover]"]):
     """Movers by model name, each module imported on first use (the MPC pulls in its solvers)."""
 
-    _where = {
+    _where: ClassVar[dict[str, tuple[str, str]]] = {
         "single": (".clamp", "SingleIntegratorMover"),
         "triple": (".triple", "TripleIntegratorMover"),
         "unicycle": (".unicycle", "UnicycleMover"),
     }
     assert tuple(_where) == DYNAMICS
 
-    def __getitem__(self, name: str) -> type:
+    def __getitem__(self, name: str) -> type[Mover]:
         module, attr = self._where[name]
         return getattr(importlib.import_module(module, __package__), attr)
 
@@ -106,7 +106,7 @@ class _Movers(Mapping[str, type]):
 
 
 #: The registered movers by dynamics name (the names of :data:`encircle.world.scenario.DYNAMICS`).
-MOVERS: Mapping[str, type] = _Movers()
+MOVERS: Mapping[str, type[Mover]] = _Movers()
 
 
 def make_mover(dynamics: str, team: Team, scene: Scene, dt: float) -> Mover:

@@ -45,7 +45,15 @@ class UnicycleMover:
 
     name: ClassVar[str] = "unicycle"
 
-    def __init__(self, positions: np.ndarray, max_speed: float, dt: float, *, max_turn_rate: float | None = None, headings=None):
+    def __init__(
+        self,
+        positions: np.ndarray,
+        max_speed: float,
+        dt: float,
+        *,
+        max_turn_rate: float | None = None,
+        headings: np.ndarray | None = None,
+    ):
         self._positions = np.array(positions, dtype=np.float64).reshape(-1, 2)
         k = self._positions.shape[0]
         self.max_speed = float(max_speed)
@@ -111,7 +119,8 @@ class UnicycleMover:
         for i in range(self._positions.shape[0]):
             v, w = self._inputs(start[i], float(self.headings[i]), plan.goals[i], plan.safe[i], int(plan.safe_k[i]))
             self.speeds[i], self.turn_rates[i] = v, w
-            x, y, th = unicycle.step(self._positions[i, 0], self._positions[i, 1], float(self.headings[i]), v, w, self.dt)
+            p = self._positions[i]
+            x, y, th = unicycle.step(p[0], p[1], float(self.headings[i]), v, w, self.dt)
             self._positions[i] = (x, y)
             self.headings[i] = math.remainder(th, 2.0 * math.pi)
 

@@ -265,7 +265,9 @@ class PursuitGame:
             goals[i] = target
             targets[name] = target
         P0, e0 = self.pursuers, self.evader
-        world.move(Plan(p_goals, p_plan.safe, p_plan.safe_k, info=p_plan.info), Plan(e_goals, e_plan.safe, e_plan.safe_k))
+        world.move(
+            Plan(p_goals, p_plan.safe, p_plan.safe_k, info=p_plan.info), Plan(e_goals, e_plan.safe, e_plan.safe_k)
+        )
         self.rejected = dict.fromkeys(self.learners, False)
         # A learner of a single integrator commands its robot's velocity itself; other movers
         # keep every robot in its safe polygon themselves (and own their state).
@@ -375,4 +377,4 @@ class PursuitGame:
         """The current plans' cells (n + 1 arrays (k, 2)), for drawing."""
         p_plan, e_plan = self.plans()
         n = self.scenario.pursuers.size
-        return tuple(p_plan.cell_polygon(i) for i in range(n)) + (e_plan.cell_polygon(0),)
+        return (*(p_plan.cell_polygon(i) for i in range(n)), e_plan.cell_polygon(0))

@@ -30,7 +30,7 @@ SCHEMA_VERSION = 1
 
 def _sql_type(annotation: str) -> str:
     a = str(annotation)
-    if a.startswith("bool") or a.startswith("int"):
+    if a.startswith(("bool", "int")):
         return "INTEGER"
     if a.startswith("float"):
         return "REAL"

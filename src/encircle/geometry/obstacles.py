@@ -192,8 +192,8 @@ def _build_grid(centres: np.ndarray, radii: np.ndarray):
     start = np.zeros(nx * ny + 1, dtype=np.int64)
     for b, items in enumerate(buckets):
         start[b + 1] = start[b] + len(items)
-    items = np.array([o for bucket in buckets for o in bucket], dtype=np.int64)
-    return np.array([lo[0], lo[1], cell, nx, ny], dtype=np.float64), start, items
+    members = np.array([o for bucket in buckets for o in bucket], dtype=np.int64)
+    return np.array([lo[0], lo[1], cell, nx, ny], dtype=np.float64), start, members
 
 
 def _bucket(x: float, x0: float, cell: float, n: int) -> int:

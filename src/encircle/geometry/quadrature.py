@@ -206,7 +206,9 @@ def gaussian_centroid(xs, ys, k, ex, ey, sigma, rule):
     for t in range(1, k - 1):
         near[t - 1] = point_segment_distance(ex, ey, xs[t], ys[t], xs[t + 1], ys[t + 1])
     for t in np.argsort(near) + 1:
-        a, b, c = _triangle_moments(xs[0], ys[0], xs[t], ys[t], xs[t + 1], ys[t + 1], ex, ey, sigma, shift, rule, stack, m0)
+        a, b, c = _triangle_moments(
+            xs[0], ys[0], xs[t], ys[t], xs[t + 1], ys[t + 1], ex, ey, sigma, shift, rule, stack, m0
+        )
         m0 += a
         mx += b
         my += c

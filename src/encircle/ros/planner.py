@@ -14,8 +14,9 @@ Stale teammates. A pursuer that last heard of teammate j ``age_j`` seconds ago o
 knows that j lies within δ_j = age_j · v_max of the reported pose, so it treats j as a
 disc of radius r_j + δ_j: it tightens its safe polygon by the half-plane
 a·(x − p_i) ≤ max((‖p_j − p_i‖ − r_i − r_j − δ_j)/2, 0), a = (p_j − p_i)/‖p_j − p_i‖ —
-the gap-splitting line of Eq. (10) for the grown disc — and projects its goal into it. The polygon still contains p_i, so the step stays inside
-the original safe set as well. With fresh poses (all ages 0) nothing changes.
+the gap-splitting line of Eq. (10) for the grown disc — and projects its goal into it.
+The polygon still contains p_i, so the step stays inside the original safe set as well.
+With fresh poses (all ages 0) nothing changes.
 """
 
 from __future__ import annotations

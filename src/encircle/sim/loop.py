@@ -97,7 +97,9 @@ def planner_scene(scenario: Scenario) -> Scene:
     return Scene.from_scenario(scenario)
 
 
-def team_strategy(spec: str | Strategy | None, team: Team, side: Side, params: dict[str, Any] | None = None) -> Strategy:
+def team_strategy(
+    spec: str | Strategy | None, team: Team, side: Side, params: dict[str, Any] | None = None
+) -> Strategy:
     """The strategy one side runs: ``spec`` (a name or an instance), else the scenario
     team's ``strategy``, else :data:`~encircle.core.DEFAULT_STRATEGIES`. The team's
     ``params`` belong to the team's own strategy (or the default one): they are merged
@@ -186,7 +188,9 @@ class Recorder:
         if "box" in info:
             self.box[k] = info["box"]
 
-    def trajectory(self, scenario: Scenario, cells: tuple[np.ndarray, ...] = (), meta: dict | None = None) -> Trajectory:
+    def trajectory(
+        self, scenario: Scenario, cells: tuple[np.ndarray, ...] = (), meta: dict | None = None
+    ) -> Trajectory:
         T = self.samples
         return Trajectory(
             scenario=scenario,
@@ -331,7 +335,7 @@ class World:
         if self.plans is not None:
             p_plan, e_plan = self.plans
             n = self.scenario.pursuers.size
-            cells = tuple(p_plan.cell_polygon(i) for i in range(n)) + (e_plan.cell_polygon(0),)
+            cells = (*(p_plan.cell_polygon(i) for i in range(n)), e_plan.cell_polygon(0))
         base = {"seed": self.seed, "dynamics": self.scenario.dynamics}
         return self.recorder.trajectory(self.scenario, cells, base | dict(meta or {}))
 

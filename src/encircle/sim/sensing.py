@@ -39,7 +39,9 @@ from ..world.uncertainty import Uncertainty
 __all__ = ["Sensing", "truncated_gaussian"]
 
 
-def truncated_gaussian(rng: np.random.Generator, sigma: float, bound: float | None, shape: tuple[int, ...]) -> np.ndarray:
+def truncated_gaussian(
+    rng: np.random.Generator, sigma: float, bound: float | None, shape: tuple[int, ...]
+) -> np.ndarray:
     """(…, 2) N(0, σ²) per axis; vectors longer than ``bound`` are scaled back onto it."""
     if sigma <= 0.0:
         return np.zeros(shape)

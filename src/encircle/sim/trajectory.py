@@ -65,20 +65,19 @@ class Trajectory:
     def save(self, path: str | Path) -> None:
         """Write ``.npz`` with arrays t, pursuers, evader, encirclement_distance, phase, box,
         the final cells, and the scenario (and run metadata) as JSON text."""
-        cells = {f"cell_{i}": c for i, c in enumerate(self.cells)}
-        cells |= {k: getattr(self, k) for k in DERIVATIVE_FIELDS if getattr(self, k) is not None}
-        np.savez_compressed(
-            path,
-            t=self.t,
-            pursuers=self.pursuers,
-            evader=self.evader,
-            encirclement_distance=self.encirclement_distance,
-            phase=self.phase,
-            box=self.box,
-            scenario=np.array(json.dumps(self.scenario.to_dict())),
-            meta=np.array(json.dumps(self.meta)),
-            **cells,
-        )
+        arrays: dict[str, np.ndarray] = {
+            "t": self.t,
+            "pursuers": self.pursuers,
+            "evader": self.evader,
+            "encirclement_distance": self.encirclement_distance,
+            "phase": self.phase,
+            "box": self.box,
+            "scenario": np.array(json.dumps(self.scenario.to_dict())),
+            "meta": np.array(json.dumps(self.meta)),
+        }
+        arrays |= {f"cell_{i}": c for i, c in enumerate(self.cells)}
+        arrays |= {k: v for k in DERIVATIVE_FIELDS if (v := getattr(self, k)) is not None}
+        np.savez_compressed(path, **arrays)  # type: ignore[arg-type]  # the stub types a keyword allow_pickle
 
 
 def load_trajectory(path: str | Path) -> Trajectory:

@@ -48,7 +48,8 @@ class Strategy:
         pass
 
     def __init__(self, params: Any = None):
-        self.params = params if params is not None else self.Params()
+        #: The subclass's own ``Params`` instance (typed Any: each subclass has its fields).
+        self.params: Any = params if params is not None else self.Params()
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         self.scene = scene

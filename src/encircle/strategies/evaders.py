@@ -48,7 +48,9 @@ class EvaderStrategy(Strategy):
 
     def plan(self, obs: Observation) -> Plan:
         cell = np.empty((1, 2, self.scene.max_vertices))
-        k, gx, gy, _ = evader_cell_kernel(obs.pursuers, obs.evader, self._radius, self._world, self.scene.packed, cell[0])
+        k, gx, gy, _ = evader_cell_kernel(
+            obs.pursuers, obs.evader, self._radius, self._world, self.scene.packed, cell[0]
+        )
         goal = self.wish(obs, np.array([gx, gy]))
         # The cell contains the evader: the projected goal keeps the step inside it.
         goal = project_into(cell[0], k, obs.evader, np.asarray(goal, dtype=np.float64))
@@ -107,7 +109,8 @@ class RandomWalk(EvaderStrategy):
 
     def wish(self, obs, centroid):
         self._heading += float(self.rng.normal(0.0, self.params.turn_sigma))
-        return _direction_step(obs.evader, np.array([math.cos(self._heading), math.sin(self._heading)]), self._step_length)
+        heading = np.array([math.cos(self._heading), math.sin(self._heading)])
+        return _direction_step(obs.evader, heading, self._step_length)
 
 
 @register

@@ -98,6 +98,7 @@ class OAVC(Strategy):
 
     def plan(self, obs: Observation) -> Plan:
         polygons, counts, goals = oavc_kernel(
-            obs.pursuers, self._radii, obs.evader, self._world, float(self.params.sigma), self._obstacles, default_rule()
+            obs.pursuers, self._radii, obs.evader, self._world, float(self.params.sigma), self._obstacles,
+            default_rule(),
         )
         return Plan(goals, polygons, counts)

@@ -32,7 +32,9 @@ from .safety import ProjectedPursuer
 __all__ = ["SurroundHunt", "sh_velocities"]
 
 
-def sh_velocities(pursuers: np.ndarray, evader: np.ndarray, max_speed: float, deviation: float = math.pi / 2, gain: float = 1.0):
+def sh_velocities(
+    pursuers: np.ndarray, evader: np.ndarray, max_speed: float, deviation: float = math.pi / 2, gain: float = 1.0
+):
     """The SH law: velocities (n, 2) [m/s] and the deviation angles β (n,) [rad].
 
     pursuers : (n, 2) [m]; evader : (2,) [m]; max_speed : v_p,max [m/s];
@@ -88,5 +90,6 @@ class SurroundHunt(ProjectedPursuer):
                 raise InputError(f"gain: must be non-negative, got {self.gain}")
 
     def desired(self, obs: Observation):
-        v, _ = sh_velocities(obs.pursuers, obs.evader, self._reach / self._horizon, self.params.deviation, self.params.gain)
+        p = self.params
+        v, _ = sh_velocities(obs.pursuers, obs.evader, self._reach / self._horizon, p.deviation, p.gain)
         return obs.pursuers + v * self._horizon

@@ -6,7 +6,15 @@ self-contained HTML replay, :mod:`.frames` the per-sample cells and distances th
 
 from .static import plot_distances, plot_scene, plot_snapshots, plot_trajectory, save_figure
 
-__all__ = ["animate", "plot_distances", "plot_scene", "plot_snapshots", "plot_trajectory", "save_figure", "write_replay"]
+__all__ = [
+    "animate",
+    "plot_distances",
+    "plot_scene",
+    "plot_snapshots",
+    "plot_trajectory",
+    "save_figure",
+    "write_replay",
+]
 
 
 def animate(traj, path, **kwargs):

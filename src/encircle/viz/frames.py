@@ -99,7 +99,8 @@ def frame_boxes(traj) -> tuple[np.ndarray, np.ndarray]:
     from_eq8 = ~recorded
     for k in np.flatnonzero(from_eq8):
         e = traj.evader[k]
-        hx, hy = eq8_half(np.ascontiguousarray(traj.pursuers[k], dtype=np.float64), np.ascontiguousarray(e, dtype=np.float64))
+        P = np.ascontiguousarray(traj.pursuers[k], dtype=np.float64)
+        hx, hy = eq8_half(P, np.ascontiguousarray(e, dtype=np.float64))
         boxes[k] = (e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy)
     return boxes, from_eq8
 

@@ -73,8 +73,8 @@ class GifStream:
         self._Image = Image
         sample = np.concatenate([np.asarray(f, dtype=np.uint8) for f in palette_frames], axis=0)
         self._palette = Image.fromarray(sample, "RGB").quantize(colours, method=Image.Quantize.MEDIANCUT)
-        self._delay = max(2, int(round(100.0 / fps)))  # centiseconds; browsers clamp below 2
-        self._file = open(path, "wb")
+        self._delay = max(2, round(100.0 / fps))  # centiseconds; browsers clamp below 2
+        self._file = open(path, "wb")  # noqa: SIM115 (frames stream into it until close())
         self._previous: np.ndarray | None = None
         self._size: tuple[int, int] | None = None
         self.frames = 0

@@ -47,7 +47,9 @@ def replay_data(traj, metrics=None) -> dict:
     capture_k = capture_index(traj, metrics)
     T, n, _ = traj.pursuers.shape
     cells = [[_rounded(fc.polygon(k, i).reshape(-1)) for i in range(n + 1)] for k in range(T)]
-    hulls = [convex_hull(np.ascontiguousarray(traj.pursuers[k])).tolist() if n >= 3 else list(range(n)) for k in range(T)]
+    hulls = [
+        convex_hull(np.ascontiguousarray(traj.pursuers[k])).tolist() if n >= 3 else list(range(n)) for k in range(T)
+    ]
     headings = optional_array(traj, "pursuer_headings", "headings")
     m = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.to_dict().items()}
     return {

@@ -11,6 +11,7 @@ numbers can be read back (``line.get_ydata()``).
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 __all__ = ["plot_fig4b", "plot_fig5", "plot_fig6", "save"]
@@ -79,7 +80,7 @@ def plot_fig5(table, ax=None):
     ax = _axes(ax)
     groups = _by_series(table)
     counts = sorted({r["obstacles"] for r in table})
-    spacing = min((b - a for a, b in zip(counts, counts[1:])), default=1)
+    spacing = min((b - a for a, b in itertools.pairwise(counts)), default=1)
     for i, (series, rows) in enumerate(groups.items()):
         shift = (i - (len(groups) - 1) / 2) * min(0.06, 0.5 / len(groups)) * spacing
         x = [r["obstacles"] + shift for r in rows]

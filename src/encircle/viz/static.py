@@ -72,7 +72,9 @@ def _scene_limits(scenario, pursuers, evader, pad: float = 0.5):
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
 
 
-def plot_scene(scenario, pursuers, evader, cells=(), box=None, ax=None, show_hull: bool = True, limits=None, headings=None):
+def plot_scene(
+    scenario, pursuers, evader, cells=(), box=None, ax=None, show_hull: bool = True, limits=None, headings=None
+):
     """Draw obstacles, robots (scaled to their radii), cells, box E and the hull.
 
     pursuers : (n, 2); evader : (2,); cells : n + 1 arrays (k, 2) (pursuers, then the
