@@ -9,7 +9,6 @@ import click
 
 from .. import settings
 from ..core import DEFAULT_PURSUERS
-from ..errors import InputError, suggest
 from .trial import EVADER_HELP, param_owners, scenario_source, strategy_name
 
 __all__ = ["command", "route_params", "summary_table"]
@@ -110,12 +109,12 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
     import sys
 
     from ..experiments.compare import compare, parse_seeds
-    from ..world import DYNAMICS
+    from ..world.scenario import check_dynamics
 
     names = [strategy_name("pursuer", s.strip(), "--strategies") for s in strategies.split(",") if s.strip()]
     seed_list = parse_seeds(seeds, "--seeds")
-    if dynamics is not None and dynamics not in DYNAMICS:
-        raise InputError(f"--dynamics: unknown model {dynamics!r}{suggest(dynamics, DYNAMICS)}")
+    if dynamics is not None:
+        check_dynamics(dynamics, "--dynamics")
     if jobs is not None:
         jobs = settings.number(jobs, "--jobs", integer=True, positive=True)
     if max_time is not None:

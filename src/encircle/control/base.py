@@ -32,8 +32,7 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 import numpy as np
 
 from ..core import Plan
-from ..errors import unknown_name
-from ..world.scenario import DYNAMICS, Team
+from ..world.scenario import DYNAMICS, Team, check_dynamics
 from ..world.scene import Scene
 
 __all__ = ["MOVERS", "Mover", "SolverStats", "make_mover"]
@@ -111,6 +110,4 @@ MOVERS: Mapping[str, type[Mover]] = _Movers()
 
 def make_mover(dynamics: str, team: Team, scene: Scene, dt: float) -> Mover:
     """The mover of model ``dynamics`` for ``team`` at its start state."""
-    if dynamics not in MOVERS:
-        raise unknown_name("dynamics", dynamics, MOVERS)
-    return MOVERS[dynamics].from_team(team, scene, dt)
+    return MOVERS[check_dynamics(dynamics)].from_team(team, scene, dt)

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from ..core import DEFAULT_EVADER
-from ..errors import InputError, suggest
+from ..errors import InputError
 from ..settings import number
 from .stats import paired_ratio, wilson_interval
 from .trials import TrialSpec, run_trial
@@ -167,7 +167,8 @@ def _check(
 ):
     """Fail early, in this process, with one line naming the bad item."""
     from ..strategies.base import make_strategy
-    from ..world import DYNAMICS, load_scenario
+    from ..world import load_scenario
+    from ..world.scenario import check_dynamics
 
     if not strategies:
         raise InputError("strategies: give at least one pursuer strategy")
@@ -176,8 +177,8 @@ def _check(
     for name in strategies:
         make_strategy(name, "pursuer", pursuer_params.get(name))
     make_strategy(evader, "evader", evader_params)
-    if dynamics is not None and dynamics not in DYNAMICS:
-        raise InputError(f"dynamics: unknown model {dynamics!r}{suggest(str(dynamics), DYNAMICS)}")
+    if dynamics is not None:
+        check_dynamics(dynamics)
     return load_scenario(scenario, seed=seeds[0], **scenario_params)
 
 

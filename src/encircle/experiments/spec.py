@@ -283,7 +283,8 @@ def check_names(experiment: Experiment) -> None:
     """Check that every scenario, strategy, parameter and dynamics name exists and that
     every value is accepted, building each distinct scenario once; InputError naming the key."""
     from ..strategies.base import STRATEGIES, _load_plugins, coerce_params, strategy_names
-    from ..world import BUILTIN_SCENARIOS, DYNAMICS, load_scenario
+    from ..world import BUILTIN_SCENARIOS, load_scenario
+    from ..world.scenario import check_dynamics
 
     _load_plugins()
     built: set = set()
@@ -298,8 +299,8 @@ def check_names(experiment: Experiment) -> None:
                 for point in _points(grid):
                     coerce_params(info.params_type, point, f"{prefix}{key}.{name}")
         for dyn in g.dynamics:
-            if dyn is not None and dyn not in DYNAMICS:
-                raise InputError(f"{prefix}dynamics: unknown model {dyn!r}{suggest(dyn, DYNAMICS)}")
+            if dyn is not None:
+                check_dynamics(dyn, f"{prefix}dynamics")
         for name, grid in g.scenarios:
             for point in _points(grid):
                 ident = (name, tuple(sorted(point.items())), g.seeds[0])

@@ -20,11 +20,18 @@ from ..settings import check_keys, number
 from .planner import MPCSettings, mpc_from_dict
 from .uncertainty import Uncertainty, uncertainty_from_dict
 
-__all__ = ["DYNAMICS", "Box", "Scenario", "Team", "scenario_from_dict", "steps_for", "validate"]
+__all__ = ["DYNAMICS", "Box", "Scenario", "Team", "check_dynamics", "scenario_from_dict", "steps_for", "validate"]
 
 #: Robot models a scenario can name (``dynamics`` key); ``single`` is the clamped
 #: single integrator of ALGORITHM.md §3.
 DYNAMICS = ("single", "triple", "unicycle")
+
+
+def check_dynamics(name: Any, where: str = "dynamics") -> str:
+    """``name`` if it is a robot model of :data:`DYNAMICS`, else an InputError naming ``where``."""
+    if name not in DYNAMICS:
+        raise InputError(f"{where}: unknown model {name!r}{suggest(str(name), DYNAMICS)}")
+    return name
 
 
 def steps_for(max_time: float, dt: float) -> int:
@@ -198,9 +205,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
     name = d.get("name", default_name)
     if not isinstance(name, str) or not name:
         raise InputError(f"name: expected a non-empty string, got {name!r}")
-    dyn = d.get("dynamics", "single")
-    if dyn not in DYNAMICS:
-        raise InputError(f"dynamics: unknown model {dyn!r}{suggest(str(dyn), DYNAMICS)}")
+    dyn = check_dynamics(d.get("dynamics", "single"))
     pd = check_keys(d["pursuers"], "pursuers", _PURSUERS, ("radius", "max_speed", "positions"))
     pos = pd["positions"]
     if not isinstance(pos, (list, tuple)) or len(pos) == 0:
