@@ -75,3 +75,23 @@ def test_a_late_and_lossy_robot_keeps_the_team_safe_and_capturing(forest):
     iu, ju = np.triu_indices(P.shape[1], 1)
     gaps = np.hypot(*(P[:, iu] - P[:, ju]).transpose(2, 0, 1)) - (sc.pursuers.radii[iu] + sc.pursuers.radii[ju])
     assert gaps.min() >= -1e-9
+
+
+def test_ros_run_takes_the_model_and_uncertainty_options_of_encircle_run():
+    """The command line: `encircle ros run --dynamics … --uncertainty …` gives the metrics
+    of `encircle run` with the same options (the planning-time fields aside)."""
+    import json
+
+    from click.testing import CliRunner
+
+    from encircle.cli import cli
+
+    options = ["open", "--seed", "3", "--max-time", "4", "--dynamics", "unicycle"]
+    options += ["--uncertainty", "position_noise=0.02", "--uncertainty", "noise_bound=0.04"]
+    runner = CliRunner()
+    ref = runner.invoke(cli, ["run", *options, "--json"])
+    got = runner.invoke(cli, ["ros", "run", *options, "--domain", str(_domain()), "--json", "--timeout", "170"])
+    assert ref.exit_code == 0 and got.exit_code == 0, (ref.output, got.output)
+    a, b = json.loads(ref.output.splitlines()[-1]), json.loads(got.output.splitlines()[-1])
+    for key in ("outcome", "steps", "capture_time", "min_pursuer_distance", "mean_path_length", "evader_path_length"):
+        assert a[key] == b[key], key
