@@ -37,13 +37,15 @@ def assert_trajectory_safe(traj) -> None:
         assert worst >= -TOL, f"pursuers: clearance {worst:.3e} m below r_i + r_j"
 
 
-SCENE = st.tuples(
+LAYOUT = (
     st.integers(0, 2**31 - 1),  # generator seed
     st.sampled_from([2, 3, 4, 7, 10]),  # team size
     st.sampled_from([0, 5, 15, 30, 45]),  # obstacles (up to a crowded forest)
     st.sampled_from([(0.0, 0.0), (1e4, -1e4), (-3e3, 7e3)]),  # far from the origin too
-    st.sampled_from(["voronoi-centroid", "flee-nearest", "random-walk", "static"]),
 )
+SCENE = st.tuples(*LAYOUT, st.sampled_from(["voronoi-centroid", "flee-nearest", "random-walk", "static"]))
+#: The same scenes against the smarter evaders too (issue 11).
+SMART_SCENE = st.tuples(*LAYOUT, st.sampled_from(["voronoi-centroid", "flee-nearest", "gap-seeking", "predictive"]))
 
 
 @settings(max_examples=520, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
@@ -53,6 +55,17 @@ def test_oa_ecbvc_never_collides(scene):
     rng = np.random.default_rng(seed)
     sc = random_scene(rng, n, m, origin=origin, side=8.0 + 0.6 * m**0.5 * 2, max_time=3.0)
     result = encircle.simulate(sc, "oa-ecbvc", evader, seed=seed)
+    assert_trajectory_safe(result.trajectory)
+    assert result.metrics.collisions == 0
+
+
+@settings(max_examples=120, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(SMART_SCENE, st.sampled_from(["oa-ecbvc", "blockade"]))
+def test_new_strategy_and_smarter_evaders_never_collide(scene, pursuers):
+    seed, n, m, origin, evader = scene
+    rng = np.random.default_rng(seed)
+    sc = random_scene(rng, n, m, origin=origin, side=8.0 + 0.6 * m**0.5 * 2, max_time=3.0)
+    result = encircle.simulate(sc, pursuers, evader, seed=seed)
     assert_trajectory_safe(result.trajectory)
     assert result.metrics.collisions == 0
 

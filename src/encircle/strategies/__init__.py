@@ -2,7 +2,7 @@
 
 from ..core import Observation, Plan
 from ..world.scene import Scene
-from . import am, evaders, greedy, oa_ecbvc, oavc, sh  # noqa: F401  (register the built-ins and the §6 baselines)
+from . import am, blockade, evaders, greedy, oa_ecbvc, oavc, sh, smart_evaders  # noqa: F401  (register the built-ins and the §6 baselines)
 from .base import (
     STRATEGIES,
     Strategy,

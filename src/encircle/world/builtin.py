@@ -1,4 +1,5 @@
-"""Built-in scenarios: ``forest`` (Fig. 3), ``fig5`` (Fig. 5), ``open``, ``tunnel`` (Fig. 7).
+"""Built-in scenarios: ``forest`` (Fig. 3) and its random layouts ``forest-random``,
+``fig5`` (Fig. 5), ``open``, ``large-world`` (Fig. 5's layout, a 100 m world), ``tunnel`` (Fig. 7).
 
 Each is a function ``build(seed, **params) -> Scenario`` registered with its parameters.
 Random layouts draw from ``numpy.random.default_rng(seed)`` only, so a (name, seed,
@@ -9,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -160,6 +161,39 @@ def _forest(seed: int) -> Scenario:
     e = np.array(_FOREST_EVADER)
     obs = _scatter_obstacles(np.random.default_rng(3), 16, world, np.vstack([P, e]), 0.6, (0.5, 1.1))
     return _sim_scenario("forest", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
+
+
+@_register(
+    "forest-random",
+    "Fig. 3 with a random forest per seed: 7 pursuers south-west of the evader, 16 random convex obstacles",
+    {"obstacles": (16, "number of random convex obstacles")},
+    seeded=True,
+)
+def _forest_random(seed: int, obstacles: int) -> Scenario:
+    # Fig. 3's start (the pursuers bunched south-west, not encircled) with the trees of
+    # ``forest`` drawn afresh from the seed; obstacle sizes as in ``forest``.
+    rng = np.random.default_rng(seed)
+    world = Box(0.0, 0.0, 20.0, 20.0)
+    P = np.array(_FOREST_PURSUERS)
+    e = np.array(_FOREST_EVADER)
+    obs = _scatter_obstacles(rng, obstacles, world, np.vstack([P, e]), 0.6, (0.5, 1.1))
+    return _sim_scenario(f"forest-random-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
+
+
+#: The large world: the evader's cell (and OAVC's, AM's) is bounded by a 100 m box around
+#: the 20 m arena, and escape still means leaving the arena's 19.8 m window.
+LARGE_WORLD = Box(-40.0, -40.0, 60.0, 60.0)
+
+
+@_register(
+    "large-world",
+    "fig5's layout (4 pursuers in [10,15]², random obstacles) in a 100 m world; escape = leaving the 20 m arena",
+    {"obstacles": (16, "number of random convex obstacles"), "pursuers": (4, "number of pursuers")},
+    seeded=True,
+)
+def _large_world(seed: int, obstacles: int, pursuers: int) -> Scenario:
+    small = _fig5(seed, obstacles, pursuers)  # the same robots and obstacles as fig5, seed for seed
+    return replace(small, name=f"large-world-{obstacles}", world=LARGE_WORLD)
 
 
 def _sim_scenario(name, world, escape, P, e, obs, max_time) -> Scenario:

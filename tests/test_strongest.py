@@ -1,0 +1,98 @@
+"""Issue 11: the smarter evaders stay in their own cell, the helpers of ``blockade`` match
+closed-form oracles, and the new built-in scenarios are deterministic."""
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from scenes import random_scene
+
+import encircle
+from encircle.core import DEFAULT_PURSUERS, observe
+from encircle.errors import InputError
+from encircle.strategies import make_strategy, strategy_names
+from encircle.strategies.blockade import gap_turns, intercept_times
+from encircle.strategies.smart_evaders import widest_gap
+from encircle.world import builtin_scenario
+from encircle.world.scene import Scene
+
+TOL = 1e-9
+
+
+def test_the_new_strategies_are_registered():
+    assert {"gap-seeking", "predictive"} <= set(strategy_names("evader"))
+    assert "blockade" in strategy_names("pursuer")
+    assert DEFAULT_PURSUERS == "oa-ecbvc"  # the paper's method stays the default
+
+
+@pytest.mark.parametrize("name", ["gap-seeking", "predictive"])
+def test_smart_evaders_stay_in_their_own_cell_and_clear_of_obstacles(name):
+    for seed in range(6):
+        rng = np.random.default_rng(70 + seed)
+        sc = random_scene(
+            rng, 3 + seed % 4, 10 + 3 * seed, origin=[(0.0, 0.0), (1e4, -1e4)][seed % 2], side=10.0, max_time=2.0
+        )
+        scene = Scene.from_scenario(sc)
+        evader = make_strategy(name, "evader")
+        evader.reset(scene, np.random.default_rng(seed))
+        result = encircle.simulate(sc, "oa-ecbvc", name, seed=seed)
+        traj = result.trajectory
+        for t in range(0, traj.steps, 3):  # the plan of a recorded state keeps its goal in the cell
+            obs = observe(0.1 * t, t, traj.pursuers[t], traj.evader[t])
+            plan = evader.plan(obs)
+            cell = shapely.Polygon(plan.cell_polygon(0))
+            assert cell.buffer(1e-7 * max(1.0, abs(obs.evader).max())).covers(shapely.Point(plan.goals[0]))
+        e = shapely.points(traj.evader)
+        for poly in sc.obstacles:
+            assert (shapely.distance(e, shapely.Polygon(poly)) - sc.evader.radii[0]).min() >= -TOL
+
+
+def test_widest_gap_is_the_longest_hull_edge_and_points_out():
+    square = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 1.0], [0.0, 1.0], [2.0, 0.5]])
+    mid, normal = widest_gap(square, np.array([2.0, 0.5]))
+    assert mid[1] in (0.0, 1.0) and mid[0] == pytest.approx(2.0)
+    assert normal @ (mid - np.array([2.0, 0.5])) > 0  # outward
+
+
+def test_gap_seeking_runs_away_from_the_hull_when_outside_it():
+    sc = random_scene(np.random.default_rng(3), 3, 0, side=30.0, max_time=0.5)
+    evader = make_strategy("gap-seeking", "evader")
+    evader.reset(Scene.from_scenario(sc), np.random.default_rng(0))
+    pursuers = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    obs = observe(0.0, 0, pursuers, np.array([3.0, 3.0]))
+    step = evader.plan(obs).goals[0] - obs.evader
+    assert step / np.hypot(*step) == pytest.approx(np.array([1.0, 1.0]) / math.sqrt(2.0))
+
+
+def test_intercept_times_match_the_closed_form():
+    # Evader at (5, 0) running +y at 0.6 m/s, pursuer at the origin at 1 m/s:
+    # 25 + 0.36 T² = T²  →  T = 5/0.8 = 6.25 s.
+    t = intercept_times(np.array([[0.0, 0.0]]), np.array([5.0, 0.0]), np.array([0.0, 0.6]), 1.0, 100.0)
+    assert t[0] == pytest.approx(6.25)
+    assert intercept_times(np.array([[0.0, 0.0]]), np.array([5.0, 0.0]), np.array([0.0, 0.6]), 1.0, 2.0)[0] == 2.0
+    still = intercept_times(np.array([[0.0, 0.0]]), np.array([3.0, 4.0]), np.zeros(2), 1.0, 100.0)
+    assert still[0] == pytest.approx(5.0)
+
+
+def test_gap_turns_even_out_the_angles():
+    p = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])  # gaps π/2, π/2, π about the origin
+    g = gap_turns(p, np.zeros(2))
+    assert g.sum() == pytest.approx(0.0)
+    assert g[0] == pytest.approx(-math.pi / 2) and g[2] == pytest.approx(math.pi / 2) and g[1] == pytest.approx(0.0)
+
+
+def test_blockade_rejects_bad_parameters():
+    with pytest.raises(InputError, match="cell_weight"):
+        make_strategy("blockade", "pursuer", {"cell_weight": 2})
+    with pytest.raises(InputError, match="horizon"):
+        make_strategy("predictive", "evader", {"horizon": -1})
+
+
+def test_new_scenarios_are_deterministic_and_large_world_keeps_fig5s_robots():
+    a, b = builtin_scenario("forest-random", seed=4), builtin_scenario("forest-random", seed=4)
+    assert len(a.obstacles) == 16 and all(np.array_equal(x, y) for x, y in zip(a.obstacles, b.obstacles))
+    assert a.pursuers.size == 7 and np.all(a.pursuers.positions < a.evader.positions[0])  # south-west
+    big, small = builtin_scenario("large-world", seed=4), builtin_scenario("fig5", seed=4)
+    assert np.array_equal(big.pursuers.positions, small.pursuers.positions)
+    assert big.world.xmax - big.world.xmin == 100.0 and big.escape == small.escape
