@@ -34,7 +34,7 @@ def _clearance(traj) -> float:
 
 
 def test_the_baselines_are_registered():
-    assert {"oa-ecbvc", "oavc", "sh", "am", "greedy"} <= set(strategy_names("pursuer"))
+    assert {"oa-ecbvc", "oavc", "sh", "am", "greedy", "blockade"} <= set(strategy_names("pursuer"))
     for name in ("sh", "am", "greedy"):
         assert STRATEGIES[name].params_type().safe is True
 
@@ -48,7 +48,7 @@ def test_every_pursuer_strategy_runs_every_builtin_scenario_safely(scenario):
         assert result.trajectory.steps > 0
 
 
-@pytest.mark.parametrize("name", ["oavc", "sh", "am", "greedy"])
+@pytest.mark.parametrize("name", ["oavc", "sh", "am", "greedy", "blockade"])
 def test_baselines_stay_safe_in_near_contact_scenes_far_from_the_origin(name):
     for seed in range(18):
         rng = np.random.default_rng(500 + seed)
