@@ -1,7 +1,7 @@
 """``blockade``: the project's own pursuer, built on OA-ECBVC's cells and safe sets.
 
 Each rule, what it borrows, and why (the numbers: docs/strongest.md, measured on the
-tuning seeds 1000–1039, disjoint from the evaluation seeds 0–99):
+tuning seeds 1000–1009, disjoint from the evaluation seeds 0–99):
 
 ==============================  =========================================================
 rule                            source
