@@ -10,7 +10,9 @@ ROS 2 type               DDS type name                                       use
 =======================  ==================================================  =========================
 geometry_msgs/PoseStamped ``geometry_msgs::msg::dds_::PoseStamped_``          ``rt/<robot>/pose``,
                                                                              ``rt/mocap/<robot>/pose``
+nav_msgs/Odometry        ``nav_msgs::msg::dds_::Odometry_``                  a robot's pose (``--pose-type``)
 geometry_msgs/Twist      ``geometry_msgs::msg::dds_::Twist_``                ``rt/<robot>/cmd_vel``
+geometry_msgs/TwistStamped ``geometry_msgs::msg::dds_::TwistStamped_``       ``rt/<robot>/cmd_vel`` (``--cmd-type``)
 encircle_msgs/StepPlan   ``encircle_msgs::msg::dds_::StepPlan_``             ``rt/<robot>/plan``
 std_msgs/String          ``std_msgs::msg::dds_::String_``                    ``rt/encircle/status``
 =======================  ==================================================  =========================
@@ -29,6 +31,12 @@ its side's :class:`~encircle.core.Plan` for one step, in float64 (``Point32`` of
 Units are ROS's (REP 103): metres, seconds, m/s, the ``world`` frame (x, y in the
 plane, z = 0). In the simulated runtime a pose's ``header.stamp`` is the simulated time
 k·Δt of step k.
+
+QoS (ROS 2 names): :func:`lockstep_qos` (reliable, transient local, keep last 64) on
+every topic of the simulated runtime; on a real robot (``--clock wall``) the readers
+take :func:`sensor_qos` (best effort, volatile, keep last 1, which any publisher
+matches) and the poses, commands and markers are written with :func:`live_qos`
+(reliable, transient local, keep last 1, which any reader matches).
 """
 
 # No `from __future__ import annotations`: cyclonedds resolves the field types at run time.
@@ -43,28 +51,35 @@ from cyclonedds.util import duration
 __all__ = [
     "STATUS_TOPIC",
     "Header",
+    "Odometry",
     "Point",
     "Pose",
     "PoseStamped",
+    "PoseWithCovariance",
     "Quaternion",
     "StepPlan",
     "String",
     "Time",
     "Twist",
+    "TwistStamped",
+    "TwistWithCovariance",
     "Vector3",
     "cmd_topic",
     "header",
+    "live_qos",
     "lockstep_qos",
     "loopback_config",
     "mocap_topic",
-    "pose_stamped",
     "plan_topic",
+    "pose_stamped",
     "pose_topic",
     "ros_topic",
     "sensor_qos",
     "stamp_seconds",
     "step_plan",
     "twist",
+    "twist_stamped",
+    "yaw",
 ]
 
 
@@ -130,6 +145,36 @@ class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
 
 @dataclass
 @annotate.final
+class TwistStamped(IdlStruct, typename="geometry_msgs::msg::dds_::TwistStamped_"):
+    header: Header = field(default_factory=Header)
+    twist: Twist = field(default_factory=Twist)
+
+
+@dataclass
+@annotate.final
+class PoseWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
+    pose: Pose = field(default_factory=Pose)
+    covariance: types.array[types.float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@dataclass
+@annotate.final
+class TwistWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::TwistWithCovariance_"):
+    twist: Twist = field(default_factory=Twist)
+    covariance: types.array[types.float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@dataclass
+@annotate.final
+class Odometry(IdlStruct, typename="nav_msgs::msg::dds_::Odometry_"):
+    header: Header = field(default_factory=Header)
+    child_frame_id: str = ""
+    pose: PoseWithCovariance = field(default_factory=PoseWithCovariance)
+    twist: TwistWithCovariance = field(default_factory=TwistWithCovariance)
+
+
+@dataclass
+@annotate.final
 class StepPlan(IdlStruct, typename="encircle_msgs::msg::dds_::StepPlan_"):
     header: Header = field(default_factory=Header)
     goal: Point = field(default_factory=Point)
@@ -145,9 +190,20 @@ class String(IdlStruct, typename="std_msgs::msg::dds_::String_"):
     data: str = ""
 
 
-def pose_stamped(x: float, y: float, t: float, frame_id: str = "world") -> PoseStamped:
-    """A planar pose at (x, y) [m], stamped ``t`` [s]."""
-    return PoseStamped(header(t, frame_id), Pose(Point(float(x), float(y), 0.0)))
+def pose_stamped(x: float, y: float, t: float, frame_id: str = "world", heading: float = 0.0) -> PoseStamped:
+    """A planar pose at (x, y) [m] facing ``heading`` [rad] (about +z), stamped ``t`` [s]."""
+    return PoseStamped(header(t, frame_id), Pose(Point(float(x), float(y), 0.0), _quaternion(heading)))
+
+
+def _quaternion(heading: float) -> Quaternion:
+    if heading == 0.0:
+        return Quaternion()
+    return Quaternion(0.0, 0.0, math.sin(0.5 * heading), math.cos(0.5 * heading))
+
+
+def yaw(q: Quaternion) -> float:
+    """The heading [rad] of orientation ``q``: its rotation about +z (ZYX yaw)."""
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
 def header(t: float, frame_id: str = "world") -> Header:
@@ -169,14 +225,28 @@ def step_plan(t: float, goal, safe, phase: int = -1, box=None, tightened: bool =
     )
 
 
-def stamp_seconds(msg: PoseStamped | StepPlan) -> float:
+def stamp_seconds(msg: PoseStamped | Odometry | StepPlan | TwistStamped) -> float:
     """The header stamp of a pose in seconds."""
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
-def twist(vx: float, vy: float) -> Twist:
-    """A planar velocity command (vx, vy) [m/s] in the world frame."""
-    return Twist(Vector3(float(vx), float(vy), 0.0), Vector3())
+def twist(vx: float, vy: float, omega: float = 0.0) -> Twist:
+    """A planar velocity command: linear (vx, vy) [m/s], angular.z ``omega`` [rad/s]."""
+    return Twist(Vector3(float(vx), float(vy), 0.0), Vector3(0.0, 0.0, float(omega)))
+
+
+def odometry(
+    x: float, y: float, t: float, frame_id: str = "world", heading: float = 0.0, child_frame_id: str = "base_link"
+) -> Odometry:
+    """An Odometry at (x, y) [m] facing ``heading`` [rad], stamped ``t`` [s] (zero twist and covariances)."""
+    pose = Pose(Point(float(x), float(y), 0.0), _quaternion(heading))
+    return Odometry(header(t, frame_id), child_frame_id, PoseWithCovariance(pose))
+
+
+def twist_stamped(t: float, frame_id: str, vx: float, vy: float = 0.0, omega: float = 0.0) -> TwistStamped:
+    """A planar command stamped ``t`` [s] in ``frame_id``: linear (vx, vy) [m/s], angular.z
+    ``omega`` [rad/s]."""
+    return TwistStamped(header(t, frame_id), twist(vx, vy, omega))
 
 
 def ros_topic(name: str) -> str:
@@ -212,6 +282,16 @@ def lockstep_qos(depth: int = 64) -> Qos:
         Policy.Reliability.Reliable(duration(seconds=1)),
         Policy.Durability.TransientLocal,
         Policy.History.KeepLast(depth),
+    )
+
+
+def live_qos() -> Qos:
+    """Reliable, transient-local, keep-last 1: what a real robot's node writes (its pose,
+    its commands, markers). Every reader QoS matches it (best effort or reliable,
+    volatile or transient local), and a late reader gets only the newest sample — none
+    at all once the node has gone."""
+    return Qos(
+        Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal, Policy.History.KeepLast(1)
     )
 
 
