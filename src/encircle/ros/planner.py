@@ -14,8 +14,16 @@ Stale teammates. A pursuer that last heard of teammate j ``age_j`` seconds ago o
 knows that j lies within δ_j = age_j · v_max of the reported pose, so it treats j as a
 disc of radius r_j + δ_j: it tightens its safe polygon by the half-plane
 a·(x − p_i) ≤ max((‖p_j − p_i‖ − r_i − r_j − δ_j)/2, 0), a = (p_j − p_i)/‖p_j − p_i‖ —
-the gap-splitting line of Eq. (10) for the grown disc — and projects its goal into it. The polygon still contains p_i, so the step stays inside
-the original safe set as well. With fresh poses (all ages 0) nothing changes.
+the gap-splitting line of Eq. (10) for the grown disc — and projects its goal into it.
+The polygon still contains p_i, so the step stays inside the original safe set as
+well. With fresh poses (all ages 0) nothing changes.
+
+Inside the world box. With ``keep_inside`` a pursuer's safe polygon is also clipped by
+the world box's four half-planes moved in by its radius, x_lo + r_i ≤ x ≤ x_hi − r_i and
+likewise in y (each offset floored at the robot's own position, so the polygon keeps
+p_i), and its goal projected into the result: the robot's disc never leaves the arena
+by its own step. Off by default, so the rows equal the centralised loop's (the box
+then only bounds the evader's cell, Eq. 20); ``encircle ros node`` turns it on.
 """
 
 from __future__ import annotations
@@ -58,10 +66,11 @@ class RobotPlanner:
 
     ``strategy`` is the side's Strategy instance (``make_strategy``); ``seed`` the trial
     seed, split per side as in ``simulate``; ``scenario`` carries the model and the
-    uncertainty (whose declared error bound inflates the radii the strategy plans with).
+    uncertainty (whose declared error bound inflates the radii the strategy plans with);
+    ``keep_inside`` keeps a pursuer inside the world box (module docstring).
     """
 
-    def __init__(self, scenario: Scenario, index: int, strategy: Strategy, seed: int = 0):
+    def __init__(self, scenario: Scenario, index: int, strategy: Strategy, seed: int = 0, keep_inside: bool = False):
         n = scenario.pursuers.size
         if not 0 <= index <= n:
             raise ValueError(f"robot index {index} out of range 0..{n}")
@@ -76,6 +85,7 @@ class RobotPlanner:
         team = self.scene.scenario.evader if self.is_evader else self.scene.scenario.pursuers
         self.max_speed = team.max_speed
         self.radius = float(team.radii[0 if self.is_evader else index])
+        self.keep_inside = bool(keep_inside) and not self.is_evader
 
     def command(self, step: int, positions: np.ndarray, ages: np.ndarray | None = None) -> Command:
         """Plan step ``step`` on ``positions`` (n + 1, 2) [m] (pursuers, then the evader).
@@ -92,6 +102,8 @@ class RobotPlanner:
         p = e if self.is_evader else P[self.index]
         safe = plan.safe_polygon(row)
         tightened = False
+        if self.keep_inside:
+            safe, goal = self._inside_box(safe, goal, p)
         if not self.is_evader and ages is not None and np.any(ages[:n] > 0):
             safe, goal, tightened = self._tighten(safe, goal, p, P, ages[:n])
         target = clamped_step(p[None, :], goal[None, :], self.max_speed, sc.dt)[0]
@@ -104,6 +116,26 @@ class RobotPlanner:
             int(plan.info.get("phase", -1)),
             None if box is None else np.asarray(box, dtype=np.float64),
         )
+
+    def _inside_box(self, polygon, goal, p):
+        lo_x, lo_y, hi_x, hi_y = self.scenario.world.as_array()
+        r = self.radius
+        local = polygon - p
+        clipped = False
+        for normal, offset in (
+            ((1.0, 0.0), hi_x - r - p[0]),
+            ((-1.0, 0.0), p[0] - lo_x - r),
+            ((0.0, 1.0), hi_y - r - p[1]),
+            ((0.0, -1.0), p[1] - lo_y - r),
+        ):
+            if np.max(local @ np.asarray(normal)) > max(offset, 0.0):
+                local = clip_halfplane(local, normal, max(offset, 0.0))
+                clipped = True
+        if not clipped:
+            return polygon, goal
+        if len(local) == 0:
+            return np.array([p]), p.copy()
+        return p + local, p + closest_point(local, goal - p)
 
     def _tighten(self, polygon, goal, p, P, ages):
         radii = self.scene.scenario.pursuers.radii  # as the strategy plans: inflated by any error bound
