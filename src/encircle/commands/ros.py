@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 
 import click
 
@@ -16,6 +17,9 @@ from ..settings import number, parse_items
 from ..world.scenario import DYNAMICS
 
 __all__ = ["command"]
+
+#: The pose types a node reads (``encircle.ros.robot_io.POSE_TYPES``; cyclonedds is imported lazily).
+POSE_CHOICES = ("pose", "odometry")
 
 
 def _need_cyclonedds() -> None:
@@ -48,6 +52,25 @@ def _robots(scenario: str, seed: int, names: str | None, loopback: bool):
         raise InputError(f"--names: {e}") from None
 
 
+def _domain(domain: int | None) -> int:
+    """``--domain``, else ``ROS_DOMAIN_ID``, else 0; checked to lie in 0..232."""
+    import os
+
+    where = "--domain"
+    if domain is None:
+        text = os.environ.get("ROS_DOMAIN_ID", "").strip()
+        if not text:
+            return 0
+        where = "ROS_DOMAIN_ID"
+        try:
+            domain = int(text)
+        except ValueError:
+            raise InputError(f"ROS_DOMAIN_ID: expected an integer 0..232, got {text!r}") from None
+    if not 0 <= domain <= 232:
+        raise InputError(f"{where}: expected 0..232, got {domain}")
+    return domain
+
+
 def _parse_pairs(pairs, what: str, form: str, **rules) -> dict:
     """``{ROBOT: value}`` of the ``--what ROBOT=VALUE`` items, each value checked by
     :func:`encircle.settings.number` with ``rules``."""
@@ -68,7 +91,7 @@ def command() -> None:
 @click.option(
     "--param", "params", multiple=True, metavar="KEY=VALUE", help="scenario or strategy parameter, as in `encircle run`"
 )
-@click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id (ROS_DOMAIN_ID)")
+@click.option("--domain", default=None, type=int, help="DDS domain id 0..232 (default: ROS_DOMAIN_ID, else 0)")
 @click.option(
     "--pose-timeout",
     default=None,
@@ -103,6 +126,12 @@ def command() -> None:
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object at the end")
 @click.option("--timeout", default=600.0, show_default=True, type=float, help="[s] wall-clock limit of the whole run")
+@click.option(
+    "--network",
+    is_flag=True,
+    help="use the environment's DDS configuration (CYCLONEDDS_URI, else cyclonedds's default) instead of loopback",
+)
+@click.option("--keep-inside", is_flag=True, help="keep the pursuers inside the world box (changes the run)")
 def run(
     scenario,
     seed,
@@ -121,6 +150,8 @@ def run(
     save,
     as_json,
     timeout,
+    network,
+    keep_inside,
 ):
     """Run SCENARIO with one process per robot and a world process, on loopback.
 
@@ -137,6 +168,7 @@ def run(
         raise InputError(f"--max-time: must be positive, got {max_time}")
     if progress_every < 1:
         raise InputError(f"--progress-every: must be at least 1, got {progress_every}")
+    domain = _domain(domain)
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
     sc = trial_settings(sc, dynamics, uncertainty, mpc)
     delay_steps = _parse_pairs(delays, "delay", "ROBOT=STEPS", integer=True, non_negative=True)
@@ -147,7 +179,7 @@ def run(
     n = sc.pursuers.size
     echo(
         f"{sc.name}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process "
-        f"({sc.dynamics} dynamics); DDS domain {domain} on loopback"
+        f"({sc.dynamics} dynamics); DDS domain {domain} {'on the network' if network else 'on loopback'}"
     )
     try:
         result = run_runtime(
@@ -166,6 +198,8 @@ def run(
             progress=echo,
             progress_every=progress_every,
             save=save,
+            loopback=not network,
+            keep_inside=keep_inside,
         )
     except KeyboardInterrupt:
         echo("stopped; all processes ended")
@@ -175,7 +209,15 @@ def run(
     lat = result.latency
     if as_json:
         click.echo(
-            json.dumps(result.metrics | {"outcome": result.outcome, "latency": lat, "wall_time": result.wall_time})
+            json.dumps(
+                result.metrics
+                | {
+                    "outcome": result.outcome,
+                    "latency": lat,
+                    "wall_time": result.wall_time,
+                    "startup_time": result.startup_time,
+                }
+            )
         )
         return
     m = result.metrics
@@ -190,6 +232,7 @@ def run(
         f"pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms "
         f"over {lat['samples']} commands"
     )
+    echo(f"start-up: {result.startup_time:.1f} s from the command to the first step")
     if save:
         echo(f"trajectory written to {save}")
 
@@ -207,7 +250,7 @@ def _names(value: str | None):
 @click.option("--pursuers", default=None, help="pursuer strategy (for a pursuer node)")
 @click.option("--evader", default=None, help="evader strategy (for the evader node)")
 @click.option("--param", "params", multiple=True, metavar="KEY=VALUE", help="a parameter of this robot's strategy")
-@click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id (ROS_DOMAIN_ID)")
+@click.option("--domain", default=None, type=int, help="DDS domain id 0..232 (default: ROS_DOMAIN_ID, else 0)")
 @click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evader")
 @click.option(
     "--clock",
@@ -216,7 +259,58 @@ def _names(value: str | None):
     show_default=True,
     help="world: lock-step on the localisation stamps; wall: plan every dt of wall time (real robots)",
 )
-@click.option("--localisation", default=None, help="ROS topic of this robot's own pose (default /mocap/<robot>/pose)")
+@click.option(
+    "--localisation", default=None, help="ROS topic of this robot's own pose (default /mocap/{robot}/pose; a template)"
+)
+@click.option(
+    "--localisation-type",
+    type=click.Choice(list(POSE_CHOICES)),
+    default="pose",
+    show_default=True,
+    help="the own pose's type: PoseStamped or nav_msgs/Odometry",
+)
+@click.option(
+    "--pose-topic",
+    default="/{robot}/pose",
+    show_default=True,
+    help="template of every robot's pose topic, as the teammates read it",
+)
+@click.option(
+    "--pose-type",
+    "pose_types",
+    multiple=True,
+    metavar="[ROBOT=]pose|odometry",
+    help="type of the robots' pose topics (ROBOT=TYPE for one robot; default pose)",
+)
+@click.option("--cmd-topic", default="/{robot}/cmd_vel", show_default=True, help="template of the command topic")
+@click.option(
+    "--cmd-type",
+    type=click.Choice(["twist", "twist-stamped"]),
+    default="twist",
+    show_default=True,
+    help="geometry_msgs/Twist or TwistStamped",
+)
+@click.option(
+    "--cmd-frame",
+    type=click.Choice(["world", "body"]),
+    default=None,
+    help="command frame (default: world for the single integrator, body for the unicycle)",
+)
+@click.option("--world-frame", default="world", show_default=True, help="the frame_id every pose must carry")
+@click.option("--base-frame", default="base_link", show_default=True, help="frame_id of body-frame TwistStamped")
+@click.option(
+    "--max-pose-age",
+    default=None,
+    type=float,
+    help="[s] command zero while the own pose is older than this (default 3 dt)",
+)
+@click.option(
+    "--keep-inside/--no-keep-inside",
+    default=True,
+    show_default=True,
+    help="keep a pursuer inside the world box (its four half-planes added to the safe set)",
+)
+@click.option("--markers", is_flag=True, help="publish the safe polygon and goal on /<robot>/markers (MarkerArray)")
 @click.option(
     "--pose-timeout",
     default=0.1,
@@ -235,7 +329,13 @@ def _names(value: str | None):
     help="fault injection: drop own-pose messages with this probability",
 )
 @click.option("--fault-seed", default=0, type=int, hidden=True)
-@click.option("--idle-timeout", default=math.inf, type=float, help="[s] stop after this long without localisation")
+@click.option(
+    "--idle-timeout",
+    default=30.0,
+    show_default=True,
+    type=float,
+    help="[s] stop after this long without localisation (inf: never)",
+)
 @click.option("--loopback", is_flag=True, help="use a loopback-only DDS configuration")
 def node(
     scenario,
@@ -248,6 +348,17 @@ def node(
     names,
     clock,
     localisation,
+    localisation_type,
+    pose_topic,
+    pose_types,
+    cmd_topic,
+    cmd_type,
+    cmd_frame,
+    world_frame,
+    base_frame,
+    max_pose_age,
+    keep_inside,
+    markers,
     pose_timeout,
     delay_steps,
     drop,
@@ -255,19 +366,29 @@ def node(
     idle_timeout,
     loopback,
 ):
-    """One robot's planner: subscribe to every robot's pose, publish this robot's cmd_vel."""
+    """One robot's planner: read every robot's pose, publish this robot's plan or command.
+
+    With --clock wall every way out (a status message, Ctrl-C, SIGTERM, the idle
+    timeout, an error) sends a zero command, and a stale own pose commands zero until
+    fresh poses return.
+    """
     _need_cyclonedds()
 
-    from ..ros.messages import ros_topic
     from ..ros.node import NodeOptions, PlannerNode
     from ..ros.planner import RobotPlanner
+    from ..ros.robot_io import expand
     from ..sim.loop import team_strategy
 
+    domain = _domain(domain)
     sc, ros_names = _robots(scenario, seed, names, loopback)
     if robot not in ros_names:
         raise InputError(f"--robot {robot}: no such robot; robots are {', '.join(ros_names)}")
     if not 0 <= drop <= 1 or delay_steps < 0 or not pose_timeout >= 0:
         raise InputError("--drop must be in [0, 1], --delay-steps and --pose-timeout non-negative")
+    if not idle_timeout > 0:
+        raise InputError(f"--idle-timeout: must be positive, got {idle_timeout}")
+    if max_pose_age is not None and not max_pose_age > 0:
+        raise InputError(f"--max-pose-age: must be positive, got {max_pose_age}")
     index = ros_names.index(robot)
     side = "evader" if index == sc.pursuers.size else "pursuer"
     team = sc.evader if side == "evader" else sc.pursuers
@@ -275,17 +396,48 @@ def node(
     options = NodeOptions(
         clock=clock,
         pose_timeout=pose_timeout,
-        localisation=ros_topic(localisation) if localisation else None,
+        localisation=expand(localisation, robot) if localisation else None,
+        localisation_type=localisation_type,
+        pose_topic=pose_topic,
+        pose_types=_pose_types(pose_types, ros_names),
+        cmd_topic=cmd_topic,
+        cmd_type=cmd_type,
+        cmd_frame=cmd_frame,
+        world_frame=world_frame,
+        base_frame=base_frame,
+        max_pose_age=max_pose_age,
+        markers=markers,
         delay_steps=delay_steps,
         drop=drop,
         idle_timeout=idle_timeout,
         fault_seed=fault_seed,
     )
     try:
-        node = PlannerNode(RobotPlanner(sc, index, strategy, seed), ros_names, domain, options)
-    except ValueError as e:
+        planner = RobotPlanner(sc, index, strategy, seed, keep_inside=keep_inside)
+        ros_node = PlannerNode(
+            planner, ros_names, domain, options, log=lambda line: click.echo(f"{robot}: {line}", err=True)
+        )
+    except InputError:
+        raise
+    except ValueError as e:  # a scenario the planner refuses
         raise InputError(f"ros node: {e}") from None
-    node.run()
+    ros_node.run()
+
+
+def _pose_types(items, names: list[str]) -> dict[str, str]:
+    """``{robot: type}`` from ``--pose-type TYPE`` (every robot) and ``ROBOT=TYPE`` items."""
+    out: dict[str, str] = {}
+    for item in items:
+        robot, sep, kind = item.partition("=")
+        if not sep:
+            robot, kind = "", item
+        if kind not in POSE_CHOICES:
+            raise InputError(f"--pose-type {item}: expected pose or odometry (optionally ROBOT=TYPE)")
+        if robot and robot not in names:
+            raise InputError(f"--pose-type {item}: no such robot; robots are {', '.join(names)}")
+        for name in [robot] if robot else names:
+            out[name] = kind
+    return out
 
 
 @command.command()
@@ -293,7 +445,7 @@ def node(
 @click.option(
     "--seed", default=0, show_default=True, type=int, help="seeds the uncertainty models (and a built-in's layout)"
 )
-@click.option("--domain", default=0, show_default=True, type=int, help="DDS domain id")
+@click.option("--domain", default=None, type=int, help="DDS domain id 0..232 (default: ROS_DOMAIN_ID, else 0)")
 @click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evader")
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
 @click.option("--progress-every", default=50, show_default=True, type=int)
@@ -305,19 +457,24 @@ def node(
     "--startup-timeout", default=60.0, show_default=True, type=float, help="[s] wait this long for every node"
 )
 @click.option("--loopback", is_flag=True, help="use a loopback-only DDS configuration")
-def world(scenario, seed, domain, names, max_time, progress_every, save, result, startup_timeout, loopback):
+@click.option(
+    "--markers", is_flag=True, help="publish box E, the pursuers' hull and the obstacles on /encircle/markers"
+)
+def world(scenario, seed, domain, names, max_time, progress_every, save, result, startup_timeout, loopback, markers):
     """The simulated world: integrate every cmd_vel, publish ground truth on /mocap/<robot>/pose."""
     _need_cyclonedds()
 
     from ..ros.world import WorldProcess
 
+    domain = _domain(domain)
     sc, ros_names = _robots(scenario, seed, names, loopback)
-    proc = WorldProcess(sc, ros_names, domain, max_time, seed)
+    proc = WorldProcess(sc, ros_names, domain, max_time, seed, markers=markers)
     try:
-        proc.wait_for_robots(startup_timeout)
+        proc.wait_for_robots(startup_timeout, progress=click.echo)
     except TimeoutError as e:
         raise InputError(f"ros world: {e}") from None
     click.echo(f"all {len(ros_names)} robots up; running")
+    started_at = time.time()
     try:
         out = proc.run(progress=click.echo, progress_every=progress_every)
     except TimeoutError as e:
@@ -333,6 +490,7 @@ def world(scenario, seed, domain, names, max_time, progress_every, save, result,
                     "metrics": out.metrics.to_dict(),
                     "latency": out.latency_summary(),
                     "wall_time": out.wall_time,
+                    "started_at": started_at,
                 },
                 f,
             )

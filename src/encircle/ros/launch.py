@@ -1,16 +1,24 @@
 """Start the whole decentralised runtime on loopback: one world process and one planner
 process per robot (``encircle ros run``).
 
-Every process gets a loopback-only DDS configuration (:func:`.messages.loopback_config`)
-and the same domain id. The scenario is resolved once and handed to every process as a
-JSON scenario file, so all of them plan on the same obstacles. Children are always
-reaped: on return, on error and on Ctrl-C they are terminated, then killed.
+Every process gets a loopback-only DDS configuration (:func:`.messages.loopback_config`;
+``loopback=False`` keeps the environment's, so a stock ROS 2 system on the network sees
+the run) and the same domain id. The scenario is resolved once and handed to every
+process as a JSON scenario file, so all of them plan on the same obstacles. Children are
+always reaped: on return, on error and on Ctrl-C they are terminated, then killed.
+
+Start-up. The launcher first compiles (or, after the first run, loads) the numba kernels
+itself, so that every child loads them from the same on-disk cache (numba's, next to the
+sources or in ``NUMBA_CACHE_DIR``, which the children inherit) instead of compiling them
+nine times over; it says what it waits for — the kernels, the processes, discovery — and
+how long it took from the call to the first step (:attr:`RuntimeResult.startup_time`).
 """
 
 from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import signal
 import subprocess
@@ -42,6 +50,7 @@ class RuntimeResult:
     trajectory: Any
     wall_time: float
     logs: dict[str, str] = field(default_factory=dict)
+    startup_time: float = float("nan")  # [s] from the call to the first step
 
 
 def spawn_command(*args: str) -> list[str]:
@@ -86,6 +95,8 @@ def run_runtime(
     progress: Callable[[str], None] | None = print,
     progress_every: int = 50,
     save: str | Path | None = None,
+    loopback: bool = True,
+    keep_inside: bool = False,
 ) -> RuntimeResult:
     """Run ``scenario`` with separate processes on loopback and return the world's report.
 
@@ -95,7 +106,12 @@ def run_runtime(
     delay_steps, drop : per robot name (``pursuer_2``, ``evader_0``), the node's own-pose
     messages are published that many steps late / dropped with that probability.
     timeout : wall-clock limit [s] for the whole run.
+    loopback : confine DDS to the loopback interface (else the environment's configuration).
+    keep_inside : the pursuers' nodes keep them inside the world box (the run then
+        differs from :func:`encircle.simulate` wherever that box binds).
     """
+    started = time.time()
+    say = progress or (lambda line: None)
     from .node import robot_ros_names
 
     names = robot_ros_names(scenario)
@@ -105,8 +121,13 @@ def run_runtime(
                 raise InputError(f"--{what} {name}: no such robot; robots are {', '.join(names)}")
     if not 0 <= domain <= 232:
         raise InputError(f"--domain: expected 0..232, got {domain}")
-    env = dict(os.environ, CYCLONEDDS_URI=loopback_config(max_participants=len(names) + 8))
-    _warm_kernels(scenario)
+    env = dict(os.environ)
+    if loopback:
+        env["CYCLONEDDS_URI"] = loopback_config(max_participants=len(names) + 8)
+    say("loading the compiled kernels (a first run compiles them, about a minute) ...")
+    t_warm = time.perf_counter()
+    cache = _warm_kernels(scenario)
+    say(f"kernels ready in {time.perf_counter() - t_warm:.1f} s (cache {cache}); starting {len(names) + 1} processes")
     with _terminate_as_interrupt(), tempfile.TemporaryDirectory(prefix="encircle-ros-") as tmp:
         tmp_path = Path(tmp)
         sc_file = tmp_path / "scenario.json"
@@ -144,6 +165,7 @@ def run_runtime(
                     "node", *common, "--robot", name, "--seed", str(seed), "--pose-timeout", repr(pose_timeout)
                 )
                 cmd += ["--idle-timeout", repr(timeout)]  # orphans end themselves
+                cmd += [] if keep_inside else ["--no-keep-inside"]  # as encircle run
                 if i < scenario.pursuers.size:
                     cmd += (["--pursuers", pursuers] if pursuers else []) + _param_args(pursuer_params)
                 else:
@@ -181,15 +203,18 @@ def run_runtime(
         trajectory=traj,
         wall_time=report["wall_time"],
         logs=texts,
+        startup_time=report.get("started_at", math.nan) - started,
     )
 
 
-def _warm_kernels(scenario: Scenario) -> None:
+def _warm_kernels(scenario: Scenario) -> str:
     """Compile (or load) the numba kernels once here, so the children load them from the
-    cache instead of each compiling them at start-up."""
+    cache instead of each compiling them at start-up; returns where the cache is."""
+    from ..sim.loop import event_code
     from ..sim.simulator import simulate
 
     simulate(scenario, max_time=2 * scenario.dt)
+    return str(getattr(getattr(event_code, "_cache", None), "_cache_path", "numba's default"))
 
 
 @contextlib.contextmanager

@@ -1,9 +1,11 @@
 """One robot's planner as a DDS participant: ``encircle ros node``.
 
 Subscribes to its own localisation (``rt/mocap/<robot>/pose`` by default — the world
-process, or a real motion-capture system), republishes it as ``rt/<robot>/pose`` for its
-teammates, subscribes to every teammate's ``rt/<other>/pose``, and publishes what it
-plans.
+process, or a real motion-capture system), republishes it on its pose topic
+(``rt/<robot>/pose``) for its teammates, subscribes to every teammate's pose topic, and
+publishes what it plans. Topics are templates (``/{robot}/odom``) and each pose is a
+``PoseStamped`` or an ``Odometry`` (:mod:`.robot_io`); a pose in another frame than the
+world frame stops the node with an error naming the topic.
 
 Two clocks:
 
@@ -15,46 +17,62 @@ Two clocks:
   safe polygon, stamped k·Δt), which the world process executes with the scenario's
   robot model — any of ``single``, ``triple``, ``unicycle``.
 - ``wall`` (a real robot): every Δt of wall time the node plans on the latest poses,
-  their age taken from their stamps against the wall clock, and publishes its velocity
-  on ``rt/<robot>/cmd_vel`` (``geometry_msgs/Twist``, world frame, m/s): a holonomic
-  base, so the scenario's model must be the single integrator.
+  their age taken from their stamps against the wall clock, and publishes the
+  velocity command its base takes on ``rt/<robot>/cmd_vel`` (:class:`.robot_io.CommandShaper`:
+  ``Twist`` or ``TwistStamped``, world or body frame; the single integrator or the
+  unicycle).
+
+Safe stops (``wall``). Every way out of :meth:`PlannerNode.run` — a message on
+``rt/encircle/status`` (capture, escape, timeout), Ctrl-C, SIGTERM, the idle timeout,
+a frame error, any exception — publishes a zero command and waits (up to 1 s) for the
+readers to acknowledge it. While the robot's own pose is older than ``max_pose_age``
+(by its stamp, or by when it arrived, whichever is older; default 3·Δt) the node
+commands zero every Δt and says so; it resumes when fresh poses return. Teammates'
+stale poses are handled by the planner (grown discs). A SIGKILL or a power cut cannot
+send anything: a base needs its own command timeout too (``diff_drive_controller``'s
+``cmd_vel_timeout``).
 
 Fault injection for tests and demos: ``delay_steps`` publishes the robot's own pose
 that many steps late, ``drop`` drops each own-pose message with that probability.
-The node stops on a message on ``rt/encircle/status``, on Ctrl-C, or after
-``idle_timeout`` seconds without localisation.
+The node stops on a message on ``rt/encircle/status``, on Ctrl-C or SIGTERM, or after
+``idle_timeout`` seconds without localisation (counted from the start too).
 """
 
 from __future__ import annotations
 
 import collections
+import contextlib
 import math
+import signal
+import sys
+import threading
 import time
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..world.scenario import Scenario
 from .messages import (
     STATUS_TOPIC,
-    PoseStamped,
+    Odometry,
     StepPlan,
     String,
-    Twist,
-    cmd_topic,
+    live_qos,
     lockstep_qos,
     mocap_topic,
+    odometry,
     plan_topic,
     pose_stamped,
-    pose_topic,
     sensor_qos,
-    stamp_seconds,
     step_plan,
-    twist,
 )
 from .planner import RobotPlanner
+from .robot_io import POSE_TYPES, CommandShaper, check_frame, expand, planar_pose
 
-__all__ = ["NodeOptions", "PlannerNode", "robot_ros_names"]
+__all__ = ["NodeOptions", "PlannerNode", "robot_ros_names", "terminate_as_interrupt"]
+
+_POSES = tuple(POSE_TYPES.values())
 
 
 def robot_ros_names(scenario: Scenario, names: list[str] | None = None) -> list[str]:
@@ -69,70 +87,133 @@ def robot_ros_names(scenario: Scenario, names: list[str] | None = None) -> list[
 
 @dataclass(frozen=True)
 class NodeOptions:
-    """How a node runs (see the module docstring)."""
+    """How a node runs (see the module docstring). Topic templates are ROS names in
+    which ``{robot}`` stands for a robot's name."""
 
     clock: str = "world"  # "world" (lock-step on localisation stamps) or "wall"
     pose_timeout: float = 0.1  # [s] wait for teammates' current poses; inf = exact lock-step
     localisation: str | None = None  # DDS topic of the robot's own pose; None: rt/mocap/<robot>/pose
+    localisation_type: str = "pose"  # "pose" (PoseStamped) or "odometry"
+    pose_topic: str = "/{robot}/pose"  # every robot's pose, as the teammates read it
+    pose_types: Mapping[str, str] = field(default_factory=dict)  # per robot name; default "pose"
+    cmd_topic: str = "/{robot}/cmd_vel"
+    cmd_type: str = "twist"  # "twist" or "twist-stamped"
+    cmd_frame: str | None = None  # "world" or "body"; None: world (single), body (unicycle)
+    world_frame: str = "world"  # the frame_id every pose must carry
+    base_frame: str = "base_link"  # the frame_id of a body-frame TwistStamped
+    max_pose_age: float | None = None  # [s] own pose older than this: command zero; None: 3·Δt
+    markers: bool = False  # publish the safe polygon and goal on rt/<robot>/markers
     delay_steps: int = 0  # publish the own pose this many steps late
     drop: float = 0.0  # probability of dropping each own-pose message
-    idle_timeout: float = math.inf  # [s] stop after this long without localisation
+    idle_timeout: float = 30.0  # [s] stop after this long without localisation
     fault_seed: int = 0
 
 
 class PlannerNode:
-    """A :class:`~encircle.ros.planner.RobotPlanner` wired to DDS topics."""
+    """A :class:`~encircle.ros.planner.RobotPlanner` wired to DDS topics.
 
-    def __init__(self, planner: RobotPlanner, names: list[str], domain: int, options: NodeOptions = NodeOptions()):
+    ``log(line)`` gets what the node has to say (stops, stale poses); None: stderr.
+    """
+
+    def __init__(
+        self,
+        planner: RobotPlanner,
+        names: list[str],
+        domain: int,
+        options: NodeOptions = NodeOptions(),
+        log: Callable[[str], None] | None = None,
+    ):
         from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
         from cyclonedds.domain import DomainParticipant
         from cyclonedds.pub import DataWriter
         from cyclonedds.sub import DataReader
         from cyclonedds.topic import Topic
 
-        if options.clock == "wall" and planner.scenario.dynamics != "single":
-            raise ValueError(
-                f"clock wall: a real base takes velocity commands (the single integrator), "
-                f"not the {planner.scenario.dynamics!r} model's"
+        sc = planner.scenario
+        lockstep = options.clock == "world"
+        team = sc.evader if planner.is_evader else sc.pursuers
+        self.shaper = None
+        if not lockstep:  # checks the model and the command options first
+            self.shaper = CommandShaper(
+                sc.dynamics,
+                options.cmd_type,
+                options.cmd_frame,
+                options.world_frame,
+                options.base_frame,
+                team.max_speed,
+                team.max_turn_rate,
+                sc.dt,
             )
+        for name, kind in {**options.pose_types, names[planner.index]: options.localisation_type}.items():
+            if kind not in POSE_TYPES:
+                raise ValueError(f"pose type of {name}: {kind!r}, expected one of {', '.join(POSE_TYPES)}")
         self.planner = planner
         self.names = names
         self.me = names[planner.index]
         self.options = options
-        self.dt = planner.scenario.dt
+        self.dt = sc.dt
+        self.max_pose_age = 3 * sc.dt if options.max_pose_age is None else options.max_pose_age
+        self._log = log or (lambda line: print(f"{self.me}: {line}", file=sys.stderr, flush=True))
         self.participant = dp = DomainParticipant(domain)
-        lockstep = options.clock == "world"
         wqos = lockstep_qos()
         rqos = lockstep_qos() if lockstep else sensor_qos()
+        pose_topics = [expand(options.pose_topic, n) for n in names]
+        if len(set(pose_topics)) < len(names):
+            raise ValueError(f"--pose-topic {options.pose_topic}: the robots' topics must differ (use {{robot}})")
         local_topic = options.localisation or mocap_topic(self.me)
-        self.republish = local_topic != pose_topic(self.me)
+        self.local_topic = local_topic
+        self.republish = local_topic != pose_topics[planner.index]
+        topics: dict[str, Topic] = {}
 
         def topic(name, kind):
-            return Topic(dp, name, kind, qos=wqos)
+            if name not in topics:
+                topics[name] = Topic(dp, name, kind, qos=wqos)
+            return topics[name]
 
-        self.localisation = DataReader(dp, topic(local_topic, PoseStamped), qos=rqos)
+        def kind_of(name):
+            return POSE_TYPES[options.pose_types.get(name, "pose")]
+
+        self.localisation = DataReader(dp, topic(local_topic, POSE_TYPES[options.localisation_type]), qos=rqos)
         self.team = {
-            j: DataReader(dp, topic(pose_topic(name), PoseStamped), qos=rqos)
+            j: (pose_topics[j], DataReader(dp, topic(pose_topics[j], kind_of(name)), qos=rqos))
             for j, name in enumerate(names)
             if j != planner.index
         }
-        self.pose_writer = DataWriter(dp, topic(pose_topic(self.me), PoseStamped), qos=wqos) if self.republish else None
+        self.pose_writer = None
+        self._own_kind = kind_of(self.me)
+        if self.republish:
+            own = pose_topics[planner.index]
+            self.pose_writer = DataWriter(dp, topic(own, self._own_kind), qos=wqos if lockstep else live_qos())
         # What the node publishes: its plan row for the world process, or a base's cmd_vel.
-        kind, name = (StepPlan, plan_topic(self.me)) if lockstep else (Twist, cmd_topic(self.me))
-        self.command_writer = DataWriter(dp, topic(name, kind), qos=wqos)
+        if lockstep:
+            self.command_writer = DataWriter(dp, topic(plan_topic(self.me), StepPlan), qos=wqos)
+        else:
+            assert self.shaper is not None
+            cmd = expand(options.cmd_topic, self.me)
+            self.command_writer = DataWriter(dp, topic(cmd, self.shaper.message_type), qos=live_qos())
+        self.marker_writer = None
+        if options.markers:
+            from .markers import MarkerArray
+
+            self.marker_writer = DataWriter(dp, topic(f"rt/{self.me}/markers", MarkerArray), qos=live_qos())
         self.status = DataReader(dp, topic(STATUS_TOPIC, String), qos=lockstep_qos(depth=4))
         self.waitset = WaitSet(dp)
         mask = SampleState.Any | ViewState.Any | InstanceState.Any
-        self._conditions = [ReadCondition(r, mask) for r in [self.localisation, self.status, *self.team.values()]]
+        readers = [self.localisation, self.status, *(r for _, r in self.team.values())]
+        self._conditions = [ReadCondition(r, mask) for r in readers]
         for c in self._conditions:
             self.waitset.attach(c)
         n1 = len(names)
-        self.positions = np.array(np.vstack([planner.scenario.pursuers.positions, planner.scenario.evader.positions]))
+        self.positions = np.array(np.vstack([sc.pursuers.positions, sc.evader.positions]))
+        self.heading = 0.0  # [rad] the robot's own, from its localisation
         self.stamps = np.full(n1, -math.inf)  # [s] stamp of the latest pose of each robot
+        self._own_arrival = -math.inf  # [s] monotonic time the latest own pose arrived
         self._outbox: collections.deque = collections.deque()
         self._rng = np.random.default_rng([options.fault_seed, planner.index])
         self.stopped = False
+        self.holding = False  # commanding zero for a stale own pose
         self.steps = 0
+        self.zeros = 0  # zero commands sent
 
     # -- input --------------------------------------------------------------------------
     def _wait(self, seconds: float) -> None:
@@ -141,23 +222,33 @@ class PlannerNode:
         if seconds > 0:
             self.waitset.wait(duration(seconds=min(seconds, 3600.0)))
 
-    def _drain(self) -> PoseStamped | None:
+    def _drain(self):
         """Take every pending sample; return the newest own localisation, if any."""
-        if self.status.take(8):
+        status = self.status.take(8)
+        if status:
             self.stopped = True
-        for j, reader in self.team.items():
+            said = [m.data for m in status if isinstance(m, String)]
+            self._log(f"stopping: {said[-1] if said else 'the status writer left'}")
+        world_frame = self.options.world_frame
+        for j, (name, reader) in self.team.items():
             for s in reader.take(64):
-                if isinstance(s, PoseStamped) and stamp_seconds(s) >= self.stamps[j]:
-                    self.stamps[j] = stamp_seconds(s)
-                    self.positions[j] = (s.pose.position.x, s.pose.position.y)
+                if not isinstance(s, _POSES):  # an instance-state sample carries no pose
+                    continue
+                check_frame(s, world_frame, name)
+                x, y, _, stamp = planar_pose(s)
+                if stamp >= self.stamps[j]:
+                    self.stamps[j] = stamp
+                    self.positions[j] = (x, y)
         newest = None
         for s in self.localisation.take(64):
-            if isinstance(s, PoseStamped):
-                newest = s
+            if not isinstance(s, _POSES):
+                continue
+            check_frame(s, world_frame, self.local_topic)
+            newest = s
         return newest
 
     # -- output -------------------------------------------------------------------------
-    def _publish_own(self, msg: PoseStamped) -> None:
+    def _publish_own(self, msg) -> None:
         if self.pose_writer is None:
             return
         opt = self.options
@@ -171,33 +262,90 @@ class PlannerNode:
         ages = np.maximum(now - self.stamps, 0.0)
         ages[self.planner.index] = 0.0
         cmd = self.planner.command(step, self.positions, ages)
-        if self.options.clock == "world":
+        if self.shaper is None:
             self.command_writer.write(step_plan(step * self.dt, cmd.goal, cmd.safe, cmd.phase, cmd.box, cmd.tightened))
         else:
-            self.command_writer.write(twist(cmd.velocity[0], cmd.velocity[1]))
+            p = self.positions[self.planner.index]
+            lx, ly, wz = self.shaper.velocity(p, self.heading, cmd.velocity, cmd.goal, cmd.safe)
+            self.command_writer.write(self.shaper.message(now, lx, ly, wz))
+        if self.marker_writer is not None:
+            self._publish_markers(now, cmd)
         self.steps += 1
 
-    def _take_localisation(self, msg: PoseStamped) -> float:
-        i = self.planner.index
-        self.positions[i] = (msg.pose.position.x, msg.pose.position.y)
-        self.stamps[i] = stamp_seconds(msg)
-        if self.republish:
-            self._publish_own(
-                pose_stamped(msg.pose.position.x, msg.pose.position.y, stamp_seconds(msg), msg.header.frame_id)
+    def _publish_markers(self, t: float, cmd) -> None:
+        from .markers import MarkerArray, delete_all, outline_marker, sphere_marker
+
+        frame = self.options.world_frame
+        colour = (0.9, 0.2, 0.2, 1.0) if self.planner.is_evader else (0.2, 0.4, 0.9, 1.0)
+        self.marker_writer.write(  # type: ignore[union-attr]
+            MarkerArray(
+                [
+                    delete_all(t, frame),
+                    outline_marker(t, f"{self.me}/safe", 0, cmd.safe, colour, frame_id=frame),
+                    sphere_marker(t, f"{self.me}/goal", 0, cmd.goal, 2 * self.planner.radius / 3, colour, frame),
+                ]
             )
+        )
+
+    def send_zero(self) -> None:
+        """Publish a zero command (a real robot's base stops), if this node commands one."""
+        if self.shaper is None:
+            return
+        self.command_writer.write(self.shaper.zero(time.time()))
+        self.zeros += 1
+
+    def _safe_stop(self) -> None:
+        from cyclonedds.util import duration
+
+        if self.shaper is None:
+            return
+        self.send_zero()
+        with contextlib.suppress(Exception):
+            self.command_writer.wait_for_acks(duration(seconds=1))
+
+    def _take_localisation(self, msg) -> float:
+        i = self.planner.index
+        x, y, heading, stamp = planar_pose(msg)
+        self.positions[i] = (x, y)
+        self.heading = heading
+        self.stamps[i] = stamp
+        self._own_arrival = time.monotonic()
+        if self.republish:
+            frame = msg.header.frame_id
+            if self._own_kind is Odometry:
+                self._publish_own(odometry(x, y, stamp, frame, heading, self.options.base_frame))
+            else:
+                self._publish_own(pose_stamped(x, y, stamp, frame, heading))
         return self.stamps[i]
+
+    def own_pose_age(self) -> float:
+        """[s] how old the robot's own pose is: by its stamp against the wall clock, or by
+        when it arrived, whichever is older (inf before the first)."""
+        i = self.planner.index
+        return max(time.time() - self.stamps[i], time.monotonic() - self._own_arrival)
 
     # -- loops --------------------------------------------------------------------------
     def run(self) -> int:
-        """Run until stopped; returns the number of commands sent."""
+        """Run until stopped; returns the number of commands sent. Every way out sends a
+        zero command first (wall clock)."""
         try:
-            if self.options.clock == "world":
-                self._run_lockstep()
-            else:
-                self._run_wall()
+            with terminate_as_interrupt():
+                if self.options.clock == "world":
+                    self._run_lockstep()
+                else:
+                    self._run_wall()
         except KeyboardInterrupt:
-            pass
+            self._log("stopping: interrupted")
+        finally:
+            self._safe_stop()
         return self.steps
+
+    def _idle(self, last_heard: float) -> bool:
+        idle = time.monotonic() - last_heard
+        if idle > self.options.idle_timeout:
+            self._log(f"stopping: no localisation on /{self.local_topic.removeprefix('rt/')} for {idle:.1f} s")
+            return True
+        return False
 
     def _run_lockstep(self) -> None:
         last_heard = time.monotonic()
@@ -205,7 +353,7 @@ class PlannerNode:
         while not self.stopped:
             msg = self._drain()
             if msg is None:
-                if time.monotonic() - last_heard > self.options.idle_timeout:
+                if self._idle(last_heard):
                     return
                 self._wait(0.5)
                 continue
@@ -238,10 +386,40 @@ class PlannerNode:
             if msg is not None:
                 self._take_localisation(msg)
                 last_heard = time.monotonic()
-            elif time.monotonic() - last_heard > self.options.idle_timeout:
+            elif self._idle(last_heard):
                 return
-            if time.monotonic() >= next_tick and np.isfinite(self.stamps[self.planner.index]):
-                self._plan_and_send(step, time.time())
-                step += 1
-                next_tick += self.dt
+            now = time.monotonic()
+            if now >= next_tick:
+                age = self.own_pose_age()
+                if age > self.max_pose_age:
+                    if not self.holding:
+                        what = "no own pose yet" if math.isinf(age) else f"own pose {age:.2f} s old"
+                        self._log(f"{what} (limit {self.max_pose_age:.2f} s): commanding zero")
+                        self.holding = True
+                    self.send_zero()
+                else:
+                    if self.holding:
+                        self._log("own pose fresh again: resuming")
+                        self.holding = False
+                    self._plan_and_send(step, time.time())
+                    step += 1
+                next_tick = max(next_tick + self.dt, now)  # never a burst after a stall
             self._wait(max(next_tick - time.monotonic(), 0.001))
+
+
+@contextlib.contextmanager
+def terminate_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt while inside (main thread only), so the ways out
+    of a process stopped by its supervisor run as on Ctrl-C."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)

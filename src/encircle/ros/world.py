@@ -12,6 +12,10 @@ the events of ``encircle run`` (capture, escape, timeout) are checked by the sam
 function. It stops on an event or Ctrl-C and then says so on ``rt/encircle/status``
 (``std_msgs/String``, ``"done <outcome> <step>"``).
 
+With ``markers`` it also publishes, every step, box E, the pursuers' convex hull and the
+obstacles as ``visualization_msgs/MarkerArray`` on ``rt/encircle/markers``
+(:mod:`.markers`).
+
 Latency: for every robot and step it records the time from publishing the poses of
 step k to receiving that robot's plan of step k (the round trip through localisation,
 the pose exchange and planning).
@@ -44,7 +48,10 @@ from .messages import (
     stamp_seconds,
 )
 
-__all__ = ["WorldProcess", "WorldResult", "side_plan"]
+__all__ = ["MARKER_TOPIC", "WorldProcess", "WorldResult", "scene_markers", "side_plan"]
+
+#: Where the world process draws the scene (``--markers``).
+MARKER_TOPIC = "rt/encircle/markers"
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,7 +79,15 @@ class WorldResult:
 class WorldProcess:
     """The world of ``scenario``'s robots (trial ``seed``), published on ``domain``."""
 
-    def __init__(self, scenario: Scenario, names: list[str], domain: int, max_time: float | None = None, seed: int = 0):
+    def __init__(
+        self,
+        scenario: Scenario,
+        names: list[str],
+        domain: int,
+        max_time: float | None = None,
+        seed: int = 0,
+        markers: bool = False,
+    ):
         from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
         from cyclonedds.domain import DomainParticipant
         from cyclonedds.pub import DataWriter
@@ -88,21 +103,34 @@ class WorldProcess:
         self.status = DataWriter(
             dp, Topic(dp, STATUS_TOPIC, String, qos=lockstep_qos(depth=4)), qos=lockstep_qos(depth=4)
         )
+        self.markers = None
+        if markers:
+            from .markers import MarkerArray
+            from .messages import live_qos
+
+            self.markers = DataWriter(dp, Topic(dp, MARKER_TOPIC, MarkerArray, qos=qos), qos=live_qos())
         self.waitset = WaitSet(dp)
         mask = SampleState.Any | ViewState.Any | InstanceState.Any
         self._conditions = [ReadCondition(r, mask) for r in self.plans]
         for c in self._conditions:
             self.waitset.attach(c)
 
-    def wait_for_robots(self, timeout: float = 60.0) -> None:
-        """Block until every robot's node has subscribed to its pose and publishes plans."""
+    def wait_for_robots(self, timeout: float = 60.0, progress=None) -> None:
+        """Block until every robot's node has subscribed to its pose and publishes plans;
+        ``progress(line)`` hears how many are up every 5 s while it waits."""
         deadline = time.monotonic() + timeout
+        next_report = time.monotonic() + 5.0
         while True:
-            ready = all(w.get_publication_matched_status().current_count > 0 for w in self.mocap) and all(
-                r.get_subscription_matched_status().current_count > 0 for r in self.plans
-            )
-            if ready:
+            up = [
+                w.get_publication_matched_status().current_count > 0
+                and r.get_subscription_matched_status().current_count > 0
+                for w, r in zip(self.mocap, self.plans)
+            ]
+            if all(up):
                 return
+            if progress is not None and time.monotonic() > next_report:
+                progress(f"discovery: {sum(up)} of {len(up)} robots up")
+                next_report += 5.0
             if time.monotonic() > deadline:
                 missing = [
                     n
@@ -147,6 +175,8 @@ class WorldProcess:
                                 rows[r] = s
                                 latencies[k, r] = time.perf_counter() - t_pub
                 p_plan = side_plan(rows[:n], world.scene.max_vertices)  # type: ignore[arg-type]
+                if self.markers is not None:
+                    self.markers.write(scene_markers(k * dt, sc, seen.pursuers, p_plan.info.get("box")))
                 e_plan = side_plan(rows[n:], world.scene.max_vertices)  # type: ignore[arg-type]
                 outcome = world.advance(p_plan, e_plan)
                 if progress is not None and world.step % progress_every == 0:
@@ -188,3 +218,22 @@ def side_plan(rows: list[StepPlan], capacity: int) -> Plan:
     if np.isfinite(box).all():
         info["box"] = box
     return Plan(goals, safe, safe_k, info=info)
+
+
+def scene_markers(t: float, scenario: Scenario, pursuers: np.ndarray, box=None, frame_id: str = "world"):
+    """The MarkerArray of the scene at time ``t`` [s]: box E ``box`` (4,) [m] when there is
+    one, the hull of ``pursuers`` (n, 2) [m] and every obstacle (:mod:`.markers`)."""
+    from ..geometry.polygon import convex_hull
+    from .markers import MarkerArray, delete_all, outline_marker
+
+    markers = [delete_all(t, frame_id)]
+    if box is not None and np.isfinite(box).all():
+        x0, y0, x1, y1 = (float(b) for b in box)
+        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+        markers.append(outline_marker(t, "box", 0, corners, (1.0, 0.6, 0.0, 1.0), frame_id=frame_id))
+    if pursuers.shape[0] >= 3:
+        hull = pursuers[convex_hull(pursuers)]
+        markers.append(outline_marker(t, "hull", 0, hull, (0.2, 0.7, 0.2, 1.0), frame_id=frame_id))
+    for i, obstacle in enumerate(scenario.obstacles):
+        markers.append(outline_marker(t, "obstacle", i, obstacle, (0.4, 0.4, 0.4, 1.0), frame_id=frame_id))
+    return MarkerArray(markers)
