@@ -76,6 +76,7 @@ __all__ = [
     "ros_topic",
     "sensor_qos",
     "stamp_seconds",
+    "status_qos",
     "step_plan",
     "twist",
     "twist_stamped",
@@ -293,6 +294,12 @@ def live_qos() -> Qos:
     return Qos(
         Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.TransientLocal, Policy.History.KeepLast(1)
     )
+
+
+def status_qos() -> Qos:
+    """Reliable, volatile, keep-last 4: ROS 2's default profile; a node reads
+    ``rt/encircle/status`` with it, so any writer's stop message is heard."""
+    return Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile, Policy.History.KeepLast(4))
 
 
 def sensor_qos() -> Qos:

@@ -65,6 +65,7 @@ from .messages import (
     plan_topic,
     pose_stamped,
     sensor_qos,
+    status_qos,
     step_plan,
 )
 from .planner import RobotPlanner
@@ -196,10 +197,16 @@ class PlannerNode:
             from .markers import MarkerArray
 
             self.marker_writer = DataWriter(dp, topic(f"rt/{self.me}/markers", MarkerArray), qos=live_qos())
-        self.status = DataReader(dp, topic(STATUS_TOPIC, String), qos=lockstep_qos(depth=4))
+        # Two readers of the stop message: a transient-local one hears the world's even if
+        # it matched late, a volatile one hears a stock `ros2 topic pub /encircle/status`.
+        status = topic(STATUS_TOPIC, String)
+        self.status_readers = [
+            DataReader(dp, status, qos=lockstep_qos(depth=4)),
+            DataReader(dp, status, qos=status_qos()),
+        ]
         self.waitset = WaitSet(dp)
         mask = SampleState.Any | ViewState.Any | InstanceState.Any
-        readers = [self.localisation, self.status, *(r for _, r in self.team.values())]
+        readers = [self.localisation, *self.status_readers, *(r for _, r in self.team.values())]
         self._conditions = [ReadCondition(r, mask) for r in readers]
         for c in self._conditions:
             self.waitset.attach(c)
@@ -224,7 +231,7 @@ class PlannerNode:
 
     def _drain(self):
         """Take every pending sample; return the newest own localisation, if any."""
-        status = self.status.take(8)
+        status = [m for r in self.status_readers for m in r.take(8)]
         if status:
             self.stopped = True
             said = [m.data for m in status if isinstance(m, String)]
