@@ -449,3 +449,21 @@ def test_scene_markers_draw_box_hull_and_obstacles():
     assert kinds[:3] == ["", "box", "hull"] and kinds.count("obstacle") == len(sc.obstacles)
     assert [(p.x, p.y) for p in arr.markers[1].points] == [(0, 0), (2, 0), (2, 1), (0, 1), (0, 0)]
     assert "box" not in [m.ns for m in scene_markers(1.0, sc, sc.pursuers.positions).markers]
+
+
+def test_the_launch_file_parses_and_passes_only_options_the_node_has():
+    """docs/encircle.launch.py is not run here (no ROS install): it must parse with the
+    standard library, define generate_launch_description, and every --option it gives
+    `encircle ros node` must be one of the node's."""
+    import ast
+    from pathlib import Path
+
+    from encircle.commands.ros import node
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "encircle.launch.py"
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    functions = {f.name for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)}
+    assert "generate_launch_description" in functions
+    given = {c.value for c in ast.walk(tree) if isinstance(c, ast.Constant) and str(c.value).startswith("--")}
+    known = {opt for p in node.params for opt in p.opts + p.secondary_opts}
+    assert given and given <= known, given - known
