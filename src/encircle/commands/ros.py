@@ -16,6 +16,7 @@ from ..errors import InputError
 from ..settings import number, parse_items
 from ..world.scenario import DYNAMICS
 from .shell import examples
+from .trial import EVADER_HELP, PURSUERS_HELP
 
 __all__ = ["command"]
 
@@ -87,8 +88,8 @@ def command() -> None:
 @command.command(epilog=examples("encircle ros run forest", "encircle ros run fig5 --param obstacles=8 --json"))
 @click.argument("scenario", default="forest", metavar="[SCENARIO|FILE]")
 @click.option("--seed", default=0, show_default=True, type=int)
-@click.option("--pursuers", default=None, help="pursuer strategy (default: the scenario's, else oa-ecbvc)")
-@click.option("--evader", default=None, help="evader strategy (default: the scenario's, else voronoi-centroid)")
+@click.option("--pursuers", default=None, help=PURSUERS_HELP)
+@click.option("--evader", default=None, help=EVADER_HELP)
 @click.option(
     "--param", "params", multiple=True, metavar="KEY=VALUE", help="scenario or strategy parameter, as in `encircle run`"
 )
