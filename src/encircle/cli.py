@@ -34,6 +34,9 @@ def cli() -> None:
     Start with `encircle run` (the forest scenario), then `encircle scenarios` and
     `encircle strategies` to see what else there is.
     """
+    from .commands.compiling import announce_compilation
+
+    announce_compilation()
 
 
 #: The sub-commands, one module each under encircle/commands/ (each defines a click
