@@ -13,6 +13,7 @@ bit-identical trajectory.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import time
 from dataclasses import dataclass
@@ -27,6 +28,16 @@ from .loop import World, team_strategy
 from .trajectory import Trajectory
 
 __all__ = ["Result", "simulate"]
+
+#: The clock of ``planner_ms_per_step`` (a module attribute so tests can watch it).
+_clock = time.perf_counter
+
+
+def warm_up(strategies: tuple[Strategy, ...], obs) -> None:
+    """Plan once on copies of ``strategies`` (their state and generators untouched), so
+    that compiling or loading their kernels happens before the planner is timed."""
+    for strategy in strategies:
+        copy.deepcopy(strategy).plan(copy.deepcopy(obs))
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,12 +91,14 @@ def simulate(
         strategy.reset(world.scene, rng)
     p_strategy, e_strategy = strategies
     planning = 0.0
+    if world.outcome == "running":
+        warm_up(strategies, world.observe())
     while world.outcome == "running":
         obs = world.observe()
-        t0 = time.perf_counter()
+        t0 = _clock()
         p_plan = p_strategy.plan(obs)
         e_plan = e_strategy.plan(obs)
-        planning += time.perf_counter() - t0
+        planning += _clock() - t0
         world.advance(p_plan, e_plan)
     traj = world.trajectory({"pursuers": p_strategy.name, "evader": e_strategy.name})
     metrics = compute_metrics(traj, world.scene.obstacles, 1e3 * planning / max(world.step, 1))
