@@ -31,7 +31,7 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from .geometry._kernels import area_centroid, clip_halfplane, closest_point_polygon, farthest_vertex_distance
+from .geometry._kernels import TWO, ZERO, area_centroid, clip_halfplane, closest_point_polygon, farthest_vertex_distance
 from .geometry.obstacles import ObstacleSet, grid_candidates, obstacle_count, pack_obstacles, unpack
 
 __all__ = [
@@ -89,7 +89,7 @@ def _floor(b):
 def _clip_cell(cell, k, ax, ay, b, W):
     """Clip the polygon in ``cell`` (2, K) by a·p ≤ b in place (rows 0–1 of W as scratch);
     returns the new vertex count."""
-    m = clip_halfplane(cell, 0, k, ax, ay, b, W, 0)
+    m = clip_halfplane(cell, ZERO, k, ax, ay, b, W, ZERO)
     if m < 0:
         return k
     for t in range(m):
@@ -126,8 +126,8 @@ def _site_polygon(sx, sy, site_radius, nbr, nbr_radius, skip, box, obstacle_buff
     W[1, 2] = box[3] - sy
     W[0, 3] = box[0] - sx
     W[1, 3] = box[3] - sy
-    k = 4
-    cur = 0
+    k = np.int64(4)  # int64, not a literal: see geometry._kernels.ZERO
+    cur = ZERO
     reach = farthest_vertex_distance(W, cur, k)
     for j in range(nbr.shape[0]):
         if j == skip:
@@ -201,9 +201,13 @@ def pursuer_neighbours(pursuers, radii, evader):
     n = pursuers.shape[0]
     nbr = np.empty((n + 1, 2))
     nbr_radius = np.empty(n + 1)
-    nbr_radius[:n] = radii
+    # Element loops, not slice assignment: numba's array-to-slice copy compiles a
+    # broadcast check with string formatting, seconds on a cold cache.
+    for i in range(n):
+        nbr_radius[i] = radii[i]
+        nbr[i, 0] = pursuers[i, 0]
+        nbr[i, 1] = pursuers[i, 1]
     nbr_radius[n] = -1.0
-    nbr[:n] = pursuers
     nbr[n, 0] = evader[0]
     nbr[n, 1] = evader[1]
     return nbr, nbr_radius
@@ -254,7 +258,7 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, obstacles):
         box_holding(bb, box, sx, sy)
         k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i, 0] = k
-        store_polygon(polygons[i], 0, cell, k, sx, sy)
+        store_polygon(polygons[i], ZERO, cell, k, sx, sy)
         # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E (W is free here).
         if sx < box[0]:
             k = _clip_cell(cell, k, -1.0, 0.0, sx - box[0], W)
@@ -265,7 +269,7 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, obstacles):
         if sy > box[3]:
             k = _clip_cell(cell, k, 0.0, 1.0, box[3] - sy, W)
         counts[i, 1] = k
-        store_polygon(polygons[i], 2, cell, k, sx, sy)
+        store_polygon(polygons[i], TWO, cell, k, sx, sy)
         ok = False
         if k > 0:
             _, gx, gy, ok = area_centroid(xs, ys, k)
@@ -285,13 +289,13 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, obstacles):
         bb[3] = evader[1] + reach_e
         ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i, 0] = ks
-        store_polygon(polygons[i], 0, cell, ks, sx, sy)
+        store_polygon(polygons[i], ZERO, cell, ks, sx, sy)
         if ks == 0:
             # Unreachable from a collision-free state (S_i ∋ p_i); stay put, which is safe.
             goals[i, 0] = sx
             goals[i, 1] = sy
             continue
-        qx, qy, _ = closest_point_polygon(xs, ys, 0, ks, evader[0] - sx, evader[1] - sy)
+        qx, qy, _ = closest_point_polygon(xs, ys, ZERO, ks, evader[0] - sx, evader[1] - sy)
         goals[i, 0] = sx + qx
         goals[i, 1] = sy + qy
     return polygons, goals, counts
@@ -313,7 +317,8 @@ def evader_cell_kernel(pursuers, evader, evader_radius, bound, obstacles, polygo
     seen, cand, W, cell = clip_workspace(polygon.shape[1], obstacles)
     sx = evader[0]
     sy = evader[1]
-    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, -1, bound, evader_radius, obstacles, seen, cand, W, cell)
+    no_skip = np.int64(-1)  # not a literal: see geometry._kernels.ZERO
+    k = _site_polygon(sx, sy, 0.0, pursuers, unbuffered, no_skip, bound, evader_radius, obstacles, seen, cand, W, cell)
     gx = math.nan
     gy = math.nan
     ok = False
@@ -321,7 +326,7 @@ def evader_cell_kernel(pursuers, evader, evader_radius, bound, obstacles, polygo
         _, gx, gy, ok = area_centroid(cell[0], cell[1], k)
         gx += sx
         gy += sy
-    store_polygon(polygon, 0, cell, k, sx, sy)
+    store_polygon(polygon, ZERO, cell, k, sx, sy)
     return k, gx, gy, ok
 
 
@@ -336,7 +341,7 @@ def project_into(polygon, k, origin, point):
         return out
     xs = polygon[0, :k] - origin[0]
     ys = polygon[1, :k] - origin[1]
-    qx, qy, d = closest_point_polygon(xs, ys, 0, k, point[0] - origin[0], point[1] - origin[1])
+    qx, qy, d = closest_point_polygon(xs, ys, ZERO, k, point[0] - origin[0], point[1] - origin[1])
     if d > 0.0:
         out[0] = origin[0] + qx
         out[1] = origin[1] + qy

@@ -18,6 +18,22 @@ from numba import njit
 #: Two clipped vertices closer than this [m] (in the local frame) are merged.
 MERGE_TOL = 1e-13
 
+#: Integer arguments of kernel-to-kernel calls (row 0, start 0, ...). numba compiles a
+#: separate copy of the callee for each pattern of literal integer arguments
+#: (``f(W, 0, 4)`` and ``f(W, cur, k)`` are two compilations, a third of a second each
+#: on a cold cache); an ``np.int64`` global is typed plain int64, so one copy serves all.
+ZERO = np.int64(0)
+TWO = np.int64(2)
+
+
+@njit(cache=True, error_model="numpy")
+def _emit(dst, d, m, x, y):
+    if m > 0 and abs(dst[d, m - 1] - x) <= MERGE_TOL and abs(dst[d + 1, m - 1] - y) <= MERGE_TOL:
+        return m
+    dst[d, m] = x
+    dst[d + 1, m] = y
+    return m + 1
+
 
 @njit(cache=True, error_model="numpy")
 def clip_halfplane(src, s, k, ax, ay, b, dst, d):
@@ -35,7 +51,7 @@ def clip_halfplane(src, s, k, ax, ay, b, dst, d):
     whole polygon: then the caller keeps ``src`` and the rows of ``dst`` are scratch.
     Consecutive output vertices within :data:`MERGE_TOL` are merged.
     """
-    m = 0
+    m = ZERO
     cut = False
     s_i = ax * src[s, 0] + ay * src[s + 1, 0] - b
     for i in range(k):
@@ -56,15 +72,6 @@ def clip_halfplane(src, s, k, ax, ay, b, dst, d):
     if not cut:
         return -1
     return m
-
-
-@njit(cache=True, error_model="numpy")
-def _emit(dst, d, m, x, y):
-    if m > 0 and abs(dst[d, m - 1] - x) <= MERGE_TOL and abs(dst[d + 1, m - 1] - y) <= MERGE_TOL:
-        return m
-    dst[d, m] = x
-    dst[d + 1, m] = y
-    return m + 1
 
 
 @njit(cache=True, error_model="numpy")
@@ -272,11 +279,13 @@ def point_in_polygon(polygon, k, x, y, origin):
 def convex_hull(px, py):
     """Indices of the convex hull of the points, CCW, collinear points dropped (Andrew)."""
     n = px.shape[0]
-    order = np.argsort(px + 0.0 * py, kind="mergesort")
-    # Stable tie-break on y for equal x.
+    # Insertion sort by (x, y), stable: the order a stable argsort on x followed by a
+    # stable sort on y within equal x gives, without compiling numba's mergesort (the
+    # point sets are robots or tail samples, tens of points).
+    order = np.arange(n)
     for a in range(1, n):
         b = a
-        while b > 0 and px[order[b - 1]] == px[order[b]] and py[order[b - 1]] > py[order[b]]:
+        while b > 0 and _before(px, py, order[b], order[b - 1]):
             tmp = order[b - 1]
             order[b - 1] = order[b]
             order[b] = tmp
@@ -299,6 +308,12 @@ def convex_hull(px, py):
     if n > 1:
         h -= 1
     return hull[:h].copy()
+
+
+@njit(cache=True, error_model="numpy")
+def _before(px, py, i, j):
+    """Point i sorts strictly before point j: smaller x, or equal x and smaller y."""
+    return px[i] < px[j] or (px[i] == px[j] and py[i] < py[j])
 
 
 @njit(cache=True, error_model="numpy")
@@ -326,5 +341,5 @@ def encirclement_distance(points, ex, ey):
         hy[i] = ly[hull[i]]
     if n == 0:
         return math.inf
-    _, _, d = closest_point_polygon(hx, hy, 0, h, 0.0, 0.0)
+    _, _, d = closest_point_polygon(hx, hy, ZERO, h, 0.0, 0.0)
     return d

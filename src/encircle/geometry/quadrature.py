@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._kernels import area_centroid, closest_point_polygon, point_segment_distance, point_triangle_distance
+from ._kernels import ZERO, area_centroid, closest_point_polygon, point_segment_distance, point_triangle_distance
 
 __all__ = ["RULE_DEGREE", "default_rule", "gaussian_centroid", "triangle_rule"]
 
@@ -194,7 +194,7 @@ def gaussian_centroid(xs, ys, k, ex, ey, sigma, rule):
     if k < 3:
         _, cx, cy, _ = area_centroid(xs, ys, k)
         return cx, cy, False
-    _, _, d = closest_point_polygon(xs, ys, 0, k, ex, ey)
+    _, _, d = closest_point_polygon(xs, ys, ZERO, k, ex, ey)
     d0 = max(d, 0.0)
     shift = d0 * d0 * 0.5 / (sigma * sigma)  # φ / φ(nearest point): at most 1 on the cell
     stack = np.empty((3 * _MAX_DEPTH + 4, 7))

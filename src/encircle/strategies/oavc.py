@@ -29,6 +29,7 @@ from numba import njit
 from ..cells import _site_polygon, box_holding, clip_workspace, max_vertices, store_polygon
 from ..core import Observation, Plan
 from ..errors import InputError
+from ..geometry._kernels import ZERO
 from ..geometry.obstacles import obstacle_count
 from ..geometry.quadrature import default_rule, gaussian_centroid
 from ..world.scene import Scene
@@ -60,7 +61,7 @@ def oavc_kernel(pursuers, radii, evader, world, sigma, obstacles, rule):
         box_holding(bb, world, sx, sy)
         k = _site_polygon(sx, sy, radii[i], pursuers, radii, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i] = k
-        store_polygon(polygons[i], 0, cell, k, sx, sy)
+        store_polygon(polygons[i], ZERO, cell, k, sx, sy)
         if k == 0:
             goals[i, 0] = sx
             goals[i, 1] = sy

@@ -30,7 +30,7 @@ from numba import njit
 from ..cells import _site_polygon, clip_workspace, max_vertices, pursuer_neighbours, store_polygon
 from ..core import Observation, Plan
 from ..errors import InputError
-from ..geometry._kernels import closest_point_polygon
+from ..geometry._kernels import ZERO, closest_point_polygon
 from ..geometry.obstacles import obstacle_count
 from ..world.scene import Scene
 from .base import Strategy
@@ -73,12 +73,12 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, obstacles):
         bb[3] = sy + reach
         k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
         counts[i] = k
-        store_polygon(polygons[i], 0, cell, k, sx, sy)
+        store_polygon(polygons[i], ZERO, cell, k, sx, sy)
         if k == 0:
             goals[i, 0] = sx
             goals[i, 1] = sy
             continue
-        qx, qy, d = closest_point_polygon(cell[0], cell[1], 0, k, desired[i, 0] - sx, desired[i, 1] - sy)
+        qx, qy, d = closest_point_polygon(cell[0], cell[1], ZERO, k, desired[i, 0] - sx, desired[i, 1] - sy)
         if d > 0.0:
             goals[i, 0] = sx + qx
             goals[i, 1] = sy + qy
