@@ -26,7 +26,7 @@ __all__ = [
 
 def _xy(poly) -> tuple[np.ndarray, np.ndarray]:
     p = np.asarray(poly, dtype=np.float64).reshape(-1, 2)
-    return p[:, 0].copy(), p[:, 1].copy()  # C-contiguous and writable, as the kernels' signatures say
+    return np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1])
 
 
 def as_convex_polygon(vertices, name: str = "polygon", tol: float = 1e-12) -> np.ndarray:
