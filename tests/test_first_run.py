@@ -1,0 +1,85 @@
+"""The first run: the compile notice, and planner timing that never counts compilation."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+from numba import njit
+from numba.core import event
+
+from encircle.commands import compiling
+from encircle.sim import simulate, simulator
+from encircle.strategies.greedy import Greedy
+
+
+def test_notice_is_one_line_at_the_first_compilation(capsys):
+    listener = compiling._Notice()
+    event.register("numba:compile", listener)
+    try:
+        njit(lambda x: x + 1)(1)
+        njit(lambda x: x * 2.0)(1.0)
+    finally:
+        event.unregister("numba:compile", listener)
+    assert capsys.readouterr().err == compiling.NOTICE + "\n"
+
+
+def test_announce_compilation_installs_one_listener():
+    compiling.announce_compilation()
+    first = compiling._listener
+    compiling.announce_compilation()
+    assert compiling._listener is first
+
+
+def test_cold_cache_prints_the_notice_once_and_a_warm_one_nothing(tmp_path):
+    """A fresh NUMBA_CACHE_DIR: the first run says it compiles, the second is silent."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))
+    command = [sys.executable, "-m", "encircle", "run", "open", "--max-time", "0.3", "--json"]
+    cold = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    assert cold.stderr.splitlines() == [compiling.NOTICE]
+    warm = subprocess.run(command, env=env, capture_output=True, text=True, check=True)
+    assert warm.stderr == ""
+    untimed = [json.loads(run.stdout) for run in (cold, warm)]
+    for metrics in untimed:
+        metrics.pop("planner_ms_per_step")
+    assert untimed[0] == untimed[1]
+
+
+def test_no_compilation_inside_the_timed_planning(monkeypatch):
+    """A strategy whose plan needs a kernel never compiled before: simulate compiles it
+    while warming up, outside every interval of the planner clock."""
+    log: list[str] = []
+
+    @njit
+    def nudge(p):  # compiled on the first plan (no cache: always a compilation)
+        return p + 0.0
+
+    class Compiling(Greedy):
+        def plan(self, obs):
+            nudge(np.zeros(2))
+            return super().plan(obs)
+
+    class Recorder(event.Listener):
+        def on_start(self, ev):
+            log.append("compile")
+
+        def on_end(self, ev):
+            pass
+
+    def clock():
+        log.append("tick")
+        return 0.0
+
+    monkeypatch.setattr(simulator, "_clock", clock)
+    recorder = Recorder()
+    event.register("numba:compile", recorder)
+    try:
+        simulate("open", Compiling(), max_time=0.5)
+    finally:
+        event.unregister("numba:compile", recorder)
+    assert "compile" in log
+    first_tick = log.index("tick")
+    assert "compile" not in log[first_tick:], "a kernel compiled inside the planner's timed region"
