@@ -9,7 +9,7 @@ rule                            source
 E shrinks from the first step   Eq. (15) applied in both phases: Δ(t+Δt) =
                                 max(Δ_min, min(Δ(t) − D, Eq. 8)), D = ``shrink_gain`` ·
                                 v_p,max·Δt (ALGORITHM.md §4). A pursuer held behind an
-                                obstacle can then never keep E open (issue 11: 10 % of
+                                obstacle can then never keep E open (measured: 10 % of
                                 forest layouts froze with Eq. 8 alone).
 cell term C_i                   the centroid of V_i = S_i ∩ E (Eqs. 13–14), or, for an
                                 empty V_i, the point of S_i nearest p_e (ALGORITHM.md §3):

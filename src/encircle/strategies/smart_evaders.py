@@ -1,4 +1,4 @@
-"""Evaders that look for a way out (issue 11, item 2; the paper's §VIII asks for
+"""Evaders that look for a way out (the paper's §VIII asks for
 "various unknown escape policies").
 
 Both share :class:`~encircle.strategies.evaders.EvaderStrategy`: the wish is projected
@@ -63,7 +63,7 @@ class GapSeeking(EvaderStrategy):
     class Params:
         """overshoot: how far beyond the gap's midpoint the evader aims [m];
         distance_weight: gap score = width − distance_weight · distance to its midpoint
-        [-] (0: the widest gap, as in the issue)."""
+        [-] (0: the widest gap)."""
 
         overshoot: float = 2.0
         distance_weight: float = 0.0
