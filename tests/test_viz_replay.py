@@ -8,6 +8,7 @@ everywhere.
 from __future__ import annotations
 
 import base64
+import dataclasses
 import io
 import json
 import re
@@ -228,6 +229,24 @@ def test_other_scenes_replay_without_errors(browser, tmp_path, name, params):
     page.uncheck("#show-hull")
     page.check("#show-hull")
     assert errors == []
+    page.close()
+
+
+@pytest.mark.parametrize("name", ["<!--<script>", "</script><script>alert(1)</script>", "a & b <b>x</b>"])
+def test_a_hostile_scenario_name_cannot_break_the_page(browser, tmp_path, name):
+    sc = dataclasses.replace(encircle.load_scenario("open"), name=name, description=name)
+    result = encircle.simulate(sc, max_time=1.0)
+    path = write_replay(result.trajectory, tmp_path / "hostile.html", result.metrics)
+    blob = path.read_text().split('<script id="replay-data" type="application/json">', 1)[1].split("</script>")[0]
+    assert not re.search("[<>&]", blob) and json.loads(blob)["scenario"]["name"] == name
+    page = browser.new_page()
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.on("dialog", lambda d: errors.append("dialog " + d.message))
+    page.goto(path.as_uri())
+    page.wait_for_function("window.replay !== undefined", timeout=5000)
+    assert page.text_content("#title") == name  # shown as text, not parsed as HTML
+    assert page.evaluate("document.scripts.length") == 2 and errors == []
     page.close()
 
 

@@ -13,6 +13,7 @@ import sys
 import click
 
 from .errors import InputError
+from .text import printable
 
 __all__ = ["COMMAND_MODULES", "cli", "main"]
 
@@ -22,7 +23,7 @@ class _Group(click.Group):
         try:
             return super().invoke(ctx)
         except InputError as e:
-            click.echo(f"error: {e}", err=True)
+            click.echo(f"error: {printable(e)}", err=True)
             sys.exit(2)
 
 

@@ -43,14 +43,15 @@ def _title(c) -> str:
 
 def summary_table(comparison):
     """A rich Table: one row per metric, one column per strategy."""
-    from rich.markup import escape
     from rich.table import Table
+
+    from ..text import markup as escape
 
     c = comparison
     table = Table(title=escape(_title(c)), header_style="bold")
     table.add_column("metric")
     for s in c.summary:
-        table.add_column(s["strategy"], justify="right")
+        table.add_column(escape(s["strategy"]), justify="right")
     ref = c.summary[0]["strategy"]
 
     def row(label, fn):

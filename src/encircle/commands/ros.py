@@ -177,10 +177,12 @@ def run(
     drop = _parse_pairs(drops, "drop", "ROBOT=P", non_negative=True, at_most=1)
     if pose_timeout is None:
         pose_timeout = 0.1 if delay_steps or drop else math.inf
+    from ..text import printable
+
     echo = (lambda line: click.echo(line, err=True)) if as_json else click.echo
     n = sc.pursuers.size
     echo(
-        f"{sc.name}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process "
+        f"{printable(sc.name)}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process "
         f"({sc.dynamics} dynamics); DDS domain {domain} {'on the network' if network else 'on loopback'}"
     )
     try:

@@ -27,7 +27,8 @@ UNITS = {
 
 
 def metrics_table(metrics, title: str):
-    """A rich Table of ``metrics`` (a :class:`~encircle.metrics.Metrics`), one row each."""
+    """A rich Table of ``metrics`` (a :class:`~encircle.metrics.Metrics`), one row each;
+    ``title`` is rich markup (pass user text through :func:`encircle.text.markup`)."""
     from rich.table import Table
 
     table = Table(title=title, show_header=True, header_style="bold")
@@ -140,8 +141,10 @@ def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, p
         return
     from rich.console import Console
 
+    from ..text import markup
+
     console = Console()
-    console.print(metrics_table(m, f"{sc.name}: {p_name} vs {e_name}, seed {seed}"))
+    console.print(metrics_table(m, markup(f"{sc.name}: {p_name} vs {e_name}, seed {seed}")))
     for path, what in ((save, "trajectory"), (plot, "figure"), (animation, "animation"), (html, "replay")):
         if path:
-            console.print(f"{what} written to {path}")
+            console.print(f"{what} written to {markup(path)}")

@@ -58,8 +58,10 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
 
     from ..experiments.spec import load_experiment
     from ..experiments.sweep import run_sweep
+    from ..text import markup, printable
 
     exp = load_experiment(experiment)
+    name = markup(exp.name)
     console = Console(stderr=True)
     bar = None if quiet else _progress_bar(console)
     task = None
@@ -68,10 +70,12 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
     def on_start(total, todo):
         nonlocal task
         where = scheduler or (f"{jobs} local processes" if jobs > 1 else "this process")
-        console.print(f"{exp.name}: {total} trials, {total - todo} already in {db}, {todo} to run on {where}")
+        console.print(
+            f"{name}: {total} trials, {total - todo} already in {markup(db)}, {todo} to run on {markup(where)}"
+        )
         if bar is not None:
             bar.start()
-            task = bar.add_task(exp.name, total=total, completed=total - todo, failed=0)
+            task = bar.add_task(name, total=total, completed=total - todo, failed=0)
 
     errors: dict[str, int] = {}
 
@@ -89,8 +93,8 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
         if bar is not None:
             bar.stop()
     console.print(
-        f"{exp.name}: ran {summary.ran} trials in {summary.wall_time_s:.1f} s "
+        f"{name}: ran {summary.ran} trials in {summary.wall_time_s:.1f} s "
         f"({summary.failed} failed), skipped {summary.skipped} already stored"
     )
     for error, count in sorted(errors.items(), key=lambda kv: -kv[1])[:3]:
-        console.print(f"  {count} failed with: {error}", markup=False, highlight=False)
+        console.print(f"  {count} failed with: {printable(error)}", markup=False, highlight=False)

@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS
+from ..text import markdown_cell
 from .stats import paired_ratio, wilson_interval
 from .store import ResultStore
 
@@ -208,11 +209,12 @@ def _finite(x: float) -> float | None:
 
 
 def _fmt(v: Any) -> str:
+    """One Markdown table cell: numbers to 3 decimals, text escaped (:func:`markdown_cell`)."""
     if v is None:
         return "—"
     if isinstance(v, float):
         return f"{v:.3f}"
-    return str(v)
+    return markdown_cell(v)
 
 
 def _markdown_table(table: list[dict[str, Any]], columns: list[tuple[str, str]]) -> str:
@@ -237,17 +239,16 @@ def _overview(store: ResultStore) -> str:
     if exps:
         lines += ["| experiment | hash | trials | package | git commit | first run (UTC) |", "|" + "---|" * 6]
         for e in exps:
-            lines.append(
-                f"| {e['name']} | `{e['hash']}` | {e['trials']} | {e['package_version']} | "
-                f"{e['git_commit'] or '—'} | {e['first_run_at']} |"
-            )
+            cells = [e["name"], f"`{e['hash']}`", e["trials"], e["package_version"], e["git_commit"] or "—",
+                     e["first_run_at"]]
+            lines.append("| " + " | ".join(markdown_cell(c) for c in cells) + " |")
         lines.append("")
     failed = store.conn.execute(
         "SELECT scenario, pursuers, seed, error FROM trials WHERE status = 'failed' ORDER BY key LIMIT 20"
     ).fetchall()
     if failed:
         lines += ["Failed trials (first 20):", ""]
-        lines += [f"- {sc} / {p} / seed {s}: `{err}`" for sc, p, s, err in failed]
+        lines += [f"- {markdown_cell(f'{sc} / {p} / seed {s}: {err}')}" for sc, p, s, err in failed]
         lines.append("")
     return "\n".join(lines)
 
@@ -280,7 +281,7 @@ def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png") -> list[
         return f"![{name}]({name}.{fmt})\n\n" if tables[name] else ""
 
     md = [
-        f"# Results of {Path(db).name}\n",
+        f"# Results of {markdown_cell(Path(db).name)}\n",
         overview,
         "## Fig. 4b: minimum distances vs obstacle count\n",
         (

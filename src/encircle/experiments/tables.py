@@ -13,6 +13,8 @@ import io
 from collections.abc import Callable
 from typing import Any
 
+from ..text import markdown_cell
+
 __all__ = ["COLUMNS", "FORMATS", "format_summary", "summary_records"]
 
 #: (column, how to read it from one summary dict).
@@ -78,7 +80,7 @@ def format_summary(summary: list[dict[str, Any]], fmt: str, caption: str = "") -
     if fmt == "md":
         lines = ["| " + " | ".join(names) + " |", "|" + "---|" * len(names)]
         for r in records:
-            lines.append("| " + " | ".join(_text(r[n], "—").replace("|", r"\|") for n in names) + " |")
+            lines.append("| " + " | ".join(markdown_cell(_text(r[n], "—")) for n in names) + " |")
         return "\n".join(lines) + "\n"
     if fmt == "latex":
         lines = [r"\begin{table}", r"\centering"]

@@ -11,13 +11,13 @@ and as ``data-frame`` / ``data-playing`` on ``<body>``.
 
 from __future__ import annotations
 
-import json
 import math
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 
+from ..text import script_json
 from .frames import capture_index, clearances, frame_cells, optional_array, phase_labels, speeds
 from .static import trajectory_limits
 
@@ -87,9 +87,9 @@ def replay_data(traj, metrics=None) -> dict:
 def replay_html(traj, metrics=None) -> str:
     """The replay page as one HTML string (see the module docstring)."""
     template = resources.files("encircle.viz").joinpath("replay_template.html").read_text(encoding="utf-8")
-    payload = json.dumps(replay_data(traj, metrics), separators=(",", ":"), allow_nan=False)
-    # Inside <script>, "</" could end the element early; JSON allows "<\/".
-    payload = payload.replace("</", "<\\/")
+    # No "<", ">" or "&" in the payload: a name holding "</script>" or "<!--" cannot end
+    # the element early or swallow the player script.
+    payload = script_json(replay_data(traj, metrics))
     if _PLACEHOLDER not in template:  # pragma: no cover - a broken package
         raise RuntimeError("replay_template.html has no data placeholder")
     return template.replace(_PLACEHOLDER, payload)

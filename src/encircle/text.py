@@ -1,0 +1,79 @@
+"""User text (scenario and experiment names, descriptions, paths) made safe for each
+place it is shown.
+
+A name comes from a file anyone may write, so it can hold rich markup (``[/]``),
+terminal escape codes, HTML (``<!--<script>``) or a Markdown table's ``|``. Every
+renderer passes it through the one function for its medium:
+
+=========================  ===================================================
+:func:`printable`          the terminal: control characters (and bidi overrides)
+                           shown as ``\\x1b``-style escapes instead of obeyed
+:func:`markup`             rich: :func:`printable`, then ``rich.markup.escape``
+:func:`markdown_cell`      a Markdown table cell: ``|`` escaped, HTML escaped,
+                           no line breaks
+:func:`script_json`        JSON embedded in an HTML ``<script>`` element:
+                           ``<``, ``>``, ``&`` written as ``\\u003c`` ...
+=========================  ===================================================
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import re
+from typing import Any
+
+__all__ = ["markdown_cell", "markup", "printable", "script_json"]
+
+# C0 and C1 control characters, DEL, and the bidirectional overrides and isolates
+# (U+202A–U+202E, U+2066–U+2069) that reorder what a terminal shows.
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069]")
+
+
+def _escaped(m: re.Match) -> str:
+    c = ord(m.group())
+    return f"\\x{c:02x}" if c < 0x100 else f"\\u{c:04x}"
+
+
+def printable(text: Any) -> str:
+    """``str(text)`` with every control character written as its escape.
+
+    >>> printable("evil\\x1b[31m red\\n")
+    'evil\\\\x1b[31m red\\\\x0a'
+    """
+    return _CONTROL.sub(_escaped, str(text))
+
+
+def markup(text: Any) -> str:
+    """``text`` for a rich string or table cell: printable and markup escaped.
+
+    >>> markup("results [/] final")
+    'results \\\\[/] final'
+    """
+    from rich.markup import escape
+
+    return escape(printable(text))
+
+
+def markdown_cell(text: Any) -> str:
+    """``text`` for one cell of a Markdown table: HTML escaped, ``|`` escaped, one line.
+
+    >>> markdown_cell("a | <b>")
+    'a \\\\| &lt;b&gt;'
+    """
+    return html.escape(printable(text), quote=False).replace("|", "\\|")
+
+
+_SCRIPT_UNSAFE = {"<": "\\u003c", ">": "\\u003e", "&": "\\u0026", "\u2028": "\\u2028", "\u2029": "\\u2029"}
+
+
+def script_json(data: Any) -> str:
+    """``data`` as compact JSON safe inside an HTML ``<script>`` element: no ``<``, ``>``
+    or ``&`` (so no ``</script>``, ``<!--`` or entity can change how the page parses);
+    NaN and infinity are refused (``allow_nan=False``).
+
+    >>> script_json({"name": "</script><!--"})
+    '{"name":"\\\\u003c/script\\\\u003e\\\\u003c!--"}'
+    """
+    text = json.dumps(data, separators=(",", ":"), allow_nan=False)
+    return re.sub("[<>&\u2028\u2029]", lambda m: _SCRIPT_UNSAFE[m.group()], text)
