@@ -1,12 +1,16 @@
 """The one loop's rules on their own: events, seeding, the step limit, the mover interface."""
 
 import dataclasses
+import json
 
 import numpy as np
 import pytest
+from click.testing import CliRunner
 
 import encircle
+from encircle.cli import cli
 from encircle.control import MOVERS, Mover, make_mover
+from encircle.errors import InputError, NonFiniteStateError
 from encircle.sim.loop import World, events, planner_scene, trial_rngs
 from encircle.world.scenario import steps_for
 from encircle.world.uncertainty import Uncertainty
@@ -87,3 +91,33 @@ def test_every_mover_provides_the_interface(forest, dynamics):
         assert name in ("velocities", "accelerations", "headings") and len(value) == forest.pursuers.size
     stats = mover.solver_stats()
     assert (stats is None) == (dynamics == "single")
+
+
+def test_a_non_finite_position_stops_the_trial_naming_it(forest):
+    P = np.array([[5.0, 5.0], [9.0, 9.0]])
+    with pytest.raises(NonFiniteStateError, match=r"step 3 \(t = 0.3 s\): pursuers.positions\[1\] is \[inf, 9.0\]"):
+        events(forest, np.array([[5.0, 5.0], [np.inf, 9.0]]), np.array([12.0, 12.0]), 3, 10)
+    with pytest.raises(NonFiniteStateError, match=r"evader.position is \[nan, 12.0\]") as err:
+        events(forest, P, np.array([np.nan, 12.0]), 4, 10)
+    assert (err.value.quantity, err.value.step) == ("evader.position", 4)
+    assert isinstance(err.value, InputError)  # the CLI prints it as one line, exit 2
+
+
+def test_overflowing_noise_is_an_error_not_a_run_of_nans():
+    with pytest.raises(NonFiniteStateError, match=r"at step 1 .*pursuers.positions\[0\] is \[nan, nan\]"):
+        encircle.simulate("forest", uncertainty={"position_noise": 1e300})
+    res = CliRunner().invoke(cli, ["run", "forest", "--uncertainty", "position_noise=1.0e+300", "--json"])
+    assert res.exit_code == 2 and res.stdout == ""
+    lines = res.stderr.strip().splitlines()
+    assert lines[-1].startswith("error: the state became non-finite at step 1 (t = 0.1 s): pursuers.positions[0]")
+
+
+def test_json_output_is_strict_json():
+    def refuse(constant):
+        raise AssertionError(f"{constant} in the JSON output")
+
+    for args in (["run", "open", "--max-time", "2", "--json"],
+                 ["compare", "open", "--strategies", "oa-ecbvc", "--seeds", "0", "--max-time", "2", "--json"]):
+        res = CliRunner().invoke(cli, args)
+        assert res.exit_code == 0, res.output
+        json.loads(res.stdout, parse_constant=refuse)

@@ -14,7 +14,7 @@ from click.testing import CliRunner
 from encircle.cli import cli
 from encircle.experiments.report import _markdown_table
 from encircle.experiments.tables import format_summary
-from encircle.text import markdown_cell, markup, printable, script_json
+from encircle.text import markdown_cell, markup, output_json, printable, script_json
 
 MARKUP = "results [/] final [bold]"
 ESCAPES = "evil \x1b[31mred\x1b[0m \x07 \u202egnp.exe\x9b"
@@ -127,3 +127,12 @@ def test_compare_markdown_escapes_html_and_pipes():
     }  # fmt: skip
     row = format_summary([summary], "md").splitlines()[2]
     assert row.startswith("| a \\| b &lt;script&gt; |")
+
+
+def test_output_json_maps_non_finite_numbers_to_null_and_names_them():
+    text = output_json({"a": float("nan"), "b": [1.0, float("-inf")], "c": {"d": float("inf")}, "e": "x"})
+    assert json.loads(text, parse_constant=lambda c: pytest.fail(c)) == {
+        "a": None, "b": [1.0, None], "c": {"d": None}, "e": "x",
+        "non_finite": {"a": "nan", "b[1]": "-inf", "c.d": "inf"},
+    }  # fmt: skip
+    assert output_json({"a": 1.0}) == '{"a": 1.0}'

@@ -8,7 +8,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 
-__all__ = ["InputError", "suggest", "unknown_name"]
+__all__ = ["InputError", "NonFiniteStateError", "suggest", "unknown_name"]
 
 
 class InputError(ValueError):
@@ -17,6 +17,22 @@ class InputError(ValueError):
     The message names the offending item (``pursuers.positions[2]``, ``obstacles[4]``,
     a strategy name) and fits on one line; the CLI prints it and exits with status 2.
     """
+
+
+class NonFiniteStateError(InputError):
+    """The simulated state stopped being finite (an overflow, a NaN): the inputs drive
+    the robots beyond what floating point holds (a huge noise, gain or speed).
+
+    ``quantity`` names the first non-finite item (``pursuers.positions[2]``), ``step``
+    the sample k at which it became so (time ``k·Δt``).
+    """
+
+    def __init__(self, quantity: str, step: int, time: float, value: object):
+        self.quantity, self.step, self.time = quantity, step, time
+        super().__init__(
+            f"the state became non-finite at step {step} (t = {time:g} s): {quantity} is {value}; "
+            "an input (noise, a gain, dt) is too large for the scene"
+        )
 
 
 def suggest(name: str, choices: Iterable[str]) -> str:

@@ -13,6 +13,8 @@ renderer passes it through the one function for its medium:
                            no line breaks
 :func:`script_json`        JSON embedded in an HTML ``<script>`` element:
                            ``<``, ``>``, ``&`` written as ``\\u003c`` ...
+:func:`output_json`        ``--json`` output: always valid JSON, a non-finite
+                           number as ``null`` and named under ``non_finite``
 =========================  ===================================================
 """
 
@@ -20,10 +22,11 @@ from __future__ import annotations
 
 import html
 import json
+import math
 import re
 from typing import Any
 
-__all__ = ["markdown_cell", "markup", "printable", "script_json"]
+__all__ = ["markdown_cell", "markup", "output_json", "printable", "script_json"]
 
 # C0 and C1 control characters, DEL, and the bidirectional overrides and isolates
 # (U+202A–U+202E, U+2066–U+2069) that reorder what a terminal shows.
@@ -77,3 +80,29 @@ def script_json(data: Any) -> str:
     """
     text = json.dumps(data, separators=(",", ":"), allow_nan=False)
     return re.sub("[<>&\u2028\u2029]", lambda m: _SCRIPT_UNSAFE[m.group()], text)
+
+
+def _finite(data: Any, path: str, found: dict[str, str]) -> Any:
+    if isinstance(data, float) and not math.isfinite(data):
+        found[path or "."] = repr(data)
+        return None
+    if isinstance(data, dict):
+        return {k: _finite(v, f"{path}.{k}" if path else str(k), found) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [_finite(v, f"{path}[{i}]", found) for i, v in enumerate(data)]
+    return data
+
+
+def output_json(data: Any) -> str:
+    """``data`` as one line of strict JSON (no ``NaN`` or ``Infinity``, which JSON does
+    not have): each non-finite float becomes ``null``, and a top-level mapping gains
+    ``non_finite``, {key path: ``'nan'``, ``'inf'`` or ``'-inf'``}, naming them.
+
+    >>> output_json({"d_mo": float("inf"), "steps": [1.5, float("nan")]})
+    '{"d_mo": null, "steps": [1.5, null], "non_finite": {"d_mo": "inf", "steps[1]": "nan"}}'
+    """
+    found: dict[str, str] = {}
+    clean = _finite(data, "", found)
+    if found and isinstance(clean, dict):
+        clean["non_finite"] = found
+    return json.dumps(clean, allow_nan=False)

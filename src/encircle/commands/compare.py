@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 
 import click
@@ -10,6 +9,7 @@ import click
 from .. import settings
 from ..core import DEFAULT_PURSUERS
 from ..errors import InputError
+from ..text import output_json
 from .shell import complete_evader, complete_pursuer_list, complete_scenario, examples
 from .trial import EVADER_HELP, param_owners, scenario_source, strategy_name
 
@@ -176,7 +176,7 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
         if progress is not None:
             bar.stop()
     if as_json:
-        click.echo(json.dumps(result.to_dict()))
+        click.echo(output_json(result.to_dict()))
         return
     if fmt != "table":
         from ..experiments.tables import format_summary

@@ -177,7 +177,7 @@ def run(
     drop = _parse_pairs(drops, "drop", "ROBOT=P", non_negative=True, at_most=1)
     if pose_timeout is None:
         pose_timeout = 0.1 if delay_steps or drop else math.inf
-    from ..text import printable
+    from ..text import output_json, printable
 
     echo = (lambda line: click.echo(line, err=True)) if as_json else click.echo
     n = sc.pursuers.size
@@ -213,7 +213,7 @@ def run(
     lat = result.latency
     if as_json:
         click.echo(
-            json.dumps(
+            output_json(
                 result.metrics
                 | {
                     "outcome": result.outcome,

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import json
-
 import click
 
+from ..text import output_json
 from ..world.scenario import DYNAMICS
 from .shell import complete_evader, complete_pursuer, complete_scenario, examples
 from .trial import EVADER_HELP, PURSUERS_HELP
@@ -137,7 +136,7 @@ def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, p
     if as_json:
         out = m.to_dict() | {"scenario": sc.name, "pursuers": p_name, "evader": e_name, "seed": seed}
         out["dynamics"] = result.trajectory.scenario.dynamics
-        click.echo(json.dumps(out))
+        click.echo(output_json(out))
         return
     from rich.console import Console
 

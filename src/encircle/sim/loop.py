@@ -21,7 +21,8 @@ the steps a trial may take  :func:`~encircle.world.scenario.steps_for` (``max_ti
 what the planners see       :func:`planner_scene`: the scene, radii inflated by the declared
                             error bound
 which strategy a side runs  :func:`team_strategy`
-capture, escape, timeout    :func:`events`
+capture, escape, timeout    :func:`events`; a non-finite position stops the trial with
+                            :class:`~encircle.errors.NonFiniteStateError`
 the recorded trajectory     :class:`Recorder`
 ==========================  ==================================================================
 
@@ -41,6 +42,7 @@ from numba import njit
 
 from ..control.base import Mover, SolverStats, make_mover
 from ..core import DEFAULT_STRATEGIES, Observation, Plan, Side, observe
+from ..errors import NonFiniteStateError
 from ..strategies.base import Strategy, make_strategy
 from ..world.scenario import Scenario, Team, steps_for
 from ..world.scene import Scene
@@ -49,12 +51,14 @@ from .sensing import Sensing
 from .trajectory import Trajectory
 
 __all__ = [
+    "NON_FINITE",
     "OUTCOMES",
     "Recorder",
     "TrialRngs",
     "World",
     "event_code",
     "events",
+    "non_finite_error",
     "planner_scene",
     "team_strategy",
     "trial_rngs",
@@ -62,6 +66,9 @@ __all__ = [
 
 #: What :func:`events` can say: the trial goes on, or how it ended.
 OUTCOMES = ("running", "captured", "escaped", "timeout")
+
+#: :func:`event_code` of a sample with a non-finite position (not an outcome: an error).
+NON_FINITE = len(OUTCOMES)
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,11 +126,22 @@ def events(scenario: Scenario, pursuers: np.ndarray, evader: np.ndarray, step: i
 
     ``captured`` when d_c = min_i ‖p_i − p_e‖ ≤ r_c (Eq. 2), else ``escaped`` when the
     evader is outside the escape window, else ``timeout`` when ``step ≥ max_steps``,
-    else ``running`` (:func:`event_code`, compiled).
+    else ``running`` (:func:`event_code`, compiled). A non-finite position raises
+    :class:`~encircle.errors.NonFiniteStateError`.
     """
     window = _NO_WINDOW if scenario.escape is None else scenario.escape.as_array()
     code = event_code(pursuers, evader, scenario.capture_radius**2, window, step, max_steps)
+    if code == NON_FINITE:
+        raise non_finite_error(pursuers, evader, step, scenario.dt)
     return OUTCOMES[code]
+
+
+def non_finite_error(pursuers: np.ndarray, evader: np.ndarray, step: int, dt: float) -> NonFiniteStateError:
+    """The error naming the first non-finite position of ``pursuers`` (n, 2), ``evader`` (2,)."""
+    for i in range(pursuers.shape[0]):
+        if not np.isfinite(pursuers[i]).all():
+            return NonFiniteStateError(f"pursuers.positions[{i}]", step, step * dt, pursuers[i].tolist())
+    return NonFiniteStateError("evader.position", step, step * dt, np.asarray(evader).tolist())
 
 
 _NO_WINDOW = np.array([-np.inf, -np.inf, np.inf, np.inf])
@@ -131,10 +149,15 @@ _NO_WINDOW = np.array([-np.inf, -np.inf, np.inf, np.inf])
 
 @njit(cache=True, error_model="numpy")
 def event_code(pursuers, evader, capture_radius_sq, window, step, max_steps):
-    """:func:`events` as an index into :data:`OUTCOMES`; ``window`` (4,) is the escape box
-    [x_lo, y_lo, x_hi, y_hi] (±inf: none). A tenth of the numpy version's time per step."""
+    """:func:`events` as an index into :data:`OUTCOMES`, or :data:`NON_FINITE` when a
+    position is NaN or infinite; ``window`` (4,) is the escape box [x_lo, y_lo, x_hi,
+    y_hi] (±inf: none). A tenth of the numpy version's time per step."""
+    if not (np.isfinite(evader[0]) and np.isfinite(evader[1])):
+        return NON_FINITE
     nearest = np.inf
     for i in range(pursuers.shape[0]):
+        if not (np.isfinite(pursuers[i, 0]) and np.isfinite(pursuers[i, 1])):
+            return NON_FINITE
         dx = pursuers[i, 0] - evader[0]
         dy = pursuers[i, 1] - evader[1]
         nearest = min(nearest, dx * dx + dy * dy)
@@ -325,7 +348,11 @@ class World:
         if self.step == 0:  # the trial starts, whatever the start positions (events count after a move)
             self.outcome = "timeout" if self.max_steps == 0 else "running"
         else:  # events(), with the scenario's constants computed once
-            self.outcome = OUTCOMES[event_code(P, e, *self._events, self.step, self.max_steps)]
+            code = event_code(P, e, *self._events, self.step, self.max_steps)
+            if code == NON_FINITE:
+                self.outcome = "failed"
+                raise non_finite_error(P, e, self.step, self.scenario.dt)
+            self.outcome = OUTCOMES[code]
 
     # -- results ----------------------------------------------------------------------------
     def trajectory(self, meta: dict | None = None) -> Trajectory:
