@@ -177,3 +177,12 @@ def test_recipes_validate_and_have_the_papers_grid(recipe):
             ("open", None, "oa-ecbvc"),
             ("open", None, "sh"),
         }
+
+
+def test_a_key_given_twice_in_an_experiment_file_is_an_error_naming_it(tmp_path):
+    f = tmp_path / "twice.yaml"
+    f.write_text("name: a\nscenarios: [open]\nseeds: {from: 0, to: 3, to: 9}\nmax_time: 1e1\n")
+    with pytest.raises(InputError, match=r"twice\.yaml: duplicate key 'to' \(line 3\)"):
+        load_experiment(f)
+    f.write_text("name: a\nscenarios: [open]\nseeds: 2\nmax_time: 1e1\n")
+    assert {t.max_time for t in load_experiment(f).trials()} == {10.0}

@@ -168,3 +168,54 @@ def test_real_process_prints_no_traceback(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip() == "error: bad.yaml: pursuers.radius: must be positive, got 0"
     assert proc.stdout == ""
+
+
+def test_a_key_given_twice_is_an_error_naming_it(tmp_path):
+    text = yaml.safe_dump(GOOD, sort_keys=False)
+    twice = tmp_path / "twice.yaml"
+    twice.write_text(text + "dt: 0.2\n")
+    with pytest.raises(InputError, match=r"twice\.yaml: duplicate key 'dt' \(line \d+\)$"):
+        load_scenario(twice)
+    nested = tmp_path / "nested.yaml"
+    nested.write_text(text.replace("  max_speed: 1.0\n", "  max_speed: 1.0\n  max_speed: 2.0\n", 1))
+    with pytest.raises(InputError, match=r"duplicate key 'max_speed'"):
+        load_scenario(nested)
+    as_json = tmp_path / "twice.json"
+    as_json.write_text('{"name": "a", "name": "b"}')
+    with pytest.raises(InputError, match=r"twice\.json: duplicate key 'name'$"):
+        load_scenario(as_json)
+    res = CliRunner().invoke(cli, ["run", str(twice)])
+    assert res.exit_code == 2 and res.stderr.strip().splitlines() == [
+        f"error: {twice}: duplicate key 'dt' (line {len(text.splitlines()) + 1})"
+    ]
+
+
+def test_yaml_merge_keys_still_read():
+    from encircle.world.loader import _StrictLoader
+
+    d = yaml.load("a: &x {p: 1, q: 2}\nb:\n  <<: *x\n  p: 3\n", Loader=_StrictLoader)
+    assert d == {"a": {"p": 1, "q": 2}, "b": {"p": 3, "q": 2}}
+
+
+def test_numbers_in_exponent_form_read_as_numbers(tmp_path):
+    f = tmp_path / "exp.yaml"
+    text = yaml.safe_dump(edit("dt", 0.1), sort_keys=False).replace("dt: 0.1", "dt: 1e-1")
+    f.write_text(text.replace("max_time: 120.0", "max_time: 12E1").replace("capture_radius: 1.0", "capture_radius: 1."))
+    sc = load_scenario(f)
+    assert (sc.dt, sc.max_time, sc.capture_radius) == (0.1, 120.0, 1.0)
+    from encircle.world.loader import _StrictLoader
+
+    values = yaml.load("[1e-3, 2E5, -1.5e3, 1, 0x10, 1e, e5, 1e-3x, name]", Loader=_StrictLoader)
+    assert values == [0.001, 200000.0, -1500.0, 1, 16, "1e", "e5", "1e-3x", "name"]
+
+
+def test_an_mpc_block_needs_triple_dynamics(tmp_path):
+    with pytest.raises(InputError, match=r"^mpc: sets the triple integrator's planner, but the dynamics are 'single'"):
+        scenario_from_dict(GOOD | {"mpc": {"horizon_steps": 12}})
+    sc = scenario_from_dict(GOOD | {"dynamics": "triple", "mpc": {"horizon_steps": 12}})
+    # Run with other dynamics, the recorded scenario drops the planner it did not use.
+    import encircle
+
+    r = encircle.simulate(sc, dynamics="single", max_time=0.5)
+    assert r.trajectory.scenario.mpc is None
+    assert scenario_from_dict(r.trajectory.scenario.to_dict()).dynamics == "single"

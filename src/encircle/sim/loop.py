@@ -259,6 +259,8 @@ class World:
             changes["dynamics"] = dynamics
         if uncertainty is not None:
             changes["uncertainty"] = uncertainty_from_dict(uncertainty)
+        if (dynamics or scenario.dynamics) != "triple" and scenario.mpc is not None:
+            changes["mpc"] = None  # the triple integrator's planner; recorded only where it ran
         self.scenario = sc = dataclasses.replace(scenario, **changes) if changes else scenario
         self.seed = seed
         self.rngs = trial_rngs(seed)

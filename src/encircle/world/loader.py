@@ -1,8 +1,15 @@
-"""Load a scenario by built-in name or from a YAML / JSON / TOML file."""
+"""Load a scenario by built-in name or from a YAML / JSON / TOML file.
+
+Files are read strictly: a key given twice in one mapping is an error naming it (YAML
+and JSON would silently keep the last; TOML refuses it itself), and YAML numbers in
+exponent form without a dot or an exponent sign (``1e-3``, ``2E5``, which YAML 1.1
+leaves as text) read as numbers, as YAML 1.2 and JSON read them.
+"""
 
 from __future__ import annotations
 
 import json
+import re
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -16,8 +23,55 @@ from .scenario import Scenario, scenario_from_dict
 __all__ = ["load_scenario", "read_mapping"]
 
 
+class DuplicateKeyError(ValueError):
+    """A mapping of a file gives ``key`` twice (``line``: where the second is, or None)."""
+
+    def __init__(self, key: Any, line: int | None):
+        self.key, self.line = key, line
+        super().__init__(f"duplicate key {key!r}" + (f" (line {line})" if line else ""))
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """yaml.SafeLoader refusing duplicate keys and reading ``1e-3`` as a float."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue  # "<<:" merges may be overridden by the mapping's own keys
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                except TypeError:  # unhashable: SafeLoader names it below
+                    continue
+                if duplicate:
+                    raise DuplicateKeyError(key, key_node.start_mark.line + 1)
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.2's floats that YAML 1.1 (PyYAML) resolves as strings: an exponent without a
+# dot or without a sign.
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
+def _json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise DuplicateKeyError(k, None)
+        out[k] = v
+    return out
+
+
 def read_mapping(path: str | Path) -> Any:
-    """Read a YAML (default), JSON or TOML file into Python data; InputError on failure."""
+    """Read a YAML (default), JSON or TOML file into Python data; InputError on failure
+    (a duplicate key too, named)."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -27,8 +81,10 @@ def read_mapping(path: str | Path) -> Any:
         if path.suffix.lower() == ".toml":
             return tomllib.loads(text)
         if path.suffix.lower() == ".json":
-            return json.loads(text)
-        return yaml.safe_load(text)
+            return json.loads(text, object_pairs_hook=_json_object)
+        return yaml.load(text, Loader=_StrictLoader)  # a SafeLoader
+    except DuplicateKeyError as e:
+        raise InputError(f"{path}: {e}") from None
     except (yaml.YAMLError, json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
         first = str(e).strip().splitlines()
         raise InputError(f"{path}: malformed file ({' '.join(s.strip() for s in first[:3])})") from None
@@ -50,7 +106,8 @@ def load_scenario(spec: str | Path, seed: int = 0, **params: Any) -> Scenario:
         raise unknown_name("scenario", spec_s, BUILTIN_SCENARIOS)
     if params:
         raise InputError(f"scenario parameter {next(iter(params))}: scenario files take no parameters")
+    data = read_mapping(path)  # its errors name the file already
     try:
-        return scenario_from_dict(read_mapping(path), default_name=path.stem)
+        return scenario_from_dict(data, default_name=path.stem)
     except InputError as e:
         raise InputError(f"{path.name}: {e}") from None

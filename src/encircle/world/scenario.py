@@ -254,6 +254,10 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         uncertainty=uncertainty_from_dict(d["uncertainty"]) if d.get("uncertainty") is not None else None,
         mpc=mpc_from_dict(d["mpc"]) if d.get("mpc") is not None else None,
     )
+    if sc.mpc is not None and dyn != "triple":
+        raise InputError(
+            f"mpc: sets the triple integrator's planner, but the dynamics are {dyn!r} (add dynamics: triple)"
+        )
     validate(sc)
     return sc
 
