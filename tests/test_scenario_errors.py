@@ -219,3 +219,28 @@ def test_an_mpc_block_needs_triple_dynamics(tmp_path):
     r = encircle.simulate(sc, dynamics="single", max_time=0.5)
     assert r.trajectory.scenario.mpc is None
     assert scenario_from_dict(r.trajectory.scenario.to_dict()).dynamics == "single"
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["run", "open", "--param", "pursuers=10000"], "open.pursuers: expected an integer from 1 to 32, got 10000"),
+        (["run", "open", "--param", "pursuers=0"], "open.pursuers: expected an integer from 1 to 32, got 0"),
+        (["run", "open", "--param", "pursuers=32"], "cannot place 32 pursuers of radius 0.15 m and the evader"),
+        (["run", "fig5", "--param", "obstacles=200"], "fig5.obstacles: expected an integer from 0 to 64, got 200"),
+        (["run", "forest", "--max-time", "1e300"], "max_time / dt: 1e+300 s at dt = 0.1 s is more than 1,000,000"),
+        (["compare", "forest", "--max-time", "1e300", "--seeds", "0"], "max_time / dt: 1e+300 s"),
+        (["run", "forest", "--max-time", "inf"], "--max-time: must be finite"),
+    ],
+)
+def test_bounded_work_is_refused_before_any(args, message):
+    result = CliRunner().invoke(cli, args)
+    assert result.exit_code == 2, result.output
+    assert len(result.stderr.strip().splitlines()) == 1 and message in result.stderr
+
+
+def test_a_tiny_dt_is_refused_naming_the_steps(tmp_path):
+    f = tmp_path / "tiny.yaml"
+    f.write_text(yaml.safe_dump(edit("dt", 1e-12)))
+    with pytest.raises(InputError, match=r"tiny\.yaml: max_time / dt: 120 s at dt = 1e-12 s is more than 1,000,000"):
+        load_scenario(f)

@@ -19,7 +19,7 @@ from ..errors import InputError, unknown_name
 from ..settings import check_keys, number
 from .scenario import Box, Scenario, Team, validate
 
-__all__ = ["BUILTIN_SCENARIOS", "BuiltinScenario", "builtin_scenario", "random_convex_polygon"]
+__all__ = ["BUILTIN_SCENARIOS", "MAX_COUNTS", "BuiltinScenario", "builtin_scenario", "random_convex_polygon"]
 
 # Paper defaults (ALGORITHM.md §1).
 SIM = {"radius": 0.15, "pursuer_speed": 1.0, "evader_speed": 0.9, "dt": 0.1, "capture_radius": 1.0}
@@ -40,7 +40,8 @@ class BuiltinScenario:
 
     def parameters(self, params: dict[str, Any], where: str | None = None) -> dict[str, Any]:
         """Every parameter: the defaults with ``params`` over them, checked (unknown names,
-        counts that are not non-negative integers); errors name ``where.KEY`` (``where``
+        counts that are not non-negative integers, more than :data:`MAX_COUNTS`, no
+        pursuers); errors name ``where.KEY`` (``where``
         defaults to the scenario's name: ``fig5.obstacles``)."""
         where = self.name if where is None else where
         check_keys(params, where, self.params, what="parameter")
@@ -48,9 +49,16 @@ class BuiltinScenario:
         for k, v in merged.items():
             default = self.params[k][0]
             if isinstance(default, int) and not isinstance(default, bool):
-                merged[k] = number(v, f"{where}.{k}", integer=True, non_negative=True)
+                merged[k] = n = number(v, f"{where}.{k}", integer=True, non_negative=True)
+                low, high = (1 if k == "pursuers" else 0), MAX_COUNTS.get(k, n)
+                if not low <= n <= high:
+                    number(n, f"{where}.{k}", integer=True, at_least=low, at_most=high)  # raises, naming it
         return merged
 
+
+#: The largest generated team and obstacle count (a bound on the work, checked before
+#: placing anything): more do not fit the built-in arenas.
+MAX_COUNTS = {"pursuers": 32, "obstacles": 64}
 
 BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {}
 
@@ -96,7 +104,7 @@ def _place_robots(rng, lo, hi, n, radius, evader_lo, evader_hi, capture_radius):
         np.fill_diagonal(d, np.inf)
         if d.min() >= 2 * radius + 0.1 and np.hypot(*(P - e).T).min() > capture_radius + 0.1:
             return P, e
-    raise RuntimeError("could not place the robots")  # pragma: no cover
+    raise InputError(f"cannot place {n} pursuers of radius {radius:g} m and the evader in the arena")
 
 
 def _scatter_obstacles(rng, count, world: Box, robots, clearance, r_range):

@@ -20,7 +20,17 @@ from ..settings import check_keys, number
 from .planner import MPCSettings, mpc_from_dict
 from .uncertainty import Uncertainty, uncertainty_from_dict
 
-__all__ = ["DYNAMICS", "Box", "Scenario", "Team", "check_dynamics", "scenario_from_dict", "steps_for", "validate"]
+__all__ = [
+    "DYNAMICS",
+    "MAX_STEPS",
+    "Box",
+    "Scenario",
+    "Team",
+    "check_dynamics",
+    "scenario_from_dict",
+    "steps_for",
+    "validate",
+]
 
 #: Robot models a scenario can name (``dynamics`` key); ``single`` is the clamped
 #: single integrator of ALGORITHM.md §3.
@@ -34,10 +44,22 @@ def check_dynamics(name: Any, where: str = "dynamics") -> str:
     return name
 
 
+#: The most steps one trial may take (max_time / dt): a bound on the work and on the
+#: recorded trajectory's memory, checked before either.
+MAX_STEPS = 1_000_000
+
+
 def steps_for(max_time: float, dt: float) -> int:
     """The steps a trial of ``max_time`` [s] takes at ``dt`` [s]: ⌈max_time/Δt⌉, a
-    nanostep of round-off forgiven (0.3 s at Δt = 0.1 s is 3 steps)."""
-    return math.ceil(max_time / dt - 1e-9)
+    nanostep of round-off forgiven (0.3 s at Δt = 0.1 s is 3 steps). More than
+    :data:`MAX_STEPS` (or an infinite ratio) is an InputError naming both."""
+    ratio = max_time / dt - 1e-9
+    if not ratio <= MAX_STEPS:
+        raise InputError(
+            f"max_time / dt: {max_time:g} s at dt = {dt:g} s is more than {MAX_STEPS:,} steps "
+            "(raise dt or lower max_time)"
+        )
+    return math.ceil(ratio)
 
 
 @dataclass(frozen=True)
@@ -258,6 +280,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         raise InputError(
             f"mpc: sets the triple integrator's planner, but the dynamics are {dyn!r} (add dynamics: triple)"
         )
+    steps_for(sc.max_time, sc.dt)  # bounded work, checked before any
     validate(sc)
     return sc
 
