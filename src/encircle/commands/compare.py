@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 
 import click
@@ -10,6 +9,7 @@ import click
 from .. import settings
 from ..core import DEFAULT_PURSUERS
 from ..errors import InputError
+from ..text import output_json
 from .shell import complete_evader, complete_pursuer_list, complete_scenario, examples
 from .trial import EVADER_HELP, param_owners, scenario_source, strategy_name
 
@@ -43,14 +43,15 @@ def _title(c) -> str:
 
 def summary_table(comparison):
     """A rich Table: one row per metric, one column per strategy."""
-    from rich.markup import escape
     from rich.table import Table
+
+    from ..text import markup as escape
 
     c = comparison
     table = Table(title=escape(_title(c)), header_style="bold")
     table.add_column("metric")
     for s in c.summary:
-        table.add_column(s["strategy"], justify="right")
+        table.add_column(escape(s["strategy"]), justify="right")
     ref = c.summary[0]["strategy"]
 
     def row(label, fn):
@@ -175,7 +176,7 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
         if progress is not None:
             bar.stop()
     if as_json:
-        click.echo(json.dumps(result.to_dict()))
+        click.echo(output_json(result.to_dict()))
         return
     if fmt != "table":
         from ..experiments.tables import format_summary

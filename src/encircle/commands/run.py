@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import json
-
 import click
 
+from ..text import output_json
 from ..world.scenario import DYNAMICS
 from .shell import complete_evader, complete_pursuer, complete_scenario, examples
 from .trial import EVADER_HELP, PURSUERS_HELP
@@ -27,7 +26,8 @@ UNITS = {
 
 
 def metrics_table(metrics, title: str):
-    """A rich Table of ``metrics`` (a :class:`~encircle.metrics.Metrics`), one row each."""
+    """A rich Table of ``metrics`` (a :class:`~encircle.metrics.Metrics`), one row each;
+    ``title`` is rich markup (pass user text through :func:`encircle.text.markup`)."""
     from rich.table import Table
 
     table = Table(title=title, show_header=True, header_style="bold")
@@ -136,12 +136,14 @@ def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, p
     if as_json:
         out = m.to_dict() | {"scenario": sc.name, "pursuers": p_name, "evader": e_name, "seed": seed}
         out["dynamics"] = result.trajectory.scenario.dynamics
-        click.echo(json.dumps(out))
+        click.echo(output_json(out))
         return
     from rich.console import Console
 
+    from ..text import markup
+
     console = Console()
-    console.print(metrics_table(m, f"{sc.name}: {p_name} vs {e_name}, seed {seed}"))
+    console.print(metrics_table(m, markup(f"{sc.name}: {p_name} vs {e_name}, seed {seed}")))
     for path, what in ((save, "trajectory"), (plot, "figure"), (animation, "animation"), (html, "replay")):
         if path:
-            console.print(f"{what} written to {path}")
+            console.print(f"{what} written to {markup(path)}")
