@@ -16,7 +16,9 @@ from encircle.sim import simulate, simulator
 from encircle.strategies.greedy import Greedy
 
 
-def test_notice_is_one_line_at_the_first_compilation(capsys):
+def test_notice_is_one_line_at_the_first_compilation(capsys, monkeypatch):
+    if compiling._listener is not None:  # a CLI test of this process installed the real one: quiet it
+        monkeypatch.setattr(compiling._listener, "shown", True)
     listener = compiling._Notice()
     event.register("numba:compile", listener)
     try:
@@ -81,5 +83,9 @@ def test_no_compilation_inside_the_timed_planning(monkeypatch):
     finally:
         event.unregister("numba:compile", recorder)
     assert "compile" in log
-    first_tick = log.index("tick")
-    assert "compile" not in log[first_tick:], "a kernel compiled inside the planner's timed region"
+    inside = False  # the clock ticks in pairs: the start and the end of each timed plan
+    for entry in log:
+        if entry == "tick":
+            inside = not inside
+        else:
+            assert not inside, "a kernel compiled inside the planner's timed region"
