@@ -378,46 +378,110 @@ def _cells_of(pursuers, radii, evader, evader_radius, box, bound, obstacles):
     return vertices, centroids, ks
 
 
+@njit(cache=True, error_model="numpy")
+def _cells_of_call(
+    pursuers, evader, radius, radii, evader_radius, eq8, half_x, half_y, bounded, x_lo, y_lo, x_hi, y_hi, obstacles
+):
+    """:func:`_cells_of` from the scalars :func:`oa_ecbvc_cells` takes, so no small array
+    is built in Python: ``radii`` of length 0 means every pursuer has ``radius``; with
+    ``eq8`` the half-sizes of E come from Eq. (8), else (``half_x``, ``half_y``); with
+    ``bounded`` the evader's cell is bounded by ``[x_lo, y_lo, x_hi, y_hi]`` (Eq. 20),
+    else by E (Eq. 12)."""
+    n = pursuers.shape[0]
+    if radii.shape[0] == 0:
+        radii = np.full(n, radius)
+    if eq8:
+        half_x, half_y = eq8_half(pursuers, evader)
+    box = np.empty(4)
+    box[0] = evader[0] - half_x
+    box[1] = evader[1] - half_y
+    box[2] = evader[0] + half_x
+    box[3] = evader[1] + half_y
+    bound = box
+    if bounded:
+        bound = np.empty(4)
+        bound[0] = x_lo
+        bound[1] = y_lo
+        bound[2] = x_hi
+        bound[3] = y_hi
+    return _cells_of(pursuers, radii, evader, evader_radius, box, bound, obstacles)
+
+
+#: ``radii`` for :func:`_cells_of_call` when one radius holds for every pursuer.
+_ONE_RADIUS = np.empty(0)
+_NUMBER = (float, int)
+
+
+def _radius(value, name: str) -> float:
+    """A scalar radius [m], checked: finite and non-negative."""
+    if not (math.isfinite(value) and value >= 0):
+        raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
+    return float(value)
+
+
 def _as_radii(value, n: int, name: str) -> np.ndarray:
-    if isinstance(value, float | int):  # the common case, without numpy's overhead
-        if not (math.isfinite(value) and value >= 0):
-            raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
-        return np.full(n, float(value))
     r = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
     if not np.all(np.isfinite(r)) or np.any(r < 0):
         raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
     return r
 
 
-#: Obstacle lists packed lately, keyed on their content (see :func:`_packed`).
-_PACKED: dict[tuple, ObstacleSet] = {}
+def _points(value, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a C-contiguous float64 array reshaped to ``shape``; an array that
+    already is one is used as it is."""
+    a = np.ascontiguousarray(value, dtype=np.float64)
+    if a.ndim != len(shape) or a.shape[-1] != shape[-1]:
+        a = a.reshape(shape)
+    return a
+
+
+def _box(value) -> tuple[float, float, float, float]:
+    """``[x_lo, y_lo, x_hi, y_hi]`` as four floats; a list or tuple of four numbers
+    without building an array."""
+    if type(value) in (list, tuple) and len(value) == 4:
+        try:
+            x_lo, y_lo, x_hi, y_hi = map(float, value)
+            return x_lo, y_lo, x_hi, y_hi
+        except TypeError:  # e.g. nested sequences: numpy decides below
+            pass
+    x_lo, y_lo, x_hi, y_hi = np.asarray(value, dtype=np.float64).reshape(4).tolist()
+    return x_lo, y_lo, x_hi, y_hi
+
+
+#: Obstacle lists packed lately, most recent first, keyed on their content (see :func:`_packed`).
+_PACKED: list[tuple[tuple, ObstacleSet]] = []
 _PACKED_SIZE = 8
-_dtype = operator.attrgetter("dtype")
+_shape_dtype = operator.attrgetter("shape", "dtype")
 
 
 def _packed(obstacles) -> ObstacleSet:
     """``obstacles`` packed, reusing the set packed for the same content lately.
 
-    The key is each polygon's vertex count, dtype and bytes, so an array changed in
-    place is packed again; the check costs about as much as one copy of the vertices,
-    against a few hundred µs to pack 16 obstacles.
+    The key is each polygon's shape and dtype and the bytes of all of them, so an array
+    changed in place is packed again. It is compared, not hashed: a few µs per call
+    against a few hundred µs to pack 16 obstacles. Arrays of objects are never cached
+    (their bytes are references, not values).
     """
     if isinstance(obstacles, ObstacleSet):
         return obstacles
     try:
-        key = (
-            tuple(map(len, obstacles)),
-            tuple(map(_dtype, obstacles)),
-            b"".join(map(np.ndarray.tobytes, obstacles)),
-        )
+        meta = tuple(map(_shape_dtype, obstacles))
+        try:
+            data = b"".join(obstacles)  # C-contiguous arrays: their buffers, no copies
+        except TypeError:
+            data = b"".join(map(np.ndarray.tobytes, obstacles))
     except (AttributeError, TypeError):  # not all arrays (nested lists): pack without caching
         return pack_obstacles(obstacles)
-    found = _PACKED.get(key)
-    if found is None:
-        found = pack_obstacles(obstacles)
-        if len(_PACKED) >= _PACKED_SIZE:
-            del _PACKED[next(iter(_PACKED))]
-        _PACKED[key] = found
+    key = (meta, data)
+    for t, (k, found) in enumerate(_PACKED):
+        if k == key:
+            if t:
+                _PACKED.insert(0, _PACKED.pop(t))
+            return found
+    found = pack_obstacles(obstacles)
+    if not any(dtype.hasobject for _, dtype in meta):
+        _PACKED.insert(0, (key, found))
+        del _PACKED[_PACKED_SIZE:]
     return found
 
 
@@ -460,19 +524,21 @@ def oa_ecbvc_cells(
     >>> len(cells), c.shape
     (4, (4, 2))
     """
-    p = np.ascontiguousarray(pursuers, dtype=np.float64).reshape(-1, 2)
-    e = np.ascontiguousarray(evader, dtype=np.float64).reshape(2)
-    n = p.shape[0]
-    radii = _as_radii(pursuer_radius, n, "pursuer_radius")
-    r_e = float(_as_radii(evader_radius, 1, "evader_radius")[0])
-    if box_half is None:
-        hx, hy = eq8_half(p, e)
+    p = _points(pursuers, (-1, 2))
+    e = _points(evader, (2,))
+    if isinstance(pursuer_radius, _NUMBER):  # the common case, without numpy's overhead
+        radius, radii = _radius(pursuer_radius, "pursuer_radius"), _ONE_RADIUS
     else:
-        hx, hy = np.broadcast_to(np.asarray(box_half, dtype=np.float64), (2,))
-    box = np.array([e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy])
-    obs = _packed(obstacles)
-    bound = box if world is None else np.asarray(world, dtype=np.float64).reshape(4)
-    vertices, centroids, ks = _cells_of(p, radii, e, r_e, box, bound, obs.packed)
-    cells = [vertices[i, :k] for i, k in enumerate(ks.tolist())]
-    return cells, centroids
-
+        radius, radii = 0.0, _as_radii(pursuer_radius, p.shape[0], "pursuer_radius")
+    if isinstance(evader_radius, _NUMBER):
+        r_e = _radius(evader_radius, "evader_radius")
+    else:
+        r_e = float(_as_radii(evader_radius, 1, "evader_radius")[0])
+    eq8 = box_half is None
+    hx, hy = (0.0, 0.0) if eq8 else np.broadcast_to(np.asarray(box_half, dtype=np.float64), (2,)).tolist()
+    bounded = world is not None
+    x_lo, y_lo, x_hi, y_hi = _box(world) if bounded else (0.0, 0.0, 0.0, 0.0)
+    vertices, centroids, ks = _cells_of_call(
+        p, e, radius, radii, r_e, eq8, hx, hy, bounded, x_lo, y_lo, x_hi, y_hi, _packed(obstacles).packed
+    )
+    return [vertices[i, :k] for i, k in enumerate(ks.tolist())], centroids
