@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Sequence
+from itertools import pairwise
 
 import numpy as np
 from numba import njit
@@ -350,32 +351,37 @@ def project_into(polygon, k, origin, point):
 
 @njit(cache=True, error_model="numpy")
 def _cells_of(pursuers, radii, evader, evader_radius, box, bound, obstacles):
-    """Both kernels for :func:`oa_ecbvc_cells`: ``(vertices, centroids, counts)``, the
-    (n + 1, K, 2) cells (the first ``counts[i]`` rows of each hold cell i), the (n + 1, 2)
-    centroids with NaN for an empty pursuer cell, and the (n + 1,) vertex counts."""
+    """Both kernels for :func:`oa_ecbvc_cells`: ``(vertices, centroids, offsets)``, the
+    (V, 2) vertices of all n + 1 cells one after the other (cell i is rows
+    ``offsets[i]:offsets[i + 1]``), the (n + 1, 2) centroids with NaN for an empty
+    pursuer cell, and the (n + 2,) offsets."""
     n = pursuers.shape[0]
     polygons, goals, counts = pursuer_cells_kernel(pursuers, radii, evader, box, obstacles)
     K = max(polygons.shape[2], max_vertices(n, obstacle_count(obstacles)))
     ev = np.empty((2, K))
     k, cx, cy, _ = evader_cell_kernel(pursuers, evader, evader_radius, bound, obstacles, ev)
-    vertices = np.empty((n + 1, K, 2))
-    centroids = np.empty((n + 1, 2))
-    ks = np.empty(n + 1, dtype=np.int64)
+    offsets = np.empty(n + 2, dtype=np.int64)
+    offsets[0] = 0
     for i in range(n):
-        ks[i] = counts[i, 1]
+        offsets[i + 1] = offsets[i] + counts[i, 1]
+    offsets[n + 1] = offsets[n] + k
+    vertices = np.empty((offsets[n + 1], 2))
+    centroids = np.empty((n + 1, 2))
+    for i in range(n):
+        a = offsets[i]
         for j in range(counts[i, 1]):
-            vertices[i, j, 0] = polygons[i, 2, j]
-            vertices[i, j, 1] = polygons[i, 3, j]
+            vertices[a + j, 0] = polygons[i, 2, j]
+            vertices[a + j, 1] = polygons[i, 3, j]
         empty = counts[i, 2] == GOAL_EMPTY
         centroids[i, 0] = np.nan if empty else goals[i, 0]
         centroids[i, 1] = np.nan if empty else goals[i, 1]
-    ks[n] = k
+    a = offsets[n]
     for j in range(k):
-        vertices[n, j, 0] = ev[0, j]
-        vertices[n, j, 1] = ev[1, j]
+        vertices[a + j, 0] = ev[0, j]
+        vertices[a + j, 1] = ev[1, j]
     centroids[n, 0] = cx
     centroids[n, 1] = cy
-    return vertices, centroids, ks
+    return vertices, centroids, offsets
 
 
 @njit(cache=True, error_model="numpy")
@@ -410,13 +416,7 @@ def _cells_of_call(
 #: ``radii`` for :func:`_cells_of_call` when one radius holds for every pursuer.
 _ONE_RADIUS = np.empty(0)
 _NUMBER = (float, int)
-
-
-def _radius(value, name: str) -> float:
-    """A scalar radius [m], checked: finite and non-negative."""
-    if not (math.isfinite(value) and value >= 0):
-        raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
-    return float(value)
+_F64 = np.dtype(np.float64)
 
 
 def _as_radii(value, n: int, name: str) -> np.ndarray:
@@ -424,15 +424,6 @@ def _as_radii(value, n: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(r)) or np.any(r < 0):
         raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
     return r
-
-
-def _points(value, shape: tuple[int, ...]) -> np.ndarray:
-    """``value`` as a C-contiguous float64 array reshaped to ``shape``; an array that
-    already is one is used as it is."""
-    a = np.ascontiguousarray(value, dtype=np.float64)
-    if a.ndim != len(shape) or a.shape[-1] != shape[-1]:
-        a = a.reshape(shape)
-    return a
 
 
 def _box(value) -> tuple[float, float, float, float]:
@@ -524,21 +515,26 @@ def oa_ecbvc_cells(
     >>> len(cells), c.shape
     (4, (4, 2))
     """
-    p = _points(pursuers, (-1, 2))
-    e = _points(evader, (2,))
-    if isinstance(pursuer_radius, _NUMBER):  # the common case, without numpy's overhead
-        radius, radii = _radius(pursuer_radius, "pursuer_radius"), _ONE_RADIUS
+    p = np.ascontiguousarray(pursuers, dtype=_F64)  # an array that already is one as it is
+    if p.ndim != 2 or p.shape[1] != 2:
+        p = p.reshape(-1, 2)
+    e = np.ascontiguousarray(evader, dtype=_F64)
+    if e.shape != (2,):
+        e = e.reshape(2)
+    # Scalar radii (the common case) are checked here, anything else by _as_radii.
+    if isinstance(pursuer_radius, _NUMBER) and 0.0 <= pursuer_radius < math.inf:
+        radius, radii = float(pursuer_radius), _ONE_RADIUS
     else:
         radius, radii = 0.0, _as_radii(pursuer_radius, p.shape[0], "pursuer_radius")
-    if isinstance(evader_radius, _NUMBER):
-        r_e = _radius(evader_radius, "evader_radius")
+    if isinstance(evader_radius, _NUMBER) and 0.0 <= evader_radius < math.inf:
+        r_e = float(evader_radius)
     else:
         r_e = float(_as_radii(evader_radius, 1, "evader_radius")[0])
     eq8 = box_half is None
     hx, hy = (0.0, 0.0) if eq8 else np.broadcast_to(np.asarray(box_half, dtype=np.float64), (2,)).tolist()
     bounded = world is not None
     x_lo, y_lo, x_hi, y_hi = _box(world) if bounded else (0.0, 0.0, 0.0, 0.0)
-    vertices, centroids, ks = _cells_of_call(
+    vertices, centroids, offsets = _cells_of_call(
         p, e, radius, radii, r_e, eq8, hx, hy, bounded, x_lo, y_lo, x_hi, y_hi, _packed(obstacles).packed
     )
-    return [vertices[i, :k] for i, k in enumerate(ks.tolist())], centroids
+    return [vertices[a:b] for a, b in pairwise(offsets.tolist())], centroids
