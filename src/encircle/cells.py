@@ -439,8 +439,8 @@ def _box(value) -> tuple[float, float, float, float]:
     return x_lo, y_lo, x_hi, y_hi
 
 
-#: Obstacle lists packed lately, most recent first, keyed on their content (see :func:`_packed`).
-_PACKED: list[tuple[tuple, ObstacleSet]] = []
+#: Obstacle lists packed lately, most recent first: (bytes, shapes and dtypes, set); see :func:`_packed`.
+_PACKED: list[tuple[bytes, tuple, ObstacleSet]] = []
 _PACKED_SIZE = 8
 _shape_dtype = operator.attrgetter("shape", "dtype")
 
@@ -448,13 +448,16 @@ _shape_dtype = operator.attrgetter("shape", "dtype")
 def _packed(obstacles) -> ObstacleSet:
     """``obstacles`` packed, reusing the set packed for the same content lately.
 
-    The key is each polygon's shape and dtype and the bytes of all of them, so an array
-    changed in place is packed again. It is compared, not hashed: a few µs per call
-    against a few hundred µs to pack 16 obstacles. Arrays of objects are never cached
-    (their bytes are references, not values).
+    The key is the bytes of all the arrays and each one's shape and dtype, so an array
+    changed in place is packed again. Keys are compared, not hashed (bytes first, which
+    tells most different lists apart at their lengths): a few µs per call against a
+    few hundred µs to pack 16 obstacles. Arrays of objects are never cached (their
+    bytes are references, not values), nor sequences other than lists and tuples.
     """
     if isinstance(obstacles, ObstacleSet):
         return obstacles
+    if type(obstacles) not in (list, tuple):  # e.g. an iterator, which a key would use up
+        return pack_obstacles(obstacles)
     try:
         meta = tuple(map(_shape_dtype, obstacles))
         try:
@@ -463,15 +466,14 @@ def _packed(obstacles) -> ObstacleSet:
             data = b"".join(map(np.ndarray.tobytes, obstacles))
     except (AttributeError, TypeError):  # not all arrays (nested lists): pack without caching
         return pack_obstacles(obstacles)
-    key = (meta, data)
-    for t, (k, found) in enumerate(_PACKED):
-        if k == key:
+    for t, (known_data, known_meta, found) in enumerate(_PACKED):
+        if known_data == data and known_meta == meta:
             if t:
                 _PACKED.insert(0, _PACKED.pop(t))
             return found
     found = pack_obstacles(obstacles)
     if not any(dtype.hasobject for _, dtype in meta):
-        _PACKED.insert(0, (key, found))
+        _PACKED.insert(0, (data, meta, found))
         del _PACKED[_PACKED_SIZE:]
     return found
 
