@@ -417,6 +417,7 @@ def _cells_of_call(
 _ONE_RADIUS = np.empty(0)
 _NUMBER = (float, int)
 _F64 = np.dtype(np.float64)
+_INF = math.inf
 
 
 def _as_radii(value, n: int, name: str) -> np.ndarray:
@@ -439,27 +440,30 @@ def _box(value) -> tuple[float, float, float, float]:
     return x_lo, y_lo, x_hi, y_hi
 
 
-#: Obstacle lists packed lately, most recent first: (bytes, shapes and dtypes, set); see :func:`_packed`.
+#: Obstacle lists packed lately, most recent first: (bytes, dtypes and sizes, set); see :func:`_packed`.
 _PACKED: list[tuple[bytes, tuple, ObstacleSet]] = []
 _PACKED_SIZE = 8
-_shape_dtype = operator.attrgetter("shape", "dtype")
+_dtype_size = operator.attrgetter("dtype", "size")
 
 
 def _packed(obstacles) -> ObstacleSet:
     """``obstacles`` packed, reusing the set packed for the same content lately.
 
-    The key is the bytes of all the arrays and each one's shape and dtype, so an array
-    changed in place is packed again. Keys are compared, not hashed (bytes first, which
-    tells most different lists apart at their lengths): a few µs per call against a
-    few hundred µs to pack 16 obstacles. Arrays of objects are never cached (their
-    bytes are references, not values), nor sequences other than lists and tuples.
+    The key is the bytes of all the arrays and each one's dtype and shape, so an array
+    changed in place is packed again. Of the shape only the element count enters:
+    packing reshapes each array to (-1, 2), so arrays with equal dtype, element count
+    and bytes pack alike, and reading the count is cheaper than building a shape.
+    Keys are compared, not hashed (bytes first, which tells most different lists apart
+    at their lengths): a few µs per call against a few hundred µs to pack 16
+    obstacles. Arrays of objects are never cached (their bytes are references, not
+    values), nor sequences other than lists and tuples.
     """
     if isinstance(obstacles, ObstacleSet):
         return obstacles
     if type(obstacles) not in (list, tuple):  # e.g. an iterator, which a key would use up
         return pack_obstacles(obstacles)
     try:
-        meta = tuple(map(_shape_dtype, obstacles))
+        meta = tuple(map(_dtype_size, obstacles))
         try:
             data = b"".join(obstacles)  # C-contiguous arrays: their buffers, no copies
         except TypeError:
@@ -472,7 +476,7 @@ def _packed(obstacles) -> ObstacleSet:
                 _PACKED.insert(0, _PACKED.pop(t))
             return found
     found = pack_obstacles(obstacles)
-    if not any(dtype.hasobject for _, dtype in meta):
+    if not any(dtype.hasobject for dtype, _ in meta):
         _PACKED.insert(0, (data, meta, found))
         del _PACKED[_PACKED_SIZE:]
     return found
@@ -524,11 +528,11 @@ def oa_ecbvc_cells(
     if e.shape != (2,):
         e = e.reshape(2)
     # Scalar radii (the common case) are checked here, anything else by _as_radii.
-    if isinstance(pursuer_radius, _NUMBER) and 0.0 <= pursuer_radius < math.inf:
+    if isinstance(pursuer_radius, _NUMBER) and 0.0 <= pursuer_radius < _INF:
         radius, radii = float(pursuer_radius), _ONE_RADIUS
     else:
         radius, radii = 0.0, _as_radii(pursuer_radius, p.shape[0], "pursuer_radius")
-    if isinstance(evader_radius, _NUMBER) and 0.0 <= evader_radius < math.inf:
+    if isinstance(evader_radius, _NUMBER) and 0.0 <= evader_radius < _INF:
         r_e = float(evader_radius)
     else:
         r_e = float(_as_radii(evader_radius, 1, "evader_radius")[0])
