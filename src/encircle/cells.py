@@ -410,7 +410,12 @@ def _cells_of_call(
         bound[1] = y_lo
         bound[2] = x_hi
         bound[3] = y_hi
-    return _cells_of(pursuers, radii, evader, evader_radius, box, bound, obstacles)
+    vertices, centroids, offsets = _cells_of(pursuers, radii, evader, evader_radius, box, bound, obstacles)
+    # The offsets as a list: cheaper to hand to Python than an array and its .tolist().
+    starts = [0] * offsets.shape[0]
+    for i in range(offsets.shape[0]):
+        starts[i] = offsets[i]
+    return vertices, centroids, starts
 
 
 #: ``radii`` for :func:`_cells_of_call` when one radius holds for every pursuer.
@@ -543,4 +548,4 @@ def oa_ecbvc_cells(
     vertices, centroids, offsets = _cells_of_call(
         p, e, radius, radii, r_e, eq8, hx, hy, bounded, x_lo, y_lo, x_hi, y_hi, _packed(obstacles).packed
     )
-    return [vertices[a:b] for a, b in pairwise(offsets.tolist())], centroids
+    return [vertices[a:b] for a, b in pairwise(offsets)], centroids
