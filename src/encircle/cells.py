@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Sequence
+from itertools import pairwise
 
 import numpy as np
 from numba import njit
@@ -350,74 +351,139 @@ def project_into(polygon, k, origin, point):
 
 @njit(cache=True, error_model="numpy")
 def _cells_of(pursuers, radii, evader, evader_radius, box, bound, obstacles):
-    """Both kernels for :func:`oa_ecbvc_cells`: ``(vertices, centroids, counts)``, the
-    (n + 1, K, 2) cells (the first ``counts[i]`` rows of each hold cell i), the (n + 1, 2)
-    centroids with NaN for an empty pursuer cell, and the (n + 1,) vertex counts."""
+    """Both kernels for :func:`oa_ecbvc_cells`: ``(vertices, centroids, offsets)``, the
+    (V, 2) vertices of all n + 1 cells one after the other (cell i is rows
+    ``offsets[i]:offsets[i + 1]``), the (n + 1, 2) centroids with NaN for an empty
+    pursuer cell, and the (n + 2,) offsets."""
     n = pursuers.shape[0]
     polygons, goals, counts = pursuer_cells_kernel(pursuers, radii, evader, box, obstacles)
     K = max(polygons.shape[2], max_vertices(n, obstacle_count(obstacles)))
     ev = np.empty((2, K))
     k, cx, cy, _ = evader_cell_kernel(pursuers, evader, evader_radius, bound, obstacles, ev)
-    vertices = np.empty((n + 1, K, 2))
-    centroids = np.empty((n + 1, 2))
-    ks = np.empty(n + 1, dtype=np.int64)
+    offsets = np.empty(n + 2, dtype=np.int64)
+    offsets[0] = 0
     for i in range(n):
-        ks[i] = counts[i, 1]
+        offsets[i + 1] = offsets[i] + counts[i, 1]
+    offsets[n + 1] = offsets[n] + k
+    vertices = np.empty((offsets[n + 1], 2))
+    centroids = np.empty((n + 1, 2))
+    for i in range(n):
+        a = offsets[i]
         for j in range(counts[i, 1]):
-            vertices[i, j, 0] = polygons[i, 2, j]
-            vertices[i, j, 1] = polygons[i, 3, j]
+            vertices[a + j, 0] = polygons[i, 2, j]
+            vertices[a + j, 1] = polygons[i, 3, j]
         empty = counts[i, 2] == GOAL_EMPTY
         centroids[i, 0] = np.nan if empty else goals[i, 0]
         centroids[i, 1] = np.nan if empty else goals[i, 1]
-    ks[n] = k
+    a = offsets[n]
     for j in range(k):
-        vertices[n, j, 0] = ev[0, j]
-        vertices[n, j, 1] = ev[1, j]
+        vertices[a + j, 0] = ev[0, j]
+        vertices[a + j, 1] = ev[1, j]
     centroids[n, 0] = cx
     centroids[n, 1] = cy
-    return vertices, centroids, ks
+    return vertices, centroids, offsets
+
+
+@njit(cache=True, error_model="numpy")
+def _cells_of_call(
+    pursuers, evader, radius, radii, evader_radius, eq8, half_x, half_y, bounded, x_lo, y_lo, x_hi, y_hi, obstacles
+):
+    """:func:`_cells_of` from the scalars :func:`oa_ecbvc_cells` takes, so no small array
+    is built in Python: ``radii`` of length 0 means every pursuer has ``radius``; with
+    ``eq8`` the half-sizes of E come from Eq. (8), else (``half_x``, ``half_y``); with
+    ``bounded`` the evader's cell is bounded by ``[x_lo, y_lo, x_hi, y_hi]`` (Eq. 20),
+    else by E (Eq. 12)."""
+    n = pursuers.shape[0]
+    if radii.shape[0] == 0:
+        radii = np.full(n, radius)
+    if eq8:
+        half_x, half_y = eq8_half(pursuers, evader)
+    box = np.empty(4)
+    box[0] = evader[0] - half_x
+    box[1] = evader[1] - half_y
+    box[2] = evader[0] + half_x
+    box[3] = evader[1] + half_y
+    bound = box
+    if bounded:
+        bound = np.empty(4)
+        bound[0] = x_lo
+        bound[1] = y_lo
+        bound[2] = x_hi
+        bound[3] = y_hi
+    vertices, centroids, offsets = _cells_of(pursuers, radii, evader, evader_radius, box, bound, obstacles)
+    # The offsets as a list: cheaper to hand to Python than an array and its .tolist().
+    starts = [0] * offsets.shape[0]
+    for i in range(offsets.shape[0]):
+        starts[i] = offsets[i]
+    return vertices, centroids, starts
+
+
+#: ``radii`` for :func:`_cells_of_call` when one radius holds for every pursuer.
+_ONE_RADIUS = np.empty(0)
+_NUMBER = (float, int)
+_F64 = np.dtype(np.float64)
+_INF = math.inf
 
 
 def _as_radii(value, n: int, name: str) -> np.ndarray:
-    if isinstance(value, float | int):  # the common case, without numpy's overhead
-        if not (math.isfinite(value) and value >= 0):
-            raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
-        return np.full(n, float(value))
     r = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)).copy()
     if not np.all(np.isfinite(r)) or np.any(r < 0):
         raise ValueError(f"{name} must be finite and non-negative, got {value!r}")
     return r
 
 
-#: Obstacle lists packed lately, keyed on their content (see :func:`_packed`).
-_PACKED: dict[tuple, ObstacleSet] = {}
+def _box(value) -> tuple[float, float, float, float]:
+    """``[x_lo, y_lo, x_hi, y_hi]`` as four floats; a list or tuple of four numbers
+    without building an array."""
+    if type(value) in (list, tuple) and len(value) == 4:
+        try:
+            x_lo, y_lo, x_hi, y_hi = map(float, value)
+            return x_lo, y_lo, x_hi, y_hi
+        except TypeError:  # e.g. nested sequences: numpy decides below
+            pass
+    x_lo, y_lo, x_hi, y_hi = np.asarray(value, dtype=np.float64).reshape(4).tolist()
+    return x_lo, y_lo, x_hi, y_hi
+
+
+#: Obstacle lists packed lately, most recent first: (bytes, dtypes and sizes, set); see :func:`_packed`.
+_PACKED: list[tuple[bytes, tuple, ObstacleSet]] = []
 _PACKED_SIZE = 8
-_dtype = operator.attrgetter("dtype")
+_dtype_size = operator.attrgetter("dtype", "size")
 
 
 def _packed(obstacles) -> ObstacleSet:
     """``obstacles`` packed, reusing the set packed for the same content lately.
 
-    The key is each polygon's vertex count, dtype and bytes, so an array changed in
-    place is packed again; the check costs about as much as one copy of the vertices,
-    against a few hundred µs to pack 16 obstacles.
+    The key is the bytes of all the arrays and each one's dtype and shape, so an array
+    changed in place is packed again. Of the shape only the element count enters:
+    packing reshapes each array to (-1, 2), so arrays with equal dtype, element count
+    and bytes pack alike, and reading the count is cheaper than building a shape.
+    Keys are compared, not hashed (bytes first, which tells most different lists apart
+    at their lengths): a few µs per call against a few hundred µs to pack 16
+    obstacles. Arrays of objects are never cached (their bytes are references, not
+    values), nor sequences other than lists and tuples.
     """
     if isinstance(obstacles, ObstacleSet):
         return obstacles
+    if type(obstacles) not in (list, tuple):  # e.g. an iterator, which a key would use up
+        return pack_obstacles(obstacles)
     try:
-        key = (
-            tuple(map(len, obstacles)),
-            tuple(map(_dtype, obstacles)),
-            b"".join(map(np.ndarray.tobytes, obstacles)),
-        )
+        meta = tuple(map(_dtype_size, obstacles))
+        try:
+            data = b"".join(obstacles)  # C-contiguous arrays: their buffers, no copies
+        except TypeError:
+            data = b"".join(map(np.ndarray.tobytes, obstacles))
     except (AttributeError, TypeError):  # not all arrays (nested lists): pack without caching
         return pack_obstacles(obstacles)
-    found = _PACKED.get(key)
-    if found is None:
-        found = pack_obstacles(obstacles)
-        if len(_PACKED) >= _PACKED_SIZE:
-            del _PACKED[next(iter(_PACKED))]
-        _PACKED[key] = found
+    for t, (known_data, known_meta, found) in enumerate(_PACKED):
+        if known_data == data and known_meta == meta:
+            if t:
+                _PACKED.insert(0, _PACKED.pop(t))
+            return found
+    found = pack_obstacles(obstacles)
+    if not any(dtype.hasobject for dtype, _ in meta):
+        _PACKED.insert(0, (data, meta, found))
+        del _PACKED[_PACKED_SIZE:]
     return found
 
 
@@ -460,19 +526,26 @@ def oa_ecbvc_cells(
     >>> len(cells), c.shape
     (4, (4, 2))
     """
-    p = np.ascontiguousarray(pursuers, dtype=np.float64).reshape(-1, 2)
-    e = np.ascontiguousarray(evader, dtype=np.float64).reshape(2)
-    n = p.shape[0]
-    radii = _as_radii(pursuer_radius, n, "pursuer_radius")
-    r_e = float(_as_radii(evader_radius, 1, "evader_radius")[0])
-    if box_half is None:
-        hx, hy = eq8_half(p, e)
+    p = np.ascontiguousarray(pursuers, dtype=_F64)  # an array that already is one as it is
+    if p.ndim != 2 or p.shape[1] != 2:
+        p = p.reshape(-1, 2)
+    e = np.ascontiguousarray(evader, dtype=_F64)
+    if e.shape != (2,):
+        e = e.reshape(2)
+    # Scalar radii (the common case) are checked here, anything else by _as_radii.
+    if isinstance(pursuer_radius, _NUMBER) and 0.0 <= pursuer_radius < _INF:
+        radius, radii = float(pursuer_radius), _ONE_RADIUS
     else:
-        hx, hy = np.broadcast_to(np.asarray(box_half, dtype=np.float64), (2,))
-    box = np.array([e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy])
-    obs = _packed(obstacles)
-    bound = box if world is None else np.asarray(world, dtype=np.float64).reshape(4)
-    vertices, centroids, ks = _cells_of(p, radii, e, r_e, box, bound, obs.packed)
-    cells = [vertices[i, :k] for i, k in enumerate(ks.tolist())]
-    return cells, centroids
-
+        radius, radii = 0.0, _as_radii(pursuer_radius, p.shape[0], "pursuer_radius")
+    if isinstance(evader_radius, _NUMBER) and 0.0 <= evader_radius < _INF:
+        r_e = float(evader_radius)
+    else:
+        r_e = float(_as_radii(evader_radius, 1, "evader_radius")[0])
+    eq8 = box_half is None
+    hx, hy = (0.0, 0.0) if eq8 else np.broadcast_to(np.asarray(box_half, dtype=np.float64), (2,)).tolist()
+    bounded = world is not None
+    x_lo, y_lo, x_hi, y_hi = _box(world) if bounded else (0.0, 0.0, 0.0, 0.0)
+    vertices, centroids, offsets = _cells_of_call(
+        p, e, radius, radii, r_e, eq8, hx, hy, bounded, x_lo, y_lo, x_hi, y_hi, _packed(obstacles).packed
+    )
+    return [vertices[a:b] for a, b in pairwise(offsets)], centroids
