@@ -40,6 +40,9 @@ from .trials import TrialSpec
 __all__ = ["Experiment", "Group", "check_names", "experiment_from_dict", "load_experiment"]
 
 GRID_KEYS = ("scenarios", "pursuers", "evaders", "seeds", "dynamics", "max_time")
+#: The most trials one experiment file may ask for (every group's grid product), checked
+#: before any trial is listed.
+MAX_TRIALS = 1_000_000
 TOP_KEYS = ("name", "description", *GRID_KEYS, "groups")
 DEFAULTS: dict[str, Any] = {"pursuers": DEFAULT_PURSUERS, "evaders": DEFAULT_EVADER}
 
@@ -60,6 +63,16 @@ class Group:
     dynamics: tuple[str | None, ...]
     max_time: tuple[float | None, ...]
     where: str  # the key path of this group in the file, for error messages
+
+    @property
+    def size(self) -> int:
+        """How many trials :meth:`trials` lists, computed without listing them."""
+
+        def points(named: tuple[tuple[str, Grid], ...]) -> int:
+            return sum(math.prod(len(values) for _, values in grid) for _, grid in named)
+
+        axes = (points(self.scenarios), points(self.pursuers), points(self.evaders))
+        return math.prod(axes) * len(self.seeds) * len(self.dynamics) * len(self.max_time)
 
     def trials(self) -> list[TrialSpec]:
         out = []
@@ -198,6 +211,8 @@ def _seeds(v: Any, where: str) -> tuple[int, ...]:
     if isinstance(v, int):
         if v < 1:
             raise InputError(f"{where}: a count of seeds must be >= 1, got {v}")
+        if v > MAX_TRIALS:
+            raise InputError(f"{where}: a count of seeds must be at most {MAX_TRIALS:,}, got {v}")
         return tuple(range(v))
     if isinstance(v, dict):
         seeds = _range(v, where)
@@ -274,6 +289,10 @@ def experiment_from_dict(data: Any, source: str = "<experiment>", base: Path | N
                 check_keys(part, f"groups[{i}]", GRID_KEYS)
                 groups.append(_group(top | part, f"groups[{i}]", base))
             groups = tuple(groups)
+        total = sum(g.size for g in groups)
+        if total > MAX_TRIALS:
+            sizes = ", ".join(f"{g.where or 'the grid'}: {g.size:,}" for g in groups)
+            raise InputError(f"asks for {total:,} trials ({sizes}); at most {MAX_TRIALS:,} per experiment file")
     except InputError as e:
         raise InputError(f"{source}: {e}") from None
     return Experiment(name.strip(), description, groups, source)

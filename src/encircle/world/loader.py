@@ -3,7 +3,10 @@
 Files are read strictly: a key given twice in one mapping is an error naming it (YAML
 and JSON would silently keep the last; TOML refuses it itself), and YAML numbers in
 exponent form without a dot or an exponent sign (``1e-3``, ``2E5``, which YAML 1.1
-leaves as text) read as numbers, as YAML 1.2 and JSON read them.
+leaves as text) read as numbers, as YAML 1.2 and JSON read them. A file's data is
+bounded before anything reads it: at most :data:`MAX_VALUES` values once YAML aliases are
+expanded (a 1 KB alias "bomb" expands to billions) and :data:`MAX_DEPTH` levels of
+nesting.
 """
 
 from __future__ import annotations
@@ -20,7 +23,13 @@ from ..errors import InputError, unknown_name
 from .builtin import BUILTIN_SCENARIOS, builtin_scenario
 from .scenario import Scenario, scenario_from_dict
 
-__all__ = ["load_scenario", "read_mapping"]
+__all__ = ["MAX_DEPTH", "MAX_VALUES", "load_scenario", "read_mapping"]
+
+#: The most values (mappings, lists and scalars, aliases counted as often as they are
+#: used) a scenario or experiment file may hold.
+MAX_VALUES = 1_000_000
+#: The deepest nesting of mappings and lists a file may have.
+MAX_DEPTH = 64
 
 
 class DuplicateKeyError(ValueError):
@@ -79,15 +88,38 @@ def read_mapping(path: str | Path) -> Any:
         raise InputError(f"{path}: cannot read ({e.strerror if isinstance(e, OSError) else e})") from None
     try:
         if path.suffix.lower() == ".toml":
-            return tomllib.loads(text)
-        if path.suffix.lower() == ".json":
-            return json.loads(text, object_pairs_hook=_json_object)
-        return yaml.load(text, Loader=_StrictLoader)  # a SafeLoader
+            data = tomllib.loads(text)
+        elif path.suffix.lower() == ".json":
+            data = json.loads(text, object_pairs_hook=_json_object)
+        else:
+            data = yaml.load(text, Loader=_StrictLoader)  # a SafeLoader
     except DuplicateKeyError as e:
         raise InputError(f"{path}: {e}") from None
+    except RecursionError:
+        raise InputError(f"{path}: nested more than {MAX_DEPTH} levels deep") from None
     except (yaml.YAMLError, json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
         first = str(e).strip().splitlines()
         raise InputError(f"{path}: malformed file ({' '.join(s.strip() for s in first[:3])})") from None
+    _check_bounded(data, path)
+    return data
+
+
+def _check_bounded(data: Any, path: Path) -> None:
+    """InputError unless ``data`` holds at most MAX_VALUES values, MAX_DEPTH deep; the walk
+    stops at the first excess, so an alias bomb costs no more than the limit."""
+    stack = [(data, 1)]
+    count = 0
+    while stack:
+        value, depth = stack.pop()
+        count += 1
+        if count > MAX_VALUES:
+            raise InputError(f"{path}: more than {MAX_VALUES:,} values (YAML aliases expand to every use)")
+        if depth > MAX_DEPTH:
+            raise InputError(f"{path}: nested more than {MAX_DEPTH} levels deep")
+        if isinstance(value, dict):
+            stack.extend((v, depth + 1) for v in value.values())
+        elif isinstance(value, list):
+            stack.extend((v, depth + 1) for v in value)
 
 
 def load_scenario(spec: str | Path, seed: int = 0, **params: Any) -> Scenario:
