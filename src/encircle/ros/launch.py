@@ -16,15 +16,12 @@ how long it took from the call to the first step (:attr:`RuntimeResult.startup_t
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
-import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -35,6 +32,7 @@ from ..errors import InputError
 from ..sim.trajectory import load_trajectory
 from ..world.scenario import Scenario
 from .messages import loopback_config
+from .node import terminate_as_interrupt
 
 __all__ = ["RuntimeResult", "run_runtime", "spawn_command"]
 
@@ -128,7 +126,7 @@ def run_runtime(
     t_warm = time.perf_counter()
     cache = _warm_kernels(scenario)
     say(f"kernels ready in {time.perf_counter() - t_warm:.1f} s (cache {cache}); starting {len(names) + 1} processes")
-    with _terminate_as_interrupt(), tempfile.TemporaryDirectory(prefix="encircle-ros-") as tmp:
+    with terminate_as_interrupt(), tempfile.TemporaryDirectory(prefix="encircle-ros-") as tmp:
         tmp_path = Path(tmp)
         sc_file = tmp_path / "scenario.json"
         sc_file.write_text(json.dumps(scenario.to_dict()))
@@ -215,23 +213,6 @@ def _warm_kernels(scenario: Scenario) -> str:
 
     simulate(scenario, max_time=2 * scenario.dt)
     return str(getattr(getattr(event_code, "_cache", None), "_cache_path", "numba's default"))
-
-
-@contextlib.contextmanager
-def _terminate_as_interrupt():
-    """SIGTERM raises KeyboardInterrupt while the runtime runs, so its children are reaped."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _forward(stream, progress) -> None:
