@@ -120,26 +120,17 @@ class RobotPlanner:
     def _inside_box(self, polygon, goal, p):
         lo_x, lo_y, hi_x, hi_y = self.scenario.world.as_array()
         r = self.radius
-        local = polygon - p
-        clipped = False
-        for normal, offset in (
+        walls = (
             ((1.0, 0.0), hi_x - r - p[0]),
             ((-1.0, 0.0), p[0] - lo_x - r),
             ((0.0, 1.0), hi_y - r - p[1]),
             ((0.0, -1.0), p[1] - lo_y - r),
-        ):
-            if np.max(local @ np.asarray(normal)) > max(offset, 0.0):
-                local = clip_halfplane(local, normal, max(offset, 0.0))
-                clipped = True
-        if not clipped:
-            return polygon, goal
-        if len(local) == 0:
-            return np.array([p]), p.copy()
-        return p + local, p + closest_point(local, goal - p)
+        )
+        return _restrict(polygon, goal, p, walls)
 
     def _tighten(self, polygon, goal, p, P, ages):
         radii = self.scene.scenario.pursuers.radii  # as the strategy plans: inflated by any error bound
-        local = polygon - p
+        lines = []
         for j in np.flatnonzero(ages > 0):
             if j == self.index:
                 continue
@@ -148,8 +139,23 @@ class RobotPlanner:
             if d <= 0.0:
                 continue
             slack = ages[j] * self.scenario.pursuers.max_speed
-            offset = max(0.5 * (d - self.radius - radii[j] - slack), 0.0)
-            local = clip_halfplane(local, d_vec / d, offset)
-        if len(local) == 0:
-            return np.array([p]), p.copy(), True
-        return p + local, p + closest_point(local, goal - p), True
+            lines.append((d_vec / d, 0.5 * (d - self.radius - radii[j] - slack)))
+        return (*_restrict(polygon, goal, p, lines), True)
+
+
+def _restrict(polygon: np.ndarray, goal: np.ndarray, p: np.ndarray, halfplanes) -> tuple[np.ndarray, np.ndarray]:
+    """``polygon`` (k, 2) clipped by the half-planes a·(x − p) ≤ max(b, 0) (floored at 0,
+    so each keeps ``p``) that cut it, and ``goal`` projected into the result; both as
+    given when none cuts. A polygon clipped away leaves the robot at ``p``."""
+    local = polygon - p
+    clipped = False
+    for normal, offset in halfplanes:
+        a, b = np.asarray(normal, dtype=np.float64), max(offset, 0.0)
+        if len(local) and np.max(local @ a) > b:
+            local = clip_halfplane(local, a, b)
+            clipped = True
+    if not clipped:
+        return polygon, goal
+    if len(local) == 0:
+        return np.array([p]), p.copy()
+    return p + local, p + closest_point(local, goal - p)
