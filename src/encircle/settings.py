@@ -14,6 +14,8 @@ path of the offending item and, for a misspelt name, suggests the near ones::
 - :func:`choice`: one of a few names.
 - :func:`check_keys`: a mapping's keys against the allowed and the required ones.
 - :func:`settings_from_dict`: a frozen settings dataclass from its mapping.
+- :class:`StrictLoader`: YAML as files and values are read here: YAML 1.2's numbers
+  (``1e-3``), a key given twice an error (:class:`DuplicateKeyError`).
 - :func:`read_value`, :func:`parse_items`: ``KEY=VALUE`` items of the command line.
 - :func:`update_settings`: ``KEY=VALUE`` items merged over current settings, parsed.
 - :func:`route_params`: ``KEY=VALUE`` items routed to the scenario and the strategies.
@@ -29,9 +31,13 @@ from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import fields
 from typing import Any, TypeVar
 
+import yaml
+
 from .errors import InputError, suggest
 
 __all__ = [
+    "DuplicateKeyError",
+    "StrictLoader",
     "check_keys",
     "choice",
     "number",
@@ -181,25 +187,56 @@ def settings_from_dict(cls: type[T], d: Any, where: str) -> T:
         raise InputError(f"{where}.{e}") from None
 
 
-_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?")
+class DuplicateKeyError(ValueError):
+    """A mapping of a file gives ``key`` twice (``line``: where the second is, or None)."""
+
+    def __init__(self, key: Any, line: int | None):
+        self.key, self.line = key, line
+        super().__init__(f"duplicate key {key!r}" + (f" (line {line})" if line else ""))
+
+
+class StrictLoader(yaml.SafeLoader):
+    """yaml.SafeLoader refusing duplicate keys and reading ``1e-3`` as a float."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue  # "<<:" merges may be overridden by the mapping's own keys
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                except TypeError:  # unhashable: SafeLoader names it below
+                    continue
+                if duplicate:
+                    raise DuplicateKeyError(key, key_node.start_mark.line + 1)
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.2's floats that YAML 1.1 (PyYAML) resolves as strings: an exponent without a
+# dot or without a sign.
+StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
 
 
 def read_value(text: str) -> Any:
-    """One command-line value: YAML (``3``, ``0.5``, ``true``, ``[1, 2]``, ``null``), a
-    number YAML leaves as text (``1e-3``) as a number, anything else the text itself.
+    """One command-line value read as files are (:class:`StrictLoader`: ``3``, ``0.5``,
+    ``1e-3``, ``true``, ``[1, 2]``, ``null``); text that is no YAML, the text itself.
 
     >>> read_value("16"), read_value("1e-3"), read_value("osqp"), read_value("[1, 2]")
     (16, 0.001, 'osqp', [1, 2])
     """
-    import yaml
-
     try:
-        value = yaml.safe_load(text)
+        return yaml.load(text, Loader=StrictLoader)
+    except DuplicateKeyError as e:
+        raise InputError(f"{text!r}: {e}") from None
     except yaml.YAMLError:
         return text.strip()
-    if isinstance(value, str) and _NUMBER.fullmatch(value.strip()):
-        return float(value)
-    return value
 
 
 def parse_items(items: Iterable[str], option: str, form: str = "KEY=VALUE") -> dict[str, Any]:

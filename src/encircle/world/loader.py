@@ -12,7 +12,6 @@ nesting.
 from __future__ import annotations
 
 import json
-import re
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from typing import Any
 import yaml
 
 from ..errors import InputError, unknown_name
+from ..settings import DuplicateKeyError, StrictLoader
 from .builtin import BUILTIN_SCENARIOS, builtin_scenario
 from .scenario import Scenario, scenario_from_dict
 
@@ -30,43 +30,6 @@ __all__ = ["MAX_DEPTH", "MAX_VALUES", "load_scenario", "read_mapping"]
 MAX_VALUES = 1_000_000
 #: The deepest nesting of mappings and lists a file may have.
 MAX_DEPTH = 64
-
-
-class DuplicateKeyError(ValueError):
-    """A mapping of a file gives ``key`` twice (``line``: where the second is, or None)."""
-
-    def __init__(self, key: Any, line: int | None):
-        self.key, self.line = key, line
-        super().__init__(f"duplicate key {key!r}" + (f" (line {line})" if line else ""))
-
-
-class _StrictLoader(yaml.SafeLoader):
-    """yaml.SafeLoader refusing duplicate keys and reading ``1e-3`` as a float."""
-
-    def construct_mapping(self, node, deep=False):
-        if isinstance(node, yaml.MappingNode):
-            seen = set()
-            for key_node, _ in node.value:
-                if key_node.tag == "tag:yaml.org,2002:merge":
-                    continue  # "<<:" merges may be overridden by the mapping's own keys
-                key = self.construct_object(key_node, deep=True)
-                try:
-                    duplicate = key in seen
-                except TypeError:  # unhashable: SafeLoader names it below
-                    continue
-                if duplicate:
-                    raise DuplicateKeyError(key, key_node.start_mark.line + 1)
-                seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
-# YAML 1.2's floats that YAML 1.1 (PyYAML) resolves as strings: an exponent without a
-# dot or without a sign.
-_StrictLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
 
 
 def _json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -92,7 +55,7 @@ def read_mapping(path: str | Path) -> Any:
         elif path.suffix.lower() == ".json":
             data = json.loads(text, object_pairs_hook=_json_object)
         else:
-            data = yaml.load(text, Loader=_StrictLoader)  # a SafeLoader
+            data = yaml.load(text, Loader=StrictLoader)  # a SafeLoader
     except DuplicateKeyError as e:
         raise InputError(f"{path}: {e}") from None
     except RecursionError:
