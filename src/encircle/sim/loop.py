@@ -131,8 +131,13 @@ def events(scenario: Scenario, pursuers: np.ndarray, evader: np.ndarray, step: i
     """
     window = _NO_WINDOW if scenario.escape is None else scenario.escape.as_array()
     code = event_code(pursuers, evader, scenario.capture_radius**2, window, step, max_steps)
+    return _outcome(code, pursuers, evader, step, scenario.dt)
+
+
+def _outcome(code: int, pursuers: np.ndarray, evader: np.ndarray, step: int, dt: float) -> str:
+    """The outcome :func:`event_code` returned as ``code``; NON_FINITE raises."""
     if code == NON_FINITE:
-        raise non_finite_error(pursuers, evader, step, scenario.dt)
+        raise non_finite_error(pursuers, evader, step, dt)
     return OUTCOMES[code]
 
 
@@ -242,7 +247,9 @@ class World:
     max_time : override of the scenario's ``max_time`` [s].
 
     ``scene`` is what the planners (and movers) see (:func:`planner_scene`);
-    ``scenario`` the truth the metrics are computed on.
+    ``scenario`` the truth the metrics are computed on; ``outcome`` one of
+    :data:`OUTCOMES`, or ``failed`` once a step raised
+    :class:`~encircle.errors.NonFiniteStateError`.
     """
 
     def __init__(
@@ -351,10 +358,8 @@ class World:
             self.outcome = "timeout" if self.max_steps == 0 else "running"
         else:  # events(), with the scenario's constants computed once
             code = event_code(P, e, *self._events, self.step, self.max_steps)
-            if code == NON_FINITE:
-                self.outcome = "failed"
-                raise non_finite_error(P, e, self.step, self.scenario.dt)
-            self.outcome = OUTCOMES[code]
+            self.outcome = "failed"  # unless the events say otherwise: a non-finite state raises
+            self.outcome = _outcome(code, P, e, self.step, self.scenario.dt)
 
     # -- results ----------------------------------------------------------------------------
     def trajectory(self, meta: dict | None = None) -> Trajectory:
