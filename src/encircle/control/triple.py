@@ -121,7 +121,6 @@ class TripleIntegratorMover:
         ]
         self.solve_ms: list[float] = []
         self.statuses = {"solved": 0, "repaired": 0, "fallback": 0}
-        self.last_jerks = np.zeros((k, 2))
 
     @classmethod
     def from_team(cls, team: Team, scene: Scene, dt: float) -> TripleIntegratorMover:
@@ -149,10 +148,6 @@ class TripleIntegratorMover:
     @property
     def accelerations(self) -> np.ndarray:
         return self.state[:, 4:6].copy()
-
-    @property
-    def fallbacks(self) -> int:
-        return self.statuses["fallback"]
 
     def control_points(self) -> np.ndarray:
         """(k, 3N + 1, 2) Bézier control points of every committed plan."""
@@ -197,7 +192,6 @@ class TripleIntegratorMover:
             new_states[i, -1] = res.states[-1]
             new_jerks[i, :-1] = res.jerks[1:]
             new_jerks[i, -1] = 0.0
-            self.last_jerks[i] = res.jerks[0]
         self.plan_states, self.plan_jerks = new_states, new_jerks
         self.state = new_states[:, 0].copy()
 
