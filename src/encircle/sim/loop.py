@@ -308,7 +308,7 @@ class World:
     def observe(self) -> Observation:
         """What every robot senses at the current sample (the truth when sensing is perfect).
 
-        Call it before :meth:`move` of every step (``move`` does, once): the sensing
+        Under imperfect sensing :meth:`move` calls it (once per sample), since the sensing
         model draws from its generator once per sample."""
         if self._observed is None:
             truth = self.truth
@@ -327,14 +327,18 @@ class World:
         with :meth:`close_step` (or call :meth:`advance` for both)."""
         if self.outcome != "running":
             raise RuntimeError(f"the trial has ended ({self.outcome}); start a new World")
-        seen = self.observe()
+        plans = (pursuer_plan, evader_plan)
         sensing = self.sensing
-        own = (seen.pursuers, seen.evader[None, :])
-        for mover, plan, sensed in zip(self.movers, (pursuer_plan, evader_plan), own):
-            mover.move(plan, None if sensing is None else sensed)
-            if sensing is not None and sensing.u.actuation_noise > 0.0:
-                mover.disturb(sensing.actuation(sensed.shape[0]))
-        self.plans = (pursuer_plan, evader_plan)
+        if sensing is None:
+            for mover, plan in zip(self.movers, plans):
+                mover.move(plan)
+        else:
+            seen = self.observe()
+            for mover, plan, sensed in zip(self.movers, plans, (seen.pursuers, seen.evader[None, :])):
+                mover.move(plan, sensed)
+                if sensing.u.actuation_noise > 0.0:
+                    mover.disturb(sensing.actuation(sensed.shape[0]))
+        self.plans = plans
 
     def close_step(self) -> str:
         """Record the new sample and decide the events; returns the outcome."""
