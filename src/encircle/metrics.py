@@ -12,6 +12,11 @@ bookkeeping, so anyone can recheck a saved run.
                                    d_io < r_i or d_ij < r_i + r_j beyond round-off
 ``encirclement_losses``            times d_e rose above +ε after being < 0 (ε = 0.05 m)
 =================================  ========================================================
+
+Everything but the Metrics record itself is one compiled function of the recorded
+arrays, :func:`trajectory_metrics`, which the batched engine (:mod:`encircle.batch`)
+calls on each trial's own buffers: both give the same numbers, bit for bit (sums in
+numpy's order, :func:`~encircle.geometry.exact.numpy_sum`).
 """
 
 from __future__ import annotations
@@ -23,9 +28,10 @@ import numpy as np
 from numba import njit
 
 from .geometry._kernels import closest_point_polygon
+from .geometry.exact import numpy_sum
 from .geometry.obstacles import ObstacleSet, grid_candidates, nearest_obstacle_distance, pack_obstacles, unpack
 
-__all__ = ["COLLISION_TOLERANCE", "LOSS_HYSTERESIS", "Metrics", "compute_metrics"]
+__all__ = ["COLLISION_TOLERANCE", "LOSS_HYSTERESIS", "Metrics", "compute_metrics", "metrics_from", "trajectory_metrics"]
 
 #: Penetration [m] tolerated as round-off before a contact counts as a collision.
 COLLISION_TOLERANCE = 1e-9
@@ -96,23 +102,26 @@ def _obstacle_clearance(traj, radii, tol, obstacles):
     return best, hits
 
 
-def _pursuer_clearance(traj: np.ndarray, radii: np.ndarray) -> tuple[float, int]:
-    n = traj.shape[1]
-    if n < 2:
-        return math.inf, 0
-    iu, ju = np.triu_indices(n, 1)
-    d = np.hypot(*(traj[:, iu] - traj[:, ju]).transpose(2, 0, 1))
-    hits = int(np.count_nonzero(d < (radii[iu] + radii[ju]) - COLLISION_TOLERANCE))
-    return float(d.min()), hits
+@njit(cache=True, error_model="numpy")
+def _pursuer_clearance(traj, radii, tol):
+    """(min ‖p_i − p_j‖ over t and i < j, count of (t, i < j) with d_ij < r_i + r_j − tol)."""
+    T, n, _ = traj.shape
+    best = math.inf
+    hits = 0
+    for t in range(T):
+        for i in range(n):
+            for j in range(i + 1, n):
+                d = math.hypot(traj[t, i, 0] - traj[t, j, 0], traj[t, i, 1] - traj[t, j, 1])
+                best = min(best, d)
+                if d < (radii[i] + radii[j]) - tol:
+                    hits += 1
+    return best, hits
 
 
-def _first_time(t: np.ndarray, mask: np.ndarray) -> float | None:
-    idx = np.flatnonzero(mask)
-    return float(t[idx[0]]) if idx.size else None
-
-
-def _losses(d_e: np.ndarray, eps: float) -> int:
-    inside, losses = False, 0
+@njit(cache=True, error_model="numpy")
+def _losses(d_e, eps):
+    inside = False
+    losses = 0
     for d in d_e:
         if not inside and d < 0:
             inside = True
@@ -122,50 +131,109 @@ def _losses(d_e: np.ndarray, eps: float) -> int:
     return losses
 
 
+@njit(cache=True, error_model="numpy")
+def trajectory_metrics(pursuers, evader, encirclement_distance, radii, evader_radii, capture_radius, escape, obstacles):
+    """The §7 numbers of a recorded trial, from its arrays alone.
+
+    pursuers (T, n, 2), evader (T, 2), encirclement_distance (T,) d_e [m], T ≥ 1
+    samples; radii (n,), evader_radii (1,) [m]; capture_radius r_c [m]; escape (4,) the
+    escape window (±inf: none); obstacles ``ObstacleSet.packed``.
+
+    Returns (d_mo, obstacle_hits, d_eo, d_mp, pursuer_hits, capture_sample,
+    encirclement_sample, escaped, losses, final d_c, mean pursuer path, evader path):
+    the samples are indices (−1: never); capture counts from sample 1.
+    """
+    T, n, _ = pursuers.shape
+    d_mo, obstacle_hits = _obstacle_clearance(pursuers, radii, COLLISION_TOLERANCE, obstacles)
+    d_eo, _ = _obstacle_clearance(evader.reshape((T, 1, 2)), evader_radii, COLLISION_TOLERANCE, obstacles)
+    d_mp, pursuer_hits = _pursuer_clearance(pursuers, radii, COLLISION_TOLERANCE)
+    capture = -1
+    d_c = math.inf
+    for t in range(T):
+        d_c = math.inf
+        for i in range(n):
+            d_c = min(d_c, math.hypot(pursuers[t, i, 0] - evader[t, 0], pursuers[t, i, 1] - evader[t, 1]))
+        if capture < 0 and t > 0 and d_c <= capture_radius:
+            capture = t
+    encircled = -1
+    for t in range(T):
+        if encirclement_distance[t] < 0:
+            encircled = t
+            break
+    ex = evader[T - 1, 0]
+    ey = evader[T - 1, 1]
+    escaped = not (escape[0] <= ex <= escape[2] and escape[1] <= ey <= escape[3])
+    path = np.zeros(n)
+    for t in range(T - 1):
+        for i in range(n):
+            path[i] += math.hypot(pursuers[t + 1, i, 0] - pursuers[t, i, 0], pursuers[t + 1, i, 1] - pursuers[t, i, 1])
+    steps = np.empty(max(T - 1, 0))
+    for t in range(T - 1):
+        steps[t] = math.hypot(evader[t + 1, 0] - evader[t, 0], evader[t + 1, 1] - evader[t, 1])
+    evader_path = numpy_sum(steps, T - 1) if T > 1 else 0.0
+    return (
+        d_mo,
+        obstacle_hits,
+        d_eo,
+        d_mp,
+        pursuer_hits,
+        capture,
+        encircled,
+        escaped,
+        _losses(encirclement_distance, LOSS_HYSTERESIS),
+        d_c,
+        numpy_sum(path, n) / n,
+        evader_path,
+    )
+
+
 def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
+
+
+_NO_ESCAPE = np.array([-np.inf, -np.inf, np.inf, np.inf])
 
 
 def compute_metrics(traj, obstacles: ObstacleSet | None = None, planner_ms_per_step: float = math.nan) -> Metrics:
     """Every §7 metric of a Trajectory, from its positions and scenario alone."""
     sc = traj.scenario
     obs = obstacles if obstacles is not None else pack_obstacles(sc.obstacles)
-    P = np.ascontiguousarray(traj.pursuers)
-    E = np.ascontiguousarray(traj.evader)
-    radii = np.ascontiguousarray(sc.pursuers.radii)
-    d_mo, obstacle_hits = _obstacle_clearance(P, radii, COLLISION_TOLERANCE, obs.packed)
-    d_eo, _ = _obstacle_clearance(E[:, None, :].copy(), sc.evader.radii.copy(), COLLISION_TOLERANCE, obs.packed)
-    d_mp, pursuer_hits = _pursuer_clearance(P, sc.pursuers.radii)
-    d_c = np.hypot(*(P - E[:, None, :]).transpose(2, 0, 1)).min(axis=1)
-    capture_mask = d_c <= sc.capture_radius
-    capture_mask[0] = False
-    t_c = _first_time(traj.t, capture_mask)
-    escaped = bool(sc.escape is not None and not _inside(sc.escape.as_array(), E[-1]))
+    numbers = trajectory_metrics(
+        np.ascontiguousarray(traj.pursuers, dtype=np.float64),
+        np.ascontiguousarray(traj.evader, dtype=np.float64),
+        np.ascontiguousarray(traj.encirclement_distance, dtype=np.float64),
+        np.ascontiguousarray(sc.pursuers.radii, dtype=np.float64),
+        np.ascontiguousarray(sc.evader.radii, dtype=np.float64),
+        float(sc.capture_radius),
+        _NO_ESCAPE if sc.escape is None else sc.escape.as_array(),
+        obs.packed,
+    )
+    return metrics_from(numbers, traj.t, sc.escape is not None, traj.steps, planner_ms_per_step)
+
+
+def metrics_from(numbers: tuple, t: np.ndarray, has_escape: bool, steps: int, planner_ms_per_step: float) -> Metrics:
+    """The Metrics of :func:`trajectory_metrics`' ``numbers``; ``t`` (T,) the sample times [s]."""
+    d_mo, obstacle_hits, d_eo, d_mp, pursuer_hits, capture, encircled, escaped, losses, d_c, path, e_path = numbers
+    t_c = float(t[capture]) if capture >= 0 else None
+    escaped = bool(has_escape and escaped)
     captured = t_c is not None
-    timed_out = not captured and not escaped
-    d_e = traj.encirclement_distance
-    steps_len = np.hypot(*np.diff(P, axis=0).transpose(2, 0, 1)).sum(axis=0) if traj.steps else np.zeros(P.shape[1])
     return Metrics(
         outcome="captured" if captured else "escaped" if escaped else "timeout",
         captured=captured,
         capture_time=t_c,
-        encirclement_time=_first_time(traj.t, d_e < 0),
+        encirclement_time=float(t[encircled]) if encircled >= 0 else None,
         escaped=escaped,
-        timed_out=timed_out,
-        steps=traj.steps,
+        timed_out=not captured and not escaped,
+        steps=steps,
         min_obstacle_distance=_finite(d_mo),
         min_pursuer_distance=_finite(d_mp),
         evader_min_obstacle_distance=_finite(d_eo),
         collisions=int(obstacle_hits + pursuer_hits),
         obstacle_collisions=int(obstacle_hits),
         pursuer_collisions=int(pursuer_hits),
-        encirclement_losses=_losses(d_e, LOSS_HYSTERESIS),
-        final_capture_distance=float(d_c[-1]),
-        mean_path_length=float(steps_len.mean()),
-        evader_path_length=float(np.hypot(*np.diff(E, axis=0).T).sum()) if traj.steps else 0.0,
+        encirclement_losses=int(losses),
+        final_capture_distance=float(d_c),
+        mean_path_length=float(path),
+        evader_path_length=float(e_path),
         planner_ms_per_step=float(planner_ms_per_step),
     )
-
-
-def _inside(box: np.ndarray, p: np.ndarray) -> bool:
-    return bool(box[0] <= p[0] <= box[2] and box[1] <= p[1] <= box[3])

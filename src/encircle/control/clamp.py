@@ -19,7 +19,7 @@ from ..world.scenario import Team
 from ..world.scene import Scene
 from .base import SolverStats
 
-__all__ = ["SingleIntegratorMover", "clamped_step"]
+__all__ = ["SingleIntegratorMover", "clamped_step", "clamped_step_into"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -29,19 +29,28 @@ def clamped_step(positions, goals, max_speed, dt):
     Goals within reach are landed on exactly, so no round-off carries a robot past them.
     """
     out = np.empty_like(positions)
+    clamped_step_into(positions, goals, max_speed, dt, out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def clamped_step_into(positions, goals, max_speed, dt, out):
+    """:func:`clamped_step` written into ``out`` (k, 2) (which may be ``positions``):
+    the form the batched engine (:mod:`encircle.batch`) calls, without allocating."""
     reach = max_speed * dt
     for i in range(positions.shape[0]):
-        dx = goals[i, 0] - positions[i, 0]
-        dy = goals[i, 1] - positions[i, 1]
+        px = positions[i, 0]
+        py = positions[i, 1]
+        dx = goals[i, 0] - px
+        dy = goals[i, 1] - py
         d = math.sqrt(dx * dx + dy * dy)
         if d <= reach:
             out[i, 0] = goals[i, 0]
             out[i, 1] = goals[i, 1]
         else:
             f = reach / d
-            out[i, 0] = positions[i, 0] + f * dx
-            out[i, 1] = positions[i, 1] + f * dy
-    return out
+            out[i, 0] = px + f * dx
+            out[i, 1] = py + f * dy
 
 
 class SingleIntegratorMover:

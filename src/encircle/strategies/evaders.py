@@ -12,6 +12,11 @@ inside it, so the evader never hits an obstacle either.
 ``waypoints``               visits ``points`` in order (``loop`` to cycle)
 ==========================  ==========================================================
 Goals off the cell are projected onto it (its closest point).
+
+The wishes of ``voronoi-centroid``, ``flee-nearest``, ``random-walk`` and ``static`` are
+compiled (:func:`evader_wish`, one function for the four), so the batched engine
+(:mod:`encircle.batch`) runs the very same rule; ``random-walk`` draws its heading noise
+here, from the strategy's generator.
 """
 
 from __future__ import annotations
@@ -20,14 +25,69 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..cells import evader_cell_kernel, project_into
 from ..core import Observation, Plan
 from ..errors import InputError
+from ..geometry.exact import python_hypot
 from ..world.scene import Scene
 from .base import Strategy, register
 
-__all__ = ["EvaderStrategy", "FleeNearest", "RandomWalk", "Static", "VoronoiCentroid", "Waypoints"]
+__all__ = [
+    "EVADER_RULES",
+    "EvaderStrategy",
+    "FleeNearest",
+    "RandomWalk",
+    "Static",
+    "VoronoiCentroid",
+    "Waypoints",
+    "evader_wish",
+]
+
+#: The compiled wishes of :func:`evader_wish`, by strategy name.
+EVADER_RULES = {"voronoi-centroid": 0, "flee-nearest": 1, "random-walk": 2, "static": 3}
+_CENTROID, _FLEE, _HEADING, _STAY = (np.int64(v) for v in EVADER_RULES.values())
+
+
+@njit(cache=True, error_model="numpy")
+def direction_step(ox, oy, dx, dy, length):
+    """(x, y): ``length`` [m] from (ox, oy) along (dx, dy); the origin for a zero direction.
+    The norm is Python's ``math.hypot`` (:func:`~encircle.geometry.exact.python_hypot`)."""
+    norm = python_hypot(dx, dy)
+    if norm == 0.0:
+        return ox, oy
+    f = length / norm
+    return ox + dx * f, oy + dy * f
+
+
+@njit(cache=True, error_model="numpy")
+def evader_wish(rule, pursuers, evader, cx, cy, length, heading):
+    """(x, y) the evader wishes to reach, before projection onto its cell [m].
+
+    rule : an :data:`EVADER_RULES` value; pursuers : (n, 2), evader : (2,) [m];
+    (cx, cy) : its cell's centroid (NaN for an empty cell); length : v_e,max·Δt [m];
+    heading : the random walk's heading [rad] after this step's turn.
+    """
+    ex = evader[0]
+    ey = evader[1]
+    if rule == _CENTROID:
+        if math.isfinite(cx):
+            return cx, cy
+        return ex, ey
+    if rule == _FLEE:
+        # The first nearest pursuer (numpy's argmin of the C library's hypot).
+        best = math.inf
+        near = 0
+        for i in range(pursuers.shape[0]):
+            d = math.hypot(pursuers[i, 0] - ex, pursuers[i, 1] - ey)
+            if d < best:
+                best = d
+                near = i
+        return direction_step(ex, ey, ex - pursuers[near, 0], ey - pursuers[near, 1], length)
+    if rule == _HEADING:
+        return direction_step(ex, ey, math.cos(heading), math.sin(heading), length)
+    return ex, ey
 
 
 class EvaderStrategy(Strategy):
@@ -65,14 +125,12 @@ class VoronoiCentroid(EvaderStrategy):
     summary = "Eq. 20: toward the centroid of its own Voronoi cell, bounded by the world box (default)"
 
     def wish(self, obs, centroid):
-        return centroid if math.isfinite(centroid[0]) else obs.evader
+        return np.array(evader_wish(_CENTROID, obs.pursuers, obs.evader, centroid[0], centroid[1], 0.0, 0.0))
 
 
 def _direction_step(origin: np.ndarray, direction: np.ndarray, length: float) -> np.ndarray:
-    norm = math.hypot(direction[0], direction[1])
-    if norm == 0.0:
-        return origin.copy()
-    return origin + direction * (length / norm)
+    ox, oy = (float(v) for v in origin)
+    return np.array(direction_step(ox, oy, float(direction[0]), float(direction[1]), length))
 
 
 @register
@@ -83,9 +141,7 @@ class FleeNearest(EvaderStrategy):
     summary = "one full-speed step straight away from the nearest pursuer"
 
     def wish(self, obs, centroid):
-        d = obs.pursuers - obs.evader
-        i = int(np.argmin(np.hypot(d[:, 0], d[:, 1])))
-        return _direction_step(obs.evader, obs.evader - obs.pursuers[i], self._step_length)
+        return np.array(evader_wish(_FLEE, obs.pursuers, obs.evader, centroid[0], centroid[1], self._step_length, 0.0))
 
 
 @register
@@ -109,8 +165,9 @@ class RandomWalk(EvaderStrategy):
 
     def wish(self, obs, centroid):
         self._heading += float(self.rng.normal(0.0, self.params.turn_sigma))
-        heading = np.array([math.cos(self._heading), math.sin(self._heading)])
-        return _direction_step(obs.evader, heading, self._step_length)
+        return np.array(
+            evader_wish(_HEADING, obs.pursuers, obs.evader, centroid[0], centroid[1], self._step_length, self._heading)
+        )
 
 
 @register
@@ -121,7 +178,7 @@ class Static(EvaderStrategy):
     summary = "does not move"
 
     def wish(self, obs, centroid):
-        return obs.evader
+        return np.array(evader_wish(_STAY, obs.pursuers, obs.evader, centroid[0], centroid[1], 0.0, 0.0))
 
 
 @register

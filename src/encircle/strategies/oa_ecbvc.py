@@ -6,10 +6,15 @@ Equation-to-code map
 Eq. (8) box half-sizes      :func:`encircle.cells.eq8_half`
 Eqs. (10)–(12) cells        :func:`encircle.cells.pursuer_cells_kernel`
 Eqs. (13)–(14) goal C_i     area centroid of V_i, in the same kernel
-Eq. (15) shrinking E        :meth:`OAECBVC._box_half` (capture phase)
+Eq. (15) shrinking E        :func:`box_half_rule` (capture phase), D from
+                            :func:`shrink_distance`
 §4 encircled                d_e < 0 (``Observation.encirclement_distance``, Eq. 1)
 §4 losing encirclement      d_e > ``loss_hysteresis`` while capturing → back to Eq. (8)
+                            (:func:`box_half_rule`, which counts the losses)
 ==========================  ============================================================
+
+The phase and box rule is compiled (:func:`box_half_rule`): this strategy and the
+batched engine (:mod:`encircle.batch`) call the same function.
 
 The shrink step D (undefined in the paper) is a parameter: ``shrink="speed"`` uses
 D = ``shrink_gain`` · v_p,max · Δt, one value shared by every pursuer so they agree on
@@ -23,16 +28,63 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..cells import eq8_half, pursuer_cells_kernel
 from ..core import Observation, Plan
 from ..errors import InputError
+from ..geometry.exact import numpy_sum
 from ..world.scene import Scene
 from .base import Strategy, register
 
-__all__ = ["CAPTURING", "ENCIRCLING", "OAECBVC"]
+__all__ = ["CAPTURING", "ENCIRCLING", "OAECBVC", "box_half_rule", "shrink_distance"]
 
 ENCIRCLING, CAPTURING = 0, 1
+
+
+@njit(cache=True, error_model="numpy")
+def shrink_distance(pursuers, previous, has_previous, displacement, gain, speed_step):
+    """D of Eq. (15) [m]: ``speed_step`` = gain·v_p,max·Δt, or with ``displacement`` (and
+    a ``previous`` (n, 2) plan's positions) gain × the team's mean displacement since."""
+    if not displacement or not has_previous:
+        return speed_step
+    n = pursuers.shape[0]
+    moved = np.empty(n)
+    for i in range(n):
+        dx = pursuers[i, 0] - previous[i, 0]
+        dy = pursuers[i, 1] - previous[i, 1]
+        moved[i] = math.sqrt(dx * dx + dy * dy)
+    return gain * (numpy_sum(moved, n) / n)
+
+
+@njit(cache=True, error_model="numpy")
+def box_half_rule(phase, losses, half_x, half_y, pursuers, evader, d_e, floor, loss_hysteresis, min_half, shrink):
+    """One plan's phase change and the half-sizes Δ of E (ALGORITHM.md §4).
+
+    phase, losses : the state before this plan; (half_x, half_y) : Δ of the last
+    capture-phase plan [m]; pursuers (n, 2), evader (2,) [m]; d_e : Eq. (1) [m];
+    floor : ``encircle_min_half`` [m] (NaN: none); loss_hysteresis : ε [m]; min_half :
+    Δ_min [m]; shrink : D [m] (:func:`shrink_distance`).
+
+    Returns (phase, losses, hx, hy, half_x, half_y): the new state and Δ of this plan's
+    E — Eq. (8) (floored) while encircling, Eq. (15) while capturing.
+    """
+    hx, hy = eq8_half(pursuers, evader)
+    if not math.isnan(floor):
+        hx = max(hx, floor)
+        hy = max(hy, floor)
+    if phase == CAPTURING and d_e > loss_hysteresis:
+        phase = ENCIRCLING
+        losses += 1
+    elif phase == ENCIRCLING and d_e < 0.0:
+        phase = CAPTURING
+        half_x = hx
+        half_y = hy
+    if phase == ENCIRCLING:
+        return phase, losses, hx, hy, half_x, half_y
+    half_x = max(min_half, min(half_x - shrink, hx))
+    half_y = max(min_half, min(half_y - shrink, hy))
+    return phase, losses, half_x, half_y, half_x, half_y
 
 
 @register
@@ -84,31 +136,25 @@ class OAECBVC(Strategy):
         self._speed_step = self.params.shrink_gain * sc.pursuers.max_speed * sc.dt
         self._previous: np.ndarray | None = None
 
-    def _shrink_step(self, pursuers: np.ndarray) -> float:
-        if self.params.shrink == "speed" or self._previous is None:
-            return self._speed_step
-        moved = np.sqrt(((pursuers - self._previous) ** 2).sum(axis=1)).mean()
-        return self.params.shrink_gain * float(moved)
-
     def _box_half(self, obs: Observation) -> tuple[float, float]:
-        """Δ of E: Eq. (8) while encircling, Eq. (15) while capturing (ALGORITHM.md §4)."""
-        hx, hy = eq8_half(obs.pursuers, obs.evader)
-        if self.params.encircle_min_half is not None:
-            hx = max(hx, self.params.encircle_min_half)
-            hy = max(hy, self.params.encircle_min_half)
-        d_e = obs.encirclement_distance
-        if self.phase == CAPTURING and d_e > self.params.loss_hysteresis:
-            self.phase = ENCIRCLING
-            self.losses += 1
-        elif self.phase == ENCIRCLING and d_e < 0.0:
-            self.phase = CAPTURING
-            self.half = (hx, hy)
-        if self.phase == ENCIRCLING:
-            return hx, hy
-        step = self._shrink_step(obs.pursuers)
-        lo = self._min_half
-        self.half = (max(lo, min(self.half[0] - step, hx)), max(lo, min(self.half[1] - step, hy)))
-        return self.half
+        """Δ of E: Eq. (8) while encircling, Eq. (15) while capturing (:func:`box_half_rule`)."""
+        p = self.params
+        previous = self._previous
+        shrink = shrink_distance(
+            obs.pursuers,
+            obs.pursuers if previous is None else previous,
+            previous is not None,
+            p.shrink == "displacement",
+            float(p.shrink_gain),
+            self._speed_step,
+        )
+        floor = math.nan if p.encircle_min_half is None else float(p.encircle_min_half)
+        self.phase, self.losses, hx, hy, *half = box_half_rule(
+            self.phase, self.losses, *self.half, obs.pursuers, obs.evader, obs.encirclement_distance,
+            floor, float(p.loss_hysteresis), float(self._min_half), shrink,
+        )
+        self.half = (half[0], half[1])
+        return hx, hy
 
     def plan(self, obs: Observation) -> Plan:
         hx, hy = self._box_half(obs)

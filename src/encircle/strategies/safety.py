@@ -35,7 +35,7 @@ from ..geometry.obstacles import obstacle_count
 from ..world.scene import Scene
 from .base import Strategy
 
-__all__ = ["ProjectedPursuer", "safe_steps_kernel", "step_toward"]
+__all__ = ["ProjectedPursuer", "safe_steps_kernel", "step_toward", "step_toward_into"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -90,11 +90,26 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, obstacles):
 
 def step_toward(positions: np.ndarray, targets: np.ndarray, reach: float) -> np.ndarray:
     """(n, 2): each position moved toward its target by at most ``reach`` [m] (full
-    speed unless the target is nearer). Positions equal to their target stay put."""
-    d = targets - positions
-    norm = np.hypot(d[:, 0], d[:, 1])
-    scale = np.where(norm > reach, reach / np.where(norm > 0.0, norm, 1.0), 1.0)
-    return positions + d * scale[:, None]
+    speed unless the target is nearer). Positions equal to their target stay put.
+    ``targets`` is (n, 2), or (1, 2) for one target shared by all (:func:`step_toward_into`)."""
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    out = np.empty_like(positions)
+    step_toward_into(positions, np.ascontiguousarray(targets, dtype=np.float64), float(reach), out)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def step_toward_into(positions, targets, reach, out):
+    """:func:`step_toward` written into ``out`` (n, 2); ``targets`` (n, 2) or (1, 2)."""
+    shared = targets.shape[0] == 1
+    for i in range(positions.shape[0]):
+        t = 0 if shared else i
+        dx = targets[t, 0] - positions[i, 0]
+        dy = targets[t, 1] - positions[i, 1]
+        norm = math.hypot(dx, dy)
+        scale = reach / norm if norm > reach else 1.0
+        out[i, 0] = positions[i, 0] + dx * scale
+        out[i, 1] = positions[i, 1] + dy * scale
 
 
 def _box_polygons(positions: np.ndarray, reach: float, K: int) -> tuple[np.ndarray, np.ndarray]:
