@@ -21,6 +21,7 @@ LAYERS = [
     {"world"},
     {"control", "strategies"},
     {"sim"},
+    {"batch"},
     {"viz"},
     {"experiments", "envs", "ros"},
     {"commands"},

@@ -1,0 +1,308 @@
+"""The batched engine's compiled loop: B trials, each stepped by the shared rules.
+
+One step of trial b, from sample k to k + 1, is :func:`advance` — the same sequence
+:func:`encircle.simulate` runs through :class:`~encircle.sim.loop.World`, with the same
+compiled functions:
+
+==============================  ======================================================
+the pursuers' plan              :func:`~encircle.strategies.oa_ecbvc.box_half_rule`
+                                (Eqs. 8, 15, phases) and
+                                :func:`~encircle.cells.pursuer_cells_kernel` (Eqs.
+                                10–14); greedy: :func:`~encircle.strategies.safety.
+                                step_toward_into` and :func:`~encircle.strategies.
+                                safety.safe_steps_kernel`; OAVC: :func:`~encircle.
+                                strategies.oavc.oavc_kernel`
+the evader's plan               :func:`~encircle.cells.evader_cell_kernel`,
+                                :func:`~encircle.strategies.evaders.evader_wish`,
+                                :func:`~encircle.cells.project_into` (Eq. 20)
+the move (Eqs. 16–17)           :func:`~encircle.control.clamp.clamped_step_into`
+d_e (Eq. 1)                     :func:`~encircle.geometry._kernels.encirclement_distance`
+capture, escape, timeout        :func:`~encircle.sim.loop.event_code`
+the metrics                     :func:`~encircle.metrics.trajectory_metrics`
+==============================  ======================================================
+
+Per-trial constants and state are rows of small arrays (column names below), so one
+compiled specialisation serves every covered strategy pair. :func:`run_trials` runs
+each trial to its end in a ``prange`` (one trial per thread at a time, with its own
+buffers); :func:`step_trials` advances every running trial by one step (the step-wise
+API of :class:`encircle.batch.BatchWorld`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..cells import evader_cell_kernel, max_vertices, project_into, pursuer_cells_kernel
+from ..control.clamp import clamped_step_into
+from ..geometry._kernels import encirclement_distance
+from ..geometry.exact import python_hypot
+from ..geometry.obstacles import obstacle_count
+from ..metrics import trajectory_metrics
+from ..sim.loop import event_code
+from ..strategies.evaders import evader_wish
+from ..strategies.oa_ecbvc import box_half_rule, shrink_distance
+from ..strategies.oavc import oavc_kernel
+from ..strategies.safety import safe_steps_kernel, step_toward_into
+
+# Pursuer rules (``ints[:, P_RULE]``).
+OA_ECBVC, GREEDY, OAVC = 0, 1, 2
+# Float constants per trial (``floats[b, ·]``): Δt [s], v_p,max, v_e,max [m/s], r_c² [m²],
+# r_c [m], r_e [m], v_e,max·Δt [m], then the pursuer rule's parameters PA..PE:
+#   oa-ecbvc: shrink_gain, gain·v_p,max·Δt, encircle_min_half (NaN: none), ε, Δ_min
+#   greedy: v_p,max·look-ahead; oavc: σ.
+DT, VP, VE, RC2, RC, ER, STEP_LEN, PA, PB, PC, PD, PE = range(12)
+N_FLOATS = 12
+# Integer constants per trial: the step budget, the rules, OA-ECBVC's shrink mode
+# (1: displacement), greedy's ``safe``.
+MAX_STEPS, P_RULE, E_RULE, DISPLACEMENT, SAFE = range(5)
+N_INTS = 5
+# Float state: Δ of the last capture-phase box [m], the random walk's heading [rad],
+# d_e of the current sample [m], the box E of the last plan [m] (NaN: none).
+HALF_X, HALF_Y, HEADING, D_E, BOX = 0, 1, 2, 3, 4
+N_FSTATE = 8
+# Integer state: the sample index, the outcome code (event_code), the pursuers' phase
+# (−1: none), the encirclement losses, whether ``previous`` holds positions.
+STEP, CODE, PHASE, LOSSES, HAS_PREVIOUS = range(5)
+N_ISTATE = 5
+# Who takes external commands in step_trials.
+NO_LEARNER, EVADER_LEARNS, PURSUERS_LEARN = 0, 1, 2
+#: Relative slack on the top speed before a commanded velocity is scaled down.
+SPEED_SLACK = 1e-12
+
+
+@njit(cache=True, error_model="numpy")
+def _plan_pursuers(b, P, E, previous, fs, st, fc, ic, radii, world, obstacles, quadrature, safe_k):
+    """The pursuers' goals (n, 2) and safe polygons (n, ≥2, K) of trial b at its current
+    sample; updates the phase state. ``safe_k`` (n,) receives the polygons' vertex counts."""
+    p = P[b]
+    e = E[b]
+    n = p.shape[0]
+    rule = ic[b, P_RULE]
+    if rule == OA_ECBVC:
+        shrink = shrink_distance(p, previous[b], st[b, HAS_PREVIOUS] == 1, ic[b, DISPLACEMENT] == 1, fc[b, PA], fc[b, PB])
+        phase, losses, hx, hy, half_x, half_y = box_half_rule(
+            st[b, PHASE], st[b, LOSSES], fs[b, HALF_X], fs[b, HALF_Y], p, e, fs[b, D_E],
+            fc[b, PC], fc[b, PD], fc[b, PE], shrink,
+        )
+        st[b, PHASE] = phase
+        st[b, LOSSES] = losses
+        fs[b, HALF_X] = half_x
+        fs[b, HALF_Y] = half_y
+        if ic[b, DISPLACEMENT] == 1:
+            for i in range(n):
+                previous[b, i, 0] = p[i, 0]
+                previous[b, i, 1] = p[i, 1]
+            st[b, HAS_PREVIOUS] = 1
+        box = np.empty(4)
+        box[0] = e[0] - hx
+        box[1] = e[1] - hy
+        box[2] = e[0] + hx
+        box[3] = e[1] + hy
+        for c in range(4):
+            fs[b, BOX + c] = box[c]
+        polygons, goals, counts = pursuer_cells_kernel(p, radii[b], e, box, obstacles)
+        for i in range(n):
+            safe_k[i] = counts[i, 0]
+        return goals, polygons
+    st[b, PHASE] = -1
+    for c in range(4):
+        fs[b, BOX + c] = math.nan
+    if rule == GREEDY:
+        want = np.empty((n, 2))
+        target = E[b : b + 1]
+        step_toward_into(p, target, fc[b, PA], want)
+        polygons, counts, goals = safe_steps_kernel(p, radii[b], e, fc[b, PA], want, obstacles)
+        for i in range(n):
+            safe_k[i] = counts[i]
+        if ic[b, SAFE] == 0:
+            for i in range(n):
+                safe_k[i] = 0  # the raw law: no safe polygon to project a learner into
+            return want, polygons
+        return goals, polygons
+    polygons, counts, goals = oavc_kernel(p, radii[b], e, world[b], fc[b, PA], obstacles, quadrature)
+    for i in range(n):
+        safe_k[i] = counts[i]
+    return goals, polygons
+
+
+
+@njit(cache=True, error_model="numpy")
+def _plan_evader(b, P, E, fs, st, fc, ic, evader_radii, world, obstacles, normals, normal_start, cell):
+    """The evader's goal (2,) of trial b; its cell goes into ``cell`` (2, K); returns
+    (goal, vertex count)."""
+    e = E[b]
+    k, gx, gy, _ = evader_cell_kernel(P[b], e, evader_radii[b, 0], world[b], obstacles, cell)
+    heading = fs[b, HEADING]
+    if ic[b, E_RULE] == 2:  # random-walk: this plan's turn, drawn beforehand
+        heading += normals[normal_start + st[b, STEP]]
+        fs[b, HEADING] = heading
+    wish = np.empty(2)
+    wish[0], wish[1] = evader_wish(ic[b, E_RULE], P[b], e, gx, gy, fc[b, STEP_LEN], heading)
+    return project_into(cell, k, e, wish), k
+
+
+@njit(cache=True, error_model="numpy")
+def _command(p, v, max_speed, dt, safe, safe_k):
+    """A learner's target p + sat(v)·Δt [m], projected into its safe polygon (2, K)
+    with ``safe_k`` vertices (none when 0), as ``PursuitGame.step`` with safe actions."""
+    vx = v[0]
+    vy = v[1]
+    speed = python_hypot(vx, vy)
+    if speed > max_speed * (1.0 + SPEED_SLACK):
+        f = max_speed / speed
+        vx = vx * f
+        vy = vy * f
+    target = np.empty(2)
+    target[0] = p[0] + vx * dt
+    target[1] = p[1] + vy * dt
+    if safe_k > 0:
+        return project_into(safe, safe_k, p, target)
+    return target
+
+
+@njit(cache=True, error_model="numpy")
+def advance(
+    b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+    normals, normal_start, quadrature, learner, actions,
+):
+    """One Δt of trial b: plan both sides at sample k (learners take ``actions[b]``,
+    velocities [m/s]), move, then d_e and the events of sample k + 1."""
+    obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
+    n = P.shape[1]
+    safe_k = np.zeros(n, dtype=np.int64)
+    goals, polygons = _plan_pursuers(b, P, E, previous, fs, st, fc, ic, radii, world, obstacles, quadrature, safe_k)
+    cell = np.empty((2, max_vertices(n, obstacle_count(obstacles))))
+    e_goal, e_k = _plan_evader(b, P, E, fs, st, fc, ic, evader_radii, world, obstacles, normals, normal_start[b], cell)
+    dt = fc[b, DT]
+    if learner == PURSUERS_LEARN:
+        for i in range(n):
+            t = _command(P[b, i], actions[b, i], fc[b, VP], dt, polygons[i, 0:2], safe_k[i])
+            goals[i, 0] = t[0]
+            goals[i, 1] = t[1]
+    elif learner == EVADER_LEARNS:
+        e_goal = _command(E[b], actions[b, 0], fc[b, VE], dt, cell, e_k)
+    clamped_step_into(P[b], goals, fc[b, VP], dt, P[b])
+    eg = np.empty((1, 2))
+    eg[0, 0] = e_goal[0]
+    eg[0, 1] = e_goal[1]
+    clamped_step_into(E[b : b + 1], eg, fc[b, VE], dt, E[b : b + 1])
+    if learner == PURSUERS_LEARN:  # a full-speed target can sit an ulp beyond reach: land on it
+        for i in range(n):
+            if math.hypot(P[b, i, 0] - goals[i, 0], P[b, i, 1] - goals[i, 1]) <= 1e-12:
+                P[b, i, 0] = goals[i, 0]
+                P[b, i, 1] = goals[i, 1]
+    elif learner == EVADER_LEARNS:
+        if math.hypot(E[b, 0] - e_goal[0], E[b, 1] - e_goal[1]) <= 1e-12:
+            E[b, 0] = e_goal[0]
+            E[b, 1] = e_goal[1]
+    k = st[b, STEP] + 1
+    st[b, STEP] = k
+    fs[b, D_E] = encirclement_distance(P[b], E[b, 0], E[b, 1])
+    st[b, CODE] = event_code(P[b], E[b], fc[b, RC2], window[b], k, ic[b, MAX_STEPS])
+
+
+@njit(cache=True, error_model="numpy")
+def start(b, P, E, fs, st, ic):
+    """Sample 0 of trial b (positions already in P, E): d_e, and the outcome a trial
+    has before any step (running, or a timeout when it may take no step)."""
+    fs[b, D_E] = encirclement_distance(P[b], E[b, 0], E[b, 1])
+    st[b, STEP] = 0
+    st[b, CODE] = 3 if ic[b, MAX_STEPS] == 0 else 0
+    st[b, PHASE] = 0 if ic[b, P_RULE] == OA_ECBVC else -1
+    st[b, LOSSES] = 0
+    st[b, HAS_PREVIOUS] = 0
+
+
+@njit(cache=True, error_model="numpy")
+def _record(k, b, P, E, fs, st, tP, tE, tD):
+    for i in range(P.shape[1]):
+        tP[k, i, 0] = P[b, i, 0]
+        tP[k, i, 1] = P[b, i, 1]
+    tE[k, 0] = E[b, 0]
+    tE[k, 1] = E[b, 1]
+    tD[k] = fs[b, D_E]
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def run_trials(
+    P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+    normals, normal_start, quadrature, record, rec_P, rec_E, rec_D, rec_phase, rec_box, metrics_f, metrics_i,
+):
+    """Every trial from its start to its end, in parallel over trials.
+
+    Writes the metrics of :func:`~encircle.metrics.trajectory_metrics` into
+    ``metrics_f`` (B, 6): d_mo, d_eo, d_mp, final d_c, mean pursuer path, evader path,
+    and ``metrics_i`` (B, 6): obstacle hits, pursuer hits, capture sample, encirclement
+    sample, escaped, losses (not for a trial that ended non-finite). With ``record``,
+    also the samples into ``rec_*`` (B, T_max + 1, ...).
+    """
+    B = P.shape[0]
+    n = P.shape[1]
+    empty = np.zeros((1, 1, 2))
+    for b in prange(B):
+        start(b, P, E, fs, st, ic)
+        T = ic[b, MAX_STEPS] + 1
+        tP = np.empty((T, n, 2))
+        tE = np.empty((T, 2))
+        tD = np.empty(T)
+        _record(0, b, P, E, fs, st, tP, tE, tD)
+        while st[b, CODE] == 0:
+            k = st[b, STEP]
+            advance(
+                b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+                normals, normal_start, quadrature, NO_LEARNER, empty,
+            )
+            if record:
+                rec_phase[b, k] = st[b, PHASE]
+                for c in range(4):
+                    rec_box[b, k, c] = fs[b, BOX + c]
+            _record(k + 1, b, P, E, fs, st, tP, tE, tD)
+        S = st[b, STEP] + 1
+        if record:
+            for k in range(S):
+                for i in range(n):
+                    rec_P[b, k, i, 0] = tP[k, i, 0]
+                    rec_P[b, k, i, 1] = tP[k, i, 1]
+                rec_E[b, k, 0] = tE[k, 0]
+                rec_E[b, k, 1] = tE[k, 1]
+                rec_D[b, k] = tD[k]
+        if st[b, CODE] == 4:
+            continue
+        obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
+        m = trajectory_metrics(tP[:S], tE[:S], tD[:S], radii[b], evader_radii[b], fc[b, RC], window[b], obstacles)
+        metrics_f[b, 0] = m[0]
+        metrics_i[b, 0] = m[1]
+        metrics_f[b, 1] = m[2]
+        metrics_f[b, 2] = m[3]
+        metrics_i[b, 1] = m[4]
+        metrics_i[b, 2] = m[5]
+        metrics_i[b, 3] = m[6]
+        metrics_i[b, 4] = m[7]
+        metrics_i[b, 5] = m[8]
+        metrics_f[b, 3] = m[9]
+        metrics_f[b, 4] = m[10]
+        metrics_f[b, 5] = m[11]
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def start_trials(P, E, fs, st, ic):
+    """:func:`start` for every trial."""
+    for b in prange(P.shape[0]):
+        start(b, P, E, fs, st, ic)
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def step_trials(
+    P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+    normals, normal_start, quadrature, learner, actions,
+):
+    """One :func:`advance` of every trial still running (outcome code 0)."""
+    for b in prange(P.shape[0]):
+        if st[b, CODE] == 0:
+            advance(
+                b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+                normals, normal_start, quadrature, learner, actions,
+            )
