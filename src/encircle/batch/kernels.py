@@ -82,7 +82,8 @@ def _plan_pursuers(b, P, E, previous, fs, st, fc, ic, radii, world, obstacles, q
     n = p.shape[0]
     rule = ic[b, P_RULE]
     if rule == OA_ECBVC:
-        shrink = shrink_distance(p, previous[b], st[b, HAS_PREVIOUS] == 1, ic[b, DISPLACEMENT] == 1, fc[b, PA], fc[b, PB])
+        has_previous = st[b, HAS_PREVIOUS] == 1
+        shrink = shrink_distance(p, previous[b], has_previous, ic[b, DISPLACEMENT] == 1, fc[b, PA], fc[b, PB])
         phase, losses, hx, hy, half_x, half_y = box_half_rule(
             st[b, PHASE], st[b, LOSSES], fs[b, HALF_X], fs[b, HALF_Y], p, e, fs[b, D_E],
             fc[b, PC], fc[b, PD], fc[b, PE], shrink,
@@ -191,13 +192,12 @@ def advance(
     clamped_step_into(E[b : b + 1], eg, fc[b, VE], dt, E[b : b + 1])
     if learner == PURSUERS_LEARN:  # a full-speed target can sit an ulp beyond reach: land on it
         for i in range(n):
-            if math.hypot(P[b, i, 0] - goals[i, 0], P[b, i, 1] - goals[i, 1]) <= 1e-12:
+            if python_hypot(P[b, i, 0] - goals[i, 0], P[b, i, 1] - goals[i, 1]) <= 1e-12:
                 P[b, i, 0] = goals[i, 0]
                 P[b, i, 1] = goals[i, 1]
-    elif learner == EVADER_LEARNS:
-        if math.hypot(E[b, 0] - e_goal[0], E[b, 1] - e_goal[1]) <= 1e-12:
-            E[b, 0] = e_goal[0]
-            E[b, 1] = e_goal[1]
+    elif learner == EVADER_LEARNS and python_hypot(E[b, 0] - e_goal[0], E[b, 1] - e_goal[1]) <= 1e-12:
+        E[b, 0] = e_goal[0]
+        E[b, 1] = e_goal[1]
     k = st[b, STEP] + 1
     st[b, STEP] = k
     fs[b, D_E] = encirclement_distance(P[b], E[b, 0], E[b, 1])
