@@ -113,6 +113,14 @@ def summary_table(comparison):
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
 @click.option("--jobs", type=int, default=None, help="worker processes [default: every core]")
 @click.option("--unsafe", is_flag=True, help="run sh, am, greedy raw (no projection into S_i); collisions are counted")
+@click.option(
+    "--engine",
+    type=click.Choice(["auto", "batch", "simulate"]),
+    default="auto",
+    show_default=True,
+    help="auto: trials the batched engine covers run there, the rest through simulate; "
+    "batch: every trial must be covered; simulate: none batched",
+)
 @click.option("--json", "as_json", is_flag=True, help="print the summary and every trial as one JSON object")
 @click.option(
     "--format",
@@ -122,7 +130,7 @@ def summary_table(comparison):
     show_default=True,
     help="the summary as the terminal table, or one row per strategy as Markdown, CSV or LaTeX",
 )
-def command(scenario, strategies, seeds, evader, dynamics, params, max_time, jobs, unsafe, as_json, fmt):
+def command(scenario, strategies, seeds, evader, dynamics, params, max_time, jobs, unsafe, engine, as_json, fmt):
     """Run pursuer strategies on exactly the same seeds and print a paired table.
 
     Every strategy meets the same scenario, evader, dynamics and metrics; the t_c ratio
@@ -171,6 +179,7 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
             unsafe=unsafe,
             jobs=jobs,
             progress=progress,
+            engine=engine,
         )
     finally:
         if progress is not None:

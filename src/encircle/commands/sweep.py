@@ -46,13 +46,23 @@ def _progress_bar(console):
     "--connect-timeout", default=20.0, show_default=True, type=float, help="seconds to wait for the scheduler"
 )
 @click.option("--retry-failed", is_flag=True, help="also rerun trials stored as failed")
+@click.option(
+    "--engine",
+    type=click.Choice(["auto", "batch", "simulate"]),
+    default="auto",
+    show_default=True,
+    help="auto: trials the batched engine covers run there (--jobs threads), the rest through simulate; "
+    "batch: every trial must be covered; simulate: none batched",
+)
 @click.option("--quiet", "-q", is_flag=True, help="no progress bar, only the closing line")
-def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quiet):
+def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, engine, quiet):
     """Run every trial of EXPERIMENT (a YAML file) not yet in the database.
 
     Each finished trial is committed on its own, so after a crash the same command
     finishes the rest without redoing, losing or duplicating a trial. A trial that
-    raises is stored as failed with its error, and the sweep goes on.
+    raises is stored as failed with its error, and the sweep goes on. Trials the batched
+    engine covers (single integrator, perfect sensing; oa-ecbvc, greedy, oavc against
+    voronoi-centroid, flee-nearest, random-walk, static) run there, with the same rows.
     """
     from rich.console import Console
 
@@ -88,7 +98,7 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
             bar.update(task, advance=1, failed=failed)
 
     try:
-        summary = run_sweep(exp, db, jobs, scheduler, retry_failed, on_start, on_result, connect_timeout)
+        summary = run_sweep(exp, db, jobs, scheduler, retry_failed, on_start, on_result, connect_timeout, engine)
     finally:
         if bar is not None:
             bar.stop()

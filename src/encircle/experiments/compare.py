@@ -34,6 +34,7 @@ import numpy as np
 from ..core import DEFAULT_EVADER
 from ..errors import InputError
 from ..settings import number
+from .batched import check_engine, run_batched
 from .stats import km_quantile, paired_ratio, wilson_interval
 from .trials import TrialSpec, run_trial
 
@@ -210,6 +211,7 @@ def compare(
     unsafe: bool = False,
     jobs: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    engine: str = "auto",
 ) -> Comparison:
     """Run every strategy on every seed and summarise, paired by seed.
 
@@ -226,7 +228,11 @@ def compare(
         :data:`LOOKAHEAD_HORIZON_MOVERS` unless it is set (their goal is then the
         law's motion over 1 s, not one step, which a braking planner would creep to).
     jobs : worker processes (None: every core; 1: this process, so strategies
-        registered at run time are found). progress : called with (done, total).
+        registered at run time are found); the batched engine's threads.
+        progress : called with (done, total).
+    engine : ``auto`` (covered trials through the batched engine, the rest through
+        ``simulate``), ``batch`` (every trial must be covered) or ``simulate``
+        (:mod:`encircle.experiments.batched`); the rows are the same but for timings.
     """
     from ..strategies.base import STRATEGIES
 
@@ -241,6 +247,7 @@ def compare(
         jobs = number(jobs, "jobs", integer=True, positive=True)
     if max_time is not None:
         max_time = number(max_time, "max_time", positive=True)
+    check_engine(engine)
     sc = _check(scenario, strategies, seeds, evader, pursuer_params, evader_params, scenario_params, dynamics)
     for name in strategies:
         fields = {f.name for f in dataclasses.fields(STRATEGIES[name].params_type)}
@@ -265,29 +272,40 @@ def compare(
         for seed in seeds
         for name in strategies
     ]
-    results = _run(specs, jobs or os.cpu_count() or 1, progress)
+    results = _run(specs, jobs or os.cpu_count() or 1, progress, engine)
     trials: dict[str, list[dict[str, Any]]] = {name: [] for name in strategies}
     for spec, row in zip(specs, results):
         trials[spec.pursuers].append({"seed": spec.seed} | row)
     return Comparison(scenario, strategies, seeds, evader, dynamics, unsafe, trials, summarise(trials), pursuer_params)
 
 
-def _run(specs: list[TrialSpec], jobs: int, progress) -> list[dict[str, Any]]:
+def _run(specs: list[TrialSpec], jobs: int, progress, engine: str = "simulate") -> list[dict[str, Any]]:
+    """The rows of ``specs``, in order: through the batched engine where ``engine`` lets
+    it (:func:`~encircle.experiments.batched.run_batched`), the rest through run_trial."""
     total = len(specs)
-    if jobs == 1 or total == 1:
-        out = []
-        for i, spec in enumerate(specs):
-            out.append(run_trial(spec))
+    rows: dict[int, dict[str, Any]] = {}
+    where = {id(spec): i for i, spec in enumerate(specs)}
+    others: list[int] = []
+    for spec, row in run_batched(specs, engine, threads=jobs):
+        if row is None:
+            others.append(where[id(spec)])
+            continue
+        rows[where[id(spec)]] = row
+        if progress:
+            progress(len(rows), total)
+    rest = [specs[i] for i in others]
+    if jobs == 1 or len(rest) <= 1:
+        for i, spec in zip(others, rest):
+            rows[i] = run_trial(spec)
             if progress:
-                progress(i + 1, total)
-        return out
+                progress(len(rows), total)
+        return [rows[i] for i in range(total)]
     from concurrent.futures import ProcessPoolExecutor
 
-    out = []
-    chunk = max(1, total // (jobs * 16))
-    with ProcessPoolExecutor(max_workers=min(jobs, total)) as pool:
-        for i, row in enumerate(pool.map(run_trial, specs, chunksize=chunk)):
-            out.append(row)
+    chunk = max(1, len(rest) // (jobs * 16))
+    with ProcessPoolExecutor(max_workers=min(jobs, len(rest))) as pool:
+        for i, row in zip(others, pool.map(run_trial, rest, chunksize=chunk)):
+            rows[i] = row
             if progress:
-                progress(i + 1, total)
-    return out
+                progress(len(rows), total)
+    return [rows[i] for i in range(total)]

@@ -16,6 +16,11 @@ Executors
 ``scheduler="tcp://HOST:PORT"``
     a Dask distributed cluster; the workers need the same ``encircle`` installed.
     A trial whose worker dies repeatedly (Dask's ``KilledWorker``) is stored as failed.
+
+``engine`` (``auto``, the default, or ``batch``; :mod:`encircle.experiments.batched`)
+first runs every trial the batched engine covers in this process, ``jobs`` threads,
+chunk by chunk (:func:`iter_batched`), then the rest with the executor above; with a
+scheduler, or ``engine="simulate"``, every trial goes to the executor.
 """
 
 from __future__ import annotations
@@ -37,11 +42,21 @@ from typing import Any
 
 from ..errors import InputError
 from ..settings import number
+from .batched import check_engine, run_batched
 from .spec import Experiment
 from .store import ResultStore
 from .trials import TrialSpec, run_trial
 
-__all__ = ["SweepSummary", "execute", "iter_dask", "iter_inline", "iter_local", "provenance", "run_sweep"]
+__all__ = [
+    "SweepSummary",
+    "execute",
+    "iter_batched",
+    "iter_dask",
+    "iter_inline",
+    "iter_local",
+    "provenance",
+    "run_sweep",
+]
 
 #: A trial running when its pool's workers died this many times is stored as failed.
 MAX_WORKER_DEATHS = 3
@@ -253,6 +268,23 @@ def iter_dask(
         client.close()
 
 
+def iter_batched(specs: Iterable[TrialSpec], jobs: int, engine: str) -> Iterator[tuple[TrialSpec, Outcome]]:
+    """Covered trials through the batched engine (``jobs`` threads), as each chunk ends;
+    then every other trial (and any the batch stopped as non-finite) through
+    :func:`iter_inline` or :func:`iter_local`."""
+    others: list[TrialSpec] = []
+    for spec, row in run_batched(specs, engine, threads=jobs):
+        if row is None:
+            others.append(spec)
+            continue
+        now = datetime.now(UTC).isoformat(timespec="milliseconds")
+        yield spec, {"status": "ok", "error": None} | row | provenance() | {"finished_at": now}
+    if jobs == 1 or len(others) <= 1:
+        yield from iter_inline(others)
+    else:
+        yield from iter_local(others, min(jobs, len(others)))
+
+
 # --- the driver ---------------------------------------------------------------------------
 
 
@@ -277,15 +309,19 @@ def run_sweep(
     on_start: Callable[[int, int], None] | None = None,
     on_result: Callable[[TrialSpec, Outcome], None] | None = None,
     connect_timeout: float = 20.0,
+    engine: str = "auto",
 ) -> SweepSummary:
     """Run every trial of ``experiment`` not yet stored in ``db`` and store it.
 
     ``retry_failed`` also reruns trials stored as failed. ``on_start(total, todo)`` is
     called once before the first trial and ``on_result(spec, outcome)`` after each
     stored one (the progress bar). ``connect_timeout`` [s] bounds the wait for the
-    scheduler.
+    scheduler. ``engine``: ``auto``, ``batch`` or ``simulate`` (module docstring).
     """
     jobs = number(jobs, "jobs", integer=True, positive=True)
+    check_engine(engine)
+    if scheduler and engine == "batch":
+        raise InputError("engine batch: the batched engine runs in this process, not with a scheduler")
     t0 = time.perf_counter()
     specs = experiment.trials()
     with ResultStore(db) as store:
@@ -297,6 +333,8 @@ def run_sweep(
             on_start(len(specs), len(todo))
         if scheduler:
             results = iter_dask(todo, scheduler, connect_timeout)
+        elif engine != "simulate":
+            results = iter_batched(todo, jobs, engine)
         elif jobs == 1 or len(todo) <= 1:
             results = iter_inline(todo)
         else:

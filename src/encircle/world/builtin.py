@@ -89,8 +89,10 @@ def random_convex_polygon(
     k = int(rng.integers(k_min, k_max + 1))
     while True:
         ang = np.sort(rng.uniform(0, 2 * math.pi, k))
-        gaps = np.diff(np.r_[ang, ang[0] + 2 * math.pi])
-        if gaps.min() > 0.35 and gaps.max() < math.pi - 0.2:
+        a = ang.tolist()  # the gaps in plain floats: the same numbers, a tenth of the time
+        gaps = [a[i + 1] - a[i] for i in range(k - 1)]
+        gaps.append(a[0] + 2 * math.pi - a[-1])
+        if min(gaps) > 0.35 and max(gaps) < math.pi - 0.2:
             break
     return np.column_stack([centre[0] + radius * np.cos(ang), centre[1] + radius * np.sin(ang)])
 
@@ -110,8 +112,9 @@ def _place_robots(rng, lo, hi, n, radius, evader_lo, evader_hi, capture_radius):
 def _scatter_obstacles(rng, count, world: Box, robots, clearance, r_range):
     """``count`` random convex obstacles in ``world``, clear of the robots and each other."""
     polys: list[np.ndarray] = []
-    centres: list[np.ndarray] = []
-    radii: list[float] = []
+    centres = np.empty((count, 2))  # rows [0, len(polys)) are the placed obstacles'
+    radii = np.empty(count)
+    rx, ry = np.ascontiguousarray(robots[:, 0]), np.ascontiguousarray(robots[:, 1])
     tries = 0
     while len(polys) < count:
         tries += 1
@@ -119,13 +122,14 @@ def _scatter_obstacles(rng, count, world: Box, robots, clearance, r_range):
             raise InputError(f"cannot fit {count} obstacles into the arena")
         r = rng.uniform(*r_range)
         c = rng.uniform([world.xmin + r, world.ymin + r], [world.xmax - r, world.ymax - r])
-        if np.hypot(*(robots - c).T).min() < r + clearance:
+        if np.hypot(rx - c[0], ry - c[1]).min() < r + clearance:
             continue
-        if centres and (np.hypot(*(np.array(centres) - c).T) - np.array(radii)).min() < r + 0.3:
+        m = len(polys)
+        if m and (np.hypot(centres[:m, 0] - c[0], centres[:m, 1] - c[1]) - radii[:m]).min() < r + 0.3:
             continue
         polys.append(random_convex_polygon(rng, c, r))
-        centres.append(c)
-        radii.append(r)
+        centres[m] = c
+        radii[m] = r
     return tuple(polys)
 
 
