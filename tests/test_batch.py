@@ -28,7 +28,7 @@ PURSUERS = ["oa-ecbvc", "greedy", "oavc"]
 EVADERS = ["voronoi-centroid", "flee-nearest", "random-walk", "static"]
 MAX_TIME = 15.0
 #: (family, parameters, seeds): 200 seeds per pair, most of them with obstacles.
-FAMILIES = [("fig5", {"obstacles": 16}, range(0, 120)), ("forest-random", {}, range(0, 40)), ("open", {}, range(0, 40))]
+FAMILIES = [("fig5", {"obstacles": 16}, range(120)), ("forest-random", {}, range(40)), ("open", {}, range(40))]
 
 
 @cache
@@ -177,7 +177,7 @@ def test_packed_obstacles_differ_per_trial():
 
 def test_numpy_sum_is_numpys_order():
     rng = np.random.default_rng(1)
-    for n in [*range(0, 300), 1000, 1201, 4097, 12345]:
+    for n in [*range(300), 1000, 1201, 4097, 12345]:
         a = rng.standard_normal(n) * 10.0 ** rng.uniform(-3, 16, n)
         assert numpy_sum(a, n) == a.sum(), n
 

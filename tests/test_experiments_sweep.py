@@ -90,8 +90,10 @@ def count_rows(db):
         conn.close()
 
 
-def sweep_cmd(exp_path, db, jobs):
-    return [sys.executable, "-m", "encircle.cli", "sweep", str(exp_path), "--db", str(db), "--jobs", str(jobs), "-q"]
+def sweep_cmd(exp_path, db, jobs, engine="simulate"):
+    """The sweep command; ``simulate`` by default, so the pool's executor is what runs."""
+    return [sys.executable, "-m", "encircle.cli", "sweep", str(exp_path), "--db", str(db), "--jobs", str(jobs), "-q",
+            "--engine", engine]
 
 
 def test_rows_match_run_trial_and_a_rerun_adds_nothing(tmp_path):
@@ -322,10 +324,69 @@ def test_the_command_reports_failures_and_stores_them(tmp_path, monkeypatch):
     exp_path = tmp_path / "e.yaml"
     exp_path.write_text(yaml.safe_dump(SMALL | {"pursuers": ["oa-ecbvc"], "scenarios": ["open"], "seeds": 3}))
     db = tmp_path / "r.sqlite"
-    result = CliRunner().invoke(cli, ["sweep", str(exp_path), "--db", str(db), "--jobs", "1", "-q"])
+    args = ["sweep", str(exp_path), "--db", str(db), "--jobs", "1", "-q", "--engine", "simulate"]
+    result = CliRunner().invoke(cli, args)
     assert result.exit_code == 0, result.output
     assert "ran 3 trials" in result.output and "(1 failed)" in result.output
     assert "1 failed with: RuntimeError: boom (test_experiments_sweep.py:" in result.output
     stored = {r["seed"]: r for r in rows_by_key(db).values()}
     assert stored[1]["status"] == "failed" and stored[1]["error"].startswith("RuntimeError: boom")
     assert stored[0]["status"] == stored[2]["status"] == "ok"
+
+
+MIXED = {
+    "name": "mixed",
+    "scenarios": {"fig5": {"obstacles": [0, 8]}},
+    "pursuers": ["oa-ecbvc", "greedy", "sh"],  # sh: not covered by the batch
+    "evaders": ["voronoi-centroid", "random-walk"],
+    "seeds": 6,
+    "max_time": 20,
+}
+
+
+def test_batched_and_simulated_sweeps_store_the_same_rows(tmp_path):
+    exp = experiment_from_dict(MIXED)
+    batched, simulated = tmp_path / "b.sqlite", tmp_path / "s.sqlite"
+    a = run_sweep(exp, batched, jobs=2, engine="auto")
+    b = run_sweep(exp, simulated, jobs=2, engine="simulate")
+    assert (a.ran, a.failed) == (b.ran, b.failed) == (72, 0)
+    rows_a, rows_b = rows_by_key(batched), rows_by_key(simulated)
+    assert set(rows_a) == set(rows_b) == {t.key for t in exp.trials()}
+    for key in rows_a:
+        assert comparable(rows_a[key]) == comparable(rows_b[key]), rows_a[key]["pursuers"]
+    assert run_sweep(exp, batched, jobs=2).ran == 0  # resumable as before
+    with pytest.raises(InputError, match="engine batch: trial sh vs"):
+        run_sweep(exp, tmp_path / "c.sqlite", jobs=1, engine="batch")
+    with pytest.raises(InputError, match="engine: expected one of auto, batch, simulate"):
+        run_sweep(exp, tmp_path / "c.sqlite", engine="fast")
+
+
+def test_a_batched_sweep_killed_mid_run_loses_and_duplicates_nothing(tmp_path):
+    from encircle.experiments.batched import CHUNK
+
+    exp_path = tmp_path / "long.yaml"
+    seeds = 3 * CHUNK - 20
+    data = {"name": "long-batched", "scenarios": {"fig5": {"obstacles": 0}}, "seeds": seeds, "max_time": 8}
+    exp_path.write_text(yaml.safe_dump(data))
+    db = tmp_path / "r.sqlite"
+    driver = subprocess.Popen(sweep_cmd(exp_path, db, 1, "auto"), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and driver.poll() is None and count_rows(db) < CHUNK:
+            time.sleep(0.01)
+        assert driver.poll() is None, driver.stderr.read().decode()
+        os.kill(driver.pid, signal.SIGKILL)
+        driver.wait(10)
+    finally:
+        if driver.poll() is None:
+            driver.kill()
+            driver.wait()
+    before = rows_by_key(db)
+    assert CHUNK <= len(before) < seeds, "the sweep must be killed mid-run"
+    rerun = subprocess.run(sweep_cmd(exp_path, db, 1, "auto"), capture_output=True, text=True, timeout=300, check=False)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"skipped {len(before)} already stored" in rerun.stderr
+    conn = sqlite3.connect(db)
+    assert conn.execute("SELECT COUNT(*), COUNT(DISTINCT key) FROM trials").fetchone() == (seeds, seeds)
+    after = rows_by_key(db)
+    assert all(after[k] == row for k, row in before.items())
