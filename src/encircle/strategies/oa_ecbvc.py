@@ -149,11 +149,11 @@ class OAECBVC(Strategy):
             self._speed_step,
         )
         floor = math.nan if p.encircle_min_half is None else float(p.encircle_min_half)
-        self.phase, self.losses, hx, hy, *half = box_half_rule(
-            self.phase, self.losses, *self.half, obs.pursuers, obs.evader, obs.encirclement_distance,
+        self.phase, self.losses, hx, hy, half_x, half_y = box_half_rule(
+            self.phase, self.losses, self.half[0], self.half[1], obs.pursuers, obs.evader, obs.encirclement_distance,
             floor, float(p.loss_hysteresis), float(self._min_half), shrink,
         )
-        self.half = (half[0], half[1])
+        self.half = (half_x, half_y)
         return hx, hy
 
     def plan(self, obs: Observation) -> Plan:
