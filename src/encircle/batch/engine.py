@@ -43,6 +43,8 @@ EVADER_CLASSES = (VoronoiCentroid, FleeNearest, RandomWalk, Static)
 #: Trials per call of the compiled loop in :func:`run_batch`: bounds the memory of the
 #: packed rows and of recorded trajectories.
 CHUNK = 4096
+#: Batches with fewer trials per thread than this run in the calling thread.
+SHARED = 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -270,14 +272,18 @@ class BatchResult:
     for it). ``steps`` (B,) the steps each trial took; ``metrics`` the
     :class:`~encircle.metrics.Metrics` of each, with ``planner_ms_per_step`` the
     compiled loop's wall time per step of the whole batch (every thread's share, planning
-    and moving together), not a per-trial planner time; ``trajectories`` when recorded.
+    and moving together, packing included), not a per-trial planner time;
+    ``trajectories`` when recorded.
     """
 
     codes: np.ndarray
     steps: np.ndarray
     metrics: list[Metrics | None]
     trajectories: list[Trajectory] | None
+    #: The whole call [s]; of it, packing the trials (Python, per trial) and the compiled loop.
     wall_time_s: float
+    pack_time_s: float = 0.0
+    loop_time_s: float = 0.0
 
     @property
     def outcomes(self) -> list[str]:
@@ -305,25 +311,28 @@ def run_batch(
     groups: dict[int, list[int]] = {}
     for b, trial in enumerate(trials):
         groups.setdefault(trial.scenario.pursuers.size, []).append(b)
+    times = [0.0, 0.0]
     for members in groups.values():
         for c in range(0, len(members), CHUNK):
             chunk = members[c : c + CHUNK]
-            _run_chunk([trials[b] for b in chunk], chunk, record, codes, steps, metrics, trajectories)
+            _run_chunk([trials[b] for b in chunk], chunk, record, codes, steps, metrics, trajectories, times)
     wall = time.perf_counter() - t0
     total = max(int(steps.sum()), 1)
-    ms = 1e3 * wall * K_threads() / total
+    ms = 1e3 * wall * _threads() / total
     metrics = [None if m is None else dataclasses.replace(m, planner_ms_per_step=ms) for m in metrics]
-    return BatchResult(codes, steps, metrics, trajectories, wall)
+    return BatchResult(codes, steps, metrics, trajectories, wall, times[0], times[1])
 
 
-def K_threads() -> int:
+def _threads() -> int:
     import numba
 
     return numba.get_num_threads()
 
 
-def _run_chunk(trials, where, record, codes, steps, metrics, trajectories) -> None:
+def _run_chunk(trials, where, record, codes, steps, metrics, trajectories, times) -> None:
+    t0 = time.perf_counter()
     packed = pack(trials)
+    times[0] += time.perf_counter() - t0
     B, n = packed.size, packed.pursuers.shape[1]
     T = int(packed.ints[:, K.MAX_STEPS].max()) + 1 if record else 0
     rec_P = np.zeros((B if record else 0, T, n, 2))
@@ -333,7 +342,11 @@ def _run_chunk(trials, where, record, codes, steps, metrics, trajectories) -> No
     rec_box = np.full((B if record else 0, T, 4), np.nan)
     mf = np.zeros((B, 6))
     mi = np.zeros((B, 6), dtype=np.int64)
-    K.run_trials(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)
+    t0 = time.perf_counter()
+    threads = _threads()
+    loop = K.run_trials if threads > 1 and B / threads >= SHARED else K.run_trials_serial
+    loop(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)
+    times[1] += time.perf_counter() - t0
     for j, b in enumerate(where):
         sc = packed.scenarios[j]
         code = int(packed.istate[j, K.CODE])

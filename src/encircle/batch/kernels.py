@@ -25,7 +25,8 @@ Per-trial constants and state are rows of small arrays (column names below), so 
 compiled specialisation serves every covered strategy pair. :func:`run_trials` runs
 each trial to its end in a ``prange`` (one trial per thread at a time, with its own
 buffers); :func:`step_trials` advances every running trial by one step (the step-wise
-API of :class:`encircle.batch.BatchWorld`).
+API of :class:`encircle.batch.BatchWorld`). Each has a ``_serial`` twin, the same loop
+in the calling thread, for batches smaller than a few trials per thread.
 """
 
 from __future__ import annotations
@@ -226,71 +227,94 @@ def _record(k, b, P, E, fs, st, tP, tE, tD):
     tD[k] = fs[b, D_E]
 
 
+@njit(cache=True, error_model="numpy")
+def run_trial(
+    b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+    normals, normal_start, quadrature, record, rec_P, rec_E, rec_D, rec_phase, rec_box, metrics_f, metrics_i,
+):
+    """Trial b from its start to its end, with its own trajectory buffers; then its
+    metrics (:func:`~encircle.metrics.trajectory_metrics`) into ``metrics_f`` (B, 6):
+    d_mo, d_eo, d_mp, final d_c, mean pursuer path, evader path, and ``metrics_i``
+    (B, 6): obstacle hits, pursuer hits, capture sample, encirclement sample, escaped,
+    losses (not for a trial that ended non-finite). With ``record``, also its samples
+    into ``rec_*`` (B, T_max + 1, ...)."""
+    n = P.shape[1]
+    start(b, P, E, fs, st, ic)
+    T = ic[b, MAX_STEPS] + 1
+    tP = np.empty((T, n, 2))
+    tE = np.empty((T, 2))
+    tD = np.empty(T)
+    no_actions = np.zeros((1, 1, 2))
+    _record(0, b, P, E, fs, st, tP, tE, tD)
+    while st[b, CODE] == 0:
+        k = st[b, STEP]
+        advance(
+            b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+            normals, normal_start, quadrature, NO_LEARNER, no_actions,
+        )
+        if record:
+            rec_phase[b, k] = st[b, PHASE]
+            for c in range(4):
+                rec_box[b, k, c] = fs[b, BOX + c]
+        _record(k + 1, b, P, E, fs, st, tP, tE, tD)
+    S = st[b, STEP] + 1
+    if record:
+        for k in range(S):
+            for i in range(n):
+                rec_P[b, k, i, 0] = tP[k, i, 0]
+                rec_P[b, k, i, 1] = tP[k, i, 1]
+            rec_E[b, k, 0] = tE[k, 0]
+            rec_E[b, k, 1] = tE[k, 1]
+            rec_D[b, k] = tD[k]
+    if st[b, CODE] == 4:
+        return
+    obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
+    m = trajectory_metrics(tP[:S], tE[:S], tD[:S], radii[b], evader_radii[b], fc[b, RC], window[b], obstacles)
+    metrics_f[b, 0] = m[0]
+    metrics_i[b, 0] = m[1]
+    metrics_f[b, 1] = m[2]
+    metrics_f[b, 2] = m[3]
+    metrics_i[b, 1] = m[4]
+    metrics_i[b, 2] = m[5]
+    metrics_i[b, 3] = m[6]
+    metrics_i[b, 4] = m[7]
+    metrics_i[b, 5] = m[8]
+    metrics_f[b, 3] = m[9]
+    metrics_f[b, 4] = m[10]
+    metrics_f[b, 5] = m[11]
+
+
 @njit(cache=True, error_model="numpy", parallel=True)
 def run_trials(
     P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
     normals, normal_start, quadrature, record, rec_P, rec_E, rec_D, rec_phase, rec_box, metrics_f, metrics_i,
 ):
-    """Every trial from its start to its end, in parallel over trials.
-
-    Writes the metrics of :func:`~encircle.metrics.trajectory_metrics` into
-    ``metrics_f`` (B, 6): d_mo, d_eo, d_mp, final d_c, mean pursuer path, evader path,
-    and ``metrics_i`` (B, 6): obstacle hits, pursuer hits, capture sample, encirclement
-    sample, escaped, losses (not for a trial that ended non-finite). With ``record``,
-    also the samples into ``rec_*`` (B, T_max + 1, ...).
-    """
-    B = P.shape[0]
-    n = P.shape[1]
-    empty = np.zeros((1, 1, 2))
-    for b in prange(B):
-        start(b, P, E, fs, st, ic)
-        T = ic[b, MAX_STEPS] + 1
-        tP = np.empty((T, n, 2))
-        tE = np.empty((T, 2))
-        tD = np.empty(T)
-        _record(0, b, P, E, fs, st, tP, tE, tD)
-        while st[b, CODE] == 0:
-            k = st[b, STEP]
-            advance(
-                b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-                normals, normal_start, quadrature, NO_LEARNER, empty,
-            )
-            if record:
-                rec_phase[b, k] = st[b, PHASE]
-                for c in range(4):
-                    rec_box[b, k, c] = fs[b, BOX + c]
-            _record(k + 1, b, P, E, fs, st, tP, tE, tD)
-        S = st[b, STEP] + 1
-        if record:
-            for k in range(S):
-                for i in range(n):
-                    rec_P[b, k, i, 0] = tP[k, i, 0]
-                    rec_P[b, k, i, 1] = tP[k, i, 1]
-                rec_E[b, k, 0] = tE[k, 0]
-                rec_E[b, k, 1] = tE[k, 1]
-                rec_D[b, k] = tD[k]
-        if st[b, CODE] == 4:
-            continue
-        obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
-        m = trajectory_metrics(tP[:S], tE[:S], tD[:S], radii[b], evader_radii[b], fc[b, RC], window[b], obstacles)
-        metrics_f[b, 0] = m[0]
-        metrics_i[b, 0] = m[1]
-        metrics_f[b, 1] = m[2]
-        metrics_f[b, 2] = m[3]
-        metrics_i[b, 1] = m[4]
-        metrics_i[b, 2] = m[5]
-        metrics_i[b, 3] = m[6]
-        metrics_i[b, 4] = m[7]
-        metrics_i[b, 5] = m[8]
-        metrics_f[b, 3] = m[9]
-        metrics_f[b, 4] = m[10]
-        metrics_f[b, 5] = m[11]
+    """:func:`run_trial` of every trial, in parallel over trials (numba's threads)."""
+    for b in prange(P.shape[0]):
+        run_trial(
+            b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+            normals, normal_start, quadrature, record, rec_P, rec_E, rec_D, rec_phase, rec_box, metrics_f, metrics_i,
+        )
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
+@njit(cache=True, error_model="numpy")
+def run_trials_serial(
+    P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+    normals, normal_start, quadrature, record, rec_P, rec_E, rec_D, rec_phase, rec_box, metrics_f, metrics_i,
+):
+    """:func:`run_trial` of every trial in this thread: for batches too small to share
+    (waking threads costs more than it saves, most on a busy machine)."""
+    for b in range(P.shape[0]):
+        run_trial(
+            b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+            normals, normal_start, quadrature, record, rec_P, rec_E, rec_D, rec_phase, rec_box, metrics_f, metrics_i,
+        )
+
+
+@njit(cache=True, error_model="numpy")
 def start_trials(P, E, fs, st, ic):
     """:func:`start` for every trial."""
-    for b in prange(P.shape[0]):
+    for b in range(P.shape[0]):
         start(b, P, E, fs, st, ic)
 
 
@@ -299,8 +323,22 @@ def step_trials(
     P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
     normals, normal_start, quadrature, learner, actions,
 ):
-    """One :func:`advance` of every trial still running (outcome code 0)."""
+    """One :func:`advance` of every trial still running (outcome code 0), in parallel."""
     for b in prange(P.shape[0]):
+        if st[b, CODE] == 0:
+            advance(
+                b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+                normals, normal_start, quadrature, learner, actions,
+            )
+
+
+@njit(cache=True, error_model="numpy")
+def step_trials_serial(
+    P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+    normals, normal_start, quadrature, learner, actions,
+):
+    """:func:`step_trials` in this thread (small batches)."""
+    for b in range(P.shape[0]):
         if st[b, CODE] == 0:
             advance(
                 b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,

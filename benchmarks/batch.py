@@ -1,0 +1,112 @@
+"""Env-steps per second of the batched engine (``encircle.batch``) beside ``simulate`` and
+the PettingZoo ``ParallelEnv``, the Fig. 5 recipe through the batch, and peak memory.
+
+    python benchmarks/batch.py            # B = 1, 64, 1024, 8192 and the Fig. 5 recipe
+    python benchmarks/batch.py --quick    # B = 1, 64, 256; no recipe; fewer reference steps
+    python benchmarks/batch.py --threads 1
+
+Every case is ``fig5`` with 16 obstacles and 4 pursuers, OA-ECBVC against the
+voronoi-centroid evader, seeds 0..B−1 (each trial runs to its end: capture, escape or
+120 s). A batch's env-steps/s is its trials' steps over the compiled loop's wall time;
+"with packing" adds the per-trial Python set-up (strategies, packed obstacles), and
+building the scenarios themselves is timed apart. ``simulate`` runs the same scenes one
+after another; the ParallelEnv case is ``benchmarks/env_steps.py``'s "evader learning vs
+OA-ECBVC" (random actions). Peak memory is ``ru_maxrss`` of this process after the
+largest batch. The machine's load (``os.getloadavg``) is printed first and last: on a
+shared machine the figures move with it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import encircle
+from encircle.batch import BatchTrial, run_batch, set_threads
+from encircle.world import load_scenario
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from env_steps import env_rate  # noqa: E402  (the same ParallelEnv measurement)
+
+RECIPE = Path(__file__).resolve().parents[1] / "experiments" / "paper" / "fig5.yaml"
+
+
+def load() -> str:
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} cores"
+
+
+def scenes(count: int, first: int = 0) -> tuple[list[BatchTrial], float]:
+    t0 = time.perf_counter()
+    trials = [BatchTrial(load_scenario("fig5", seed=s, obstacles=16), s) for s in range(first, first + count)]
+    return trials, time.perf_counter() - t0
+
+
+def batch_case(size: int, threads: int | None) -> str:
+    repeats = 1 if size > 1 else 32  # B = 1: many single-trial batches, one after another
+    trials, building = scenes(size * repeats)
+    steps = loop = whole = 0.0
+    for r in range(repeats):
+        result = run_batch(trials[r * size : (r + 1) * size], threads=threads)
+        steps += float(result.steps.sum())
+        loop += result.loop_time_s
+        whole += result.wall_time_s
+    return (
+        f"  batch B = {size:5d}: {steps / loop:9.0f} env-steps/s ({steps / whole:7.0f} with packing; "
+        f"{steps:,.0f} steps; scenarios built in {building:.1f} s)"
+    )
+
+
+def simulate_rate(trials: list[BatchTrial]) -> float:
+    done = elapsed = 0.0
+    for t in trials:
+        t0 = time.perf_counter()
+        r = encircle.simulate(t.scenario, seed=t.seed)
+        elapsed += time.perf_counter() - t0
+        done += r.metrics.steps
+    return done / elapsed
+
+
+def recipe(threads: int) -> str:
+    from encircle.experiments.spec import load_experiment
+    from encircle.experiments.sweep import run_sweep
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        summary = run_sweep(load_experiment(RECIPE), Path(tmp) / "fig5.sqlite", jobs=threads, engine="batch")
+        wall = time.perf_counter() - t0
+    return f"  Fig. 5 recipe ({summary.ran} trials, --engine batch, {threads} threads): {wall:.1f} s end to end"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller batches, no Fig. 5 recipe")
+    ap.add_argument("--threads", type=int, default=None, help="threads of the batch [default: every core]")
+    args = ap.parse_args()
+    threads = set_threads(args.threads)
+    sizes = [1, 64, 256] if args.quick else [1, 64, 1024, 8192]
+    print(f"fig5, 16 obstacles, 4 pursuers, oa-ecbvc vs voronoi-centroid; {threads} threads; {load()}")
+    warm, _ = scenes(2, 10_000)
+    run_batch(warm, threads=threads)  # compile or load the kernels
+    encircle.simulate(warm[0].scenario, seed=warm[0].seed)
+    env_rate(["evader_0"], 50, 0)
+    reference, _ = scenes(4 if args.quick else 12, 20_000)
+    print(f"  {'encircle.simulate (one trial after another)':40s}: {simulate_rate(reference):9.0f} env-steps/s")
+    env_steps = 500 if args.quick else 2000
+    print(f"  {'ParallelEnv, evader learning vs OA-ECBVC':40s}: {env_rate(['evader_0'], env_steps, 100):9.0f} env-steps/s")
+    if not args.quick:
+        print(recipe(threads))
+    for size in sizes:
+        print(batch_case(size, threads), flush=True)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2  # KiB on Linux
+    print(f"  peak memory (ru_maxrss) after B = {sizes[-1]}: {peak:.2f} GiB")
+    print(f"  {load()}")
+
+
+if __name__ == "__main__":
+    main()
