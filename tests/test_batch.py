@@ -193,3 +193,108 @@ def test_python_hypot_is_math_hypot():
     for u, v in [(0.0, 0.0), (-0.0, 3.0), (math.inf, math.nan), (math.nan, 1.0), (-math.inf, 2.0)]:
         got, want = python_hypot(u, v), math.hypot(u, v)
         assert got == want or (math.isnan(got) and math.isnan(want))
+
+
+# --- the step-wise API ----------------------------------------------------------------
+
+
+def test_batch_world_without_learners_steps_the_same_trials():
+    from encircle.batch import BatchWorld
+
+    seeds = list(range(400, 424))
+    world = BatchWorld("fig5", scenario_params={"obstacles": 16}, max_time=MAX_TIME, evader="random-walk")
+    world.reset(seeds)
+    trials = [BatchTrial(world.scenario(b), s, None, "random-walk", {}, {}, MAX_TIME) for b, s in enumerate(seeds)]
+    ref = run_batch(trials, record=True)
+    k = 0
+    while True:
+        for b, traj in enumerate(ref.trajectories):
+            if k <= traj.steps:
+                assert np.array_equal(world.pursuers[b], traj.pursuers[k]), (b, k)
+                assert np.array_equal(world.evader[b], traj.evader[k]), (b, k)
+                assert world.encirclement_distance[b] == traj.encirclement_distance[k]
+        codes, done = world.step()
+        k += 1
+        if done.all():
+            break
+    assert np.array_equal(world.codes, ref.codes) and np.array_equal(world.steps, ref.steps)
+    _, done = world.step()  # finished trials stay as they ended
+    assert np.array_equal(world.steps, ref.steps)
+
+
+def test_batch_world_evader_learner_moves_as_the_game_with_safe_actions():
+    from encircle.batch import BatchWorld
+    from encircle.envs import EnvConfig, PursuitGame
+
+    seeds = [3, 4, 5, 6]
+    world = BatchWorld("fig5", learners="evader", scenario_params={"obstacles": 16}, max_time=MAX_TIME)
+    world.reset(seeds)
+    rng = np.random.default_rng(0)
+    games = []
+    for s in seeds:
+        game = PursuitGame("fig5", ("evader_0",), EnvConfig(scenario_params={"obstacles": 16}, safe_actions=True,
+                                                          max_time=MAX_TIME))
+        game.reset(s)
+        games.append(game)
+    for _ in range(60):
+        actions = rng.uniform(-1.5, 1.5, (len(seeds), 1, 2))
+        for b, game in enumerate(games):
+            if not game.done:
+                game.step({"evader_0": actions[b, 0]})
+        world.step(actions)
+        for b, game in enumerate(games):
+            assert np.array_equal(world.evader[b], game.evader) and np.array_equal(world.pursuers[b], game.pursuers)
+            assert (world.codes[b] != 0) == game.done
+
+
+def test_batch_world_pursuer_learners_stay_safe_and_within_speed():
+    from encircle.batch import BatchWorld
+    from encircle.metrics import compute_metrics
+    from encircle.sim.trajectory import Trajectory
+
+    world = BatchWorld("fig5", learners="pursuers", scenario_params={"obstacles": 16}, max_time=MAX_TIME)
+    world.reset(range(8))
+    rng = np.random.default_rng(1)
+    history = [world.pursuers.copy()]
+    for _ in range(80):
+        before = world.pursuers.copy()
+        running = world.codes == 0
+        world.step(rng.uniform(-3.0, 3.0, (8, 4, 2)))
+        moved = np.hypot(*(world.pursuers - before).transpose(2, 0, 1))
+        assert (moved[running] <= 1.0 * 0.1 * (1 + 1e-9)).all()
+        history.append(world.pursuers.copy())
+    H = np.stack(history, axis=1)  # (B, T, n, 2)
+    for b in range(8):
+        sc = world.scenario(b)
+        T = H.shape[1]
+        traj = Trajectory(sc, np.arange(T) * sc.dt, H[b], np.repeat(world.evader[b][None], T, 0), np.zeros(T),
+                          np.zeros(T, dtype=np.int8), np.zeros((T, 4)))
+        assert compute_metrics(traj).collisions == 0
+
+
+def test_batch_world_partial_reset_and_bad_actions():
+    from encircle.batch import BatchWorld
+
+    world = BatchWorld("open", learners="evader")
+    world.reset([0, 1, 2])
+    for _ in range(5):
+        world.step(np.zeros((3, 1, 2)))
+    kept = world.pursuers[0].copy(), world.steps[0]
+    world.reset([7], which=[1])
+    fresh = BatchWorld("open", learners="evader")
+    fresh.reset([7])
+    assert np.array_equal(world.pursuers[1], fresh.pursuers[0]) and world.steps[1] == 0
+    assert np.array_equal(world.pursuers[0], kept[0]) and world.steps[0] == kept[1]
+    world.step(np.ones((3, 1, 2)))
+    fresh.step(np.ones((1, 1, 2)))
+    assert np.array_equal(world.evader[1], fresh.evader[0])
+    with pytest.raises(InputError, match="expected shape"):
+        world.step(np.zeros((3, 4, 2)))
+    with pytest.raises(InputError, match="not finite"):
+        world.step(np.full((3, 1, 2), np.nan))
+    with pytest.raises(InputError, match="learners: expected one of"):
+        BatchWorld("open", learners="everyone")
+    with pytest.raises(InputError, match="no learners"):
+        still = BatchWorld("open")
+        still.reset([0])
+        still.step(np.zeros((1, 1, 2)))

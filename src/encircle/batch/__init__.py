@@ -10,5 +10,16 @@ See ``docs/batch.md`` for what it covers, the step-wise :class:`BatchWorld` and 
 """
 
 from .engine import BatchResult, BatchTrial, Packed, coverage, pack, run_batch, set_threads
+from .world import LEARNERS, BatchWorld
 
-__all__ = ["BatchResult", "BatchTrial", "Packed", "coverage", "pack", "run_batch", "set_threads"]
+__all__ = [
+    "LEARNERS",
+    "BatchResult",
+    "BatchTrial",
+    "BatchWorld",
+    "Packed",
+    "coverage",
+    "pack",
+    "run_batch",
+    "set_threads",
+]

@@ -1,0 +1,207 @@
+"""The batch one step at a time: :class:`BatchWorld`, for vectorised RL environments.
+
+>>> from encircle.batch import BatchWorld
+>>> world = BatchWorld("fig5", learners="evader", scenario_params={"obstacles": 16})  # doctest: +SKIP
+>>> world.reset(range(256))                                   # 256 trials, seeds 0..255
+>>> codes, done = world.step(actions)                         # actions (256, 1, 2) [m/s]
+>>> world.pursuers, world.evader                              # (256, n, 2), (256, 2) [m]
+>>> world.reset([1000, 1001], which=np.flatnonzero(done)[:2])  # autoreset some trials
+
+Each :meth:`BatchWorld.step` advances every running trial by one Δt in compiled code
+(:func:`encircle.batch.kernels.step_trials`), with the rules of ``simulate``: the
+robots that do not learn follow their strategies; the learners (``"evader"`` or the
+whole pursuer team, ``"pursuers"``) take velocity commands [m/s], saturated at their
+top speed and projected into their safe polygon (the evader's cell; each pursuer's
+S_i of its strategy's plan), as :class:`encircle.envs.PursuitGame` does with
+``safe_actions=True``; the projection keeps them collision-free, so no move is
+rejected. Without learners a BatchWorld steps exactly the trials :func:`run_batch`
+and ``simulate`` run. A finished trial (outcome code ≠ 0) stays as it ended until it
+is reset.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..world.scenario import Scenario
+from . import kernels as K
+from .engine import SHARED, BatchTrial, Packed, _threads, pack, set_threads
+
+__all__ = ["LEARNERS", "BatchWorld"]
+
+#: Who takes external commands: nobody, the evader, or every pursuer.
+LEARNERS = {"none": K.NO_LEARNER, "evader": K.EVADER_LEARNS, "pursuers": K.PURSUERS_LEARN}
+
+
+class BatchWorld:
+    """B trials of one scenario family, stepped together.
+
+    Parameters
+    ----------
+    scenario : a built-in name or scenario file (built per seed with ``scenario_params``),
+        a Scenario (the same layout for every seed), or a function seed → Scenario.
+    learners : ``"none"``, ``"evader"`` or ``"pursuers"``.
+    pursuers, evader, pursuer_params, evader_params, max_time : as in ``simulate``
+        (every trial must be covered: :func:`encircle.batch.coverage`).
+    threads : worker threads (None: every core).
+
+    State after :meth:`reset` (arrays owned by the world, updated in place):
+    ``pursuers`` (B, n, 2) and ``evader`` (B, 2) positions [m], ``steps`` (B,) the
+    sample index, ``codes`` (B,) outcome codes (0 running, 1 captured, 2 escaped, 3
+    timeout, 4 non-finite), ``encirclement_distance`` (B,) d_e [m], ``phase`` (B,)
+    the pursuers' phase (−1: none).
+    """
+
+    def __init__(
+        self,
+        scenario: str | Scenario | Callable[[int], Scenario],
+        *,
+        learners: str = "none",
+        pursuers: str | None = None,
+        evader: str | None = None,
+        pursuer_params: dict[str, Any] | None = None,
+        evader_params: dict[str, Any] | None = None,
+        scenario_params: dict[str, Any] | None = None,
+        max_time: float | None = None,
+        threads: int | None = None,
+    ):
+        if learners not in LEARNERS:
+            raise InputError(f"learners: expected one of {', '.join(LEARNERS)}, got {learners!r}")
+        self.learners = learners
+        self._source = scenario
+        self._scenario_params = dict(scenario_params or {})
+        self._strategies = (pursuers, evader, dict(pursuer_params or {}), dict(evader_params or {}))
+        self.max_time = max_time
+        self.threads = threads
+        self.packed: Packed | None = None
+        self.seeds: list[int] = []
+        self._obstacles: list[np.ndarray] = []
+        self._normals: list[np.ndarray] = []
+
+    # -- set-up -------------------------------------------------------------------------
+    def scenario_for(self, seed: int) -> Scenario:
+        """The scenario of trial ``seed`` (built in Python, once per reset)."""
+        src = self._source
+        if isinstance(src, Scenario):
+            return src
+        if callable(src):
+            return src(seed)
+        from ..world.loader import load_scenario
+
+        return load_scenario(src, seed=seed, **self._scenario_params)
+
+    def _trials(self, seeds: Sequence[int]) -> list[BatchTrial]:
+        p, e, pp, ep = self._strategies
+        return [BatchTrial(self.scenario_for(int(s)), int(s), p, e, pp, ep, self.max_time) for s in seeds]
+
+    def reset(self, seeds: Sequence[int], which: Sequence[int] | None = None) -> None:
+        """Start trials: all of them with ``seeds`` (one per trial; sets B), or only the
+        trials at indices ``which`` with the new ``seeds`` (the others go on)."""
+        seeds = [int(s) for s in seeds]
+        fresh = pack(self._trials(seeds))
+        K.start_trials(fresh.pursuers, fresh.evader, fresh.fstate, fresh.istate, fresh.ints)
+        if which is None or self.packed is None:
+            if which is not None:
+                raise InputError("reset: which= needs a first reset of every trial")
+            self.packed = fresh
+            self.seeds = seeds
+            self._obstacles = [fresh.packed[a:b] for a, b in zip(fresh.obstacle_start, fresh.obstacle_start[1:])]
+            self._normals = [fresh.normals[a:b] for a, b in zip(fresh.normal_start, fresh.normal_start[1:])]
+            return
+        idx = [int(i) for i in which]
+        if len(idx) != len(seeds) or any(not 0 <= i < self.size for i in idx):
+            raise InputError(f"reset: which= needs one index in [0, {self.size}) per seed, got {list(which)!r}")
+        if fresh.pursuers.shape[1] != self.packed.pursuers.shape[1]:
+            raise InputError("reset: the number of pursuers changed between seeds")
+        old = self.packed
+        for j, i in enumerate(idx):
+            for name in ("floats", "ints", "radii", "evader_radii", "window", "world", "start_pursuers",
+                         "start_evader", "start_fstate", "pursuers", "evader", "previous", "fstate", "istate"):
+                getattr(old, name)[i] = getattr(fresh, name)[j]
+            old.trials[i] = fresh.trials[j]
+            old.scenarios[i] = fresh.scenarios[j]
+            old.names[i] = fresh.names[j]
+            self.seeds[i] = seeds[j]
+            self._obstacles[i] = fresh.packed[fresh.obstacle_start[j] : fresh.obstacle_start[j + 1]]
+            self._normals[i] = fresh.normals[fresh.normal_start[j] : fresh.normal_start[j + 1]]
+        old.packed = np.concatenate(self._obstacles)
+        old.obstacle_start[1:] = np.cumsum([len(o) for o in self._obstacles])
+        old.normals = np.concatenate(self._normals)
+        old.normal_start[1:] = np.cumsum([len(x) for x in self._normals])
+
+    # -- the step -----------------------------------------------------------------------
+    def step(self, actions: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """One Δt of every running trial; returns (codes, done), both (B,).
+
+        actions : the learners' velocities [m/s], (B, 1, 2) for the evader, (B, n, 2)
+        for the pursuers; None without learners. Rows of finished trials are ignored.
+        """
+        p = self._state()
+        n = p.pursuers.shape[1]
+        code = LEARNERS[self.learners]
+        if code == K.NO_LEARNER:
+            if actions is not None:
+                raise InputError("actions: this world has no learners")
+            commands = np.zeros((1, 1, 2))
+        else:
+            shape = (self.size, 1 if code == K.EVADER_LEARNS else n, 2)
+            if actions is None:
+                raise InputError(f"actions: the {self.learners} learn; give velocities of shape {shape}")
+            commands = np.ascontiguousarray(actions, dtype=np.float64)
+            if commands.shape != shape:
+                raise InputError(f"actions: expected shape {shape}, got {commands.shape}")
+            running = p.istate[:, K.CODE] == 0
+            if not np.isfinite(commands[running]).all():
+                raise InputError("actions: not finite")
+        set_threads(self.threads)
+        loop = K.step_trials if _threads() > 1 and self.size / _threads() >= SHARED else K.step_trials_serial
+        loop(*p.args(), code, commands)
+        return self.codes, self.codes != 0
+
+    # -- state --------------------------------------------------------------------------
+    def _state(self) -> Packed:
+        if self.packed is None:
+            raise RuntimeError("no trials yet; call reset(seeds) first")
+        return self.packed
+
+    @property
+    def size(self) -> int:
+        """B, the number of trials (0 before the first reset)."""
+        return 0 if self.packed is None else self.packed.size
+
+    @property
+    def pursuers(self) -> np.ndarray:
+        return self._state().pursuers
+
+    @property
+    def evader(self) -> np.ndarray:
+        return self._state().evader
+
+    @property
+    def codes(self) -> np.ndarray:
+        return self._state().istate[:, K.CODE].copy()
+
+    @property
+    def steps(self) -> np.ndarray:
+        return self._state().istate[:, K.STEP].copy()
+
+    @property
+    def phase(self) -> np.ndarray:
+        return self._state().istate[:, K.PHASE].copy()
+
+    @property
+    def encirclement_distance(self) -> np.ndarray:
+        return self._state().fstate[:, K.D_E].copy()
+
+    @property
+    def max_steps(self) -> np.ndarray:
+        """(B,) each trial's step budget (a trial with that many steps has timed out)."""
+        return self._state().ints[:, K.MAX_STEPS].copy()
+
+    def scenario(self, b: int) -> Scenario:
+        """The Scenario of trial ``b`` (its obstacles, world box, radii)."""
+        return self._state().scenarios[b]
