@@ -344,8 +344,13 @@ def _run_chunk(trials, where, record, codes, steps, metrics, trajectories, times
     mi = np.zeros((B, 6), dtype=np.int64)
     t0 = time.perf_counter()
     threads = _threads()
-    loop = K.run_trials if threads > 1 and B / threads >= SHARED else K.run_trials_serial
-    loop(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)
+    if threads > 1 and B / threads >= SHARED:
+        import numba
+
+        with numba.parallel_chunksize(1):  # trials differ in length: hand them out one by one
+            K.run_trials(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)
+    else:
+        K.run_trials_serial(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)
     times[1] += time.perf_counter() - t0
     for j, b in enumerate(where):
         sc = packed.scenarios[j]
