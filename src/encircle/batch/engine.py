@@ -24,7 +24,7 @@ from ..errors import InputError
 from ..metrics import Metrics, metrics_from
 from ..sim.loop import NON_FINITE, OUTCOMES, team_strategy, trial_rngs
 from ..sim.trajectory import Trajectory
-from ..strategies.evaders import EVADER_RULES, FleeNearest, RandomWalk, Static, VoronoiCentroid
+from ..strategies.evaders import EVADER_RULES, EvaderStrategy, FleeNearest, RandomWalk, Static, VoronoiCentroid
 from ..strategies.greedy import Greedy
 from ..strategies.oa_ecbvc import OAECBVC
 from ..strategies.oavc import OAVC
@@ -196,6 +196,7 @@ def pack(trials: Sequence[BatchTrial]) -> Packed:
         e = team_strategy(trial.evader, sc.evader, "evader", trial.evader_params)
         p.reset(scene, rngs.pursuer)  # the strategies resolve their own parameters
         e.reset(scene, rngs.evader)
+        assert isinstance(e, EvaderStrategy)  # coverage() checked it
         names.append((p.name, e.name))
         f, i = floats[b], ints[b]
         f[K.DT] = sc.dt
@@ -256,9 +257,9 @@ def set_threads(threads: int | None) -> int:
         from ..settings import number
 
         threads = number(threads, "threads", integer=True, positive=True)
-        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
     else:
-        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)  # type: ignore[attr-defined]
     return numba.get_num_threads()
 
 
@@ -348,9 +349,9 @@ def _run_chunk(trials, where, record, codes, steps, metrics, trajectories, times
         import numba
 
         with numba.parallel_chunksize(1):  # trials differ in length: hand them out one by one
-            K.run_trials(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)
+            K.run_trials(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)  # type: ignore[call-arg]
     else:
-        K.run_trials_serial(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)
+        K.run_trials_serial(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)  # type: ignore[call-arg]
     times[1] += time.perf_counter() - t0
     for j, b in enumerate(where):
         sc = packed.scenarios[j]

@@ -159,7 +159,7 @@ class BatchWorld:
                 raise InputError("actions: not finite")
         set_threads(self.threads)
         loop = K.step_trials if _threads() > 1 and self.size / _threads() >= SHARED else K.step_trials_serial
-        loop(*p.args(), code, commands)
+        loop(*p.args(), code, commands)  # type: ignore[call-arg]
         return self.codes, self.codes != 0
 
     # -- state --------------------------------------------------------------------------
