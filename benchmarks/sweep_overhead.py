@@ -14,7 +14,8 @@ also the driver's own CPU time per trial, which other load on the machine does n
 inflate (wall-clock shares do: on a busy machine sim_time_s grows and the steady figure
 can even turn negative). Then the whole
 ``fig5.yaml`` recipe (720 trials: 9 obstacle counts × 40 seeds × OA-ECBVC and OAVC) on
-``--jobs`` local processes.
+``--jobs`` local processes. Both run with ``engine="simulate"`` (the process pool's
+machinery); ``benchmarks/batch.py`` times the recipe through the batched engine.
 """
 
 from __future__ import annotations
@@ -43,7 +44,7 @@ def overhead(n: int, jobs: int, tmp: Path) -> None:
         own.append(outcome["wall_time_s"])
 
     t0, c0 = time.perf_counter(), time.process_time()
-    summary = run_sweep(exp, tmp / f"overhead-{jobs}.sqlite", jobs=jobs, on_result=on_result)
+    summary = run_sweep(exp, tmp / f"overhead-{jobs}.sqlite", jobs=jobs, on_result=on_result, engine="simulate")
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     assert summary.ran == n and summary.failed == 0
     total = (jobs * wall - sum(sims)) / n
@@ -64,7 +65,7 @@ def overhead(n: int, jobs: int, tmp: Path) -> None:
 def fig5(jobs: int, tmp: Path) -> None:
     exp = load_experiment(RECIPE)
     t0 = time.perf_counter()
-    summary = run_sweep(exp, tmp / "fig5.sqlite", jobs=jobs)
+    summary = run_sweep(exp, tmp / "fig5.sqlite", jobs=jobs, engine="simulate")
     wall = time.perf_counter() - t0
     print(f"fig5.yaml: {summary.ran} trials on {jobs} processes in {wall:.1f} s ({summary.failed} failed)")
 
