@@ -1,11 +1,13 @@
 """The batch one step at a time: :class:`BatchWorld`, for vectorised RL environments.
 
+>>> import numpy as np
 >>> from encircle.batch import BatchWorld
->>> world = BatchWorld("fig5", learners="evader", scenario_params={"obstacles": 16})  # doctest: +SKIP
->>> world.reset(range(256))                                   # 256 trials, seeds 0..255
->>> codes, done = world.step(actions)                         # actions (256, 1, 2) [m/s]
->>> world.pursuers, world.evader                              # (256, n, 2), (256, 2) [m]
->>> world.reset([1000, 1001], which=np.flatnonzero(done)[:2])  # autoreset some trials
+>>> world = BatchWorld("open", learners="evader")
+>>> world.reset(range(4))                          # 4 trials, seeds 0..3
+>>> codes, done = world.step(np.zeros((4, 1, 2)))  # the evader's velocities [m/s]
+>>> world.pursuers.shape, world.evader.shape       # positions [m], updated in place
+((4, 4, 2), (4, 2))
+>>> world.reset([100], which=[2])                  # restart trial 2 with seed 100
 
 Each :meth:`BatchWorld.step` advances every running trial by one Δt in compiled code
 (:func:`encircle.batch.kernels.step_trials`), with the rules of ``simulate``: the
