@@ -4,6 +4,7 @@ the PettingZoo ``ParallelEnv``, the Fig. 5 recipe through the batch, and peak me
     python benchmarks/batch.py            # B = 1, 64, 1024, 8192 and the Fig. 5 recipe
     python benchmarks/batch.py --quick    # B = 1, 64, 256; no recipe; fewer reference steps
     python benchmarks/batch.py --threads 1
+    python benchmarks/batch.py --recipe-both   # the recipe through simulate too (--jobs = threads)
 
 Every case is ``fig5`` with 16 obstacles and 4 pursuers, OA-ECBVC against the
 voronoi-centroid evader, seeds 0..B−1 (each trial runs to its end: capture, escape or
@@ -31,7 +32,7 @@ from encircle.batch import BatchTrial, run_batch, set_threads
 from encircle.world import load_scenario
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from env_steps import env_rate  # noqa: E402  (the same ParallelEnv measurement)
+from env_steps import env_rate
 
 RECIPE = Path(__file__).resolve().parents[1] / "experiments" / "paper" / "fig5.yaml"
 
@@ -72,21 +73,22 @@ def simulate_rate(trials: list[BatchTrial]) -> float:
     return done / elapsed
 
 
-def recipe(threads: int) -> str:
+def recipe(threads: int, engine: str = "batch") -> str:
     from encircle.experiments.spec import load_experiment
     from encircle.experiments.sweep import run_sweep
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        summary = run_sweep(load_experiment(RECIPE), Path(tmp) / "fig5.sqlite", jobs=threads, engine="batch")
+        summary = run_sweep(load_experiment(RECIPE), Path(tmp) / "fig5.sqlite", jobs=threads, engine=engine)
         wall = time.perf_counter() - t0
-    return f"  Fig. 5 recipe ({summary.ran} trials, --engine batch, {threads} threads): {wall:.1f} s end to end"
+    return f"  Fig. 5 recipe ({summary.ran} trials, --engine {engine}, --jobs {threads}): {wall:.1f} s end to end"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller batches, no Fig. 5 recipe")
     ap.add_argument("--threads", type=int, default=None, help="threads of the batch [default: every core]")
+    ap.add_argument("--recipe-both", action="store_true", help="also run the Fig. 5 recipe through simulate")
     args = ap.parse_args()
     threads = set_threads(args.threads)
     sizes = [1, 64, 256] if args.quick else [1, 64, 1024, 8192]
@@ -98,9 +100,12 @@ def main() -> None:
     reference, _ = scenes(4 if args.quick else 12, 20_000)
     print(f"  {'encircle.simulate (one trial after another)':40s}: {simulate_rate(reference):9.0f} env-steps/s")
     env_steps = 500 if args.quick else 2000
-    print(f"  {'ParallelEnv, evader learning vs OA-ECBVC':40s}: {env_rate(['evader_0'], env_steps, 100):9.0f} env-steps/s")
+    rate = env_rate(["evader_0"], env_steps, 100)
+    print(f"  {'ParallelEnv, evader learning vs OA-ECBVC':40s}: {rate:9.0f} env-steps/s")
     if not args.quick:
-        print(recipe(threads))
+        print(recipe(threads), flush=True)
+        if args.recipe_both:
+            print(recipe(threads, "simulate"), flush=True)
     for size in sizes:
         print(batch_case(size, threads), flush=True)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2  # KiB on Linux
