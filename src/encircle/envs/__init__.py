@@ -1,11 +1,16 @@
 """Reinforcement-learning environments (optional extra ``encircle[rl]``).
 
 - :func:`parallel_env` / :class:`EncircleParallelEnv`: PettingZoo ``ParallelEnv``, any
-  subset of the robots learning (:mod:`.parallel`);
+  subset of the robots learning (:mod:`.parallel`); :mod:`.pursuit_v0` is the same in
+  PettingZoo's module convention (``env()``, ``raw_env()``, ``parallel_env()``);
 - :class:`EvaderEnv`: Gymnasium, one learning evader against OA-ECBVC pursuers,
   registered as ``encircle/Evader-v0`` (:mod:`.gym_evader`);
-- :class:`PursuitGame`: the rules both adapt (:mod:`.game`), with the observation,
-  action and reward reference.
+- :class:`PursuitEnv`: Gymnasium, one agent drives the pursuer team against a strategy
+  evader, registered as ``encircle/Pursuit-v0`` (:mod:`.gym_pursuit`);
+- :class:`EvaderVectorEnv`, :class:`PursuitVectorEnv` (``gymnasium.make_vec`` of the two
+  ids) and :class:`BatchedParallelEnv`: B sub-environments with autoreset (:mod:`.vector`);
+- :class:`PursuitGame`: the rules all adapt (:mod:`.game`), with the observation,
+  action, reward and state reference.
 """
 
 from __future__ import annotations
@@ -14,20 +19,33 @@ import gymnasium
 
 from .game import EVADER, EnvConfig, PursuitGame, Rewards, robot_names
 from .gym_evader import EvaderEnv
+from .gym_pursuit import PursuitEnv
 from .parallel import EncircleParallelEnv, parallel_env
+from .vector import BatchedParallelEnv, EvaderVectorEnv, PursuitVectorEnv
 
 __all__ = [
     "EVADER",
+    "BatchedParallelEnv",
     "EncircleParallelEnv",
     "EnvConfig",
     "EvaderEnv",
+    "EvaderVectorEnv",
+    "PursuitEnv",
     "PursuitGame",
+    "PursuitVectorEnv",
     "Rewards",
     "parallel_env",
     "robot_names",
 ]
 
 EVADER_ENV_ID = "encircle/Evader-v0"
+PURSUIT_ENV_ID = "encircle/Pursuit-v0"
 
-if EVADER_ENV_ID not in gymnasium.registry:
-    gymnasium.register(id=EVADER_ENV_ID, entry_point="encircle.envs.gym_evader:EvaderEnv")
+for _id, _single, _vector in (
+    (EVADER_ENV_ID, "gym_evader:EvaderEnv", "vector:EvaderVectorEnv"),
+    (PURSUIT_ENV_ID, "gym_pursuit:PursuitEnv", "vector:PursuitVectorEnv"),
+):
+    if _id not in gymnasium.registry:
+        gymnasium.register(
+            id=_id, entry_point=f"encircle.envs.{_single}", vector_entry_point=f"encircle.envs.{_vector}"
+        )

@@ -52,6 +52,23 @@ Rewards (:class:`Rewards`, per step, per learner; defaults in brackets): capture
 to the evader, ``−escape`` to each pursuer; ``−collision`` [1] to a learner whose move
 was rejected; time — ``−step`` [0.01] to each pursuer and ``+step`` to the evader every
 step. Capture and escape terminate the episode; reaching ``max_time`` truncates it.
+
+Shaping by progress (off by default: both weights 0), for the step from sample k to
+k + 1, with d_c = min_i ‖p_i − p_e‖ (Eq. 2) and d_e the encirclement distance (Eq. 1),
+both of the true positions::
+
+    shaping = capture_progress · (d_c,k − d_c,k+1) + encircle_progress · (d_e,k − d_e,k+1)
+
+``+shaping`` to each pursuer and ``−shaping`` to the evader (:func:`step_rewards`).
+It is potential-based (Φ = −capture_progress·d_c − encircle_progress·d_e, undiscounted),
+so over an episode it adds Φ(end) − Φ(start) and leaves the game's optimal play alone.
+
+Global state (:meth:`PursuitGame.state`, float32, for centralised critics), in order:
+every robot's position (pursuers, then the evader) 2(n + 1) [m]; their velocities
+2(n + 1) [m/s]; d_e [m]; the fraction of time left; then M = ``state_obstacles`` slots of
+(flag, K vertices (x, y) [m]) with K = ``state_vertices``: flag 1 and the obstacle's
+vertices in CCW order, padded by repeating the last vertex (the same polygon); flag 0 and
+zeros for an empty slot. Clipped to :meth:`PursuitGame.state_bounds`.
 """
 
 from __future__ import annotations
@@ -71,13 +88,18 @@ from ..errors import InputError, unknown_name
 from ..sim.loop import World, team_strategy
 from ..sim.trajectory import Trajectory
 from ..strategies.base import Strategy
+from ..sim.loop import OUTCOMES
+from ..world.builtin import MAX_GENERATED_VERTICES
 from ..world.loader import load_scenario
 from ..world.scenario import Scenario
 from .kernels import observation_table, overlaps
 
-__all__ = ["EVADER", "EnvConfig", "PursuitGame", "Rewards", "robot_names"]
+__all__ = ["EVADER", "EnvConfig", "PursuitGame", "Rewards", "robot_names", "step_rewards"]
 
 EVADER = "evader_0"
+
+#: Indices into :data:`encircle.sim.loop.OUTCOMES`.
+CAPTURED, ESCAPED = OUTCOMES.index("captured"), OUTCOMES.index("escaped")
 
 
 @dataclass(frozen=True)
@@ -88,6 +110,39 @@ class Rewards:
     escape: float = 10.0  # [-] evader +, pursuers −
     collision: float = 1.0  # [-] penalty for a rejected (colliding) move
     step: float = 0.01  # [-] per step: pursuers −, evader +
+    capture_progress: float = 0.0  # [1/m] weight of the progress in d_c (module docstring)
+    encircle_progress: float = 0.0  # [1/m] weight of the progress in d_e
+
+    def __post_init__(self):
+        for name in ("capture", "escape", "collision", "step", "capture_progress", "encircle_progress"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise InputError(f"rewards.{name}: expected a finite number, got {value!r}")
+
+    @property
+    def shaped(self) -> bool:
+        return self.capture_progress != 0.0 or self.encircle_progress != 0.0
+
+
+def step_rewards(rewards: Rewards, evader, outcome, rejected, d_c, d_e) -> np.ndarray:
+    """The rewards of one step (module docstring), for any batch shape.
+
+    evader : bool, whether the learner is the evader; outcome : index into
+    :data:`~encircle.sim.loop.OUTCOMES` after the step; rejected : bool, the learner's
+    move was rejected; d_c, d_e : pairs (before, after) [m] of the true d_c and d_e.
+    All broadcast together; returns float64.
+    """
+    sign = np.where(evader, -1.0, 1.0)
+    outcome = np.asarray(outcome)
+    r = -sign * rewards.step
+    r = r + np.where(outcome == CAPTURED, sign * rewards.capture, 0.0)
+    r = r - np.where(outcome == ESCAPED, sign * rewards.escape, 0.0)
+    r = r - np.where(rejected, rewards.collision, 0.0)
+    if rewards.shaped:
+        (c0, c1), (e0, e1) = d_c, d_e
+        shaping = rewards.capture_progress * (np.asarray(c0) - c1) + rewards.encircle_progress * (np.asarray(e0) - e1)
+        r = r + sign * shaping
+    return np.asarray(r, dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -100,7 +155,12 @@ class EnvConfig:
     scenario (``obstacles`` of ``fig5``); max_time : episode length [s] (default the
     scenario's); dynamics : a name in ``encircle.control.MOVERS`` (default the
     scenario's); safe_actions : project learners' moves into their safe sets;
-    obstacle_slots : how many nearest obstacles each observation lists.
+    obstacle_slots : how many nearest obstacles each observation lists; normalize :
+    actions and observations in [-1, 1] (an action a means the velocity a·v_max; an
+    observation entry x becomes (2x − high − low) / (high − low) for its space's
+    bounds); state_obstacles, state_vertices : the obstacle slots M and vertices per
+    slot K of :meth:`PursuitGame.state` (defaults: the scenario's obstacle count at
+    seed 0; the built-in generator's largest polygon, 6, or more if the scenario has more).
     """
 
     pursuers: str | None = None
@@ -113,10 +173,21 @@ class EnvConfig:
     safe_actions: bool = False
     obstacle_slots: int = 4
     rewards: Rewards = Rewards()
+    normalize: bool = False
+    state_obstacles: int | None = None
+    state_vertices: int | None = None
 
     def __post_init__(self):
-        if not (isinstance(self.obstacle_slots, int) and self.obstacle_slots >= 0):
-            raise InputError(f"obstacle_slots: expected a non-negative integer, got {self.obstacle_slots!r}")
+        for name in ("obstacle_slots", "state_obstacles", "state_vertices"):
+            value = getattr(self, name)
+            if value is None and name != "obstacle_slots":
+                continue
+            if isinstance(value, bool) or not (isinstance(value, int) and value >= 0):
+                raise InputError(f"{name}: expected a non-negative integer, got {value!r}")
+        if not isinstance(self.normalize, bool):
+            raise InputError(f"normalize: expected true or false, got {self.normalize!r}")
+        if not isinstance(self.rewards, Rewards):
+            raise InputError(f"rewards: expected encircle.envs.Rewards, got {type(self.rewards).__name__}")
         if self.max_time is not None and not self.max_time > 0:
             raise InputError(f"max_time: must be positive, got {self.max_time}")
 
@@ -151,6 +222,11 @@ class PursuitGame:
         w = self.scenario.world
         self._span = 2.0 * math.hypot(w.xmax - w.xmin, w.ymax - w.ymin)
         self._world: World | None = None
+        obstacles = self.scenario.obstacles
+        cfg = self.config
+        self.state_obstacles = len(obstacles) if cfg.state_obstacles is None else cfg.state_obstacles
+        most = max((len(o) for o in obstacles), default=0)
+        self.state_vertices = max(MAX_GENERATED_VERTICES, most) if cfg.state_vertices is None else cfg.state_vertices
 
     # -- set-up -------------------------------------------------------------------------
     def _load(self, seed: int) -> Scenario:
@@ -184,6 +260,7 @@ class PursuitGame:
         self._plans: tuple[Plan, Plan] | None = None
         self._velocity = np.zeros((len(self.names), 2))
         self._obs_cache: tuple[int, np.ndarray] | None = None
+        self._obstacle_state = self._pack_obstacles(seed)
 
     # -- state --------------------------------------------------------------------------
     @property
@@ -207,6 +284,22 @@ class PursuitGame:
     def evader(self) -> np.ndarray:
         """(2,) evader position [m]."""
         return self.world.evader
+
+    @property
+    def capture_distance(self) -> float:
+        """d_c = min_i ‖p_i − p_e‖ (Eq. 2) of the true positions [m]."""
+        d = self.pursuers - self.evader
+        return float(np.sqrt((d * d).sum(axis=1)).min())
+
+    @property
+    def encirclement_distance(self) -> float:
+        """d_e (Eq. 1) of the true positions [m], negative when the evader is encircled."""
+        return float(self.world.truth.encirclement_distance)
+
+    @property
+    def outcome_code(self) -> int:
+        """:attr:`outcome` as an index into :data:`~encircle.sim.loop.OUTCOMES`."""
+        return OUTCOMES.index(self.outcome)
 
     def position(self, name: str) -> np.ndarray:
         """(2,) position [m] of robot ``name`` (a copy)."""
@@ -265,6 +358,8 @@ class PursuitGame:
             goals[i] = target
             targets[name] = target
         P0, e0 = self.pursuers, self.evader
+        shaped = self.config.rewards.shaped
+        before_d = (self.capture_distance, self.encirclement_distance) if shaped else (0.0, 0.0)
         world.move(
             Plan(p_goals, p_plan.safe, p_plan.safe_k, info=p_plan.info), Plan(e_goals, e_plan.safe, e_plan.safe_k)
         )
@@ -288,7 +383,16 @@ class PursuitGame:
         self._velocity[-1] = (e - e0) / dt
         self._plans = None
         self.done = self.outcome != "running"
-        return {name: self._reward(name) for name in self.learners}
+        after_d = (self.capture_distance, self.encirclement_distance) if shaped else (0.0, 0.0)
+        r = step_rewards(
+            self.config.rewards,
+            np.array([name == EVADER for name in self.learners]),
+            self.outcome_code,
+            np.array([self.rejected[name] for name in self.learners]),
+            (before_d[0], after_d[0]),
+            (before_d[1], after_d[1]),
+        )
+        return {name: float(r[j]) for j, name in enumerate(self.learners)}
 
     def _collides(self, name: str) -> bool:
         """Whether robot ``name`` overlaps an obstacle or (a pursuer) another pursuer,
@@ -302,18 +406,6 @@ class PursuitGame:
         return overlaps(
             self.pursuers, self.pursuers[i], i, sc.pursuers.radii, float(sc.pursuers.radii[i]), self.scene.packed
         )
-
-    def _reward(self, name: str) -> float:
-        rw = self.config.rewards
-        sign = -1.0 if name == EVADER else 1.0
-        r = -sign * rw.step
-        if self.outcome == "captured":
-            r += sign * rw.capture
-        elif self.outcome == "escaped":
-            r -= sign * rw.escape
-        if self.rejected.get(name):
-            r -= rw.collision
-        return float(r)
 
     # -- observations -------------------------------------------------------------------
     def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -366,6 +458,65 @@ class PursuitGame:
     @functools.cached_property
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         return self.observation_bounds()
+
+    # -- global state -------------------------------------------------------------------
+    def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(low, high) float32 arrays of the global state's space (module docstring)."""
+        R, L, w = len(self.names), self._span, self.scenario.world
+        vmax = max(self.scenario.pursuers.max_speed, self.scenario.evader.max_speed)
+        corner_lo, corner_hi = [w.xmin - L, w.ymin - L], [w.xmax + L, w.ymax + L]
+        slot_lo = np.concatenate([[0.0], np.tile(corner_lo, self.state_vertices)])
+        slot_hi = np.concatenate([[1.0], np.tile(corner_hi, self.state_vertices)])
+        low = np.concatenate(
+            [np.tile(corner_lo, R), np.full(2 * R, -vmax), [-L, 0.0], np.tile(slot_lo, self.state_obstacles)]
+        )
+        high = np.concatenate(
+            [np.tile(corner_hi, R), np.full(2 * R, vmax), [L, 1.0], np.tile(slot_hi, self.state_obstacles)]
+        )
+        return low.astype(np.float32), high.astype(np.float32)
+
+    def _pack_obstacles(self, seed: int) -> np.ndarray:
+        """The obstacle part of the state: (M, 1 + 2K) float64."""
+        M, K = self.state_obstacles, self.state_vertices
+        obstacles = self.scenario.obstacles
+        if len(obstacles) > M:
+            raise InputError(
+                f"state_obstacles: the scenario at seed {seed} has {len(obstacles)} obstacles, more than the "
+                f"state's {M} slots (set EnvConfig(state_obstacles=...))"
+            )
+        out = np.zeros((M, 1 + 2 * K))
+        for o, polygon in enumerate(obstacles):
+            v = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
+            if v.shape[0] > K:
+                raise InputError(
+                    f"state_vertices: obstacle {o} at seed {seed} has {v.shape[0]} vertices, more than the "
+                    f"state's {K} (set EnvConfig(state_vertices=...))"
+                )
+            padded = np.vstack([v, np.repeat(v[-1:], K - v.shape[0], axis=0)])
+            out[o, 0] = 1.0
+            out[o, 1:] = padded.reshape(-1)
+        return out
+
+    def state(self) -> np.ndarray:
+        """The global state (float32, layout in the module docstring): every position and
+        velocity, d_e, the time left and the obstacles."""
+        low, high = self._state_bounds
+        left = 1.0 - self.k / self.max_steps
+        raw = np.concatenate(
+            [
+                self.pursuers.reshape(-1),
+                self.evader,
+                self._velocity.reshape(-1),
+                [self.encirclement_distance, left],
+                self._obstacle_state.reshape(-1),
+            ]
+        )
+        return np.clip(raw, low, high).astype(np.float32)
+
+    @functools.cached_property
+    def _state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        low, high = self.state_bounds()
+        return low.astype(np.float64), high.astype(np.float64)
 
     # -- records ------------------------------------------------------------------------
     def trajectory(self) -> Trajectory:

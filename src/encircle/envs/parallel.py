@@ -10,6 +10,11 @@ documented in :mod:`encircle.envs.game`. ``reset(seed=s)`` fixes the episode (th
 scenario's random layout and every strategy's generator, as ``simulate(seed=s)``);
 ``reset()`` without a seed draws the next episode's seed from a generator seeded by the
 last given seed (fresh entropy before any).
+
+``state()`` is the global state for centralised critics (every position and velocity,
+d_e, the time left, the obstacles; layout in :mod:`encircle.envs.game`), in
+``state_space``. With ``EnvConfig(normalize=True)`` actions, observations and the state
+are in [-1, 1] (:mod:`encircle.envs.spaces`).
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ from pettingzoo import ParallelEnv
 
 from .game import EVADER, EnvConfig, PursuitGame
 from .render import RenderedGame
+from .spaces import Scaling
 
 __all__ = ["EncircleParallelEnv", "parallel_env"]
 
@@ -47,12 +53,10 @@ class EncircleParallelEnv(RenderedGame, ParallelEnv):
         self.render_mode = render_mode
         self._seeds = np.random.default_rng()
         self._renderer = None
-        low, high = self.game.observation_bounds()
-        self._observation_space = {a: spaces.Box(low, high, dtype=np.float32) for a in self.possible_agents}
-        self._action_space = {}
-        for a in self.possible_agents:
-            vmax = self.game.scenario.evader.max_speed if a == EVADER else self.game.scenario.pursuers.max_speed
-            self._action_space[a] = spaces.Box(-vmax, vmax, shape=(2,), dtype=np.float32)
+        self.scaling = Scaling(self.game)
+        self._observation_space = {a: self.scaling.observation_space() for a in self.possible_agents}
+        self._action_space: dict[str, spaces.Box] = {a: self.scaling.action_space(a) for a in self.possible_agents}
+        self.state_space = self.scaling.state_space()
 
     def observation_space(self, agent):
         return self._observation_space[agent]  # the same object every call (seeding)
@@ -68,25 +72,31 @@ class EncircleParallelEnv(RenderedGame, ParallelEnv):
             episode_seed = int(self._seeds.integers(2**31))
         self.game.reset(episode_seed)
         self.agents = list(self.possible_agents)
-        observations = {a: self.game.observation(a) for a in self.agents}
+        observations = {a: self._observe(a) for a in self.agents}
         return observations, {a: {} for a in self.agents}
 
+    def _observe(self, agent: str) -> np.ndarray:
+        return self.scaling.observation(self.game.observation(agent))
+
+    def state(self) -> np.ndarray:
+        """The global state (after :meth:`reset`; layout in :mod:`encircle.envs.game`)."""
+        return self.scaling.state(self.game.state())
+
     def step(self, actions):
-        game = self.game
+        game, scaling = self.game, self.scaling
         rewards = game.step(
-            {a: actions[a] for a in self.agents if a in actions}
+            {a: scaling.velocity(a, actions[a]) for a in self.agents if a in actions}
             | {a: np.zeros(2) for a in self.agents if a not in actions}
         )
         terminated = game.outcome in ("captured", "escaped")
         truncated = game.outcome == "timeout"
-        observations = {a: game.observation(a) for a in self.agents}
+        observations = {a: self._observe(a) for a in self.agents}
         terminations = dict.fromkeys(self.agents, terminated)
         truncations = dict.fromkeys(self.agents, truncated)
         infos = {a: {"outcome": game.outcome, "collision": game.rejected[a]} for a in self.agents}
         if game.done:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
-
 
 
 def parallel_env(

@@ -19,7 +19,14 @@ from ..errors import InputError, unknown_name
 from ..settings import check_keys, number
 from .scenario import Box, Scenario, Team, validate
 
-__all__ = ["BUILTIN_SCENARIOS", "MAX_COUNTS", "BuiltinScenario", "builtin_scenario", "random_convex_polygon"]
+__all__ = [
+    "BUILTIN_SCENARIOS",
+    "MAX_COUNTS",
+    "MAX_GENERATED_VERTICES",
+    "BuiltinScenario",
+    "builtin_scenario",
+    "random_convex_polygon",
+]
 
 # Paper defaults (ALGORITHM.md §1).
 SIM = {"radius": 0.15, "pursuer_speed": 1.0, "evader_speed": 0.9, "dt": 0.1, "capture_radius": 1.0}
@@ -60,6 +67,9 @@ class BuiltinScenario:
 #: placing anything): more do not fit the built-in arenas.
 MAX_COUNTS = {"pursuers": 32, "obstacles": 64}
 
+#: The most vertices of a generated obstacle (:func:`random_convex_polygon`).
+MAX_GENERATED_VERTICES = 6
+
 BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {}
 
 
@@ -79,7 +89,7 @@ def builtin_scenario(name: str, seed: int = 0, **params: Any) -> Scenario:
 
 
 def random_convex_polygon(
-    rng: np.random.Generator, centre, radius: float, k_min: int = 3, k_max: int = 6
+    rng: np.random.Generator, centre, radius: float, k_min: int = 3, k_max: int = MAX_GENERATED_VERTICES
 ) -> np.ndarray:
     """A convex CCW polygon with 3..6 vertices on the circle of ``radius`` about ``centre``.
 
