@@ -1,4 +1,13 @@
-"""Frames of a game as RGB arrays, drawn by :func:`encircle.viz.static.plot_scene`."""
+"""Frames of a game as RGB arrays, blitted on the animator's canvas.
+
+The frames are drawn by :class:`encircle.viz.animate.SceneCanvas`, the canvas the MP4
+and GIF animations use: the static scene (obstacles, world box, axes, title) is drawn
+once per layout and every frame only redraws the moving artists — the current cells,
+box E, hull, the last 4 s of trails, the robots, a time and phase label, and the capture
+ring once captured. A new canvas is made only when an episode's layout (obstacles,
+world box) differs from the last one's. ``python benchmarks/render.py`` times a frame
+against drawing the figure afresh with :func:`encircle.viz.static.plot_scene`.
+"""
 
 from __future__ import annotations
 
@@ -7,33 +16,62 @@ import numpy as np
 __all__ = ["RenderedGame", "Renderer"]
 
 
-class Renderer:
-    """Draws a :class:`~encircle.envs.game.PursuitGame` into an off-screen figure.
+def _same_layout(a, b) -> bool:
+    if a is b:
+        return True
+    if a.world != b.world or len(a.obstacles) != len(b.obstacles):
+        return False
+    return all(np.array_equal(p, q) for p, q in zip(a.obstacles, b.obstacles))
 
-    ``frame(game)`` returns an (H, W, 3) uint8 array; the figure is made once and reused.
+
+class Renderer:
+    """Draws a :class:`~encircle.envs.game.PursuitGame` into an off-screen canvas.
+
+    ``frame(game)`` returns an (H, W, 3) uint8 array. size : height [in]; dpi : pixels
+    per inch; trail : seconds of trail; pad : margin around the world box [m] (robots
+    beyond the view are clipped).
     """
 
-    def __init__(self, size_inches: float = 5.0, dpi: int = 80):
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
+    def __init__(self, size: float = 6.4, dpi: int = 64, trail: float = 4.0, pad: float = 0.5):
+        self.size, self.dpi, self.trail, self.pad = size, dpi, trail, pad
+        self.canvas = None
 
-        self.figure = Figure(figsize=(size_inches, size_inches), dpi=dpi)
-        self.canvas = FigureCanvasAgg(self.figure)
-        self.ax = self.figure.add_subplot(1, 1, 1)
+    def _canvas_for(self, game):
+        from ..viz.animate import SceneCanvas, scene_title
+
+        sc = game.scenario
+        if self.canvas is not None and _same_layout(self.canvas.scenario, sc):
+            return self.canvas
+        w = sc.world
+        start = np.vstack([game.pursuers, game.evader[None, :]])
+        lo = np.minimum(start.min(axis=0), (w.xmin, w.ymin)) - self.pad
+        hi = np.maximum(start.max(axis=0), (w.xmax, w.ymax)) + self.pad
+        title = scene_title(sc, game.p_strategy.name, game.e_strategy.name, game.world.scenario.dynamics)
+        self.canvas = SceneCanvas(sc, (lo[0], lo[1], hi[0], hi[1]), title, size=self.size, dpi=self.dpi)
+        return self.canvas
 
     def frame(self, game) -> np.ndarray:
-        from ..viz.static import plot_scene
+        from ..viz.frames import PHASE_NAMES
 
-        self.ax.clear()
-        box = game.plans()[0].info.get("box") if not game.done else None
-        cells = game.cells() if not game.done else ()
-        plot_scene(game.scenario, game.pursuers, game.evader, cells, box, ax=self.ax)
-        self.ax.set_title(f"{game.scenario.name}, t = {game.k * game.scenario.dt:.1f} s, {game.outcome}")
-        self.canvas.draw()
-        return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
+        canvas = self._canvas_for(game)
+        n, k, dt = game.scenario.pursuers.size, game.k, game.scenario.dt
+        if game.done:
+            cells: tuple[np.ndarray, ...] = (np.zeros((0, 2)),) * (n + 1)
+            box, label = None, game.outcome
+        else:
+            p_plan, _ = game.plans()
+            cells, box = game.cells(), p_plan.info.get("box")
+            label = PHASE_NAMES.get(int(p_plan.info.get("phase", -1)), "")
+        rec = game.world.recorder
+        lo = max(0, k - max(1, round(self.trail / dt)))
+        trail = np.concatenate([rec.pursuers[lo : k + 1], rec.evader[lo : k + 1, None, :]], axis=1)
+        text = f"t = {k * dt:5.1f} s" + (f"   {label}" if label else "")
+        return canvas.draw(game.pursuers, game.evader, cells, box, trail, text, captured=game.outcome == "captured")
 
     def close(self) -> None:
-        self.figure.clear()
+        if self.canvas is not None:
+            self.canvas.fig.clear()
+            self.canvas = None
 
 
 class RenderedGame:

@@ -25,7 +25,16 @@ from ..settings import number
 from .frames import capture_index, frame_cells, optional_array, phase_labels
 from .static import BOX_COLOUR, EVADER_COLOUR, OBSTACLE_COLOUR, PURSUER_COLOUR, trajectory_limits
 
-__all__ = ["FORMATS", "FrameRenderer", "animate", "check_animation_path", "default_fps", "ffmpeg_executable"]
+__all__ = [
+    "FORMATS",
+    "FrameRenderer",
+    "SceneCanvas",
+    "animate",
+    "check_animation_path",
+    "default_fps",
+    "ffmpeg_executable",
+    "scene_title",
+]
 
 FORMATS = (".mp4", ".gif")
 
@@ -66,35 +75,28 @@ def default_fps(traj, every: int = 1) -> float:
     return float(min(30.0, 1.0 / (traj.scenario.dt * every)))
 
 
-class FrameRenderer:
-    """Draws sample k of a trajectory to an RGB array (H, W, 3) uint8.
+class SceneCanvas:
+    """A figure of one scenario whose static part is drawn once and blitted.
 
-    size : frame height [in], the width follows the view's aspect ratio; dpi : pixels
-    per inch (both pixel sizes are rounded to even numbers, as H.264 needs); trail :
-    seconds of fading trail. ``width``, ``height`` : the frame's pixel size.
+    The obstacles, the world box, the axes and the title are drawn once; :meth:`draw`
+    restores that background and draws the moving artists of one frame: cells, box E,
+    hull, fading trails, robots (and headings), the capture ring and a label.
+
+    limits : (x_lo, y_lo, x_hi, y_hi) [m] of the view; size : frame height [in], the
+    width follows the view's aspect ratio; dpi : pixels per inch (both pixel sizes are
+    rounded to even numbers, as H.264 needs). ``width``, ``height`` : the frame's pixel size.
     """
 
-    def __init__(self, traj, metrics=None, *, size: float = 6.4, dpi: int = 100, trail: float = 4.0):
+    def __init__(self, scenario, limits, title: str, *, size: float = 6.4, dpi: int = 100):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.collections import LineCollection
+        from matplotlib.colors import to_rgb
         from matplotlib.figure import Figure
         from matplotlib.patches import Circle, Polygon, Rectangle
 
-        if metrics is None:
-            from ..metrics import compute_metrics
-
-            metrics = compute_metrics(traj)
-        self.traj = traj
-        self.metrics = metrics
-        self.cells = frame_cells(traj)
-        self.capture_k = capture_index(traj, metrics)
-        self.labels = phase_labels(traj, self.capture_k)
-        headings = optional_array(traj, "pursuer_headings", "headings")
-        self.headings = headings if headings is not None and headings.shape == traj.pursuers.shape[:2] else None
-        self.trail_samples = max(1, round(trail / traj.scenario.dt))
-        sc = traj.scenario
-        n = traj.pursuers.shape[1]
-        x0, y0, x1, y1 = trajectory_limits(traj)
+        sc = self.scenario = scenario
+        n = sc.pursuers.size
+        x0, y0, x1, y1 = limits
         # The figure takes the view's aspect ratio (within 1:2 and 2:1); ``size`` is its height.
         ratio = float(np.clip((x1 - x0) / (y1 - y0), 0.5, 2.0))
         h_px = 2 * round(size * dpi / 2)
@@ -109,9 +111,6 @@ class FrameRenderer:
         ax.set_aspect("equal", adjustable="box")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
-        dynamics = traj.meta.get("dynamics", "single")
-        title = f"{sc.name}: {traj.meta.get('pursuers', 'pursuers')} vs {traj.meta.get('evader', 'evader')}"
-        title += f" ({dynamics})" if dynamics != "single" else ""
         # Shrink the title to the frame's width (a character is about 0.55 em wide).
         ax.set_title(title, fontsize=min(12.0, 0.9 * w_px / (len(title) * 0.55 * dpi / 72)))
         for o in sc.obstacles:
@@ -148,35 +147,32 @@ class FrameRenderer:
         self.canvas.draw()
         self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.width, self.height = self.canvas.get_width_height()
-        from matplotlib.colors import to_rgb
-
         self._trail_rgb = np.array([to_rgb(PURSUER_COLOUR)] * n + [to_rgb(EVADER_COLOUR)])
 
-    @property
-    def samples(self) -> int:
-        return int(self.traj.t.shape[0])
+    def draw(self, P, e, cells, box, trail, text: str, captured: bool = False, headings=None) -> np.ndarray:
+        """One frame as an RGB array (H, W, 3) uint8.
 
-    def _update(self, k: int) -> list:
+        P : (n, 2), e : (2,) positions [m]; cells : n + 1 polygons (m, 2) (pursuers, then
+        the evader; fewer than 3 vertices hides one); box : (4,) E, or None to hide it;
+        trail : (L, n + 1, 2) the last L positions of every robot, oldest first;
+        captured : draw the capture ring; headings : (n,) [rad] or None.
+        """
         from ..geometry.polygon import convex_hull
 
-        traj = self.traj
-        P, e = traj.pursuers[k], traj.evader[k]
         n = P.shape[0]
-        for i, patch in enumerate(self.cell_patches):
-            poly = self.cells.polygon(k, i)
+        for patch, poly in zip(self.cell_patches, cells):
             patch.set_visible(len(poly) >= 3)
             if len(poly) >= 3:
                 patch.set_xy(poly)
-        b = self.cells.boxes[k]
-        self.box.set_bounds(b[0], b[1], b[2] - b[0], b[3] - b[1])
+        self.box.set_visible(box is not None)
+        if box is not None:
+            self.box.set_bounds(box[0], box[1], box[2] - box[0], box[3] - box[1])
         if n >= 3:
             h = convex_hull(P)
             loop = np.vstack([P[h], P[h[:1]]])
             self.hull.set_data(loop[:, 0], loop[:, 1])
-        lo = max(0, k - self.trail_samples)
-        robots = np.concatenate([traj.pursuers[lo : k + 1], traj.evader[lo : k + 1, None, :]], axis=1)  # (L, n+1, 2)
-        if robots.shape[0] >= 2:
-            segs = np.stack([robots[:-1], robots[1:]], axis=2)  # (L-1, n+1, 2, 2)
+        if trail.shape[0] >= 2:
+            segs = np.stack([trail[:-1], trail[1:]], axis=2)  # (L-1, n+1, 2, 2)
             L = segs.shape[0]
             alpha = np.linspace(0.05, 0.9, L)
             colours = np.empty((L, n + 1, 4))
@@ -188,29 +184,81 @@ class FrameRenderer:
             self.trails.set_segments([])
         for patch, p in zip(self.robots, P):
             patch.set_center(p)
-        if self.headings is not None:
-            radii = np.asarray(traj.scenario.pursuers.radii)
-            th = self.headings[k]
-            tips = P + 2.5 * radii[:, None] * np.c_[np.cos(th), np.sin(th)]
+        if headings is not None:
+            radii = np.asarray(self.scenario.pursuers.radii)
+            tips = P + 2.5 * radii[:, None] * np.c_[np.cos(headings), np.sin(headings)]
             self.heading_lines.set_segments(np.stack([P, tips], axis=1))
         self.evader.set_data([e[0]], [e[1]])
-        captured = self.capture_k is not None and k >= self.capture_k
         self.capture_ring.set_visible(captured)
         self.capture_ring.set_center(e)
+        self.label.set_text(text)
+        self.canvas.restore_region(self.background)
+        for artist in (*self.cell_patches, self.box, self.hull, self.trails, *self.robots, self.heading_lines,
+                       self.evader, self.capture_ring, self.label):  # fmt: skip
+            self.ax.draw_artist(artist)
+        return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
+
+
+def scene_title(scenario, pursuers: str, evader: str, dynamics: str = "single") -> str:
+    """The title of a frame: scenario, strategies and (when not single) the dynamics."""
+    title = f"{scenario.name}: {pursuers} vs {evader}"
+    return title + (f" ({dynamics})" if dynamics != "single" else "")
+
+
+class FrameRenderer:
+    """Draws sample k of a trajectory to an RGB array (H, W, 3) uint8 (on a :class:`SceneCanvas`).
+
+    size : frame height [in], the width follows the view's aspect ratio; dpi : pixels
+    per inch (both pixel sizes are rounded to even numbers, as H.264 needs); trail :
+    seconds of fading trail. ``width``, ``height`` : the frame's pixel size.
+    """
+
+    def __init__(self, traj, metrics=None, *, size: float = 6.4, dpi: int = 100, trail: float = 4.0):
+        if metrics is None:
+            from ..metrics import compute_metrics
+
+            metrics = compute_metrics(traj)
+        self.traj = traj
+        self.metrics = metrics
+        self.cells = frame_cells(traj)
+        self.capture_k = capture_index(traj, metrics)
+        self.labels = phase_labels(traj, self.capture_k)
+        headings = optional_array(traj, "pursuer_headings", "headings")
+        self.headings = headings if headings is not None and headings.shape == traj.pursuers.shape[:2] else None
+        self.trail_samples = max(1, round(trail / traj.scenario.dt))
+        title = scene_title(
+            traj.scenario,
+            traj.meta.get("pursuers", "pursuers"),
+            traj.meta.get("evader", "evader"),
+            traj.meta.get("dynamics", "single"),
+        )
+        self.scene = SceneCanvas(traj.scenario, trajectory_limits(traj), title, size=size, dpi=dpi)
+        self.width, self.height = self.scene.width, self.scene.height
+
+    @property
+    def samples(self) -> int:
+        return int(self.traj.t.shape[0])
+
+    def render(self, k: int) -> np.ndarray:
+        """Sample k as an RGB array (H, W, 3) uint8."""
+        traj, k = self.traj, int(k)
+        lo = max(0, k - self.trail_samples)
+        trail = np.concatenate([traj.pursuers[lo : k + 1], traj.evader[lo : k + 1, None, :]], axis=1)
+        captured = self.capture_k is not None and k >= self.capture_k
         phase = self.labels[k]
         text = f"t = {traj.t[k]:5.1f} s" + (f"   {phase}" if phase else "")
         if captured:
             text += f" at {traj.t[self.capture_k]:.1f} s"
-        self.label.set_text(text)
-        return [*self.cell_patches, self.box, self.hull, self.trails, *self.robots, self.heading_lines, self.evader,
-                self.capture_ring, self.label]
-
-    def render(self, k: int) -> np.ndarray:
-        """Sample k as an RGB array (H, W, 3) uint8."""
-        self.canvas.restore_region(self.background)
-        for artist in self._update(int(k)):
-            self.ax.draw_artist(artist)
-        return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
+        return self.scene.draw(
+            traj.pursuers[k],
+            traj.evader[k],
+            self.cells.polygons(k),
+            self.cells.boxes[k],
+            trail,
+            text,
+            captured=captured,
+            headings=None if self.headings is None else self.headings[k],
+        )
 
 
 class _Mp4Sink:

@@ -1,0 +1,203 @@
+"""The vector environments are their single environments side by side: Gymnasium's own
+SyncVectorEnv of the single env (and a list of PettingZoo ParallelEnvs) gives the same
+observations, rewards, terminations, truncations and infos for the same seeds, through
+autoresets, in both autoreset modes, raw and normalised."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pettingzoo")
+pytest.importorskip("gymnasium")
+
+import gymnasium
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+import encircle.envs  # noqa: F401  (registers the ids)
+from encircle.envs import (
+    BatchedParallelEnv,
+    EnvConfig,
+    EvaderEnv,
+    EvaderVectorEnv,
+    PursuitEnv,
+    PursuitVectorEnv,
+    parallel_env,
+)
+from encircle.errors import InputError
+
+# fig5 with 4 obstacles: a new layout per episode seed; 3 s episodes: random evaders are
+# caught in 1.4–3.9 s on these seeds, so both terminations and truncations occur.
+SHORT = EnvConfig(max_time=3.0, scenario_params={"obstacles": 4})
+B = 4
+
+
+def _assert_infos_equal(got, want):
+    assert set(got) == set(want)
+    for key, value in want.items():
+        if isinstance(value, dict):
+            _assert_infos_equal(got[key], value)
+        elif value.dtype == object:
+            assert len(got[key]) == len(value)
+            for g, w in zip(got[key], value):
+                if isinstance(w, np.ndarray):
+                    np.testing.assert_array_equal(g, w)
+                else:
+                    assert g == w
+        else:
+            np.testing.assert_array_equal(got[key], value)
+            assert got[key].dtype == value.dtype
+
+
+def _compare(vector, reference, steps, seed):
+    obs_v, info_v = vector.reset(seed=seed)
+    obs_r, info_r = reference.reset(seed=seed)
+    np.testing.assert_array_equal(obs_v, obs_r)
+    assert obs_v.dtype == obs_r.dtype and info_v == info_r == {}
+    assert vector.single_observation_space == reference.single_observation_space
+    assert vector.single_action_space == reference.single_action_space
+    assert vector.metadata["autoreset_mode"] == reference.metadata["autoreset_mode"]
+    space = vector.action_space
+    space.seed(seed)
+    seen = {"terminated": 0, "truncated": 0}
+    for _ in range(steps):
+        actions = space.sample()
+        got = vector.step(actions)
+        want = reference.step(actions)
+        for g, w in zip(got[:4], want[:4]):
+            np.testing.assert_array_equal(g, w)
+            assert g.dtype == w.dtype and g.shape == w.shape
+        _assert_infos_equal(got[4], want[4])
+        assert vector.observation_space.contains(got[0])
+        seen["terminated"] += int(got[2].sum())
+        seen["truncated"] += int(got[3].sum())
+    return seen
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+@pytest.mark.parametrize("normalize", [False, True])
+def test_evader_vector_env_is_sync_vector_env(mode, normalize):
+    config = EnvConfig(max_time=3.0, scenario_params={"obstacles": 4}, normalize=normalize)
+    vector = EvaderVectorEnv(B, "fig5", config, autoreset_mode=mode)
+    reference = SyncVectorEnv([lambda: EvaderEnv("fig5", config)] * B, autoreset_mode=mode)
+    seen = _compare(vector, reference, steps=70, seed=5)
+    assert seen["terminated"] > 0 and seen["truncated"] > 0  # both ends, and autoresets after them
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_pursuit_vector_env_is_sync_vector_env(mode):
+    vector = PursuitVectorEnv(3, "forest", EnvConfig(max_time=2.0, normalize=True), autoreset_mode=mode)
+    reference = SyncVectorEnv(
+        [lambda: PursuitEnv("forest", EnvConfig(max_time=2.0, normalize=True))] * 3, autoreset_mode=mode
+    )
+    seen = _compare(vector, reference, steps=45, seed=11)
+    assert seen["truncated"] > 0
+
+
+def test_reset_seed_rules():
+    """An int gives s + i; a list one seed each; None continues each generator."""
+    vector = EvaderVectorEnv(3, "fig5", SHORT)
+    single = EvaderEnv("fig5", SHORT)
+    obs, _ = vector.reset(seed=[9, 2, 4])
+    for i, s in enumerate([9, 2, 4]):
+        np.testing.assert_array_equal(obs[i], single.reset(seed=s)[0])
+    again, _ = vector.reset()
+    for i, s in enumerate([9, 2, 4]):
+        single.reset(seed=s)
+        np.testing.assert_array_equal(again[i], single.reset()[0])
+    with pytest.raises(InputError, match="3 seeds"):
+        vector.reset(seed=[1, 2])
+
+
+def test_make_vec_uses_the_vector_entry_point():
+    env = gymnasium.make_vec("encircle/Evader-v0", num_envs=5, scenario="fig5", config=SHORT)
+    assert isinstance(env.unwrapped, EvaderVectorEnv) and env.num_envs == 5
+    assert env.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (5, *env.single_observation_space.shape)
+    team = gymnasium.make_vec("encircle/Pursuit-v0", num_envs=2, scenario="fig5", config=SHORT)
+    obs, _ = team.reset(seed=0)
+    assert isinstance(team.unwrapped, PursuitVectorEnv) and obs.shape == (2, 4, obs.shape[-1])
+    assert team.unwrapped.state().shape == (2, *team.unwrapped.single_state_space.shape)
+
+
+def test_normalised_spaces_are_unit_boxes():
+    vector = EvaderVectorEnv(2, "forest", EnvConfig(normalize=True))
+    for space in (vector.single_observation_space, vector.single_action_space, vector.single_state_space):
+        assert np.all(space.low == -1.0) and np.all(space.high == 1.0)
+    obs, _ = vector.reset(seed=0)
+    assert np.all(np.abs(obs) <= 1.0)
+    # An action of 1 is full speed along the axis: the evader moves v_max·Δt.
+    game = vector.vector.backend.games[0]
+    e0 = game.evader.copy()
+    vector.step(np.array([[1.0, 0.0], [0.0, 1.0]], dtype=np.float32))
+    sc = game.scenario
+    np.testing.assert_allclose(game.evader - e0, [sc.evader.max_speed * sc.dt, 0.0], atol=1e-12)
+
+
+def _parallel_reference(seeds, learners, steps, rng):
+    """Independent ParallelEnvs with next-step autoreset done by hand."""
+    envs = [parallel_env("fig5", learners, SHORT) for _ in seeds]
+    obs = [e.reset(seed=s)[0] for e, s in zip(envs, seeds)]
+    pending = [False] * len(envs)
+    yield obs, None
+    for _ in range(steps):
+        actions = {a: rng.uniform(-1.5, 1.5, (len(envs), 2)).astype(np.float32) for a in learners}
+        out = []
+        for i, e in enumerate(envs):
+            if pending[i]:
+                o, _ = e.reset()
+                zero = dict.fromkeys(learners, 0.0)
+                out.append((o, zero, dict.fromkeys(learners, False), dict.fromkeys(learners, False), None))
+                pending[i] = False
+            else:
+                o, r, te, tr, info = e.step({a: actions[a][i] for a in learners})
+                pending[i] = any(te.values()) or any(tr.values())
+                out.append((o, r, te, tr, info))
+        yield out, actions
+
+
+def test_batched_parallel_env_is_parallel_envs():
+    learners = ["pursuer_1", "evader_0"]
+    seeds = [3, 4, 5]
+    batched = BatchedParallelEnv(3, "fig5", learners, SHORT)
+    assert batched.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
+    reference = _parallel_reference(seeds, learners, 70, np.random.default_rng(0))
+    obs0, _ = next(reference)
+    obs, infos = batched.reset(seed=3)
+    for a in learners:
+        np.testing.assert_array_equal(obs[a], np.stack([o[a] for o in obs0]))
+    ends = 0
+    for out, actions in reference:
+        obs, rewards, terms, truncs, infos = batched.step(actions)
+        for a in learners:
+            assert obs[a].shape == (3, *batched.observation_space(a).shape)
+            np.testing.assert_array_equal(obs[a], np.stack([o[0][a] for o in out]))
+            np.testing.assert_array_equal(rewards[a], [o[1][a] for o in out])
+            np.testing.assert_array_equal(terms[a], [o[2][a] for o in out])
+            np.testing.assert_array_equal(truncs[a], [o[3][a] for o in out])
+            for i, o in enumerate(out):
+                if o[4] is None:  # reset this step: no info
+                    assert not infos[a].get("_outcome", np.zeros(3, dtype=bool))[i]
+                else:
+                    assert infos[a]["outcome"][i] == o[4][a]["outcome"]
+                    assert infos[a]["collision"][i] == o[4][a]["collision"]
+        ends += int(terms[learners[0]].sum() + truncs[learners[0]].sum())
+        assert batched.agents == learners  # never shrinks
+    assert ends > 3
+    assert batched.state().shape == (3, *batched.state_space.shape)
+
+
+def test_bad_vector_input_is_named():
+    with pytest.raises(InputError, match="num_envs"):
+        EvaderVectorEnv(0, "forest")
+    with pytest.raises(InputError, match="autoreset_mode"):
+        EvaderVectorEnv(2, "forest", autoreset_mode="sometimes")
+    env = EvaderVectorEnv(2, "forest")
+    env.reset(seed=0)
+    with pytest.raises(InputError, match="shape"):
+        env.step(np.zeros((3, 2)))
+    with pytest.raises(InputError, match=r"actions\[1\] \(evader_0\)"):
+        env.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
+    batched = BatchedParallelEnv(2, "forest", ["evader_0"])
+    batched.reset(seed=0)
+    with pytest.raises(InputError, match="pursuer_0"):
+        batched.step({"pursuer_0": np.zeros((2, 2))})
