@@ -8,6 +8,11 @@ five agents), the evader learning against OA-ECBVC pursuers (the Gymnasium setti
 and no learners driven through ``PursuitGame`` directly. The reference in the same
 process is ``encircle.simulate`` on the same scenes (steps per second of the
 centralised loop, no observations). Episodes restart with the next seed when they end.
+
+Then the vector environment (``EvaderVectorEnv``, the evader learning vs OA-ECBVC, random
+actions, autoreset) at ``num_envs`` 1, 16 and 64: env-steps per second counts every
+sub-environment's step (``num_envs`` per ``step`` call); each sub-environment takes at
+least 100 steps, through several episodes.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ import time
 import numpy as np
 
 import encircle
-from encircle.envs import EnvConfig, parallel_env
+from encircle.envs import EnvConfig, EvaderVectorEnv, parallel_env
 
 CONFIG = EnvConfig(scenario_params={"obstacles": 16})
 ALL = ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3", "evader_0"]
@@ -38,6 +43,20 @@ def env_rate(learners, steps: int, seed: int) -> float:
         env.step({a: rng.uniform(-1.0, 1.0, 2) for a in env.agents})
         done += 1
     return steps / (time.perf_counter() - t0)
+
+
+def vector_rate(num_envs: int, steps: int, seed: int) -> float:
+    """Env-steps per second of the vector environment over at least ``steps`` env-steps, and
+    at least 100 steps of each sub-environment (so every one goes through autoresets)."""
+    env = EvaderVectorEnv(num_envs, "fig5", CONFIG)
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    calls = max(100, -(-steps // num_envs))
+    actions = [env.action_space.sample() for _ in range(calls)]
+    t0 = time.perf_counter()
+    for a in actions:
+        env.step(a)
+    return calls * num_envs / (time.perf_counter() - t0)
 
 
 def simulate_rate(steps: int, seed: int) -> float:
@@ -70,6 +89,13 @@ def main() -> None:
     for label, learners in cases:
         rate = statistics.median(env_rate(learners, args.steps, 100 + r) for r in range(args.repeats))
         print(f"  {'ParallelEnv: ' + label:54s} {rate:9.0f} steps/s  ({rate / ref:.2f}× simulate)")
+        if learners == ["evader_0"]:
+            parallel = rate
+    vector_rate(1, 20, 0)  # warm-up
+    for num_envs in (1, 16, 64):
+        rate = statistics.median(vector_rate(num_envs, args.steps, 100 + r) for r in range(args.repeats))
+        label = f"EvaderVectorEnv, num_envs={num_envs} (list backend)"
+        print(f"  {label:54s} {rate:9.0f} env-steps/s  ({rate / parallel:.2f}× the evader ParallelEnv)")
 
 
 if __name__ == "__main__":
