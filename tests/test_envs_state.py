@@ -21,7 +21,8 @@ def _random_steps(game, steps, seed):
 
 def test_state_layout_by_hand():
     shapely = pytest.importorskip("shapely")
-    game = PursuitGame("fig5", ["pursuer_0", "evader_0"], EnvConfig(scenario_params={"obstacles": 5}, state_obstacles=7))
+    config = EnvConfig(scenario_params={"obstacles": 5}, state_obstacles=7)
+    game = PursuitGame("fig5", ["pursuer_0", "evader_0"], config)
     game.reset(3)
     _random_steps(game, 4, 3)
     sc, n = game.scenario, game.scenario.pursuers.size
@@ -66,7 +67,7 @@ def test_state_too_small_is_named():
         game.reset(0)
     with pytest.raises(InputError, match="state_obstacles"):
         EnvConfig(state_obstacles=-1)
-    with pytest.raises(InputError, match="rewards.capture_progress"):
+    with pytest.raises(InputError, match=r"rewards\.capture_progress"):
         Rewards(capture_progress=float("nan"))
 
 

@@ -85,10 +85,9 @@ from ..control.clamp import SingleIntegratorMover, clamped_step
 from ..core import Plan
 from ..dynamics import single
 from ..errors import InputError, unknown_name
-from ..sim.loop import World, team_strategy
+from ..sim.loop import OUTCOMES, World, team_strategy
 from ..sim.trajectory import Trajectory
 from ..strategies.base import Strategy
-from ..sim.loop import OUTCOMES
 from ..world.builtin import MAX_GENERATED_VERTICES
 from ..world.loader import load_scenario
 from ..world.scenario import Scenario

@@ -402,8 +402,6 @@ class BatchedParallelEnv:
     >>> obs, infos = env.reset(seed=0)          # obs["evader_0"].shape == (8, size)  # doctest: +SKIP
     """
 
-    metadata: dict[str, Any] = {"name": "encircle_batched_v0", "is_parallelizable": True}
-
     def __init__(
         self,
         num_envs: int = 1,
@@ -416,7 +414,11 @@ class BatchedParallelEnv:
         backend = backend if backend is not None else GameBatch(num_envs, scenario, learners, config)
         self.vector = VectorGame(backend, autoreset_mode)
         self.num_envs = self.vector.num_envs
-        self.metadata = dict(self.metadata) | {"autoreset_mode": self.vector.mode}
+        self.metadata: dict[str, Any] = {
+            "name": "encircle_batched_v0",
+            "is_parallelizable": True,
+            "autoreset_mode": self.vector.mode,
+        }
         self.possible_agents = list(self.vector.learners)
         self.agents = list(self.possible_agents)
         scaling = self.vector.scaling

@@ -1,0 +1,56 @@
+"""examples/train_evader.py end to end on a few thousand PPO steps (the ``train`` extra).
+
+Skipped with a reason when stable-baselines3 or torch is not installed, a failure when
+``CI`` is set (``.ci/run`` installs the extra), as for the system programs."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+from _programs import require_module
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _example():
+    spec = importlib.util.spec_from_file_location("train_evader", ROOT / "examples" / "train_evader.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_train_evader_smoke(tmp_path):
+    pytest.importorskip("gymnasium")
+    require_module("torch", "the training example runs PPO on torch")
+    require_module("stable_baselines3", "the training example runs Stable-Baselines3's PPO")
+    plot, out = tmp_path / "curve.png", tmp_path / "curve.json"
+    args = ["--timesteps", "3072", "--num-envs", "4", "--n-steps", "128", "--eval-seeds", "2",
+            "--strategies", "oa-ecbvc", "greedy", "--plot", str(plot), "--json", str(out)]  # fmt: skip
+    result = _example().main(args)
+    assert result["timesteps"] >= 3072
+    assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    saved = json.loads(out.read_text(encoding="utf-8"))
+    assert saved["command"].endswith("--json " + str(out))
+    # One curve point per PPO rollout of 4 × 128 env-steps, each a fraction of episodes.
+    assert [r["env_steps"] for r in saved["curve"]] == [512 * (i + 1) for i in range(len(saved["curve"]))]
+    assert len(saved["curve"]) == result["timesteps"] // 512
+    for row in saved["curve"]:
+        if row["episodes"]:
+            assert 0.0 <= row["escape_rate"] <= 1.0 and row["escape_rate"] + row["capture_rate"] <= 1.0
+    assert set(saved["evaluation"]) == {"oa-ecbvc", "greedy"}
+    for by_evader in saved["evaluation"].values():
+        assert set(by_evader) == {"trained", "voronoi-centroid", "gap-seeking"}
+        for s in by_evader.values():
+            assert s["episodes"] == 2
+            assert s["escaped"] + s["captured"] + s["timeout"] == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("ci", ["", "true"])
+def test_a_missing_module_skips_or_fails_in_ci(monkeypatch, ci):
+    monkeypatch.setenv("CI", ci)
+    expected = pytest.fail.Exception if ci else pytest.skip.Exception
+    with pytest.raises(expected, match="needs encircle_absent_module: pip install it — why"):
+        require_module("encircle_absent_module", "why")
