@@ -197,6 +197,10 @@ def test_bad_vector_input_is_named():
         env.step(np.zeros((3, 2)))
     with pytest.raises(InputError, match=r"actions\[1\] \(evader_0\)"):
         env.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
+    team = PursuitEnv("forest")
+    team.reset(seed=0)
+    with pytest.raises(InputError, match=r"shape \(7, 2\)"):
+        team.step(np.zeros((3, 2)))
     batched = BatchedParallelEnv(2, "forest", ["evader_0"])
     batched.reset(seed=0)
     with pytest.raises(InputError, match="pursuer_0"):

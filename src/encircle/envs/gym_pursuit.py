@@ -23,6 +23,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from ..errors import InputError
 from .game import EnvConfig, PursuitGame, robot_names
 from .gym_evader import check_render_mode
 from .render import RenderedGame
@@ -80,7 +81,7 @@ class PursuitEnv(RenderedGame, gymnasium.Env):
         action = np.asarray(action)
         n = len(self.pursuers)
         if action.shape != (n, 2):
-            raise ValueError(f"action: expected shape ({n}, 2), got {action.shape}")
+            raise InputError(f"action: expected shape ({n}, 2) (one velocity per pursuer), got {action.shape}")
         rewards = self.game.step({p: self.scaling.velocity(p, action[i]) for i, p in enumerate(self.pursuers)})
         reward = float(team_reward(np.array([rewards[p] for p in self.pursuers])))
         outcome = self.game.outcome
