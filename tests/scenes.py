@@ -38,14 +38,17 @@ def random_scene(
     near_contact: bool = True,
     radius_range=(0.1, 0.3),
     max_time: float = 4.0,
+    clearance: float = 0.0,
 ) -> Scenario:
     """n pursuers, m obstacles and an evader in a ``side``-metre square at ``origin``.
 
     With ``near_contact``, some pursuers start a hair (≤ 1e-7 m) outside an obstacle's
-    buffer or another pursuer's, the hardest starts for the guarantee.
+    buffer or another pursuer's, the hardest starts for the guarantee; ``clearance`` [m]
+    widens every pursuer's buffer for the placement (the radii stay as drawn).
     """
     ox, oy = origin
-    radii = rng.uniform(*radius_range, size=n)
+    true_radii = rng.uniform(*radius_range, size=n)
+    radii = true_radii + clearance
     r_e = 0.15
     obstacles: list[np.ndarray] = []
     centres: list[np.ndarray] = []
@@ -100,7 +103,7 @@ def random_scene(
         max_time=max_time,
         capture_radius=1.0,
         world=world,
-        pursuers=Team(Pa, radii, float(rng.uniform(0.5, 1.5))),
+        pursuers=Team(Pa, true_radii, float(rng.uniform(0.5, 1.5))),
         evader=Team(e[None, :], np.array([r_e]), float(rng.uniform(0.5, 1.2))),
         obstacles=tuple(obstacles),
     )

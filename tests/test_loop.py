@@ -12,6 +12,7 @@ from encircle.cli import cli
 from encircle.control import MOVERS, Mover, make_mover
 from encircle.errors import InputError, NonFiniteStateError
 from encircle.sim.loop import World, events, planner_scene, trial_rngs
+from encircle.strategies.evaders import Static
 from encircle.world.scenario import steps_for
 from encircle.world.uncertainty import Uncertainty
 
@@ -65,7 +66,8 @@ def test_world_steps_to_its_limit_and_refuses_to_go_on(forest):
     assert (w.step, w.outcome) == (3, "timeout") and w.trajectory().steps == 3
     with pytest.raises(RuntimeError, match="ended"):
         w.move(*(s.plan(w.observe()) for s in strategies))
-    assert World(forest, max_time=1e-12).outcome == "timeout"
+    with pytest.raises(InputError, match=r"^dt: 0.1 s is longer than max_time 1e-12 s"):
+        World(forest, max_time=1e-12)  # a trial of no step is refused, not a timeout
 
 
 def test_planners_see_the_radii_inflated_by_the_declared_bound(forest):
@@ -103,13 +105,26 @@ def test_a_non_finite_position_stops_the_trial_naming_it(forest):
     assert isinstance(err.value, InputError)  # the CLI prints it as one line, exit 2
 
 
-def test_overflowing_noise_is_an_error_not_a_run_of_nans():
-    with pytest.raises(NonFiniteStateError, match=r"at step 1 .*pursuers.positions\[0\] is \[nan, nan\]"):
+class _Overflowing(Static):
+    """An evader whose plan overflows: its goal is infinitely far away."""
+
+    def plan(self, obs):
+        plan = super().plan(obs)
+        return dataclasses.replace(plan, goals=np.full_like(plan.goals, np.inf))
+
+
+def test_a_non_finite_state_is_an_error_not_a_run_of_nans():
+    with pytest.raises(NonFiniteStateError, match=r"at step 1 .*evader.position is \[nan, nan\]"):
+        encircle.simulate("forest", evader=_Overflowing())
+
+
+def test_noise_too_large_for_the_scene_is_refused_by_name():
+    with pytest.raises(InputError, match=r"^uncertainty.position_noise: 1e\+300 m is too large for the scene"):
         encircle.simulate("forest", uncertainty={"position_noise": 1e300})
     res = CliRunner().invoke(cli, ["run", "forest", "--uncertainty", "position_noise=1.0e+300", "--json"])
     assert res.exit_code == 2 and res.stdout == ""
     lines = res.stderr.strip().splitlines()
-    assert lines[-1].startswith("error: the state became non-finite at step 1 (t = 0.1 s): pursuers.positions[0]")
+    assert lines[-1].startswith("error: uncertainty.position_noise: 1e+300 m is too large for the scene")
 
 
 def test_json_output_is_strict_json():

@@ -1,18 +1,20 @@
 """The ``encircle`` command line: the group, its error handler and the list of commands.
 
 Bad input of any kind prints one line, ``error: ...`` naming the offending item, and
-exits with status 2 (no traceback). Every command lives in its own module under
-:mod:`encircle.commands`.
+exits with status 2 (no traceback); input that runs but probably not as meant
+(:class:`~encircle.errors.EncircleWarning`) prints one line ``warning: ...`` on stderr.
+Every command lives in its own module under :mod:`encircle.commands`.
 """
 
 from __future__ import annotations
 
 import importlib
 import sys
+import warnings
 
 import click
 
-from .errors import InputError
+from .errors import EncircleWarning, InputError
 from .text import printable
 
 __all__ = ["COMMAND_MODULES", "cli", "main"]
@@ -20,11 +22,24 @@ __all__ = ["COMMAND_MODULES", "cli", "main"]
 
 class _Group(click.Group):
     def invoke(self, ctx):
-        try:
-            return super().invoke(ctx)
-        except InputError as e:
-            click.echo(f"error: {printable(e)}", err=True)
-            sys.exit(2)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            try:
+                return super().invoke(ctx)
+            except InputError as e:
+                click.echo(f"error: {printable(e)}", err=True)
+                sys.exit(2)
+
+
+_python_show_warning = warnings.showwarning
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Our warnings as one line ``warning: ...`` on stderr; others as Python shows them."""
+    if issubclass(category, EncircleWarning):
+        click.echo(f"warning: {printable(str(message))}", err=True)
+    else:
+        _python_show_warning(message, category, filename, lineno, file, line)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})

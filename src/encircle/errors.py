@@ -1,4 +1,4 @@
-"""The one exception type for bad input, and the helpers that suggest near names.
+"""The one exception type for bad input, the warnings, and the helpers that suggest near names.
 
 Checking values, mappings and ``KEY=VALUE`` items is :mod:`encircle.settings`.
 """
@@ -8,7 +8,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 
-__all__ = ["InputError", "NonFiniteStateError", "suggest", "unknown_name"]
+__all__ = ["EncircleWarning", "ErrorBoundWarning", "InputError", "NonFiniteStateError", "suggest", "unknown_name"]
 
 
 class InputError(ValueError):
@@ -33,6 +33,15 @@ class NonFiniteStateError(InputError):
             f"the state became non-finite at step {step} (t = {time:g} s): {quantity} is {value}; "
             "an input (noise, a gain, dt) is too large for the scene"
         )
+
+
+class EncircleWarning(UserWarning):
+    """Input that runs but probably not as meant; the CLI prints ``warning: ...`` (one line)."""
+
+
+class ErrorBoundWarning(EncircleWarning):
+    """A declared ``uncertainty.error_bound`` smaller than the error the noise and the
+    delay can add: the inflated radii no longer absorb it, and robots may collide."""
 
 
 def suggest(name: str, choices: Iterable[str]) -> str:

@@ -19,7 +19,8 @@ seeding                     :func:`trial_rngs`: ``SeedSequence(seed).spawn(3)``:
 the steps a trial may take  :func:`~encircle.world.scenario.steps_for` (``max_time / Δt``
                             rounded up)
 what the planners see       :func:`planner_scene`: the scene, radii inflated by the declared
-                            error bound
+                            error bound (:class:`~encircle.errors.ErrorBoundWarning` when it
+                            is less than the noise and delay can add)
 which strategy a side runs  :func:`team_strategy`
 capture, escape, timeout    :func:`events`; a non-finite position stops the trial with
                             :class:`~encircle.errors.NonFiniteStateError`
@@ -34,6 +35,7 @@ the sensing model with its generator, and the outcome.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,9 +44,9 @@ from numba import njit
 
 from ..control.base import Mover, SolverStats, make_mover
 from ..core import DEFAULT_STRATEGIES, Observation, Plan, Side, observe
-from ..errors import NonFiniteStateError
+from ..errors import ErrorBoundWarning, NonFiniteStateError
 from ..strategies.base import Strategy, make_strategy
-from ..world.scenario import Scenario, Team, steps_for
+from ..world.scenario import Scenario, Team, check_scale, error_bound_shortfall, steps_for
 from ..world.scene import Scene
 from ..world.uncertainty import Uncertainty, uncertainty_from_dict
 from .sensing import Sensing
@@ -269,6 +271,10 @@ class World:
         if (dynamics or scenario.dynamics) != "triple" and scenario.mpc is not None:
             changes["mpc"] = None  # the triple integrator's planner; recorded only where it ran
         self.scenario = sc = dataclasses.replace(scenario, **changes) if changes else scenario
+        check_scale(sc)
+        shortfall = error_bound_shortfall(sc)
+        if shortfall is not None:
+            warnings.warn(shortfall, ErrorBoundWarning, stacklevel=2)
         self.seed = seed
         self.rngs = trial_rngs(seed)
         self.scene = planner_scene(sc)

@@ -20,9 +20,10 @@ displacement) — so with β ≥ β_s + β_a the inflated polygons' gaps absorb 
 whenever the sensed positions are at least the inflated radii apart. The kernels keep a
 robot in its own set (buffers floored at 0) when noise puts two sensed positions closer
 than that; there the guarantee is empirical, and the metrics count collisions from the
-true positions only. What to declare: β_s = noise_bound + delay·v_max·Δt (no drops), β_a
-= actuation_bound. Without a bound (plain Gaussian, drops), collisions are reported, not
-prevented.
+true positions only. What to declare:
+:func:`~encircle.world.uncertainty.needed_error_bound` (β_s = noise_bound +
+delay·(v_max·Δt + β_a), β_a = actuation_bound; the World warns when the declared β is
+less). Without a bound (plain Gaussian, drops), collisions are reported, not prevented.
 
 The observation is shared (one localisation for every robot, as with the motion
 capture of the paper's hardware): all pursuers plan on the same noisy positions, so

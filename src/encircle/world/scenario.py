@@ -18,7 +18,7 @@ from ..errors import InputError, suggest
 from ..geometry.polygon import as_convex_polygon, signed_distance
 from ..settings import check_keys, number
 from .planner import MPCSettings, mpc_from_dict
-from .uncertainty import Uncertainty, uncertainty_from_dict
+from .uncertainty import LENGTHS, Uncertainty, needed_error_bound, uncertainty_from_dict
 
 __all__ = [
     "DYNAMICS",
@@ -27,6 +27,8 @@ __all__ = [
     "Scenario",
     "Team",
     "check_dynamics",
+    "check_scale",
+    "error_bound_shortfall",
     "scenario_from_dict",
     "steps_for",
     "validate",
@@ -52,7 +54,10 @@ MAX_STEPS = 1_000_000
 def steps_for(max_time: float, dt: float) -> int:
     """The steps a trial of ``max_time`` [s] takes at ``dt`` [s]: ⌈max_time/Δt⌉, a
     nanostep of round-off forgiven (0.3 s at Δt = 0.1 s is 3 steps). More than
-    :data:`MAX_STEPS` (or an infinite ratio) is an InputError naming both."""
+    :data:`MAX_STEPS` (or an infinite ratio) is an InputError naming both; ``dt`` longer
+    than ``max_time`` (a trial of no step) one naming ``dt``."""
+    if dt > max_time:
+        raise InputError(f"dt: {dt:g} s is longer than max_time {max_time:g} s (a trial of no step); lower dt")
     ratio = max_time / dt - 1e-9
     if not ratio <= MAX_STEPS:
         raise InputError(
@@ -280,18 +285,70 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         raise InputError(
             f"mpc: sets the triple integrator's planner, but the dynamics are {dyn!r} (add dynamics: triple)"
         )
-    steps_for(sc.max_time, sc.dt)  # bounded work, checked before any
-    validate(sc)
+    validate(sc)  # bounded work (steps_for) checked before any
     return sc
 
 
+def check_scale(sc: Scenario) -> Scenario:
+    """Refuse a step or an uncertainty too large for the scene; InputError naming the key.
+
+    With L the world box's shorter side and r_max the largest robot radius:
+
+    - ``dt``: each team's ``max_speed × dt`` must be less than L (no robot crosses the
+      world in one step), and ``dt`` at most ``max_time`` (:func:`steps_for`);
+    - every ``uncertainty`` length ℓ (``position_noise``, ``noise_bound``,
+      ``actuation_noise``, ``actuation_bound``, ``error_bound``) must keep r_max + ℓ
+      below L / 2: a robot inflated (or displaced) by ℓ still fits in the world.
+    """
+    side = min(sc.world.xmax - sc.world.xmin, sc.world.ymax - sc.world.ymin)
+    for where, team in (("pursuers", sc.pursuers), ("evader", sc.evader)):
+        if not team.max_speed * sc.dt < side:
+            raise InputError(
+                f"dt: {sc.dt:g} s lets the {where} ({where}.max_speed {team.max_speed:g} m/s) move "
+                f"{team.max_speed * sc.dt:g} m in one step, not less than the world's shorter side {side:g} m; lower dt"
+            )
+    steps_for(sc.max_time, sc.dt)
+    u = sc.uncertainty
+    if u is not None:
+        r_max = float(max(sc.pursuers.radii.max(), sc.evader.radii.max()))
+        for key in LENGTHS:
+            value = getattr(u, key)
+            if value is not None and not r_max + value < side / 2:
+                raise InputError(
+                    f"uncertainty.{key}: {value:g} m is too large for the scene: the largest radius "
+                    f"{r_max:g} m plus it must be less than half the world's shorter side ({side / 2:g} m)"
+                )
+    return sc
+
+
+def error_bound_shortfall(sc: Scenario) -> str | None:
+    """Why the declared ``uncertainty.error_bound`` is too small, with the bound needed
+    (:func:`~encircle.world.uncertainty.needed_error_bound`), or None: no bound declared,
+    or it covers the error."""
+    u = sc.uncertainty
+    if u is None or u.error_bound is None:
+        return None
+    speed = max(sc.pursuers.max_speed, sc.evader.max_speed)
+    needed, why = needed_error_bound(u, sc.dynamics, sc.dt, speed)
+    if u.error_bound >= needed * (1.0 - 1e-9):
+        return None
+    where = f"uncertainty.error_bound: {u.error_bound:g} m"
+    if math.isinf(needed):
+        return f"{where} cannot cover the position error: {why}; collisions are counted, not prevented"
+    return (
+        f"{where} is less than the position error noise and delay can add, {needed:.4g} m ({why}); "
+        f"declare error_bound: {needed:.4g} or more, or robots may collide"
+    )
+
+
 def validate(sc: Scenario) -> Scenario:
-    """Check the start state; raise InputError naming the first offending item.
+    """Check the start state and the scale; raise InputError naming the first offending item.
 
     Start-state rules: every robot clear of every obstacle by its radius, pursuers not
     overlapping (d_ij ≥ r_i + r_j), the evader inside the world box (and the escape
-    window), and not already within capture range (d_c > r_c).
+    window), and not already within capture range (d_c > r_c). Scale: :func:`check_scale`.
     """
+    check_scale(sc)
     P, R = sc.pursuers.positions, sc.pursuers.radii
     e, r_e = sc.evader.positions[0], float(sc.evader.radii[0])
     if not sc.world.contains(e):

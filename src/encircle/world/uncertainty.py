@@ -13,16 +13,35 @@ key                    meaning                                                  
 =====================  =========================================================  ==========
 
 The models themselves are in :mod:`encircle.sim.sensing`.
+
+What a declared ``error_bound`` must cover (:func:`needed_error_bound`, docs/dynamics.md):
+the most by which a robot's true path can leave the polygon it was planned in over one
+step. For the single integrator and the unicycle, which steer from the sensed position,
+that is the sensing error plus the step's actuation displacement::
+
+    β ≥ noise_bound + delay·(v_max·Δt + actuation_bound) + actuation_bound
+
+(the noise's bound; the motion, own steps and actuation noise, made while the
+observation is ``delay`` steps stale; v_max the fastest team's speed). Gaussian noise
+without its bound, or dropped updates (an observation stale for any number of steps),
+have no bound; nor has actuation noise on the unicycle: pushed inside a buffer, its
+arcs from there are refused and it turns on the spot while the noise adds up. The triple
+integrator separates robots by their committed plans, which each robot knows exactly:
+sensing error moves only its goals, and β ≥ actuation_bound.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
 from ..settings import number, settings_from_dict
 
-__all__ = ["Uncertainty", "uncertainty_from_dict"]
+__all__ = ["LENGTHS", "Uncertainty", "needed_error_bound", "uncertainty_from_dict"]
+
+#: The keys that are lengths [m] (checked against the scene's size by the scenario).
+LENGTHS = ("position_noise", "noise_bound", "actuation_noise", "actuation_bound", "error_bound")
 
 
 @dataclass(frozen=True)
@@ -64,6 +83,37 @@ class Uncertainty:
         """Only the keys that differ from the defaults."""
         default = asdict(Uncertainty())
         return {k: v for k, v in asdict(self).items() if v != default[k]}
+
+
+def needed_error_bound(u: Uncertainty, dynamics: str, dt: float, max_speed: float) -> tuple[float, str]:
+    """The error bound [m] the safety argument needs under ``u`` (``math.inf``: none
+    suffices), with how it adds up: robots of model ``dynamics`` stepping ``dt`` [s] at
+    up to ``max_speed`` [m/s] (the fastest team's). See the module docstring."""
+    act, why_act = 0.0, ""
+    if u.actuation_noise > 0.0:
+        if u.actuation_bound is None:
+            return math.inf, "actuation_noise has no actuation_bound (Gaussian: unbounded)"
+        act, why_act = u.actuation_bound, f"actuation_bound {u.actuation_bound:g}"
+    if dynamics == "triple":  # sensing error moves only the goals (committed plans are exact)
+        return act, why_act or "no actuation noise"
+    if act and dynamics == "unicycle":
+        return math.inf, "a unicycle pushed into a buffer turns on the spot, and actuation noise adds up"
+    if u.drop_probability > 0.0:
+        return math.inf, "drop_probability > 0 leaves the observation stale for any number of steps"
+    terms = []
+    noise = 0.0
+    if u.position_noise > 0.0:
+        if u.noise_bound is None:
+            return math.inf, "position_noise has no noise_bound (Gaussian: unbounded)"
+        noise = u.noise_bound
+        terms.append(f"noise_bound {noise:g}")
+    stale = u.delay * (max_speed * dt + act)
+    if u.delay:
+        motion = f"max_speed {max_speed:g} m/s × dt {dt:g} s" + (f" + {why_act}" if act else "")
+        terms.append(f"delay {u.delay} × ({motion})")
+    if act:
+        terms.append(why_act)
+    return noise + stale + act, " + ".join(terms) or "no noise, no delay"
 
 
 def uncertainty_from_dict(d: Any, where: str = "uncertainty") -> Uncertainty:
