@@ -86,7 +86,24 @@ CASES = [
     (("evader.position", [25.0, 12.0]), r"evader.position: .* outside the world box"),
     (("world.xmax", -1), r"world: xmin \(0.0\) must be below xmax"),
     (("dynamics", "quadrotor"), r"dynamics: unknown model 'quadrotor'"),
+    # a step or an uncertainty too large for the scene (world 20 m: L/2 = 10 m, r_max 0.15 m)
+    (("dt", 1.0e308), r"dt: 1e\+308 s lets the pursuers .* move 1e\+308 m in one step, not less than .* 20 m"),
+    (("dt", 25.0), r"dt: 25 s lets the pursuers"),
+    (("evader.max_speed", 300.0), r"dt: 0.1 s lets the evader \(evader.max_speed 300 m/s\) move 30 m"),
+    (("dt", 20.0), r"dt: 20 s lets the pursuers .* move 20 m in one step"),
+    (("max_time", 0.05), r"dt: 0.1 s is longer than max_time 0.05 s \(a trial of no step\)"),
+    (("uncertainty", {"position_noise": 1e300}), r"uncertainty.position_noise: 1e\+300 m is too large for the scene"),
+    (("uncertainty", {"noise_bound": 9.85}), r"uncertainty.noise_bound: 9.85 m is too large .* \(10 m\)"),
+    (("uncertainty", {"error_bound": 12.0}), r"uncertainty.error_bound: 12 m is too large"),
+    (("uncertainty", {"actuation_noise": 50.0}), r"uncertainty.actuation_noise: 50 m"),
+    (("uncertainty", {"actuation_bound": 1e6}), r"uncertainty.actuation_bound: 1e\+06 m"),
 ]
+
+
+def test_lengths_just_inside_the_scale_rule_load():
+    sc = scenario_from_dict(edit("uncertainty", {"position_noise": 0.5, "noise_bound": 9.8, "error_bound": 9.8}))
+    assert sc.uncertainty is not None and sc.uncertainty.noise_bound == 9.8
+    assert scenario_from_dict(edit("dt", 10.0)).max_steps == 12  # 1 m/s × 10 s < 20 m
 
 
 def test_good_scenario_loads_and_round_trips():
