@@ -14,7 +14,7 @@ import yaml
 
 from encircle.errors import InputError
 from encircle.experiments.spec import experiment_from_dict, load_experiment
-from encircle.experiments.store import PROVENANCE_COLUMNS, TIMING_COLUMNS, ResultStore
+from encircle.experiments.store import CLAIM_LEASE_S, PROVENANCE_COLUMNS, TIMING_COLUMNS, ResultStore
 from encircle.experiments.sweep import run_sweep
 from encircle.experiments.trials import run_trial
 
@@ -329,3 +329,107 @@ def test_the_command_reports_failures_and_stores_them(tmp_path, monkeypatch):
     stored = {r["seed"]: r for r in rows_by_key(db).values()}
     assert stored[1]["status"] == "failed" and stored[1]["error"].startswith("RuntimeError: boom")
     assert stored[0]["status"] == stored[2]["status"] == "ok"
+
+
+# --- claims: sweeps sharing one database ---------------------------------------------------
+
+
+def _sweep_summary(stderr: str) -> tuple[int, int]:
+    """(ran, left to another sweep) from a sweep's closing line."""
+    import re
+
+    m = re.search(r"ran (\d+) trials .*skipped \d+ already stored(?:, left (\d+) to another sweep)?", stderr)
+    assert m, stderr
+    return int(m.group(1)), int(m.group(2) or 0)
+
+
+def _claims(db):
+    conn = sqlite3.connect(db)
+    try:
+        return {r[0]: r[1:] for r in conn.execute("SELECT key, owner, pid, attempts FROM claims")}
+    finally:
+        conn.close()
+
+
+def test_a_live_sweeps_claim_is_respected_and_a_dead_ones_is_taken_over(tmp_path):
+    db = tmp_path / "c.sqlite"
+    with ResultStore(db) as a, ResultStore(db) as b:
+        assert a.claim("k1") and not b.claim("k1")  # a's process is alive: b keeps off
+        assert b.claim("k2") and not a.claim("k2")
+        a.release()
+        assert b.claim("k1")  # released: free
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    conn = sqlite3.connect(db)
+    with conn:
+        conn.execute("UPDATE claims SET owner = 'gone', pid = ?, process_start = NULL WHERE key = 'k2'", (dead.pid,))
+        # another host: judged by its heartbeat, fresh for k3, stale for k4
+        conn.execute("INSERT INTO claims VALUES ('k3', 'far', 'elsewhere.invalid', 1, NULL, ?, 1)", (time.time(),))
+        conn.execute("INSERT INTO claims VALUES ('k4', 'far', 'elsewhere.invalid', 1, NULL, ?, 1)",
+                     (time.time() - 2 * CLAIM_LEASE_S,))
+    conn.close()
+    with ResultStore(db) as c:
+        assert c.claim("k2") and not c.claim("k3") and c.claim("k4")
+        assert c.attempts() == {"k1": 2, "k2": 2, "k3": 1, "k4": 2}
+
+
+def test_two_sweeps_on_one_database_run_every_trial_once(tmp_path):
+    exp_path = tmp_path / "shared.yaml"
+    data = SMALL | {"name": "shared", "scenarios": {"fig5": {"obstacles": [16]}}, "pursuers": ["oa-ecbvc"],
+                    "seeds": 400, "max_time": 60}
+    exp_path.write_text(yaml.safe_dump(data))
+    total = len(load_experiment(exp_path).trials())
+    db = tmp_path / "r.sqlite"
+    ResultStore(db).close()  # the database exists before either starts
+    sweeps = [subprocess.Popen(sweep_cmd(exp_path, db, 1), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               text=True) for _ in range(2)]
+    try:
+        errs = [p.communicate(timeout=300)[1] for p in sweeps]
+    finally:
+        for p in sweeps:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert all(p.returncode == 0 for p in sweeps), errs
+    (ran_1, _), (ran_2, _) = (_sweep_summary(e) for e in errs)
+    assert ran_1 + ran_2 == total  # every trial ran once: none twice, none missed
+    assert count_rows(db) == total and set(rows_by_key(db)) == {t.key for t in load_experiment(exp_path).trials()}
+    claims = _claims(db)
+    assert set(claims) == set(rows_by_key(db))
+    assert all(attempts == 1 and owner is None for owner, _, attempts in claims.values())
+    assert {pid for _, pid, _ in claims.values()} == {p.pid for p in sweeps}  # both took a share
+
+
+def test_a_killed_sweeps_claims_are_taken_over_on_rerun(tmp_path):
+    exp_path = tmp_path / "k.yaml"
+    data = SMALL | {"name": "k", "scenarios": {"fig5": {"obstacles": [16]}}, "pursuers": ["oa-ecbvc"],
+                    "seeds": 40, "max_time": 60}
+    exp_path.write_text(yaml.safe_dump(data))
+    total = len(load_experiment(exp_path).trials())
+    db = tmp_path / "r.sqlite"
+    driver = subprocess.Popen(sweep_cmd(exp_path, db, 2), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    workers = []
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and driver.poll() is None and count_rows(db) < 3:
+            time.sleep(0.02)
+        assert driver.poll() is None, driver.stderr.read().decode()
+        workers = descendants(driver.pid)
+        os.kill(driver.pid, signal.SIGKILL)
+        driver.wait(10)
+    finally:
+        if driver.poll() is None:
+            driver.kill()
+            driver.wait()
+    assert wait_gone(workers) == []
+    stored = set(rows_by_key(db))
+    held = {k for k, (owner, _, _) in _claims(db).items() if owner is not None}
+    assert held and not held & stored and len(stored) < total  # the dead sweep's trials in flight
+    rerun = subprocess.run(sweep_cmd(exp_path, db, 2), capture_output=True, text=True, timeout=300, check=False)
+    assert rerun.returncode == 0, rerun.stderr
+    assert _sweep_summary(rerun.stderr) == (total - len(stored), 0)
+    assert count_rows(db) == total
+    claims = _claims(db)
+    assert all(claims[k][2] == 2 for k in held)  # taken over: started a second time
+    assert all(claims[k][2] == 1 for k in set(claims) - held)
+    assert all(owner is None for owner, _, _ in claims.values())

@@ -52,7 +52,9 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
 
     Each finished trial is committed on its own, so after a crash the same command
     finishes the rest without redoing, losing or duplicating a trial. A trial that
-    raises is stored as failed with its error, and the sweep goes on.
+    raises is stored as failed with its error, and the sweep goes on. Several sweeps
+    may share one database: each trial is claimed before it runs, so none runs twice
+    (a killed sweep's claims are taken over).
     """
     from rich.console import Console
 
@@ -92,9 +94,10 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
     finally:
         if bar is not None:
             bar.stop()
+    elsewhere = f", left {summary.elsewhere} to another sweep on the database" if summary.elsewhere else ""
     console.print(
         f"{name}: ran {summary.ran} trials in {summary.wall_time_s:.1f} s "
-        f"({summary.failed} failed), skipped {summary.skipped} already stored"
+        f"({summary.failed} failed), skipped {summary.skipped} already stored{elsewhere}"
     )
     for error, count in sorted(errors.items(), key=lambda kv: -kv[1])[:3]:
         console.print(f"  {count} failed with: {printable(error)}", markup=False, highlight=False)

@@ -8,13 +8,29 @@ strategies, parameters as JSON, dynamics, max_time, seed), ``status`` (``ok`` or
 trial's ``wall_time_s`` and ``sim_time_s``, and provenance: ``package_version``,
 ``git_commit`` (when the package runs from a git checkout), ``experiment`` and
 ``experiment_hash``, ``host`` and ``finished_at`` (UTC, ISO 8601).
+
+Claims: several sweeps may share one database, and none runs a trial another is
+running. Before a trial starts its sweep takes the trial's row in the ``claims`` table
+(:meth:`ResultStore.claim`, one ``BEGIN IMMEDIATE`` transaction: the trial is not
+stored, and no live sweep holds it). A claim names its owner: the sweep's id, host,
+process id and that process's start time, and a heartbeat the owner renews with every
+claim and every stored trial. A claim is stale, and taken over, when its owner is gone:
+on the same host, its process no longer runs (or the pid now belongs to a newer
+process); from another host, its heartbeat is older than :data:`CLAIM_LEASE_S`. So a
+``kill -9``'d sweep's trials are run by the next sweep, and ``attempts`` counts how
+many sweeps started each trial. Storing a trial ends its claim (the row stays, without an
+owner); a sweep that ends (or fails) releases the rest.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import socket
 import sqlite3
+import time
+import uuid
 from datetime import UTC
 from pathlib import Path
 from typing import Any
@@ -23,9 +39,41 @@ from ..errors import InputError
 from ..metrics import Metrics
 from .trials import TrialSpec
 
-__all__ = ["BOOL_COLUMNS", "IDENTITY_COLUMNS", "METRIC_COLUMNS", "PROVENANCE_COLUMNS", "TIMING_COLUMNS", "ResultStore"]
+__all__ = [
+    "BOOL_COLUMNS",
+    "CLAIM_LEASE_S",
+    "IDENTITY_COLUMNS",
+    "METRIC_COLUMNS",
+    "PROVENANCE_COLUMNS",
+    "TIMING_COLUMNS",
+    "ResultStore",
+]
 
 SCHEMA_VERSION = 1
+
+#: A claim from another host whose heartbeat is older than this [s] is stale (its sweep
+#: is taken to be dead); on the same host the owner's process is checked instead.
+CLAIM_LEASE_S = 600.0
+
+
+def _process_start(pid: int) -> str | None:
+    """When process ``pid`` started (clock ticks since boot, from /proc), or None where
+    that is not known: with the pid it tells a process from a later one given the same pid."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as f:
+            return f.read().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def _process_alive(pid: int, started: str | None) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process: it exists
+        pass
+    return started is None or _process_start(pid) in (started, None)
 
 
 def _sql_type(annotation: str) -> str:
@@ -111,6 +159,10 @@ class ResultStore:
                 "description TEXT, trials INTEGER, package_version TEXT, git_commit TEXT, first_run_at TEXT)"
             )
             self.conn.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            self.conn.execute(
+                "CREATE TABLE IF NOT EXISTS claims (key TEXT PRIMARY KEY, owner TEXT, host TEXT, pid INTEGER, "
+                "process_start TEXT, heartbeat REAL, attempts INTEGER NOT NULL DEFAULT 0)"
+            )
             self.conn.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
             have = {r[1] for r in self.conn.execute("PRAGMA table_info(trials)")}
             for k, t in cols.items():
@@ -125,6 +177,60 @@ class ResultStore:
 
     def close(self) -> None:
         self.conn.close()
+
+    # -- claims (module docstring) ---------------------------------------------------------
+    @property
+    def owner(self) -> str:
+        """This store's claim owner id (one per open store: one sweep)."""
+        if not hasattr(self, "_owner"):
+            self._host, self._pid = socket.gethostname(), os.getpid()
+            self._owner = f"{self._host}:{self._pid}:{uuid.uuid4().hex[:12]}"
+        return self._owner
+
+    def _claim_is_live(self, owner: str | None, host: str, pid: int, started: str | None, heartbeat: float) -> bool:
+        if owner is None or owner == self.owner:
+            return False
+        if host == self._host:
+            return _process_alive(pid, started)
+        return time.time() - heartbeat < CLAIM_LEASE_S
+
+    def claim(self, key: str, retry_failed: bool = False) -> bool:
+        """Take trial ``key`` for this sweep: True unless it is stored (``ok``, or
+        ``failed`` too without ``retry_failed``) or a live sweep holds it. Renews this
+        sweep's other claims."""
+        owner, now = self.owner, time.time()
+        with self.conn:
+            self.conn.execute("BEGIN IMMEDIATE")
+            stored = self.conn.execute("SELECT status FROM trials WHERE key = ?", (key,)).fetchone()
+            if stored is not None and (stored[0] == "ok" or not retry_failed):
+                return False
+            held = self.conn.execute(
+                "SELECT owner, host, pid, process_start, heartbeat FROM claims WHERE key = ?", (key,)
+            ).fetchone()
+            if held is not None and self._claim_is_live(*held):
+                return False
+            self.conn.execute(
+                "INSERT INTO claims VALUES (?, ?, ?, ?, ?, ?, 1) ON CONFLICT(key) DO UPDATE SET "
+                "owner = excluded.owner, host = excluded.host, pid = excluded.pid, "
+                "process_start = excluded.process_start, heartbeat = excluded.heartbeat, attempts = attempts + 1",
+                (key, owner, self._host, self._pid, _process_start(self._pid), now),
+            )
+            self.conn.execute("UPDATE claims SET heartbeat = ? WHERE owner = ?", (now, owner))
+        return True
+
+    def release(self) -> None:
+        """Give up this sweep's claims (a claim row stays, ownerless, with its ``attempts``)."""
+        if hasattr(self, "_owner"):
+            with self.conn:
+                self.conn.execute("BEGIN IMMEDIATE")
+                self.conn.execute("UPDATE claims SET owner = NULL WHERE owner = ?", (self._owner,))
+
+    def attempts(self) -> dict[str, int]:
+        """How many sweeps started each claimed trial, by key."""
+        try:
+            return dict(self.conn.execute("SELECT key, attempts FROM claims").fetchall())
+        except sqlite3.OperationalError:  # a database from before claims
+            return {}
 
     def keys(self, status: str | None = None) -> set[str]:
         """Keys of the stored trials (all, or those with ``status``)."""
@@ -176,6 +282,9 @@ class ResultStore:
                 f"ON CONFLICT(key) DO UPDATE SET {update} WHERE trials.status = 'failed'",
                 tuple(row.values()),
             )
+            if hasattr(self, "_owner"):  # a claiming sweep: this claim is done, the others renewed
+                self.conn.execute("UPDATE claims SET owner = NULL WHERE key = ?", (row["key"],))
+                self.conn.execute("UPDATE claims SET heartbeat = ? WHERE owner = ?", (time.time(), self._owner))
 
     def rows(self, status: str | None = "ok") -> list[dict[str, Any]]:
         """Stored trials as dicts (booleans as bool, parameter JSON decoded), by key."""

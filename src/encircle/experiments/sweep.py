@@ -3,7 +3,11 @@
 The driver (this process) owns the database: workers only run trials
 (:func:`execute`, which never raises: a trial that raises comes back as a ``failed``
 outcome with its error) and the driver commits each outcome on its own. Trials whose key
-is already stored are skipped, so re-running after a crash finishes the rest.
+is already stored are skipped, so re-running after a crash finishes the rest. Each trial
+is claimed in the store just before it is handed to an executor
+(:meth:`~encircle.experiments.store.ResultStore.claim`), so two sweeps on one database
+share the work instead of both running every trial, and a ``kill -9``'d sweep's claims
+are taken over by the next one. The executors draw their trials lazily, one at a time.
 
 Executors
 ---------
@@ -143,12 +147,40 @@ def _context():
     return mp.get_context("spawn")  # pragma: no cover
 
 
+class _Pending:
+    """The trials still to submit: those given back (``appendleft``) first, then the rest
+    of ``specs``, drawn only when needed (drawing one claims it, :func:`run_sweep`)."""
+
+    def __init__(self, specs: Iterable[TrialSpec]):
+        self._rest = iter(specs)
+        self._front: deque[TrialSpec] = deque()
+
+    def __bool__(self) -> bool:
+        if not self._front:
+            spec = next(self._rest, None)
+            if spec is None:
+                return False
+            self._front.append(spec)
+        return True
+
+    def first(self) -> TrialSpec:
+        assert self, "first() of no trial"
+        return self._front[0]
+
+    def popleft(self) -> TrialSpec:
+        assert self, "popleft() of no trial"
+        return self._front.popleft()
+
+    def appendleft(self, spec: TrialSpec) -> None:
+        self._front.appendleft(spec)
+
+
 def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Trials on a pool of ``jobs`` local processes, a few in flight per worker."""
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    pending = deque(specs)
+    pending = _Pending(specs)
     deaths: dict[str, int] = {}
     window = 2 * jobs
     ctx = _context()
@@ -169,7 +201,7 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
             while (pending or running) and not broken:
                 while pending and len(running) < window:
                     try:
-                        running[pool.submit(execute, pending[0])] = pending[0]
+                        running[pool.submit(execute, pending.first())] = pending.first()
                     except BrokenProcessPool:
                         broken = True
                         break
@@ -204,8 +236,8 @@ def iter_dask(
 ) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Trials on the Dask cluster at ``scheduler`` (``tcp://HOST:PORT``); gives up
     connecting after ``connect_timeout`` [s]."""
-    specs = list(specs)
-    if not specs:
+    pending = _Pending(specs)
+    if not pending:
         return
     try:
         from distributed import Client, as_completed
@@ -219,12 +251,12 @@ def iter_dask(
     try:
         threads = sum(client.nthreads().values()) or 1
         window = max(32, 4 * threads)
-        todo = iter(specs)
         running: dict[Any, TrialSpec] = {}
 
         def submit(n: int) -> list:
             out = []
-            for spec in todo:
+            while pending:
+                spec = pending.popleft()
                 future = client.submit(execute, spec, pure=False)
                 running[future] = spec
                 out.append(future)
@@ -259,13 +291,15 @@ def iter_dask(
 @dataclass(frozen=True)
 class SweepSummary:
     """What a sweep did: ``total`` trials in the experiment, ``skipped`` (already stored),
-    ``ran`` now, of which ``failed`` failed; ``wall_time_s`` of the whole run."""
+    ``ran`` now, of which ``failed`` failed; ``wall_time_s`` of the whole run;
+    ``elsewhere``: trials another sweep on the same database ran (or was running)."""
 
     total: int
     skipped: int
     ran: int
     failed: int
     wall_time_s: float
+    elsewhere: int = 0
 
 
 def run_sweep(
@@ -295,12 +329,23 @@ def run_sweep(
         todo = [s for s in specs if keys[id(s)] not in done]
         if on_start:
             on_start(len(specs), len(todo))
+        claimed = elsewhere = 0
+
+        def claim(specs: list[TrialSpec]) -> Iterator[TrialSpec]:
+            nonlocal claimed, elsewhere
+            for spec in specs:
+                if store.claim(keys[id(spec)], retry_failed):
+                    claimed += 1
+                    yield spec
+                else:  # stored, or held by another live sweep, since we looked
+                    elsewhere += 1
+
         if scheduler:
-            results = iter_dask(todo, scheduler, connect_timeout)
+            results = iter_dask(claim(todo), scheduler, connect_timeout)
         elif jobs == 1 or len(todo) <= 1:
-            results = iter_inline(todo)
+            results = iter_inline(claim(todo))
         else:
-            results = iter_local(todo, min(jobs, len(todo)))
+            results = iter_local(claim(todo), min(jobs, len(todo)))
         failed = 0
         name, digest = experiment.name, experiment.hash
         try:
@@ -313,4 +358,6 @@ def run_sweep(
             close = getattr(results, "close", None)
             if close:
                 close()
-    return SweepSummary(len(specs), len(specs) - len(todo), len(todo), failed, time.perf_counter() - t0)
+            store.release()
+    wall = time.perf_counter() - t0
+    return SweepSummary(len(specs), len(specs) - len(todo), claimed, failed, wall, elsewhere)
