@@ -433,3 +433,113 @@ def test_a_killed_sweeps_claims_are_taken_over_on_rerun(tmp_path):
     assert all(claims[k][2] == 2 for k in held)  # taken over: started a second time
     assert all(claims[k][2] == 1 for k in set(claims) - held)
     assert all(owner is None for owner, _, _ in claims.values())
+
+
+# --- the cluster's address: local by default, TLS or an explicit --insecure otherwise ----
+
+
+@pytest.mark.parametrize(
+    "address, message",
+    [
+        ("not a url", "error: scheduler 'not a url': not a scheduler address; expected tls://HOST:PORT"),
+        ("tcp://192.0.2.1:99999", "error: scheduler 'tcp://192.0.2.1:99999': not a scheduler address"),
+        ("tcp://192.0.2.1:8786", "error: scheduler tcp://192.0.2.1:8786: tcp:// to another machine has no "
+                                 "authentication or encryption"),
+        ("cluster.example:8786", "error: scheduler cluster.example:8786: tcp:// to another machine"),
+        ("tls://192.0.2.1:8786", "error: scheduler tls://192.0.2.1:8786: tls:// needs --tls-ca-file"),
+    ],
+)
+def test_a_bad_or_unsafe_scheduler_address_is_refused_before_anything(tmp_path, address, message):
+    exp_path = tmp_path / "s.yaml"
+    exp_path.write_text(yaml.safe_dump(SMALL))
+    db = tmp_path / "r.sqlite"
+    out = subprocess.run([*sweep_cmd(exp_path, db, 1), "--scheduler", address],
+                         capture_output=True, text=True, timeout=120, check=False)
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(message), out.stderr
+    assert not db.exists()
+
+
+def test_insecure_allows_tcp_to_another_machine(tmp_path):
+    exp_path = tmp_path / "s.yaml"
+    exp_path.write_text(yaml.safe_dump(SMALL))
+    out = subprocess.run(  # 192.0.2.1 (TEST-NET-1) is never routed: the connection times out
+        [*sweep_cmd(exp_path, tmp_path / "r.sqlite", 1), "--scheduler", "tcp://192.0.2.1:8786", "--insecure",
+         "--connect-timeout", "1"],
+        capture_output=True, text=True, timeout=120, check=False,
+    )
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines()[-1].startswith("error: scheduler tcp://192.0.2.1:8786: cannot connect")
+
+
+def test_check_scheduler_knows_this_machine():
+    from encircle.experiments.sweep import check_scheduler
+
+    for local in ("tcp://127.0.0.1:8786", "127.0.0.1:8786", "tcp://localhost:1", "tcp://[::1]:8786",
+                  "tcp://127.3.4.5:8786"):
+        assert check_scheduler(local) == local
+    with pytest.raises(InputError, match="tcp:// to another machine"):
+        check_scheduler("tcp://10.0.0.7:8786")
+    assert check_scheduler("tcp://10.0.0.7:8786", insecure=True) == "tcp://10.0.0.7:8786"
+
+
+@pytest.fixture
+def tls_cluster(tmp_path):
+    """A TLS-only scheduler and one worker on 127.0.0.1, and the certificate files (one
+    self-signed certificate is the CA and every endpoint's)."""
+    pytest.importorskip("distributed")
+    import shutil
+
+    if shutil.which("openssl") is None:
+        pytest.skip("needs openssl to make a certificate")
+    cert, key = tmp_path / "cert.pem", tmp_path / "key.pem"
+    subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-keyout", str(key), "-out", str(cert),
+                    "-days", "2", "-subj", "/CN=encircle-test", "-addext", "subjectAltName=IP:127.0.0.1"],
+                   check=True, capture_output=True, timeout=60)
+    tls = ["--tls-ca-file", str(cert), "--tls-cert", str(cert), "--tls-key", str(key)]
+    info = tmp_path / "scheduler.json"
+    procs = [_start(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--protocol", "tls", "--port", "0",
+                     "--no-dashboard", "--scheduler-file", str(info), *tls])]
+    try:
+        deadline = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < deadline:
+            assert procs[0].poll() is None, procs[0].stderr.read().decode()
+            time.sleep(0.1)
+        import json
+
+        time.sleep(0.2)
+        address = json.loads(info.read_text())["address"]
+        assert address.startswith("tls://127.0.0.1:")
+        procs.append(_start(["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny",
+                             "--no-dashboard", "--host", "127.0.0.1", "--death-timeout", "60",
+                             "--local-directory", str(tmp_path / "w"), *tls]))
+        yield address, cert, key
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def test_a_tls_cluster_runs_the_sweep(tmp_path, tls_cluster):
+    address, cert, key = tls_cluster
+    exp_path = tmp_path / "s.yaml"
+    exp_path.write_text(yaml.safe_dump(SMALL | {"seeds": 2}))
+    db = tmp_path / "r.sqlite"
+    out = subprocess.run(
+        [*sweep_cmd(exp_path, db, 1), "--scheduler", address, "--tls-ca-file", str(cert), "--tls-cert", str(cert),
+         "--tls-key", str(key), "--connect-timeout", "30"],
+        capture_output=True, text=True, timeout=300, check=False,
+    )
+    assert out.returncode == 0, out.stderr
+    assert _sweep_summary(out.stderr) == (8, 0)
+    assert count_rows(db) == 8 and all(r["status"] == "ok" for r in rows_by_key(db).values())
+    # without the client's certificate the same scheduler is refused before a connection
+    plain = subprocess.run([*sweep_cmd(exp_path, tmp_path / "p.sqlite", 1), "--scheduler", address],
+                           capture_output=True, text=True, timeout=120, check=False)
+    assert plain.returncode == 2 and "tls:// needs --tls-ca-file" in plain.stderr

@@ -1,4 +1,4 @@
-"""``encircle sweep EXPERIMENT.yaml --db results.sqlite --jobs N [--scheduler tcp://HOST:PORT]``."""
+"""``encircle sweep EXPERIMENT.yaml --db results.sqlite --jobs N [--scheduler tls://HOST:PORT]``."""
 
 from __future__ import annotations
 
@@ -35,19 +35,32 @@ def _progress_bar(console):
     "sweep",
     epilog=examples(
         "encircle sweep experiments/paper/fig5.yaml --db results.sqlite --jobs 2",
-        "encircle sweep experiments/paper/fig6.yaml --db results.sqlite --scheduler tcp://HOST:8786",
+        "encircle sweep experiments/paper/fig6.yaml --db results.sqlite --scheduler tls://HOST:8786 "
+        "--tls-ca-file ca.pem --tls-cert client.pem --tls-key client-key.pem",
     ),
 )
 @click.argument("experiment", type=click.Path(dir_okay=False))
 @click.option("--db", required=True, type=click.Path(dir_okay=False), help="SQLite results database (created if new)")
 @click.option("--jobs", "-j", default=1, show_default=True, type=int, help="local worker processes")
-@click.option("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on this Dask distributed scheduler")
 @click.option(
-    "--connect-timeout", default=20.0, show_default=True, type=float, help="seconds to wait for the scheduler"
+    "--scheduler",
+    default=None,
+    metavar="tls://HOST:PORT",
+    help="run on this Dask distributed scheduler (tcp:// only on this machine, unless --insecure)",
+)
+@click.option("--tls-ca-file", type=click.Path(exists=True, dir_okay=False), help="TLS: CA certificate(s), PEM")
+@click.option("--tls-cert", type=click.Path(exists=True, dir_okay=False), help="TLS: this client's certificate, PEM")
+@click.option("--tls-key", type=click.Path(exists=True, dir_okay=False), help="TLS: this client's private key, PEM")
+@click.option(
+    "--insecure", is_flag=True, help="allow tcp:// to another machine (unauthenticated: only on a network you trust)"
+)
+@click.option(
+    "--connect-timeout", default=10.0, show_default=True, type=float, help="seconds to wait for the scheduler"
 )
 @click.option("--retry-failed", is_flag=True, help="also rerun trials stored as failed")
 @click.option("--quiet", "-q", is_flag=True, help="no progress bar, only the closing line")
-def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quiet):
+def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, insecure, connect_timeout, retry_failed,
+            quiet):
     """Run every trial of EXPERIMENT (a YAML file) not yet in the database.
 
     Each finished trial is committed on its own, so after a crash the same command
@@ -58,10 +71,18 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
     """
     from rich.console import Console
 
+    from ..errors import InputError
     from ..experiments.spec import load_experiment
-    from ..experiments.sweep import run_sweep
+    from ..experiments.sweep import TLSFiles, check_scheduler, run_sweep
     from ..text import markup, printable
 
+    tls = None
+    if tls_ca_file or tls_cert or tls_key:
+        if not (scheduler and tls_ca_file and tls_cert):
+            raise InputError("--tls-ca-file and --tls-cert (with --tls-key) go together, with --scheduler tls://...")
+        tls = TLSFiles(tls_ca_file, tls_cert, tls_key)
+    if scheduler:
+        check_scheduler(scheduler, insecure, tls)  # before the experiment is read or the database made
     exp = load_experiment(experiment)
     name = markup(exp.name)
     console = Console(stderr=True)
@@ -90,7 +111,9 @@ def command(experiment, db, jobs, scheduler, connect_timeout, retry_failed, quie
             bar.update(task, advance=1, failed=failed)
 
     try:
-        summary = run_sweep(exp, db, jobs, scheduler, retry_failed, on_start, on_result, connect_timeout)
+        summary = run_sweep(
+            exp, db, jobs, scheduler, retry_failed, on_start, on_result, connect_timeout, insecure=insecure, tls=tls
+        )
     finally:
         if bar is not None:
             bar.stop()

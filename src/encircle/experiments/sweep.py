@@ -17,15 +17,21 @@ Executors
     a local process pool (forkserver where available). If a worker dies (kill -9, a
     crash in compiled code) the pool is rebuilt and the trials it was running are
     retried; a trial running during three deaths is stored as failed.
-``scheduler="tcp://HOST:PORT"``
+``scheduler="tls://HOST:PORT"``
     a Dask distributed cluster; the workers need the same ``encircle`` installed.
     A trial whose worker dies repeatedly (Dask's ``KilledWorker``) is stored as failed.
+    :func:`check_scheduler` refuses a malformed address, and ``tcp://`` (no
+    authentication, no encryption: whoever reaches a scheduler runs code on its workers)
+    to anything but this machine unless ``insecure``; ``tls`` (:class:`TLSFiles`) are the
+    client's certificate files (else Dask's configuration, ``distributed.comm.tls``).
 """
 
 from __future__ import annotations
 
 import functools
+import ipaddress
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -45,7 +51,17 @@ from .spec import Experiment
 from .store import ResultStore
 from .trials import TrialSpec, run_trial
 
-__all__ = ["SweepSummary", "execute", "iter_dask", "iter_inline", "iter_local", "provenance", "run_sweep"]
+__all__ = [
+    "SweepSummary",
+    "TLSFiles",
+    "check_scheduler",
+    "execute",
+    "iter_dask",
+    "iter_inline",
+    "iter_local",
+    "provenance",
+    "run_sweep",
+]
 
 #: A trial running when its pool's workers died this many times is stored as failed.
 MAX_WORKER_DEATHS = 3
@@ -231,22 +247,89 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
                 pending.appendleft(spec)
 
 
+_ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):(\d{1,5})")
+
+
+@dataclass(frozen=True)
+class TLSFiles:
+    """The client's side of a TLS Dask cluster: the CA certificate(s), this client's
+    certificate and its private key (PEM files; the key may be inside ``cert``)."""
+
+    ca_file: str
+    cert: str
+    key: str | None = None
+
+
+def check_scheduler(address: str, insecure: bool = False, tls: TLSFiles | None = None) -> str:
+    """``address`` if encircle may connect to it, else an InputError naming it.
+
+    The form is ``tls://HOST:PORT`` or ``tcp://HOST:PORT`` (``HOST:PORT`` is tcp),
+    checked before any connection. ``tcp://`` is unauthenticated and unencrypted, so it
+    is allowed only to this machine (a loopback address, ``localhost``) unless
+    ``insecure``. ``tls://`` needs certificate files: ``tls`` or Dask's configuration.
+    """
+    m = _ADDRESS.fullmatch(address.strip()) if isinstance(address, str) else None
+    port = int(m.group(3)) if m else 0
+    if m is None or not 0 < port < 65536:
+        raise InputError(
+            f"scheduler {address!r}: not a scheduler address; expected tls://HOST:PORT "
+            "(or tcp://127.0.0.1:PORT on this machine)"
+        )
+    scheme, host = m.group(1) or "tcp", m.group(2).strip("[]")
+    if scheme == "tcp" and not insecure and not _loopback(host):
+        raise InputError(
+            f"scheduler {address}: tcp:// to another machine has no authentication or encryption "
+            "(whoever reaches the scheduler runs code on its workers); use "
+            f"tls://{m.group(2)}:{port} with --tls-ca-file/--tls-cert/--tls-key, an SSH tunnel to "
+            f"tcp://127.0.0.1:{port}, or --insecure on a network you trust"
+        )
+    if scheme == "tls" and tls is None and not _tls_configured():
+        raise InputError(
+            f"scheduler {address}: tls:// needs --tls-ca-file and --tls-cert (and --tls-key), "
+            "or distributed.comm.tls in Dask's configuration"
+        )
+    return address.strip()
+
+
+def _loopback(host: str) -> bool:
+    if host.lower() == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:  # a host name: not known to be this machine
+        return False
+
+
+def _tls_configured() -> bool:
+    try:
+        import dask.config
+    except ImportError:
+        return False
+    return bool(dask.config.get("distributed.comm.tls.ca-file", None))
+
+
 def iter_dask(
-    specs: Iterable[TrialSpec], scheduler: str, connect_timeout: float = 20.0
+    specs: Iterable[TrialSpec], scheduler: str, connect_timeout: float = 10.0, tls: TLSFiles | None = None
 ) -> Iterator[tuple[TrialSpec, Outcome]]:
-    """Trials on the Dask cluster at ``scheduler`` (``tcp://HOST:PORT``); gives up
-    connecting after ``connect_timeout`` [s]."""
+    """Trials on the Dask cluster at ``scheduler`` (checked by :func:`check_scheduler`
+    first); gives up connecting after ``connect_timeout`` [s]. ``tls``: the client's
+    certificate files for a ``tls://`` scheduler."""
     pending = _Pending(specs)
     if not pending:
         return
     try:
-        from distributed import Client, as_completed
+        from distributed import Client, Security, as_completed
         from distributed.scheduler import KilledWorker
     except ImportError:
         raise InputError("scheduler: needs dask distributed; pip install 'encircle[experiments]'") from None
+    kwargs: dict[str, Any] = {}
+    if tls is not None:
+        kwargs["security"] = Security(
+            tls_ca_file=tls.ca_file, tls_client_cert=tls.cert, tls_client_key=tls.key, require_encryption=True
+        )
     try:
-        client = Client(scheduler, timeout=f"{connect_timeout}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as e:
+        client = Client(scheduler, timeout=f"{connect_timeout}s", set_as_default=False, **kwargs)
+    except (OSError, TimeoutError, ValueError, TypeError) as e:
         raise InputError(f"scheduler {scheduler}: cannot connect ({e})") from None
     try:
         threads = sum(client.nthreads().values()) or 1
@@ -310,16 +393,23 @@ def run_sweep(
     retry_failed: bool = False,
     on_start: Callable[[int, int], None] | None = None,
     on_result: Callable[[TrialSpec, Outcome], None] | None = None,
-    connect_timeout: float = 20.0,
+    connect_timeout: float = 10.0,
+    *,
+    insecure: bool = False,
+    tls: TLSFiles | None = None,
 ) -> SweepSummary:
     """Run every trial of ``experiment`` not yet stored in ``db`` and store it.
 
     ``retry_failed`` also reruns trials stored as failed. ``on_start(total, todo)`` is
     called once before the first trial and ``on_result(spec, outcome)`` after each
     stored one (the progress bar). ``connect_timeout`` [s] bounds the wait for the
-    scheduler.
+    scheduler; ``insecure`` and ``tls``: :func:`check_scheduler`, done before the
+    database is opened.
     """
     jobs = number(jobs, "jobs", integer=True, positive=True)
+    if scheduler:
+        scheduler = check_scheduler(scheduler, insecure, tls)
+        connect_timeout = number(connect_timeout, "connect_timeout", positive=True)
     t0 = time.perf_counter()
     specs = experiment.trials()
     with ResultStore(db) as store:
@@ -341,7 +431,7 @@ def run_sweep(
                     elsewhere += 1
 
         if scheduler:
-            results = iter_dask(claim(todo), scheduler, connect_timeout)
+            results = iter_dask(claim(todo), scheduler, connect_timeout, tls)
         elif jobs == 1 or len(todo) <= 1:
             results = iter_inline(claim(todo))
         else:
