@@ -95,3 +95,40 @@ def test_ros_run_takes_the_model_and_uncertainty_options_of_encircle_run():
     a, b = json.loads(ref.output.splitlines()[-1]), json.loads(got.output.splitlines()[-1])
     for key in ("outcome", "steps", "capture_time", "min_pursuer_distance", "mean_path_length", "evader_path_length"):
         assert a[key] == b[key], key
+
+
+def _strict(text):
+    import json
+
+    def refuse(constant):
+        raise AssertionError(f"{constant} in the world's result")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_the_world_report_is_strict_json_even_without_latencies():
+    """No latency sample (NaN median): the --result text is valid JSON, null named under
+    non_finite, and reads back to NaN."""
+    from encircle.ros.world import WorldResult
+    from encircle.text import input_json, output_json
+
+    r = encircle.simulate("open", max_time=0.5)
+    out = WorldResult(r.trajectory, r.metrics, r.metrics.outcome, np.full((5, 5), np.nan), 0.1)
+    text = output_json(out.report(started_at=0.0))
+    data = _strict(text)
+    assert data["latency"]["median_ms"] is None and data["non_finite"] == {
+        "latency.median_ms": "nan", "latency.p95_ms": "nan"}
+    back = input_json(text)
+    assert np.isnan(back["latency"]["median_ms"]) and "non_finite" not in back
+    assert back["metrics"] == r.metrics.to_dict()
+
+
+def test_the_launcher_reads_the_worlds_result_file_as_strict_json(monkeypatch):
+    import encircle.ros.launch as launch
+
+    read = []
+    original = launch.input_json
+    monkeypatch.setattr(launch, "input_json", lambda text: (read.append(_strict(text)), original(text))[1])
+    got = run_runtime(encircle.load_scenario("open"), seed=0, domain=_domain(), max_time=1.0, timeout=170,
+                      progress=None)
+    assert len(read) == 1 and read[0]["outcome"] == got.outcome and read[0]["latency"]["samples"] > 0

@@ -15,6 +15,7 @@ renderer passes it through the one function for its medium:
                            ``<``, ``>``, ``&`` written as ``\\u003c`` ...
 :func:`output_json`        ``--json`` output: always valid JSON, a non-finite
                            number as ``null`` and named under ``non_finite``
+                           (:func:`input_json` reads it back)
 =========================  ===================================================
 """
 
@@ -26,7 +27,7 @@ import math
 import re
 from typing import Any
 
-__all__ = ["markdown_cell", "markup", "output_json", "printable", "script_json"]
+__all__ = ["input_json", "markdown_cell", "markup", "output_json", "printable", "script_json"]
 
 # C0 and C1 control characters, DEL, and the bidirectional overrides and isolates
 # (U+202A–U+202E, U+2066–U+2069) that reorder what a terminal shows.
@@ -106,3 +107,21 @@ def output_json(data: Any) -> str:
     if found and isinstance(clean, dict):
         clean["non_finite"] = found
     return json.dumps(clean, allow_nan=False)
+
+
+def input_json(text: str) -> Any:
+    """What :func:`output_json` wrote, with the numbers named under ``non_finite`` put
+    back (as floats) and that key removed.
+
+    >>> input_json(output_json({"d_mo": float("inf"), "steps": [1.5, float("nan")]}))
+    {'d_mo': inf, 'steps': [1.5, nan]}
+    """
+    data = json.loads(text)
+    named = data.pop("non_finite", None) if isinstance(data, dict) else None
+    for path, value in (named or {}).items():
+        parts = [int(p[1:-1]) if p.startswith("[") else p for p in re.findall(r"\[\d+\]|[^.\[\]]+", path)]
+        node = data
+        for part in parts[:-1]:
+            node = node[part]
+        node[parts[-1]] = float(value)
+    return data

@@ -6,7 +6,6 @@ against a real robot's topics); ``world`` is the simulated world process.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 
@@ -476,6 +475,7 @@ def world(scenario, seed, domain, names, max_time, progress_every, save, result,
     _need_cyclonedds()
 
     from ..ros.world import WorldProcess
+    from ..text import output_json
 
     domain = _domain(domain)
     sc, ros_names = _robots(scenario, seed, names, loopback)
@@ -492,17 +492,7 @@ def world(scenario, seed, domain, names, max_time, progress_every, save, result,
         raise InputError(f"ros world: {e}") from None
     if save:
         out.trajectory.save(save)
-    if result:
+    if result:  # strict JSON (no NaN, Infinity): the launcher reads it back with input_json
         with open(result, "w") as f:
-            json.dump(
-                {
-                    "outcome": out.outcome,
-                    "steps": out.trajectory.steps,
-                    "metrics": out.metrics.to_dict(),
-                    "latency": out.latency_summary(),
-                    "wall_time": out.wall_time,
-                    "started_at": started_at,
-                },
-                f,
-            )
+            f.write(output_json(out.report(started_at)))
     click.echo(f"{out.outcome} at step {out.trajectory.steps}")

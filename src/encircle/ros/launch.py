@@ -30,6 +30,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..sim.trajectory import load_trajectory
+from ..text import input_json
 from ..world.scenario import Scenario
 from .messages import loopback_config
 from .node import terminate_as_interrupt
@@ -188,7 +189,7 @@ def run_runtime(
             _forward(world.stdout, progress)
             if world.returncode != 0:
                 raise RuntimeError(f"the world process exited with status {world.returncode}: {_tail(world_log)}")
-            report = json.loads(result_file.read_text())
+            report = input_json(result_file.read_text())
             traj = load_trajectory(traj_file)
         finally:
             _reap(procs)

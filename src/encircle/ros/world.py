@@ -65,6 +65,18 @@ class WorldResult:
     wall_time: float
     meta: dict = field(default_factory=dict)
 
+    def report(self, started_at: float) -> dict:
+        """What ``encircle ros world --result`` writes (with :func:`~encircle.text.output_json`:
+        a non-finite latency, no samples, becomes null named under ``non_finite``)."""
+        return {
+            "outcome": self.outcome,
+            "steps": self.trajectory.steps,
+            "metrics": self.metrics.to_dict(),
+            "latency": self.latency_summary(),
+            "wall_time": self.wall_time,
+            "started_at": started_at,
+        }
+
     def latency_summary(self) -> dict[str, float]:
         lat = self.latencies[np.isfinite(self.latencies)]
         if lat.size == 0:
