@@ -132,3 +132,61 @@ def test_the_launcher_reads_the_worlds_result_file_as_strict_json(monkeypatch):
     got = run_runtime(encircle.load_scenario("open"), seed=0, domain=_domain(), max_time=1.0, timeout=170,
                       progress=None)
     assert len(read) == 1 and read[0]["outcome"] == got.outcome and read[0]["latency"]["samples"] > 0
+
+
+#: A careless or rogue process on the domain, up before the robots: at every step it
+#: sends pursuer_0 a stock ROS 2 velocity command and a plan (a NaN goal) for that step,
+#: as soon as the step's poses appear (it reads pursuer_1's), so before pursuer_0's node
+#: has planned. It never announces itself as pursuer_0 (it reads no pose of it).
+ROGUE = """
+import sys, time
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
+from encircle.ros.messages import (PoseStamped, StepPlan, Twist, live_qos, lockstep_qos, stamp_seconds, step_plan,
+                                   twist)
+dp = DomainParticipant(int(sys.argv[1]))
+q = lockstep_qos()
+cmd = DataWriter(dp, Topic(dp, "rt/pursuer_0/cmd_vel", Twist), qos=live_qos())
+plan = DataWriter(dp, Topic(dp, "rt/pursuer_0/plan", StepPlan, qos=q), qos=q)
+poses = DataReader(dp, Topic(dp, "rt/mocap/pursuer_1/pose", PoseStamped, qos=q), qos=q)
+print("up", flush=True)
+while True:
+    for s in poses.take(64):
+        if isinstance(s, PoseStamped):
+            plan.write(step_plan(stamp_seconds(s), (float("nan"), 1e6), [(0.0, 0.0), (1.0, 0.0), (0.0, 1.0)]))
+            cmd.write(twist(5.0, 0.0))
+    time.sleep(0.0005)
+"""
+
+
+def test_a_foreign_publisher_is_logged_and_not_obeyed():
+    import os
+    import subprocess
+    import sys
+
+    from encircle.ros.messages import loopback_config
+    from encircle.ros.node import robot_ros_names
+
+    sc = encircle.load_scenario("open")
+    ref = encircle.simulate(sc, seed=0, max_time=3.0)
+    domain = _domain()
+    env = dict(os.environ, CYCLONEDDS_URI=loopback_config(max_participants=len(robot_ros_names(sc)) + 8))
+    rogue = subprocess.Popen([sys.executable, "-c", ROGUE, str(domain)], env=env,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert rogue.stdout.readline().strip() == "up", rogue.stderr.read()
+        got = run_runtime(sc, seed=0, domain=domain, max_time=3.0, pose_timeout=float("inf"), timeout=170,
+                          progress=None)
+    finally:
+        rogue.kill()
+        rogue.wait()
+    # Not obeyed: the run is the centralised one, position for position.
+    assert got.outcome == ref.metrics.outcome and got.trajectory.steps == ref.trajectory.steps
+    np.testing.assert_allclose(got.trajectory.pursuers, ref.trajectory.pursuers, rtol=0, atol=1e-9)
+    # Logged, once per publication.
+    log = got.logs["world"]
+    assert log.count("pursuer_0: ignoring plans from participant") == 1, log
+    assert log.count("pursuer_0: ignoring a publisher of /pursuer_0/cmd_vel") == 1, log
+    assert "pursuer_1: ignoring" not in log

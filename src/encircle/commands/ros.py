@@ -177,6 +177,7 @@ def run(
     if pose_timeout is None:
         pose_timeout = 0.1 if delay_steps or drop else math.inf
     from ..text import output_json, printable
+    from .compare import _num  # "—" for a metric without a value (d_mo with no obstacle)
 
     echo = (lambda line: click.echo(line, err=True)) if as_json else click.echo
     n = sc.pursuers.size
@@ -229,7 +230,8 @@ def run(
         f"({result.steps * sc.dt:.1f} s simulated, {result.wall_time:.1f} s wall)"
     )
     echo(
-        f"collisions {m['collisions']}, d_mp {m['min_pursuer_distance']:.3f} m, d_mo {m['min_obstacle_distance']:.3f} m"
+        f"collisions {m['collisions']}, d_mp {_num(m['min_pursuer_distance'], '.3f', ' m')}, "
+        f"d_mo {_num(m['min_obstacle_distance'], '.3f', ' m')}"
     )
     echo(
         f"pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms "
@@ -471,7 +473,9 @@ def _pose_types(items, names: list[str]) -> dict[str, str]:
     "--markers", is_flag=True, help="publish box E, the pursuers' hull and the obstacles on /encircle/markers"
 )
 def world(scenario, seed, domain, names, max_time, progress_every, save, result, startup_timeout, loopback, markers):
-    """The simulated world: integrate every cmd_vel, publish ground truth on /mocap/<robot>/pose."""
+    """The simulated world: publish the sensed poses on /mocap/<robot>/pose and execute
+    each robot's /<robot>/plan, obeyed only from the node that announced itself as that
+    robot (others are logged and ignored)."""
     _need_cyclonedds()
 
     from ..ros.world import WorldProcess

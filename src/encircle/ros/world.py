@@ -19,6 +19,15 @@ obstacles as ``visualization_msgs/MarkerArray`` on ``rt/encircle/markers``
 Latency: for every robot and step it records the time from publishing the poses of
 step k to receiving that robot's plan of step k (the round trip through localisation,
 the pose exchange and planning).
+
+Trust (docs/ros.md, "Trust"): a robot's plans are obeyed only from the participant that
+announced itself as that robot — the first DDS participant seen both subscribing to
+``rt/mocap/<robot>/pose`` and publishing ``rt/<robot>/plan`` — by that publication's
+handle (each sample's ``sample_info.publication_handle``). Plans from any other
+publication, and any ``rt/<robot>/cmd_vel`` publisher (the simulated runtime takes
+plans, not velocity commands), are logged once each and ignored. This stops a stray or
+careless process on the domain, not an attacker who impersonates a node before it
+starts: that takes DDS Security.
 """
 
 from __future__ import annotations
@@ -26,12 +35,15 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
+import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..core import Plan
+from ..errors import InputError
 from ..metrics import Metrics, compute_metrics
 from ..sim.loop import World
 from ..sim.trajectory import Trajectory
@@ -41,10 +53,13 @@ from .messages import (
     PoseStamped,
     StepPlan,
     String,
+    Twist,
+    cmd_topic,
     lockstep_qos,
     mocap_topic,
     plan_topic,
     pose_stamped,
+    sensor_qos,
     stamp_seconds,
 )
 
@@ -89,7 +104,8 @@ class WorldResult:
 
 
 class WorldProcess:
-    """The world of ``scenario``'s robots (trial ``seed``), published on ``domain``."""
+    """The world of ``scenario``'s robots (trial ``seed``), published on ``domain``;
+    ``log(line)`` hears about foreign publishers (None: stderr)."""
 
     def __init__(
         self,
@@ -99,6 +115,7 @@ class WorldProcess:
         max_time: float | None = None,
         seed: int = 0,
         markers: bool = False,
+        log: Callable[[str], None] | None = None,
     ):
         from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
         from cyclonedds.domain import DomainParticipant
@@ -121,6 +138,12 @@ class WorldProcess:
             from .messages import live_qos
 
             self.markers = DataWriter(dp, Topic(dp, MARKER_TOPIC, MarkerArray, qos=qos), qos=live_qos())
+        # Only to notice velocity commands sent to the robots' bases, which are not obeyed here.
+        self.commands = [DataReader(dp, Topic(dp, cmd_topic(n), Twist), qos=sensor_qos()) for n in names]
+        self._log = log or (lambda line: print(f"world: {line}", file=sys.stderr, flush=True))
+        #: Per robot, the publication handle of its node's plans (module docstring, trust).
+        self.bound: list[int | None] = [None] * len(names)
+        self._reported: set[tuple[int, int]] = set()
         self.waitset = WaitSet(dp)
         mask = SampleState.Any | ViewState.Any | InstanceState.Any
         self._conditions = [ReadCondition(r, mask) for r in self.plans]
@@ -133,27 +156,65 @@ class WorldProcess:
         deadline = time.monotonic() + timeout
         next_report = time.monotonic() + 5.0
         while True:
-            up = [
-                w.get_publication_matched_status().current_count > 0
-                and r.get_subscription_matched_status().current_count > 0
-                for w, r in zip(self.mocap, self.plans)
-            ]
+            up = [self._bind(r) for r in range(len(self.names))]
             if all(up):
                 return
             if progress is not None and time.monotonic() > next_report:
                 progress(f"discovery: {sum(up)} of {len(up)} robots up")
                 next_report += 5.0
             if time.monotonic() > deadline:
-                missing = [
-                    n
-                    for n, w, r in zip(self.names, self.mocap, self.plans)
-                    if not (
-                        w.get_publication_matched_status().current_count
-                        and r.get_subscription_matched_status().current_count
-                    )
-                ]
+                missing = [n for n, handle in zip(self.names, self.bound) if handle is None]
                 raise TimeoutError(f"robots not up after {timeout:.0f} s: {', '.join(missing)}")
             time.sleep(0.02)
+
+    def _bind(self, r: int) -> bool:
+        """Whether robot ``r``'s node is up; binds its plans to the node's publication
+        the first time one participant both reads its pose and publishes its plan."""
+        if self.bound[r] is not None:
+            return True
+        readers = set()
+        for h in self.mocap[r].get_matched_subscriptions():
+            with contextlib.suppress(Exception):  # the endpoint may have gone meanwhile
+                readers.add(self.mocap[r].get_matched_subscription_data(h).participant_key)
+        announced = []
+        for h in self.plans[r].get_matched_publications():
+            with contextlib.suppress(Exception):
+                if self.plans[r].get_matched_publication_data(h).participant_key in readers:
+                    announced.append(h)
+        if len(announced) > 1:
+            raise InputError(
+                f"ros world: {len(announced)} participants announce themselves as {self.names[r]} (read "
+                f"/mocap/{self.names[r]}/pose and publish /{self.names[r]}/plan); expected one, its node"
+            )
+        if announced:
+            self.bound[r] = _unsigned(announced[0])
+            self._log(f"{self.names[r]}: obeying the plans of participant {self._participant(r, announced[0])}")
+        return bool(announced)
+
+    def _participant(self, r: int, handle: int) -> str:
+        try:
+            return str(self.plans[r].get_matched_publication_data(_signed(handle)).participant_key)
+        except Exception:
+            return f"(publication {handle}, gone)"
+
+    def _foreign(self, r: int, handle: int, what: str) -> None:
+        """Log, once per publication, a publisher robot ``r`` does not obey."""
+        if (r, handle) not in self._reported:
+            self._reported.add((r, handle))
+            self._log(f"{self.names[r]}: ignoring {what}")
+
+    def _check_commands(self) -> None:
+        for r, reader in enumerate(self.commands):
+            for h in reader.get_matched_publications():
+                if (r, _unsigned(h)) not in self._reported:
+                    try:
+                        who = str(reader.get_matched_publication_data(h).participant_key)
+                    except Exception:
+                        who = f"(publication {h}, gone)"
+                    self._foreign(r, _unsigned(h), f"a publisher of /{self.names[r]}/cmd_vel, participant {who} (this "
+                                        "runtime executes the nodes' plans, not velocity commands)")
+            with contextlib.suppress(Exception):
+                reader.take(64)  # never obeyed; keep the queue empty
 
     def run(self, progress=None, progress_every: int = 50, command_timeout: float = 30.0) -> WorldResult:
         """Run to capture, escape, timeout or Ctrl-C. ``progress(line)`` gets status lines."""
@@ -183,9 +244,15 @@ class WorldProcess:
                     self.waitset.wait(duration(seconds=1))
                     for r, reader in enumerate(self.plans):
                         for s in reader.take(64):
+                            h = s.sample_info.publication_handle
+                            if h != self.bound[r]:
+                                self._foreign(r, h, f"plans from participant {self._participant(r, h)}: only "
+                                                    f"{self.names[r]}'s node is obeyed")
+                                continue
                             if isinstance(s, StepPlan) and rows[r] is None and round(stamp_seconds(s) / dt) == k:
                                 rows[r] = s
                                 latencies[k, r] = time.perf_counter() - t_pub
+                self._check_commands()
                 p_plan = side_plan(rows[:n], world.scene.max_vertices)  # type: ignore[arg-type]
                 if self.markers is not None:
                     self.markers.write(scene_markers(k * dt, sc, seen.pursuers, p_plan.info.get("box")))
@@ -210,6 +277,16 @@ class WorldProcess:
         if stats is not None:
             metrics = dataclasses.replace(metrics, **stats.summary())
         return WorldResult(traj, metrics, outcome, latencies[: world.step], wall)
+
+
+def _unsigned(handle: int) -> int:
+    """An instance handle as sample_info gives it (cyclonedds' matched-endpoint lists give
+    the same 64 bits as a signed integer)."""
+    return handle % 2**64
+
+
+def _signed(handle: int) -> int:
+    return handle - 2**64 if handle >= 2**63 else handle
 
 
 def side_plan(rows: list[StepPlan], capacity: int) -> Plan:
