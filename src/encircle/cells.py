@@ -16,6 +16,9 @@ Eq. (11) obstacle QP   closed form: q = closest point of O to p_i, a = (q − p_
                        a·p ≤ a·q − r_i (``closest_point_polygon``); no QP solver
 Eq. (12) OA-ECBVC      V_i = S_i ∩ E (:func:`pursuer_cells_kernel`), evader cell with
                        unbuffered bisectors and obstacles buffered by r_e
+several evaders        S_i cut by every robot, V_i = S_i ∩ E of the pursuer's evader
+                       (:func:`pursuer_cells_multi_kernel`); each evader's cell also
+                       cut by Eq. (10) lines with the others (:func:`evader_cells_multi_kernel`)
 =====================  ==================================================================
 
 All clipping happens in a frame centred on the cell's own robot, so scenes far from
@@ -41,10 +44,13 @@ __all__ = [
     "GOAL_EMPTY",
     "eq8_half",
     "evader_cell_kernel",
+    "evader_cells_multi_kernel",
     "max_vertices",
     "oa_ecbvc_cells",
     "project_into",
     "pursuer_cells_kernel",
+    "pursuer_cells_multi_kernel",
+    "robot_neighbours",
 ]
 
 #: Goal flags written by the kernels: the cell's area centroid; a zero-area cell and an
@@ -250,55 +256,146 @@ def pursuer_cells_kernel(pursuers, radii, evader, box, obstacles):
     counts = np.zeros((n, 3), dtype=np.int64)
     nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
     seen, cand, W, cell = clip_workspace(K, obstacles)
-    xs = cell[0]
-    ys = cell[1]
     bb = np.empty(4)
     for i in range(n):
-        sx = pursuers[i, 0]
-        sy = pursuers[i, 1]
-        box_holding(bb, box, sx, sy)
-        k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
-        counts[i, 0] = k
-        store_polygon(polygons[i], ZERO, cell, k, sx, sy)
-        # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E (W is free here).
-        if sx < box[0]:
-            k = _clip_cell(cell, k, -1.0, 0.0, sx - box[0], W)
-        if sx > box[2]:
-            k = _clip_cell(cell, k, 1.0, 0.0, box[2] - sx, W)
-        if sy < box[1]:
-            k = _clip_cell(cell, k, 0.0, -1.0, sy - box[1], W)
-        if sy > box[3]:
-            k = _clip_cell(cell, k, 0.0, 1.0, box[3] - sy, W)
-        counts[i, 1] = k
-        store_polygon(polygons[i], TWO, cell, k, sx, sy)
-        ok = False
-        if k > 0:
-            _, gx, gy, ok = area_centroid(xs, ys, k)
-        if ok:
-            goals[i, 0] = sx + gx
-            goals[i, 1] = sy + gy
-            counts[i, 2] = GOAL_CENTROID
-            continue
-        # Empty or zero-area V_i (ALGORITHM.md §3): aim at the point of S_i nearest p_e.
-        # It lies within ‖p_e − p_i‖ of p_e (p_i ∈ S_i), so S_i clipped to that square
-        # around p_e holds it, and holds p_i: that clipped set is the safe polygon.
-        counts[i, 2] = GOAL_DEGENERATE if k > 0 else GOAL_EMPTY
-        reach_e = math.sqrt((evader[0] - sx) ** 2 + (evader[1] - sy) ** 2) * (1.0 + 1e-9) + 1e-12
-        bb[0] = evader[0] - reach_e
-        bb[1] = evader[1] - reach_e
-        bb[2] = evader[0] + reach_e
-        bb[3] = evader[1] + reach_e
-        ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
-        counts[i, 0] = ks
-        store_polygon(polygons[i], ZERO, cell, ks, sx, sy)
-        if ks == 0:
-            # Unreachable from a collision-free state (S_i ∋ p_i); stay put, which is safe.
-            goals[i, 0] = sx
-            goals[i, 1] = sy
-            continue
-        qx, qy, _ = closest_point_polygon(xs, ys, ZERO, ks, evader[0] - sx, evader[1] - sy)
-        goals[i, 0] = sx + qx
-        goals[i, 1] = sy + qy
+        _pursuer_cell(
+            i,
+            pursuers,
+            radii,
+            nbr,
+            nbr_radius,
+            evader,
+            box,
+            obstacles,
+            seen,
+            cand,
+            W,
+            cell,
+            bb,
+            polygons,
+            goals,
+            counts,
+        )
+    return polygons, goals, counts
+
+
+@njit(cache=True, error_model="numpy")
+def _pursuer_cell(
+    i, pursuers, radii, nbr, nbr_radius, evader, box, obstacles, seen, cand, W, cell, bb, polygons, goals, counts
+):
+    """Pursuer ``i``'s safe polygon, V_i = S_i ∩ E and goal into row i of ``polygons``,
+    ``goals``, ``counts`` (the layout of :func:`pursuer_cells_kernel`); S_i is cut by every
+    robot of ``nbr`` but i, ``evader`` (2,) is the evader whose box ``box`` (4,) is E."""
+    xs = cell[0]
+    ys = cell[1]
+    sx = pursuers[i, 0]
+    sy = pursuers[i, 1]
+    box_holding(bb, box, sx, sy)
+    k = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
+    counts[i, 0] = k
+    store_polygon(polygons[i], ZERO, cell, k, sx, sy)
+    # V_i = (S_i ∩ B_i) ∩ E: only differs when p_i lies outside E (W is free here).
+    if sx < box[0]:
+        k = _clip_cell(cell, k, -1.0, 0.0, sx - box[0], W)
+    if sx > box[2]:
+        k = _clip_cell(cell, k, 1.0, 0.0, box[2] - sx, W)
+    if sy < box[1]:
+        k = _clip_cell(cell, k, 0.0, -1.0, sy - box[1], W)
+    if sy > box[3]:
+        k = _clip_cell(cell, k, 0.0, 1.0, box[3] - sy, W)
+    counts[i, 1] = k
+    store_polygon(polygons[i], TWO, cell, k, sx, sy)
+    ok = False
+    if k > 0:
+        _, gx, gy, ok = area_centroid(xs, ys, k)
+    if ok:
+        goals[i, 0] = sx + gx
+        goals[i, 1] = sy + gy
+        counts[i, 2] = GOAL_CENTROID
+        return
+    # Empty or zero-area V_i (ALGORITHM.md §3): aim at the point of S_i nearest p_e.
+    # It lies within ‖p_e − p_i‖ of p_e (p_i ∈ S_i), so S_i clipped to that square
+    # around p_e holds it, and holds p_i: that clipped set is the safe polygon.
+    counts[i, 2] = GOAL_DEGENERATE if k > 0 else GOAL_EMPTY
+    reach_e = math.sqrt((evader[0] - sx) ** 2 + (evader[1] - sy) ** 2) * (1.0 + 1e-9) + 1e-12
+    bb[0] = evader[0] - reach_e
+    bb[1] = evader[1] - reach_e
+    bb[2] = evader[0] + reach_e
+    bb[3] = evader[1] + reach_e
+    ks = _site_polygon(sx, sy, radii[i], nbr, nbr_radius, i, bb, radii[i], obstacles, seen, cand, W, cell)
+    counts[i, 0] = ks
+    store_polygon(polygons[i], ZERO, cell, ks, sx, sy)
+    if ks == 0:
+        # Unreachable from a collision-free state (S_i ∋ p_i); stay put, which is safe.
+        goals[i, 0] = sx
+        goals[i, 1] = sy
+        return
+    qx, qy, _ = closest_point_polygon(xs, ys, ZERO, ks, evader[0] - sx, evader[1] - sy)
+    goals[i, 0] = sx + qx
+    goals[i, 1] = sy + qy
+
+
+@njit(cache=True, error_model="numpy")
+def robot_neighbours(pursuers, radii, evaders, evader_radii, free):
+    """Every robot of a game of several evaders, for ``_site_polygon``: (n + m, 2)
+    positions, pursuers then evaders, and their radii as a pursuer's cell sees them —
+    r_i for pursuers, −1 (the unbuffered bisector of Eq. 12) for an evader still in the
+    game (``free``), and ``evader_radii`` (its held disc) for one that left it."""
+    n = pursuers.shape[0]
+    m = evaders.shape[0]
+    nbr = np.empty((n + m, 2))
+    nbr_radius = np.empty(n + m)
+    for i in range(n):
+        nbr_radius[i] = radii[i]
+        nbr[i, 0] = pursuers[i, 0]
+        nbr[i, 1] = pursuers[i, 1]
+    for k in range(m):
+        nbr_radius[n + k] = -1.0 if free[k] else evader_radii[k]
+        nbr[n + k, 0] = evaders[k, 0]
+        nbr[n + k, 1] = evaders[k, 1]
+    return nbr, nbr_radius
+
+
+@njit(cache=True, error_model="numpy")
+def pursuer_cells_multi_kernel(pursuers, radii, evaders, evader_radii, free, targets, boxes, obstacles):
+    """:func:`pursuer_cells_kernel` for several evaders: S_i is cut by every pursuer and
+    every evader (:func:`robot_neighbours`), V_i = S_i ∩ E_g with g = ``targets[i]`` the
+    evader pursuer i is assigned to and E_g = ``boxes[g]``.
+
+    pursuers : (n, 2) [m]; radii : (n,) [m]; evaders : (m, 2) [m]; evader_radii : (m,)
+    [m] the held discs of evaders out of the game; free : (m,) bool; targets : (n,)
+    int64 in [0, m); boxes : (m, 4) [m]. Returns the layout of
+    :func:`pursuer_cells_kernel` with K = ``max_vertices(n + m − 1, obstacles)``.
+    """
+    n = pursuers.shape[0]
+    m = evaders.shape[0]
+    K = max_vertices(n + m - 1, obstacle_count(obstacles))
+    polygons = np.empty((n, 4, K))
+    goals = np.empty((n, 2))
+    counts = np.zeros((n, 3), dtype=np.int64)
+    nbr, nbr_radius = robot_neighbours(pursuers, radii, evaders, evader_radii, free)
+    seen, cand, W, cell = clip_workspace(K, obstacles)
+    bb = np.empty(4)
+    for i in range(n):
+        g = targets[i]
+        _pursuer_cell(
+            i,
+            pursuers,
+            radii,
+            nbr,
+            nbr_radius,
+            evaders[g],
+            boxes[g],
+            obstacles,
+            seen,
+            cand,
+            W,
+            cell,
+            bb,
+            polygons,
+            goals,
+            counts,
+        )
     return polygons, goals, counts
 
 
@@ -329,6 +426,47 @@ def evader_cell_kernel(pursuers, evader, evader_radius, bound, obstacles, polygo
         gy += sy
     store_polygon(polygon, ZERO, cell, k, sx, sy)
     return k, gx, gy, ok
+
+
+@njit(cache=True, error_model="numpy")
+def evader_cells_multi_kernel(pursuers, evaders, radii, held, free, bound, obstacles, K):
+    """Every evader's cell in a game of several: unbuffered bisectors with every pursuer
+    (Eq. 12), separating lines buffered by the radii with every other evader (Eq. 10:
+    ``radii`` r_k for one in the game, its ``held`` disc for one out of it), obstacle
+    half-planes buffered by r_k, inside ``bound`` (4,) (the world box, Eq. 20).
+
+    pursuers : (n, 2) [m]; evaders : (m, 2) [m]; radii, held : (m,) [m]; free : (m,) bool;
+    obstacles : ``ObstacleSet.packed``; K ≥ ``max_vertices(n + m − 1, obstacles)``.
+    Returns polygons (m, 2, K) absolute, counts (m,) int64 and centroids (m, 2) (NaN for
+    an empty cell; the vertex mean for a zero-area one).
+    """
+    n = pursuers.shape[0]
+    m = evaders.shape[0]
+    nbr = np.empty((n + m, 2))
+    nbr_radius = np.empty(n + m)
+    for i in range(n):
+        nbr_radius[i] = -1.0
+        nbr[i, 0] = pursuers[i, 0]
+        nbr[i, 1] = pursuers[i, 1]
+    for k in range(m):
+        nbr_radius[n + k] = radii[k] if free[k] else held[k]
+        nbr[n + k, 0] = evaders[k, 0]
+        nbr[n + k, 1] = evaders[k, 1]
+    polygons = np.zeros((m, 2, K))
+    counts = np.zeros(m, dtype=np.int64)
+    centroids = np.full((m, 2), np.nan)
+    seen, cand, W, cell = clip_workspace(K, obstacles)
+    for k in range(m):
+        sx = evaders[k, 0]
+        sy = evaders[k, 1]
+        c = _site_polygon(sx, sy, radii[k], nbr, nbr_radius, n + k, bound, radii[k], obstacles, seen, cand, W, cell)
+        counts[k] = c
+        if c > 0:
+            _, gx, gy, _ = area_centroid(cell[0], cell[1], c)
+            centroids[k, 0] = sx + gx
+            centroids[k, 1] = sy + gy
+        store_polygon(polygons[k], ZERO, cell, c, sx, sy)
+    return polygons, counts, centroids
 
 
 @njit(cache=True, error_model="numpy")

@@ -1,7 +1,9 @@
 """Scenarios: the arena, the obstacles and both teams, validated once.
 
 A :class:`Scenario` is immutable; build variants with :func:`dataclasses.replace` and
-check them with :func:`validate`. :func:`scenario_from_dict` turns a YAML/JSON mapping
+check them with :func:`validate`. The evader side is one :class:`Team`: one robot
+(``evader:``) or several (``evaders:``, see :func:`scenario_from_dict`); ``end`` says when
+a game of several evaders ends (:data:`END_RULES`). :func:`scenario_from_dict` turns a YAML/JSON mapping
 into a Scenario and rejects every bad item with an :class:`~encircle.errors.InputError`
 naming it (``pursuers.positions[2]``, ``obstacles[4]``, ``world.xmax``).
 """
@@ -22,11 +24,13 @@ from .uncertainty import Uncertainty, uncertainty_from_dict
 
 __all__ = [
     "DYNAMICS",
+    "END_RULES",
     "MAX_STEPS",
     "Box",
     "Scenario",
     "Team",
     "check_dynamics",
+    "evader_name",
     "scenario_from_dict",
     "steps_for",
     "validate",
@@ -42,6 +46,13 @@ def check_dynamics(name: Any, where: str = "dynamics") -> str:
     if name not in DYNAMICS:
         raise InputError(f"{where}: unknown model {name!r}{suggest(str(name), DYNAMICS)}")
     return name
+
+
+#: When a game of several evaders ends (the ``end`` key). ``all-captured`` (the default):
+#: the pursuers win when every evader is captured, and the trial ends at the first escape.
+#: ``count``: an evader that escapes leaves the game like a captured one, and the trial
+#: goes on until none is left (or timeout); the metrics count how many were caught.
+END_RULES = ("all-captured", "count")
 
 
 #: The most steps one trial may take (max_time / dt): a bound on the work and on the
@@ -107,7 +118,9 @@ class Scenario:
     """Everything a trial needs but the strategies and the seed.
 
     ``world`` bounds the evader's cell (Eq. 20); leaving ``escape`` (when given) is an
-    escape; ``obstacles`` are convex CCW (k, 2) arrays.
+    escape; ``obstacles`` are convex CCW (k, 2) arrays. ``evader`` holds one robot, or
+    several (``evader.size`` > 1: every evader of the game, one strategy for all);
+    ``end`` is the rule of :data:`END_RULES` for several evaders.
     """
 
     name: str
@@ -124,6 +137,12 @@ class Scenario:
     uncertainty: Uncertainty | None = None
     #: Receding-horizon planner settings of the triple integrator (None: the defaults).
     mpc: MPCSettings | None = None
+    end: str = "all-captured"
+
+    @property
+    def evader_count(self) -> int:
+        """The number of evaders m (1 for the paper's game)."""
+        return self.evader.size
 
     @property
     def max_steps(self) -> int:
@@ -156,7 +175,7 @@ class Scenario:
             "capture_radius": self.capture_radius,
             "world": self.world.to_dict(),
             "pursuers": team(self.pursuers, False),
-            "evader": team(self.evader, True),
+            **({"evader": team(self.evader, True)} if self.evader.size == 1 else {"evaders": team(self.evader, False)}),
             "obstacles": [o.tolist() for o in self.obstacles],
             "dynamics": self.dynamics,
         }
@@ -168,14 +187,16 @@ class Scenario:
             d["uncertainty"] = self.uncertainty.to_dict()
         if self.mpc is not None and self.mpc.to_dict():
             d["mpc"] = self.mpc.to_dict()
+        if self.end != "all-captured":
+            d["end"] = self.end
         return d
 
 
 _TOP = {
-    "name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "obstacles",
-    "dynamics", "uncertainty", "mpc",
+    "name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "evaders",
+    "obstacles", "dynamics", "uncertainty", "mpc", "end",
 }
-_REQUIRED = ("dt", "max_time", "capture_radius", "world", "pursuers", "evader")
+_REQUIRED = ("dt", "max_time", "capture_radius", "world", "pursuers")
 _BOX = ("xmin", "ymin", "xmax", "ymax")
 _LIMITS = ("max_acceleration", "max_jerk", "max_turn_rate")
 _PURSUERS = {"radius", "max_speed", "positions", "strategy", "params", *_LIMITS}
@@ -221,6 +242,58 @@ def _limits(d: dict[str, Any], where: str) -> dict[str, Any]:
     return {k: number(d[k], f"{where}.{k}", positive=True) for k in _LIMITS if d.get(k) is not None}
 
 
+def _end_rule(v: Any) -> str:
+    if v not in END_RULES:
+        raise InputError(f"end: expected one of {', '.join(END_RULES)}, got {v!r}{suggest(str(v), END_RULES)}")
+    return v
+
+
+def _evader_team(d: dict[str, Any]) -> Team:
+    """The evader side: ``evader:`` (one robot) or ``evaders:`` — a team mapping like
+    ``pursuers:`` (``positions``, one ``radius`` or a list, ``max_speed``, ...), or a list of
+    ``evader:`` entries that share everything but ``position`` and ``radius``."""
+    if ("evader" in d) == ("evaders" in d):
+        raise InputError("evader: give exactly one of evader (one robot) or evaders (a list or a team)")
+    if "evader" in d:
+        ed = check_keys(d["evader"], "evader", _EVADER, ("radius", "max_speed", "position"))
+        return Team(
+            _point(ed["position"], "evader.position")[None, :],
+            _radii(ed["radius"], 1, "evader.radius"),
+            number(ed["max_speed"], "evader.max_speed", positive=True),
+            *_strategy_fields(ed, "evader"),
+            **_limits(ed, "evader"),
+        )
+    raw = d["evaders"]
+    if isinstance(raw, (list, tuple)):
+        if len(raw) == 0:
+            raise InputError("evaders: needs at least one evader")
+        needed = ("radius", "max_speed", "position")
+        entries = [check_keys(e, f"evaders[{k}]", _EVADER, needed) for k, e in enumerate(raw)]
+        for k, e in enumerate(entries[1:], 1):
+            for key in sorted(_EVADER - {"position", "radius"}):
+                if e.get(key) != entries[0].get(key):
+                    raise InputError(f"evaders[{k}].{key}: differs from evaders[0] (the evaders share one {key})")
+        ed = dict(entries[0])
+        ed["positions"] = [e["position"] for e in entries]
+        ed["radius"] = [e["radius"] for e in entries]
+        where = [f"evaders[{k}].position" for k in range(len(entries))]
+        radius_where = "evaders.radius"
+    else:
+        ed = check_keys(raw, "evaders", _PURSUERS, ("radius", "max_speed", "positions"))
+        if not isinstance(ed["positions"], (list, tuple)) or len(ed["positions"]) == 0:
+            raise InputError("evaders.positions: needs at least one evader")
+        where = [f"evaders.positions[{k}]" for k in range(len(ed["positions"]))]
+        radius_where = "evaders.radius"
+    pos = np.array([_point(p, w) for p, w in zip(ed["positions"], where)])
+    return Team(
+        pos,
+        _radii(ed["radius"], len(pos), radius_where),
+        number(ed["max_speed"], "evaders.max_speed", positive=True),
+        *_strategy_fields(ed, "evaders"),
+        **_limits(ed, "evaders"),
+    )
+
+
 def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
     """Parse and validate a scenario mapping (the YAML schema in the README)."""
     d = check_keys(d, "", _TOP, _REQUIRED)
@@ -240,14 +313,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         *_strategy_fields(pd, "pursuers"),
         **_limits(pd, "pursuers"),
     )
-    ed = check_keys(d["evader"], "evader", _EVADER, ("radius", "max_speed", "position"))
-    evader = Team(
-        _point(ed["position"], "evader.position")[None, :],
-        _radii(ed["radius"], 1, "evader.radius"),
-        number(ed["max_speed"], "evader.max_speed", positive=True),
-        *_strategy_fields(ed, "evader"),
-        **_limits(ed, "evader"),
-    )
+    evader = _evader_team(d)
     obs_raw = d.get("obstacles", []) or []
     if not isinstance(obs_raw, (list, tuple)):
         raise InputError(f"obstacles: expected a list of polygons, got {type(obs_raw).__name__}")
@@ -275,6 +341,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         description=str(d.get("description", "")),
         uncertainty=uncertainty_from_dict(d["uncertainty"]) if d.get("uncertainty") is not None else None,
         mpc=mpc_from_dict(d["mpc"]) if d.get("mpc") is not None else None,
+        end=_end_rule(d.get("end", "all-captured")),
     )
     if sc.mpc is not None and dyn != "triple":
         raise InputError(
@@ -285,42 +352,54 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
     return sc
 
 
+def evader_name(sc: Scenario, k: int) -> str:
+    """How errors name evader ``k``: ``evader.position`` alone, ``evaders[k]`` among several."""
+    return "evader.position" if sc.evader.size == 1 else f"evaders[{k}]"
+
+
 def validate(sc: Scenario) -> Scenario:
     """Check the start state; raise InputError naming the first offending item.
 
     Start-state rules: every robot clear of every obstacle by its radius, pursuers not
-    overlapping (d_ij ≥ r_i + r_j), the evader inside the world box (and the escape
-    window), and not already within capture range (d_c > r_c).
+    overlapping (d_ij ≥ r_i + r_j), nor evaders, every evader inside the world box (and
+    the escape window), and not already within capture range (d_c > r_c).
     """
     P, R = sc.pursuers.positions, sc.pursuers.radii
-    e, r_e = sc.evader.positions[0], float(sc.evader.radii[0])
-    if not sc.world.contains(e):
-        raise InputError(f"evader.position: {e.tolist()} is outside the world box {sc.world.to_dict()}")
-    if sc.escape is not None and not sc.escape.contains(e):
-        raise InputError(f"evader.position: {e.tolist()} starts outside the escape window")
+    E, RE = sc.evader.positions, sc.evader.radii
+    if sc.end not in END_RULES:
+        _end_rule(sc.end)
+    for k, e in enumerate(E):
+        if not sc.world.contains(e):
+            raise InputError(f"{evader_name(sc, k)}: {e.tolist()} is outside the world box {sc.world.to_dict()}")
+        if sc.escape is not None and not sc.escape.contains(e):
+            raise InputError(f"{evader_name(sc, k)}: {e.tolist()} starts outside the escape window")
     for o, poly in enumerate(sc.obstacles):
         for i, p in enumerate(P):
             d = signed_distance(poly, p)
             if d < R[i]:
                 what = "inside" if d < 0 else f"{d:.3g} m from (radius {R[i]:g})"
                 raise InputError(f"pursuers.positions[{i}]: {what} obstacles[{o}]")
-        d = signed_distance(poly, e)
-        if d < r_e:
-            what = "inside" if d < 0 else f"{d:.3g} m from (radius {r_e:g})"
-            raise InputError(f"evader.position: {what} obstacles[{o}]")
-    n = len(P)
-    for i in range(n):
-        for j in range(i + 1, n):
-            d = float(np.hypot(*(P[i] - P[j])))
-            if d < R[i] + R[j]:
-                raise InputError(
-                    f"pursuers.positions[{i}] and [{j}]: overlap ({d:.3g} m apart, radii sum {R[i] + R[j]:g})"
-                )
-    dc = np.hypot(*(P - e).T)
-    i = int(np.argmin(dc))
-    if dc[i] <= sc.capture_radius:
-        raise InputError(
-            f"pursuers.positions[{i}]: already within capture range of the evader "
-            f"({dc[i]:.3g} m ≤ capture_radius {sc.capture_radius:g})"
-        )
+        for k, e in enumerate(E):
+            d = signed_distance(poly, e)
+            if d < RE[k]:
+                what = "inside" if d < 0 else f"{d:.3g} m from (radius {RE[k]:g})"
+                raise InputError(f"{evader_name(sc, k)}: {what} obstacles[{o}]")
+    for X, RX, name in ((P, R, "pursuers.positions"), (E, RE, "evaders")):
+        n = len(X)
+        for i in range(n):
+            for j in range(i + 1, n):
+                d = float(np.hypot(*(X[i] - X[j])))
+                if d < RX[i] + RX[j]:
+                    raise InputError(
+                        f"{name}[{i}] and [{j}]: overlap ({d:.3g} m apart, radii sum {RX[i] + RX[j]:g})"
+                    )
+    for k, e in enumerate(E):
+        dc = np.hypot(*(P - e).T)
+        i = int(np.argmin(dc))
+        if dc[i] <= sc.capture_radius:
+            whom = "the evader" if len(E) == 1 else f"evaders[{k}]"
+            raise InputError(
+                f"pursuers.positions[{i}]: already within capture range of {whom} "
+                f"({dc[i]:.3g} m ≤ capture_radius {sc.capture_radius:g})"
+            )
     return sc
