@@ -6,7 +6,8 @@ imports another through it.
 
 - :class:`Observation`: positions at one step, as a side senses them.
 - :class:`Plan`: one side's goals and convex safe polygons for one step.
-- :func:`observe`: the Observation of positions, with d_e (Eq. 1) computed once.
+- :func:`observe`: the Observation of positions, with d_e (Eq. 1) computed once;
+  :func:`observe_several` for a game of several evaders.
 - :data:`DEFAULT_STRATEGIES`: the strategy each side runs when nothing else is named.
 """
 
@@ -28,6 +29,7 @@ __all__ = [
     "Plan",
     "Side",
     "observe",
+    "observe_several",
 ]
 
 Side = Literal["pursuer", "evader"]
@@ -45,6 +47,11 @@ class Observation:
     """Positions at time ``t`` [s] that a side plans on (global information, §II).
 
     pursuers : (n, 2) [m]; evader : (2,) [m]; encirclement_distance : d_e (Eq. 1) [m].
+
+    In a game of several evaders (None otherwise): evaders : (m, 2) [m], every evader;
+    free : (m,) bool, those still in the game; evader_radii : (m,) [m], the disc each
+    evader is kept clear by (its radius in the game, the disc it holds once out of it).
+    ``evader`` and d_e are then evader 0's; planners read ``evaders``.
     """
 
     t: float
@@ -52,11 +59,29 @@ class Observation:
     pursuers: np.ndarray
     evader: np.ndarray
     encirclement_distance: float
+    evaders: np.ndarray | None = None
+    free: np.ndarray | None = None
+    evader_radii: np.ndarray | None = None
+
+    @property
+    def several(self) -> bool:
+        """True in a game of several evaders."""
+        return self.evaders is not None
 
 
 def observe(t: float, step: int, pursuers: np.ndarray, evader: np.ndarray) -> Observation:
     """The Observation of ``pursuers`` (n, 2) and ``evader`` (2,) [m], with d_e (Eq. 1)."""
     return Observation(t, step, pursuers, evader, encirclement_distance(pursuers, evader[0], evader[1]))
+
+
+def observe_several(
+    t: float, step: int, pursuers: np.ndarray, evaders: np.ndarray, free: np.ndarray, evader_radii: np.ndarray
+) -> Observation:
+    """The Observation of a game of several evaders: ``evaders`` (m, 2) [m], ``free`` (m,)
+    bool and ``evader_radii`` (m,) [m] (see :class:`Observation`)."""
+    e = evaders[0]
+    d_e = encirclement_distance(pursuers, e[0], e[1])
+    return Observation(t, step, pursuers, e, d_e, evaders, free, evader_radii)
 
 
 @dataclass(frozen=True, eq=False)

@@ -24,6 +24,9 @@ which strategy a side runs  :func:`team_strategy`
 capture, escape, timeout    :func:`events`; a non-finite position stops the trial with
                             :class:`~encircle.errors.NonFiniteStateError`
 the recorded trajectory     :class:`Recorder`
+several evaders             :class:`World`: an evader captured (or, with ``end: count``,
+                            escaped) stops and leaves the game, keeping the disc it holds
+                            (:func:`held_radius`) in every cell; :func:`several_outcome`
 ==========================  ==================================================================
 
 State: the movers (each side's dynamic state, :class:`~encircle.control.base.Mover`), the
@@ -41,9 +44,9 @@ import numpy as np
 from numba import njit
 
 from ..control.base import Mover, SolverStats, make_mover
-from ..core import DEFAULT_STRATEGIES, Observation, Plan, Side, observe
-from ..errors import NonFiniteStateError
-from ..strategies.base import Strategy, make_strategy
+from ..core import DEFAULT_STRATEGIES, Observation, Plan, Side, observe, observe_several
+from ..errors import InputError, NonFiniteStateError
+from ..strategies.base import STRATEGIES, Strategy, make_strategy
 from ..world.scenario import Scenario, Team, steps_for
 from ..world.scene import Scene
 from ..world.uncertainty import Uncertainty, uncertainty_from_dict
@@ -56,10 +59,13 @@ __all__ = [
     "Recorder",
     "TrialRngs",
     "World",
+    "check_several",
     "event_code",
     "events",
+    "held_radius",
     "non_finite_error",
     "planner_scene",
+    "several_outcome",
     "team_strategy",
     "trial_rngs",
 ]
@@ -175,6 +181,47 @@ def event_code(pursuers, evader, capture_radius_sq, window, step, max_steps):
     return 0
 
 
+#: The state of each evader in a game of several (``World.status``).
+IN_GAME, CAPTURED, ESCAPED = 0, 1, 2
+
+
+def held_radius(pursuers: np.ndarray, radii: np.ndarray, evader: np.ndarray, radius: float) -> float:
+    """The disc [m] an evader keeps once it leaves the game: its radius, shrunk to the gap
+    the nearest pursuer leaves (min_i ‖p_i − p_e‖ − r_i, at least 0), so every pursuer
+    starts clear of it; the Eq. (10) lines with it then keep every pursuer clear, since
+    the held evader does not move."""
+    gap = float((np.hypot(*(pursuers - evader).T) - radii).min())
+    return min(radius, max(0.0, gap))
+
+
+def several_outcome(status: np.ndarray, end: str, step: int, max_steps: int) -> str:
+    """The outcome of a game of several evaders from each evader's ``status`` (m,)
+    (IN_GAME, CAPTURED, ESCAPED) under the ``end`` rule (``Scenario.end``): ``captured``
+    once every evader is caught; ``escaped`` at the first escape (``all-captured``), or
+    once none is left in the game and some escaped (``count``); else ``timeout`` at
+    ``max_steps``, else ``running``."""
+    if (status == CAPTURED).all():
+        return "captured"
+    if (status == ESCAPED).any() and (end == "all-captured" or not (status == IN_GAME).any()):
+        return "escaped"
+    return "timeout" if step >= max_steps else "running"
+
+
+def check_several(strategy: Strategy, scenario: Scenario) -> Strategy:
+    """``strategy``, if it plans for the scenario's evaders; a game of several evaders
+    needs a strategy that declares ``several_evaders``, else an InputError naming it."""
+    m = scenario.evader.size
+    if m > 1 and not strategy.several_evaders:
+        able = sorted(
+            k for k, v in STRATEGIES.items() if v.side == strategy.side and getattr(v.factory, "several_evaders", False)
+        )
+        raise InputError(
+            f"{strategy.side} strategy {strategy.name!r}: plans for one evader, the scenario has {m} "
+            f"(strategies for several: {', '.join(able)})"
+        )
+    return strategy
+
+
 class Recorder:
     """The trajectory of one trial, sample by sample, in arrays sized for ``max_steps``.
 
@@ -186,7 +233,19 @@ class Recorder:
     def __init__(self, movers: tuple[Mover, Mover], max_steps: int):
         size = max_steps + 1
         n = movers[0].positions.shape[0]
+        m = movers[1].positions.shape[0]
         self.movers = movers
+        #: Several evaders: every evader, its status, each pursuer's evader and each
+        #: evader's group phase and box per sample (None with one evader).
+        self.several: dict[str, np.ndarray] | None = None
+        if m > 1:
+            self.several = {
+                "evaders": np.empty((size, m, 2)),
+                "evader_status": np.zeros((size, m), dtype=np.int8),
+                "assignment": np.full((size, n), -1, dtype=np.int16),
+                "group_phase": np.full((size, m), -1, dtype=np.int8),
+                "group_box": np.full((size, m, 4), np.nan),
+            }
         self.pursuers = np.empty((size, n, 2))
         self.evader = np.empty((size, 2))
         self.encirclement_distance = np.empty(size)
@@ -209,12 +268,23 @@ class Recorder:
                     self.derivatives[f"{side}_{name}"][k] = value
         self.samples = k + 1
 
+    def sample_several(self, k: int, evaders: np.ndarray, status: np.ndarray) -> None:
+        """Record every evader and its status at sample ``k`` (several evaders)."""
+        assert self.several is not None
+        self.several["evaders"][k] = evaders
+        self.several["evader_status"][k] = status
+
     def plan(self, k: int, pursuer_plan: Plan) -> None:
-        """Record the phase and box of the pursuers' plan made at sample ``k``."""
+        """Record the phase and box of the pursuers' plan made at sample ``k`` (and, with
+        several evaders, the assignment and each group's phase and box)."""
         info = pursuer_plan.info
         self.phase[k] = info.get("phase", -1)
         if "box" in info:
             self.box[k] = info["box"]
+        if self.several is not None:
+            for key, info_key in (("assignment", "assignment"), ("group_phase", "phases"), ("group_box", "boxes")):
+                if info_key in info:
+                    self.several[key][k] = info[info_key]
 
     def trajectory(
         self, scenario: Scenario, cells: tuple[np.ndarray, ...] = (), meta: dict | None = None
@@ -231,6 +301,7 @@ class Recorder:
             cells=cells,
             meta=dict(meta or {}),
             **{k: (v[:T] if k.startswith("pursuer") else v[:T, 0]) for k, v in self.derivatives.items()},
+            **{k: v[:T] for k, v in (self.several or {}).items()},
         )
 
 
@@ -281,6 +352,16 @@ class World:
         )
         self.max_steps = sc.max_steps if max_time is None else steps_for(max_time, sc.dt)
         self._events = (sc.capture_radius**2, _NO_WINDOW if sc.escape is None else sc.escape.as_array())
+        #: Several evaders: each one's status (IN_GAME, CAPTURED, ESCAPED) and the disc it
+        #: is kept clear by (its planner radius, :func:`held_radius` once out of the game).
+        self.several = sc.evader.size > 1
+        if self.several:
+            if sc.dynamics != "single":
+                raise InputError(f"dynamics: several evaders run with the single integrator (got {sc.dynamics!r})")
+            if self.sensing is not None:
+                raise InputError("uncertainty: several evaders run with perfect sensing and actuation")
+        self.status = np.zeros(sc.evader.size, dtype=np.int8)
+        self.evader_radii = np.array(planned.evader.radii, dtype=np.float64)
         self.recorder = Recorder(self.movers, self.max_steps)
         self.step = 0
         self.outcome = "running"
@@ -299,6 +380,11 @@ class World:
     def evader(self) -> np.ndarray:
         """(2,) true evader position [m]."""
         return self.movers[1].positions[0]
+
+    @property
+    def evaders(self) -> np.ndarray:
+        """(m, 2) true positions of every evader [m]."""
+        return self.movers[1].positions
 
     @property
     def time(self) -> float:
@@ -327,6 +413,12 @@ class World:
         with :meth:`close_step` (or call :meth:`advance` for both)."""
         if self.outcome != "running":
             raise RuntimeError(f"the trial has ended ({self.outcome}); start a new World")
+        if self.several and (self.status != IN_GAME).any():
+            # Out of the game an evader stops, whatever its strategy planned.
+            goals = evader_plan.goals.copy()
+            out = self.status != IN_GAME
+            goals[out] = self.evaders[out]
+            evader_plan = dataclasses.replace(evader_plan, goals=goals)
         plans = (pursuer_plan, evader_plan)
         sensing = self.sensing
         if sensing is None:
@@ -354,6 +446,9 @@ class World:
         return self.close_step()
 
     def _sample(self) -> None:
+        if self.several:
+            self._sample_several()
+            return
         P, e = self.pursuers, self.evader
         self.truth = observe(self.time, self.step, P, e)
         self._observed = None
@@ -365,6 +460,30 @@ class World:
             self.outcome = "failed"  # unless the events say otherwise: a non-finite state raises
             self.outcome = _outcome(code, P, e, self.step, self.scenario.dt)
 
+    def _sample_several(self) -> None:
+        """:meth:`_sample` with several evaders: each evader still in the game is captured
+        (d_c ≤ r_c, Eq. 2) or escapes (leaves the window) by :func:`event_code`; one that
+        leaves the game keeps its :func:`held_radius`; the outcome is :func:`several_outcome`."""
+        P, E = self.pursuers, self.evaders
+        sc = self.scenario
+        if self.step > 0:
+            self.outcome = "failed"  # unless the events say otherwise: a non-finite state raises
+            for k in np.flatnonzero(self.status == IN_GAME):
+                code = event_code(P, E[k], *self._events, self.step, self.max_steps)
+                _outcome(code, P, E[k], self.step, sc.dt)  # raises on a non-finite position
+                if code in (1, 2):
+                    self.status[k] = CAPTURED if code == 1 else ESCAPED
+                    radii = self.scene.scenario.pursuers.radii
+                    self.evader_radii[k] = held_radius(P, radii, E[k], float(self.evader_radii[k]))
+            self.outcome = several_outcome(self.status, sc.end, self.step, self.max_steps)
+        else:
+            self.outcome = "timeout" if self.max_steps == 0 else "running"
+        free = self.status == IN_GAME
+        self.truth = observe_several(self.time, self.step, P, E, free, self.evader_radii.copy())
+        self._observed = None
+        self.recorder.sample(self.step, P, E[0], self.truth.encirclement_distance)
+        self.recorder.sample_several(self.step, E, self.status)
+
     # -- results ----------------------------------------------------------------------------
     def trajectory(self, meta: dict | None = None) -> Trajectory:
         """The trial so far; ``meta`` adds to the seed and the model; the cells of the last
@@ -372,8 +491,8 @@ class World:
         cells: tuple[np.ndarray, ...] = ()
         if self.plans is not None:
             p_plan, e_plan = self.plans
-            n = self.scenario.pursuers.size
-            cells = (*(p_plan.cell_polygon(i) for i in range(n)), e_plan.cell_polygon(0))
+            n, m = self.scenario.pursuers.size, self.scenario.evader.size
+            cells = (*(p_plan.cell_polygon(i) for i in range(n)), *(e_plan.cell_polygon(k) for k in range(m)))
         base = {"seed": self.seed, "dynamics": self.scenario.dynamics}
         return self.recorder.trajectory(self.scenario, cells, base | dict(meta or {}))
 

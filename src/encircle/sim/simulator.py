@@ -24,7 +24,7 @@ from ..metrics import Metrics, compute_metrics
 from ..strategies.base import Strategy
 from ..world.scenario import Scenario
 from ..world.uncertainty import Uncertainty
-from .loop import World, team_strategy
+from .loop import World, check_several, team_strategy
 from .trajectory import Trajectory
 
 __all__ = ["Result", "simulate"]
@@ -92,8 +92,8 @@ def simulate(
 
         scenario = load_scenario(scenario, seed=seed)
     strategies = (
-        team_strategy(pursuers, scenario.pursuers, "pursuer", pursuer_params),
-        team_strategy(evader, scenario.evader, "evader", evader_params),
+        check_several(team_strategy(pursuers, scenario.pursuers, "pursuer", pursuer_params), scenario),
+        check_several(team_strategy(evader, scenario.evader, "evader", evader_params), scenario),
     )
     world = World(scenario, seed=seed, dynamics=dynamics, uncertainty=uncertainty, max_time=max_time)
     for strategy, rng in zip(strategies, (world.rngs.pursuer, world.rngs.evader)):

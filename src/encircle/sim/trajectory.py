@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import InputError
 from ..world.scenario import Scenario, scenario_from_dict
 
-__all__ = ["DERIVATIVE_FIELDS", "Trajectory", "load_trajectory"]
+__all__ = ["DERIVATIVE_FIELDS", "SEVERAL_FIELDS", "Trajectory", "load_trajectory"]
 
 #: Optional per-sample arrays of models with more state than positions.
 DERIVATIVE_FIELDS = (
@@ -22,6 +22,9 @@ DERIVATIVE_FIELDS = (
     "pursuer_headings",
     "evader_headings",
 )
+
+#: Per-sample arrays of a game of several evaders (None with one evader).
+SEVERAL_FIELDS = ("evaders", "evader_status", "assignment", "group_phase", "group_box")
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,6 +43,13 @@ class Trajectory:
     pursuer_accelerations / evader_accelerations [m/s²] (triple integrator);
     pursuer_headings (T+1, n) / evader_headings (T+1,) [rad] (unicycle). A sample's
     velocity is the model's at the end of the step into it (0 at t = 0).
+
+    A game of several (m) evaders also records (None otherwise): evaders (T+1, m, 2) [m]
+    (``evader`` is then evader 0's); evader_status (T+1, m) int8, 0 in the game,
+    1 captured, 2 escaped; assignment (T+1, n) int16, the evader each pursuer's plan
+    at that sample was for (−1: none recorded); group_phase (T+1, m) int8 and
+    group_box (T+1, m, 4), the phase and E of each evader's group. ``cells`` then
+    holds n + m arrays.
     """
 
     scenario: Scenario
@@ -57,6 +67,16 @@ class Trajectory:
     evader_accelerations: np.ndarray | None = None
     pursuer_headings: np.ndarray | None = None
     evader_headings: np.ndarray | None = None
+    evaders: np.ndarray | None = None
+    evader_status: np.ndarray | None = None
+    assignment: np.ndarray | None = None
+    group_phase: np.ndarray | None = None
+    group_box: np.ndarray | None = None
+
+    @property
+    def evader_positions(self) -> np.ndarray:
+        """(T+1, m, 2) every evader's positions [m] (m = 1: ``evader`` as one column)."""
+        return self.evaders if self.evaders is not None else self.evader[:, None, :]
 
     @property
     def steps(self) -> int:
@@ -76,7 +96,7 @@ class Trajectory:
             "meta": np.array(json.dumps(self.meta)),
         }
         arrays |= {f"cell_{i}": c for i, c in enumerate(self.cells)}
-        arrays |= {k: v for k in DERIVATIVE_FIELDS if (v := getattr(self, k)) is not None}
+        arrays |= {k: v for k in DERIVATIVE_FIELDS + SEVERAL_FIELDS if (v := getattr(self, k)) is not None}
         np.savez_compressed(path, **arrays)  # type: ignore[arg-type]  # the stub types a keyword allow_pickle
 
 
@@ -103,5 +123,5 @@ def load_trajectory(path: str | Path) -> Trajectory:
         box=data.get("box", np.full((T, 4), np.nan)),
         cells=tuple(data[f"cell_{i}"] for i in range(ncell)),
         meta=json.loads(str(data["meta"])) if "meta" in data else {},
-        **{k: data[k] for k in DERIVATIVE_FIELDS if k in data},
+        **{k: data[k] for k in DERIVATIVE_FIELDS + SEVERAL_FIELDS if k in data},
     )

@@ -8,10 +8,20 @@ descent of the cell's area for that pursuer; a pursuer with no shared edge heads
 at the evader. The references work in free space, so V_e ignores obstacles; each step is
 projected into S_i (:mod:`encircle.strategies.safety`), ``safe=false`` runs it raw.
 
+Several evaders (Pierson, Wang, Schwager, "Intercepting rogue robots: an algorithm for
+capturing multiple evaders with multiple pursuers", RA-L 2017): each evader's cell is its
+Voronoi cell among every robot (bisectors with every pursuer and every other evader,
+world box); the gradient of its area with respect to a pursuer lies along the normal of
+their shared edge, with the edge's length, so each pursuer steps toward the midpoint of
+that edge. A pursuer that shares edges with several evaders' cells works on the nearest
+of them; one that shares none heads at the nearest evader still in the game.
+
 =========================================  ===============================================
 V_e (bisectors, world box)                 ``cells.evader_cell_kernel`` with no obstacles
 edge of V_e on the bisector of (p_i, p_e)  :func:`shared_edges`: vertices with |a·v − b| ≤ tol
 goal (a + b)/2, else p_e                   :meth:`AreaMinimisation.desired`
+several evaders: cells, nearest neighbour  ``cells.evader_cells_multi_kernel`` (no obstacles,
+                                           no buffers), :meth:`AreaMinimisation._desired_several`
 =========================================  ===============================================
 """
 
@@ -19,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cells import evader_cell_kernel
+from ..cells import evader_cell_kernel, evader_cells_multi_kernel
 from ..core import Observation
 from ..geometry.obstacles import pack_obstacles
 from ..world.scene import Scene
@@ -80,13 +90,38 @@ class AreaMinimisation(ProjectedPursuer):
 
     name = "am"
     summary = "area minimisation: toward the midpoint of the edge shared with the evader's cell (baseline)"
+    several_evaders = True
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
         self._world = scene.scenario.world.as_array()
 
     def desired(self, obs: Observation):
+        if obs.several:
+            return self._desired_several(obs)
         cell = evader_voronoi_cell(obs.pursuers, obs.evader, self._world)
         shares, mids = shared_edges(obs.pursuers, obs.evader, cell)
         targets = np.where(shares[:, None], mids, obs.evader[None, :])
         return step_toward(obs.pursuers, targets, self._reach)
+
+    def _desired_several(self, obs: Observation):
+        """Each pursuer toward the midpoint of its edge with the nearest evader whose
+        Voronoi cell it shares an edge with, else at the nearest evader in the game."""
+        assert obs.evaders is not None and obs.free is not None
+        P, E, free = obs.pursuers, obs.evaders, obs.free
+        m = len(E)
+        zero = np.zeros(m)
+        K = self.scene.max_vertices
+        cells, counts, _ = evader_cells_multi_kernel(P, E, zero, zero, free, self._world, _NO_OBSTACLES.packed, K)
+        dist = np.hypot(*(P[:, None, :] - E[None, :, :]).transpose(2, 0, 1))  # (n, m)
+        chosen = np.argmin(np.where(free[None, :], dist, np.inf), axis=1)  # no shared edge: the nearest
+        targets = E[chosen].copy()
+        edge_dist = np.full(len(P), np.inf)
+        for k in np.flatnonzero(free):
+            shares, mids = shared_edges(P, E[k], cells[k, :, : counts[k]].T)
+            better = shares & (dist[:, k] < edge_dist)
+            targets[better] = mids[better]
+            edge_dist[better] = dist[better, k]
+            chosen[better] = k
+        self.assignment = chosen
+        return step_toward(P, targets, self._reach)

@@ -42,6 +42,8 @@ class Strategy:
     name: ClassVar[str]
     side: ClassVar[Side]
     summary: ClassVar[str] = ""
+    #: Plans for a game of several evaders (``Observation.several``); others refuse one.
+    several_evaders: ClassVar[bool] = False
 
     @dataclass(frozen=True)
     class Params:

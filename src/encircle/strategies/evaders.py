@@ -12,17 +12,25 @@ inside it, so the evader never hits an obstacle either.
 ``waypoints``               visits ``points`` in order (``loop`` to cycle)
 ==========================  ==========================================================
 Goals off the cell are projected onto it (its closest point).
+
+Several evaders (``several_evaders``: all but ``random-walk`` and ``waypoints``, whose
+state is one evader's, and ``predictive``): each evader still in the game plans as if
+alone (the policy's wish from that evader's own Observation) on its own cell, which is
+also cut by Eq. (10) lines buffered by the radii with every other evader
+(:func:`encircle.cells.evader_cells_multi_kernel`), so evaders never collide either.
+An evader out of the game stays put.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from ..cells import evader_cell_kernel, project_into
-from ..core import Observation, Plan
+from ..cells import evader_cell_kernel, evader_cells_multi_kernel, project_into
+from ..core import Observation, Plan, observe
 from ..errors import InputError
 from ..world.scene import Scene
 from .base import Strategy, register
@@ -34,11 +42,14 @@ class EvaderStrategy(Strategy):
     """Shared machinery: the evader's cell and projection of a wish onto it."""
 
     side = "evader"
+    #: Plans for several evaders (each one's wish from its own Observation).
+    several_evaders: ClassVar[bool] = True
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
         sc = scene.scenario
         self._radius = float(sc.evader.radii[0])
+        self._radii = np.ascontiguousarray(sc.evader.radii, dtype=np.float64)
         self._world = sc.world.as_array()
         self._step_length = sc.evader.max_speed * sc.dt
 
@@ -47,6 +58,8 @@ class EvaderStrategy(Strategy):
         raise NotImplementedError  # pragma: no cover
 
     def plan(self, obs: Observation) -> Plan:
+        if obs.several:
+            return self._plan_several(obs)
         cell = np.empty((1, 2, self.scene.max_vertices))
         k, gx, gy, _ = evader_cell_kernel(
             obs.pursuers, obs.evader, self._radius, self._world, self.scene.packed, cell[0]
@@ -55,6 +68,28 @@ class EvaderStrategy(Strategy):
         # The cell contains the evader: the projected goal keeps the step inside it.
         goal = project_into(cell[0], k, obs.evader, np.asarray(goal, dtype=np.float64))
         return Plan(goal[None, :], cell, np.array([k]))
+
+    def _plan_several(self, obs: Observation) -> Plan:
+        """Every evader's cell and goal: the policy's wish on each one in the game, the
+        evader's own position for one out of it."""
+        assert obs.evaders is not None and obs.free is not None and obs.evader_radii is not None
+        E = obs.evaders
+        cells, counts, centroids = evader_cells_multi_kernel(
+            obs.pursuers,
+            E,
+            self._radii,
+            obs.evader_radii,
+            obs.free,
+            self._world,
+            self.scene.packed,
+            self.scene.max_vertices,
+        )
+        goals = E.copy()
+        for k in np.flatnonzero(obs.free):
+            own = observe(obs.t, obs.step, obs.pursuers, E[k])
+            wish = np.asarray(self.wish(own, centroids[k]), dtype=np.float64)
+            goals[k] = project_into(cells[k], counts[k], E[k], wish)
+        return Plan(goals, cells, counts)
 
 
 @register
@@ -93,6 +128,7 @@ class RandomWalk(EvaderStrategy):
     """A correlated random walk: the heading turns by N(0, turn_sigma²) [rad] each step."""
 
     name = "random-walk"
+    several_evaders = False  # one heading
     summary = "correlated random walk at full speed (heading noise turn_sigma per step)"
 
     @dataclass(frozen=True)
@@ -129,6 +165,7 @@ class Waypoints(EvaderStrategy):
     """Visits ``points`` in order at full speed; ``loop`` cycles, otherwise it stops at the last."""
 
     name = "waypoints"
+    several_evaders = False  # one route
     summary = "visits the scripted points in order (param points=[[x,y],...], loop=true|false)"
 
     @dataclass(frozen=True)

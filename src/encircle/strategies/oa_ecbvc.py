@@ -9,6 +9,12 @@ Eqs. (13)–(14) goal C_i     area centroid of V_i, in the same kernel
 Eq. (15) shrinking E        :meth:`OAECBVC._box_half` (capture phase)
 §4 encircled                d_e < 0 (``Observation.encirclement_distance``, Eq. 1)
 §4 losing encirclement      d_e > ``loss_hysteresis`` while capturing → back to Eq. (8)
+several evaders             :meth:`OAECBVC._plan_several`: pursuers assigned to evaders
+                            (:class:`~encircle.strategies.assignment.Assigner`); each
+                            group runs :meth:`OAECBVC._box_half` (Eqs. 8, 15, phases) over
+                            its own pursuers and evader, in its own state;
+                            V_i = S_i ∩ E_g, S_i cut by every robot
+                            (:func:`encircle.cells.pursuer_cells_multi_kernel`)
 ==========================  ============================================================
 
 The shrink step D (undefined in the paper) is a parameter: ``shrink="speed"`` uses
@@ -24,10 +30,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cells import eq8_half, pursuer_cells_kernel
-from ..core import Observation, Plan
+from ..cells import eq8_half, pursuer_cells_kernel, pursuer_cells_multi_kernel
+from ..core import Observation, Plan, observe
 from ..errors import InputError
 from ..world.scene import Scene
+from .assignment import Assigner
 from .base import Strategy, register
 
 __all__ = ["CAPTURING", "ENCIRCLING", "OAECBVC"]
@@ -42,6 +49,7 @@ class OAECBVC(Strategy):
     name = "oa-ecbvc"
     side = "pursuer"
     summary = "OA-ECBVC: move to the centroid of S_i ∩ E; shrink E once encircled (the paper)"
+    several_evaders = True
 
     @dataclass(frozen=True)
     class Params:
@@ -52,13 +60,20 @@ class OAECBVC(Strategy):
         none (the paper); default 0.5 m, chosen by measurement (benchmarks/fig5.py
         --floor-study). Without it, E can collapse to a segment when every pursuer
         reaches the evader's x or y: the cells become segments and the team can
-        freeze in a line behind an obstacle."""
+        freeze in a line behind an obstacle.
+
+        Several evaders (:mod:`~encircle.strategies.assignment`): min_group: pursuers
+        per chased evader while enough remain [-]; reassign_hysteresis: the fraction
+        by which a new assignment must shorten the total pursuer–evader distance to
+        replace the current one (1: reassign only when an evader leaves the game)."""
 
         shrink: str = "speed"
         shrink_gain: float = 1.0
         min_box_half: float | None = None
         loss_hysteresis: float = 0.05
         encircle_min_half: float | None = 0.5
+        min_group: int = 3
+        reassign_hysteresis: float = 0.2
 
         def __post_init__(self):
             if self.shrink not in ("speed", "displacement"):
@@ -71,6 +86,10 @@ class OAECBVC(Strategy):
                 raise InputError(f"encircle_min_half: must be positive, got {self.encircle_min_half}")
             if not self.loss_hysteresis >= 0:
                 raise InputError(f"loss_hysteresis: must be non-negative, got {self.loss_hysteresis}")
+            if not self.min_group >= 1:
+                raise InputError(f"min_group: must be at least 1, got {self.min_group}")
+            if not 0 <= self.reassign_hysteresis <= 1:
+                raise InputError(f"reassign_hysteresis: must be in [0, 1], got {self.reassign_hysteresis}")
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
@@ -83,6 +102,10 @@ class OAECBVC(Strategy):
         self.half = eq8_half(sc.pursuers.positions, sc.evader.positions[0])
         self._speed_step = self.params.shrink_gain * sc.pursuers.max_speed * sc.dt
         self._previous: np.ndarray | None = None
+        #: Several evaders: the assignment, and one OAECBVC per chased evader holding its
+        #: group's phase and box (its members, to restart the displacement shrink).
+        self._assigner = Assigner(self.params.min_group, self.params.reassign_hysteresis)
+        self._groups: dict[int, tuple[OAECBVC, np.ndarray]] = {}
 
     def _shrink_step(self, pursuers: np.ndarray) -> float:
         if self.params.shrink == "speed" or self._previous is None:
@@ -111,6 +134,8 @@ class OAECBVC(Strategy):
         return self.half
 
     def plan(self, obs: Observation) -> Plan:
+        if obs.several:
+            return self._plan_several(obs)
         hx, hy = self._box_half(obs)
         if self.params.shrink == "displacement":
             self._previous = obs.pursuers.copy()
@@ -119,3 +144,46 @@ class OAECBVC(Strategy):
         polygons, goals, counts = pursuer_cells_kernel(obs.pursuers, self._radii, e, box, self._obstacles)
         info = {"phase": self.phase, "box": box, "goal_flags": counts[:, 2]}
         return Plan(goals, polygons[:, 0:2], counts[:, 0], polygons[:, 2:4], counts[:, 1], info)
+
+    def _plan_several(self, obs: Observation) -> Plan:
+        """One step with several evaders: assign, then each group's box and phase by
+        :meth:`_box_half` on the group's own Observation, then every cell at once."""
+        assert obs.evaders is not None and obs.free is not None and obs.evader_radii is not None
+        E = obs.evaders
+        targets = self._assigner(obs.pursuers, E, obs.free)
+        m = len(E)
+        boxes = np.full((m, 4), np.nan)
+        phases = np.full(m, -1, dtype=np.int8)
+        groups: dict[int, tuple[OAECBVC, np.ndarray]] = {}
+        for k in np.unique(targets).tolist():
+            members = targets == k
+            group, known = self._groups.get(k) or (self._group(), members)
+            if not np.array_equal(members, known):
+                group._previous = None  # the displacement shrink restarts with the new members
+            P = obs.pursuers[members]
+            hx, hy = group._box_half(observe(obs.t, obs.step, P, E[k]))
+            if self.params.shrink == "displacement":
+                group._previous = P.copy()
+            e = E[k]
+            boxes[k] = (e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy)
+            phases[k] = group.phase
+            groups[k] = (group, members)
+        self._groups = groups  # groups of evaders no longer chased are dropped
+        polygons, goals, counts = pursuer_cells_multi_kernel(
+            obs.pursuers, self._radii, E, obs.evader_radii, obs.free, targets, boxes, self._obstacles
+        )
+        info = {
+            "phase": int(phases[0]),
+            "box": boxes[0],
+            "goal_flags": counts[:, 2],
+            "assignment": targets.copy(),
+            "phases": phases,
+            "boxes": boxes,
+        }
+        return Plan(goals, polygons[:, 0:2], counts[:, 0], polygons[:, 2:4], counts[:, 1], info)
+
+    def _group(self) -> OAECBVC:
+        """A fresh group state: an OAECBVC with these parameters, reset on this scene."""
+        group = OAECBVC(self.params)
+        group.reset(self.scene, self.rng)
+        return group

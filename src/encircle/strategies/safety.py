@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..cells import _site_polygon, clip_workspace, max_vertices, pursuer_neighbours, store_polygon
+from ..cells import _site_polygon, clip_workspace, max_vertices, pursuer_neighbours, robot_neighbours, store_polygon
 from ..core import Observation, Plan
 from ..errors import InputError
 from ..geometry._kernels import ZERO, closest_point_polygon
@@ -35,7 +35,7 @@ from ..geometry.obstacles import obstacle_count
 from ..world.scene import Scene
 from .base import Strategy
 
-__all__ = ["ProjectedPursuer", "safe_steps_kernel", "step_toward"]
+__all__ = ["ProjectedPursuer", "safe_steps_kernel", "safe_steps_multi_kernel", "step_toward"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -57,11 +57,32 @@ def safe_steps_kernel(pursuers, radii, evader, reach, desired, obstacles):
     inside; p_i when the polygon is empty, which a collision-free state never gives).
     """
     n = pursuers.shape[0]
-    K = max_vertices(n, obstacle_count(obstacles))
+    nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
+    return _safe_steps(
+        pursuers, radii, nbr, nbr_radius, max_vertices(n, obstacle_count(obstacles)), reach, desired, obstacles
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def safe_steps_multi_kernel(pursuers, radii, evaders, evader_radii, free, reach, desired, obstacles):
+    """:func:`safe_steps_kernel` in a game of several evaders: S_i is cut by every pursuer
+    and every evader (``cells.robot_neighbours``: unbuffered bisectors with the evaders
+    in the game, buffered lines with the held discs ``evader_radii`` of those out of it).
+    evaders : (m, 2) [m]; evader_radii : (m,) [m]; free : (m,) bool. K =
+    ``cells.max_vertices(n + m − 1, m_obstacles)``."""
+    n = pursuers.shape[0]
+    nbr, nbr_radius = robot_neighbours(pursuers, radii, evaders, evader_radii, free)
+    K = max_vertices(n + evaders.shape[0] - 1, obstacle_count(obstacles))
+    return _safe_steps(pursuers, radii, nbr, nbr_radius, K, reach, desired, obstacles)
+
+
+@njit(cache=True, error_model="numpy")
+def _safe_steps(pursuers, radii, nbr, nbr_radius, K, reach, desired, obstacles):
+    """The loop of :func:`safe_steps_kernel` over the pursuers, cut by the robots ``nbr``."""
+    n = pursuers.shape[0]
     polygons = np.zeros((n, 2, K))
     counts = np.zeros(n, dtype=np.int64)
     goals = np.empty((n, 2))
-    nbr, nbr_radius = pursuer_neighbours(pursuers, radii, evader)
     seen, cand, W, cell = clip_workspace(K, obstacles)
     bb = np.empty(4)
     for i in range(n):
@@ -140,6 +161,9 @@ class ProjectedPursuer(Strategy):
         self._reach = float(sc.pursuers.max_speed * self._horizon)
         self._obstacles = scene.packed
         self._K = scene.max_vertices
+        #: Several evaders: (n,) the evader each pursuer went for in the last
+        #: :meth:`desired` (laws for several evaders set it), else None.
+        self.assignment: np.ndarray | None = None
 
     def desired(self, obs: Observation) -> np.ndarray:
         """(n, 2) where each pursuer would like to be one look-ahead from now, within
@@ -148,11 +172,19 @@ class ProjectedPursuer(Strategy):
 
     def plan(self, obs: Observation) -> Plan:
         want = np.ascontiguousarray(self.desired(obs), dtype=np.float64)
+        # Several evaders: the evader each pursuer's law went for this step, if it says.
+        extra = {"assignment": self.assignment} if obs.several and self.assignment is not None else {}
         if not self.params.safe:
             safe, k = _box_polygons(obs.pursuers, self._reach * (1.0 + 1e-9), self._K)
-            return Plan(want, safe, k, info={"projected": np.zeros(len(want), dtype=bool)})
-        polygons, counts, goals = safe_steps_kernel(
-            obs.pursuers, self._radii, obs.evader, self._reach, want, self._obstacles
-        )
+            return Plan(want, safe, k, info={"projected": np.zeros(len(want), dtype=bool)} | extra)
+        if obs.several:
+            assert obs.evaders is not None and obs.free is not None and obs.evader_radii is not None
+            polygons, counts, goals = safe_steps_multi_kernel(
+                obs.pursuers, self._radii, obs.evaders, obs.evader_radii, obs.free, self._reach, want, self._obstacles
+            )
+        else:
+            polygons, counts, goals = safe_steps_kernel(
+                obs.pursuers, self._radii, obs.evader, self._reach, want, self._obstacles
+            )
         moved = np.hypot(*(goals - want).T) > 1e-12 * max(1.0, math.hypot(*obs.evader))
-        return Plan(goals, polygons, counts, info={"projected": moved})
+        return Plan(goals, polygons, counts, info={"projected": moved} | extra)

@@ -91,6 +91,7 @@ class Predictive(EvaderStrategy):
     among the pursuers extrapolated ``horizon`` seconds at their last velocity."""
 
     name = "predictive"
+    several_evaders = False  # one memory of the pursuers' last positions, updated per wish
     summary = "toward the centroid of its cell among the pursuers extrapolated over a horizon (param horizon [s])"
 
     @dataclass(frozen=True)

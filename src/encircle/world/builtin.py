@@ -1,5 +1,6 @@
 """Built-in scenarios: ``forest`` (Fig. 3) and its random layouts ``forest-random``,
-``fig5`` (Fig. 5), ``open``, ``large-world`` (Fig. 5's layout, a 100 m world), ``tunnel`` (Fig. 7).
+``fig5`` (Fig. 5), ``open``, ``large-world`` (Fig. 5's layout, a 100 m world), ``tunnel`` (Fig. 7),
+and games of several evaders: ``multi`` (a fixed layout) and ``multi-fig5`` (random per seed).
 
 Each is a function ``build(seed, **params) -> Scenario`` registered with its parameters.
 Random layouts draw from ``numpy.random.default_rng(seed)`` only, so a (name, seed,
@@ -50,7 +51,7 @@ class BuiltinScenario:
             default = self.params[k][0]
             if isinstance(default, int) and not isinstance(default, bool):
                 merged[k] = n = number(v, f"{where}.{k}", integer=True, non_negative=True)
-                low, high = (1 if k == "pursuers" else 0), MAX_COUNTS.get(k, n)
+                low, high = (1 if k in ("pursuers", "evaders") else 0), MAX_COUNTS.get(k, n)
                 if not low <= n <= high:
                     number(n, f"{where}.{k}", integer=True, at_least=low, at_most=high)  # raises, naming it
         return merged
@@ -58,7 +59,7 @@ class BuiltinScenario:
 
 #: The largest generated team and obstacle count (a bound on the work, checked before
 #: placing anything): more do not fit the built-in arenas.
-MAX_COUNTS = {"pursuers": 32, "obstacles": 64}
+MAX_COUNTS = {"pursuers": 32, "obstacles": 64, "evaders": 8}
 
 BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {}
 
@@ -204,8 +205,73 @@ def _large_world(seed: int, obstacles: int, pursuers: int) -> Scenario:
     return replace(small, name=f"large-world-{obstacles}", world=LARGE_WORLD)
 
 
+def _place_several(rng, lo, hi, n, m, radius, capture_radius, evader_gap):
+    """Rejection-sample n pursuers and m evaders in [lo, hi]²: no two robots overlapping,
+    every evader beyond capture range (+0.1 m) and the evaders ``evader_gap`` [m] apart."""
+    for _ in range(10_000):
+        P = rng.uniform(lo, hi, size=(n, 2))
+        E = rng.uniform(lo, hi, size=(m, 2))
+        d = np.hypot(*(P[:, None] - P[None]).transpose(2, 0, 1))
+        np.fill_diagonal(d, np.inf)
+        de = np.hypot(*(E[:, None] - E[None]).transpose(2, 0, 1))
+        np.fill_diagonal(de, np.inf)
+        reach = np.hypot(*(P[:, None] - E[None]).transpose(2, 0, 1))
+        if d.min() >= 2 * radius + 0.1 and de.min() >= evader_gap and reach.min() > capture_radius + 0.1:
+            return P, E
+    raise InputError(f"cannot place {n} pursuers and {m} evaders of radius {radius:g} m in the arena")
+
+
+@_register(
+    "multi-fig5",
+    "several evaders: pursuers and evaders random in [7,13]² of fig5's 20 m arena, random obstacles per seed",
+    {
+        "obstacles": (16, "number of random convex obstacles"),
+        "pursuers": (8, "number of pursuers"),
+        "evaders": (2, "number of evaders"),
+    },
+    seeded=True,
+)
+def _multi_fig5(seed: int, obstacles: int, pursuers: int, evaders: int) -> Scenario:
+    rng = np.random.default_rng(seed)
+    world = Box(0.0, 0.0, 20.0, 20.0)
+    P, E = _place_several(rng, 7.0, 13.0, pursuers, evaders, SIM["radius"], SIM["capture_radius"], 2.0)
+    obs = _scatter_obstacles(rng, obstacles, world, np.vstack([P, E]), SIM["radius"] + 0.25, (0.4, 1.0))
+    return _sim_scenario(f"multi-fig5-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, E, obs, 120.0)
+
+
+# ``multi``: the pursuers start in two rows in the middle of the arena, one evader to the
+# north-west and one to the south-east; 16 trees laid out once with a fixed generator.
+_MULTI_PURSUERS = [
+    [8.0, 9.0],
+    [9.5, 9.0],
+    [11.0, 9.0],
+    [12.5, 9.0],
+    [8.0, 11.0],
+    [9.5, 11.0],
+    [11.0, 11.0],
+    [12.5, 11.0],
+]
+_MULTI_EVADERS = [[5.0, 15.0], [15.5, 5.0]]
+
+
+@_register(
+    "multi",
+    "several evaders: 8 pursuers in the middle of a 20 m arena, 2 evaders, 16 convex obstacles",
+    {},
+    seeded=False,
+)
+def _multi(seed: int) -> Scenario:
+    world = Box(0.0, 0.0, 20.0, 20.0)
+    P, E = np.array(_MULTI_PURSUERS), np.array(_MULTI_EVADERS)
+    obs = _scatter_obstacles(np.random.default_rng(5), 16, world, np.vstack([P, E]), 0.6, (0.5, 1.1))
+    return _sim_scenario("multi", world, Box(0.1, 0.1, 19.9, 19.9), P, E, obs, 120.0)
+
+
 def _sim_scenario(name, world, escape, P, e, obs, max_time) -> Scenario:
+    """The paper's robots (:data:`SIM`) at ``P`` (n, 2) and the evader(s) at ``e``
+    ((2,) for one, (m, 2) for several)."""
     n = len(P)
+    E = np.asarray(e, float).reshape(-1, 2)
     return Scenario(
         name=name,
         dt=SIM["dt"],
@@ -214,7 +280,7 @@ def _sim_scenario(name, world, escape, P, e, obs, max_time) -> Scenario:
         world=world,
         escape=escape,
         pursuers=Team(np.asarray(P, float), np.full(n, SIM["radius"]), SIM["pursuer_speed"]),
-        evader=Team(np.asarray(e, float)[None, :], np.array([SIM["radius"]]), SIM["evader_speed"]),
+        evader=Team(E, np.full(len(E), SIM["radius"]), SIM["evader_speed"]),
         obstacles=tuple(np.asarray(o, float) for o in obs),
     )
 

@@ -24,7 +24,8 @@ class Scene:
     @classmethod
     def from_scenario(cls, scenario: Scenario) -> Scene:
         obs = pack_obstacles(scenario.obstacles)
-        return cls(scenario, obs, max_vertices(scenario.pursuers.size, obs.count))
+        # Every robot but the cell's own cuts it: n + m − 1 others (n with one evader).
+        return cls(scenario, obs, max_vertices(scenario.pursuers.size + scenario.evader.size - 1, obs.count))
 
     @property
     def packed(self) -> np.ndarray:
