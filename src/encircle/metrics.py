@@ -12,20 +12,31 @@ bookkeeping, so anyone can recheck a saved run.
                                    d_io < r_i or d_ij < r_i + r_j beyond round-off
 ``encirclement_losses``            times d_e rose above +ε after being < 0 (ε = 0.05 m)
 =================================  ========================================================
+
+Several evaders (``Trajectory.evaders``), per evader k: its capture time, the first t > 0
+with min_i ‖p_i − e_k‖ ≤ r_c before it first leaves the escape window (``escaped`` from
+then); its encirclement time, the first t with d_e < 0 for the hull of the pursuers
+assigned to it (``Trajectory.assignment``; all pursuers where none is recorded). The
+team's: ``captured`` when every evader is, ``capture_time`` the time the last one is
+(time to capture all), ``evaders_captured`` how many were, ``encirclement_time`` the time
+every evader had been encircled once, ``encirclement_losses`` summed over the groups,
+``evader_collisions`` evader–evader overlaps and evader–obstacle penetrations beyond
+round-off, ``final_capture_distance`` the largest d_c over evaders still free at the end
+(0 when none is), ``evader_path_length`` summed over evaders. These keys exist only then.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from numba import njit
 
-from .geometry._kernels import closest_point_polygon
+from .geometry._kernels import closest_point_polygon, encirclement_distance
 from .geometry.obstacles import ObstacleSet, grid_candidates, nearest_obstacle_distance, pack_obstacles, unpack
 
-__all__ = ["COLLISION_TOLERANCE", "LOSS_HYSTERESIS", "Metrics", "compute_metrics"]
+__all__ = ["COLLISION_TOLERANCE", "LOSS_HYSTERESIS", "SEVERAL_METRICS", "Metrics", "compute_metrics"]
 
 #: Penetration [m] tolerated as round-off before a contact counts as a collision.
 COLLISION_TOLERANCE = 1e-9
@@ -62,9 +73,33 @@ class Metrics:
     solve_ms_median: float | None = None
     solve_ms_p95: float | None = None
     fallbacks: int | None = None
+    #: Several evaders only (None, and absent from :meth:`to_dict`, with one): the number
+    #: of evaders, how many were captured / escaped, each one's capture and encirclement
+    #: time [s] (None: never), and the evaders' collisions.
+    evaders: int | None = None
+    evaders_captured: int | None = None
+    evaders_escaped: int | None = None
+    evader_capture_times: tuple[float | None, ...] | None = None
+    evader_encirclement_times: tuple[float | None, ...] | None = None
+    evader_collisions: int | None = None
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        if self.evaders is None:
+            for k in SEVERAL_METRICS:
+                del d[k]
+        return d
+
+
+#: The :class:`Metrics` fields of a game of several evaders.
+SEVERAL_METRICS = (
+    "evaders",
+    "evaders_captured",
+    "evaders_escaped",
+    "evader_capture_times",
+    "evader_encirclement_times",
+    "evader_collisions",
+)
 
 
 @njit(cache=True, error_model="numpy")
@@ -145,7 +180,7 @@ def compute_metrics(traj, obstacles: ObstacleSet | None = None, planner_ms_per_s
     timed_out = not captured and not escaped
     d_e = traj.encirclement_distance
     steps_len = np.hypot(*np.diff(P, axis=0).transpose(2, 0, 1)).sum(axis=0) if traj.steps else np.zeros(P.shape[1])
-    return Metrics(
+    metrics = Metrics(
         outcome="captured" if captured else "escaped" if escaped else "timeout",
         captured=captured,
         capture_time=t_c,
@@ -165,6 +200,70 @@ def compute_metrics(traj, obstacles: ObstacleSet | None = None, planner_ms_per_s
         evader_path_length=float(np.hypot(*np.diff(E, axis=0).T).sum()) if traj.steps else 0.0,
         planner_ms_per_step=float(planner_ms_per_step),
     )
+    return metrics if traj.evaders is None else _several(traj, obs, metrics)
+
+
+def _several(traj, obs: ObstacleSet, base: Metrics) -> Metrics:
+    """``base`` (evader 0's metrics) with the team's and each evader's of a game of
+    several evaders (the module docstring)."""
+    sc = traj.scenario
+    P = np.ascontiguousarray(traj.pursuers)
+    E = np.ascontiguousarray(traj.evaders)  # (T, m, 2)
+    T, m, _ = E.shape
+    window = sc.escape.as_array() if sc.escape is not None else None
+    d_c = np.hypot(*(P[:, :, None, :] - E[:, None, :, :]).transpose(3, 0, 1, 2)).min(axis=1)  # (T, m)
+    assignment = traj.assignment
+    capture, encircle, out_at = [], [], []
+    losses = 0
+    for k in range(m):
+        caught = d_c[:, k] <= sc.capture_radius
+        caught[0] = False
+        outside = np.zeros(T, dtype=bool) if window is None else ~_inside_all(window, E[:, k])
+        c = int(np.argmax(caught)) if caught.any() else T
+        o = int(np.argmax(outside)) if outside.any() else T
+        t_c = float(traj.t[c]) if c < T and c <= o else None
+        end = min(c, o, T - 1)  # the evader is in the game at samples 0..end
+        capture.append(t_c)
+        out_at.append("captured" if t_c is not None else "escaped" if o < T else "free")
+        d_e = np.empty(end + 1)
+        for t in range(end + 1):
+            recorded = assignment is not None and bool((assignment[t] >= 0).any())
+            members = assignment[t] == k if recorded else np.ones(P.shape[1], dtype=bool)
+            if members.any():
+                d_e[t] = encirclement_distance(np.ascontiguousarray(P[t][members]), E[t, k, 0], E[t, k, 1])
+            else:
+                d_e[t] = math.inf  # no pursuer on it: not encircled
+        encircle.append(_first_time(traj.t[: end + 1], d_e < 0))
+        losses += _losses(d_e, LOSS_HYSTERESIS)
+    captured = all(t is not None for t in capture)
+    escaped = "escaped" in out_at
+    d_eo, eo_hits = _obstacle_clearance(E, sc.evader.radii.copy(), COLLISION_TOLERANCE, obs.packed)
+    _, ee_hits = _pursuer_clearance(E, sc.evader.radii)
+    free_final = [d_c[-1, k] for k in range(m) if out_at[k] == "free"]
+    return replace(
+        base,
+        outcome="captured" if captured else "escaped" if escaped else "timeout",
+        captured=captured,
+        capture_time=max(capture) if captured else None,  # type: ignore[type-var]
+        encirclement_time=max(encircle) if all(t is not None for t in encircle) else None,  # type: ignore[type-var]
+        escaped=escaped and not captured,
+        timed_out=not captured and not escaped,
+        evader_min_obstacle_distance=_finite(d_eo),
+        encirclement_losses=losses,
+        final_capture_distance=float(max(free_final)) if free_final else 0.0,
+        evader_path_length=float(np.hypot(*np.diff(E, axis=0).transpose(2, 0, 1)).sum()) if traj.steps else 0.0,
+        evaders=m,
+        evaders_captured=sum(t is not None for t in capture),
+        evaders_escaped=out_at.count("escaped"),
+        evader_capture_times=tuple(capture),
+        evader_encirclement_times=tuple(encircle),
+        evader_collisions=int(eo_hits + ee_hits),
+    )
+
+
+def _inside_all(box: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """(T,) whether each point of ``p`` (T, 2) is inside ``box``."""
+    return (box[0] <= p[:, 0]) & (p[:, 0] <= box[2]) & (box[1] <= p[:, 1]) & (p[:, 1] <= box[3])
 
 
 def _inside(box: np.ndarray, p: np.ndarray) -> bool:
