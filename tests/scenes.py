@@ -38,11 +38,14 @@ def random_scene(
     near_contact: bool = True,
     radius_range=(0.1, 0.3),
     max_time: float = 4.0,
+    evaders: int = 1,
 ) -> Scenario:
-    """n pursuers, m obstacles and an evader in a ``side``-metre square at ``origin``.
+    """n pursuers, m obstacles and an evader (``evaders`` of them) in a ``side``-metre
+    square at ``origin``.
 
     With ``near_contact``, some pursuers start a hair (≤ 1e-7 m) outside an obstacle's
-    buffer or another pursuer's, the hardest starts for the guarantee.
+    buffer or another pursuer's, the hardest starts for the guarantee; so do some
+    evaders next to another evader.
     """
     ox, oy = origin
     radii = rng.uniform(*radius_range, size=n)
@@ -87,6 +90,8 @@ def random_scene(
         else:
             raise RuntimeError("could not place a pursuer")
     Pa = np.array(P)
+    if evaders > 1:
+        return _several_evaders(rng, Pa, radii, obstacles, evaders, origin, side, near_contact, max_time)
     for _ in range(5000):
         e = rng.uniform([ox + 1, oy + 1], [ox + side - 1, oy + side - 1])
         if np.hypot(*(Pa - e).T).min() > 1.2 and all(signed_distance(o, e) >= r_e for o in obstacles):
@@ -103,5 +108,39 @@ def random_scene(
         pursuers=Team(Pa, radii, float(rng.uniform(0.5, 1.5))),
         evader=Team(e[None, :], np.array([r_e]), float(rng.uniform(0.5, 1.2))),
         obstacles=tuple(obstacles),
+    )
+    return validate(sc)
+
+
+def _several_evaders(rng, P, radii, obstacles, count, origin, side, near_contact, max_time) -> Scenario:
+    """The scene of :func:`random_scene` with ``count`` evaders (radii 0.1–0.3 m), some a
+    hair outside another evader's disc."""
+    ox, oy = origin
+    r_e = rng.uniform(0.1, 0.3, size=count)
+    E: list[np.ndarray] = []
+    for k in range(count):
+        for _ in range(5000):
+            if near_contact and E and rng.uniform() < 0.5:
+                j = int(rng.integers(len(E)))
+                ang = rng.uniform(0, 2 * math.pi)
+                e = E[j] + (r_e[k] + r_e[j] + rng.uniform(0, 1e-7)) * np.array([math.cos(ang), math.sin(ang)])
+            else:
+                e = rng.uniform([ox + 1, oy + 1], [ox + side - 1, oy + side - 1])
+            clear = np.hypot(*(P - e).T).min() > 1.2 and all(signed_distance(o, e) >= r_e[k] for o in obstacles)
+            if clear and all(math.hypot(*(e - q)) >= r_e[k] + r_e[j] for j, q in enumerate(E)):
+                E.append(e)
+                break
+        else:
+            raise RuntimeError("could not place an evader")
+    sc = Scenario(
+        name="random-several",
+        dt=0.1,
+        max_time=max_time,
+        capture_radius=1.0,
+        world=Box(ox - 5.0, oy - 5.0, ox + side + 5.0, oy + side + 5.0),
+        pursuers=Team(P, radii, float(rng.uniform(0.5, 1.5))),
+        evader=Team(np.array(E), r_e, float(rng.uniform(0.5, 1.2))),
+        obstacles=tuple(obstacles),
+        end=str(rng.choice(["all-captured", "count"])),
     )
     return validate(sc)

@@ -1,0 +1,263 @@
+"""Games of several evaders (issue 15): scenario keys, the assignment, the game's rules,
+the safety guarantee checked from the recorded trajectory with shapely, and the outputs.
+
+A captured evader stops and keeps a disc (its radius, shrunk to the gap the nearest
+pursuer left at capture) that no pursuer enters afterwards; the guarantee is checked
+against that disc, recomputed here from the positions alone.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scenes import random_scene
+from test_safety import TOL, assert_trajectory_safe
+
+import encircle
+from encircle.errors import InputError
+from encircle.strategies.assignment import Assigner, balanced_assignment, chased_evaders
+from encircle.world import load_scenario
+from encircle.world.builtin import builtin_scenario
+from encircle.world.scenario import scenario_from_dict
+
+
+def assert_evaders_safe(traj) -> None:
+    """Evaders clear of obstacles (shapely) and of each other; after an evader leaves the
+    game, every pursuer stays clear of the disc it held then."""
+    sc = traj.scenario
+    E = traj.evaders  # (T, m, 2)
+    T, m, _ = E.shape
+    r = sc.evader.radii
+    pts = shapely.points(E.reshape(-1, 2))
+    for o, poly in enumerate(sc.obstacles):
+        shape = shapely.Polygon(poly)
+        assert not shapely.contains(shape, pts).any(), f"an evader entered obstacle {o}"
+        worst = (shapely.distance(pts, shape).reshape(T, m) - r[None, :]).min()
+        assert worst >= -TOL, f"obstacle {o}: an evader's clearance {worst:.3e} m below its radius"
+    iu, ju = np.triu_indices(m, 1)
+    gap = (np.linalg.norm(E[:, iu] - E[:, ju], axis=2) - (r[iu] + r[ju])).min()
+    assert gap >= -TOL, f"evaders: clearance {gap:.3e} m below r_a + r_b"
+    P, rp = traj.pursuers, sc.pursuers.radii
+    status = traj.evader_status
+    for k in range(m):
+        out = np.flatnonzero(status[:, k] != 0)
+        if not out.size:
+            continue
+        c = out[0]
+        assert np.all(E[c:, k] == E[c, k]), f"evader {k} moved after leaving the game"
+        d = np.linalg.norm(P[c:] - E[c, k], axis=2) - rp[None, :]  # (T - c, n) gaps
+        held = min(r[k], max(0.0, d[0].min()))
+        assert d.min() >= held - TOL, f"a pursuer entered evader {k}'s held disc ({d.min():.3e} < {held:.3e})"
+
+
+SEVERAL = st.tuples(
+    st.integers(0, 2**31 - 1),
+    st.sampled_from([3, 5, 8]),  # pursuers
+    st.sampled_from([2, 3]),  # evaders
+    st.sampled_from([0, 10, 25]),  # obstacles
+    st.sampled_from([(0.0, 0.0), (1e4, -1e4)]),
+    st.sampled_from(["oa-ecbvc", "greedy", "am"]),
+    st.sampled_from(["voronoi-centroid", "flee-nearest", "static", "gap-seeking"]),
+)
+
+
+@settings(max_examples=120, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@given(SEVERAL)
+def test_several_evaders_never_collide(scene):
+    seed, n, m, obstacles, origin, pursuers, evader = scene
+    rng = np.random.default_rng(seed)
+    sc = random_scene(rng, n, obstacles, origin=origin, side=9.0 + 0.3 * obstacles**0.5 * 2, max_time=6.0, evaders=m)
+    result = encircle.simulate(sc, pursuers, evader, seed=seed)
+    traj = result.trajectory
+    assert_trajectory_safe(traj)
+    assert_evaders_safe(traj)
+    assert result.metrics.collisions == 0 and result.metrics.evader_collisions == 0
+
+
+def test_long_several_evader_runs_are_safe():
+    """Through captures: held discs, regrouping and the capture phase."""
+    for seed in range(6):
+        rng = np.random.default_rng(500 + seed)
+        sc = random_scene(rng, 8, 15, side=12.0, max_time=40.0, evaders=3)
+        result = encircle.simulate(sc, seed=seed)
+        assert_trajectory_safe(result.trajectory)
+        assert_evaders_safe(result.trajectory)
+
+
+# -- the assignment ---------------------------------------------------------------------
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 12), st.integers(1, 5), st.integers(1, 4))
+def test_assignment_is_balanced_and_deterministic(seed, n, m, min_group):
+    rng = np.random.default_rng(seed)
+    P, E = rng.uniform(0, 20, (n, 2)), rng.uniform(0, 20, (m, 2))
+    free = rng.uniform(size=m) < 0.7
+    free[int(rng.integers(m))] = True
+    chased = chased_evaders(P, E, free, min_group)
+    a = balanced_assignment(P, E, chased)
+    assert np.array_equal(a, balanced_assignment(P.copy(), E.copy(), chased.copy()))
+    assert set(a.tolist()) <= set(np.flatnonzero(free).tolist())
+    g = min(int(free.sum()), max(1, n // min_group))
+    assert len(chased) == g
+    counts = np.bincount(a, minlength=m)[chased]
+    assert counts.min() >= n // g, "every chased evader has at least ⌊n/g⌋ pursuers"
+    if n >= min_group:
+        assert counts.min() >= min_group or n // g < min_group
+
+
+def test_assignment_is_the_least_total_distance():
+    """Against brute force over every balanced split (scipy's solver is the method's)."""
+    from itertools import permutations
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        P, E = rng.uniform(0, 10, (6, 2)), rng.uniform(0, 10, (2, 2))
+        a = balanced_assignment(P, E, np.array([0, 1]))
+        cost = np.linalg.norm(P - E[a], axis=1).sum()
+        best = min(
+            np.linalg.norm(P - E[np.array(perm)], axis=1).sum() for perm in set(permutations([0, 0, 0, 1, 1, 1]))
+        )
+        assert cost == pytest.approx(best)
+
+
+def test_assigner_hysteresis_holds_until_an_evader_leaves():
+    P = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [10.0, 0.0], [11.0, 0.0], [12.0, 0.0]])
+    E = np.array([[1.0, 1.0], [11.0, 1.0]])
+    free = np.array([True, True])
+    sticky = Assigner(3, hysteresis=1.0)
+    first = sticky(P, E, free).copy()
+    assert first.tolist() == [0, 0, 0, 1, 1, 1]
+    swapped = E[::-1].copy()
+    assert sticky(P, swapped, free).tolist() == first.tolist(), "hysteresis 1: no switch while both are free"
+    assert Assigner(3, hysteresis=0.0)(P, swapped, free).tolist() == [1, 1, 1, 0, 0, 0]
+    assert sticky(P, swapped, np.array([True, False])).tolist() == [0] * 6, "re-solved when one leaves"
+
+
+# -- the game ---------------------------------------------------------------------------
+
+
+def test_multi_captures_both_evaders_by_default():
+    result = encircle.simulate("multi")
+    m = result.metrics
+    assert m.outcome == "captured" and m.evaders == 2 and m.evaders_captured == 2
+    assert m.capture_time == max(m.evader_capture_times)
+    assert m.collisions == 0 and m.evader_collisions == 0
+    assert result.trajectory.evader_status[-1].tolist() == [1, 1]
+
+
+def test_a_captured_evader_leaves_the_game():
+    result = encircle.simulate("multi", "greedy")
+    traj = result.trajectory
+    t1, t2 = sorted(result.metrics.evader_capture_times)
+    assert t1 < t2
+    first = int(np.argmin(result.metrics.evader_capture_times))
+    c = round(t1 / traj.scenario.dt)
+    assert traj.evader_status[c, first] == 1 and traj.evader_status[c - 1, first] == 0
+    assert np.all(traj.evaders[c:, first] == traj.evaders[c, first]), "it stops"
+    # No pursuer is assigned to it once it has left.
+    assert not (traj.assignment[c:-1] == first).any()
+
+
+def test_end_rules():
+    """all-captured ends at the first escape; count plays on until no evader is left."""
+    d = builtin_scenario("multi").to_dict()
+    d["escape"] = {"xmin": 4.0, "ymin": 0.1, "xmax": 19.9, "ymax": 19.9}  # evader 0 starts 0.5 m inside
+    d["evaders"] |= {"positions": [[4.5, 15.0], [10.2, 13.0]], "strategy": "flee-nearest"}
+    first = encircle.simulate(scenario_from_dict(d), "greedy")
+    count = encircle.simulate(scenario_from_dict(d | {"end": "count"}), "greedy")
+    for result in (first, count):
+        status = result.trajectory.evader_status
+        assert status[-1, 0] == 2 and result.metrics.outcome == "escaped"
+        assert not (status[-2] == 2).all(), "the trial ends at the sample that decides it"
+    assert first.trajectory.evader_status[-1, 1] == 0, "all-captured: the first escape ends the trial"
+    assert first.metrics.evaders_escaped == 1 and first.metrics.evaders_captured == 0
+    assert count.trajectory.evader_status[-1, 1] == 1, "count: the other evader is still chased and caught"
+    assert count.metrics.evaders_captured == 1 and count.metrics.evaders_escaped == 1
+    assert count.metrics.evader_capture_times[0] is None and count.metrics.evader_capture_times[1] > 0
+
+
+def test_one_evader_is_the_paper_game():
+    """``evaders:`` with one entry is ``evader:``: the same scenario, the same trajectory."""
+    d = builtin_scenario("fig5", seed=3).to_dict()
+    e = d.pop("evader")
+    d["evaders"] = [e]
+    sc = scenario_from_dict(d)
+    assert sc.to_dict() == builtin_scenario("fig5", seed=3).to_dict()
+    a, b = encircle.simulate(sc, seed=3), encircle.simulate("fig5", seed=3)
+    assert np.array_equal(a.trajectory.pursuers, b.trajectory.pursuers)
+    assert a.trajectory.evaders is None and "evaders" not in a.metrics.to_dict()
+
+
+# -- scenario files ---------------------------------------------------------------------
+
+
+def test_evaders_key_forms(tmp_path):
+    sc = builtin_scenario("multi")
+    d = sc.to_dict()
+    assert "evaders" in d and "evader" not in d
+    again = scenario_from_dict(json.loads(json.dumps(d)))
+    assert np.array_equal(again.evader.positions, sc.evader.positions)
+    listed = dict(d)
+    listed["evaders"] = [{"radius": 0.15, "max_speed": 0.9, "position": p} for p in d["evaders"]["positions"]]
+    assert np.array_equal(scenario_from_dict(listed).evader.positions, sc.evader.positions)
+    path = tmp_path / "two.yaml"
+    path.write_text(json.dumps(d))
+    assert load_scenario(str(path)).evader_count == 2
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        ({"evader": {"radius": 0.15, "max_speed": 0.9, "position": [1, 1]}}, "exactly one of evader"),
+        ({"evaders": []}, "evaders: needs at least one"),
+        (
+            {
+                "evaders": [
+                    {"radius": 0.15, "max_speed": 0.9, "position": [5, 15]},
+                    {"radius": 0.15, "max_speed": 0.5, "position": [15, 5]},
+                ]
+            },
+            "evaders[1].max_speed",
+        ),
+        (
+            {"evaders": {"radius": 0.15, "max_speed": 0.9, "positions": [[5, 15], [5.1, 15]]}},
+            "evaders[0] and [1]: overlap",
+        ),
+        (
+            {"evaders": {"radius": 0.15, "max_speed": 0.9, "positions": [[5, 15], [30, 5]]}},
+            "evaders[1]: [30.0, 5.0] is outside",
+        ),
+        ({"end": "some"}, "end: expected one of all-captured, count"),
+    ],
+)
+def test_bad_evaders_are_named(change, message):
+    d = builtin_scenario("multi").to_dict() | change
+    with pytest.raises(InputError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        scenario_from_dict(d)
+
+
+def test_one_evader_strategies_refuse_several():
+    with pytest.raises(InputError, match="pursuer strategy 'sh': plans for one evader, the scenario has 2"):
+        encircle.simulate("multi", "sh")
+    with pytest.raises(InputError, match="evader strategy 'random-walk'"):
+        encircle.simulate("multi", evader="random-walk")
+
+
+def test_save_and_load_keep_every_evader(tmp_path):
+    from encircle.sim.trajectory import load_trajectory
+
+    result = encircle.simulate("multi", "greedy")
+    path = tmp_path / "multi.npz"
+    result.trajectory.save(path)
+    back = load_trajectory(path)
+    for k in ("evaders", "evader_status", "assignment", "group_phase", "group_box"):
+        assert np.array_equal(getattr(back, k), getattr(result.trajectory, k), equal_nan=k == "group_box"), k
+    assert encircle.compute_metrics(back).to_dict() | {"planner_ms_per_step": 0} == result.metrics.to_dict() | {
+        "planner_ms_per_step": 0
+    }
