@@ -261,3 +261,24 @@ def test_save_and_load_keep_every_evader(tmp_path):
     assert encircle.compute_metrics(back).to_dict() | {"planner_ms_per_step": 0} == result.metrics.to_dict() | {
         "planner_ms_per_step": 0
     }
+
+
+def test_figures_animation_and_replay_show_every_evader(tmp_path):
+    from encircle.viz.animate import FrameRenderer
+    from encircle.viz.frames import frame_cells
+    from encircle.viz.replay import replay_data
+    from encircle.viz.static import plot_trajectory, save_figure
+
+    result = encircle.simulate("multi", "greedy", max_time=12.0)
+    traj = result.trajectory
+    n, m = traj.pursuers.shape[1], traj.evaders.shape[1]
+    fc = frame_cells(traj)
+    assert fc.counts.shape == (traj.t.shape[0], n + m) and (fc.counts[:, n:] >= 3).all()
+    data = replay_data(traj, result.metrics)
+    assert np.asarray(data["evaders"]).shape == traj.evaders.shape and len(data["cells"][0]) == n + m
+    assert "evaders" not in replay_data(encircle.simulate("open", max_time=1.0).trajectory)
+    ax = plot_trajectory(traj, result.metrics)
+    assert len([line for line in ax.lines if line.get_marker() == "^"]) == m
+    save_figure(ax, tmp_path / "multi.png", dpi=50)
+    frame = FrameRenderer(traj, result.metrics, size=3.0, dpi=50).render(traj.steps)
+    assert frame.ndim == 3 and frame.shape[2] == 3

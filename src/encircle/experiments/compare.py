@@ -165,6 +165,12 @@ def summarise(trials: dict[str, list[dict[str, Any]]]) -> list[dict[str, Any]]:
                 "d_mp_mean": _mean(d_mp),
                 "planner_ms": _mean(planner),
             }
+            # Several evaders: how many each trial caught, on average (absent with one).
+            | (
+                {"evaders_captured_mean": _mean([r["evaders_captured"] for r in rows])}
+                if rows and "evaders" in rows[0]
+                else {}
+            )
         )
     return out
 
@@ -193,7 +199,13 @@ def _check(
     make_strategy(evader, "evader", evader_params)
     if dynamics is not None:
         check_dynamics(dynamics)
-    return load_scenario(scenario, seed=seeds[0], **scenario_params)
+    sc = load_scenario(scenario, seed=seeds[0], **scenario_params)
+    from ..sim.loop import check_several
+
+    for name in strategies:
+        check_several(make_strategy(name, "pursuer", pursuer_params.get(name)), sc)
+    check_several(make_strategy(evader, "evader", evader_params), sc)
+    return sc
 
 
 def compare(

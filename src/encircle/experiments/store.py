@@ -7,7 +7,8 @@ strategies, parameters as JSON, dynamics, max_time, seed), ``status`` (``ok`` or
 ``failed``, with ``error``), every field of :class:`~encircle.metrics.Metrics`, the
 trial's ``wall_time_s`` and ``sim_time_s``, and provenance: ``package_version``,
 ``git_commit`` (when the package runs from a git checkout), ``experiment`` and
-``experiment_hash``, ``host`` and ``finished_at`` (UTC, ISO 8601).
+``experiment_hash``, ``host`` and ``finished_at`` (UTC, ISO 8601). The metrics of games of
+several evaders are columns too (NULL for one evader); each evader's times are JSON lists.
 """
 
 from __future__ import annotations
@@ -23,7 +24,15 @@ from ..errors import InputError
 from ..metrics import Metrics
 from .trials import TrialSpec
 
-__all__ = ["BOOL_COLUMNS", "IDENTITY_COLUMNS", "METRIC_COLUMNS", "PROVENANCE_COLUMNS", "TIMING_COLUMNS", "ResultStore"]
+__all__ = [
+    "BOOL_COLUMNS",
+    "IDENTITY_COLUMNS",
+    "LIST_COLUMNS",
+    "METRIC_COLUMNS",
+    "PROVENANCE_COLUMNS",
+    "TIMING_COLUMNS",
+    "ResultStore",
+]
 
 SCHEMA_VERSION = 1
 
@@ -64,6 +73,8 @@ PROVENANCE_COLUMNS: dict[str, str] = {
     "finished_at": "TEXT",
 }
 BOOL_COLUMNS = {f.name for f in dataclasses.fields(Metrics) if str(f.type).startswith("bool")}
+#: Metric columns holding a list per trial (each evader's times), stored as JSON text.
+LIST_COLUMNS = {f.name for f in dataclasses.fields(Metrics) if str(f.type).startswith("tuple")}
 
 
 def identity(spec: TrialSpec) -> dict[str, Any]:
@@ -165,7 +176,14 @@ class ResultStore:
         row = {"key": key or spec.key} | identity(spec) | {"experiment": experiment, "experiment_hash": experiment_hash}
         for k, v in outcome.items():
             if k in self.columns and k not in row:
-                row[k] = int(v) if k in BOOL_COLUMNS and v is not None else v
+                # Per-evader lists (several evaders) are stored as JSON text.
+                row[k] = (
+                    int(v)
+                    if k in BOOL_COLUMNS and v is not None
+                    else json.dumps(v)
+                    if isinstance(v, (list, tuple))
+                    else v
+                )
         names = ", ".join(f'"{k}"' for k in row)
         marks = ", ".join("?" for _ in row)
         update = ", ".join(f'"{k}" = excluded."{k}"' for k in row if k != "key")
@@ -192,6 +210,9 @@ class ResultStore:
                     r[k] = bool(r[k])
             for k in ("scenario_params", "pursuer_params", "evader_params"):
                 r[k] = json.loads(r[k]) if r.get(k) else {}
+            for k in LIST_COLUMNS:
+                if r.get(k) is not None:
+                    r[k] = json.loads(r[k])
             out.append(r)
         return out
 

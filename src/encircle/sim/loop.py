@@ -356,8 +356,8 @@ class World:
         #: is kept clear by (its planner radius, :func:`held_radius` once out of the game).
         self.several = sc.evader.size > 1
         if self.several:
-            if sc.dynamics != "single":
-                raise InputError(f"dynamics: several evaders run with the single integrator (got {sc.dynamics!r})")
+            if sc.dynamics == "triple":
+                raise InputError("dynamics: several evaders run with the single integrator or the unicycle, not triple")
             if self.sensing is not None:
                 raise InputError("uncertainty: several evaders run with perfect sensing and actuation")
         self.status = np.zeros(sc.evader.size, dtype=np.int8)

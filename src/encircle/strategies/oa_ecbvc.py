@@ -183,7 +183,7 @@ class OAECBVC(Strategy):
         return Plan(goals, polygons[:, 0:2], counts[:, 0], polygons[:, 2:4], counts[:, 1], info)
 
     def _group(self) -> OAECBVC:
-        """A fresh group state: an OAECBVC with these parameters, reset on this scene."""
-        group = OAECBVC(self.params)
+        """A fresh group state: a strategy of this class and parameters, reset on this scene."""
+        group = type(self)(self.params)
         group.reset(self.scene, self.rng)
         return group

@@ -123,11 +123,16 @@ class FrameRenderer:
             artist.set_animated(True)
             return artist
 
+        m = sc.evader.size  # several evaders: a cell, a box E and a trail each
         self.cell_patches = [
             live(ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, fc=c, ec=c, alpha=0.18, lw=0.8, zorder=1)))
-            for c in [PURSUER_COLOUR] * n + [EVADER_COLOUR]
+            for c in [PURSUER_COLOUR] * n + [EVADER_COLOUR] * m
         ]
         self.box = live(ax.add_patch(Rectangle((0, 0), 1, 1, fill=False, ec=BOX_COLOUR, ls="--", lw=0.8, zorder=3)))
+        self.group_boxes = [
+            live(ax.add_patch(Rectangle((0, 0), 1, 1, fill=False, ec=BOX_COLOUR, ls="--", lw=0.8, zorder=3)))
+            for _ in range(m if m > 1 else 0)
+        ]
         (self.hull,) = ax.plot([], [], ls=":", color=PURSUER_COLOUR, lw=1.0, zorder=3, animated=True)
         self.trails = live(ax.add_collection(LineCollection([], lw=1.2, zorder=3)))
         self.robots = [
@@ -150,7 +155,7 @@ class FrameRenderer:
         self.width, self.height = self.canvas.get_width_height()
         from matplotlib.colors import to_rgb
 
-        self._trail_rgb = np.array([to_rgb(PURSUER_COLOUR)] * n + [to_rgb(EVADER_COLOUR)])
+        self._trail_rgb = np.array([to_rgb(PURSUER_COLOUR)] * n + [to_rgb(EVADER_COLOUR)] * m)
 
     @property
     def samples(self) -> int:
@@ -169,17 +174,26 @@ class FrameRenderer:
                 patch.set_xy(poly)
         b = self.cells.boxes[k]
         self.box.set_bounds(b[0], b[1], b[2] - b[0], b[3] - b[1])
-        if n >= 3:
+        several = traj.evaders is not None
+        self.box.set_visible(not several)
+        for g, patch in enumerate(self.group_boxes):
+            assert self.cells.group_boxes is not None
+            gb = self.cells.group_boxes[k, g]
+            patch.set_visible(bool(np.all(np.isfinite(gb))))
+            if patch.get_visible():
+                patch.set_bounds(gb[0], gb[1], gb[2] - gb[0], gb[3] - gb[1])
+        self.hull.set_visible(not several)
+        if n >= 3 and not several:
             h = convex_hull(P)
             loop = np.vstack([P[h], P[h[:1]]])
             self.hull.set_data(loop[:, 0], loop[:, 1])
         lo = max(0, k - self.trail_samples)
-        robots = np.concatenate([traj.pursuers[lo : k + 1], traj.evader[lo : k + 1, None, :]], axis=1)  # (L, n+1, 2)
+        robots = np.concatenate([traj.pursuers[lo : k + 1], traj.evader_positions[lo : k + 1]], axis=1)  # (L, n+m, 2)
         if robots.shape[0] >= 2:
             segs = np.stack([robots[:-1], robots[1:]], axis=2)  # (L-1, n+1, 2, 2)
             L = segs.shape[0]
             alpha = np.linspace(0.05, 0.9, L)
-            colours = np.empty((L, n + 1, 4))
+            colours = np.empty((L, robots.shape[1], 4))
             colours[..., :3] = self._trail_rgb[None, :, :]
             colours[..., 3] = alpha[:, None]
             self.trails.set_segments(segs.reshape(-1, 2, 2))
@@ -193,7 +207,8 @@ class FrameRenderer:
             th = self.headings[k]
             tips = P + 2.5 * radii[:, None] * np.c_[np.cos(th), np.sin(th)]
             self.heading_lines.set_segments(np.stack([P, tips], axis=1))
-        self.evader.set_data([e[0]], [e[1]])
+        E = traj.evader_positions[k]
+        self.evader.set_data(E[:, 0], E[:, 1])
         captured = self.capture_k is not None and k >= self.capture_k
         self.capture_ring.set_visible(captured)
         self.capture_ring.set_center(e)
@@ -202,7 +217,8 @@ class FrameRenderer:
         if captured:
             text += f" at {traj.t[self.capture_k]:.1f} s"
         self.label.set_text(text)
-        return [*self.cell_patches, self.box, self.hull, self.trails, *self.robots, self.heading_lines, self.evader,
+        boxes = [self.box, *self.group_boxes]
+        return [*self.cell_patches, *boxes, self.hull, self.trails, *self.robots, self.heading_lines, self.evader,
                 self.capture_ring, self.label]
 
     def render(self, k: int) -> np.ndarray:

@@ -12,6 +12,9 @@ pursuers' OA-ECBVCs V_i     ``cells.pursuer_cells_kernel`` with the recorded box
                             strategy recorded none (Eq. 12)
 evader's cell               ``cells.evader_cell_kernel`` bounded by the world box (Eq. 20)
 d_mo, d_mp                  Eqs. (3)–(4) per sample (``nearest_obstacle_distance``)
+several evaders             ``cells.pursuer_cells_multi_kernel`` with the recorded
+                            assignment and group boxes (Eq. 8 over each group where none
+                            was recorded), ``cells.evader_cells_multi_kernel``
 ==========================  ============================================================
 
 Pure numpy on top of the kernels: no matplotlib here.
@@ -24,7 +27,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..cells import eq8_half, evader_cell_kernel, max_vertices, pursuer_cells_kernel
+from ..cells import (
+    eq8_half,
+    evader_cell_kernel,
+    evader_cells_multi_kernel,
+    max_vertices,
+    pursuer_cells_kernel,
+    pursuer_cells_multi_kernel,
+)
 from ..geometry.obstacles import nearest_obstacle_distance, pack_obstacles
 
 __all__ = [
@@ -35,6 +45,7 @@ __all__ = [
     "clearances",
     "frame_boxes",
     "frame_cells",
+    "held_radii",
     "load_with_extras",
     "optional_array",
     "phase_labels",
@@ -111,12 +122,15 @@ class FrameCells:
 
     vertices : (T, n + 1, 2, K) [m], x in row 0, y in row 1, CCW; counts : (T, n + 1)
     int, vertex counts (0 for an empty cell); boxes : (T, 4) E; from_eq8 : (T,) bool.
+    With m evaders: n + m cells, the evaders' last; group_boxes : (T, m, 4) each
+    evader's E (NaN while no pursuer chases it), ``boxes`` evader 0's.
     """
 
     vertices: np.ndarray
     counts: np.ndarray
     boxes: np.ndarray
     from_eq8: np.ndarray
+    group_boxes: np.ndarray | None = None
 
     def polygon(self, k: int, i: int) -> np.ndarray:
         """Cell i (pursuers 0..n−1, the evader n) at sample k, (m, 2)."""
@@ -129,6 +143,8 @@ class FrameCells:
 
 def frame_cells(traj) -> FrameCells:
     """Recompute every sample's cells with the planner's kernels (module docstring)."""
+    if traj.evaders is not None:
+        return _frame_cells_several(traj)
     sc = traj.scenario
     obstacles = pack_obstacles(sc.obstacles)
     P_all = np.ascontiguousarray(traj.pursuers, dtype=np.float64)
@@ -148,6 +164,66 @@ def frame_cells(traj) -> FrameCells:
         m, _, _, _ = evader_cell_kernel(P_all[k], E_all[k], r_e, world, obstacles.packed, vertices[k, n])
         counts[k, n] = m
     return FrameCells(vertices, counts, boxes, from_eq8)
+
+
+def held_radii(traj) -> np.ndarray:
+    """(T, m) the disc each evader is kept clear by at every sample: its radius in the
+    game, from the sample it leaves on the disc it holds (:func:`encircle.sim.loop.held_radius`)."""
+    from ..sim.loop import held_radius
+
+    sc = traj.scenario
+    status = np.asarray(traj.evader_status)
+    out = np.tile(np.asarray(sc.evader.radii, dtype=np.float64), (status.shape[0], 1))
+    for k in range(status.shape[1]):
+        left = np.flatnonzero(status[:, k] != 0)
+        if left.size:
+            c = left[0]
+            out[c:, k] = held_radius(traj.pursuers[c], sc.pursuers.radii, traj.evaders[c, k], float(sc.evader.radii[k]))
+    return out
+
+
+def _frame_cells_several(traj) -> FrameCells:
+    """:func:`frame_cells` of a game of several evaders (module docstring)."""
+    sc = traj.scenario
+    obstacles = pack_obstacles(sc.obstacles)
+    P_all = np.ascontiguousarray(traj.pursuers, dtype=np.float64)
+    E_all = np.ascontiguousarray(traj.evaders, dtype=np.float64)
+    T, n, _ = P_all.shape
+    m = E_all.shape[1]
+    K = max_vertices(n + m - 1, obstacles.count)
+    radii = np.ascontiguousarray(sc.pursuers.radii, dtype=np.float64)
+    r_e = np.ascontiguousarray(sc.evader.radii, dtype=np.float64)
+    held = held_radii(traj)
+    world = sc.world.as_array().astype(np.float64)
+    assignment = np.array(traj.assignment, dtype=np.int64)
+    group_boxes = np.array(traj.group_box, dtype=np.float64)
+    if T > 1:  # the last sample has no plan: it keeps the one before
+        assignment[-1], group_boxes[-1] = assignment[-2], group_boxes[-2]
+    vertices = np.zeros((T, n + m, 2, K))
+    counts = np.zeros((T, n + m), dtype=np.int64)
+    from_eq8 = np.zeros(T, dtype=bool)
+    for k in range(T):
+        free = np.asarray(traj.evader_status[k]) == 0
+        targets = assignment[k]
+        if (targets < 0).any() or not free[targets].all():  # none recorded: the nearest evader in the game
+            d = np.hypot(*(P_all[k][:, None] - E_all[k][None]).transpose(2, 0, 1))
+            targets = np.argmin(np.where(free[None, :] | ~free.any(), d, np.inf), axis=1)
+        for g in np.unique(targets):
+            if not np.all(np.isfinite(group_boxes[k, g])):
+                hx, hy = eq8_half(np.ascontiguousarray(P_all[k][targets == g]), E_all[k, g])
+                e = E_all[k, g]
+                group_boxes[k, g] = (e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy)
+                from_eq8[k] = True
+        boxes = np.ascontiguousarray(np.nan_to_num(group_boxes[k]))
+        polygons, _, c = pursuer_cells_multi_kernel(
+            P_all[k], radii, E_all[k], held[k], free, targets, boxes, obstacles.packed
+        )
+        vertices[k, :n] = polygons[:, 2:4]
+        counts[k, :n] = c[:, 1]
+        ev, ec, _ = evader_cells_multi_kernel(P_all[k], E_all[k], r_e, held[k], free, world, obstacles.packed, K)
+        vertices[k, n:] = ev
+        counts[k, n:] = ec
+    return FrameCells(vertices, counts, group_boxes[:, 0].copy(), from_eq8, group_boxes)
 
 
 @dataclass(frozen=True, eq=False)
@@ -230,7 +306,7 @@ def capture_index(traj, metrics=None) -> int | None:
 
 
 def phase_labels(traj, capture_k: int | None = None) -> list[str]:
-    """"encircling" / "capturing" / "captured" (from ``capture_k`` on) for each
+    """ "encircling" / "capturing" / "captured" (from ``capture_k`` on) for each
     sample; "" where the strategy reports no phase. The last sample, which has no
     plan, repeats the phase of the one before."""
     phase = np.asarray(traj.phase).astype(int)

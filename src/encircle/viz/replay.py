@@ -46,13 +46,20 @@ def replay_data(traj, metrics=None) -> dict:
     cl = clearances(traj)
     capture_k = capture_index(traj, metrics)
     T, n, _ = traj.pursuers.shape
-    cells = [[_rounded(fc.polygon(k, i).reshape(-1)) for i in range(n + 1)] for k in range(T)]
+    cells = [[_rounded(fc.polygon(k, i).reshape(-1)) for i in range(fc.counts.shape[1])] for k in range(T)]
     hulls = [
         convex_hull(np.ascontiguousarray(traj.pursuers[k])).tolist() if n >= 3 else list(range(n)) for k in range(T)
     ]
     headings = optional_array(traj, "pursuer_headings", "headings")
     m = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.to_dict().items()}
-    return {
+    # Several evaders: every evader, its status and each group's box E (absent with one).
+    several = (
+        {"evaders": _rounded(traj.evaders), "evader_status": np.asarray(traj.evader_status).tolist()}
+        | {"group_box": _rounded(fc.group_boxes) if fc.group_boxes is not None else None}
+        if traj.evaders is not None
+        else {}
+    )
+    return several | {
         "scenario": {
             "name": sc.name,
             "description": sc.description,

@@ -57,7 +57,7 @@ def trajectory_limits(traj, pad: float = 0.5) -> tuple[float, float, float, floa
     """(x_lo, y_lo, x_hi, y_hi) [m] holding the world box and every recorded position
     (pursuers may leave the world box), padded by ``pad``."""
     w = traj.scenario.world
-    pts = np.concatenate([np.asarray(traj.pursuers).reshape(-1, 2), np.asarray(traj.evader).reshape(-1, 2)])
+    pts = np.concatenate([np.asarray(traj.pursuers).reshape(-1, 2), np.asarray(traj.evader_positions).reshape(-1, 2)])
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     lo = np.minimum(pts.min(axis=0), (w.xmin, w.ymin)) - pad
     hi = np.maximum(pts.max(axis=0), (w.xmax, w.ymax)) + pad
@@ -80,7 +80,8 @@ def plot_scene(
     pursuers : (n, 2); evader : (2,); cells : n + 1 arrays (k, 2) (pursuers, then the
     evader), may be empty; box : (4,) [x_lo, y_lo, x_hi, y_hi] or None; limits : (4,)
     view [m], default the world box and the robots; headings : (n,) [rad] or None.
-    Returns ax.
+    Several evaders: evader (m, 2), cells n + m arrays, box (m, 4) (one E per group,
+    NaN rows skipped), no hull. Returns ax.
     """
     from matplotlib.patches import Circle, Polygon, Rectangle
 
@@ -96,11 +97,10 @@ def plot_scene(
         if len(c) >= 3:
             colour = PURSUER_COLOUR if i < n else EVADER_COLOUR
             ax.add_patch(Polygon(c, closed=True, fc=colour, ec=colour, alpha=0.18, lw=0.8, zorder=1))
-    if box is not None and np.all(np.isfinite(box)):
-        ax.add_patch(
-            Rectangle((box[0], box[1]), box[2] - box[0], box[3] - box[1], fill=False, ec=BOX_COLOUR, ls="--", lw=0.8)
-        )
-    if show_hull and n >= 3:
+    for b in np.atleast_2d(box) if box is not None else ():
+        if np.all(np.isfinite(b)):
+            ax.add_patch(Rectangle((b[0], b[1]), b[2] - b[0], b[3] - b[1], fill=False, ec=BOX_COLOUR, ls="--", lw=0.8))
+    if show_hull and n >= 3 and evader.ndim == 1:
         h = convex_hull(pursuers)
         loop = np.vstack([pursuers[h], pursuers[h[:1]]])
         ax.plot(loop[:, 0], loop[:, 1], ls=":", color=PURSUER_COLOUR, lw=1.0, zorder=3)
@@ -110,7 +110,8 @@ def plot_scene(
         tips = pursuers + 2.5 * np.asarray(scenario.pursuers.radii)[:, None] * np.c_[np.cos(headings), np.sin(headings)]
         for p, q in zip(pursuers, tips):
             ax.plot([p[0], q[0]], [p[1], q[1]], color="navy", lw=1.0, zorder=4)
-    ax.plot(*evader, marker="^", ms=9, color=EVADER_COLOUR, mec="darkred", zorder=5, ls="none")
+    for e in np.atleast_2d(evader):
+        ax.plot(*e, marker="^", ms=9, color=EVADER_COLOUR, mec="darkred", zorder=5, ls="none")
     x0, y0, x1, y1 = limits if limits is not None else _scene_limits(scenario, pursuers, evader)
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
@@ -137,14 +138,20 @@ def plot_trajectory(traj, metrics=None, ax=None, k: int | None = None, frames=No
     P, E = traj.pursuers, traj.evader
     for i in range(P.shape[1]):
         ax.plot(P[: k + 1, i, 0], P[: k + 1, i, 1], color=PURSUER_COLOUR, lw=1.0, alpha=0.8)
-    ax.plot(E[: k + 1, 0], E[: k + 1, 1], color=EVADER_COLOUR, lw=1.2)
+    several = traj.evaders is not None
+    if several:
+        E = traj.evaders
+        for j in range(E.shape[1]):
+            ax.plot(E[: k + 1, j, 0], E[: k + 1, j, 1], color=EVADER_COLOUR, lw=1.2)
+    else:
+        ax.plot(E[: k + 1, 0], E[: k + 1, 1], color=EVADER_COLOUR, lw=1.2)
     headings = optional_array(traj, "pursuer_headings", "headings")
     plot_scene(
         traj.scenario,
         P[k],
         E[k],
         fc.polygons(k),
-        fc.boxes[k],
+        fc.group_boxes[k] if several and fc.group_boxes is not None else fc.boxes[k],
         ax=ax,
         limits=trajectory_limits(traj),
         headings=headings[k] if headings is not None and headings.shape[:2] == P.shape[:2] else None,
