@@ -282,3 +282,19 @@ def test_figures_animation_and_replay_show_every_evader(tmp_path):
     save_figure(ax, tmp_path / "multi.png", dpi=50)
     frame = FrameRenderer(traj, result.metrics, size=3.0, dpi=50).render(traj.steps)
     assert frame.ndim == 3 and frame.shape[2] == 3
+
+
+def test_the_store_keeps_every_evader(tmp_path):
+    from encircle.experiments.store import ResultStore
+    from encircle.experiments.trials import TrialSpec, run_trial
+
+    several = TrialSpec.make("multi-fig5", 2, "greedy", scenario_params={"obstacles": 4})
+    one = TrialSpec.make("fig5", 2, "greedy", scenario_params={"obstacles": 4})
+    with ResultStore(tmp_path / "r.sqlite") as store:
+        for spec in (several, one):
+            store.record(spec, run_trial(spec), None, None)
+        rows = {r["scenario"]: r for r in store.rows()}
+    expected = run_trial(several)
+    assert rows["multi-fig5"]["evader_capture_times"] == list(expected["evader_capture_times"])
+    assert rows["multi-fig5"]["evaders_captured"] == expected["evaders_captured"]
+    assert rows["fig5"]["evaders"] is None and rows["fig5"]["evader_capture_times"] is None
