@@ -292,7 +292,7 @@ def test_the_store_keeps_every_evader(tmp_path):
     one = TrialSpec.make("fig5", 2, "greedy", scenario_params={"obstacles": 4})
     with ResultStore(tmp_path / "r.sqlite") as store:
         for spec in (several, one):
-            store.record(spec, run_trial(spec), None, None)
+            store.record(spec, run_trial(spec) | {"status": "ok"}, None, None)
         rows = {r["scenario"]: r for r in store.rows()}
     expected = run_trial(several)
     assert rows["multi-fig5"]["evader_capture_times"] == list(expected["evader_capture_times"])
