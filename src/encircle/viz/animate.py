@@ -79,8 +79,9 @@ class SceneCanvas:
     """A figure of one scenario whose static part is drawn once and blitted.
 
     The obstacles, the world box, the axes and the title are drawn once; :meth:`draw`
-    restores that background and draws the moving artists of one frame: cells, box E,
-    hull, fading trails, robots (and headings), the capture ring and a label.
+    restores that background and draws the moving artists of one frame: cells, box E
+    (one per evader's group when there are several evaders), hull, fading trails, robots
+    (and headings), the evaders, the capture ring and a label.
 
     limits : (x_lo, y_lo, x_hi, y_hi) [m] of the view; size : frame height [in], the
     width follows the view's aspect ratio; dpi : pixels per inch (both pixel sizes are
@@ -95,7 +96,7 @@ class SceneCanvas:
         from matplotlib.patches import Circle, Polygon, Rectangle
 
         sc = self.scenario = scenario
-        n = sc.pursuers.size
+        n, m = sc.pursuers.size, sc.evader.size  # several evaders: a cell, a box E and a trail each
         x0, y0, x1, y1 = limits
         # The figure takes the view's aspect ratio (within 1:2 and 2:1); ``size`` is its height.
         ratio = float(np.clip((x1 - x0) / (y1 - y0), 0.5, 2.0))
@@ -124,9 +125,13 @@ class SceneCanvas:
 
         self.cell_patches = [
             live(ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, fc=c, ec=c, alpha=0.18, lw=0.8, zorder=1)))
-            for c in [PURSUER_COLOUR] * n + [EVADER_COLOUR]
+            for c in [PURSUER_COLOUR] * n + [EVADER_COLOUR] * m
         ]
         self.box = live(ax.add_patch(Rectangle((0, 0), 1, 1, fill=False, ec=BOX_COLOUR, ls="--", lw=0.8, zorder=3)))
+        self.group_boxes = [
+            live(ax.add_patch(Rectangle((0, 0), 1, 1, fill=False, ec=BOX_COLOUR, ls="--", lw=0.8, zorder=3)))
+            for _ in range(m if m > 1 else 0)
+        ]
         (self.hull,) = ax.plot([], [], ls=":", color=PURSUER_COLOUR, lw=1.0, zorder=3, animated=True)
         self.trails = live(ax.add_collection(LineCollection([], lw=1.2, zorder=3)))
         self.robots = [
@@ -147,35 +152,47 @@ class SceneCanvas:
         self.canvas.draw()
         self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.width, self.height = self.canvas.get_width_height()
-        self._trail_rgb = np.array([to_rgb(PURSUER_COLOUR)] * n + [to_rgb(EVADER_COLOUR)])
+        self._trail_rgb = np.array([to_rgb(PURSUER_COLOUR)] * n + [to_rgb(EVADER_COLOUR)] * m)
 
-    def draw(self, P, e, cells, box, trail, text: str, captured: bool = False, headings=None) -> np.ndarray:
+    def draw(
+        self, P, e, cells, box, trail, text: str, captured: bool = False, headings=None, group_boxes=None
+    ) -> np.ndarray:
         """One frame as an RGB array (H, W, 3) uint8.
 
-        P : (n, 2), e : (2,) positions [m]; cells : n + 1 polygons (m, 2) (pursuers, then
-        the evader; fewer than 3 vertices hides one); box : (4,) E, or None to hide it;
-        trail : (L, n + 1, 2) the last L positions of every robot, oldest first;
-        captured : draw the capture ring; headings : (n,) [rad] or None.
+        P : (n, 2) positions [m]; e : (2,) the evader, or (m, 2) every evader (the capture
+        ring is drawn around the first); cells : n + m polygons (k, 2) (pursuers, then the
+        evaders; fewer than 3 vertices hides one); box : (4,) E, or None to hide it (hidden
+        with several evaders, whose groups' boxes are ``group_boxes`` (m, 4), a non-finite
+        row hiding one); trail : (L, n + m, 2) the last L positions of every robot, oldest
+        first; captured : draw the capture ring; headings : (n,) [rad] or None.
         """
         from ..geometry.polygon import convex_hull
 
         n = P.shape[0]
+        E = np.atleast_2d(e)
+        several = bool(self.group_boxes)
         for patch, poly in zip(self.cell_patches, cells):
             patch.set_visible(len(poly) >= 3)
             if len(poly) >= 3:
                 patch.set_xy(poly)
-        self.box.set_visible(box is not None)
-        if box is not None:
+        self.box.set_visible(box is not None and not several)
+        if box is not None and not several:
             self.box.set_bounds(box[0], box[1], box[2] - box[0], box[3] - box[1])
-        if n >= 3:
+        for g, patch in enumerate(self.group_boxes):
+            gb = None if group_boxes is None else group_boxes[g]
+            patch.set_visible(gb is not None and bool(np.all(np.isfinite(gb))))
+            if patch.get_visible():
+                patch.set_bounds(gb[0], gb[1], gb[2] - gb[0], gb[3] - gb[1])
+        self.hull.set_visible(not several)
+        if n >= 3 and not several:
             h = convex_hull(P)
             loop = np.vstack([P[h], P[h[:1]]])
             self.hull.set_data(loop[:, 0], loop[:, 1])
         if trail.shape[0] >= 2:
-            segs = np.stack([trail[:-1], trail[1:]], axis=2)  # (L-1, n+1, 2, 2)
+            segs = np.stack([trail[:-1], trail[1:]], axis=2)  # (L-1, n+m, 2, 2)
             L = segs.shape[0]
             alpha = np.linspace(0.05, 0.9, L)
-            colours = np.empty((L, n + 1, 4))
+            colours = np.empty((L, trail.shape[1], 4))
             colours[..., :3] = self._trail_rgb[None, :, :]
             colours[..., 3] = alpha[:, None]
             self.trails.set_segments(segs.reshape(-1, 2, 2))
@@ -188,12 +205,12 @@ class SceneCanvas:
             radii = np.asarray(self.scenario.pursuers.radii)
             tips = P + 2.5 * radii[:, None] * np.c_[np.cos(headings), np.sin(headings)]
             self.heading_lines.set_segments(np.stack([P, tips], axis=1))
-        self.evader.set_data([e[0]], [e[1]])
+        self.evader.set_data(E[:, 0], E[:, 1])
         self.capture_ring.set_visible(captured)
-        self.capture_ring.set_center(e)
+        self.capture_ring.set_center(E[0])
         self.label.set_text(text)
         self.canvas.restore_region(self.background)
-        for artist in (*self.cell_patches, self.box, self.hull, self.trails, *self.robots, self.heading_lines,
+        for artist in (*self.cell_patches, self.box, *self.group_boxes, self.hull, self.trails, *self.robots, self.heading_lines,
                        self.evader, self.capture_ring, self.label):  # fmt: skip
             self.ax.draw_artist(artist)
         return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
@@ -243,7 +260,7 @@ class FrameRenderer:
         """Sample k as an RGB array (H, W, 3) uint8."""
         traj, k = self.traj, int(k)
         lo = max(0, k - self.trail_samples)
-        trail = np.concatenate([traj.pursuers[lo : k + 1], traj.evader[lo : k + 1, None, :]], axis=1)
+        trail = np.concatenate([traj.pursuers[lo : k + 1], traj.evader_positions[lo : k + 1]], axis=1)  # (L, n+m, 2)
         captured = self.capture_k is not None and k >= self.capture_k
         phase = self.labels[k]
         text = f"t = {traj.t[k]:5.1f} s" + (f"   {phase}" if phase else "")
@@ -251,13 +268,14 @@ class FrameRenderer:
             text += f" at {traj.t[self.capture_k]:.1f} s"
         return self.scene.draw(
             traj.pursuers[k],
-            traj.evader[k],
+            traj.evader_positions[k],
             self.cells.polygons(k),
             self.cells.boxes[k],
             trail,
             text,
             captured=captured,
             headings=None if self.headings is None else self.headings[k],
+            group_boxes=None if self.cells.group_boxes is None else self.cells.group_boxes[k],
         )
 
 
