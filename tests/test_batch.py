@@ -116,13 +116,14 @@ def test_threads_do_not_change_results():
     assert [_timeless(m) for m in one.metrics] == [_timeless(m) for m in two.metrics]
 
 
-def test_no_step_and_non_finite_events():
+def test_no_step_and_non_finite_trials():
     sc = scene("open", 0)
-    # A trial allowed no step ends at sample 0 with a timeout, as in simulate.
-    tiny = BatchTrial(sc, 0, max_time=1e-12)
-    r = run_batch([tiny])
-    assert r.outcomes == ["timeout"] and r.steps[0] == 0
-    assert _timeless(r.metrics[0]) == _timeless(simulate(sc, seed=0, max_time=1e-12).metrics)
+    # A trial allowed no step is refused by both, with the same message.
+    with pytest.raises(InputError, match="a trial of no step") as refused:
+        simulate(sc, seed=0, max_time=1e-12)
+    with pytest.raises(InputError, match="a trial of no step") as refused_too:
+        run_batch([BatchTrial(sc, 0, max_time=1e-12)])
+    assert str(refused.value) == str(refused_too.value)
     # A non-finite position stops the trial where simulate raises, with no metrics.
     P = sc.pursuers.positions.copy()
     P[2, 0] = math.nan
@@ -143,6 +144,7 @@ def test_no_step_and_non_finite_events():
         ({"uncertainty": {"position_noise": 0.01}}, "uncertainty"),
         ({"pursuers": "sh"}, "pursuers 'sh'"),
         ({"evader": "waypoints", "evader_params": {"points": [[1.0, 1.0]]}}, "evader 'waypoints'"),
+        ({"scenario": load_scenario("multi", seed=0)}, "evaders"),
     ],
 )
 def test_uncovered_trials_are_reported(change, words):

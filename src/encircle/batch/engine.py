@@ -86,6 +86,8 @@ def coverage(trial: BatchTrial) -> str | None:
     u = sc.uncertainty
     if u is not None and u.active:
         return "uncertainty: the batch runs perfect sensing and actuation only"
+    if sc.evader.size != 1:
+        return f"evaders: {sc.evader.size} evaders; the batch runs games of one evader"
     p = team_strategy(trial.pursuers, sc.pursuers, "pursuer", trial.pursuer_params)
     e = team_strategy(trial.evader, sc.evader, "evader", trial.evader_params)
     if type(p) not in PURSUER_RULES:

@@ -3,7 +3,11 @@
 The driver (this process) owns the database: workers only run trials
 (:func:`execute`, which never raises: a trial that raises comes back as a ``failed``
 outcome with its error) and the driver commits each outcome on its own. Trials whose key
-is already stored are skipped, so re-running after a crash finishes the rest.
+is already stored are skipped, so re-running after a crash finishes the rest. Each trial
+is claimed in the store just before it is handed to an executor
+(:meth:`~encircle.experiments.store.ResultStore.claim`), so two sweeps on one database
+share the work instead of both running every trial, and a ``kill -9``'d sweep's claims
+are taken over by the next one. The executors draw their trials lazily, one at a time.
 
 Executors
 ---------
@@ -13,9 +17,13 @@ Executors
     a local process pool (forkserver where available). If a worker dies (kill -9, a
     crash in compiled code) the pool is rebuilt and the trials it was running are
     retried; a trial running during three deaths is stored as failed.
-``scheduler="tcp://HOST:PORT"``
+``scheduler="tls://HOST:PORT"``
     a Dask distributed cluster; the workers need the same ``encircle`` installed.
     A trial whose worker dies repeatedly (Dask's ``KilledWorker``) is stored as failed.
+    :func:`check_scheduler` refuses a malformed address, and ``tcp://`` (no
+    authentication, no encryption: whoever reaches a scheduler runs code on its workers)
+    to anything but this machine unless ``insecure``; ``tls`` (:class:`TLSFiles`) are the
+    client's certificate files (else Dask's configuration, ``distributed.comm.tls``).
 
 ``engine`` (``auto``, the default, or ``batch``; :mod:`encircle.experiments.batched`)
 first runs every trial the batched engine covers in this process, ``jobs`` threads,
@@ -26,7 +34,9 @@ scheduler, or ``engine="simulate"``, every trial goes to the executor.
 from __future__ import annotations
 
 import functools
+import ipaddress
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -49,6 +59,8 @@ from .trials import TrialSpec, run_trial
 
 __all__ = [
     "SweepSummary",
+    "TLSFiles",
+    "check_scheduler",
     "execute",
     "iter_batched",
     "iter_dask",
@@ -158,12 +170,40 @@ def _context():
     return mp.get_context("spawn")  # pragma: no cover
 
 
+class _Pending:
+    """The trials still to submit: those given back (``appendleft``) first, then the rest
+    of ``specs``, drawn only when needed (drawing one claims it, :func:`run_sweep`)."""
+
+    def __init__(self, specs: Iterable[TrialSpec]):
+        self._rest = iter(specs)
+        self._front: deque[TrialSpec] = deque()
+
+    def __bool__(self) -> bool:
+        if not self._front:
+            spec = next(self._rest, None)
+            if spec is None:
+                return False
+            self._front.append(spec)
+        return True
+
+    def first(self) -> TrialSpec:
+        assert self, "first() of no trial"
+        return self._front[0]
+
+    def popleft(self) -> TrialSpec:
+        assert self, "popleft() of no trial"
+        return self._front.popleft()
+
+    def appendleft(self, spec: TrialSpec) -> None:
+        self._front.appendleft(spec)
+
+
 def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Trials on a pool of ``jobs`` local processes, a few in flight per worker."""
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    pending = deque(specs)
+    pending = _Pending(specs)
     deaths: dict[str, int] = {}
     window = 2 * jobs
     ctx = _context()
@@ -184,7 +224,7 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
             while (pending or running) and not broken:
                 while pending and len(running) < window:
                     try:
-                        running[pool.submit(execute, pending[0])] = pending[0]
+                        running[pool.submit(execute, pending.first())] = pending.first()
                     except BrokenProcessPool:
                         broken = True
                         break
@@ -214,32 +254,99 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
                 pending.appendleft(spec)
 
 
+_ADDRESS = re.compile(r"(?:(tcp|tls)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+):(\d{1,5})")
+
+
+@dataclass(frozen=True)
+class TLSFiles:
+    """The client's side of a TLS Dask cluster: the CA certificate(s), this client's
+    certificate and its private key (PEM files; the key may be inside ``cert``)."""
+
+    ca_file: str
+    cert: str
+    key: str | None = None
+
+
+def check_scheduler(address: str, insecure: bool = False, tls: TLSFiles | None = None) -> str:
+    """``address`` if encircle may connect to it, else an InputError naming it.
+
+    The form is ``tls://HOST:PORT`` or ``tcp://HOST:PORT`` (``HOST:PORT`` is tcp),
+    checked before any connection. ``tcp://`` is unauthenticated and unencrypted, so it
+    is allowed only to this machine (a loopback address, ``localhost``) unless
+    ``insecure``. ``tls://`` needs certificate files: ``tls`` or Dask's configuration.
+    """
+    m = _ADDRESS.fullmatch(address.strip()) if isinstance(address, str) else None
+    port = int(m.group(3)) if m else 0
+    if m is None or not 0 < port < 65536:
+        raise InputError(
+            f"scheduler {address!r}: not a scheduler address; expected tls://HOST:PORT "
+            "(or tcp://127.0.0.1:PORT on this machine)"
+        )
+    scheme, host = m.group(1) or "tcp", m.group(2).strip("[]")
+    if scheme == "tcp" and not insecure and not _loopback(host):
+        raise InputError(
+            f"scheduler {address}: tcp:// to another machine has no authentication or encryption "
+            "(whoever reaches the scheduler runs code on its workers); use "
+            f"tls://{m.group(2)}:{port} with --tls-ca-file/--tls-cert/--tls-key, an SSH tunnel to "
+            f"tcp://127.0.0.1:{port}, or --insecure on a network you trust"
+        )
+    if scheme == "tls" and tls is None and not _tls_configured():
+        raise InputError(
+            f"scheduler {address}: tls:// needs --tls-ca-file and --tls-cert (and --tls-key), "
+            "or distributed.comm.tls in Dask's configuration"
+        )
+    return address.strip()
+
+
+def _loopback(host: str) -> bool:
+    if host.lower() == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:  # a host name: not known to be this machine
+        return False
+
+
+def _tls_configured() -> bool:
+    try:
+        import dask.config
+    except ImportError:
+        return False
+    return bool(dask.config.get("distributed.comm.tls.ca-file", None))
+
+
 def iter_dask(
-    specs: Iterable[TrialSpec], scheduler: str, connect_timeout: float = 20.0
+    specs: Iterable[TrialSpec], scheduler: str, connect_timeout: float = 10.0, tls: TLSFiles | None = None
 ) -> Iterator[tuple[TrialSpec, Outcome]]:
-    """Trials on the Dask cluster at ``scheduler`` (``tcp://HOST:PORT``); gives up
-    connecting after ``connect_timeout`` [s]."""
-    specs = list(specs)
-    if not specs:
+    """Trials on the Dask cluster at ``scheduler`` (checked by :func:`check_scheduler`
+    first); gives up connecting after ``connect_timeout`` [s]. ``tls``: the client's
+    certificate files for a ``tls://`` scheduler."""
+    pending = _Pending(specs)
+    if not pending:
         return
     try:
-        from distributed import Client, as_completed
+        from distributed import Client, Security, as_completed
         from distributed.scheduler import KilledWorker
     except ImportError:
         raise InputError("scheduler: needs dask distributed; pip install 'encircle[experiments]'") from None
+    kwargs: dict[str, Any] = {}
+    if tls is not None:
+        kwargs["security"] = Security(
+            tls_ca_file=tls.ca_file, tls_client_cert=tls.cert, tls_client_key=tls.key, require_encryption=True
+        )
     try:
-        client = Client(scheduler, timeout=f"{connect_timeout}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as e:
+        client = Client(scheduler, timeout=f"{connect_timeout}s", set_as_default=False, **kwargs)
+    except (OSError, TimeoutError, ValueError, TypeError) as e:
         raise InputError(f"scheduler {scheduler}: cannot connect ({e})") from None
     try:
         threads = sum(client.nthreads().values()) or 1
         window = max(32, 4 * threads)
-        todo = iter(specs)
         running: dict[Any, TrialSpec] = {}
 
         def submit(n: int) -> list:
             out = []
-            for spec in todo:
+            while pending:
+                spec = pending.popleft()
                 future = client.submit(execute, spec, pure=False)
                 running[future] = spec
                 out.append(future)
@@ -291,13 +398,15 @@ def iter_batched(specs: Iterable[TrialSpec], jobs: int, engine: str) -> Iterator
 @dataclass(frozen=True)
 class SweepSummary:
     """What a sweep did: ``total`` trials in the experiment, ``skipped`` (already stored),
-    ``ran`` now, of which ``failed`` failed; ``wall_time_s`` of the whole run."""
+    ``ran`` now, of which ``failed`` failed; ``wall_time_s`` of the whole run;
+    ``elsewhere``: trials another sweep on the same database ran (or was running)."""
 
     total: int
     skipped: int
     ran: int
     failed: int
     wall_time_s: float
+    elsewhere: int = 0
 
 
 def run_sweep(
@@ -308,7 +417,10 @@ def run_sweep(
     retry_failed: bool = False,
     on_start: Callable[[int, int], None] | None = None,
     on_result: Callable[[TrialSpec, Outcome], None] | None = None,
-    connect_timeout: float = 20.0,
+    connect_timeout: float = 10.0,
+    *,
+    insecure: bool = False,
+    tls: TLSFiles | None = None,
     engine: str = "auto",
 ) -> SweepSummary:
     """Run every trial of ``experiment`` not yet stored in ``db`` and store it.
@@ -316,12 +428,16 @@ def run_sweep(
     ``retry_failed`` also reruns trials stored as failed. ``on_start(total, todo)`` is
     called once before the first trial and ``on_result(spec, outcome)`` after each
     stored one (the progress bar). ``connect_timeout`` [s] bounds the wait for the
-    scheduler. ``engine``: ``auto``, ``batch`` or ``simulate`` (module docstring).
+    scheduler; ``insecure`` and ``tls``: :func:`check_scheduler`, done before the
+    database is opened. ``engine``: ``auto``, ``batch`` or ``simulate`` (module docstring).
     """
     jobs = number(jobs, "jobs", integer=True, positive=True)
     check_engine(engine)
     if scheduler and engine == "batch":
         raise InputError("engine batch: the batched engine runs in this process, not with a scheduler")
+    if scheduler:
+        scheduler = check_scheduler(scheduler, insecure, tls)
+        connect_timeout = number(connect_timeout, "connect_timeout", positive=True)
     t0 = time.perf_counter()
     specs = experiment.trials()
     with ResultStore(db) as store:
@@ -331,14 +447,25 @@ def run_sweep(
         todo = [s for s in specs if keys[id(s)] not in done]
         if on_start:
             on_start(len(specs), len(todo))
+        claimed = elsewhere = 0
+
+        def claim(specs: list[TrialSpec]) -> Iterator[TrialSpec]:
+            nonlocal claimed, elsewhere
+            for spec in specs:
+                if store.claim(keys[id(spec)], retry_failed):
+                    claimed += 1
+                    yield spec
+                else:  # stored, or held by another live sweep, since we looked
+                    elsewhere += 1
+
         if scheduler:
-            results = iter_dask(todo, scheduler, connect_timeout)
+            results = iter_dask(claim(todo), scheduler, connect_timeout, tls)
         elif engine != "simulate":
-            results = iter_batched(todo, jobs, engine)
+            results = iter_batched(claim(todo), jobs, engine)
         elif jobs == 1 or len(todo) <= 1:
-            results = iter_inline(todo)
+            results = iter_inline(claim(todo))
         else:
-            results = iter_local(todo, min(jobs, len(todo)))
+            results = iter_local(claim(todo), min(jobs, len(todo)))
         failed = 0
         name, digest = experiment.name, experiment.hash
         try:
@@ -351,4 +478,6 @@ def run_sweep(
             close = getattr(results, "close", None)
             if close:
                 close()
-    return SweepSummary(len(specs), len(specs) - len(todo), len(todo), failed, time.perf_counter() - t0)
+            store.release()
+    wall = time.perf_counter() - t0
+    return SweepSummary(len(specs), len(specs) - len(todo), claimed, failed, wall, elsewhere)

@@ -1,7 +1,9 @@
 """Scenarios: the arena, the obstacles and both teams, validated once.
 
 A :class:`Scenario` is immutable; build variants with :func:`dataclasses.replace` and
-check them with :func:`validate`. :func:`scenario_from_dict` turns a YAML/JSON mapping
+check them with :func:`validate`. The evader side is one :class:`Team`: one robot
+(``evader:``) or several (``evaders:``, see :func:`scenario_from_dict`); ``end`` says when
+a game of several evaders ends (:data:`END_RULES`). :func:`scenario_from_dict` turns a YAML/JSON mapping
 into a Scenario and rejects every bad item with an :class:`~encircle.errors.InputError`
 naming it (``pursuers.positions[2]``, ``obstacles[4]``, ``world.xmax``).
 """
@@ -18,15 +20,19 @@ from ..errors import InputError, suggest
 from ..geometry.polygon import as_convex_polygon, signed_distance
 from ..settings import check_keys, number
 from .planner import MPCSettings, mpc_from_dict
-from .uncertainty import Uncertainty, uncertainty_from_dict
+from .uncertainty import LENGTHS, Uncertainty, needed_error_bound, uncertainty_from_dict
 
 __all__ = [
     "DYNAMICS",
+    "END_RULES",
     "MAX_STEPS",
     "Box",
     "Scenario",
     "Team",
     "check_dynamics",
+    "check_scale",
+    "error_bound_shortfall",
+    "evader_name",
     "scenario_from_dict",
     "steps_for",
     "validate",
@@ -44,6 +50,13 @@ def check_dynamics(name: Any, where: str = "dynamics") -> str:
     return name
 
 
+#: When a game of several evaders ends (the ``end`` key). ``all-captured`` (the default):
+#: the pursuers win when every evader is captured, and the trial ends at the first escape.
+#: ``count``: an evader that escapes leaves the game like a captured one, and the trial
+#: goes on until none is left (or timeout); the metrics count how many were caught.
+END_RULES = ("all-captured", "count")
+
+
 #: The most steps one trial may take (max_time / dt): a bound on the work and on the
 #: recorded trajectory's memory, checked before either.
 MAX_STEPS = 1_000_000
@@ -52,7 +65,10 @@ MAX_STEPS = 1_000_000
 def steps_for(max_time: float, dt: float) -> int:
     """The steps a trial of ``max_time`` [s] takes at ``dt`` [s]: ⌈max_time/Δt⌉, a
     nanostep of round-off forgiven (0.3 s at Δt = 0.1 s is 3 steps). More than
-    :data:`MAX_STEPS` (or an infinite ratio) is an InputError naming both."""
+    :data:`MAX_STEPS` (or an infinite ratio) is an InputError naming both; ``dt`` longer
+    than ``max_time`` (a trial of no step) one naming ``dt``."""
+    if dt > max_time:
+        raise InputError(f"dt: {dt:g} s is longer than max_time {max_time:g} s (a trial of no step); lower dt")
     ratio = max_time / dt - 1e-9
     if not ratio <= MAX_STEPS:
         raise InputError(
@@ -107,7 +123,9 @@ class Scenario:
     """Everything a trial needs but the strategies and the seed.
 
     ``world`` bounds the evader's cell (Eq. 20); leaving ``escape`` (when given) is an
-    escape; ``obstacles`` are convex CCW (k, 2) arrays.
+    escape; ``obstacles`` are convex CCW (k, 2) arrays. ``evader`` holds one robot, or
+    several (``evader.size`` > 1: every evader of the game, one strategy for all);
+    ``end`` is the rule of :data:`END_RULES` for several evaders.
     """
 
     name: str
@@ -124,6 +142,12 @@ class Scenario:
     uncertainty: Uncertainty | None = None
     #: Receding-horizon planner settings of the triple integrator (None: the defaults).
     mpc: MPCSettings | None = None
+    end: str = "all-captured"
+
+    @property
+    def evader_count(self) -> int:
+        """The number of evaders m (1 for the paper's game)."""
+        return self.evader.size
 
     @property
     def max_steps(self) -> int:
@@ -156,7 +180,7 @@ class Scenario:
             "capture_radius": self.capture_radius,
             "world": self.world.to_dict(),
             "pursuers": team(self.pursuers, False),
-            "evader": team(self.evader, True),
+            **({"evader": team(self.evader, True)} if self.evader.size == 1 else {"evaders": team(self.evader, False)}),
             "obstacles": [o.tolist() for o in self.obstacles],
             "dynamics": self.dynamics,
         }
@@ -168,14 +192,16 @@ class Scenario:
             d["uncertainty"] = self.uncertainty.to_dict()
         if self.mpc is not None and self.mpc.to_dict():
             d["mpc"] = self.mpc.to_dict()
+        if self.end != "all-captured":
+            d["end"] = self.end
         return d
 
 
 _TOP = {
-    "name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "obstacles",
-    "dynamics", "uncertainty", "mpc",
+    "name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "evaders",
+    "obstacles", "dynamics", "uncertainty", "mpc", "end",
 }
-_REQUIRED = ("dt", "max_time", "capture_radius", "world", "pursuers", "evader")
+_REQUIRED = ("dt", "max_time", "capture_radius", "world", "pursuers")
 _BOX = ("xmin", "ymin", "xmax", "ymax")
 _LIMITS = ("max_acceleration", "max_jerk", "max_turn_rate")
 _PURSUERS = {"radius", "max_speed", "positions", "strategy", "params", *_LIMITS}
@@ -221,6 +247,58 @@ def _limits(d: dict[str, Any], where: str) -> dict[str, Any]:
     return {k: number(d[k], f"{where}.{k}", positive=True) for k in _LIMITS if d.get(k) is not None}
 
 
+def _end_rule(v: Any) -> str:
+    if v not in END_RULES:
+        raise InputError(f"end: expected one of {', '.join(END_RULES)}, got {v!r}{suggest(str(v), END_RULES)}")
+    return v
+
+
+def _evader_team(d: dict[str, Any]) -> Team:
+    """The evader side: ``evader:`` (one robot) or ``evaders:`` — a team mapping like
+    ``pursuers:`` (``positions``, one ``radius`` or a list, ``max_speed``, ...), or a list of
+    ``evader:`` entries that share everything but ``position`` and ``radius``."""
+    if ("evader" in d) == ("evaders" in d):
+        raise InputError("evader: give exactly one of evader (one robot) or evaders (a list or a team)")
+    if "evader" in d:
+        ed = check_keys(d["evader"], "evader", _EVADER, ("radius", "max_speed", "position"))
+        return Team(
+            _point(ed["position"], "evader.position")[None, :],
+            _radii(ed["radius"], 1, "evader.radius"),
+            number(ed["max_speed"], "evader.max_speed", positive=True),
+            *_strategy_fields(ed, "evader"),
+            **_limits(ed, "evader"),
+        )
+    raw = d["evaders"]
+    if isinstance(raw, (list, tuple)):
+        if len(raw) == 0:
+            raise InputError("evaders: needs at least one evader")
+        needed = ("radius", "max_speed", "position")
+        entries = [check_keys(e, f"evaders[{k}]", _EVADER, needed) for k, e in enumerate(raw)]
+        for k, e in enumerate(entries[1:], 1):
+            for key in sorted(_EVADER - {"position", "radius"}):
+                if e.get(key) != entries[0].get(key):
+                    raise InputError(f"evaders[{k}].{key}: differs from evaders[0] (the evaders share one {key})")
+        ed = dict(entries[0])
+        ed["positions"] = [e["position"] for e in entries]
+        ed["radius"] = [e["radius"] for e in entries]
+        where = [f"evaders[{k}].position" for k in range(len(entries))]
+        radius_where = "evaders.radius"
+    else:
+        ed = check_keys(raw, "evaders", _PURSUERS, ("radius", "max_speed", "positions"))
+        if not isinstance(ed["positions"], (list, tuple)) or len(ed["positions"]) == 0:
+            raise InputError("evaders.positions: needs at least one evader")
+        where = [f"evaders.positions[{k}]" for k in range(len(ed["positions"]))]
+        radius_where = "evaders.radius"
+    pos = np.array([_point(p, w) for p, w in zip(ed["positions"], where)])
+    return Team(
+        pos,
+        _radii(ed["radius"], len(pos), radius_where),
+        number(ed["max_speed"], "evaders.max_speed", positive=True),
+        *_strategy_fields(ed, "evaders"),
+        **_limits(ed, "evaders"),
+    )
+
+
 def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
     """Parse and validate a scenario mapping (the YAML schema in the README)."""
     d = check_keys(d, "", _TOP, _REQUIRED)
@@ -240,14 +318,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         *_strategy_fields(pd, "pursuers"),
         **_limits(pd, "pursuers"),
     )
-    ed = check_keys(d["evader"], "evader", _EVADER, ("radius", "max_speed", "position"))
-    evader = Team(
-        _point(ed["position"], "evader.position")[None, :],
-        _radii(ed["radius"], 1, "evader.radius"),
-        number(ed["max_speed"], "evader.max_speed", positive=True),
-        *_strategy_fields(ed, "evader"),
-        **_limits(ed, "evader"),
-    )
+    evader = _evader_team(d)
     obs_raw = d.get("obstacles", []) or []
     if not isinstance(obs_raw, (list, tuple)):
         raise InputError(f"obstacles: expected a list of polygons, got {type(obs_raw).__name__}")
@@ -275,52 +346,116 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         description=str(d.get("description", "")),
         uncertainty=uncertainty_from_dict(d["uncertainty"]) if d.get("uncertainty") is not None else None,
         mpc=mpc_from_dict(d["mpc"]) if d.get("mpc") is not None else None,
+        end=_end_rule(d.get("end", "all-captured")),
     )
     if sc.mpc is not None and dyn != "triple":
         raise InputError(
             f"mpc: sets the triple integrator's planner, but the dynamics are {dyn!r} (add dynamics: triple)"
         )
-    steps_for(sc.max_time, sc.dt)  # bounded work, checked before any
-    validate(sc)
+    validate(sc)  # bounded work (steps_for) checked before any
     return sc
 
 
+def check_scale(sc: Scenario) -> Scenario:
+    """Refuse a step or an uncertainty too large for the scene; InputError naming the key.
+
+    With L the world box's shorter side and r_max the largest robot radius:
+
+    - ``dt``: each team's ``max_speed × dt`` must be less than L (no robot crosses the
+      world in one step), and ``dt`` at most ``max_time`` (:func:`steps_for`);
+    - every ``uncertainty`` length ℓ (``position_noise``, ``noise_bound``,
+      ``actuation_noise``, ``actuation_bound``, ``error_bound``) must keep r_max + ℓ
+      below L / 2: a robot inflated (or displaced) by ℓ still fits in the world.
+    """
+    side = min(sc.world.xmax - sc.world.xmin, sc.world.ymax - sc.world.ymin)
+    for where, team in (("pursuers", sc.pursuers), ("evader", sc.evader)):
+        if not team.max_speed * sc.dt < side:
+            raise InputError(
+                f"dt: {sc.dt:g} s lets the {where} ({where}.max_speed {team.max_speed:g} m/s) move "
+                f"{team.max_speed * sc.dt:g} m in one step, not less than the world's shorter side {side:g} m; lower dt"
+            )
+    steps_for(sc.max_time, sc.dt)
+    u = sc.uncertainty
+    if u is not None:
+        r_max = float(max(sc.pursuers.radii.max(), sc.evader.radii.max()))
+        for key in LENGTHS:
+            value = getattr(u, key)
+            if value is not None and not r_max + value < side / 2:
+                raise InputError(
+                    f"uncertainty.{key}: {value:g} m is too large for the scene: the largest radius "
+                    f"{r_max:g} m plus it must be less than half the world's shorter side ({side / 2:g} m)"
+                )
+    return sc
+
+
+def error_bound_shortfall(sc: Scenario) -> str | None:
+    """Why the declared ``uncertainty.error_bound`` is too small, with the bound needed
+    (:func:`~encircle.world.uncertainty.needed_error_bound`), or None: no bound declared,
+    or it covers the error."""
+    u = sc.uncertainty
+    if u is None or u.error_bound is None:
+        return None
+    speed = max(sc.pursuers.max_speed, sc.evader.max_speed)
+    needed, why = needed_error_bound(u, sc.dynamics, sc.dt, speed)
+    if u.error_bound >= needed * (1.0 - 1e-9):
+        return None
+    where = f"uncertainty.error_bound: {u.error_bound:g} m"
+    if math.isinf(needed):
+        return f"{where} cannot cover the position error: {why}; collisions are counted, not prevented"
+    return (
+        f"{where} is less than the position error noise and delay can add, {needed:.4g} m ({why}); "
+        f"declare error_bound: {needed:.4g} or more, or robots may collide"
+    )
+def evader_name(sc: Scenario, k: int) -> str:
+    """How errors name evader ``k``: ``evader.position`` alone, ``evaders[k]`` among several."""
+    return "evader.position" if sc.evader.size == 1 else f"evaders[{k}]"
+
+
 def validate(sc: Scenario) -> Scenario:
-    """Check the start state; raise InputError naming the first offending item.
+    """Check the start state and the scale; raise InputError naming the first offending item.
 
     Start-state rules: every robot clear of every obstacle by its radius, pursuers not
-    overlapping (d_ij ≥ r_i + r_j), the evader inside the world box (and the escape
-    window), and not already within capture range (d_c > r_c).
+    overlapping (d_ij ≥ r_i + r_j), nor evaders, every evader inside the world box (and
+    the escape window), and not already within capture range (d_c > r_c). Scale:
+    :func:`check_scale`.
     """
+    check_scale(sc)
     P, R = sc.pursuers.positions, sc.pursuers.radii
-    e, r_e = sc.evader.positions[0], float(sc.evader.radii[0])
-    if not sc.world.contains(e):
-        raise InputError(f"evader.position: {e.tolist()} is outside the world box {sc.world.to_dict()}")
-    if sc.escape is not None and not sc.escape.contains(e):
-        raise InputError(f"evader.position: {e.tolist()} starts outside the escape window")
+    E, RE = sc.evader.positions, sc.evader.radii
+    if sc.end not in END_RULES:
+        _end_rule(sc.end)
+    for k, e in enumerate(E):
+        if not sc.world.contains(e):
+            raise InputError(f"{evader_name(sc, k)}: {e.tolist()} is outside the world box {sc.world.to_dict()}")
+        if sc.escape is not None and not sc.escape.contains(e):
+            raise InputError(f"{evader_name(sc, k)}: {e.tolist()} starts outside the escape window")
     for o, poly in enumerate(sc.obstacles):
         for i, p in enumerate(P):
             d = signed_distance(poly, p)
             if d < R[i]:
                 what = "inside" if d < 0 else f"{d:.3g} m from (radius {R[i]:g})"
                 raise InputError(f"pursuers.positions[{i}]: {what} obstacles[{o}]")
-        d = signed_distance(poly, e)
-        if d < r_e:
-            what = "inside" if d < 0 else f"{d:.3g} m from (radius {r_e:g})"
-            raise InputError(f"evader.position: {what} obstacles[{o}]")
-    n = len(P)
-    for i in range(n):
-        for j in range(i + 1, n):
-            d = float(np.hypot(*(P[i] - P[j])))
-            if d < R[i] + R[j]:
-                raise InputError(
-                    f"pursuers.positions[{i}] and [{j}]: overlap ({d:.3g} m apart, radii sum {R[i] + R[j]:g})"
-                )
-    dc = np.hypot(*(P - e).T)
-    i = int(np.argmin(dc))
-    if dc[i] <= sc.capture_radius:
-        raise InputError(
-            f"pursuers.positions[{i}]: already within capture range of the evader "
-            f"({dc[i]:.3g} m ≤ capture_radius {sc.capture_radius:g})"
-        )
+        for k, e in enumerate(E):
+            d = signed_distance(poly, e)
+            if d < RE[k]:
+                what = "inside" if d < 0 else f"{d:.3g} m from (radius {RE[k]:g})"
+                raise InputError(f"{evader_name(sc, k)}: {what} obstacles[{o}]")
+    for X, RX, name in ((P, R, "pursuers.positions"), (E, RE, "evaders")):
+        n = len(X)
+        for i in range(n):
+            for j in range(i + 1, n):
+                d = float(np.hypot(*(X[i] - X[j])))
+                if d < RX[i] + RX[j]:
+                    raise InputError(
+                        f"{name}[{i}] and [{j}]: overlap ({d:.3g} m apart, radii sum {RX[i] + RX[j]:g})"
+                    )
+    for k, e in enumerate(E):
+        dc = np.hypot(*(P - e).T)
+        i = int(np.argmin(dc))
+        if dc[i] <= sc.capture_radius:
+            whom = "the evader" if len(E) == 1 else f"evaders[{k}]"
+            raise InputError(
+                f"pursuers.positions[{i}]: already within capture range of {whom} "
+                f"({dc[i]:.3g} m ≤ capture_radius {sc.capture_radius:g})"
+            )
     return sc
