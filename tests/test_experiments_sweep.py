@@ -604,3 +604,27 @@ def test_a_tls_cluster_runs_the_sweep(tmp_path, tls_cluster):
     plain = subprocess.run([*sweep_cmd(exp_path, tmp_path / "p.sqlite", 1), "--scheduler", address],
                            capture_output=True, text=True, timeout=120, check=False)
     assert plain.returncode == 2 and "tls:// needs --tls-ca-file" in plain.stderr
+
+
+def test_two_batched_sweeps_on_one_database_run_every_trial_once(tmp_path):
+    """The batched engine claims each trial as it packs it, like the executors."""
+    exp_path = tmp_path / "shared-batched.yaml"
+    data = {"name": "shared-batched", "scenarios": {"fig5": {"obstacles": 0}}, "seeds": 600, "max_time": 8}
+    exp_path.write_text(yaml.safe_dump(data))
+    total = len(load_experiment(exp_path).trials())
+    db = tmp_path / "r.sqlite"
+    ResultStore(db).close()
+    sweeps = [subprocess.Popen(sweep_cmd(exp_path, db, 1, "auto"), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                               text=True) for _ in range(2)]
+    try:
+        errs = [p.communicate(timeout=300)[1] for p in sweeps]
+    finally:
+        for p in sweeps:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+    assert all(p.returncode == 0 for p in sweeps), errs
+    (ran_1, _), (ran_2, _) = (_sweep_summary(e) for e in errs)
+    assert ran_1 + ran_2 == total
+    assert count_rows(db) == total and set(rows_by_key(db)) == {t.key for t in load_experiment(exp_path).trials()}
+    assert all(attempts == 1 for _, _, attempts in _claims(db).values())
