@@ -210,8 +210,8 @@ class SceneCanvas:
         self.capture_ring.set_center(E[0])
         self.label.set_text(text)
         self.canvas.restore_region(self.background)
-        for artist in (*self.cell_patches, self.box, *self.group_boxes, self.hull, self.trails, *self.robots, self.heading_lines,
-                       self.evader, self.capture_ring, self.label):  # fmt: skip
+        for artist in (*self.cell_patches, self.box, *self.group_boxes, self.hull, self.trails, *self.robots,
+                       self.heading_lines, self.evader, self.capture_ring, self.label):  # fmt: skip
             self.ax.draw_artist(artist)
         return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
 
