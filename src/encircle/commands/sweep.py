@@ -58,16 +58,26 @@ def _progress_bar(console):
     "--connect-timeout", default=10.0, show_default=True, type=float, help="seconds to wait for the scheduler"
 )
 @click.option("--retry-failed", is_flag=True, help="also rerun trials stored as failed")
+@click.option(
+    "--engine",
+    type=click.Choice(["auto", "batch", "simulate"]),
+    default="auto",
+    show_default=True,
+    help="auto: trials the batched engine covers run there (--jobs threads), the rest through simulate; "
+    "batch: every trial must be covered; simulate: none batched",
+)
 @click.option("--quiet", "-q", is_flag=True, help="no progress bar, only the closing line")
 def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, insecure, connect_timeout, retry_failed,
-            quiet):
+            engine, quiet):
     """Run every trial of EXPERIMENT (a YAML file) not yet in the database.
 
     Each finished trial is committed on its own, so after a crash the same command
     finishes the rest without redoing, losing or duplicating a trial. A trial that
     raises is stored as failed with its error, and the sweep goes on. Several sweeps
     may share one database: each trial is claimed before it runs, so none runs twice
-    (a killed sweep's claims are taken over).
+    (a killed sweep's claims are taken over). Trials the batched engine covers (single
+    integrator, perfect sensing; oa-ecbvc, greedy, oavc against voronoi-centroid,
+    flee-nearest, random-walk, static) run there, with the same rows.
     """
     from rich.console import Console
 
@@ -112,7 +122,8 @@ def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, ins
 
     try:
         summary = run_sweep(
-            exp, db, jobs, scheduler, retry_failed, on_start, on_result, connect_timeout, insecure=insecure, tls=tls
+            exp, db, jobs, scheduler, retry_failed, on_start, on_result, connect_timeout, insecure=insecure, tls=tls,
+            engine=engine,
         )
     finally:
         if bar is not None:

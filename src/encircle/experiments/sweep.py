@@ -24,6 +24,11 @@ Executors
     authentication, no encryption: whoever reaches a scheduler runs code on its workers)
     to anything but this machine unless ``insecure``; ``tls`` (:class:`TLSFiles`) are the
     client's certificate files (else Dask's configuration, ``distributed.comm.tls``).
+
+``engine`` (``auto``, the default, or ``batch``; :mod:`encircle.experiments.batched`)
+first runs every trial the batched engine covers in this process, ``jobs`` threads,
+chunk by chunk (:func:`iter_batched`), then the rest with the executor above; with a
+scheduler, or ``engine="simulate"``, every trial goes to the executor.
 """
 
 from __future__ import annotations
@@ -47,6 +52,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..settings import number
+from .batched import check_engine, run_batched
 from .spec import Experiment
 from .store import ResultStore
 from .trials import TrialSpec, run_trial
@@ -56,6 +62,7 @@ __all__ = [
     "TLSFiles",
     "check_scheduler",
     "execute",
+    "iter_batched",
     "iter_dask",
     "iter_inline",
     "iter_local",
@@ -368,6 +375,23 @@ def iter_dask(
         client.close()
 
 
+def iter_batched(specs: Iterable[TrialSpec], jobs: int, engine: str) -> Iterator[tuple[TrialSpec, Outcome]]:
+    """Covered trials through the batched engine (``jobs`` threads), as each chunk ends;
+    then every other trial (and any the batch stopped as non-finite) through
+    :func:`iter_inline` or :func:`iter_local`."""
+    others: list[TrialSpec] = []
+    for spec, row in run_batched(specs, engine, threads=jobs):
+        if row is None:
+            others.append(spec)
+            continue
+        now = datetime.now(UTC).isoformat(timespec="milliseconds")
+        yield spec, {"status": "ok", "error": None} | row | provenance() | {"finished_at": now}
+    if jobs == 1 or len(others) <= 1:
+        yield from iter_inline(others)
+    else:
+        yield from iter_local(others, min(jobs, len(others)))
+
+
 # --- the driver ---------------------------------------------------------------------------
 
 
@@ -397,6 +421,7 @@ def run_sweep(
     *,
     insecure: bool = False,
     tls: TLSFiles | None = None,
+    engine: str = "auto",
 ) -> SweepSummary:
     """Run every trial of ``experiment`` not yet stored in ``db`` and store it.
 
@@ -404,9 +429,12 @@ def run_sweep(
     called once before the first trial and ``on_result(spec, outcome)`` after each
     stored one (the progress bar). ``connect_timeout`` [s] bounds the wait for the
     scheduler; ``insecure`` and ``tls``: :func:`check_scheduler`, done before the
-    database is opened.
+    database is opened. ``engine``: ``auto``, ``batch`` or ``simulate`` (module docstring).
     """
     jobs = number(jobs, "jobs", integer=True, positive=True)
+    check_engine(engine)
+    if scheduler and engine == "batch":
+        raise InputError("engine batch: the batched engine runs in this process, not with a scheduler")
     if scheduler:
         scheduler = check_scheduler(scheduler, insecure, tls)
         connect_timeout = number(connect_timeout, "connect_timeout", positive=True)
@@ -432,6 +460,8 @@ def run_sweep(
 
         if scheduler:
             results = iter_dask(claim(todo), scheduler, connect_timeout, tls)
+        elif engine != "simulate":
+            results = iter_batched(claim(todo), jobs, engine)
         elif jobs == 1 or len(todo) <= 1:
             results = iter_inline(claim(todo))
         else:
