@@ -16,7 +16,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "encircle"
 #: Top-level modules and packages of encircle, bottom first.
 LAYERS = [
     {"errors", "text"},
-    {"settings", "geometry", "dynamics"},
+    {"settings", "outputs", "geometry", "dynamics"},
     {"core", "cells", "metrics"},
     {"world"},
     {"control", "strategies"},

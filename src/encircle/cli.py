@@ -1,12 +1,13 @@
 """The ``encircle`` command line: the group, its error handler and the list of commands.
 
 Bad input of any kind prints one line, ``error: ...`` naming the offending item, and
-exits with status 2 (no traceback). Every command lives in its own module under
+exits with status 2 (no traceback); so does a full disk. Every command lives in its own module under
 :mod:`encircle.commands`.
 """
 
 from __future__ import annotations
 
+import errno
 import importlib
 import sys
 
@@ -24,6 +25,13 @@ class _Group(click.Group):
             return super().invoke(ctx)
         except InputError as e:
             click.echo(f"error: {printable(e)}", err=True)
+            sys.exit(2)
+        except OSError as e:  # a full disk where no writer said which file: still one line
+            if e.errno not in (errno.ENOSPC, errno.EDQUOT):
+                raise
+            from .outputs import write_error
+
+            click.echo(f"error: {printable(write_error(e.filename or 'a file', e))}", err=True)
             sys.exit(2)
 
 

@@ -23,7 +23,8 @@ def command(trajectory, html):
     for cells, hull, box and trails, hover a robot for its speed and distances.
     """
     from ..viz.frames import load_with_extras
-    from ..viz.replay import write_replay
+    from ..viz.replay import check_replay_path, write_replay
 
+    check_replay_path(html)  # before reading: a bad output path costs nothing
     path = write_replay(load_with_extras(trajectory), html)
     click.echo(f"replay written to {path}")

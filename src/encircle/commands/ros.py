@@ -162,7 +162,7 @@ def run(
     """
     _need_cyclonedds()
     from ..ros.launch import run_runtime
-    from .trial import resolve_trial, trial_settings
+    from .trial import check_outputs, resolve_trial, trial_settings
 
     if pose_timeout is not None and not pose_timeout >= 0:
         raise InputError(f"--pose-timeout: must be non-negative, got {pose_timeout}")
@@ -170,6 +170,7 @@ def run(
         raise InputError(f"--max-time: must be positive, got {max_time}")
     if progress_every < 1:
         raise InputError(f"--progress-every: must be at least 1, got {progress_every}")
+    check_outputs(save)
     domain = _domain(domain)
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
     sc = trial_settings(sc, dynamics, uncertainty, mpc)
@@ -476,7 +477,9 @@ def world(scenario, seed, domain, names, max_time, progress_every, save, result,
     _need_cyclonedds()
 
     from ..ros.world import WorldProcess
+    from .trial import check_outputs
 
+    check_outputs(save, result=result)
     domain = _domain(domain)
     sc, ros_names = _robots(scenario, seed, names, loopback)
     proc = WorldProcess(sc, ros_names, domain, max_time, seed, markers=markers)
@@ -493,16 +496,15 @@ def world(scenario, seed, domain, names, max_time, progress_every, save, result,
     if save:
         out.trajectory.save(save)
     if result:
-        with open(result, "w") as f:
-            json.dump(
-                {
-                    "outcome": out.outcome,
-                    "steps": out.trajectory.steps,
-                    "metrics": out.metrics.to_dict(),
-                    "latency": out.latency_summary(),
-                    "wall_time": out.wall_time,
-                    "started_at": started_at,
-                },
-                f,
-            )
+        from ..outputs import write_text
+
+        report = {
+            "outcome": out.outcome,
+            "steps": out.trajectory.steps,
+            "metrics": out.metrics.to_dict(),
+            "latency": out.latency_summary(),
+            "wall_time": out.wall_time,
+            "started_at": started_at,
+        }
+        write_text(result, json.dumps(report))  # read back by `ros run` (inf as Infinity)
     click.echo(f"{out.outcome} at step {out.trajectory.steps}")

@@ -105,14 +105,11 @@ def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, p
 
     from ..settings import number
     from ..sim import simulate
-    from .trial import resolve_trial, trial_settings
+    from .trial import check_outputs, resolve_trial, trial_settings
 
+    check_outputs(save, plot, animation, html)  # before any work: the run may be long
     if max_time is not None:
         max_time = number(max_time, "--max-time", positive=True)
-    if animation:
-        from ..viz.animate import check_animation_path
-
-        check_animation_path(animation)
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
     if max_time is not None:
         sc = dataclasses.replace(sc, max_time=max_time)

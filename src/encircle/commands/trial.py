@@ -21,6 +21,7 @@ from ..errors import InputError, suggest
 __all__ = [
     "EVADER_HELP",
     "PURSUERS_HELP",
+    "check_outputs",
     "param_owners",
     "resolve_trial",
     "scenario_source",
@@ -111,3 +112,43 @@ def trial_settings(sc, dynamics: str | None, uncertainty: Sequence[str], mpc: Se
             )
         changes["mpc"] = update_settings(mpc, sc.mpc, mpc_from_dict, "--mpc")
     return dataclasses.replace(sc, **changes) if changes else sc
+
+
+def check_outputs(
+    save: str | None = None,
+    plot: str | None = None,
+    animation: str | None = None,
+    html: str | None = None,
+    result: str | None = None,
+) -> None:
+    """Check a trial's output files before any work (:func:`encircle.outputs.check_output`
+    for each: the extension its writer writes, a writable directory) and that no two
+    are the same file; an InputError naming the first that cannot be written."""
+    from ..outputs import check_output
+
+    paths: dict[Path, str] = {}
+    for option, value in (("--save", save), ("--plot", plot), ("--animate", animation), ("--html", html),
+                          ("--result", result)):
+        if not value:
+            continue
+        if option == "--save":
+            path = check_output(value, (".npz",), "trajectory")
+        elif option == "--plot":
+            from ..viz.static import check_figure_path
+
+            path = check_figure_path(value)
+        elif option == "--animate":
+            from ..viz.animate import check_animation_path
+
+            check_animation_path(value)
+            path = Path(value)
+        elif option == "--html":
+            from ..viz.replay import check_replay_path
+
+            path = check_replay_path(value)
+        else:
+            path = check_output(value, (".json",), "result")
+        key = path.resolve()
+        if key in paths:
+            raise InputError(f"{option} {value}: the same file as {paths[key]}")
+        paths[key] = f"{option} {value}"

@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from .store import BOOL_COLUMNS, ResultStore
+from ..outputs import atomic_write, check_output_dir, output_dir
+from .store import BOOL_COLUMNS, reading
 
 __all__ = ["export_parquet", "flat_param_columns", "load_frame"]
 
@@ -37,7 +38,7 @@ def load_frame(db: str | Path, status: str | None = "ok"):
         raise InputError("load_frame needs pandas: pip install pandas") from None
     if not Path(db).is_file():
         raise InputError(f"{db}: no such results database")
-    with ResultStore(db, readonly=True) as store:
+    with reading(db) as store:
         rows = store.rows(status)
     frame = pd.DataFrame(rows)
     for name, values in flat_param_columns(rows).items():
@@ -84,11 +85,8 @@ def export_parquet(db: str | Path, out_dir: str | Path) -> list[Path]:
         import pyarrow.parquet as pq
     except ImportError:
         raise InputError("Parquet export: needs pyarrow; pip install 'encircle[experiments]'") from None
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"{out}: not a directory")
-    out.mkdir(parents=True, exist_ok=True)
-    with ResultStore(db, readonly=True) as store:
+    out = check_output_dir(out_dir, "Parquet files")
+    with reading(db) as store:  # read and checked before anything is written
         rows = store.rows(status=None)
         cols = {n: [_cell(n, r[n]) for r in rows] for n in store.columns}
         types = {n: "BOOL" if n in BOOL_COLUMNS else t for n, t in store.column_types.items()}
@@ -96,6 +94,8 @@ def export_parquet(db: str | Path, out_dir: str | Path) -> list[Path]:
         trials = pa.table(cols | {k: _array(v) for k, v in flat_param_columns(rows).items()})
         experiments = _table(store.conn.execute("SELECT * FROM experiments ORDER BY first_run_at"))
     paths = [out / "trials.parquet", out / "experiments.parquet"]
-    pq.write_table(trials, paths[0])
-    pq.write_table(experiments, paths[1])
+    with output_dir(out):
+        for table, path in zip((trials, experiments), paths):
+            with atomic_write(path) as tmp:
+                pq.write_table(table, tmp)
     return paths

@@ -27,9 +27,11 @@ from typing import Any
 import numpy as np
 
 from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS
+from ..errors import InputError
+from ..outputs import check_output_dir, output_dir, write_text
 from ..text import markdown_cell
 from .stats import paired_ratio, wilson_interval
-from .store import ResultStore
+from .store import ResultStore, reading
 
 __all__ = ["REFERENCE", "fig4b_table", "fig5_table", "fig6_table", "load_rows", "write_report"]
 
@@ -39,7 +41,7 @@ REFERENCE = DEFAULT_PURSUERS
 
 def load_rows(db: str | Path) -> list[dict[str, Any]]:
     """The ``ok`` trials of a results database, as dicts (see :class:`ResultStore.rows`)."""
-    with ResultStore(db, readonly=True) as store:
+    with reading(db) as store:
         return store.rows("ok")
 
 
@@ -80,6 +82,11 @@ def _setting_order(row: dict[str, Any]) -> tuple:
 def _series(rows: list[dict[str, Any]]) -> dict[str, dict[int, list[dict[str, Any]]]]:
     """{series label: {obstacle count: rows}} over the rows with an ``obstacles`` parameter."""
     rows = [r for r in rows if "obstacles" in r["scenario_params"]]
+    for r in rows:
+        count = r["scenario_params"]["obstacles"]
+        if not isinstance(count, int) or isinstance(count, bool):
+            raise InputError(f"trial {r['key'][:40]!r}: scenario parameter obstacles={str(count)[:40]!r} "
+                             "is not an integer")
     settings = {setting_label(r, ("obstacles",)) for r in rows}
     out: dict[str, dict[int, list]] = defaultdict(lambda: defaultdict(list))
     for r in rows:
@@ -265,17 +272,26 @@ def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png") -> list[
         raise ValueError(f"unknown figure format {fmt!r} (one of {', '.join(FIGURE_FORMATS)})")
     from ..viz.report_plots import plot_fig4b, plot_fig5, plot_fig6, save
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    with ResultStore(db, readonly=True) as store:
+    out = check_output_dir(out_dir, "report's files")
+    with reading(db) as store:  # the database is read and checked before anything is written
         rows = store.rows("ok")
         overview = _overview(store)
-    tables = {"fig4b": fig4b_table(rows), "fig5": fig5_table(rows), "fig6": fig6_table(rows)}
+    try:
+        tables = {"fig4b": fig4b_table(rows), "fig5": fig5_table(rows), "fig6": fig6_table(rows)}
+    except InputError as e:
+        raise InputError(f"{db}: {e}") from None
     plots = {"fig4b": plot_fig4b, "fig5": plot_fig5, "fig6": plot_fig6}
     written = []
-    for name, table in tables.items():
-        if table:
-            written.append(save(plots[name](table), out / f"{name}.{fmt}"))
+    with output_dir(out):
+        for name, table in tables.items():
+            if table:
+                written.append(save(plots[name](table), out / f"{name}.{fmt}"))
+        written += _write_markdown(db, out, fmt, tables, overview)
+    return written
+
+
+def _write_markdown(db, out: Path, fmt: str, tables: dict[str, list], overview: str) -> list[Path]:
+    """report.md and report.json of :func:`write_report`, each written atomically."""
 
     def image(name: str) -> str:
         return f"![{name}]({name}.{fmt})\n\n" if tables[name] else ""
@@ -318,6 +334,4 @@ def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png") -> list[
              ("ci_lo", "95 % lo"), ("ci_hi", "95 % hi")],
         ),
     ]
-    (out / "report.md").write_text("\n".join(md), encoding="utf-8")
-    (out / "report.json").write_text(json.dumps(tables, indent=1), encoding="utf-8")
-    return [*written, out / "report.md", out / "report.json"]
+    return [write_text(out / "report.md", "\n".join(md)), write_text(out / "report.json", json.dumps(tables, indent=1))]

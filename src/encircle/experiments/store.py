@@ -15,6 +15,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import sqlite3
+from collections.abc import Iterator
+from contextlib import contextmanager
 from datetime import UTC
 from pathlib import Path
 from typing import Any
@@ -23,7 +25,15 @@ from ..errors import InputError
 from ..metrics import Metrics
 from .trials import TrialSpec
 
-__all__ = ["BOOL_COLUMNS", "IDENTITY_COLUMNS", "METRIC_COLUMNS", "PROVENANCE_COLUMNS", "TIMING_COLUMNS", "ResultStore"]
+__all__ = [
+    "BOOL_COLUMNS",
+    "IDENTITY_COLUMNS",
+    "METRIC_COLUMNS",
+    "PROVENANCE_COLUMNS",
+    "TIMING_COLUMNS",
+    "ResultStore",
+    "reading",
+]
 
 SCHEMA_VERSION = 1
 
@@ -81,20 +91,27 @@ class ResultStore:
 
     def __init__(self, path: str | Path, readonly: bool = False):
         self.path = Path(path)
-        if readonly and not self.path.exists():
-            raise InputError(f"{self.path}: no such database")
+        self.readonly = readonly
+        if readonly and not self.path.is_file():
+            raise InputError(f"{self.path}: no such database" if not self.path.exists()
+                             else f"{self.path}: not a database file")
         try:
-            self.conn = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
+            if readonly:
+                self.conn = sqlite3.connect(_readonly_uri(self.path), uri=True, timeout=30.0, isolation_level=None)
+            else:
+                self.conn = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
             self.conn.execute("PRAGMA busy_timeout = 30000")
             if not readonly:
                 self.conn.execute("PRAGMA journal_mode = WAL")
                 self.conn.execute("PRAGMA synchronous = NORMAL")
                 self._create()
             info = self.conn.execute("PRAGMA table_info(trials)").fetchall()
+            if readonly:
+                _check_schema(self.conn, self.path)
         except sqlite3.DatabaseError as e:
             raise InputError(f"{self.path}: not a results database ({e})") from None
         #: Column names of the trials table, in order, and their declared SQLite types.
-        self.column_types: dict[str, str] = {r[1]: r[2].split()[0] for r in info}
+        self.column_types: dict[str, str] = {r[1]: (r[2].split() or ["TEXT"])[0] for r in info}
         self.columns = list(self.column_types)
         if not self.columns:
             raise InputError(f"{self.path}: not a results database (no trials table)")
@@ -187,11 +204,10 @@ class ResultStore:
         out = []
         for values in cur:
             r = dict(zip(names, values))
+            _check_row(r, self.column_types, self.path, complete=self.readonly)
             for k in BOOL_COLUMNS:
                 if r.get(k) is not None:
                     r[k] = bool(r[k])
-            for k in ("scenario_params", "pursuer_params", "evader_params"):
-                r[k] = json.loads(r[k]) if r.get(k) else {}
             out.append(r)
         return out
 
@@ -202,3 +218,84 @@ class ResultStore:
 
     def counts(self) -> dict[str, int]:
         return dict(self.conn.execute("SELECT status, COUNT(*) FROM trials GROUP BY status").fetchall())
+
+
+# --- reading a database anyone may have written -----------------------------------------
+
+
+def _readonly_uri(path: Path) -> str:
+    """The ``file:`` URI opening ``path`` read-only: SQLite then never checkpoints,
+    deletes or rewrites anything. A WAL database without its ``-wal`` file holds all
+    its data in the main file and is opened ``immutable`` as well, so that reading it
+    creates no ``-wal`` or ``-shm`` file either."""
+    from urllib.request import pathname2url
+
+    uri = "file:" + pathname2url(str(path.resolve())) + "?mode=ro"
+    with open(path, "rb") as f:
+        header = f.read(100)
+    wal = len(header) == 100 and header[18] == 2  # the file format's "WAL" read version
+    if wal and not Path(f"{path}-wal").exists():
+        uri += "&immutable=1"
+    return uri
+
+
+#: Columns :func:`encircle.experiments.report.write_report` and the export read.
+_REQUIRED = ("key", "status", *IDENTITY_COLUMNS, "captured", "escaped", "timed_out", "collisions", "capture_time",
+             "min_obstacle_distance", "min_pursuer_distance")
+_EXPERIMENT_COLUMNS = ("hash", "name", "source", "description", "trials", "package_version", "git_commit",
+                       "first_run_at")
+
+
+def _check_schema(conn: sqlite3.Connection, path: Path) -> None:
+    have = {r[1] for r in conn.execute("PRAGMA table_info(trials)")}
+    if not have:
+        raise InputError(f"{path}: not a results database (no trials table)")
+    missing = [c for c in _REQUIRED if c not in have]
+    if missing:
+        raise InputError(f"{path}: not a results database (the trials table has no column {', '.join(missing)})")
+    have = {r[1] for r in conn.execute("PRAGMA table_info(experiments)")}
+    missing = [c for c in _EXPERIMENT_COLUMNS if c not in have]
+    if missing:
+        what = "no experiments table" if not have else f"the experiments table has no column {', '.join(missing)}"
+        raise InputError(f"{path}: not a results database ({what})")
+
+
+_PYTHON_TYPES: dict[str, tuple[type, ...]] = {"INTEGER": (int,), "REAL": (int, float), "TEXT": (str,)}
+#: The type each column of this package's schema has, whatever a file declares.
+_OWN_TYPES = {"key": "TEXT", "status": "TEXT", "error": "TEXT"} | IDENTITY_COLUMNS | METRIC_COLUMNS | PROVENANCE_COLUMNS
+
+
+def _check_row(r: dict[str, Any], types: dict[str, str], path: Path, complete: bool) -> None:
+    """Decode the parameter JSON of row ``r`` (in place) and check every value has its
+    column's type (SQLite stores any value in any column), and if ``complete`` that the
+    key, status, names and seed are there; an InputError otherwise."""
+    for k, v in r.items():
+        want = _OWN_TYPES.get(k) or types.get(k, "")
+        allowed = _PYTHON_TYPES.get(want, ())
+        if v is not None and allowed and not isinstance(v, allowed):
+            raise InputError(f"{path}: trial {str(r.get('key'))[:40]!r}: column {k!r} holds {type(v).__name__} "
+                             f"{str(v)[:40]!r}, expected {want}")
+    if not isinstance(r.get("key"), str) or not isinstance(r.get("status"), str):
+        raise InputError(f"{path}: a trial without a key or status")
+    for k in ("scenario", "pursuers", "evader", "seed") if complete else ():
+        if r.get(k) is None:
+            raise InputError(f"{path}: trial {r['key'][:40]!r}: no {k}")
+    for k in ("scenario_params", "pursuer_params", "evader_params"):
+        try:
+            value = json.loads(r[k]) if r.get(k) else {}
+        except (ValueError, RecursionError):
+            raise InputError(f"{path}: trial {r['key'][:40]!r}: column {k!r} is not JSON") from None
+        if not isinstance(value, dict):
+            raise InputError(f"{path}: trial {r['key'][:40]!r}: column {k!r} is not a JSON object")
+        r[k] = value
+
+
+@contextmanager
+def reading(db: str | Path) -> Iterator[ResultStore]:
+    """The results database ``db`` opened read-only, for reports and exports: a
+    damaged file, found while opening or while reading it, is an InputError naming it."""
+    with ResultStore(db, readonly=True) as store:
+        try:
+            yield store
+        except sqlite3.DatabaseError as e:
+            raise InputError(f"{db}: damaged results database ({e})") from None

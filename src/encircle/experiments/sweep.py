@@ -20,10 +20,13 @@ Executors
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import functools
 import os
 import signal
 import socket
+import sqlite3
 import subprocess
 import threading
 import time
@@ -36,6 +39,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from ..outputs import check_output
 from ..settings import number
 from .spec import Experiment
 from .store import ResultStore
@@ -288,6 +292,40 @@ def run_sweep(
     jobs = number(jobs, "jobs", integer=True, positive=True)
     t0 = time.perf_counter()
     specs = experiment.trials()
+    check_output(db, None, "results database")
+    new_db = not Path(db).exists()
+    try:
+        return _sweep(experiment, db, specs, jobs, scheduler, retry_failed, on_start, on_result, connect_timeout, t0)
+    except BaseException as e:
+        if new_db:
+            _remove_if_empty(Path(db))
+        if (isinstance(e, OSError) and e.errno in (errno.ENOSPC, errno.EDQUOT)) or (
+            isinstance(e, sqlite3.OperationalError) and "disk is full" in str(e)
+        ):
+            raise InputError(f"no space left writing {db}; the database is consistent, rerun to resume") from None
+        raise
+
+
+def _remove_if_empty(db: Path) -> None:
+    """Delete the database this sweep created if it stored no trial (a failed start:
+    the scheduler unreachable, a bad option), with its ``-wal`` and ``-shm`` files."""
+    if not db.is_file():
+        return
+    try:
+        conn = sqlite3.connect(str(db))
+        try:
+            if conn.execute("SELECT COUNT(*) FROM trials").fetchone()[0]:
+                return
+        finally:
+            conn.close()
+    except sqlite3.Error:
+        return
+    for suffix in ("", "-wal", "-shm"):
+        with contextlib.suppress(OSError):
+            os.unlink(f"{db}{suffix}")
+
+
+def _sweep(experiment, db, specs, jobs, scheduler, retry_failed, on_start, on_result, connect_timeout, t0):
     with ResultStore(db) as store:
         store.record_experiment(experiment, len(specs), provenance())
         done = store.keys("ok") if retry_failed else store.keys()

@@ -1,17 +1,49 @@
-"""A recorded trial: positions over time, saved to and loaded from ``.npz``."""
+"""A recorded trial: positions over time, saved to and loaded from ``.npz``.
+
+Saving is atomic (:mod:`encircle.outputs`): the file appears whole or not at all, and
+only under a name ending in ``.npz`` (numpy would append one to any other name).
+Loading trusts nothing in the file: before anything is decompressed, the zip directory
+must list at most :data:`MAX_NPZ_MEMBERS` ``.npy`` members whose sizes add up to at most
+:data:`MAX_NPZ_BYTES`, and each member's array header must declare no more data than
+the member holds; then every array must have the shape, kind and finiteness a
+trajectory has. Anything else is one :class:`~encircle.errors.InputError` naming the
+file and the problem.
+"""
 
 from __future__ import annotations
 
 import json
+import math
+import struct
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..errors import InputError
+from ..outputs import atomic_write, check_output
+from ..world.loader import parse_mapping
 from ..world.scenario import Scenario, scenario_from_dict
 
-__all__ = ["DERIVATIVE_FIELDS", "Trajectory", "load_trajectory"]
+__all__ = [
+    "DERIVATIVE_FIELDS",
+    "MAX_NPZ_BYTES",
+    "MAX_NPZ_MEMBERS",
+    "Trajectory",
+    "load_trajectory",
+    "read_npz",
+    "trajectory_from_arrays",
+]
+
+#: The most bytes the arrays of a trajectory file may take once decompressed, as its
+#: zip directory declares them (2 GiB: a run of MAX_STEPS samples of 32 pursuers with
+#: velocities and accelerations is about 1.6 GB).
+MAX_NPZ_BYTES = 2 * 1024**3
+#: The most arrays a trajectory file may hold.
+MAX_NPZ_MEMBERS = 1000
 
 #: Optional per-sample arrays of models with more state than positions.
 DERIVATIVE_FIELDS = (
@@ -64,7 +96,8 @@ class Trajectory:
 
     def save(self, path: str | Path) -> None:
         """Write ``.npz`` with arrays t, pursuers, evader, encirclement_distance, phase, box,
-        the final cells, and the scenario (and run metadata) as JSON text."""
+        the final cells, and the scenario (and run metadata) as JSON text; atomically,
+        and only to a name ending in ``.npz`` (an InputError otherwise)."""
         arrays: dict[str, np.ndarray] = {
             "t": self.t,
             "pursuers": self.pursuers,
@@ -77,31 +110,140 @@ class Trajectory:
         }
         arrays |= {f"cell_{i}": c for i, c in enumerate(self.cells)}
         arrays |= {k: v for k in DERIVATIVE_FIELDS if (v := getattr(self, k)) is not None}
-        np.savez_compressed(path, **arrays)  # type: ignore[arg-type]  # the stub types a keyword allow_pickle
+        with atomic_write(check_output(path, (".npz",), "trajectory")) as tmp:
+            np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]  # the stub types a keyword allow_pickle
 
 
-def load_trajectory(path: str | Path) -> Trajectory:
-    """Read a trajectory written by :meth:`Trajectory.save` (or ``encircle run --save``)."""
+#: zipfile, zlib and numpy's ways of saying a file is damaged.
+_DAMAGED = (zipfile.BadZipFile, zlib.error, ValueError, EOFError, OSError, NotImplementedError, struct.error,
+            UnicodeDecodeError, SyntaxError)
+
+
+def read_npz(path: str | Path) -> dict[str, np.ndarray]:
+    """The arrays of ``.npz`` file ``path`` by name, checked as the module docstring says
+    before any is decompressed (no pickled objects); an InputError naming the file and
+    the problem otherwise."""
     try:
-        with np.load(path, allow_pickle=False) as z:
-            data = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as e:
-        raise InputError(f"{path}: not a readable trajectory file ({e})") from None
+        zf = zipfile.ZipFile(path)
+    except FileNotFoundError:
+        raise InputError(f"{path}: not a readable trajectory file (no such file)") from None
+    except IsADirectoryError:
+        raise InputError(f"{path}: not a readable trajectory file (a directory)") from None
+    except _DAMAGED as e:
+        raise InputError(f"{path}: not a readable trajectory file (.npz: {e})") from None
+    with zf:
+        infos = zf.infolist()
+        if not infos:
+            raise InputError(f"{path}: not a trajectory file (an empty archive)")
+        if len(infos) > MAX_NPZ_MEMBERS:
+            raise InputError(f"{path}: holds {len(infos):,} arrays, more than {MAX_NPZ_MEMBERS:,}")
+        total = sum(i.file_size for i in infos)
+        if total > MAX_NPZ_BYTES:
+            raise InputError(
+                f"{path}: its arrays declare {total:,} bytes decompressed, more than the limit of {MAX_NPZ_BYTES:,}"
+            )
+        data: dict[str, np.ndarray] = {}
+        for info in infos:
+            name = info.filename
+            if not name.endswith(".npy") or name[:-4] in data:
+                raise InputError(f"{path}: not a trajectory file (unexpected member {name!r})")
+            try:
+                with zf.open(info) as f:
+                    major, _ = np.lib.format.read_magic(f)
+                    header = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
+                    shape, _, dtype = header(f)
+                    if dtype.hasobject:
+                        raise InputError(f"{path}: array {name[:-4]!r} holds Python objects, which are not read")
+                    if math.prod(shape) * dtype.itemsize > info.file_size:
+                        raise InputError(
+                            f"{path}: array {name[:-4]!r} declares shape {shape} of {dtype}, more data than it holds"
+                        )
+                with zf.open(info) as f:
+                    data[name[:-4]] = np.lib.format.read_array(f, allow_pickle=False)
+            except InputError:
+                raise
+            except _DAMAGED as e:
+                raise InputError(f"{path}: damaged trajectory file ({name}: {e})") from None
+    return data
+
+
+def _checked(data: dict[str, np.ndarray], key: str, path, shape: tuple, kinds: str = "fiu",
+             finite: bool = False) -> np.ndarray:
+    """``data[key]`` as float64 (int8 for ``phase``) if its shape matches ``shape``
+    (None: any length) and its dtype kind is one of ``kinds``, else an InputError."""
+    a = data[key]
+    if a.dtype.kind not in kinds or a.ndim != len(shape) or any(
+        want is not None and got != want for got, want in zip(a.shape, shape)
+    ):
+        want = "(" + ", ".join("any" if w is None else str(w) for w in shape) + ")"
+        raise InputError(f"{path}: array {key!r} has shape {a.shape} of {a.dtype}, expected {want} numbers")
+    out = a.astype(np.int8 if key == "phase" else np.float64, copy=False)
+    if key == "phase" and not np.array_equal(out, a):
+        raise InputError(f"{path}: array 'phase' holds values outside -128..127")
+    if finite and not np.all(np.isfinite(out)):
+        raise InputError(f"{path}: array {key!r} holds non-finite values")
+    return out
+
+
+def _json_text(data: dict[str, np.ndarray], key: str, path) -> Any:
+    a = data[key]
+    if a.shape != () or a.dtype.kind != "U":
+        raise InputError(f"{path}: {key!r} must be JSON text, got an array of shape {a.shape} of {a.dtype}")
+    value = parse_mapping(str(a), ".json", f"{path}: {key}")
+    if not isinstance(value, dict):
+        raise InputError(f"{path}: {key!r} must be a JSON object, got {type(value).__name__}")
+    return value
+
+
+def trajectory_from_arrays(data: dict[str, np.ndarray], path: str | Path = "trajectory") -> Trajectory:
+    """The :class:`Trajectory` that :meth:`Trajectory.save` wrote as ``data`` (from
+    :func:`read_npz`), every array checked; errors name ``path``."""
     missing = [k for k in ("t", "pursuers", "evader", "scenario") if k not in data]
     if missing:
         raise InputError(f"{path}: not an encircle trajectory (missing {', '.join(missing)})")
-    sc = scenario_from_dict(json.loads(str(data["scenario"])))
-    T = data["t"].shape[0]
+    try:
+        sc = scenario_from_dict(_json_text(data, "scenario", path))
+    except InputError as e:
+        raise InputError(f"{path}: its scenario: {e}") from None
+    meta = _json_text(data, "meta", path) if "meta" in data else {}
+    t = _checked(data, "t", path, (None,), finite=True)
+    T, n = t.shape[0], sc.pursuers.size
+    if T < 1:
+        raise InputError(f"{path}: the trajectory has no samples")
+    known = {
+        "pursuers": ((T, n, 2), True),
+        "evader": ((T, 2), True),
+        "encirclement_distance": ((T,), False),
+        "phase": ((T,), False),
+        "box": ((T, 4), False),
+        "pursuer_velocities": ((T, n, 2), True),
+        "evader_velocities": ((T, 2), True),
+        "pursuer_accelerations": ((T, n, 2), True),
+        "evader_accelerations": ((T, 2), True),
+        "pursuer_headings": ((T, n), True),
+        "evader_headings": ((T,), True),
+    }
+    arrays = {k: _checked(data, k, path, shape, "iu" if k == "phase" else "fiu", finite)
+              for k, (shape, finite) in known.items() if k in data}
     ncell = len([k for k in data if k.startswith("cell_")])
+    if any(f"cell_{i}" not in data for i in range(ncell)):
+        raise InputError(f"{path}: the cells must be cell_0 .. cell_{ncell - 1}")
+    cells = tuple(_checked(data, f"cell_{i}", path, (None, 2)) for i in range(ncell))
     return Trajectory(
         scenario=sc,
-        t=data["t"],
-        pursuers=data["pursuers"],
-        evader=data["evader"],
-        encirclement_distance=data.get("encirclement_distance", np.full(T, np.nan)),
-        phase=data.get("phase", np.full(T, -1, dtype=np.int8)),
-        box=data.get("box", np.full((T, 4), np.nan)),
-        cells=tuple(data[f"cell_{i}"] for i in range(ncell)),
-        meta=json.loads(str(data["meta"])) if "meta" in data else {},
-        **{k: data[k] for k in DERIVATIVE_FIELDS if k in data},
+        t=t,
+        pursuers=arrays["pursuers"],
+        evader=arrays["evader"],
+        encirclement_distance=arrays.get("encirclement_distance", np.full(T, np.nan)),
+        phase=arrays.get("phase", np.full(T, -1, dtype=np.int8)),
+        box=arrays.get("box", np.full((T, 4), np.nan)),
+        cells=cells,
+        meta=meta,
+        **{k: arrays[k] for k in DERIVATIVE_FIELDS if k in arrays},
     )
+
+
+def load_trajectory(path: str | Path) -> Trajectory:
+    """Read a trajectory written by :meth:`Trajectory.save` (or ``encircle run --save``);
+    a damaged, foreign or oversized file is an InputError (see the module docstring)."""
+    return trajectory_from_arrays(read_npz(path), path)

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..outputs import atomic_write, check_output
 from ..settings import number
 from .frames import capture_index, frame_cells, optional_array, phase_labels
 from .static import BOX_COLOUR, EVADER_COLOUR, OBSTACLE_COLOUR, PURSUER_COLOUR, trajectory_limits
@@ -52,10 +53,9 @@ def _no_ffmpeg(path) -> InputError:
 
 def check_animation_path(path: str | Path) -> str:
     """The lower-case suffix of ``path`` if it is an animation format this module
-    writes (and an ffmpeg is available for ``.mp4``); otherwise an InputError naming it."""
-    suffix = Path(path).suffix.lower()
-    if suffix not in FORMATS:
-        raise InputError(f"{path}: animation format must be one of {', '.join(FORMATS)}, got {suffix or 'no suffix'!r}")
+    writes (and an ffmpeg is available for ``.mp4``) and the file can be written there
+    (:func:`encircle.outputs.check_output`); otherwise an InputError naming it."""
+    suffix = check_output(path, FORMATS, "animation").suffix.lower()
     if suffix == ".mp4" and ffmpeg_executable() is None:
         raise _no_ffmpeg(path)
     return suffix
@@ -214,17 +214,17 @@ class FrameRenderer:
 
 
 class _Mp4Sink:
-    def __init__(self, path: Path, width: int, height: int, fps: float):
+    def __init__(self, path: Path, width: int, height: int, fps: float, name: Path):
         ffmpeg = ffmpeg_executable()
         if ffmpeg is None:
-            raise _no_ffmpeg(path)
+            raise _no_ffmpeg(name)
         cmd = [
             ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}",
             "-r", f"{fps:g}", "-i", "-", "-an", "-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf", "23",
             "-preset", "veryfast", "-movflags", "+faststart", str(path),
         ]  # fmt: skip
         self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
-        self.path = path
+        self.name = name  # the final path, for messages
 
     def append(self, frame: np.ndarray) -> None:
         try:
@@ -238,7 +238,7 @@ class _Mp4Sink:
                 self.proc.stdin.close()
         err = self.proc.stderr.read().decode(errors="replace").strip() if self.proc.stderr else ""
         if self.proc.wait() != 0:
-            raise InputError(f"{self.path}: ffmpeg failed: {err.splitlines()[-1] if err else 'unknown error'}")
+            raise InputError(f"{self.name}: ffmpeg failed: {err.splitlines()[-1] if err else 'unknown error'}")
 
 
 def animate(
@@ -268,29 +268,32 @@ def animate(
     samples = list(range(0, renderer.samples, every))
     if samples[-1] != renderer.samples - 1:
         samples.append(renderer.samples - 1)
-    if suffix == ".mp4":
-        sink = _Mp4Sink(path, renderer.width, renderer.height, fps)
-    else:
-        from .gif import GifStream
+    # Frames go to a temporary file of the same format beside ``path``, renamed into
+    # place once complete: an interrupted rendering leaves no partial animation.
+    with atomic_write(path) as tmp:
+        if suffix == ".mp4":
+            sink = _Mp4Sink(tmp, renderer.width, renderer.height, fps, path)
+        else:
+            from .gif import GifStream
 
-        picks = sorted({samples[0], samples[len(samples) // 2], samples[-1]})
-        sink = GifStream(path, fps, [renderer.render(k) for k in picks])
-    try:
-        if progress:
-            from rich.console import Console
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+            picks = sorted({samples[0], samples[len(samples) // 2], samples[-1]})
+            sink = GifStream(tmp, fps, [renderer.render(k) for k in picks])
+        try:
+            if progress:
+                from rich.console import Console
+                from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
 
-            columns = (
-                TextColumn("rendering {task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn()
-            )
-            with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
-                task = bar.add_task(path.name, total=len(samples))
+                columns = (
+                    TextColumn("rendering {task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn()
+                )
+                with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+                    task = bar.add_task(path.name, total=len(samples))
+                    for k in samples:
+                        sink.append(renderer.render(k))
+                        bar.advance(task)
+            else:
                 for k in samples:
                     sink.append(renderer.render(k))
-                    bar.advance(task)
-        else:
-            for k in samples:
-                sink.append(renderer.render(k))
-    finally:
-        sink.close()
+        finally:
+            sink.close()
     return path

@@ -61,25 +61,26 @@ def optional_array(traj, *names: str) -> np.ndarray | None:
 
 
 def load_with_extras(path):
-    """:func:`encircle.load_trajectory`, plus any further per-sample arrays of the file
-    (velocities, headings of other dynamics) in ``meta``, where :func:`optional_array`
-    finds them."""
+    """:func:`encircle.load_trajectory`, plus any further numeric per-sample arrays of
+    the file (velocities, headings of other dynamics) in ``meta``, where
+    :func:`optional_array` finds them."""
     import dataclasses
 
-    from ..sim.trajectory import load_trajectory
+    from ..sim.trajectory import read_npz, trajectory_from_arrays
 
-    traj = load_trajectory(path)
+    data = read_npz(path)
+    traj = trajectory_from_arrays(data, path)
     T = traj.t.shape[0]
-    with np.load(path, allow_pickle=False) as z:
-        extras = {
-            k: z[k]
-            for k in z.files
-            if k not in _KNOWN
-            and not k.startswith("cell_")
-            and getattr(traj, k, None) is None  # not already read by load_trajectory
-            and z[k].ndim >= 1
-            and z[k].shape[0] == T
-        }
+    extras = {
+        k: v
+        for k, v in data.items()
+        if k not in _KNOWN
+        and not k.startswith("cell_")
+        and getattr(traj, k, None) is None  # not already read by load_trajectory
+        and v.dtype.kind in "fiu"
+        and v.ndim >= 1
+        and v.shape[0] == T
+    }
     return dataclasses.replace(traj, meta=dict(traj.meta) | extras) if extras else traj
 
 

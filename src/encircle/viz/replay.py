@@ -17,13 +17,22 @@ from pathlib import Path
 
 import numpy as np
 
+from ..outputs import check_output, write_text
 from ..text import script_json
 from .frames import capture_index, clearances, frame_cells, optional_array, phase_labels, speeds
 from .static import trajectory_limits
 
-__all__ = ["replay_data", "replay_html", "write_replay"]
+__all__ = ["REPLAY_SUFFIXES", "check_replay_path", "replay_data", "replay_html", "write_replay"]
 
 _PLACEHOLDER = "/*__REPLAY_DATA__*/null"
+
+#: The extensions of a replay page.
+REPLAY_SUFFIXES = (".html", ".htm")
+
+
+def check_replay_path(path: str | Path) -> Path:
+    """``path`` if a replay page can be written there (:func:`encircle.outputs.check_output`)."""
+    return check_output(path, REPLAY_SUFFIXES, "replay page")
 
 
 def _rounded(a, digits: int = 3):
@@ -96,7 +105,6 @@ def replay_html(traj, metrics=None) -> str:
 
 
 def write_replay(traj, path: str | Path, metrics=None) -> Path:
-    """Write the replay page to ``path`` and return it."""
-    path = Path(path)
-    path.write_text(replay_html(traj, metrics), encoding="utf-8")
-    return path
+    """Write the replay page to ``path`` (atomically: the whole page or none) and return it."""
+    path = check_replay_path(path)
+    return write_text(path, replay_html(traj, metrics))

@@ -130,8 +130,12 @@ def plot_fig6(table, axes=None):
 
 
 def save(fig, path: str | Path, dpi: int = 130) -> Path:
-    """Write ``fig`` to ``path`` (PNG, PDF or SVG, by its extension) and close it; returns the path."""
+    """Write ``fig`` to ``path`` (PNG, PDF or SVG, by its extension; atomically,
+    :func:`encircle.outputs.atomic_write`) and close it; returns the path."""
+    from ..outputs import atomic_write
+
     path = Path(path)
-    fig.savefig(path, dpi=dpi)
+    with atomic_write(path) as tmp:
+        fig.savefig(tmp, dpi=dpi)
     _plt().close(fig)
     return path

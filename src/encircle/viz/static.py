@@ -20,7 +20,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..outputs import atomic_write, check_output
+
 __all__ = [
+    "FIGURE_SUFFIXES",
+    "check_figure_path",
     "new_figure",
     "plot_distances",
     "plot_scene",
@@ -34,6 +38,15 @@ PURSUER_COLOUR = "tab:blue"
 EVADER_COLOUR = "tab:red"
 OBSTACLE_COLOUR = "0.55"
 BOX_COLOUR = "0.2"
+
+#: The figure formats :func:`save_figure` writes (matplotlib's, chosen by extension).
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".eps", ".ps", ".jpg", ".jpeg", ".tif", ".tiff")
+
+
+def check_figure_path(path: str | Path) -> Path:
+    """``path`` if a figure can be written there (a :data:`FIGURE_SUFFIXES` extension,
+    a writable directory; :func:`encircle.outputs.check_output`), else an InputError."""
+    return check_output(path, FIGURE_SUFFIXES, "figure")
 
 
 def new_figure(ncols: int = 1, size: float = 6.4):
@@ -205,12 +218,14 @@ def plot_distances(traj, ax=None):
 
 
 def save_figure(ax, path: str | Path, dpi: int = 150) -> Path:
-    """Save the figure holding ``ax`` (an Axes or a sequence of them) to ``path`` and
-    close it."""
+    """Save the figure holding ``ax`` (an Axes or a sequence of them) to ``path``
+    (atomically, its format by extension, :data:`FIGURE_SUFFIXES`) and close it."""
+    path = check_figure_path(path)
     first = ax[0] if isinstance(ax, (list, tuple, np.ndarray)) else ax
     fig = first.figure
     fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
+    with atomic_write(path) as tmp:
+        fig.savefig(tmp, dpi=dpi)
     try:
         import matplotlib.pyplot as plt
 

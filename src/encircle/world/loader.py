@@ -23,7 +23,7 @@ from ..settings import DuplicateKeyError, StrictLoader
 from .builtin import BUILTIN_SCENARIOS, builtin_scenario
 from .scenario import Scenario, scenario_from_dict
 
-__all__ = ["MAX_DEPTH", "MAX_VALUES", "load_scenario", "read_mapping"]
+__all__ = ["MAX_DEPTH", "MAX_VALUES", "load_scenario", "parse_mapping", "read_mapping"]
 
 #: The most values (mappings, lists and scalars, aliases counted as often as they are
 #: used) a scenario or experiment file may hold.
@@ -49,10 +49,17 @@ def read_mapping(path: str | Path) -> Any:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise InputError(f"{path}: cannot read ({e.strerror if isinstance(e, OSError) else e})") from None
+    return parse_mapping(text, path.suffix, path)
+
+
+def parse_mapping(text: str, suffix: str, where: str | Path) -> Any:
+    """:func:`read_mapping` of ``text`` in the format of file extension ``suffix``
+    (``.toml``, ``.json``, else YAML); errors name ``where``."""
+    path = where
     try:
-        if path.suffix.lower() == ".toml":
+        if suffix.lower() == ".toml":
             data = tomllib.loads(text)
-        elif path.suffix.lower() == ".json":
+        elif suffix.lower() == ".json":
             data = json.loads(text, object_pairs_hook=_json_object)
         else:
             data = yaml.load(text, Loader=StrictLoader)  # a SafeLoader
@@ -67,7 +74,7 @@ def read_mapping(path: str | Path) -> Any:
     return data
 
 
-def _check_bounded(data: Any, path: Path) -> None:
+def _check_bounded(data: Any, path: str | Path) -> None:
     """InputError unless ``data`` holds at most MAX_VALUES values, MAX_DEPTH deep; the walk
     stops at the first excess, so an alias bomb costs no more than the limit."""
     stack = [(data, 1)]
