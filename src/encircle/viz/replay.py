@@ -38,8 +38,10 @@ def check_replay_path(path: str | Path) -> Path:
 def _rounded(a, digits: int = 3):
     """Nested lists of ``a`` rounded to ``digits``, non-finite values as None."""
     a = np.asarray(a, dtype=np.float64)
-    out = np.round(a, digits).astype(object)
-    out[~np.isfinite(a)] = None
+    with np.errstate(over="ignore", invalid="ignore"):
+        rounded = np.round(a, digits)  # overflows to inf within 10**digits of the largest float
+    out = rounded.astype(object)
+    out[~np.isfinite(rounded)] = None
     return out.tolist()
 
 
