@@ -122,33 +122,23 @@ def check_outputs(
     result: str | None = None,
 ) -> None:
     """Check a trial's output files before any work (:func:`encircle.outputs.check_output`
-    for each: the extension its writer writes, a writable directory) and that no two
-    are the same file; an InputError naming the first that cannot be written."""
+    for each: the extension its writer writes, so no two can be the same file, and a
+    writable directory); an InputError naming the first that cannot be written."""
     from ..outputs import check_output
 
-    paths: dict[Path, str] = {}
-    for option, value in (("--save", save), ("--plot", plot), ("--animate", animation), ("--html", html),
-                          ("--result", result)):
-        if not value:
-            continue
-        if option == "--save":
-            path = check_output(value, (".npz",), "trajectory")
-        elif option == "--plot":
-            from ..viz.static import check_figure_path
+    if save:
+        check_output(save, (".npz",), "trajectory")
+    if plot:
+        from ..viz.static import check_figure_path
 
-            path = check_figure_path(value)
-        elif option == "--animate":
-            from ..viz.animate import check_animation_path
+        check_figure_path(plot)
+    if animation:
+        from ..viz.animate import check_animation_path
 
-            check_animation_path(value)
-            path = Path(value)
-        elif option == "--html":
-            from ..viz.replay import check_replay_path
+        check_animation_path(animation)
+    if html:
+        from ..viz.replay import check_replay_path
 
-            path = check_replay_path(value)
-        else:
-            path = check_output(value, (".json",), "result")
-        key = path.resolve()
-        if key in paths:
-            raise InputError(f"{option} {value}: the same file as {paths[key]}")
-        paths[key] = f"{option} {value}"
+        check_replay_path(html)
+    if result:
+        check_output(result, (".json",), "result")
