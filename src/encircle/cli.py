@@ -26,6 +26,10 @@ class _Group(click.Group):
         except InputError as e:
             click.echo(f"error: {printable(e)}", err=True)
             sys.exit(2)
+        except click.UsageError as e:  # a bad option of a command: one line too
+            where = e.ctx.command_path if e.ctx is not None else "encircle"
+            click.echo(f"error: {printable(e.format_message())} (see {printable(where)} --help)", err=True)
+            sys.exit(2)
         except OSError as e:  # a full disk where no writer said which file: still one line
             if e.errno not in (errno.ENOSPC, errno.EDQUOT):
                 raise

@@ -83,6 +83,8 @@ def resolve_trial(scenario: str, pursuers: str | None, evader: str | None, seed:
     from ..settings import route_params
     from ..world import load_scenario
 
+    if seed < 0:
+        raise InputError(f"--seed: must be non-negative, got {seed}")
     builtin, sc_file = scenario_source(scenario)
     p_name = strategy_name("pursuer", pursuers, "--pursuers", sc_file, scenario)
     e_name = strategy_name("evader", evader, "--evader", sc_file, scenario)

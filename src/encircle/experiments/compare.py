@@ -34,6 +34,7 @@ import numpy as np
 from ..core import DEFAULT_EVADER
 from ..errors import InputError
 from ..settings import number
+from .spec import MAX_TRIALS
 from .stats import km_quantile, paired_ratio, wilson_interval
 from .trials import TrialSpec, run_trial
 
@@ -60,9 +61,14 @@ def parse_seeds(text: str, where: str = "seeds") -> list[int]:
                 parts = [int(p) for p in item.split(":")]
                 if len(parts) > 3 or (len(parts) == 3 and parts[2] <= 0):
                     raise ValueError
-                seeds.extend(range(*parts))
+                start, stop, step = ([0, *parts, 1] if len(parts) == 1 else [*parts, 1])[:3]
+                if len(seeds) + max(0, -(-(stop - start) // step)) > MAX_TRIALS:  # counted before any is made
+                    raise InputError(f"{where} {text!r}: more than {MAX_TRIALS:,} seeds")
+                seeds.extend(range(start, stop, step))
             else:
                 seeds.append(int(item))
+        except InputError:
+            raise
         except ValueError:
             raise InputError(f"{where} {text!r}: expected START:STOP[:STEP] or a comma list of integers") from None
     if not seeds:

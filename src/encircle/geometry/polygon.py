@@ -42,6 +42,8 @@ def as_convex_polygon(vertices, name: str = "polygon", tol: float = 1e-12) -> np
         raise ValueError(f"{name}: expected a list of [x, y] vertices, got shape {p.shape}")
     if not np.all(np.isfinite(p)):
         raise ValueError(f"{name}: vertices must be finite numbers")
+    if len(p) < 3:
+        raise ValueError(f"{name}: needs at least 3 distinct vertices, got {len(p)}")
     keep = [0] + [i for i in range(1, len(p)) if not np.array_equal(p[i], p[i - 1])]
     p = p[keep]
     if len(p) > 1 and np.array_equal(p[0], p[-1]):

@@ -100,8 +100,10 @@ class RandomWalk(EvaderStrategy):
         turn_sigma: float = 0.5
 
         def __post_init__(self):
-            if not self.turn_sigma >= 0:
-                raise InputError(f"turn_sigma: must be non-negative, got {self.turn_sigma}")
+            # Beyond a few radians the heading is uniform anyway; the bound keeps the
+            # summed heading finite over any run (MAX_STEPS turns of 1000 σ).
+            if not 0 <= self.turn_sigma <= 1000:
+                raise InputError(f"turn_sigma: must be between 0 and 1000 rad, got {self.turn_sigma}")
 
     def reset(self, scene, rng):
         super().reset(scene, rng)

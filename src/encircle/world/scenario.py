@@ -52,13 +52,16 @@ MAX_STEPS = 1_000_000
 def steps_for(max_time: float, dt: float) -> int:
     """The steps a trial of ``max_time`` [s] takes at ``dt`` [s]: ⌈max_time/Δt⌉, a
     nanostep of round-off forgiven (0.3 s at Δt = 0.1 s is 3 steps). More than
-    :data:`MAX_STEPS` (or an infinite ratio) is an InputError naming both."""
+    :data:`MAX_STEPS` (or an infinite ratio), or less than one step, is an InputError
+    naming both."""
     ratio = max_time / dt - 1e-9
     if not ratio <= MAX_STEPS:
         raise InputError(
             f"max_time / dt: {max_time:g} s at dt = {dt:g} s is more than {MAX_STEPS:,} steps "
             "(raise dt or lower max_time)"
         )
+    if not ratio > 0:
+        raise InputError(f"max_time / dt: {max_time:g} s at dt = {dt:g} s is not one step (lower dt)")
     return math.ceil(ratio)
 
 
