@@ -8,7 +8,7 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 
-__all__ = ["InputError", "NonFiniteStateError", "suggest", "unknown_name"]
+__all__ = ["MAX_MESSAGE", "InputError", "NonFiniteStateError", "suggest", "unknown_name"]
 
 
 class InputError(ValueError):
@@ -16,7 +16,18 @@ class InputError(ValueError):
 
     The message names the offending item (``pursuers.positions[2]``, ``obstacles[4]``,
     a strategy name) and fits on one line; the CLI prints it and exits with status 2.
+    A message quoting a huge value is cut to :data:`MAX_MESSAGE` characters.
     """
+
+    def __init__(self, message: object = ""):
+        text = str(message)
+        if len(text) > MAX_MESSAGE:
+            text = text[: MAX_MESSAGE - 1] + "…"
+        super().__init__(text)
+
+
+#: The longest message an InputError keeps (the offending item is named first).
+MAX_MESSAGE = 500
 
 
 class NonFiniteStateError(InputError):

@@ -6,7 +6,8 @@ Loading trusts nothing in the file: before anything is decompressed, the zip dir
 must list at most :data:`MAX_NPZ_MEMBERS` ``.npy`` members whose sizes add up to at most
 :data:`MAX_NPZ_BYTES`, and each member's array header must declare no more data than
 the member holds; then every array must have the shape, kind and finiteness a
-trajectory has. Anything else is one :class:`~encircle.errors.InputError` naming the
+trajectory has, positions within :data:`MAX_WORLD_SIZES` world sizes of the world.
+Anything else is one :class:`~encircle.errors.InputError` naming the
 file and the problem.
 """
 
@@ -32,6 +33,7 @@ __all__ = [
     "DERIVATIVE_FIELDS",
     "MAX_NPZ_BYTES",
     "MAX_NPZ_MEMBERS",
+    "MAX_WORLD_SIZES",
     "Trajectory",
     "load_trajectory",
     "read_npz",
@@ -44,6 +46,8 @@ __all__ = [
 MAX_NPZ_BYTES = 2 * 1024**3
 #: The most arrays a trajectory file may hold.
 MAX_NPZ_MEMBERS = 1000
+#: How far outside the scenario's world (in world sizes) a recorded position may lie.
+MAX_WORLD_SIZES = 1000
 
 #: Optional per-sample arrays of models with more state than positions.
 DERIVATIVE_FIELDS = (
@@ -225,6 +229,13 @@ def trajectory_from_arrays(data: dict[str, np.ndarray], path: str | Path = "traj
     }
     arrays = {k: _checked(data, k, path, shape, "iu" if k == "phase" else "fiu", finite)
               for k, (shape, finite) in known.items() if k in data}
+    w = sc.world
+    span = max(w.xmax - w.xmin, w.ymax - w.ymin)
+    centre = np.array([(w.xmin + w.xmax) / 2, (w.ymin + w.ymax) / 2])
+    for k in ("pursuers", "evader"):
+        if np.any(np.abs(arrays[k] - centre) > MAX_WORLD_SIZES * span):
+            raise InputError(f"{path}: array {k!r} holds positions more than {MAX_WORLD_SIZES} world sizes "
+                             "outside the scenario's world")
     ncell = len([k for k in data if k.startswith("cell_")])
     if any(f"cell_{i}" not in data for i in range(ncell)):
         raise InputError(f"{path}: the cells must be cell_0 .. cell_{ncell - 1}")

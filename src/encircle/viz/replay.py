@@ -73,7 +73,11 @@ def replay_data(traj, metrics=None) -> dict:
             "pursuer_radii": np.asarray(sc.pursuers.radii).tolist(),
             "evader_radius": float(sc.evader.radii[0]),
         },
-        "meta": {k: v for k, v in traj.meta.items() if isinstance(v, (str, int, float, bool)) or v is None},
+        "meta": {
+            k: None if isinstance(v, float) and not math.isfinite(v) else v
+            for k, v in traj.meta.items()
+            if isinstance(v, (str, int, float, bool)) or v is None
+        },
         "view": list(trajectory_limits(traj)),
         "obstacles": [_rounded(np.asarray(o).reshape(-1)) for o in sc.obstacles],
         "t": _rounded(traj.t, 6),
