@@ -26,7 +26,8 @@ left by a failure). The test suite runs this in a subprocess with a memory limit
 
     python tests/fuzz_driver.py --examples 1000
 
-(``--kinds scenario,npz`` to choose; ``--save-failures DIR`` keeps failing inputs).
+(``--kinds scenario,npz`` to choose; ``--random`` for new mutants instead of the same
+ones every run; ``--save-failures DIR`` keeps failing inputs).
 """
 
 from __future__ import annotations
@@ -540,7 +541,7 @@ def sqlite_mutations(draw, columns: dict[str, list[str]]) -> tuple[list[str], st
 
 
 def campaign(kinds: list[str], examples: int, timeout: float, save_failures: Path | None,
-             verbose: bool = False) -> dict[str, Counter]:
+             verbose: bool = False, derandomize: bool = True) -> dict[str, Counter]:
     """Run ``examples`` mutants of each kind; the tally {kind: Counter(class)}."""
     tally: dict[str, Counter] = {k: Counter() for k in kinds}
     failures: list[tuple[str, str, str, str]] = []
@@ -571,7 +572,7 @@ def campaign(kinds: list[str], examples: int, timeout: float, save_failures: Pat
                     if p.is_file():
                         p.unlink()
 
-            cfg = settings(max_examples=examples, derandomize=True, database=None, deadline=None,
+            cfg = settings(max_examples=examples, derandomize=derandomize, database=None, deadline=None,
                            suppress_health_check=list(HealthCheck), print_blob=False)
             if kind in ("scenario", "experiment"):
                 seeds = scenario_seeds() if kind == "scenario" else experiment_seeds()
@@ -663,9 +664,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--save-failures", type=Path, default=None)
     ap.add_argument("--json", action="store_true", help="print the tally and failures as JSON")
     ap.add_argument("--verbose", action="store_true")
+    ap.add_argument("--random", action="store_true", help="new random mutants (default: the same every run)")
     args = ap.parse_args(argv)
     kinds = [k for k in args.kinds.split(",") if k]
-    tally = campaign(kinds, args.examples, args.timeout, args.save_failures, args.verbose)
+    tally = campaign(kinds, args.examples, args.timeout, args.save_failures, args.verbose, not args.random)
     failures = tally.pop("_failures")
     if args.json:
         print(json.dumps({"tally": {k: dict(v) for k, v in tally.items()}, "failures": failures}))

@@ -108,7 +108,7 @@ class ResultStore:
             info = self.conn.execute("PRAGMA table_info(trials)").fetchall()
             if readonly:
                 _check_schema(self.conn, self.path)
-        except sqlite3.DatabaseError as e:
+        except (sqlite3.DatabaseError, UnicodeDecodeError) as e:
             raise InputError(f"{self.path}: not a results database ({e})") from None
         #: Column names of the trials table, in order, and their declared SQLite types.
         self.column_types: dict[str, str] = {r[1]: (r[2].split() or ["TEXT"])[0] for r in info}
@@ -297,5 +297,5 @@ def reading(db: str | Path) -> Iterator[ResultStore]:
     with ResultStore(db, readonly=True) as store:
         try:
             yield store
-        except sqlite3.DatabaseError as e:
+        except (sqlite3.DatabaseError, UnicodeDecodeError) as e:  # text that is not UTF-8 too
             raise InputError(f"{db}: damaged results database ({e})") from None
