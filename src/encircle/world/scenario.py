@@ -52,16 +52,13 @@ MAX_STEPS = 1_000_000
 def steps_for(max_time: float, dt: float) -> int:
     """The steps a trial of ``max_time`` [s] takes at ``dt`` [s]: ⌈max_time/Δt⌉, a
     nanostep of round-off forgiven (0.3 s at Δt = 0.1 s is 3 steps). More than
-    :data:`MAX_STEPS` (or an infinite ratio), or less than one step, is an InputError
-    naming both."""
+    :data:`MAX_STEPS` (or an infinite ratio) is an InputError naming both."""
     ratio = max_time / dt - 1e-9
     if not ratio <= MAX_STEPS:
         raise InputError(
             f"max_time / dt: {max_time:g} s at dt = {dt:g} s is more than {MAX_STEPS:,} steps "
             "(raise dt or lower max_time)"
         )
-    if not ratio > 0:
-        raise InputError(f"max_time / dt: {max_time:g} s at dt = {dt:g} s is not one step (lower dt)")
     return math.ceil(ratio)
 
 
@@ -283,7 +280,8 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         raise InputError(
             f"mpc: sets the triple integrator's planner, but the dynamics are {dyn!r} (add dynamics: triple)"
         )
-    steps_for(sc.max_time, sc.dt)  # bounded work, checked before any
+    if steps_for(sc.max_time, sc.dt) == 0:  # bounded work, checked before any
+        raise InputError(f"max_time / dt: {sc.max_time:g} s at dt = {sc.dt:g} s is not one step (lower dt)")
     validate(sc)
     return sc
 
