@@ -1,13 +1,14 @@
 """The ``encircle`` command line: the group, its error handler and the list of commands.
 
 Bad input of any kind prints one line, ``error: ...`` naming the offending item, and
-exits with status 2 (no traceback); input that runs but probably not as meant
-(:class:`~encircle.errors.EncircleWarning`) prints one line ``warning: ...`` on stderr.
-Every command lives in its own module under :mod:`encircle.commands`.
+exits with status 2 (no traceback); so does a full disk. Input that runs but probably
+not as meant (:class:`~encircle.errors.EncircleWarning`) prints one line ``warning: ...``
+on stderr. Every command lives in its own module under :mod:`encircle.commands`.
 """
 
 from __future__ import annotations
 
+import errno
 import importlib
 import sys
 import warnings
@@ -28,6 +29,17 @@ class _Group(click.Group):
                 return super().invoke(ctx)
             except InputError as e:
                 click.echo(f"error: {printable(e)}", err=True)
+                sys.exit(2)
+            except click.UsageError as e:  # a bad option of a command: one line too
+                where = e.ctx.command_path if e.ctx is not None else "encircle"
+                click.echo(f"error: {printable(e.format_message())} (see {printable(where)} --help)", err=True)
+                sys.exit(2)
+            except OSError as e:  # a full disk where no writer said which file: still one line
+                if e.errno not in (errno.ENOSPC, errno.EDQUOT):
+                    raise
+                from .outputs import write_error
+
+                click.echo(f"error: {printable(write_error(e.filename or 'a file', e))}", err=True)
                 sys.exit(2)
 
 

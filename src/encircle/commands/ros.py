@@ -161,7 +161,7 @@ def run(
     """
     _need_cyclonedds()
     from ..ros.launch import run_runtime
-    from .trial import resolve_trial, trial_settings
+    from .trial import check_outputs, resolve_trial, trial_settings
 
     if pose_timeout is not None and not pose_timeout >= 0:
         raise InputError(f"--pose-timeout: must be non-negative, got {pose_timeout}")
@@ -169,6 +169,7 @@ def run(
         raise InputError(f"--max-time: must be positive, got {max_time}")
     if progress_every < 1:
         raise InputError(f"--progress-every: must be at least 1, got {progress_every}")
+    check_outputs(save)
     domain = _domain(domain)
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
     sc = trial_settings(sc, dynamics, uncertainty, mpc)
@@ -480,7 +481,9 @@ def world(scenario, seed, domain, names, max_time, progress_every, save, result,
 
     from ..ros.world import WorldProcess
     from ..text import output_json
+    from .trial import check_outputs
 
+    check_outputs(save, result=result)
     domain = _domain(domain)
     sc, ros_names = _robots(scenario, seed, names, loopback)
     proc = WorldProcess(sc, ros_names, domain, max_time, seed, markers=markers)
@@ -497,6 +500,7 @@ def world(scenario, seed, domain, names, max_time, progress_every, save, result,
     if save:
         out.trajectory.save(save)
     if result:  # strict JSON (no NaN, Infinity): the launcher reads it back with input_json
-        with open(result, "w") as f:
-            f.write(output_json(out.report(started_at)))
+        from ..outputs import write_text
+
+        write_text(result, output_json(out.report(started_at)))
     click.echo(f"{out.outcome} at step {out.trajectory.steps}")

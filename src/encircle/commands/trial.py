@@ -21,6 +21,7 @@ from ..errors import InputError, suggest
 __all__ = [
     "EVADER_HELP",
     "PURSUERS_HELP",
+    "check_outputs",
     "param_owners",
     "resolve_trial",
     "scenario_source",
@@ -82,6 +83,8 @@ def resolve_trial(scenario: str, pursuers: str | None, evader: str | None, seed:
     from ..settings import route_params
     from ..world import load_scenario
 
+    if seed < 0:
+        raise InputError(f"--seed: must be non-negative, got {seed}")
     builtin, sc_file = scenario_source(scenario)
     p_name = strategy_name("pursuer", pursuers, "--pursuers", sc_file, scenario)
     e_name = strategy_name("evader", evader, "--evader", sc_file, scenario)
@@ -111,3 +114,33 @@ def trial_settings(sc, dynamics: str | None, uncertainty: Sequence[str], mpc: Se
             )
         changes["mpc"] = update_settings(mpc, sc.mpc, mpc_from_dict, "--mpc")
     return dataclasses.replace(sc, **changes) if changes else sc
+
+
+def check_outputs(
+    save: str | None = None,
+    plot: str | None = None,
+    animation: str | None = None,
+    html: str | None = None,
+    result: str | None = None,
+) -> None:
+    """Check a trial's output files before any work (:func:`encircle.outputs.check_output`
+    for each: the extension its writer writes, so no two can be the same file, and a
+    writable directory); an InputError naming the first that cannot be written."""
+    from ..outputs import check_output
+
+    if save:
+        check_output(save, (".npz",), "trajectory")
+    if plot:
+        from ..viz.static import check_figure_path
+
+        check_figure_path(plot)
+    if animation:
+        from ..viz.animate import check_animation_path
+
+        check_animation_path(animation)
+    if html:
+        from ..viz.replay import check_replay_path
+
+        check_replay_path(html)
+    if result:
+        check_output(result, (".json",), "result")
