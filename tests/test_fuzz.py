@@ -117,7 +117,7 @@ CASES = [
     ("alias-bomb-grid", ["sweep", "bomb-grid.yaml", "--db", "r.sqlite"], "error", "values"),
     ("1000-vertices", ["run", "vertices.yaml", "--max-time", "0.3"], "either", "obstacles"),
     ("oavc-sigma", ["run", "open", "--pursuers", "oavc", "--param", "sigma=1e-300", "--max-time", "0.3"],
-     "either", "sigma"),
+     "error", "sigma: must be at least"),
     ("pursuers-10000", ["run", "open", "--param", "pursuers=10000"], "error", "pursuers"),
     ("obstacles-200", ["run", "fig5", "--param", "obstacles=200"], "error", "obstacles"),
     ("dt-1e-12", ["run", "dt-tiny.yaml"], "error", "dt"),
@@ -243,10 +243,6 @@ def _stderr_lines(text: str) -> list[str]:
 
 #: Cases that still fail, outside what the output and error handling can fix.
 KNOWN = {
-    "oavc-sigma": "the OAVC quadrature subdivides without bound for a tiny sigma (30 steps take 38 s at "
-    "sigma=1e-3 and never end at 1e-300); sigma needs a lower bound or a closed form",
-    "scheduler-not-a-url": "the one-line error comes, then Dask's Client.__del__ stalls and prints a traceback "
-    "(the scheduler address is not checked before a Client is made)",
 }
 
 

@@ -35,7 +35,13 @@ from ..geometry.quadrature import default_rule, gaussian_centroid
 from ..world.scene import Scene
 from .base import Strategy, register
 
-__all__ = ["OAVC", "oavc_kernel"]
+__all__ = ["MIN_SIGMA", "OAVC", "oavc_kernel"]
+
+
+#: The least σ [m]: below a centimetre φ is a point mass next to robots of decimetres, and
+#: the adaptive quadrature's work grows as 1/σ (fig5, 4 pursuers: 1 ms a step at σ = 0.5,
+#: 25 ms at 0.01, over a second at 0.001; σ = 1e-300 never finishes a step).
+MIN_SIGMA = 0.01
 
 
 @njit(cache=True, error_model="numpy")
@@ -82,13 +88,16 @@ class OAVC(Strategy):
 
     @dataclass(frozen=True)
     class Params:
-        """sigma: σ of the evader's information density φ [m]."""
+        """sigma: σ of the evader's information density φ [m], at least :data:`MIN_SIGMA`."""
 
         sigma: float = 2.0
 
         def __post_init__(self):
-            if not self.sigma > 0:
-                raise InputError(f"sigma: must be positive, got {self.sigma}")
+            if not self.sigma >= MIN_SIGMA:
+                raise InputError(
+                    f"sigma: must be at least {MIN_SIGMA:g} m (a point mass at the robots' scale; "
+                    f"the adaptive quadrature's work grows as 1/sigma), got {self.sigma}"
+                )
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
