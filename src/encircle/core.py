@@ -5,6 +5,7 @@ the movers (``control``), the strategies and the loop (``sim``) all import it an
 imports another through it.
 
 - :class:`Observation`: positions at one step, as a side senses them.
+- :class:`View`: what one robot knows under limited sensing (``Observation.views``).
 - :class:`Plan`: one side's goals and convex safe polygons for one step.
 - :func:`observe`: the Observation of positions, with d_e (Eq. 1) computed once;
   :func:`observe_several` for a game of several evaders.
@@ -28,6 +29,7 @@ __all__ = [
     "Observation",
     "Plan",
     "Side",
+    "View",
     "observe",
     "observe_several",
 ]
@@ -52,6 +54,10 @@ class Observation:
     free : (m,) bool, those still in the game; evader_radii : (m,) [m], the disc each
     evader is kept clear by (its radius in the game, the disc it holds once out of it).
     ``evader`` and d_e are then evader 0's; planners read ``evaders``.
+
+    Under limited sensing (None otherwise, docs/sensing.md): views, each pursuer's
+    :class:`View`; evader_views, each evader's. A strategy that plans from them uses
+    nothing else of this Observation.
     """
 
     t: float
@@ -62,11 +68,41 @@ class Observation:
     evaders: np.ndarray | None = None
     free: np.ndarray | None = None
     evader_radii: np.ndarray | None = None
+    views: tuple[View, ...] | None = None
+    evader_views: tuple[View, ...] | None = None
 
     @property
     def several(self) -> bool:
         """True in a game of several evaders."""
         return self.evaders is not None
+
+
+@dataclass(frozen=True, eq=False)
+class View:
+    """What one robot knows at a step under limited sensing (:mod:`encircle.sim.knowledge`).
+
+    obs : the Observation of what it knows — ``pursuers`` the known pursuers, the evader
+        (or, with several, ``evaders``) at its estimated position; None when it knows of
+        no evader still in the game (a pursuer then searches).
+    me : its own row in ``pursuers`` (a pursuer's view) or in ``evader_positions`` (an
+        evader's).
+    members : (k,) int64, the team index of each known pursuer; pursuers : (k, 2) [m].
+    evaders : (j,) int64, the team index of each known evader; evader_positions : (j, 2)
+        [m] their estimated positions; current : (j,) bool, sensed now (else
+        remembered); evader_radii : (j,) [m], the disc each is kept clear by (−1: an
+        evader in the game, cut by the unbuffered bisector of Eq. 12).
+    obstacles : the known obstacles, packed (``ObstacleSet.packed``).
+    """
+
+    obs: Observation | None
+    me: int
+    members: np.ndarray
+    pursuers: np.ndarray
+    evaders: np.ndarray
+    evader_positions: np.ndarray
+    current: np.ndarray
+    evader_radii: np.ndarray
+    obstacles: np.ndarray
 
 
 def observe(t: float, step: int, pursuers: np.ndarray, evader: np.ndarray) -> Observation:

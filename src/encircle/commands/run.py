@@ -49,6 +49,7 @@ def metrics_table(metrics, title: str):
     epilog=examples(
         "encircle run forest --plot forest.png",
         "encircle run fig5 --seed 3 --param obstacles=32 --evader flee-nearest --json",
+        "encircle run fig5 --sensing range=4 --sensing communication=neighbours",
     ),
 )
 @click.argument("scenario", default="forest", metavar="[SCENARIO|FILE]", shell_complete=complete_scenario)
@@ -95,8 +96,16 @@ def metrics_table(metrics, title: str):
     metavar="KEY=VALUE",
     help="triple-integrator planner settings, e.g. horizon_steps=20 solver=osqp (see docs/dynamics.md)",
 )
+@click.option(
+    "--sensing",
+    "sensing",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="limited sensing, e.g. range=4 communication=neighbours (none, neighbours, multi-hop; "
+    "see docs/sensing.md)",
+)
 def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot, animation, html, dynamics,
-            uncertainty, mpc):
+            uncertainty, mpc, sensing):
     """Simulate one trial and print its metrics.
 
     SCENARIO is a built-in name (see `encircle scenarios`) or a YAML/JSON/TOML file.
@@ -116,7 +125,7 @@ def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, p
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
     if max_time is not None:
         sc = dataclasses.replace(sc, max_time=max_time)
-    sc = trial_settings(sc, dynamics, uncertainty, mpc)
+    sc = trial_settings(sc, dynamics, uncertainty, mpc, sensing)
     result = simulate(sc, p_name, e_name, seed=seed, pursuer_params=p_kw, evader_params=e_kw)
     m = result.metrics
     if save:

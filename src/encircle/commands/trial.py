@@ -1,10 +1,10 @@
 """A trial as a command line names it: the scenario, the strategy names, ``--param``,
-``--dynamics``, ``--uncertainty`` and ``--mpc``.
+``--dynamics``, ``--uncertainty``, ``--mpc`` and ``--sensing``.
 
 Shared by ``encircle run``, ``encircle compare`` and ``encircle ros run``: strategy
 names default to the scenario file's own, else to :data:`encircle.core.DEFAULT_STRATEGIES`;
 ``--param KEY=VALUE`` items are routed by :func:`encircle.settings.route_params` to the
-scenario's parameters and to each strategy's; ``--uncertainty`` and ``--mpc`` items are
+scenario's parameters and to each strategy's; ``--uncertainty``, ``--mpc`` and ``--sensing`` items are
 merged over the scenario's own settings by :func:`encircle.settings.update_settings`.
 """
 
@@ -91,11 +91,15 @@ def resolve_trial(scenario: str, pursuers: str | None, evader: str | None, seed:
     return sc, p_name, e_name, routed["pursuers"][p_name], routed["evader"][e_name]
 
 
-def trial_settings(sc, dynamics: str | None, uncertainty: Sequence[str], mpc: Sequence[str]):
-    """The scenario ``sc`` with ``--dynamics``, ``--uncertainty KEY=VALUE…`` and ``--mpc
-    KEY=VALUE…`` applied (the last two merged over the scenario's own settings)."""
+def trial_settings(
+    sc, dynamics: str | None, uncertainty: Sequence[str], mpc: Sequence[str], sensing: Sequence[str] = ()
+):
+    """The scenario ``sc`` with ``--dynamics``, ``--uncertainty KEY=VALUE…``, ``--mpc
+    KEY=VALUE…`` and ``--sensing KEY=VALUE…`` applied (the last three merged over the
+    scenario's own settings)."""
     from ..settings import update_settings
     from ..world.planner import mpc_from_dict
+    from ..world.sensing_range import sensing_from_dict
     from ..world.uncertainty import uncertainty_from_dict
 
     changes: dict[str, Any] = {}
@@ -110,4 +114,6 @@ def trial_settings(sc, dynamics: str | None, uncertainty: Sequence[str], mpc: Se
                 "(add --dynamics triple)"
             )
         changes["mpc"] = update_settings(mpc, sc.mpc, mpc_from_dict, "--mpc")
+    if sensing:
+        changes["sensing"] = update_settings(sensing, sc.sensing, sensing_from_dict, "--sensing")
     return dataclasses.replace(sc, **changes) if changes else sc

@@ -25,6 +25,9 @@ which strategy a side runs  :func:`team_strategy`
 capture, escape, timeout    :func:`events`; a non-finite position stops the trial with
                             :class:`~encircle.errors.NonFiniteStateError`
 the recorded trajectory     :class:`Recorder`
+limited sensing             :class:`World` with :class:`~encircle.sim.knowledge.Knowledge`:
+                            the Observation carries each robot's View (docs/sensing.md);
+                            :func:`check_limited_sensing`
 several evaders             :class:`World`: an evader captured (or, with ``end: count``,
                             escaped) stops and leaves the game, keeping the disc it holds
                             (:func:`held_radius`) in every cell; :func:`several_outcome`
@@ -52,6 +55,7 @@ from ..strategies.base import STRATEGIES, Strategy, make_strategy
 from ..world.scenario import Scenario, Team, check_scale, error_bound_shortfall, steps_for
 from ..world.scene import Scene
 from ..world.uncertainty import Uncertainty, uncertainty_from_dict
+from .knowledge import Knowledge
 from .sensing import Sensing
 from .trajectory import Trajectory
 
@@ -61,6 +65,7 @@ __all__ = [
     "Recorder",
     "TrialRngs",
     "World",
+    "check_limited_sensing",
     "check_several",
     "event_code",
     "events",
@@ -224,6 +229,20 @@ def check_several(strategy: Strategy, scenario: Scenario) -> Strategy:
     return strategy
 
 
+def check_limited_sensing(strategy: Strategy, scenario: Scenario) -> Strategy:
+    """``strategy``, if it plans from what each robot senses; under a scenario's
+    ``sensing`` key a strategy must declare ``limited_sensing``, else an InputError naming it."""
+    if scenario.sensing is not None and not strategy.limited_sensing:
+        able = sorted(
+            k for k, v in STRATEGIES.items() if v.side == strategy.side and getattr(v.factory, "limited_sensing", False)
+        )
+        raise InputError(
+            f"{strategy.side} strategy {strategy.name!r}: plans on global positions, the scenario has a sensing "
+            f"key (strategies for limited sensing: {', '.join(able)})"
+        )
+    return strategy
+
+
 class Recorder:
     """The trajectory of one trial, sample by sample, in arrays sized for ``max_steps``.
 
@@ -368,6 +387,8 @@ class World:
                 raise InputError("uncertainty: several evaders run with perfect sensing and actuation")
         self.status = np.zeros(sc.evader.size, dtype=np.int8)
         self.evader_radii = np.array(planned.evader.radii, dtype=np.float64)
+        #: Limited sensing: what each robot knows (None: every robot knows every position).
+        self.knowledge = Knowledge(self.scene, sc.sensing) if sc.sensing is not None else None
         self.recorder = Recorder(self.movers, self.max_steps)
         self.step = 0
         self.outcome = "running"
@@ -398,13 +419,18 @@ class World:
         return self.step * self.scenario.dt
 
     def observe(self) -> Observation:
-        """What every robot senses at the current sample (the truth when sensing is perfect).
+        """What every robot senses at the current sample (the truth when sensing is perfect;
+        with each robot's View under limited sensing, computed once per sample).
 
         Under imperfect sensing :meth:`move` calls it (once per sample), since the sensing
         model draws from its generator once per sample."""
         if self._observed is None:
             truth = self.truth
-            if self.sensing is None:
+            if self.knowledge is not None:
+                free = self.status == IN_GAME
+                views = self.knowledge.views(truth.t, truth.step, self.pursuers, self.evaders, free, self.evader_radii)
+                self._observed = dataclasses.replace(truth, views=views[0], evader_views=views[1])
+            elif self.sensing is None:
                 self._observed = truth
             else:
                 P, e = self.sensing.sense(truth.pursuers, truth.evader)

@@ -24,7 +24,7 @@ from ..metrics import Metrics, compute_metrics
 from ..strategies.base import Strategy
 from ..world.scenario import Scenario
 from ..world.uncertainty import Uncertainty
-from .loop import World, check_several, team_strategy
+from .loop import World, check_limited_sensing, check_several, team_strategy
 from .trajectory import Trajectory
 
 __all__ = ["Result", "simulate"]
@@ -91,9 +91,12 @@ def simulate(
         from ..world.loader import load_scenario
 
         scenario = load_scenario(scenario, seed=seed)
-    strategies = (
-        check_several(team_strategy(pursuers, scenario.pursuers, "pursuer", pursuer_params), scenario),
-        check_several(team_strategy(evader, scenario.evader, "evader", evader_params), scenario),
+    strategies = tuple(
+        check_limited_sensing(check_several(team_strategy(spec, team, side, params), scenario), scenario)
+        for spec, team, side, params in (
+            (pursuers, scenario.pursuers, "pursuer", pursuer_params),
+            (evader, scenario.evader, "evader", evader_params),
+        )
     )
     world = World(scenario, seed=seed, dynamics=dynamics, uncertainty=uncertainty, max_time=max_time)
     for strategy, rng in zip(strategies, (world.rngs.pursuer, world.rngs.evader)):

@@ -44,6 +44,9 @@ class Strategy:
     summary: ClassVar[str] = ""
     #: Plans for a game of several evaders (``Observation.several``); others refuse one.
     several_evaders: ClassVar[bool] = False
+    #: Plans from each robot's View under limited sensing (``Observation.views``); others
+    #: refuse a scenario with a ``sensing`` key.
+    limited_sensing: ClassVar[bool] = False
 
     @dataclass(frozen=True)
     class Params:

@@ -19,6 +19,11 @@ alone (the policy's wish from that evader's own Observation) on its own cell, wh
 also cut by Eq. (10) lines buffered by the radii with every other evader
 (:func:`encircle.cells.evader_cells_multi_kernel`), so evaders never collide either.
 An evader out of the game stays put.
+
+Limited sensing (``limited_sensing``: all but ``predictive``, whose memory is of every
+pursuer): each evader plans as above on its own View — the pursuers, evaders and
+obstacles it senses within R_s (:meth:`EvaderStrategy._plan_views`); one that senses no
+pursuer has nothing to flee and stays put.
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ class EvaderStrategy(Strategy):
     side = "evader"
     #: Plans for several evaders (each one's wish from its own Observation).
     several_evaders: ClassVar[bool] = True
+    limited_sensing: ClassVar[bool] = True
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
@@ -58,16 +64,54 @@ class EvaderStrategy(Strategy):
         raise NotImplementedError  # pragma: no cover
 
     def plan(self, obs: Observation) -> Plan:
+        if obs.evader_views is not None:
+            return self._plan_views(obs)
         if obs.several:
             return self._plan_several(obs)
+        return self._plan_one(obs, self.scene.packed)
+
+    def _plan_one(self, obs: Observation, obstacles: np.ndarray, still: bool = False) -> Plan:
+        """The one evader's cell (bisectors with ``obs.pursuers``, ``obstacles`` packed)
+        and goal: the policy's wish, or its own position when ``still``."""
         cell = np.empty((1, 2, self.scene.max_vertices))
-        k, gx, gy, _ = evader_cell_kernel(
-            obs.pursuers, obs.evader, self._radius, self._world, self.scene.packed, cell[0]
-        )
-        goal = self.wish(obs, np.array([gx, gy]))
+        k, gx, gy, _ = evader_cell_kernel(obs.pursuers, obs.evader, self._radius, self._world, obstacles, cell[0])
+        goal = obs.evader if still else self.wish(obs, np.array([gx, gy]))
         # The cell contains the evader: the projected goal keeps the step inside it.
         goal = project_into(cell[0], k, obs.evader, np.asarray(goal, dtype=np.float64))
         return Plan(goal[None, :], cell, np.array([k]))
+
+    def _plan_views(self, obs: Observation) -> Plan:
+        """Every evader plans on its own View (limited sensing): its cell from the robots
+        and obstacles it senses, the policy's wish when it senses a pursuer and is in the
+        game, else its own position. With every position sensed, the plan of
+        :meth:`plan` on global information, bit for bit."""
+        assert obs.evader_views is not None
+        views = obs.evader_views
+        if not obs.several:
+            v = views[0]
+            own = v.obs or Observation(obs.t, obs.step, v.pursuers, obs.evader, math.inf)
+            return self._plan_one(own, v.obstacles, still=v.obs is None)
+        assert obs.evaders is not None and obs.free is not None and obs.evader_radii is not None
+        E, K = obs.evaders, self.scene.max_vertices
+        goals = E.copy()
+        cells = np.zeros((len(E), 2, K))
+        counts = np.zeros(len(E), dtype=np.int64)
+        for k, v in enumerate(views):
+            polygons, c, centroids = evader_cells_multi_kernel(
+                v.pursuers,
+                v.evader_positions,
+                self._radii[v.evaders],
+                obs.evader_radii[v.evaders],
+                obs.free[v.evaders],
+                self._world,
+                v.obstacles,
+                K,
+            )
+            cells[k], counts[k] = polygons[v.me], c[v.me]
+            if obs.free[k] and v.obs is not None:
+                wish = np.asarray(self.wish(observe(obs.t, obs.step, v.pursuers, E[k]), centroids[v.me]))
+                goals[k] = project_into(cells[k], counts[k], E[k], wish)
+        return Plan(goals, cells, counts)
 
     def _plan_several(self, obs: Observation) -> Plan:
         """Every evader's cell and goal: the policy's wish on each one in the game, the

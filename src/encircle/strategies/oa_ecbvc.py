@@ -15,6 +15,10 @@ several evaders             :meth:`OAECBVC._plan_several`: pursuers assigned to 
                             its own pursuers and evader, in its own state;
                             V_i = S_i ∩ E_g, S_i cut by every robot
                             (:func:`encircle.cells.pursuer_cells_multi_kernel`)
+limited sensing             :meth:`OAECBVC._plan_views`: each pursuer plans on its own
+                            View with its own state (phase, box, assignment) — the rows
+                            above over the pursuers, evaders and obstacles it knows —
+                            or searches (:mod:`~encircle.strategies.search`)
 ==========================  ============================================================
 
 The shrink step D (undefined in the paper) is a parameter: ``shrink="speed"`` uses
@@ -36,6 +40,7 @@ from ..errors import InputError
 from ..world.scene import Scene
 from .assignment import Assigner
 from .base import Strategy, register
+from .search import Sweep, search_step_kernel
 
 __all__ = ["CAPTURING", "ENCIRCLING", "OAECBVC"]
 
@@ -50,6 +55,7 @@ class OAECBVC(Strategy):
     side = "pursuer"
     summary = "OA-ECBVC: move to the centroid of S_i ∩ E; shrink E once encircled (the paper)"
     several_evaders = True
+    limited_sensing = True
 
     @dataclass(frozen=True)
     class Params:
@@ -106,6 +112,11 @@ class OAECBVC(Strategy):
         #: group's phase and box (its members, to restart the displacement shrink).
         self._assigner = Assigner(self.params.min_group, self.params.reassign_hysteresis)
         self._groups: dict[int, tuple[OAECBVC, np.ndarray]] = {}
+        #: Limited sensing: each pursuer's own planner state and search state (built on
+        #: the first View).
+        self._minds: list[OAECBVC] = []
+        self._sweeps: list[Sweep] = []
+        self._known: tuple[np.ndarray, np.ndarray] | None = None  # a mind's: its View's members, evaders
 
     def _shrink_step(self, pursuers: np.ndarray) -> float:
         if self.params.shrink == "speed" or self._previous is None:
@@ -134,6 +145,8 @@ class OAECBVC(Strategy):
         return self.half
 
     def plan(self, obs: Observation) -> Plan:
+        if obs.views is not None:
+            return self._plan_views(obs)
         if obs.several:
             return self._plan_several(obs)
         hx, hy = self._box_half(obs)
@@ -181,6 +194,98 @@ class OAECBVC(Strategy):
             "boxes": boxes,
         }
         return Plan(goals, polygons[:, 0:2], counts[:, 0], polygons[:, 2:4], counts[:, 1], info)
+
+    def _plan_views(self, obs: Observation) -> Plan:
+        """One step under limited sensing: pursuer i plans on its View alone. Knowing of
+        an evader, its own state (``_minds[i]``) runs :meth:`plan` on the View's
+        Observation — the known pursuers' radii, the known obstacles — and pursuer i
+        takes its own row; knowing of none, it searches (``_sweeps[i]``). With every
+        position known, every mind sees the team's Observation: the plan is the one of
+        global information, bit for bit."""
+        assert obs.views is not None
+        sc = self.scene.scenario
+        n, m, K = sc.pursuers.size, sc.evader.size, self.scene.max_vertices
+        if not self._minds:
+            R = sc.sensing.range if sc.sensing is not None and sc.sensing.range is not None else math.inf
+            self._minds = [self._group() for _ in range(n)]
+            span = max(sc.world.xmax - sc.world.xmin, sc.world.ymax - sc.world.ymin)
+            self._sweeps = [Sweep(sc, i, min(R, span)) for i in range(n)]
+        goals = np.empty((n, 2))
+        safe = np.zeros((n, 2, K))
+        safe_k = np.zeros(n, dtype=np.int64)
+        cell = np.zeros((n, 2, K))
+        cell_k = np.zeros(n, dtype=np.int64)
+        flags = np.zeros(n, dtype=np.int64)
+        assignment = np.full(n, -1, dtype=np.int16)
+        phases = np.full(m, -1, dtype=np.int8)
+        boxes = np.full((m, 4), np.nan)
+        lead: dict = {}
+        step_length = sc.pursuers.max_speed * sc.dt
+        for i, view in enumerate(obs.views):
+            radii = self._radii[view.members]
+            if view.obs is None:
+                mind, sweep = self._minds[i], self._sweeps[i]
+                if not sweep.searching:
+                    mind.reset(self.scene, self.rng)  # the phase and box start afresh on re-acquiring
+                target = sweep.waypoint(view.pursuers[view.me])
+                polygon, k, goal = search_step_kernel(
+                    view.me,
+                    view.pursuers,
+                    radii,
+                    view.evader_positions,
+                    view.evader_radii,
+                    target,
+                    step_length,
+                    view.obstacles,
+                    K,
+                )
+                goals[i], safe[i], cell[i], safe_k[i], cell_k[i] = goal, polygon, polygon, k, k
+                continue
+            self._sweeps[i].stop()
+            mind = self._minds[i]
+            if m > 1:
+                mind._know(view.members, view.evaders)
+            mind._radii = np.ascontiguousarray(radii)
+            mind._obstacles = view.obstacles
+            plan = mind.plan(view.obs)
+            me = view.me
+            goals[i] = plan.goals[me]
+            safe_k[i], cell_k[i] = plan.safe_k[me], plan.cell_k[me]
+            safe[i, :, : plan.safe.shape[2]] = plan.safe[me]
+            assert plan.cell is not None
+            cell[i, :, : plan.cell.shape[2]] = plan.cell[me]
+            flags[i] = plan.info["goal_flags"][me]
+            if m > 1:
+                assignment[i] = view.evaders[plan.info["assignment"][me]]
+            if not lead:
+                lead = plan.info
+                if m > 1:
+                    phases[view.evaders] = plan.info["phases"]
+                    boxes[view.evaders] = plan.info["boxes"]
+        info: dict = {"goal_flags": flags, "searching": int(sum(v.obs is None for v in obs.views))}
+        if m > 1:
+            info |= {"assignment": assignment, "phases": phases, "boxes": boxes}
+            info |= {"phase": int(phases[0]), "box": boxes[0]}
+        elif lead:
+            info |= {"phase": lead["phase"], "box": lead["box"]}
+        return Plan(goals, safe, safe_k, cell, cell_k, info)
+
+    def _know(self, members: np.ndarray, evaders: np.ndarray) -> None:
+        """A mind's known team changed (several evaders): its assignment is solved
+        afresh, and its groups are kept for the evaders it still knows (their rows in
+        the View's Observation change with the known evaders)."""
+        if (
+            self._known is not None
+            and np.array_equal(self._known[0], members)
+            and np.array_equal(self._known[1], evaders)
+        ):
+            return
+        if self._known is not None:
+            self._assigner = Assigner(self.params.min_group, self.params.reassign_hysteresis)
+            row = {int(e): j for j, e in enumerate(evaders)}
+            was = self._known[1]
+            self._groups = {row[int(was[k])]: g for k, g in self._groups.items() if int(was[k]) in row}
+        self._known = (members, evaders)
 
     def _group(self) -> OAECBVC:
         """A fresh group state: a strategy of this class and parameters, reset on this scene."""

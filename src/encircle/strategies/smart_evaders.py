@@ -92,6 +92,7 @@ class Predictive(EvaderStrategy):
 
     name = "predictive"
     several_evaders = False  # one memory of the pursuers' last positions, updated per wish
+    limited_sensing = False  # that memory is of every pursuer
     summary = "toward the centroid of its cell among the pursuers extrapolated over a horizon (param horizon [s])"
 
     @dataclass(frozen=True)

@@ -19,6 +19,7 @@ import numpy as np
 from ..errors import InputError, unknown_name
 from ..settings import check_keys, number
 from .scenario import Box, Scenario, Team, validate
+from .sensing_range import sensing_from_dict
 
 __all__ = [
     "BUILTIN_SCENARIOS",
@@ -44,7 +45,13 @@ class BuiltinScenario:
     seeded: bool
 
     def __call__(self, seed: int = 0, **params: Any) -> Scenario:
-        return validate(self.build(seed, **self.parameters(params)))
+        merged = self.parameters(params)
+        sensing = {k: merged.pop(f"{p}{k}") for p, k in (("sensing_", "range"), ("", "communication"))}
+        sc = self.build(seed, **merged)
+        if sensing["range"] is not None or sensing["communication"] is not None:
+            given = {k: v for k, v in sensing.items() if v is not None}
+            sc = replace(sc, sensing=sensing_from_dict(given, f"{self.name}.sensing"))
+        return validate(sc)
 
     def parameters(self, params: dict[str, Any], where: str | None = None) -> dict[str, Any]:
         """Every parameter: the defaults with ``params`` over them, checked (unknown names,
@@ -74,9 +81,17 @@ MAX_GENERATED_VERTICES = 6
 BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {}
 
 
+#: Parameters every built-in takes: its ``sensing`` key (docs/sensing.md), so a sweep can
+#: grid over it.
+SENSING_PARAMS: dict[str, tuple[Any, str]] = {
+    "sensing_range": (None, "sensing.range R_s [m] (none: unlimited)"),
+    "communication": (None, "sensing.communication: none, neighbours or multi-hop"),
+}
+
+
 def _register(name: str, summary: str, params: dict[str, tuple[Any, str]], seeded: bool):
     def deco(fn):
-        BUILTIN_SCENARIOS[name] = BuiltinScenario(name, summary, params, fn, seeded)
+        BUILTIN_SCENARIOS[name] = BuiltinScenario(name, summary, params | SENSING_PARAMS, fn, seeded)
         return fn
 
     return deco

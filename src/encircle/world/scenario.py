@@ -20,6 +20,7 @@ from ..errors import InputError, suggest
 from ..geometry.polygon import as_convex_polygon, signed_distance
 from ..settings import check_keys, number
 from .planner import MPCSettings, mpc_from_dict
+from .sensing_range import SensingRange, minimum_sensing_range, sensing_from_dict
 from .uncertainty import LENGTHS, Uncertainty, needed_error_bound, uncertainty_from_dict
 
 __all__ = [
@@ -31,6 +32,7 @@ __all__ = [
     "Team",
     "check_dynamics",
     "check_scale",
+    "check_sensing",
     "error_bound_shortfall",
     "evader_name",
     "scenario_from_dict",
@@ -143,6 +145,8 @@ class Scenario:
     #: Receding-horizon planner settings of the triple integrator (None: the defaults).
     mpc: MPCSettings | None = None
     end: str = "all-captured"
+    #: Limited sensing and communication (None: every robot knows every position).
+    sensing: SensingRange | None = None
 
     @property
     def evader_count(self) -> int:
@@ -194,12 +198,14 @@ class Scenario:
             d["mpc"] = self.mpc.to_dict()
         if self.end != "all-captured":
             d["end"] = self.end
+        if self.sensing is not None:
+            d["sensing"] = self.sensing.to_dict()
         return d
 
 
 _TOP = {
     "name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "evaders",
-    "obstacles", "dynamics", "uncertainty", "mpc", "end",
+    "obstacles", "dynamics", "uncertainty", "mpc", "end", "sensing",
 }
 _REQUIRED = ("dt", "max_time", "capture_radius", "world", "pursuers")
 _BOX = ("xmin", "ymin", "xmax", "ymax")
@@ -347,6 +353,7 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         uncertainty=uncertainty_from_dict(d["uncertainty"]) if d.get("uncertainty") is not None else None,
         mpc=mpc_from_dict(d["mpc"]) if d.get("mpc") is not None else None,
         end=_end_rule(d.get("end", "all-captured")),
+        sensing=sensing_from_dict(d["sensing"]) if d.get("sensing") is not None else None,
     )
     if sc.mpc is not None and dyn != "triple":
         raise InputError(
@@ -385,6 +392,29 @@ def check_scale(sc: Scenario) -> Scenario:
                     f"uncertainty.{key}: {value:g} m is too large for the scene: the largest radius "
                     f"{r_max:g} m plus it must be less than half the world's shorter side ({side / 2:g} m)"
                 )
+    check_sensing(sc)
+    return sc
+
+
+def check_sensing(sc: Scenario) -> Scenario:
+    """Refuse a ``sensing`` range below :func:`~encircle.world.sensing_range.minimum_sensing_range`
+    (naming it and the minimum), and limited sensing combined with what its safety
+    argument does not cover: the triple integrator (separated by committed plans over a
+    horizon, not by one step's motion) and an ``uncertainty`` block."""
+    s = sc.sensing
+    if s is None:
+        return sc
+    if sc.dynamics == "triple":
+        raise InputError("sensing: limited sensing runs with the single integrator or the unicycle, not triple")
+    if sc.uncertainty is not None and sc.uncertainty.active:
+        raise InputError("sensing: limited sensing runs with perfect positions (no uncertainty block)")
+    if s.range is not None:
+        low, why = minimum_sensing_range(sc)
+        if s.range < low:
+            raise InputError(
+                f"sensing.range: {s.range:g} m is below the safe minimum {low:.4g} m ({why}): robots farther apart "
+                "than that are the only ones a step cannot bring into contact"
+            )
     return sc
 
 

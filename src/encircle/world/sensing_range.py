@@ -1,0 +1,93 @@
+"""Limited sensing and communication, as scenario data (the ``sensing`` key).
+
+=================  ===============================================================  ====
+key                meaning                                                          unit
+=================  ===============================================================  ====
+``range``          R_s: each robot senses the robots and obstacles within R_s of    m
+                   itself; ``null`` (or no ``sensing`` key): unlimited, the paper
+``communication``  what the pursuers share: ``none``; ``neighbours`` (one hop: what   –
+                   the pursuers within R_s sense); ``multi-hop`` (flooded over the
+                   graph of pursuers within R_s of each other)
+=================  ===============================================================  ====
+
+The models are in :mod:`encircle.sim.knowledge`; why they stay collision-free, and the
+smallest range that does (:func:`minimum_sensing_range`), in docs/sensing.md.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+from ..settings import choice, number, settings_from_dict
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
+
+__all__ = ["COMMUNICATION", "SensingRange", "minimum_sensing_range", "sensing_from_dict"]
+
+#: The communication modes, least shared first.
+COMMUNICATION = ("none", "neighbours", "multi-hop")
+
+
+@dataclass(frozen=True)
+class SensingRange:
+    """Limited sensing: ``range`` R_s [m] (None: unlimited) and the pursuers'
+    ``communication`` (one of :data:`COMMUNICATION`)."""
+
+    range: float | None = None
+    communication: str = "none"
+
+    def __post_init__(self):
+        if self.range is not None:
+            object.__setattr__(self, "range", number(self.range, "range", positive=True))
+        choice(self.communication, "communication", COMMUNICATION)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"range": self.range, "communication": self.communication}
+
+
+def sensing_from_dict(d: Any, where: str = "sensing") -> SensingRange:
+    """Parse the ``sensing`` mapping; errors name the key (``sensing.range``)."""
+    if d is None:
+        return SensingRange()
+    return settings_from_dict(SensingRange, d, where)
+
+
+def minimum_sensing_range(sc: Scenario) -> tuple[float, str]:
+    """The smallest R_s [m] that keeps the game collision-free, and which pair sets it.
+
+    Two robots a, b more than (v_a + v_b)·Δt + r_a + r_b apart cannot touch within one
+    step (each moves at most v·Δt), so they need no separating half-plane; with R_s at
+    least that, every pair that could touch senses each other and is separated as with
+    global information. The pairs: two pursuers (2·v_p·Δt + the two largest r_i), a
+    pursuer and an evader ((v_p + v_e)·Δt + r_p + r_e: the bisector of Eq. 12, and an
+    evader's disc once it left the game), two evaders (2·v_e·Δt + the two largest r_e,
+    with several); an obstacle needs v·Δt + r, less than any of these. The radii are
+    the planners' (inflated by a declared error bound).
+    """
+    dt = sc.dt
+    vp, ve = sc.pursuers.max_speed, sc.evader.max_speed
+    rp = sorted(sc.pursuers.radii.tolist(), reverse=True)
+    re = sorted(sc.evader.radii.tolist(), reverse=True)
+    pairs = [
+        (
+            (vp + ve) * dt + rp[0] + re[0],
+            f"a pursuer and an evader: (v_p + v_e)·dt + r_p + r_e = ({vp:g} + {ve:g})·{dt:g} + {rp[0]:g} + {re[0]:g}",
+        )
+    ]
+    if len(rp) > 1:
+        pairs.append(
+            (
+                2 * vp * dt + rp[0] + rp[1],
+                f"two pursuers: 2·v_p·dt + r_i + r_j = 2·{vp:g}·{dt:g} + {rp[0]:g} + {rp[1]:g}",
+            )
+        )
+    if len(re) > 1:
+        pairs.append(
+            (
+                2 * ve * dt + re[0] + re[1],
+                f"two evaders: 2·v_e·dt + r_a + r_b = 2·{ve:g}·{dt:g} + {re[0]:g} + {re[1]:g}",
+            )
+        )
+    return max(pairs)
