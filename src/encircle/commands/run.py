@@ -49,7 +49,6 @@ def metrics_table(metrics, title: str):
     epilog=examples(
         "encircle run forest --plot forest.png",
         "encircle run fig5 --seed 3 --param obstacles=32 --evader flee-nearest --json",
-        "encircle run fig5 --sensing range=4 --sensing communication=neighbours",
     ),
 )
 @click.argument("scenario", default="forest", metavar="[SCENARIO|FILE]", shell_complete=complete_scenario)

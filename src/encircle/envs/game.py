@@ -245,6 +245,8 @@ class PursuitGame:
         sc = self.scenario = self._load(seed)
         if sc.pursuers.size + 1 != len(self.names):
             raise InputError("scenario: the number of pursuers changed between seeds")
+        if sc.sensing is not None:
+            raise InputError("sensing: limited sensing runs in simulate (run, compare, sweep), not in the environments")
         self.seed = seed
         self._world = world = World(sc, seed=seed, dynamics=self.config.dynamics, max_time=self.config.max_time)
         self.scene = world.scene

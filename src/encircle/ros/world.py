@@ -123,6 +123,8 @@ class WorldProcess:
         from cyclonedds.sub import DataReader
         from cyclonedds.topic import Topic
 
+        if scenario.sensing is not None:
+            raise InputError("sensing: limited sensing runs in simulate (run, compare, sweep), not on ROS 2")
         self.world = World(scenario, seed=seed, max_time=max_time)
         self.names = names
         self.participant = dp = DomainParticipant(domain)

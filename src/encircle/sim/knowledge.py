@@ -78,7 +78,7 @@ class Knowledge:
         found = self._packed.get(key)
         if found is None:
             obstacles: ObstacleSet = self.scene.obstacles
-            found = pack_obstacles([obstacles.polygon(o) for o in np.flatnonzero(known)]).packed
+            found = pack_obstacles([obstacles.polygon(int(o)) for o in np.flatnonzero(known)]).packed
             self._packed[key] = found
         return found
 

@@ -91,13 +91,12 @@ def simulate(
         from ..world.loader import load_scenario
 
         scenario = load_scenario(scenario, seed=seed)
-    strategies = tuple(
-        check_limited_sensing(check_several(team_strategy(spec, team, side, params), scenario), scenario)
-        for spec, team, side, params in (
-            (pursuers, scenario.pursuers, "pursuer", pursuer_params),
-            (evader, scenario.evader, "evader", evader_params),
-        )
+    strategies = (
+        team_strategy(pursuers, scenario.pursuers, "pursuer", pursuer_params),
+        team_strategy(evader, scenario.evader, "evader", evader_params),
     )
+    for strategy in strategies:
+        check_limited_sensing(check_several(strategy, scenario), scenario)
     world = World(scenario, seed=seed, dynamics=dynamics, uncertainty=uncertainty, max_time=max_time)
     for strategy, rng in zip(strategies, (world.rngs.pursuer, world.rngs.evader)):
         strategy.reset(world.scene, rng)

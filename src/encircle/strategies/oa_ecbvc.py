@@ -250,9 +250,9 @@ class OAECBVC(Strategy):
             plan = mind.plan(view.obs)
             me = view.me
             goals[i] = plan.goals[me]
+            assert plan.cell is not None and plan.cell_k is not None
             safe_k[i], cell_k[i] = plan.safe_k[me], plan.cell_k[me]
             safe[i, :, : plan.safe.shape[2]] = plan.safe[me]
-            assert plan.cell is not None
             cell[i, :, : plan.cell.shape[2]] = plan.cell[me]
             flags[i] = plan.info["goal_flags"][me]
             if m > 1:
