@@ -166,7 +166,10 @@ class ResultStore:
         cols |= IDENTITY_COLUMNS | METRIC_COLUMNS | PROVENANCE_COLUMNS
         body = ", ".join(f'"{k}" {t}' for k, t in cols.items())
         with self.conn:
-            self.conn.execute("BEGIN")
+            # IMMEDIATE: take the write lock first (waiting busy_timeout for it); a deferred
+            # transaction that reads the schema and then writes fails at once with "database
+            # is locked" when another sweep creates the same database at the same moment.
+            self.conn.execute("BEGIN IMMEDIATE")
             self.conn.execute(f"CREATE TABLE IF NOT EXISTS trials ({body})")
             self.conn.execute(
                 "CREATE TABLE IF NOT EXISTS experiments (hash TEXT PRIMARY KEY, name TEXT, source TEXT, "
