@@ -4,6 +4,9 @@
     pip install -e ".[train]"          # stable-baselines3, torch
     python examples/train_evader.py --timesteps 300000 --plot docs/img/train_evader.png \\
         --json docs/img/train_evader.json
+    python examples/train_evader.py --timesteps 400000 --safe-actions \\
+        --model experiments/models/evader-open.zip --plot docs/img/train_evader_safe.png \\
+        --json docs/img/train_evader_safe.json
 
 The evader learns in :class:`encircle.envs.EvaderVectorEnv` (``--num-envs``
 sub-environments, same-step autoreset, normalised actions and observations) against
@@ -19,6 +22,13 @@ evader (deterministic actions) against each pursuer strategy (``--strategies``) 
 same held-out seeds (``--eval-seeds`` from ``--eval-start``), beside two strategy
 evaders on those seeds for reference: ``voronoi-centroid`` (the paper's) and
 ``gap-seeking``.
+
+``--safe-actions`` trains with ``EnvConfig(safe_actions=True)`` (each move projected
+into the evader's own cell, as every evader strategy moves). ``--model`` saves the policy
+and its metadata (``MODEL.json``: the environment's settings and the ``VecNormalize``
+statistics), which the ``policy`` evader strategy loads
+(``encircle run open --evader policy --param path=MODEL.zip``); trained with
+``--safe-actions``, the strategy replays the environment's episodes exactly.
 
 Torch runs on one thread (``--threads``): the machine is shared with the environment.
 """
@@ -103,6 +113,7 @@ def config_for(args, pursuers: str = "oa-ecbvc") -> EnvConfig:
         pursuers=pursuers,
         max_time=args.max_time,
         normalize=True,
+        safe_actions=args.safe_actions,
         scenario_params=params,
         rewards=Rewards(capture_progress=args.capture_progress),
     )
@@ -168,6 +179,32 @@ def _summary(outcomes: Counter, times: list[float], n: int) -> dict:
     }
 
 
+def save_model(model, vecnorm, vector: EvaderVectorEnv, args, command: str, train_s: float) -> None:
+    """The model (.zip) and, beside it, the metadata the ``policy`` evader loads it with
+    (:func:`encircle.learned.write_metadata`): the environment's settings and the
+    ``VecNormalize`` statistics."""
+    from encircle.learned import write_metadata
+
+    args.model.parent.mkdir(parents=True, exist_ok=True)
+    model.save(args.model)
+    stats = {
+        "mean": vecnorm.obs_rms.mean,
+        "var": vecnorm.obs_rms.var,
+        "epsilon": vecnorm.epsilon,
+        "clip": vecnorm.clip_obs,
+    }
+    training = {
+        "command": command,
+        "timesteps": int(model.num_timesteps),
+        "seed": args.seed,
+        "pursuers": "oa-ecbvc",
+        "train_seconds": round(train_s, 1),
+    }
+    size = vector.single_observation_space.shape[0]
+    meta = write_metadata(args.model, args.scenario, config_for(args), size, "PPO", stats, training)
+    print(f"wrote {args.model} and {meta}")
+
+
 def plot_curve(rows, path: Path, title: str) -> None:
     import matplotlib
 
@@ -213,7 +250,10 @@ def main(argv=None) -> dict:
     ap.add_argument("--strategies", nargs="+", default=STRATEGIES)
     ap.add_argument("--plot", type=Path, default=Path("train_evader.png"))
     ap.add_argument("--json", type=Path, default=None)
-    ap.add_argument("--model", type=Path, default=None, help="save the trained policy here (.zip)")
+    ap.add_argument("--safe-actions", action="store_true", help="project each move into the evader's cell")
+    ap.add_argument(
+        "--model", type=Path, default=None, help="save the trained policy here (.zip) with its metadata (.json)"
+    )
     args = ap.parse_args(argv)
 
     import torch
@@ -267,8 +307,9 @@ def main(argv=None) -> dict:
     train_s = time.perf_counter() - t0
     rows = escape_curve(per_rollout, n_steps * args.num_envs)
     print(f"trained in {train_s:.0f} s ({model.num_timesteps / train_s:.0f} env-steps/s with learning)")
+    command = "python examples/train_evader.py " + " ".join(sys.argv[1:] if argv is None else argv)
     if args.model is not None:
-        model.save(args.model)
+        save_model(model, vecnorm, vector, args, command, train_s)
 
     vecnorm.training = False
     seeds = range(args.eval_start, args.eval_start + args.eval_seeds)
@@ -288,7 +329,7 @@ def main(argv=None) -> dict:
     plot_curve(rows, args.plot, title)
     print(f"wrote {args.plot}")
     result = {
-        "command": "python examples/train_evader.py " + " ".join(sys.argv[1:] if argv is None else argv),
+        "command": command,
         "scenario": args.scenario,
         "timesteps": int(model.num_timesteps),
         "train_seconds": round(train_s, 1),

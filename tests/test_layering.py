@@ -23,6 +23,7 @@ LAYERS = [
     {"sim"},
     {"viz"},
     {"experiments", "envs", "ros"},
+    {"learned"},
     {"commands"},
     {"cli"},
     {"__init__"},

@@ -54,3 +54,33 @@ def test_a_missing_module_skips_or_fails_in_ci(monkeypatch, ci):
     expected = pytest.fail.Exception if ci else pytest.skip.Exception
     with pytest.raises(expected, match="needs encircle_absent_module: pip install it — why"):
         require_module("encircle_absent_module", "why")
+
+
+def test_the_saved_model_is_the_policy_evader_of_the_evaluation(tmp_path):
+    """--safe-actions --model: the saved policy, as the ``policy`` evader through
+    ``simulate``, ends each held-out episode as the example's own evaluation did."""
+    pytest.importorskip("gymnasium")
+    require_module("torch", "the training example runs PPO on torch")
+    require_module("stable_baselines3", "the training example runs Stable-Baselines3's PPO")
+    import encircle
+
+    model = tmp_path / "models" / "evader.zip"
+    args = ["--timesteps", "1024", "--num-envs", "4", "--n-steps", "128", "--eval-seeds", "3", "--max-time", "10",
+            "--strategies", "greedy", "--safe-actions", "--model", str(model),
+            "--plot", str(tmp_path / "curve.png")]  # fmt: skip
+    result = _example().main(args)
+    meta = json.loads(model.with_suffix(".json").read_text(encoding="utf-8"))
+    assert meta["env"] == {"normalize": True, "obstacle_slots": 4, "safe_actions": True, "max_time": 10.0}
+    assert meta["training"]["timesteps"] == result["timesteps"]
+    outcomes, times = [], []
+    for seed in range(100_000, 100_003):
+        r = encircle.simulate(
+            encircle.load_scenario("open", seed=seed), "greedy", "policy",
+            evader_params={"path": str(model)}, seed=seed, max_time=10.0,
+        )  # fmt: skip
+        outcomes.append(r.metrics.outcome)
+        times.append(r.metrics.steps * r.trajectory.scenario.dt)
+    trained = result["evaluation"]["greedy"]["trained"]
+    assert trained["captured"] == outcomes.count("captured") / 3
+    assert trained["escaped"] == outcomes.count("escaped") / 3
+    assert trained["mean_time_s"] == pytest.approx(sum(times) / 3, abs=1e-12)

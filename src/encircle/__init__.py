@@ -5,6 +5,7 @@ The public API: :func:`simulate` a trial, :func:`load_scenario` by name or file,
 :func:`pack_obstacles` to pack its obstacles once), and the strategy registry.
 """
 
+from . import learned  # noqa: F401  (registers the "policy" evader: a trained policy, extra train)
 from .cells import oa_ecbvc_cells
 from .core import Observation, Plan
 from .errors import InputError

@@ -91,9 +91,19 @@ from ..strategies.base import Strategy
 from ..world.builtin import MAX_GENERATED_VERTICES
 from ..world.loader import load_scenario
 from ..world.scenario import Scenario
+from ..world.scene import Scene
 from .kernels import observation_table, overlaps
 
-__all__ = ["EVADER", "EnvConfig", "PursuitGame", "Rewards", "robot_names", "step_rewards"]
+__all__ = [
+    "EVADER",
+    "EnvConfig",
+    "PursuitGame",
+    "Rewards",
+    "observations",
+    "robot_names",
+    "step_rewards",
+    "time_left",
+]
 
 EVADER = "evader_0"
 
@@ -189,6 +199,35 @@ class EnvConfig:
             raise InputError(f"rewards: expected encircle.envs.Rewards, got {type(self.rewards).__name__}")
         if self.max_time is not None and not self.max_time > 0:
             raise InputError(f"max_time: must be positive, got {self.max_time}")
+
+
+def time_left(step: int, max_steps: int) -> float:
+    """The observation's and state's "time left": the fraction of ``max_steps`` not yet taken."""
+    return 1.0 - step / max_steps
+
+
+def observations(scene: Scene, slots: int, bounds, positions, velocities, d_e: float, left: float) -> np.ndarray:
+    """Every robot's observation (R, size) float32 (layout in the module docstring).
+
+    scene : the planners' :class:`~encircle.world.scene.Scene` (its obstacles and world
+    box); slots : ``obstacle_slots``; bounds : (low, high) of
+    :meth:`PursuitGame.observation_bounds`; positions, velocities : (R, 2), pursuers then
+    the evader [m], [m/s]; d_e : Eq. (1) [m]; left : :func:`time_left`. The one
+    assembly of an observation: the environments and the ``policy`` evader
+    (:mod:`encircle.learned`) both call it.
+    """
+    low, high = bounds
+    return observation_table(
+        positions,
+        velocities,
+        scene.packed,
+        slots,
+        scene.scenario.world.as_array(),
+        d_e,
+        left,
+        np.asarray(low, dtype=np.float64),
+        np.asarray(high, dtype=np.float64),
+    )
 
 
 def robot_names(n_pursuers: int) -> list[str]:
@@ -437,19 +476,14 @@ class PursuitGame:
     def observation(self, name: str) -> np.ndarray:
         """(4 + 2n + 3s + 6,) float32 observation of robot ``name`` (layout in the module docstring)."""
         if self._obs_cache is None or self._obs_cache[0] != self.k:
-            positions = np.vstack([self.pursuers, self.evader[None, :]])
-            low, high = self._bounds
-            left = 1.0 - self.k / self.max_steps
-            table = observation_table(
-                positions,
-                self._velocity,
-                self.scene.packed,
+            table = observations(
+                self.scene,
                 self.config.obstacle_slots,
-                self.scenario.world.as_array(),
+                self._bounds,
+                np.vstack([self.pursuers, self.evader[None, :]]),
+                self._velocity,
                 self.world.truth.encirclement_distance,
-                left,
-                low.astype(np.float64),
-                high.astype(np.float64),
+                time_left(self.k, self.max_steps),
             )
             self._obs_cache = (self.k, table)
         return self._obs_cache[1][self.names.index(name)].copy()
@@ -500,7 +534,7 @@ class PursuitGame:
         """The global state (float32, layout in the module docstring): every position and
         velocity, d_e, the time left and the obstacles."""
         low, high = self._state_bounds
-        left = 1.0 - self.k / self.max_steps
+        left = time_left(self.k, self.max_steps)
         raw = np.concatenate(
             [
                 self.pursuers.reshape(-1),
