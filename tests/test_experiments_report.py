@@ -11,10 +11,10 @@ from click.testing import CliRunner
 from scipy.stats import binomtest
 
 from encircle.cli import cli
-from encircle.experiments.report import fig4b_table, fig5_table, fig6_table, load_rows
+from encircle.experiments.report import evader_table, fig4b_table, fig5_table, fig6_table, load_rows
 from encircle.experiments.spec import experiment_from_dict
 from encircle.experiments.sweep import run_sweep
-from encircle.viz.report_plots import plot_fig4b, plot_fig5, plot_fig6
+from encircle.viz.report_plots import plot_evader_matrix, plot_fig4b, plot_fig5, plot_fig6
 
 EXPERIMENT = {
     "name": "report",
@@ -124,7 +124,7 @@ def test_report_command_writes_pngs_markdown_and_json(db, tmp_path):
     tables = json.loads((out / "report.json").read_text())
     rows = load_rows(db)
     assert tables == json.loads(json.dumps({"fig4b": fig4b_table(rows), "fig5": fig5_table(rows),
-                                            "fig6": fig6_table(rows)}))
+                                            "fig6": fig6_table(rows), "evaders": []}))
     md = (out / "report.md").read_text()
     assert "Trials: 24 ok, 2 failed" in md and "![fig5](fig5.png)" in md
     for r in tables["fig5"]:
@@ -181,3 +181,49 @@ def test_fig6_pairs_by_seed_and_keeps_oa_ecbvc_as_the_reference_with_parameters(
     assert (only["seeds"], only["pairs"], only["reference_captured"], only["other_captured"]) == (3, 2, 2, 3)
     assert only["tc_ratio"] == pytest.approx(36.0 / 30.0)
     assert (only["reference_tc_mean"], only["other_tc_mean"]) == (15.0, 18.0)
+
+
+MATRIX = {
+    "name": "matrix",
+    "scenarios": ["open"],
+    "pursuers": ["oa-ecbvc", "greedy"],
+    "evaders": ["voronoi-centroid", "gap-seeking", "static"],
+    "seeds": 5,
+    "max_time": 8,
+}
+CELLS = (
+    "SELECT pursuers, evader, COUNT(*), SUM(captured), SUM(escaped), SUM(timed_out), "
+    "AVG(CASE WHEN captured THEN capture_time END) FROM trials WHERE status = 'ok' GROUP BY pursuers, evader"
+)
+
+
+def test_the_evader_matrix_holds_every_pursuer_against_every_evader(tmp_path):
+    db = tmp_path / "m.sqlite"
+    run_sweep(experiment_from_dict(MATRIX), db, jobs=1)
+    table = evader_table(load_rows(db))
+    cells = {(r["pursuers"], r["evader"]): r for r in table}
+    expected = sql(db, CELLS)
+    assert len(expected) == 6 and set(cells) == {(p, e) for p, e, *_ in expected}
+    assert {r["setting"] for r in table} == {"open, max_time 8 s"}
+    for p, e, n, k, esc, tout, tc in expected:
+        r = cells[p, e]
+        assert (r["n"], r["captured"], r["escaped"], r["timed_out"]) == (n, k, esc, tout)
+        ci = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+        assert (r["ci_lo"], r["ci_hi"]) == pytest.approx((ci.low, ci.high), abs=1e-9)
+        assert r["tc_mean"] == (None if tc is None else pytest.approx(tc))
+    assert len({r["capture_rate"] for r in table}) > 1, "the fixture should tell the evaders apart"
+    image = plot_evader_matrix(table).axes[0].get_images()[0]
+    pursuers, evaders = ["greedy", "oa-ecbvc"], ["gap-seeking", "static", "voronoi-centroid"]  # sorted
+    expected_rates = [[cells[p, e]["capture_rate"] for e in evaders] for p in pursuers]
+    assert np.asarray(image.get_array()).tolist() == expected_rates
+    out = tmp_path / "report"
+    assert CliRunner().invoke(cli, ["report", str(db), "--out", str(out)]).exit_code == 0
+    md = (out / "report.md").read_text()
+    assert "![evaders](evaders.png)" in md and (out / "evaders.png").read_bytes()[:4] == b"\x89PNG"
+    r = cells["greedy", "gap-seeking"]
+    tc = "—" if r["tc_mean"] is None else f"{r['tc_mean']:.1f} s"
+    assert "| greedy | " in md and f"{r['capture_rate']:.0%} [{r['ci_lo']:.0%}–{r['ci_hi']:.0%}], {tc}" in md
+
+
+def test_a_setting_with_one_evader_has_no_matrix():
+    assert evader_table([_row("oa-ecbvc", 0, True, 3.0), _row("am", 0, True, 4.0)]) == []

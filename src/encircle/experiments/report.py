@@ -6,7 +6,10 @@
 :func:`fig6_table`     paired capture times: each strategy against the reference
                        (``oa-ecbvc``) on the seeds both captured, Σ t_c ratio with a
                        bootstrap 95 % interval
-:func:`write_report`   fig4b.png, fig5.png, fig6.png, report.md and report.json
+:func:`evader_table`   the pursuer × evader matrix: capture rate (Wilson 95 %) and mean
+                       t_c per pursuer strategy and evader strategy, in each setting
+                       with at least two evaders
+:func:`write_report`   fig4b.png, fig5.png, fig6.png, evaders.png, report.md and report.json
 =====================  ==================================================================
 
 Only trials stored as ``ok`` count. A *series* is one pursuer strategy (with its
@@ -31,7 +34,7 @@ from ..text import markdown_cell
 from .stats import paired_ratio, wilson_interval
 from .store import ResultStore
 
-__all__ = ["REFERENCE", "fig4b_table", "fig5_table", "fig6_table", "load_rows", "write_report"]
+__all__ = ["REFERENCE", "evader_table", "fig4b_table", "fig5_table", "fig6_table", "load_rows", "write_report"]
 
 #: The strategy every other is compared with in Fig. 6.
 REFERENCE = DEFAULT_PURSUERS
@@ -52,12 +55,16 @@ def strategy_label(row: dict[str, Any]) -> str:
     return row["pursuers"] + (f" ({p})" if p else "")
 
 
-def setting_label(row: dict[str, Any], drop: tuple[str, ...] = ()) -> str:
+def evader_label(row: dict[str, Any]) -> str:
+    e = _params_text(row["evader_params"])
+    return row["evader"] + (f" ({e})" if e else "")
+
+
+def setting_label(row: dict[str, Any], drop: tuple[str, ...] = (), evader: bool = True) -> str:
     params = {k: v for k, v in row["scenario_params"].items() if k not in drop}
     parts = [row["scenario"] + (f" {_params_text(params)}" if params else "")]
-    if row["evader"] != DEFAULT_EVADER or row["evader_params"]:
-        e = _params_text(row["evader_params"])
-        parts.append(f"evader {row['evader']}" + (f" ({e})" if e else ""))
+    if evader and (row["evader"] != DEFAULT_EVADER or row["evader_params"]):
+        parts.append(f"evader {evader_label(row)}")
     if row["dynamics"]:
         parts.append(f"dynamics {row['dynamics']}")
     if row["max_time"] is not None:
@@ -201,6 +208,74 @@ def fig6_table(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[d
     return out
 
 
+def evader_table(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The pursuer × evader matrix: one dict per (setting, pursuer strategy, evader) in
+    each setting (scenario with its parameters, dynamics, max_time) where at least two
+    evaders ran: ``setting``, ``pursuers``, ``evader`` (labels with their parameters),
+    ``n``, ``captured``, ``capture_rate`` with its Wilson 95 % interval ``ci_lo``,
+    ``ci_hi``, ``escaped``, ``timed_out`` and ``tc_mean`` [s], the mean capture time over
+    the captured trials (None without one). Sorted by setting, pursuers, evader."""
+    cells: dict[str, dict[tuple[str, str], list[dict]]] = defaultdict(lambda: defaultdict(list))
+    order: dict[str, tuple] = {}
+    for r in rows:
+        label = setting_label(r, evader=False)
+        cells[label][(strategy_label(r), evader_label(r))].append(r)
+        order.setdefault(label, _setting_order(r)[:2] + _setting_order(r)[4:])
+    out = []
+    for setting, by_cell in sorted(cells.items(), key=lambda kv: order[kv[0]]):
+        if len({e for _, e in by_cell}) < 2:
+            continue
+        for (pursuers, evader), group in sorted(by_cell.items()):
+            k = sum(bool(r["captured"]) for r in group)
+            lo, hi = wilson_interval(k, len(group))
+            times = [float(r["capture_time"]) for r in group if r["captured"] and r["capture_time"] is not None]
+            out.append(
+                {
+                    "setting": setting,
+                    "pursuers": pursuers,
+                    "evader": evader,
+                    "n": len(group),
+                    "captured": k,
+                    "capture_rate": k / len(group),
+                    "ci_lo": lo,
+                    "ci_hi": hi,
+                    "escaped": sum(bool(r["escaped"]) for r in group),
+                    "timed_out": sum(bool(r["timed_out"]) for r in group),
+                    "tc_mean": float(np.mean(times)) if times else None,
+                }
+            )
+    return out
+
+
+def _matrix_markdown(table: list[dict[str, Any]]) -> str:
+    """Per setting, pursuers down and evaders across: "rate % [lo–hi], t_c s" per cell."""
+    if not table:
+        return "_no setting with two or more evaders in the database_\n"
+    parts = []
+    settings = list(dict.fromkeys(r["setting"] for r in table))
+    for setting in settings:
+        rows = [r for r in table if r["setting"] == setting]
+        pursuers = list(dict.fromkeys(r["pursuers"] for r in rows))
+        evaders = list(dict.fromkeys(r["evader"] for r in rows))
+        cell = {(r["pursuers"], r["evader"]): r for r in rows}
+        n = sorted({r["n"] for r in rows})
+        parts.append(f"**{markdown_cell(setting)}** ({'/'.join(map(str, n))} trials a cell)\n")
+        parts.append("| pursuers \\ evader | " + " | ".join(markdown_cell(e) for e in evaders) + " |")
+        parts.append("|" + "---|" * (len(evaders) + 1))
+        for p in pursuers:
+            texts = []
+            for e in evaders:
+                r = cell.get((p, e))
+                if r is None:
+                    texts.append("—")
+                    continue
+                tc = "—" if r["tc_mean"] is None else f"{r['tc_mean']:.1f} s"
+                texts.append(f"{r['capture_rate']:.0%} [{r['ci_lo']:.0%}–{r['ci_hi']:.0%}], {tc}")
+            parts.append(f"| {markdown_cell(p)} | " + " | ".join(texts) + " |")
+        parts.append("")
+    return "\n".join(parts)
+
+
 def _finite(x: float) -> float | None:
     return float(x) if x is not None and math.isfinite(x) else None
 
@@ -258,20 +333,25 @@ FIGURE_FORMATS = ("png", "pdf", "svg")
 
 
 def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png") -> list[Path]:
-    """Write fig4b, fig5, fig6 as ``fmt`` files (png, pdf or svg; each only when the
-    database has trials for it), report.md and report.json (the tables) into
+    """Write fig4b, fig5, fig6 and the evader matrix (evaders) as ``fmt`` files (png,
+    pdf or svg; each only when the database has trials for it), report.md and report.json (the tables) into
     ``out_dir``; returns the paths."""
     if fmt not in FIGURE_FORMATS:
         raise ValueError(f"unknown figure format {fmt!r} (one of {', '.join(FIGURE_FORMATS)})")
-    from ..viz.report_plots import plot_fig4b, plot_fig5, plot_fig6, save
+    from ..viz.report_plots import plot_evader_matrix, plot_fig4b, plot_fig5, plot_fig6, save
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with ResultStore(db, readonly=True) as store:
         rows = store.rows("ok")
         overview = _overview(store)
-    tables = {"fig4b": fig4b_table(rows), "fig5": fig5_table(rows), "fig6": fig6_table(rows)}
-    plots = {"fig4b": plot_fig4b, "fig5": plot_fig5, "fig6": plot_fig6}
+    tables = {
+        "fig4b": fig4b_table(rows),
+        "fig5": fig5_table(rows),
+        "fig6": fig6_table(rows),
+        "evaders": evader_table(rows),
+    }
+    plots = {"fig4b": plot_fig4b, "fig5": plot_fig5, "fig6": plot_fig6, "evaders": plot_evader_matrix}
     written = []
     for name, table in tables.items():
         if table:
@@ -317,6 +397,14 @@ def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png") -> list[
              ("reference_tc_mean", "ref t_c [s]"), ("other_tc_mean", "other t_c [s]"), ("tc_ratio", "t_c ratio"),
              ("ci_lo", "95 % lo"), ("ci_hi", "95 % hi")],
         ),
+        "\n## Pursuers × evaders\n",
+        (
+            "In each setting with two or more evaders: the capture rate of every pursuer strategy against every "
+            "evader strategy on the same seeds, its Wilson 95 % interval, and the mean t_c over the captured "
+            "trials (report.json has the escapes and timeouts too).\n"
+        ),
+        image("evaders"),
+        _matrix_markdown(tables["evaders"]),
     ]
     (out / "report.md").write_text("\n".join(md), encoding="utf-8")
     (out / "report.json").write_text(json.dumps(tables, indent=1), encoding="utf-8")

@@ -6,7 +6,9 @@ numbers can be read back (``line.get_ydata()``).
 
 - :func:`plot_fig4b`: mean d_mo (solid) and d_mp (dashed) vs obstacle count (Fig. 4b);
 - :func:`plot_fig5`: capture rate vs obstacle count, Wilson 95 % bars, one line per series (Fig. 5);
-- :func:`plot_fig6`: paired mean capture times and the t_c ratio with its 95 % interval (Fig. 6).
+- :func:`plot_fig6`: paired mean capture times and the t_c ratio with its 95 % interval (Fig. 6);
+- :func:`plot_evader_matrix`: capture rate of every pursuer against every evader, one
+  heat map per setting, each cell annotated with the rate and the mean t_c.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import itertools
 from pathlib import Path
 
-__all__ = ["plot_fig4b", "plot_fig5", "plot_fig6", "save"]
+__all__ = ["plot_evader_matrix", "plot_fig4b", "plot_fig5", "plot_fig6", "save"]
 
 
 def _plt():
@@ -127,6 +129,48 @@ def plot_fig6(table, axes=None):
         ax.grid(alpha=0.3, axis="x")
     left.figure.suptitle("Fig. 6: paired capture times")
     return left.figure
+
+
+def plot_evader_matrix(table, axes=None):
+    """One heat map per setting of :func:`~encircle.experiments.report.evader_table`:
+    pursuers down, evaders across, the colour the capture rate (0–1), each cell's text
+    ``"RATE %\\nT s"`` (mean t_c). Each image's array is the rates (``get_array()``)."""
+    plt = _plt()
+    settings = list(dict.fromkeys(r["setting"] for r in table))
+    grids = []
+    for setting in settings:
+        rows = [r for r in table if r["setting"] == setting]
+        grids.append(
+            (setting, list(dict.fromkeys(r["pursuers"] for r in rows)), list(dict.fromkeys(r["evader"] for r in rows)))
+        )
+    if axes is None:
+        heights = [0.9 + 0.5 * len(p) for _, p, _ in grids]
+        width = max(6.4, 1.6 + 1.35 * max((len(e) for _, _, e in grids), default=1))
+        _, axes = plt.subplots(
+            len(grids), 1, figsize=(width, sum(heights) + 0.6), layout="constrained", squeeze=False,
+            height_ratios=heights,
+        )  # fmt: skip
+        axes = axes[:, 0]
+    image = None
+    for ax, (setting, pursuers, evaders) in zip(axes, grids):
+        cell = {(r["pursuers"], r["evader"]): r for r in table if r["setting"] == setting}
+        rates = [[_nan(cell[p, e]["capture_rate"]) if (p, e) in cell else float("nan") for e in evaders]
+                 for p in pursuers]  # fmt: skip
+        image = ax.imshow(rates, vmin=0.0, vmax=1.0, cmap="RdYlGn", aspect="auto")
+        for i, p in enumerate(pursuers):
+            for j, e in enumerate(evaders):
+                r = cell.get((p, e))
+                if r is not None:
+                    tc = "—" if r["tc_mean"] is None else f"{r['tc_mean']:.1f} s"
+                    ax.text(j, i, f"{r['capture_rate']:.0%}\n{tc}", ha="center", va="center", fontsize="x-small")
+        ax.set_xticks(range(len(evaders)), [e if len(e) <= 24 else e[:21] + "..." for e in evaders],
+                      fontsize="small", rotation=20, ha="right")  # fmt: skip
+        ax.set_yticks(range(len(pursuers)), pursuers, fontsize="small")
+        ax.set_title(setting, fontsize="small")
+    if image is not None:
+        axes[0].figure.colorbar(image, ax=list(axes), label="capture rate", shrink=0.8)
+    axes[0].figure.suptitle("Pursuers × evaders: capture rate, mean t_c")
+    return axes[0].figure
 
 
 def save(fig, path: str | Path, dpi: int = 130) -> Path:
