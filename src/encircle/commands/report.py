@@ -30,7 +30,8 @@ __all__ = ["command"]
 )
 def command(db, out_dir, fmt):
     """Draw the paper's figures from a results database (Fig. 4b, Fig. 5, Fig. 6-style
-    paired capture times) as PNG, PDF or SVG, with report.md holding the tables behind them."""
+    paired capture times, and the pursuer × evader matrix where several evaders ran) as
+    PNG, PDF or SVG, with report.md holding the tables behind them."""
     from ..experiments.report import write_report
 
     for path in write_report(db, out_dir, fmt):
