@@ -299,3 +299,33 @@ def test_without_the_extra_the_error_says_what_to_install(trained, monkeypatch):
     monkeypatch.setattr(learned, "_CACHE", {})
     with pytest.raises(InputError, match=r'needs stable_baselines3: pip install "encircle\[train\]"'):
         learned.load_policy(trained[0])
+
+
+def test_the_committed_model_plays_open_as_its_training_evaluation_did(sb3):
+    """experiments/models/evader-open.zip is small, loads, and, as the ``policy`` evader
+    through ``simulate``, ends the held-out episodes against oa-ecbvc exactly as the
+    training run's own evaluation in the environment did (docs/img/train_evader_safe.json)."""
+    from pathlib import Path
+
+    from encircle.learned import load_policy
+
+    root = Path(__file__).resolve().parents[1]
+    path = root / "experiments" / "models" / "evader-open.zip"
+    assert path.stat().st_size < 500_000
+    policy = load_policy(path)
+    assert (policy.algorithm, policy.observation_size, policy.env["safe_actions"]) == ("PPO", 30, True)
+    run = json.loads((root / "docs" / "img" / "train_evader_safe.json").read_text(encoding="utf-8"))
+    expected = run["evaluation"]["oa-ecbvc"]["trained"]
+    outcomes, times = [], []
+    for seed in range(100_000, 100_000 + expected["episodes"]):
+        r = encircle.simulate(
+            encircle.load_scenario("open", seed=seed), "oa-ecbvc", "policy",
+            evader_params={"path": str(path)}, seed=seed, max_time=30.0,
+        )  # fmt: skip
+        assert r.metrics.collisions == 0
+        outcomes.append(r.metrics.outcome)
+        times.append(r.metrics.steps * r.trajectory.scenario.dt)
+    n = len(outcomes)
+    assert outcomes.count("escaped") / n == expected["escaped"]
+    assert outcomes.count("captured") / n == expected["captured"]
+    assert sum(times) / n == pytest.approx(expected["mean_time_s"], abs=1e-9)
