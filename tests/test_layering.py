@@ -24,6 +24,7 @@ LAYERS = [
     {"batch"},
     {"viz"},
     {"experiments", "envs", "ros"},
+    {"learned"},
     {"commands"},
     {"cli"},
     {"__init__"},
