@@ -94,10 +94,11 @@ def _finite(data: Any, path: str, found: dict[str, str]) -> Any:
     return data
 
 
-def output_json(data: Any) -> str:
-    """``data`` as one line of strict JSON (no ``NaN`` or ``Infinity``, which JSON does
-    not have): each non-finite float becomes ``null``, and a top-level mapping gains
-    ``non_finite``, {key path: ``'nan'``, ``'inf'`` or ``'-inf'``}, naming them.
+def output_json(data: Any, indent: int | None = None) -> str:
+    """``data`` as strict JSON (no ``NaN`` or ``Infinity``, which JSON does not have),
+    one line unless ``indent`` is given: each non-finite float becomes ``null``, and a
+    top-level mapping gains ``non_finite``, {key path: ``'nan'``, ``'inf'`` or
+    ``'-inf'``}, naming them.
 
     >>> output_json({"d_mo": float("inf"), "steps": [1.5, float("nan")]})
     '{"d_mo": null, "steps": [1.5, null], "non_finite": {"d_mo": "inf", "steps[1]": "nan"}}'
@@ -106,7 +107,7 @@ def output_json(data: Any) -> str:
     clean = _finite(data, "", found)
     if found and isinstance(clean, dict):
         clean["non_finite"] = found
-    return json.dumps(clean, allow_nan=False)
+    return json.dumps(clean, allow_nan=False, indent=indent)
 
 
 def input_json(text: str) -> Any:

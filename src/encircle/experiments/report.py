@@ -21,7 +21,6 @@ scenario parameters), paired by seed.
 
 from __future__ import annotations
 
-import json
 import math
 from collections import defaultdict
 from pathlib import Path
@@ -32,7 +31,7 @@ import numpy as np
 from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS
 from ..errors import InputError
 from ..outputs import check_output_dir, output_dir, write_text
-from ..text import markdown_cell
+from ..text import markdown_cell, output_json
 from .stats import paired_ratio, wilson_interval
 from .store import ResultStore, reading
 
@@ -422,4 +421,7 @@ def _write_markdown(db, out: Path, fmt: str, tables: dict[str, list], overview: 
         image("evaders"),
         _matrix_markdown(tables["evaders"]),
     ]
-    return [write_text(out / "report.md", "\n".join(md)), write_text(out / "report.json", json.dumps(tables, indent=1))]
+    return [
+        write_text(out / "report.md", "\n".join(md)),
+        write_text(out / "report.json", output_json(tables, indent=1)),  # strict JSON: non-finite as null
+    ]
