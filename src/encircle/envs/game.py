@@ -93,7 +93,16 @@ from ..world.loader import load_scenario
 from ..world.scenario import Scenario
 from .kernels import observation_table, overlaps
 
-__all__ = ["EVADER", "EnvConfig", "PursuitGame", "Rewards", "robot_names", "step_rewards"]
+__all__ = [
+    "EVADER",
+    "EnvConfig",
+    "PursuitGame",
+    "Rewards",
+    "global_state",
+    "obstacle_state",
+    "robot_names",
+    "step_rewards",
+]
 
 EVADER = "evader_0"
 
@@ -142,6 +151,50 @@ def step_rewards(rewards: Rewards, evader, outcome, rejected, d_c, d_e) -> np.nd
         shaping = rewards.capture_progress * (np.asarray(c0) - c1) + rewards.encircle_progress * (np.asarray(e0) - e1)
         r = r + sign * shaping
     return np.asarray(r, dtype=np.float64)
+
+
+def obstacle_state(obstacles, M: int, K: int, seed: int) -> np.ndarray:
+    """The obstacle part of the global state (module docstring): (M, 1 + 2K) float64, M
+    slots of (flag, K vertices); too many obstacles or vertices is an InputError naming
+    ``state_obstacles`` / ``state_vertices`` and the seed."""
+    if len(obstacles) > M:
+        raise InputError(
+            f"state_obstacles: the scenario at seed {seed} has {len(obstacles)} obstacles, more than the "
+            f"state's {M} slots (set EnvConfig(state_obstacles=...))"
+        )
+    out = np.zeros((M, 1 + 2 * K))
+    for o, polygon in enumerate(obstacles):
+        v = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
+        if v.shape[0] > K:
+            raise InputError(
+                f"state_vertices: obstacle {o} at seed {seed} has {v.shape[0]} vertices, more than the "
+                f"state's {K} (set EnvConfig(state_vertices=...))"
+            )
+        padded = np.vstack([v, np.repeat(v[-1:], K - v.shape[0], axis=0)])
+        out[o, 0] = 1.0
+        out[o, 1:] = padded.reshape(-1)
+    return out
+
+
+def global_state(positions, velocities, d_e, left, obstacles, low, high) -> np.ndarray:
+    """The global state (module docstring) as float32, for any leading batch shape.
+
+    positions, velocities : (..., n + 1, 2), pursuers then the evader [m], [m/s]; d_e,
+    left : (...) [m] and the fraction of time left; obstacles : (..., M, 1 + 2K) of
+    :func:`obstacle_state`; low, high : float64 bounds (:meth:`PursuitGame.state_bounds`).
+    """
+    positions = np.asarray(positions)
+    lead = positions.shape[:-2]
+    raw = np.concatenate(
+        [
+            positions.reshape(*lead, -1),
+            np.asarray(velocities).reshape(*lead, -1),
+            np.stack(np.broadcast_arrays(np.asarray(d_e, dtype=np.float64), np.asarray(left, dtype=np.float64)), -1),
+            np.asarray(obstacles).reshape(*lead, -1),
+        ],
+        axis=-1,
+    )
+    return np.clip(raw, low, high).astype(np.float32)
 
 
 @dataclass(frozen=True)
@@ -476,41 +529,15 @@ class PursuitGame:
 
     def _pack_obstacles(self, seed: int) -> np.ndarray:
         """The obstacle part of the state: (M, 1 + 2K) float64."""
-        M, K = self.state_obstacles, self.state_vertices
-        obstacles = self.scenario.obstacles
-        if len(obstacles) > M:
-            raise InputError(
-                f"state_obstacles: the scenario at seed {seed} has {len(obstacles)} obstacles, more than the "
-                f"state's {M} slots (set EnvConfig(state_obstacles=...))"
-            )
-        out = np.zeros((M, 1 + 2 * K))
-        for o, polygon in enumerate(obstacles):
-            v = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
-            if v.shape[0] > K:
-                raise InputError(
-                    f"state_vertices: obstacle {o} at seed {seed} has {v.shape[0]} vertices, more than the "
-                    f"state's {K} (set EnvConfig(state_vertices=...))"
-                )
-            padded = np.vstack([v, np.repeat(v[-1:], K - v.shape[0], axis=0)])
-            out[o, 0] = 1.0
-            out[o, 1:] = padded.reshape(-1)
-        return out
+        return obstacle_state(self.scenario.obstacles, self.state_obstacles, self.state_vertices, seed)
 
     def state(self) -> np.ndarray:
         """The global state (float32, layout in the module docstring): every position and
         velocity, d_e, the time left and the obstacles."""
-        low, high = self._state_bounds
+        positions = np.vstack([self.pursuers, self.evader[None, :]])
         left = 1.0 - self.k / self.max_steps
-        raw = np.concatenate(
-            [
-                self.pursuers.reshape(-1),
-                self.evader,
-                self._velocity.reshape(-1),
-                [self.encirclement_distance, left],
-                self._obstacle_state.reshape(-1),
-            ]
-        )
-        return np.clip(raw, low, high).astype(np.float32)
+        low, high = self._state_bounds
+        return global_state(positions, self._velocity, self.encirclement_distance, left, self._obstacle_state, low, high)
 
     @functools.cached_property
     def _state_bounds(self) -> tuple[np.ndarray, np.ndarray]:

@@ -1,6 +1,8 @@
 """Compiled parts of the game: every robot's observation in one pass, and overlap checks.
 
-Layout of an observation: :mod:`encircle.envs.game`.
+Layout of an observation: :mod:`encircle.envs.game`. :func:`observe_trials` (and its
+serial twin) runs :func:`observation_table` and :func:`overlaps` for many trials of the
+batched engine at once (:class:`encircle.envs.batched.BatchBackend`).
 """
 
 from __future__ import annotations
@@ -8,13 +10,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..geometry._kernels import closest_point_polygon
 from ..geometry.obstacles import nearest_obstacle_distance, obstacle_count, unpack
 from ..metrics import COLLISION_TOLERANCE
 
-__all__ = ["observation_table", "overlaps"]
+__all__ = ["observation_table", "observe_trials", "observe_trials_serial", "overlaps"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -79,3 +81,67 @@ def overlaps(pursuers, p, index, radii, radius, obstacles):
         if j != index and math.hypot(pursuers[j, 0] - p[0], pursuers[j, 1] - p[1]) < radius + radii[j] - tol:
             return True
     return False
+
+
+@njit(cache=True, error_model="numpy")
+def _observe_trial(
+    b, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
+    rows, radii, evader_radii, check, observations, rejected,
+):
+    """Trial b's :func:`observation_table` rows ``rows`` (robot indices, the evader is n)
+    into ``observations[b]``, and with ``check`` whether each of those robots overlaps an
+    obstacle or a pursuer (:func:`overlaps`, the game's rejection test) into ``rejected[b]``."""
+    n = pursuers.shape[1]
+    positions = np.empty((n + 1, 2))
+    for i in range(n):
+        positions[i, 0] = pursuers[b, i, 0]
+        positions[i, 1] = pursuers[b, i, 1]
+    positions[n, 0] = evader[b, 0]
+    positions[n, 1] = evader[b, 1]
+    obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
+    left = 1.0 - steps[b] / max_steps[b]
+    table = observation_table(positions, velocities[b], obstacles, slots, worlds[b], d_e[b], left, low, high)
+    for j in range(rows.shape[0]):
+        a = rows[j]
+        for t in range(table.shape[1]):
+            observations[b, j, t] = table[a, t]
+        if not check:
+            rejected[b, j] = False
+        elif a == n:
+            rejected[b, j] = overlaps(pursuers[b], positions[n], -1, radii[b], evader_radii[b, 0], obstacles)
+        else:
+            rejected[b, j] = overlaps(pursuers[b], positions[a], a, radii[b], radii[b, a], obstacles)
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def observe_trials(
+    index, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
+    rows, radii, evader_radii, check, observations, rejected,
+):
+    """:func:`_observe_trial` of the trials ``index``, in parallel (numba's threads).
+
+    pursuers (B, n, 2), evader (B, 2), velocities (B, n + 1, 2); packed, obstacle_start:
+    every trial's ``ObstacleSet.packed``, trial b's at ``obstacle_start[b]:[b + 1]``;
+    worlds (B, 4); d_e (B,); steps, max_steps (B,) the sample index and step budget (the
+    time left is 1 − k / max_steps); low, high : the observation bounds (float64); rows
+    (L,) robot indices; radii (B, n), evader_radii (B, 1); outputs observations
+    (B, L, size) float32 and rejected (B, L) bool.
+    """
+    for j in prange(index.shape[0]):
+        _observe_trial(
+            index[j], pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps,
+            low, high, rows, radii, evader_radii, check, observations, rejected,
+        )
+
+
+@njit(cache=True, error_model="numpy")
+def observe_trials_serial(
+    index, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
+    rows, radii, evader_radii, check, observations, rejected,
+):
+    """:func:`observe_trials` in the calling thread (batches too small to share)."""
+    for j in range(index.shape[0]):
+        _observe_trial(
+            index[j], pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps,
+            low, high, rows, radii, evader_radii, check, observations, rejected,
+        )

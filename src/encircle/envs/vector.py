@@ -81,6 +81,30 @@ TIMEOUT = OUTCOMES.index("timeout")
 MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 
 
+BACKENDS = ("auto", "batch", "games")
+
+
+def make_backend(backend, num_envs: int, scenario, learners, config: EnvConfig | None = None):
+    """The backend named by ``backend`` (module docstring): ``"auto"`` the compiled
+    :class:`~encircle.envs.batched.BatchBackend` where it covers the configuration, else
+    :class:`GameBatch`; ``"batch"`` the compiled one or an InputError saying why not;
+    ``"games"`` :class:`GameBatch`; any other object is taken as a backend itself."""
+    if not isinstance(backend, str):
+        return backend
+    if backend not in BACKENDS:
+        raise InputError(f"backend: expected one of {', '.join(BACKENDS)} or a backend object, got {backend!r}")
+    if backend == "games":
+        return GameBatch(num_envs, scenario, learners, config)
+    from .batched import BatchBackend, batch_coverage
+
+    if backend == "auto":
+        if isinstance(num_envs, bool) or not (isinstance(num_envs, (int, np.integer)) and num_envs >= 1):
+            raise InputError(f"num_envs: expected a positive integer, got {num_envs!r}")
+        if batch_coverage(PursuitGame(scenario, learners, config)) is not None:
+            return GameBatch(num_envs, scenario, learners, config)
+    return BatchBackend(num_envs, scenario, learners, config)
+
+
 class GameBatch:
     """The reference backend: B :class:`PursuitGame` objects (module docstring)."""
 
@@ -280,8 +304,7 @@ class _GymVector(VectorEnv):
     def __init__(self, num_envs, scenario, learners, config, autoreset_mode, render_mode, backend):
         if render_mode is not None:
             raise InputError(f"render_mode: the vector environments do not render, got {render_mode!r}")
-        backend = backend if backend is not None else GameBatch(num_envs, scenario, learners, config)
-        self.vector = VectorGame(backend, autoreset_mode)
+        self.vector = VectorGame(make_backend(backend, num_envs, scenario, learners, config), autoreset_mode)
         self.num_envs = self.vector.num_envs
         self.render_mode = None
         self.metadata = {"autoreset_mode": self.vector.mode, "render_modes": []}
@@ -327,7 +350,8 @@ class _GymVector(VectorEnv):
 class EvaderVectorEnv(_GymVector):
     """B :class:`~encircle.envs.gym_evader.EvaderEnv` stepped together (module docstring).
 
-    backend : a backend object (module docstring), default a :class:`GameBatch`.
+    backend : ``"auto"`` (the compiled backend where it covers the configuration, else
+    the list of games), ``"batch"``, ``"games"``, or a backend object (module docstring).
     """
 
     def __init__(
@@ -337,7 +361,7 @@ class EvaderVectorEnv(_GymVector):
         config: EnvConfig | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
-        backend=None,
+        backend="auto",
     ):
         super().__init__(num_envs, scenario, (EVADER,), config, autoreset_mode, render_mode, backend)
         scaling = self.vector.scaling
@@ -372,7 +396,7 @@ class PursuitVectorEnv(_GymVector):
         config: EnvConfig | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
-        backend=None,
+        backend="auto",
     ):
         n = PursuitGame(scenario, (), config).scenario.pursuers.size
         pursuers = robot_names(n)[:-1]
@@ -409,10 +433,9 @@ class BatchedParallelEnv:
         learners=(EVADER,),
         config: EnvConfig | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
-        backend=None,
+        backend="auto",
     ):
-        backend = backend if backend is not None else GameBatch(num_envs, scenario, learners, config)
-        self.vector = VectorGame(backend, autoreset_mode)
+        self.vector = VectorGame(make_backend(backend, num_envs, scenario, learners, config), autoreset_mode)
         self.num_envs = self.vector.num_envs
         self.metadata: dict[str, Any] = {
             "name": "encircle_batched_v0",
