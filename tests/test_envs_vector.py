@@ -1,7 +1,10 @@
 """The vector environments are their single environments side by side: Gymnasium's own
 SyncVectorEnv of the single env (and a list of PettingZoo ParallelEnvs) gives the same
 observations, rewards, terminations, truncations and infos for the same seeds, through
-autoresets, in both autoreset modes, raw and normalised."""
+autoresets, in both autoreset modes, raw and normalised — on both backends: the list of
+games and the compiled batch (``safe_actions=True`` configurations), bit for bit."""
+
+import re
 
 import numpy as np
 import pytest
@@ -22,12 +25,19 @@ from encircle.envs import (
     PursuitVectorEnv,
     parallel_env,
 )
+from encircle.envs.batched import BatchBackend
+from encircle.envs.game import Rewards
+from encircle.envs.vector import GameBatch
 from encircle.errors import InputError
 
 # fig5 with 4 obstacles: a new layout per episode seed; 3 s episodes: random evaders are
 # caught in 1.4–3.9 s on these seeds, so both terminations and truncations occur.
 SHORT = EnvConfig(max_time=3.0, scenario_params={"obstacles": 4})
 B = 4
+# What the compiled backend covers: learners' moves projected into their safe sets; with
+# the progress shaping on, so the rewards depend on d_c and d_e step by step.
+SHAPED = Rewards(capture_progress=1.0, encircle_progress=0.5)
+SAFE = EnvConfig(max_time=3.0, scenario_params={"obstacles": 4}, safe_actions=True, rewards=SHAPED)
 
 
 def _assert_infos_equal(got, want):
@@ -47,7 +57,9 @@ def _assert_infos_equal(got, want):
             assert got[key].dtype == value.dtype
 
 
-def _compare(vector, reference, steps, seed):
+def _compare(vector, reference, steps, seed, states=False):
+    """Step both with the same sampled actions; with ``states``, also compare the vector
+    env's ``state()`` with each single env's."""
     obs_v, info_v = vector.reset(seed=seed)
     obs_r, info_r = reference.reset(seed=seed)
     np.testing.assert_array_equal(obs_v, obs_r)
@@ -67,6 +79,8 @@ def _compare(vector, reference, steps, seed):
             assert g.dtype == w.dtype and g.shape == w.shape
         _assert_infos_equal(got[4], want[4])
         assert vector.observation_space.contains(got[0])
+        if states:
+            np.testing.assert_array_equal(vector.state(), np.stack([e.unwrapped.state() for e in reference.envs]))
         seen["terminated"] += int(got[2].sum())
         seen["truncated"] += int(got[3].sum())
     return seen
@@ -90,6 +104,98 @@ def test_pursuit_vector_env_is_sync_vector_env(mode):
     )
     seen = _compare(vector, reference, steps=45, seed=11)
     assert seen["truncated"] > 0
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+@pytest.mark.parametrize("normalize", [False, True])
+def test_evader_vector_env_on_the_batch_is_sync_vector_env(mode, normalize):
+    config = EnvConfig(
+        max_time=3.0, scenario_params={"obstacles": 4}, safe_actions=True, rewards=SHAPED, normalize=normalize
+    )
+    vector = EvaderVectorEnv(B, "fig5", config, autoreset_mode=mode)
+    assert isinstance(vector.vector.backend, BatchBackend)  # "auto" picks the compiled backend
+    reference = SyncVectorEnv([lambda: EvaderEnv("fig5", config)] * B, autoreset_mode=mode)
+    seen = _compare(vector, reference, steps=70, seed=5, states=True)
+    assert seen["terminated"] > 0 and seen["truncated"] > 0
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+@pytest.mark.parametrize("normalize", [False, True])
+def test_pursuit_vector_env_on_the_batch_is_sync_vector_env(mode, normalize):
+    config = EnvConfig(
+        max_time=2.0, scenario_params={"obstacles": 4}, safe_actions=True, rewards=SHAPED, normalize=normalize
+    )
+    vector = PursuitVectorEnv(3, "fig5", config, autoreset_mode=mode)
+    assert isinstance(vector.vector.backend, BatchBackend)
+    reference = SyncVectorEnv([lambda: PursuitEnv("fig5", config)] * 3, autoreset_mode=mode)
+    seen = _compare(vector, reference, steps=45, seed=11, states=True)
+    assert seen["truncated"] > 0
+
+
+@pytest.mark.parametrize("pursuers, evader", [("greedy", "flee-nearest"), ("oavc", "random-walk")])
+def test_batch_backend_other_strategies_are_sync_vector_env(pursuers, evader):
+    config = EnvConfig(pursuers=pursuers, evader=evader, max_time=2.0, scenario_params={"obstacles": 4},
+                       safe_actions=True, rewards=SHAPED)  # fmt: skip
+    for vector_cls, single_cls in ((EvaderVectorEnv, EvaderEnv), (PursuitVectorEnv, PursuitEnv)):
+        vector = vector_cls(3, "fig5", config, backend="batch")
+        reference = SyncVectorEnv([lambda cls=single_cls: cls("fig5", config)] * 3)
+        _compare(vector, reference, steps=30, seed=21, states=True)
+
+
+def test_the_backends_agree_without_a_reference_wrapper():
+    """The same vector environment on both backends, through many autoresets (1 s episodes)."""
+    config = EnvConfig(max_time=1.0, scenario_params={"obstacles": 4}, safe_actions=True, rewards=SHAPED)
+    fast = EvaderVectorEnv(6, "fig5", config, backend="batch", autoreset_mode="SameStep")
+    slow = EvaderVectorEnv(6, "fig5", config, backend="games", autoreset_mode="SameStep")
+    assert isinstance(slow.vector.backend, GameBatch)
+    np.testing.assert_array_equal(fast.reset(seed=[3, 1, 4, 1, 5, 9])[0], slow.reset(seed=[3, 1, 4, 1, 5, 9])[0])
+    rng = np.random.default_rng(2)
+    for _ in range(60):
+        a = rng.uniform(-1.5, 1.5, (6, 2)).astype(np.float32)
+        got, want = fast.step(a), slow.step(a)
+        for g, w in zip(got[:4], want[:4]):
+            np.testing.assert_array_equal(g, w)
+        _assert_infos_equal(got[4], want[4])
+        np.testing.assert_array_equal(fast.state(), slow.state())
+        np.testing.assert_array_equal(fast.vector.backend.positions, slow.vector.backend.positions)
+
+
+@pytest.mark.parametrize(
+    "learners, config, why",
+    [
+        (["evader_0"], SHORT, "safe_actions=False"),
+        (["pursuer_1", "evader_0"], SAFE, "learners pursuer_1, evader_0"),
+        (["pursuer_0"], SAFE, "learners pursuer_0"),
+        (["evader_0"], EnvConfig(safe_actions=True, dynamics="unicycle"), "dynamics 'unicycle'"),
+        (["evader_0"], EnvConfig(safe_actions=True, pursuers="sh"), "pursuers 'sh'"),
+        (["evader_0"], EnvConfig(safe_actions=True, evader="gap-seeking"), "evader 'gap-seeking'"),
+        (
+            ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"],
+            EnvConfig(safe_actions=True, pursuers="greedy", pursuer_params={"safe": False}),
+            "pursuers 'greedy' with safe: false learning",
+        ),
+    ],
+)
+def test_uncovered_configurations_fall_back_or_are_refused_by_name(learners, config, why):
+    auto = BatchedParallelEnv(2, "fig5", learners, config)
+    assert isinstance(auto.vector.backend, GameBatch)
+    with pytest.raises(InputError, match=re.escape(f"backend 'batch': not covered: {why}")):
+        BatchedParallelEnv(2, "fig5", learners, config, backend="batch")
+
+
+def test_uncertainty_falls_back_to_the_games():
+    import dataclasses
+
+    from encircle.world import load_scenario
+    from encircle.world.uncertainty import uncertainty_from_dict
+
+    sc = load_scenario("forest")
+    noisy = dataclasses.replace(sc, uncertainty=uncertainty_from_dict({"position_noise": 0.05}))
+    config = EnvConfig(safe_actions=True)
+    assert isinstance(EvaderVectorEnv(2, sc, config).vector.backend, BatchBackend)
+    assert isinstance(EvaderVectorEnv(2, noisy, config).vector.backend, GameBatch)
+    with pytest.raises(InputError, match="not covered: uncertainty"):
+        EvaderVectorEnv(2, noisy, config, backend="batch")
 
 
 def test_reset_seed_rules():
@@ -133,9 +239,9 @@ def test_normalised_spaces_are_unit_boxes():
     np.testing.assert_allclose(game.evader - e0, [sc.evader.max_speed * sc.dt, 0.0], atol=1e-12)
 
 
-def _parallel_reference(seeds, learners, steps, rng):
+def _parallel_reference(seeds, learners, steps, rng, config=SHORT):
     """Independent ParallelEnvs with next-step autoreset done by hand."""
-    envs = [parallel_env("fig5", learners, SHORT) for _ in seeds]
+    envs = [parallel_env("fig5", learners, config) for _ in seeds]
     obs = [e.reset(seed=s)[0] for e, s in zip(envs, seeds)]
     pending = [False] * len(envs)
     yield obs, None
@@ -155,12 +261,20 @@ def _parallel_reference(seeds, learners, steps, rng):
         yield out, actions
 
 
-def test_batched_parallel_env_is_parallel_envs():
-    learners = ["pursuer_1", "evader_0"]
+@pytest.mark.parametrize(
+    "learners, config, backend",
+    [
+        (["pursuer_1", "evader_0"], SHORT, GameBatch),
+        (["evader_0"], SAFE, BatchBackend),
+        (["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"], SAFE, BatchBackend),
+    ],
+)
+def test_batched_parallel_env_is_parallel_envs(learners, config, backend):
     seeds = [3, 4, 5]
-    batched = BatchedParallelEnv(3, "fig5", learners, SHORT)
+    batched = BatchedParallelEnv(3, "fig5", learners, config)
+    assert isinstance(batched.vector.backend, backend)
     assert batched.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
-    reference = _parallel_reference(seeds, learners, 70, np.random.default_rng(0))
+    reference = _parallel_reference(seeds, learners, 70, np.random.default_rng(0), config)
     obs0, _ = next(reference)
     obs, infos = batched.reset(seed=3)
     for a in learners:

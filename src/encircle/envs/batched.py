@@ -71,7 +71,7 @@ def batch_coverage(game: PursuitGame) -> str | None:
     if side is None:
         return f"learners {', '.join(game.learners)}: the batch runs the evader or the whole pursuer team learning"
     if side != "none" and not cfg.safe_actions:
-        return "safe_actions=False: the batch projects learners' moves (safe_actions=True); rejecting them is the game's"
+        return "safe_actions=False: the batch projects learners' moves (safe_actions=True), it never rejects them"
     sc = game.scenario
     trial = BatchTrial(
         sc, 0, cfg.pursuers, cfg.evader, dict(cfg.pursuer_params), dict(cfg.evader_params), cfg.max_time, cfg.dynamics
@@ -118,8 +118,9 @@ class BatchBackend:
         self.num_envs = B = int(num_envs)
         self.learners = list(game.learners)
         L, R = len(self.learners), len(game.names)
-        self._n = n = R - 1
-        self._rows = np.array([n if name == EVADER else game.names.index(name) for name in self.learners], dtype=np.int64)
+        n = R - 1
+        rows = [n if name == EVADER else game.names.index(name) for name in self.learners]
+        self._rows = np.array(rows, dtype=np.int64)
         self._evader = np.array([name == EVADER for name in self.learners])
         low, high = game.observation_bounds()
         self._low, self._high = low.astype(np.float64), high.astype(np.float64)

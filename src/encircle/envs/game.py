@@ -537,7 +537,8 @@ class PursuitGame:
         positions = np.vstack([self.pursuers, self.evader[None, :]])
         left = 1.0 - self.k / self.max_steps
         low, high = self._state_bounds
-        return global_state(positions, self._velocity, self.encirclement_distance, left, self._obstacle_state, low, high)
+        d_e = self.encirclement_distance
+        return global_state(positions, self._velocity, d_e, left, self._obstacle_state, low, high)
 
     @functools.cached_property
     def _state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
