@@ -10,9 +10,16 @@ process is ``encircle.simulate`` on the same scenes (steps per second of the
 centralised loop, no observations). Episodes restart with the next seed when they end.
 
 Then the vector environment (``EvaderVectorEnv``, the evader learning vs OA-ECBVC, random
-actions, autoreset) at ``num_envs`` 1, 16 and 64: env-steps per second counts every
+actions, ``safe_actions=True``, next-step autoreset) at ``num_envs`` 1, 16, 64 and 1024
+on both backends: ``games`` (B ``PursuitGame`` objects in turn) and ``batch`` (the
+compiled batched engine, :class:`encircle.envs.batched.BatchBackend`), beside the evader
+``ParallelEnv`` with the same ``safe_actions=True``. Env-steps per second count every
 sub-environment's step (``num_envs`` per ``step`` call); each sub-environment takes at
-least 100 steps, through several episodes.
+least 100 steps, through several episodes (every reset builds that episode's scenario,
+a new ``fig5`` layout, in Python, on both backends).
+
+    python benchmarks/env_steps.py --num-envs 1 64    # fewer vector cases
+    python benchmarks/env_steps.py --threads 1        # the compiled loops on one thread
 """
 
 from __future__ import annotations
@@ -24,14 +31,16 @@ import time
 import numpy as np
 
 import encircle
+from encircle.batch import set_threads
 from encircle.envs import EnvConfig, EvaderVectorEnv, parallel_env
 
 CONFIG = EnvConfig(scenario_params={"obstacles": 16})
+SAFE = EnvConfig(scenario_params={"obstacles": 16}, safe_actions=True)
 ALL = ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3", "evader_0"]
 
 
-def env_rate(learners, steps: int, seed: int) -> float:
-    env = parallel_env("fig5", learners, CONFIG)
+def env_rate(learners, steps: int, seed: int, config: EnvConfig = CONFIG) -> float:
+    env = parallel_env("fig5", learners, config)
     env.reset(seed=seed)
     rng = np.random.default_rng(seed)
     done, episode = 0, seed
@@ -45,10 +54,10 @@ def env_rate(learners, steps: int, seed: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def vector_rate(num_envs: int, steps: int, seed: int) -> float:
+def vector_rate(num_envs: int, steps: int, seed: int, backend: str) -> float:
     """Env-steps per second of the vector environment over at least ``steps`` env-steps, and
     at least 100 steps of each sub-environment (so every one goes through autoresets)."""
-    env = EvaderVectorEnv(num_envs, "fig5", CONFIG)
+    env = EvaderVectorEnv(num_envs, "fig5", SAFE, backend=backend)
     env.reset(seed=seed)
     env.action_space.seed(seed)
     calls = max(100, -(-steps // num_envs))
@@ -75,7 +84,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--num-envs", type=int, nargs="+", default=[1, 16, 64, 1024])
+    ap.add_argument("--threads", type=int, default=None, help="threads of the compiled loops (default: every core)")
     args = ap.parse_args()
+    threads = set_threads(args.threads)
     env_rate(ALL, 50, 0)  # warm-up: compile and load the kernels
     simulate_rate(50, 0)
     cases = [
@@ -84,18 +96,24 @@ def main() -> None:
         ("pursuer_0 learning", ["pursuer_0"]),
     ]
     ref = statistics.median(simulate_rate(args.steps, 100 + r) for r in range(args.repeats))
-    print(f"fig5, 4 pursuers, 16 obstacles; median of {args.repeats} runs of {args.steps} steps")
+    print(f"fig5, 4 pursuers, 16 obstacles; median of {args.repeats} runs of {args.steps} steps; {threads} threads")
     print(f"  {'encircle.simulate (reference)':54s} {ref:9.0f} steps/s")
     for label, learners in cases:
         rate = statistics.median(env_rate(learners, args.steps, 100 + r) for r in range(args.repeats))
         print(f"  {'ParallelEnv: ' + label:54s} {rate:9.0f} steps/s  ({rate / ref:.2f}× simulate)")
-        if learners == ["evader_0"]:
-            parallel = rate
-    vector_rate(1, 20, 0)  # warm-up
-    for num_envs in (1, 16, 64):
-        rate = statistics.median(vector_rate(num_envs, args.steps, 100 + r) for r in range(args.repeats))
-        label = f"EvaderVectorEnv, num_envs={num_envs} (list backend)"
-        print(f"  {label:54s} {rate:9.0f} env-steps/s  ({rate / parallel:.2f}× the evader ParallelEnv)")
+    safe = statistics.median(env_rate(["evader_0"], args.steps, 100 + r, SAFE) for r in range(args.repeats))
+    label = "ParallelEnv: evader learning, safe_actions=True"
+    print(f"  {label:54s} {safe:9.0f} steps/s  ({safe / ref:.2f}× simulate)")
+    print("EvaderVectorEnv, evader learning vs OA-ECBVC, safe_actions=True (next-step autoreset)")
+    for backend in ("games", "batch"):
+        vector_rate(1, 20, 0, backend)  # warm-up: compile and load the kernels
+        vector_rate(4, 20, 0, backend)
+    for num_envs in args.num_envs:
+        for backend in ("games", "batch"):
+            rate = statistics.median(vector_rate(num_envs, args.steps, 100 + r, backend) for r in range(args.repeats))
+            label = f"num_envs={num_envs}, backend={backend}"
+            ratios = f"({rate / safe:.2f}× the ParallelEnv, {rate / ref:.2f}× simulate)"
+            print(f"  {label:54s} {rate:9.0f} env-steps/s  {ratios}")
 
 
 if __name__ == "__main__":

@@ -503,6 +503,7 @@ class PursuitGame:
                 left,
                 low.astype(np.float64),
                 high.astype(np.float64),
+                np.arange(len(self.names)),
             )
             self._obs_cache = (self.k, table)
         return self._obs_cache[1][self.names.index(name)].copy()

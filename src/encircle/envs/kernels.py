@@ -20,32 +20,34 @@ __all__ = ["observation_table", "observe_trials", "observe_trials_serial", "over
 
 
 @njit(cache=True, error_model="numpy")
-def observation_table(positions, velocities, obstacles, slots, world, d_e, left, low, high):
-    """Every robot's observation (R, size) as float32 (layout in the module docstring).
+def observation_table(positions, velocities, obstacles, slots, world, d_e, left, low, high, rows):
+    """The observations (len(rows), size) as float32 of the robots ``rows`` (indices
+    into ``positions``; layout in :mod:`encircle.envs.game`).
 
     positions, velocities : (R, 2), pursuers then the evader; obstacles :
     ``ObstacleSet.packed``; world : (4,) box.
     """
     R = positions.shape[0]
     size = 4 + 2 * (R - 1) + 3 * slots + 4 + 2
-    out = np.zeros((R, size))
+    out = np.zeros((rows.shape[0], size))
     m = obstacle_count(obstacles)
     vx, vy, _, _, _, _, offsets, _, _ = unpack(obstacles)
     d = np.empty(max(m, 1))
     qx = np.empty(max(m, 1))
     qy = np.empty(max(m, 1))
-    for a in range(R):
+    for r in range(rows.shape[0]):
+        a = rows[r]
         px = positions[a, 0]
         py = positions[a, 1]
-        out[a, 0] = px
-        out[a, 1] = py
-        out[a, 2] = velocities[a, 0]
-        out[a, 3] = velocities[a, 1]
+        out[r, 0] = px
+        out[r, 1] = py
+        out[r, 2] = velocities[a, 0]
+        out[r, 3] = velocities[a, 1]
         c = 4
         for b in range(R):
             if b != a:
-                out[a, c] = positions[b, 0] - px
-                out[a, c + 1] = positions[b, 1] - py
+                out[r, c] = positions[b, 0] - px
+                out[r, c + 1] = positions[b, 1] - py
                 c += 2
         if m > 0 and slots > 0:
             for o in range(m):
@@ -53,18 +55,18 @@ def observation_table(positions, velocities, obstacles, slots, world, d_e, left,
             order = np.argsort(d[:m])
             for s in range(min(slots, m)):
                 o = order[s]
-                out[a, c + 3 * s] = qx[o] - px
-                out[a, c + 3 * s + 1] = qy[o] - py
-                out[a, c + 3 * s + 2] = 1.0
+                out[r, c + 3 * s] = qx[o] - px
+                out[r, c + 3 * s + 1] = qy[o] - py
+                out[r, c + 3 * s + 2] = 1.0
         c += 3 * slots
-        out[a, c] = px - world[0]
-        out[a, c + 1] = world[2] - px
-        out[a, c + 2] = py - world[1]
-        out[a, c + 3] = world[3] - py
-        out[a, c + 4] = d_e
-        out[a, c + 5] = left
+        out[r, c] = px - world[0]
+        out[r, c + 1] = world[2] - px
+        out[r, c + 2] = py - world[1]
+        out[r, c + 3] = world[3] - py
+        out[r, c + 4] = d_e
+        out[r, c + 5] = left
         for t in range(size):
-            out[a, t] = min(max(out[a, t], low[t]), high[t])
+            out[r, t] = min(max(out[r, t], low[t]), high[t])
     return out.astype(np.float32)
 
 
@@ -100,11 +102,11 @@ def _observe_trial(
     positions[n, 1] = evader[b, 1]
     obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
     left = 1.0 - steps[b] / max_steps[b]
-    table = observation_table(positions, velocities[b], obstacles, slots, worlds[b], d_e[b], left, low, high)
+    table = observation_table(positions, velocities[b], obstacles, slots, worlds[b], d_e[b], left, low, high, rows)
     for j in range(rows.shape[0]):
         a = rows[j]
         for t in range(table.shape[1]):
-            observations[b, j, t] = table[a, t]
+            observations[b, j, t] = table[j, t]
         if not check:
             rejected[b, j] = False
         elif a == n:
