@@ -20,6 +20,12 @@ same held-out seeds (``--eval-seeds`` from ``--eval-start``), beside two strateg
 evaders on those seeds for reference: ``voronoi-centroid`` (the paper's) and
 ``gap-seeking``.
 
+``--safe-actions`` projects the evader's moves into its cell (``EnvConfig(safe_actions=True)``)
+instead of rejecting the colliding ones; that configuration runs on the compiled batch
+backend (``--backend auto``, the default, picks it; ``--backend batch`` insists, ``games``
+keeps the list of games). Without it the list of games runs, as the batch does not
+reject moves.
+
 Torch runs on one thread (``--threads``): the machine is shared with the environment.
 """
 
@@ -103,6 +109,7 @@ def config_for(args, pursuers: str = "oa-ecbvc") -> EnvConfig:
         pursuers=pursuers,
         max_time=args.max_time,
         normalize=True,
+        safe_actions=args.safe_actions,
         scenario_params=params,
         rewards=Rewards(capture_progress=args.capture_progress),
     )
@@ -208,6 +215,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--capture-progress", type=float, default=1.0, help="shaping weight on d_c [1/m]")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int, default=1, help="torch threads")
+    ap.add_argument("--safe-actions", action="store_true", help="project moves into the evader's cell")
+    ap.add_argument("--backend", choices=["auto", "batch", "games"], default="auto", help="vector env backend")
     ap.add_argument("--eval-start", type=int, default=100_000, help="first held-out seed")
     ap.add_argument("--eval-seeds", type=int, default=50)
     ap.add_argument("--strategies", nargs="+", default=STRATEGIES)
@@ -222,7 +231,10 @@ def main(argv=None) -> dict:
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(args.threads)
-    vector = EvaderVectorEnv(args.num_envs, args.scenario, config_for(args), autoreset_mode="SameStep")
+    vector = EvaderVectorEnv(
+        args.num_envs, args.scenario, config_for(args), autoreset_mode="SameStep", backend=args.backend
+    )
+    backend = type(vector.vector.backend).__name__
     sb3_env = make_sb3_vec_env(vector)
     sb3_env.seed(args.seed)
     vecnorm = VecNormalize(sb3_env, norm_obs=True, norm_reward=True, gamma=0.99)
@@ -261,7 +273,10 @@ def main(argv=None) -> dict:
         device="cpu",
         verbose=0,
     )
-    print(f"training: PPO, {args.scenario}, evader vs oa-ecbvc, {args.num_envs} envs, {args.timesteps} env-steps")
+    print(
+        f"training: PPO, {args.scenario}, evader vs oa-ecbvc, {args.num_envs} envs ({backend}), "
+        f"{args.timesteps} env-steps"
+    )
     t0 = time.perf_counter()
     model.learn(total_timesteps=args.timesteps, callback=Outcomes())
     train_s = time.perf_counter() - t0
@@ -290,6 +305,7 @@ def main(argv=None) -> dict:
     result = {
         "command": "python examples/train_evader.py " + " ".join(sys.argv[1:] if argv is None else argv),
         "scenario": args.scenario,
+        "backend": backend,
         "timesteps": int(model.num_timesteps),
         "train_seconds": round(train_s, 1),
         "curve": rows,

@@ -22,18 +22,20 @@ def _example():
     return module
 
 
-def test_train_evader_smoke(tmp_path):
+@pytest.mark.parametrize("extra, backend", [([], "GameBatch"), (["--safe-actions"], "BatchBackend")])
+def test_train_evader_smoke(tmp_path, extra, backend):
     pytest.importorskip("gymnasium")
     require_module("torch", "the training example runs PPO on torch")
     require_module("stable_baselines3", "the training example runs Stable-Baselines3's PPO")
     plot, out = tmp_path / "curve.png", tmp_path / "curve.json"
     args = ["--timesteps", "3072", "--num-envs", "4", "--n-steps", "128", "--eval-seeds", "2",
-            "--strategies", "oa-ecbvc", "greedy", "--plot", str(plot), "--json", str(out)]  # fmt: skip
+            "--strategies", "oa-ecbvc", "greedy", *extra, "--plot", str(plot), "--json", str(out)]  # fmt: skip
     result = _example().main(args)
     assert result["timesteps"] >= 3072
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     saved = json.loads(out.read_text(encoding="utf-8"))
     assert saved["command"].endswith("--json " + str(out))
+    assert saved["backend"] == backend  # safe actions run on the compiled batch ("auto")
     # One curve point per PPO rollout of 4 × 128 env-steps, each a fraction of episodes.
     assert [r["env_steps"] for r in saved["curve"]] == [512 * (i + 1) for i in range(len(saved["curve"]))]
     assert len(saved["curve"]) == result["timesteps"] // 512

@@ -31,9 +31,14 @@ import numpy as np
 from ..errors import InputError
 from ..world.scenario import Scenario
 from . import kernels as K
-from .engine import SHARED, BatchTrial, Packed, _threads, pack, set_threads
+from .engine import BatchTrial, Packed, _threads, pack, set_threads
 
-__all__ = ["LEARNERS", "BatchWorld"]
+__all__ = ["LEARNERS", "STEP_SHARED", "BatchWorld"]
+
+#: Steps of batches with fewer trials per thread than this run in the calling thread. A
+#: step of one trial is tens of microseconds while waking the threads for every step
+#: costs milliseconds on a busy machine (run_batch wakes them once per batch).
+STEP_SHARED = 32
 
 #: Who takes external commands: nobody, the evader, or every pursuer.
 LEARNERS = {"none": K.NO_LEARNER, "evader": K.EVADER_LEARNS, "pursuers": K.PURSUERS_LEARN}
@@ -160,7 +165,7 @@ class BatchWorld:
             if not np.isfinite(commands[running]).all():
                 raise InputError("actions: not finite")
         set_threads(self.threads)
-        loop = K.step_trials if _threads() > 1 and self.size / _threads() >= SHARED else K.step_trials_serial
+        loop = K.step_trials if _threads() > 1 and self.size / _threads() >= STEP_SHARED else K.step_trials_serial
         loop(*p.args(), code, commands)  # type: ignore[call-arg]
         return self.codes, self.codes != 0
 

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..batch import BatchTrial, BatchWorld, coverage
 from ..batch import kernels as BK
-from ..batch.engine import SHARED
+from ..batch.world import STEP_SHARED
 from ..errors import InputError
 from ..sim.loop import NON_FINITE, team_strategy
 from ..strategies.greedy import Greedy
@@ -231,7 +231,7 @@ class BatchBackend:
         if index.size == 0:
             return
         threads = numba.get_num_threads()
-        observe = observe_trials if threads > 1 and index.size / threads >= SHARED else observe_trials_serial
+        observe = observe_trials if threads > 1 and index.size / threads >= STEP_SHARED else observe_trials_serial
         observe(
             index, p.pursuers, p.evader, self._velocity, p.packed, p.obstacle_start, self.config.obstacle_slots,
             self._worlds, p.fstate[:, BK.D_E], p.istate[:, BK.STEP], p.ints[:, BK.MAX_STEPS], self._low, self._high,

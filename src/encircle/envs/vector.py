@@ -37,9 +37,16 @@ Each sub-environment i is the single environment, transition for transition:
 
 Backend
 -------
-:class:`GameBatch` steps B :class:`~encircle.envs.game.PursuitGame` objects one after
-the other. The driver asks a backend for this much only (a compiled batch engine can
-take its place without changing the front ends):
+``backend=`` of every front end: ``"auto"`` (the default) is the compiled
+:class:`~encircle.envs.batched.BatchBackend` (the batched engine of
+:mod:`encircle.batch`, no Python per sub-environment per step) where it covers the
+configuration (:func:`~encircle.envs.batched.batch_coverage`: the single integrator
+without uncertainty, the batch's strategies, the evader or the whole pursuer team
+learning with ``safe_actions=True``), else :class:`GameBatch`, B
+:class:`~encircle.envs.game.PursuitGame` objects stepped one after the other;
+``"batch"`` insists on the compiled one (an InputError says why a configuration is not
+covered); ``"games"`` is the list of games. Both give the same transitions, bit for
+bit. Any object with this interface can be passed instead:
 
 ==============================  ===========================================================
 member                          meaning
