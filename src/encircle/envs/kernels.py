@@ -1,6 +1,8 @@
 """Compiled parts of the game: every robot's observation in one pass, and overlap checks.
 
-Layout of an observation: :mod:`encircle.envs.game`.
+Layout of an observation: :mod:`encircle.envs.game`. :func:`observe_trials` (and its
+serial twin) runs :func:`observation_table` and :func:`overlaps` for many trials of the
+batched engine at once (:class:`encircle.envs.batched.BatchBackend`).
 """
 
 from __future__ import annotations
@@ -8,42 +10,44 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..geometry._kernels import closest_point_polygon
 from ..geometry.obstacles import nearest_obstacle_distance, obstacle_count, unpack
 from ..metrics import COLLISION_TOLERANCE
 
-__all__ = ["observation_table", "overlaps"]
+__all__ = ["observation_table", "observe_trials", "observe_trials_serial", "overlaps"]
 
 
 @njit(cache=True, error_model="numpy")
-def observation_table(positions, velocities, obstacles, slots, world, d_e, left, low, high):
-    """Every robot's observation (R, size) as float32 (layout in the module docstring).
+def observation_table(positions, velocities, obstacles, slots, world, d_e, left, low, high, rows):
+    """The observations (len(rows), size) as float32 of the robots ``rows`` (indices
+    into ``positions``; layout in :mod:`encircle.envs.game`).
 
     positions, velocities : (R, 2), pursuers then the evader; obstacles :
     ``ObstacleSet.packed``; world : (4,) box.
     """
     R = positions.shape[0]
     size = 4 + 2 * (R - 1) + 3 * slots + 4 + 2
-    out = np.zeros((R, size))
+    out = np.zeros((rows.shape[0], size))
     m = obstacle_count(obstacles)
     vx, vy, _, _, _, _, offsets, _, _ = unpack(obstacles)
     d = np.empty(max(m, 1))
     qx = np.empty(max(m, 1))
     qy = np.empty(max(m, 1))
-    for a in range(R):
+    for r in range(rows.shape[0]):
+        a = rows[r]
         px = positions[a, 0]
         py = positions[a, 1]
-        out[a, 0] = px
-        out[a, 1] = py
-        out[a, 2] = velocities[a, 0]
-        out[a, 3] = velocities[a, 1]
+        out[r, 0] = px
+        out[r, 1] = py
+        out[r, 2] = velocities[a, 0]
+        out[r, 3] = velocities[a, 1]
         c = 4
         for b in range(R):
             if b != a:
-                out[a, c] = positions[b, 0] - px
-                out[a, c + 1] = positions[b, 1] - py
+                out[r, c] = positions[b, 0] - px
+                out[r, c + 1] = positions[b, 1] - py
                 c += 2
         if m > 0 and slots > 0:
             for o in range(m):
@@ -51,18 +55,18 @@ def observation_table(positions, velocities, obstacles, slots, world, d_e, left,
             order = np.argsort(d[:m])
             for s in range(min(slots, m)):
                 o = order[s]
-                out[a, c + 3 * s] = qx[o] - px
-                out[a, c + 3 * s + 1] = qy[o] - py
-                out[a, c + 3 * s + 2] = 1.0
+                out[r, c + 3 * s] = qx[o] - px
+                out[r, c + 3 * s + 1] = qy[o] - py
+                out[r, c + 3 * s + 2] = 1.0
         c += 3 * slots
-        out[a, c] = px - world[0]
-        out[a, c + 1] = world[2] - px
-        out[a, c + 2] = py - world[1]
-        out[a, c + 3] = world[3] - py
-        out[a, c + 4] = d_e
-        out[a, c + 5] = left
+        out[r, c] = px - world[0]
+        out[r, c + 1] = world[2] - px
+        out[r, c + 2] = py - world[1]
+        out[r, c + 3] = world[3] - py
+        out[r, c + 4] = d_e
+        out[r, c + 5] = left
         for t in range(size):
-            out[a, t] = min(max(out[a, t], low[t]), high[t])
+            out[r, t] = min(max(out[r, t], low[t]), high[t])
     return out.astype(np.float32)
 
 
@@ -79,3 +83,67 @@ def overlaps(pursuers, p, index, radii, radius, obstacles):
         if j != index and math.hypot(pursuers[j, 0] - p[0], pursuers[j, 1] - p[1]) < radius + radii[j] - tol:
             return True
     return False
+
+
+@njit(cache=True, error_model="numpy")
+def _observe_trial(
+    b, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
+    rows, radii, evader_radii, check, observations, rejected,
+):
+    """Trial b's :func:`observation_table` rows ``rows`` (robot indices, the evader is n)
+    into ``observations[b]``, and with ``check`` whether each of those robots overlaps an
+    obstacle or a pursuer (:func:`overlaps`, the game's rejection test) into ``rejected[b]``."""
+    n = pursuers.shape[1]
+    positions = np.empty((n + 1, 2))
+    for i in range(n):
+        positions[i, 0] = pursuers[b, i, 0]
+        positions[i, 1] = pursuers[b, i, 1]
+    positions[n, 0] = evader[b, 0]
+    positions[n, 1] = evader[b, 1]
+    obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
+    left = 1.0 - steps[b] / max_steps[b]
+    table = observation_table(positions, velocities[b], obstacles, slots, worlds[b], d_e[b], left, low, high, rows)
+    for j in range(rows.shape[0]):
+        a = rows[j]
+        for t in range(table.shape[1]):
+            observations[b, j, t] = table[j, t]
+        if not check:
+            rejected[b, j] = False
+        elif a == n:
+            rejected[b, j] = overlaps(pursuers[b], positions[n], -1, radii[b], evader_radii[b, 0], obstacles)
+        else:
+            rejected[b, j] = overlaps(pursuers[b], positions[a], a, radii[b], radii[b, a], obstacles)
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def observe_trials(
+    index, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
+    rows, radii, evader_radii, check, observations, rejected,
+):
+    """:func:`_observe_trial` of the trials ``index``, in parallel (numba's threads).
+
+    pursuers (B, n, 2), evader (B, 2), velocities (B, n + 1, 2); packed, obstacle_start:
+    every trial's ``ObstacleSet.packed``, trial b's at ``obstacle_start[b]:[b + 1]``;
+    worlds (B, 4); d_e (B,); steps, max_steps (B,) the sample index and step budget (the
+    time left is 1 − k / max_steps); low, high : the observation bounds (float64); rows
+    (L,) robot indices; radii (B, n), evader_radii (B, 1); outputs observations
+    (B, L, size) float32 and rejected (B, L) bool.
+    """
+    for j in prange(index.shape[0]):
+        _observe_trial(
+            index[j], pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps,
+            low, high, rows, radii, evader_radii, check, observations, rejected,
+        )
+
+
+@njit(cache=True, error_model="numpy")
+def observe_trials_serial(
+    index, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
+    rows, radii, evader_radii, check, observations, rejected,
+):
+    """:func:`observe_trials` in the calling thread (batches too small to share)."""
+    for j in range(index.shape[0]):
+        _observe_trial(
+            index[j], pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps,
+            low, high, rows, radii, evader_radii, check, observations, rejected,
+        )
