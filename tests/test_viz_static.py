@@ -29,11 +29,18 @@ def forest():
     return encircle.simulate("forest", max_time=8.0)
 
 
-@pytest.mark.parametrize("dynamics", sorted(MOVERS))
-@pytest.mark.parametrize("name", sorted(BUILTIN_SCENARIOS))
+#: Every built-in with every model it runs with (several evaders refuse the triple
+#: integrator by name, tested in tests/test_several_evaders.py).
+CASES = [
+    (name, dynamics)
+    for name in sorted(BUILTIN_SCENARIOS)
+    for dynamics in sorted(MOVERS)
+    if not (dynamics == "triple" and BUILTIN_SCENARIOS[name]().evader_count > 1)
+]
+
+
+@pytest.mark.parametrize("name, dynamics", CASES)
 def test_every_figure_renders_for_every_scenario_and_dynamics(name, dynamics, tmp_path):
-    if dynamics == "triple" and BUILTIN_SCENARIOS[name]().evader_count > 1:
-        pytest.skip("several evaders do not run with the triple integrator")
     result = encircle.simulate(name, max_time=1.0, dynamics=dynamics)
     traj, m = result.trajectory, result.metrics
     for what, ax in (
