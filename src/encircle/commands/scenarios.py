@@ -32,6 +32,10 @@ def command(as_json):
         ]
         click.echo(json.dumps(out))
         return
+    # Parameters every built-in takes with the same default are listed once, at the end.
+    shared = {k: v for k, v in specs[0][1].params.items() if all(s.params.get(k) == v for _, s in specs)}
     for name, spec in specs:
-        params = ", ".join(f"{k}={v[0]}" for k, v in spec.params.items())
+        params = ", ".join(f"{k}={v[0]}" for k, v in spec.params.items() if k not in shared)
         click.echo(f"{name:10s} {spec.summary}" + (f"  [params: {params}]" if params else ""))
+    if shared:
+        click.echo("every scenario also takes: " + "; ".join(f"{k} ({v[1]})" for k, v in shared.items()))
