@@ -131,3 +131,15 @@ def test_scenario_params_belong_to_the_scenario_strategy():
     with pytest.raises(encircle.InputError, match="shrink_gain"):
         bad = dataclasses.replace(sc, pursuers=dataclasses.replace(sc.pursuers, params={"shrink_gain": -1.0}))
         encircle.simulate(bad, seed=4)
+
+
+def test_a_trial_has_exactly_one_outcome():
+    # Captured on the very sample it left the escape window: blockade vs predictive on
+    # open, seed 73 (found by the evader matrix). The capture is the outcome, and only it.
+    m = encircle.simulate("open", "blockade", "predictive", seed=73, max_time=30.0).metrics
+    assert m.outcome == "captured"
+    assert (m.captured, m.escaped, m.timed_out) == (True, False, False)
+    for seed in range(6):
+        m = encircle.simulate("fig5", "greedy", "flee-nearest", seed=seed, max_time=6.0).metrics
+        assert [m.captured, m.escaped, m.timed_out].count(True) == 1
+        assert m.outcome == ("captured" if m.captured else "escaped" if m.escaped else "timeout")

@@ -264,8 +264,10 @@ def metrics_from(numbers: tuple, t: np.ndarray, has_escape: bool, steps: int, pl
     """The Metrics of :func:`trajectory_metrics`' ``numbers``; ``t`` (T,) the sample times [s]."""
     d_mo, obstacle_hits, d_eo, d_mp, pursuer_hits, capture, encircled, escaped, losses, d_c, path, e_path = numbers
     t_c = float(t[capture]) if capture >= 0 else None
-    escaped = bool(has_escape and escaped)
     captured = t_c is not None
+    # One outcome per trial: a capture on the sample the evader leaves the window counts
+    # as a capture (the loop's event order), so escaped excludes it.
+    escaped = bool(has_escape and escaped) and not captured
     return Metrics(
         outcome="captured" if captured else "escaped" if escaped else "timeout",
         captured=captured,
