@@ -201,17 +201,15 @@ def _check(
         raise InputError("strategies: give at least one pursuer strategy")
     if len(set(strategies)) != len(strategies):
         raise InputError(f"strategies: a strategy appears twice in {', '.join(strategies)}")
-    for name in strategies:
-        make_strategy(name, "pursuer", pursuer_params.get(name))
-    make_strategy(evader, "evader", evader_params)
+    made = [make_strategy(name, "pursuer", pursuer_params.get(name)) for name in strategies]
+    made.append(make_strategy(evader, "evader", evader_params))
     if dynamics is not None:
         check_dynamics(dynamics)
     sc = load_scenario(scenario, seed=seeds[0], **scenario_params)
-    from ..sim.loop import check_several
+    from ..sim.loop import check_capable
 
-    for name in strategies:
-        check_several(make_strategy(name, "pursuer", pursuer_params.get(name)), sc)
-    check_several(make_strategy(evader, "evader", evader_params), sc)
+    for strategy in made:
+        check_capable(strategy, sc)
     return sc
 
 

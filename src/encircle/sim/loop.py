@@ -27,7 +27,7 @@ capture, escape, timeout    :func:`events`; a non-finite position stops the tria
 the recorded trajectory     :class:`Recorder`
 limited sensing             :class:`World` with :class:`~encircle.sim.knowledge.Knowledge`:
                             the Observation carries each robot's View (docs/sensing.md);
-                            :func:`check_limited_sensing`
+                            :func:`check_capable`
 several evaders             :class:`World`: an evader captured (or, with ``end: count``,
                             escaped) stops and leaves the game, keeping the disc it holds
                             (:func:`held_radius`) in every cell; :func:`several_outcome`
@@ -65,8 +65,7 @@ __all__ = [
     "Recorder",
     "TrialRngs",
     "World",
-    "check_limited_sensing",
-    "check_several",
+    "check_capable",
     "event_code",
     "events",
     "held_radius",
@@ -214,33 +213,26 @@ def several_outcome(status: np.ndarray, end: str, step: int, max_steps: int) -> 
     return "timeout" if step >= max_steps else "running"
 
 
-def check_several(strategy: Strategy, scenario: Scenario) -> Strategy:
-    """``strategy``, if it plans for the scenario's evaders; a game of several evaders
-    needs a strategy that declares ``several_evaders``, else an InputError naming it."""
+def check_capable(strategy: Strategy, scenario: Scenario) -> Strategy:
+    """``strategy``, if it can play ``scenario``: a game of several evaders needs a
+    strategy that declares ``several_evaders``, a ``sensing`` key one that declares
+    ``limited_sensing``; otherwise an InputError naming it and the strategies that can."""
     m = scenario.evader.size
     if m > 1 and not strategy.several_evaders:
-        able = sorted(
-            k for k, v in STRATEGIES.items() if v.side == strategy.side and getattr(v.factory, "several_evaders", False)
-        )
-        raise InputError(
-            f"{strategy.side} strategy {strategy.name!r}: plans for one evader, the scenario has {m} "
-            f"(strategies for several: {', '.join(able)})"
-        )
-    return strategy
-
-
-def check_limited_sensing(strategy: Strategy, scenario: Scenario) -> Strategy:
-    """``strategy``, if it plans from what each robot senses; under a scenario's
-    ``sensing`` key a strategy must declare ``limited_sensing``, else an InputError naming it."""
+        _incapable(strategy, "several_evaders", f"plans for one evader, the scenario has {m}", "several")
     if scenario.sensing is not None and not strategy.limited_sensing:
-        able = sorted(
-            k for k, v in STRATEGIES.items() if v.side == strategy.side and getattr(v.factory, "limited_sensing", False)
-        )
-        raise InputError(
-            f"{strategy.side} strategy {strategy.name!r}: plans on global positions, the scenario has a sensing "
-            f"key (strategies for limited sensing: {', '.join(able)})"
+        _incapable(
+            strategy,
+            "limited_sensing",
+            "plans on global positions, the scenario has a sensing key",
+            "limited sensing",
         )
     return strategy
+
+
+def _incapable(strategy: Strategy, flag: str, why: str, what: str) -> None:
+    able = sorted(k for k, v in STRATEGIES.items() if v.side == strategy.side and getattr(v.factory, flag, False))
+    raise InputError(f"{strategy.side} strategy {strategy.name!r}: {why} (strategies for {what}: {', '.join(able)})")
 
 
 class Recorder:

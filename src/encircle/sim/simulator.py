@@ -24,7 +24,7 @@ from ..metrics import Metrics, compute_metrics
 from ..strategies.base import Strategy
 from ..world.scenario import Scenario
 from ..world.uncertainty import Uncertainty
-from .loop import World, check_limited_sensing, check_several, team_strategy
+from .loop import World, check_capable, team_strategy
 from .trajectory import Trajectory
 
 __all__ = ["Result", "simulate"]
@@ -96,7 +96,7 @@ def simulate(
         team_strategy(evader, scenario.evader, "evader", evader_params),
     )
     for strategy in strategies:
-        check_limited_sensing(check_several(strategy, scenario), scenario)
+        check_capable(strategy, scenario)
     world = World(scenario, seed=seed, dynamics=dynamics, uncertainty=uncertainty, max_time=max_time)
     for strategy, rng in zip(strategies, (world.rngs.pursuer, world.rngs.evader)):
         strategy.reset(world.scene, rng)
