@@ -135,27 +135,29 @@ def fig4b_table(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _outcome_counts(group: list[dict[str, Any]]) -> dict[str, Any]:
+    """n, captured, capture_rate with its Wilson 95 % interval (ci_lo, ci_hi), escaped and
+    timed_out of one group of trials."""
+    k = sum(bool(r["captured"]) for r in group)
+    lo, hi = wilson_interval(k, len(group))
+    return {
+        "n": len(group),
+        "captured": k,
+        "capture_rate": k / len(group),
+        "ci_lo": lo,
+        "ci_hi": hi,
+        "escaped": sum(bool(r["escaped"]) for r in group),
+        "timed_out": sum(bool(r["timed_out"]) for r in group),
+    }
+
+
 def fig5_table(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One dict per (series, obstacles): ``n``, ``captured``, ``capture_rate`` and its
     Wilson 95 % interval ``ci_lo``, ``ci_hi``; ``escaped``, ``timed_out``."""
     out = []
     for label, by_count in _series(rows).items():
         for count, group in by_count.items():
-            k = sum(bool(r["captured"]) for r in group)
-            lo, hi = wilson_interval(k, len(group))
-            out.append(
-                {
-                    "series": label,
-                    "obstacles": count,
-                    "n": len(group),
-                    "captured": k,
-                    "capture_rate": k / len(group),
-                    "ci_lo": lo,
-                    "ci_hi": hi,
-                    "escaped": sum(bool(r["escaped"]) for r in group),
-                    "timed_out": sum(bool(r["timed_out"]) for r in group),
-                }
-            )
+            out.append({"series": label, "obstacles": count} | _outcome_counts(group))
     return out
 
 
@@ -232,24 +234,9 @@ def evader_table(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         if len({e for _, e in by_cell}) < 2:
             continue
         for (pursuers, evader), group in sorted(by_cell.items()):
-            k = sum(bool(r["captured"]) for r in group)
-            lo, hi = wilson_interval(k, len(group))
             times = [float(r["capture_time"]) for r in group if r["captured"] and r["capture_time"] is not None]
-            out.append(
-                {
-                    "setting": setting,
-                    "pursuers": pursuers,
-                    "evader": evader,
-                    "n": len(group),
-                    "captured": k,
-                    "capture_rate": k / len(group),
-                    "ci_lo": lo,
-                    "ci_hi": hi,
-                    "escaped": sum(bool(r["escaped"]) for r in group),
-                    "timed_out": sum(bool(r["timed_out"]) for r in group),
-                    "tc_mean": float(np.mean(times)) if times else None,
-                }
-            )
+            cell = {"setting": setting, "pursuers": pursuers, "evader": evader} | _outcome_counts(group)
+            out.append(cell | {"tc_mean": float(np.mean(times)) if times else None})
     return out
 
 
