@@ -145,6 +145,7 @@ def test_no_step_and_non_finite_trials():
         ({"pursuers": "sh"}, "pursuers 'sh'"),
         ({"evader": "waypoints", "evader_params": {"points": [[1.0, 1.0]]}}, "evader 'waypoints'"),
         ({"scenario": load_scenario("multi", seed=0)}, "evaders"),
+        ({"scenario": load_scenario("fig5", seed=0, sensing_range=4.0)}, "sensing"),
     ],
 )
 def test_uncovered_trials_are_reported(change, words):

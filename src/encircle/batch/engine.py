@@ -78,7 +78,8 @@ def _effective(trial: BatchTrial) -> Scenario:
 
 def coverage(trial: BatchTrial) -> str | None:
     """None when the compiled loop runs ``trial`` exactly as ``simulate`` does, else a
-    one-line reason it does not (the robot model, uncertainty, a strategy). Bad input
+    one-line reason it does not (the robot model, uncertainty, several evaders, a
+    ``sensing`` key, a strategy). Bad input
     (unknown strategy names or parameters) raises InputError as ``simulate`` would."""
     sc = _effective(trial)
     if sc.dynamics != "single":
@@ -88,6 +89,8 @@ def coverage(trial: BatchTrial) -> str | None:
         return "uncertainty: the batch runs perfect sensing and actuation only"
     if sc.evader.size != 1:
         return f"evaders: {sc.evader.size} evaders; the batch runs games of one evader"
+    if sc.sensing is not None:
+        return "sensing: the batch runs global information only (no sensing key)"
     p = team_strategy(trial.pursuers, sc.pursuers, "pursuer", trial.pursuer_params)
     e = team_strategy(trial.evader, sc.evader, "evader", trial.evader_params)
     if type(p) not in PURSUER_RULES:
