@@ -36,10 +36,10 @@ def db(tmp_path_factory):
     return path
 
 
-def sql(db, query):
+def sql(db, query, args=()):
     conn = sqlite3.connect(db)
     try:
-        return conn.execute(query).fetchall()
+        return conn.execute(query, args).fetchall()
     finally:
         conn.close()
 
@@ -227,3 +227,46 @@ def test_the_evader_matrix_holds_every_pursuer_against_every_evader(tmp_path):
 
 def test_a_setting_with_one_evader_has_no_matrix():
     assert evader_table([_row("oa-ecbvc", 0, True, 3.0), _row("am", 0, True, 4.0)]) == []
+
+
+PAIRED = (
+    "SELECT SUM(o.capture_time), SUM(r.capture_time), COUNT(*) FROM trials o JOIN trials r "
+    "ON o.seed = r.seed AND o.evader = r.evader AND r.pursuers = ? "
+    "WHERE o.pursuers = ? AND o.evader = ? AND o.captured AND r.captured"
+)
+
+
+def test_the_matrix_pairs_every_cell_with_the_reference_by_seed(tmp_path):
+    db = tmp_path / "m.sqlite"
+    run_sweep(experiment_from_dict(MATRIX | {"pursuers": ["greedy", "blockade", "oavc"]}), db, jobs=1)
+    table = evader_table(load_rows(db), reference="greedy")
+    checked = 0
+    for r in table:
+        assert r["reference"] == "greedy"
+        if r["pursuers"] == "greedy":
+            assert r["tc_ratio"] is None
+            continue
+        ((other, ref, pairs),) = sql(db, PAIRED, ("greedy", r["pursuers"], r["evader"]))
+        assert r["pairs"] == pairs
+        if pairs:
+            assert r["tc_ratio"] == pytest.approx(other / ref)
+            assert r["ratio_lo"] <= r["tc_ratio"] <= r["ratio_hi"]
+            checked += 1
+    assert checked >= 4, "the fixture should pair some captures"
+    out = tmp_path / "report"
+    result = CliRunner().invoke(cli, ["report", str(db), "--out", str(out), "--reference", "greedy"])
+    assert result.exit_code == 0, result.output
+    md = (out / "report.md").read_text()
+    r = next(r for r in table if r["tc_ratio"] is not None)
+    assert f"×{r['tc_ratio']:.2f} [{r['ratio_lo']:.2f}–{r['ratio_hi']:.2f}]" in md
+    assert "Σ t_c of greedy" in md
+
+
+def test_a_reference_that_never_ran_is_refused_by_name(tmp_path):
+    db = tmp_path / "m.sqlite"
+    run_sweep(experiment_from_dict(MATRIX | {"seeds": 1}), db, jobs=1)
+    out = tmp_path / "report"
+    result = CliRunner().invoke(cli, ["report", str(db), "--out", str(out), "--reference", "blockade"])
+    assert result.exit_code == 2 and isinstance(result.exception, SystemExit), result.output
+    assert "reference 'blockade'" in result.output and "greedy, oa-ecbvc" in result.output
+    assert not out.exists(), "nothing is written for a refused report"

@@ -14,6 +14,7 @@ __all__ = ["command"]
     epilog=examples(
         "encircle report results.sqlite --out report",
         "encircle report results.sqlite --out report --format pdf",
+        "encircle report strongest.sqlite --out report --reference blockade",
     ),
 )
 @click.argument("db", type=click.Path(dir_okay=False))
@@ -28,11 +29,18 @@ __all__ = ["command"]
     show_default=True,
     help="file format of the figures",
 )
-def command(db, out_dir, fmt):
+@click.option(
+    "--reference",
+    default="oa-ecbvc",
+    show_default=True,
+    metavar="STRATEGY",
+    help="pursuer strategy every other is paired with (Fig. 6 and the matrix's t_c ratios)",
+)
+def command(db, out_dir, fmt, reference):
     """Draw the paper's figures from a results database (Fig. 4b, Fig. 5, Fig. 6-style
     paired capture times, and the pursuer × evader matrix where several evaders ran) as
     PNG, PDF or SVG, with report.md holding the tables behind them."""
     from ..experiments.report import write_report
 
-    for path in write_report(db, out_dir, fmt):
+    for path in write_report(db, out_dir, fmt, reference):
         click.echo(f"written {path}")

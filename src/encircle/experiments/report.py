@@ -35,7 +35,16 @@ from ..text import markdown_cell, output_json
 from .stats import paired_ratio, wilson_interval
 from .store import ResultStore, reading
 
-__all__ = ["REFERENCE", "evader_table", "fig4b_table", "fig5_table", "fig6_table", "load_rows", "write_report"]
+__all__ = [
+    "REFERENCE",
+    "check_reference",
+    "evader_table",
+    "fig4b_table",
+    "fig5_table",
+    "fig6_table",
+    "load_rows",
+    "write_report",
+]
 
 #: The strategy every other is compared with in Fig. 6.
 REFERENCE = DEFAULT_PURSUERS
@@ -161,12 +170,50 @@ def fig5_table(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _reference_label(names: list[str], strategy_name: dict[str, str], reference: str) -> str:
+    """The label of ``reference`` among a setting's strategy labels (sorted): the
+    strategy as it ran (its first variant by label when it ran with parameters), else
+    the first label."""
+    candidates = [n for n in names if strategy_name[n] == reference]
+    return candidates[0] if candidates else names[0]
+
+
+def _paired(ref: dict[int, dict], other: dict[int, dict]) -> dict[str, Any]:
+    """Two series' trials by seed, paired: ``seeds`` both ran, ``pairs`` (seeds both
+    captured), ``reference_captured`` and ``other_captured`` on the common seeds, the mean
+    t_c of each over the pairs, and ``tc_ratio`` = Σ t_c(other) / Σ t_c(reference) with
+    its bootstrap 95 % interval ``ci_lo``, ``ci_hi``."""
+    seeds = sorted(set(ref) & set(other))
+    a = [ref[s] for s in seeds]
+    b = [other[s] for s in seeds]
+    pairs = [(x["capture_time"], y["capture_time"]) for x, y in zip(a, b) if x["captured"] and y["captured"]]
+    ta = np.array([p[0] for p in pairs], dtype=float)
+    tb = np.array([p[1] for p in pairs], dtype=float)
+    ratio = paired_ratio(ta, tb)
+    return {
+        "seeds": len(seeds),
+        "pairs": len(pairs),
+        "reference_captured": sum(bool(x["captured"]) for x in a),
+        "other_captured": sum(bool(y["captured"]) for y in b),
+        "reference_tc_mean": float(ta.mean()) if pairs else None,
+        "other_tc_mean": float(tb.mean()) if pairs else None,
+        "tc_ratio": _finite(ratio.ratio),
+        "ci_lo": _finite(ratio.lo),
+        "ci_hi": _finite(ratio.hi),
+    }
+
+
+def check_reference(rows: list[dict[str, Any]], reference: str) -> None:
+    """Refuse a reference strategy that ran in none of ``rows``, naming the ones that did."""
+    ran = sorted({r["pursuers"] for r in rows})
+    if rows and reference not in ran:
+        raise InputError(f"reference {reference!r}: no trial of it in the database (pursuers: {', '.join(ran)})")
+
+
 def fig6_table(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[dict[str, Any]]:
     """One dict per (setting, strategy ≠ reference) where the setting has the reference
-    and another strategy: ``seeds`` both ran, ``pairs`` (seeds both captured),
-    ``reference_captured``, ``other_captured`` on the common seeds, ``reference_tc_mean``
-    and ``other_tc_mean`` [s] over the pairs, ``tc_ratio`` = Σ t_c(other) / Σ t_c(reference)
-    with its bootstrap 95 % interval ``ci_lo``, ``ci_hi`` (> 1: the other is slower).
+    and another strategy: ``setting``, ``reference``, ``other`` and the fields of
+    :func:`_paired` (``tc_ratio`` > 1: the other is slower).
 
     The reference is ``reference`` as it ran (its first variant by label when it ran
     with parameters); without it in a setting, the setting's first strategy by label.
@@ -184,64 +231,56 @@ def fig6_table(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[d
         if len(by_strategy) < 2:
             continue
         names = sorted(by_strategy)
-        # the reference without parameters if it ran so, else its first variant
-        candidates = [n for n in names if strategy_name[n] == reference]
-        ref = candidates[0] if candidates else names[0]
+        ref = _reference_label(names, strategy_name, reference)
         for other in names:
-            if other == ref:
-                continue
-            seeds = sorted(set(by_strategy[ref]) & set(by_strategy[other]))
-            a = [by_strategy[ref][s] for s in seeds]
-            b = [by_strategy[other][s] for s in seeds]
-            pairs = [(x["capture_time"], y["capture_time"]) for x, y in zip(a, b) if x["captured"] and y["captured"]]
-            ta = np.array([p[0] for p in pairs], dtype=float)
-            tb = np.array([p[1] for p in pairs], dtype=float)
-            ratio = paired_ratio(ta, tb)
-            out.append(
-                {
-                    "setting": setting,
-                    "reference": ref,
-                    "other": other,
-                    "seeds": len(seeds),
-                    "pairs": len(pairs),
-                    "reference_captured": sum(bool(x["captured"]) for x in a),
-                    "other_captured": sum(bool(y["captured"]) for y in b),
-                    "reference_tc_mean": float(ta.mean()) if pairs else None,
-                    "other_tc_mean": float(tb.mean()) if pairs else None,
-                    "tc_ratio": _finite(ratio.ratio),
-                    "ci_lo": _finite(ratio.lo),
-                    "ci_hi": _finite(ratio.hi),
-                }
-            )
+            if other != ref:
+                paired = _paired(by_strategy[ref], by_strategy[other])
+                out.append({"setting": setting, "reference": ref, "other": other} | paired)
     return out
 
 
-def evader_table(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def evader_table(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[dict[str, Any]]:
     """The pursuer × evader matrix: one dict per (setting, pursuer strategy, evader) in
     each setting (scenario with its parameters, dynamics, max_time) where at least two
     evaders ran: ``setting``, ``pursuers``, ``evader`` (labels with their parameters),
     ``n``, ``captured``, ``capture_rate`` with its Wilson 95 % interval ``ci_lo``,
-    ``ci_hi``, ``escaped``, ``timed_out`` and ``tc_mean`` [s], the mean capture time over
-    the captured trials (None without one). Sorted by setting, pursuers, evader."""
+    ``ci_hi``, ``escaped``, ``timed_out``, ``tc_mean`` [s], the mean capture time over
+    the captured trials (None without one), and, paired by seed with ``reference`` (as
+    in :func:`fig6_table`) against the same evader, ``reference``, ``pairs``,
+    ``tc_ratio`` = Σ t_c(this) / Σ t_c(reference) and its bootstrap 95 % interval
+    ``ratio_lo``, ``ratio_hi`` (None for the reference itself). Sorted by setting,
+    pursuers, evader."""
     cells: dict[str, dict[tuple[str, str], list[dict]]] = defaultdict(lambda: defaultdict(list))
     order: dict[str, tuple] = {}
+    strategy_name: dict[str, str] = {}
     for r in rows:
         label = setting_label(r, evader=False)
         cells[label][(strategy_label(r), evader_label(r))].append(r)
         order.setdefault(label, _setting_order(r)[:2] + _setting_order(r)[4:])
+        strategy_name[strategy_label(r)] = r["pursuers"]
     out = []
     for setting, by_cell in sorted(cells.items(), key=lambda kv: order[kv[0]]):
         if len({e for _, e in by_cell}) < 2:
             continue
+        ref = _reference_label(sorted({p for p, _ in by_cell}), strategy_name, reference)
         for (pursuers, evader), group in sorted(by_cell.items()):
             times = [float(r["capture_time"]) for r in group if r["captured"] and r["capture_time"] is not None]
             cell = {"setting": setting, "pursuers": pursuers, "evader": evader} | _outcome_counts(group)
-            out.append(cell | {"tc_mean": float(np.mean(times)) if times else None})
+            cell |= {"tc_mean": float(np.mean(times)) if times else None, "reference": ref}
+            versus = by_cell.get((ref, evader))
+            if pursuers == ref or versus is None:
+                cell |= {"pairs": None, "tc_ratio": None, "ratio_lo": None, "ratio_hi": None}
+            else:
+                paired = _paired({int(r["seed"]): r for r in versus}, {int(r["seed"]): r for r in group})
+                cell |= {"pairs": paired["pairs"], "tc_ratio": paired["tc_ratio"], "ratio_lo": paired["ci_lo"],
+                         "ratio_hi": paired["ci_hi"]}  # fmt: skip
+            out.append(cell)
     return out
 
 
 def _matrix_markdown(table: list[dict[str, Any]]) -> str:
-    """Per setting, pursuers down and evaders across: "rate % [lo–hi], t_c s" per cell."""
+    """Per setting, pursuers down and evaders across: "rate % [lo–hi], t_c s" per cell,
+    and "×ratio [lo–hi]" against the reference where it ran against the same evader."""
     if not table:
         return "_no setting with two or more evaders in the database_\n"
     parts = []
@@ -252,7 +291,11 @@ def _matrix_markdown(table: list[dict[str, Any]]) -> str:
         evaders = list(dict.fromkeys(r["evader"] for r in rows))
         cell = {(r["pursuers"], r["evader"]): r for r in rows}
         n = sorted({r["n"] for r in rows})
-        parts.append(f"**{markdown_cell(setting)}** ({'/'.join(map(str, n))} trials a cell)\n")
+        ref = rows[0]["reference"]
+        parts.append(
+            f"**{markdown_cell(setting)}** ({'/'.join(map(str, n))} trials a cell; ×: Σ t_c / Σ t_c of "
+            f"{markdown_cell(ref)} on the seeds both captured)\n"
+        )
         parts.append("| pursuers \\ evader | " + " | ".join(markdown_cell(e) for e in evaders) + " |")
         parts.append("|" + "---|" * (len(evaders) + 1))
         for p in pursuers:
@@ -263,7 +306,10 @@ def _matrix_markdown(table: list[dict[str, Any]]) -> str:
                     texts.append("—")
                     continue
                 tc = "—" if r["tc_mean"] is None else f"{r['tc_mean']:.1f} s"
-                texts.append(f"{r['capture_rate']:.0%} [{r['ci_lo']:.0%}–{r['ci_hi']:.0%}], {tc}")
+                text = f"{r['capture_rate']:.0%} [{r['ci_lo']:.0%}–{r['ci_hi']:.0%}], {tc}"
+                if r["tc_ratio"] is not None:
+                    text += f"; ×{r['tc_ratio']:.2f} [{r['ratio_lo']:.2f}–{r['ratio_hi']:.2f}]"
+                texts.append(text)
             parts.append(f"| {markdown_cell(p)} | " + " | ".join(texts) + " |")
         parts.append("")
     return "\n".join(parts)
@@ -325,10 +371,11 @@ def _overview(store: ResultStore) -> str:
 FIGURE_FORMATS = ("png", "pdf", "svg")
 
 
-def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png") -> list[Path]:
+def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png", reference: str = REFERENCE) -> list[Path]:
     """Write fig4b, fig5, fig6 and the evader matrix (evaders) as ``fmt`` files (png,
     pdf or svg; each only when the database has trials for it), report.md and report.json (the tables) into
-    ``out_dir``; returns the paths."""
+    ``out_dir``; returns the paths. Fig. 6 and the matrix's ratios compare every strategy
+    with ``reference`` (a pursuer strategy that ran in the database)."""
     if fmt not in FIGURE_FORMATS:
         raise ValueError(f"unknown figure format {fmt!r} (one of {', '.join(FIGURE_FORMATS)})")
     from ..viz.report_plots import plot_evader_matrix, plot_fig4b, plot_fig5, plot_fig6, save
@@ -338,11 +385,12 @@ def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png") -> list[
         rows = store.rows("ok")
         overview = _overview(store)
     try:
+        check_reference(rows, reference)
         tables = {
             "fig4b": fig4b_table(rows),
             "fig5": fig5_table(rows),
-            "fig6": fig6_table(rows),
-            "evaders": evader_table(rows),
+            "fig6": fig6_table(rows, reference),
+            "evaders": evader_table(rows, reference),
         }
     except InputError as e:
         raise InputError(f"{db}: {e}") from None
@@ -403,7 +451,9 @@ def _write_markdown(db, out: Path, fmt: str, tables: dict[str, list], overview: 
         (
             "In each setting with two or more evaders: the capture rate of every pursuer strategy against every "
             "evader strategy on the same seeds, its Wilson 95 % interval, and the mean t_c over the captured "
-            "trials (report.json has the escapes and timeouts too).\n"
+            "trials (report.json has the escapes and timeouts too); ×: the paired ratio Σ t_c(this) / "
+            "Σ t_c(reference) against the same evader on the seeds both captured, with its bootstrap 95 % "
+            "interval (> 1: this strategy is slower).\n"
         ),
         image("evaders"),
         _matrix_markdown(tables["evaders"]),

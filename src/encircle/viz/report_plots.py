@@ -134,7 +134,8 @@ def plot_fig6(table, axes=None):
 def plot_evader_matrix(table, axes=None):
     """One heat map per setting of :func:`~encircle.experiments.report.evader_table`:
     pursuers down, evaders across, the colour the capture rate (0–1), each cell's text
-    ``"RATE %\\nT s"`` (mean t_c). Each image's array is the rates (``get_array()``)."""
+    ``"RATE %\\nT s"`` (mean t_c), then ``"×R"``, the paired t_c ratio against the
+    reference, where there is one. Each image's array is the rates (``get_array()``)."""
     plt = _plt()
     settings = list(dict.fromkeys(r["setting"] for r in table))
     grids = []
@@ -162,14 +163,17 @@ def plot_evader_matrix(table, axes=None):
                 r = cell.get((p, e))
                 if r is not None:
                     tc = "—" if r["tc_mean"] is None else f"{r['tc_mean']:.1f} s"
-                    ax.text(j, i, f"{r['capture_rate']:.0%}\n{tc}", ha="center", va="center", fontsize="x-small")
+                    ratio = "" if r.get("tc_ratio") is None else f"\n×{r['tc_ratio']:.2f}"
+                    ax.text(j, i, f"{r['capture_rate']:.0%}\n{tc}{ratio}", ha="center", va="center", fontsize="x-small")
         ax.set_xticks(range(len(evaders)), [e if len(e) <= 24 else e[:21] + "..." for e in evaders],
                       fontsize="small", rotation=20, ha="right")  # fmt: skip
         ax.set_yticks(range(len(pursuers)), pursuers, fontsize="small")
         ax.set_title(setting, fontsize="small")
     if image is not None:
         axes[0].figure.colorbar(image, ax=list(axes), label="capture rate", shrink=0.8)
-    axes[0].figure.suptitle("Pursuers × evaders: capture rate, mean t_c")
+    ref = table[0].get("reference") if table else None
+    ratio = f", ×Σt_c / Σt_c of {ref}" if ref else ""
+    axes[0].figure.suptitle(f"Pursuers × evaders: capture rate, mean t_c{ratio}")
     return axes[0].figure
 
 
