@@ -1,18 +1,18 @@
 """Tune a pursuer strategy's parameters on the tuning seeds (never the evaluation seeds).
 
-    python benchmarks/strongest_tuning.py blockade                  # the project's own
-    python benchmarks/strongest_tuning.py oavc sh am greedy         # the baselines
-    python benchmarks/strongest_tuning.py sh --seeds 1000:1040 --settings open,fig5-16
+    python benchmarks/strongest_tuning.py blockade --jobs 2         # the project's own
+    python benchmarks/strongest_tuning.py oavc sh am greedy --jobs 2  # the baselines
+    python benchmarks/strongest_tuning.py sh --seeds 1000:1100 --settings open,fig5-16,large-world
 
 For the default point of the strategy's grid (GRIDS below: the paper's default first;
-for ``blockade``, the chosen default) and
-each axis varied alone from it (``--full``: every point; ``--set KEY=VALUE`` fixes an
-axis, for a second round from the first round's best) it runs
-every setting × evader on the same tuning seeds (default 1000–1019; the evaluation uses
-0–99) and prints captures and the score: mean t_c with a trial that does not capture
-counted as max_time (so capturing more always scores better than capturing sooner). The
-best point (lowest score, ties to the default) is printed last; it is chosen once for
-all settings. Deterministic: the same command prints the same table.
+for ``blockade``, the chosen default) and each axis varied alone from it (``--full``:
+every point; ``--set KEY=VALUE`` fixes an axis, for a second round from the first
+round's best) it runs every setting × evader (default ``open`` and ``fig5``-16 against
+the four evaders) on the same tuning seeds (default 1000–1049; the evaluation uses 0–99)
+and prints captures and the score: mean t_c with a trial that does not capture counted
+as max_time (so capturing more always scores better than capturing sooner). The best
+point (lowest score, ties to the default) is printed last; it is chosen once for all
+settings. Deterministic: the same command prints the same table, for any ``--jobs``.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import math
+from multiprocessing import Pool
 
 from encircle.experiments.compare import parse_seeds
 from encircle.experiments.trials import TrialSpec, run_trial
@@ -33,15 +34,20 @@ SETTINGS = {
     "large-world": ("large-world", {}),
 }
 
+#: The score of a trial that does not capture [s] (max_time of every tuning setting).
+MISSED = 120.0
+
 #: Each strategy's search grid; the first point of every axis is the paper's default.
 GRIDS = {
     "blockade": {
         "lead_max": [2.0, 0.0, 1.0, 4.0],
         "spread": [0.0, 0.25, 0.5, 1.0],
         "cell_weight": [0.0, 0.1, 0.3],
+        "escape_weight": [4.0, 0.0, 2.0, 8.0],
+        "lead_radius": [True, False],
     },
-    "oavc": {"sigma": [2.0, 0.25, 0.5, 1.0, 4.0]},
-    "sh": {"deviation": [math.pi / 2, math.pi / 4, math.pi / 8], "gain": [1.0, 2.0, 4.0]},
+    "oavc": {"sigma": [2.0, 0.1, 0.125, 0.25, 0.5, 1.0, 4.0]},
+    "sh": {"deviation": [math.pi / 2, math.pi / 4, math.pi / 8, math.pi / 16, 0.0], "gain": [1.0, 2.0, 4.0]},
     "am": {"lookahead": [None]},  # AM has no gain to tune (only the look-ahead of the projection)
     "greedy": {"lookahead": [None]},
     "oa-ecbvc": {"shrink_gain": [1.0]},
@@ -57,31 +63,35 @@ def points(grid: dict, full: bool = False) -> list[dict]:
     return [default] + [default | {k: v} for k in keys for v in grid[k][1:]]
 
 
-def score(strategy: str, params: dict, settings: list[str], evaders: list[str], seeds: list[int]):
-    captured = total = n = 0
-    for setting in settings:
-        scenario, sparams = SETTINGS[setting]
-        for evader in evaders:
-            for seed in seeds:
-                pp = {k: v for k, v in params.items() if v is not None}
-                m = run_trial(
-                    TrialSpec.make(scenario, seed, strategy, evader, scenario_params=sparams, pursuer_params=pp)
-                )
-                n += 1
-                if m["captured"]:
-                    captured += 1
-                    total += m["capture_time"]
-                else:
-                    total += 120.0
-    return captured, n, total / n
+def _trial(args) -> tuple[bool, float]:
+    strategy, params, scenario, sparams, evader, seed = args
+    m = run_trial(TrialSpec.make(scenario, seed, strategy, evader, scenario_params=sparams, pursuer_params=params))
+    return bool(m["captured"]), float(m["capture_time"]) if m["captured"] else MISSED
+
+
+def score(strategy: str, params: dict, settings: list[str], evaders: list[str], seeds: list[int], pool=None):
+    """(captures, trials, score [s]) of one point over settings × evaders × seeds."""
+    pp = {k: v for k, v in params.items() if v is not None}
+    work = [(strategy, pp, *SETTINGS[s], e, seed) for s in settings for e in evaders for seed in seeds]
+    results = list(pool.map(_trial, work) if pool else map(_trial, work))
+    return sum(c for c, _ in results), len(results), sum(t for _, t in results) / len(results)
+
+
+def _value(text: str):
+    """A --set value: true/false, a number, or None."""
+    lowered = text.strip().lower()
+    if lowered in ("true", "false"):
+        return lowered == "true"
+    return None if lowered == "none" else float(text)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("strategies", nargs="+", choices=sorted(GRIDS))
-    ap.add_argument("--seeds", default="1000:1020")
+    ap.add_argument("--seeds", default="1000:1050")
     ap.add_argument("--settings", default="open,fig5-16")
-    ap.add_argument("--evaders", default="voronoi-centroid,gap-seeking")
+    ap.add_argument("--evaders", default="voronoi-centroid,flee-nearest,gap-seeking,predictive")
+    ap.add_argument("--jobs", type=int, default=1, help="worker processes (the table is the same for any)")
     ap.add_argument("--full", action="store_true", help="the whole grid, not one axis at a time")
     ap.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="fix a parameter (after a first round)"
@@ -90,13 +100,14 @@ def main() -> None:
     seeds = parse_seeds(args.seeds)
     settings = args.settings.split(",")
     evaders = args.evaders.split(",")
+    pool = Pool(args.jobs) if args.jobs > 1 else None
     for strategy in args.strategies:
         print(f"## {strategy}: settings {settings}, evaders {evaders}, seeds {args.seeds}")
         best = None
-        fixed = {k: float(v) for k, v in (item.split("=", 1) for item in args.set)}
+        fixed = {k: _value(v) for k, v in (item.split("=", 1) for item in args.set)}
         grid = {k: ([fixed[k]] if k in fixed else v) for k, v in GRIDS[strategy].items()}
         for params in points(grid, args.full):
-            c, n, s = score(strategy, params, settings, evaders, seeds)
+            c, n, s = score(strategy, params, settings, evaders, seeds, pool)
             print(f"{params}  captured {c}/{n}  score {s:.2f} s", flush=True)
             if best is None or s < best[1] - 1e-9:
                 best = (params, s)

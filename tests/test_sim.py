@@ -135,8 +135,10 @@ def test_scenario_params_belong_to_the_scenario_strategy():
 
 def test_a_trial_has_exactly_one_outcome():
     # Captured on the very sample it left the escape window: blockade vs predictive on
-    # open, seed 73 (found by the evader matrix). The capture is the outcome, and only it.
-    m = encircle.simulate("open", "blockade", "predictive", seed=73, max_time=30.0).metrics
+    # open, seed 73 (found by the evader matrix, with blockade's first defaults). The
+    # capture is the outcome, and only it.
+    first = {"escape_weight": 0.0, "lead_radius": False}
+    m = encircle.simulate("open", "blockade", "predictive", seed=73, max_time=30.0, pursuer_params=first).metrics
     assert m.outcome == "captured"
     assert (m.captured, m.escaped, m.timed_out) == (True, False, False)
     for seed in range(6):

@@ -12,7 +12,7 @@ import encircle
 from encircle.core import DEFAULT_PURSUERS, observe
 from encircle.errors import InputError
 from encircle.strategies import make_strategy, strategy_names
-from encircle.strategies.blockade import gap_turns, intercept_times
+from encircle.strategies.blockade import dominance_radii, escape_gradient, gap_turns, intercept_times, window_room
 from encircle.strategies.smart_evaders import widest_gap
 from encircle.world import builtin_scenario
 from encircle.world.scene import Scene
@@ -75,6 +75,56 @@ def test_intercept_times_match_the_closed_form():
     assert still[0] == pytest.approx(5.0)
 
 
+@pytest.mark.parametrize("seed", range(20))
+def test_intercept_times_within_a_radius_match_a_brute_force_search(seed):
+    # The first sampled T with ‖p_e + v T − p_i‖ ≤ speed·T + r, against the closed form.
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(-6, 6, (5, 2))
+    e, v = rng.uniform(-2, 2, 2), rng.uniform(-0.6, 0.6, 2)
+    T = np.arange(0.0, 40.0, 1e-4)
+    got = intercept_times(p, e, v, 1.0, 40.0, radius=1.0)
+    for i in range(5):
+        gap = np.hypot(*(e[None, :] + T[:, None] * v[None, :] - p[i]).T) - (T + 1.0)
+        want = T[np.argmax(gap <= 0.0)] if (gap <= 0.0).any() else 40.0
+        assert got[i] == pytest.approx(want, abs=2e-4)
+
+
+def test_dominance_radii_are_where_a_pursuer_first_reaches_the_run():
+    rng = np.random.default_rng(3)
+    p, e, k, rc = rng.uniform(-6, 6, (4, 2)), np.zeros(2), 1.0 / 0.9, 1.0
+    theta = np.linspace(0.0, 2 * math.pi, 36, endpoint=False)
+    u = np.column_stack([np.cos(theta), np.sin(theta)])
+    rho = dominance_radii(p, e, k, rc, u)
+    s = np.arange(0.0, 200.0, 1e-3)
+    for i in range(4):
+        for j in range(36):
+            reach = np.hypot(*(s[:, None] * u[j][None, :] - p[i]).T) - rc <= k * s
+            assert rho[i, j] == pytest.approx(s[np.argmax(reach)], abs=2e-3)
+    assert dominance_radii(np.array([[0.5, 0.0]]), e, k, rc, u).max() == 0.0  # already within r_c
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_the_escape_gradient_is_the_derivative_of_the_escape_excess(seed):
+    rng = np.random.default_rng(seed)
+    p, e, k, rc = rng.uniform(-5, 5, (4, 2)), rng.uniform(-1, 1, 2), 1.0 / 0.9, 1.0
+    theta = np.linspace(0.0, 2 * math.pi, 72, endpoint=False)
+    u = np.column_stack([np.cos(theta), np.sin(theta)])
+    room = window_room(e, u, encircle.world.scenario.Box(-4.0, -4.0, 4.0, 4.0))
+    assert np.all(room > 0) and room.max() <= 8.0 * math.sqrt(2)
+
+    def excess(q):
+        return 0.5 * (np.maximum(dominance_radii(q, e, k, rc, u).min(axis=0) - room, 0.0) ** 2).sum()
+
+    numeric = np.zeros_like(p)
+    for i in range(4):
+        for d in range(2):
+            hi, lo = p.copy(), p.copy()
+            hi[i, d] += 1e-6
+            lo[i, d] -= 1e-6
+            numeric[i, d] = (excess(hi) - excess(lo)) / 2e-6
+    assert np.allclose(escape_gradient(p, e, k, rc, u, room), numeric, atol=1e-5)
+
+
 def test_gap_turns_even_out_the_angles():
     p = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])  # gaps π/2, π/2, π about the origin
     g = gap_turns(p, np.zeros(2))
@@ -85,6 +135,8 @@ def test_gap_turns_even_out_the_angles():
 def test_blockade_rejects_bad_parameters():
     with pytest.raises(InputError, match="cell_weight"):
         make_strategy("blockade", "pursuer", {"cell_weight": 2})
+    with pytest.raises(InputError, match="escape_weight"):
+        make_strategy("blockade", "pursuer", {"escape_weight": -1})
     with pytest.raises(InputError, match="horizon"):
         make_strategy("predictive", "evader", {"horizon": -1})
 

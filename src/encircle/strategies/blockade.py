@@ -1,7 +1,7 @@
 """``blockade``: the project's own pursuer, built on OA-ECBVC's cells and safe sets.
 
 Each rule, what it borrows, and why (the numbers: docs/strongest.md, measured on the
-tuning seeds 1000–1009, disjoint from the evaluation seeds 0–99):
+tuning seeds 1000–1049, disjoint from the evaluation seeds 0–99):
 
 ==============================  =========================================================
 rule                            source
@@ -15,8 +15,20 @@ cell term C_i                   the centroid of V_i = S_i ∩ E (Eqs. 13–14), 
                                 empty V_i, the point of S_i nearest p_e (ALGORITHM.md §3):
                                 :func:`encircle.cells.pursuer_cells_kernel`
 intercept point                 p_e + v̂_e T_i, T_i the smallest T ≤ ``lead_max`` with
-                                ‖p_e + v̂_e T − p_i‖ = v_p,max T (constant-velocity
-                                interception), v̂_e the evader's last observed velocity
+                                ‖p_e + v̂_e T − p_i‖ = v_p,max T + r_c (constant-velocity
+                                interception to within the capture radius; + 0 with
+                                ``lead_radius`` false), v̂_e the evader's last observed
+                                velocity
+escape blocking                 + ``escape_weight`` · unit(−∇_{p_i} J), J = ½ Σ_θ max(0,
+                                ρ(θ) − L(θ))²: ρ(θ) how far the evader can run straight
+                                along θ before any pursuer can be within r_c of it (the
+                                Apollonius-type dominance region of a faster pursuer,
+                                v_p > v_e), L(θ) the room to the escape window along θ.
+                                Each escape direction is charged to the pursuer that
+                                bounds it, which turns to cut it off (:func:`escape_gradient`:
+                                area minimisation as in AM, Huang 2011 and Zhou et al.
+                                2016, on the faster pursuers' dominance region and only
+                                over the directions that lead out)
 gap blocking                    the heading to the intercept point turned by
                                 β_i = clip(``spread`` · (g⁺_i − g⁻_i)/2, ±π/2) toward the
                                 wider angular gap about p_e (SH's gaps, ALGORITHM.md §6),
@@ -43,27 +55,30 @@ from ..errors import InputError
 from .base import register
 from .safety import ProjectedPursuer
 
-__all__ = ["Blockade", "gap_turns", "intercept_times"]
+__all__ = ["Blockade", "escape_gradient", "gap_turns", "intercept_times"]
 
 
 def intercept_times(
-    pursuers: np.ndarray, evader: np.ndarray, velocity: np.ndarray, speed: float, cap: float
+    pursuers: np.ndarray, evader: np.ndarray, velocity: np.ndarray, speed: float, cap: float, radius: float = 0.0
 ) -> np.ndarray:
-    """(n,) the smallest T ∈ [0, cap] [s] with ‖p_e + v T − p_i‖ = speed · T, or ``cap``
-    when the evader cannot be intercepted sooner (it is as fast or the root is later).
+    """(n,) the smallest T ∈ [0, cap] [s] with ‖p_e + v T − p_i‖ = speed · T + ``radius``
+    (the moment pursuer i can be within ``radius`` of an evader keeping velocity v), 0 for
+    a pursuer already that close, or ``cap`` when the evader cannot be intercepted sooner
+    (it is as fast or the root is later).
 
     pursuers : (n, 2) [m]; evader, velocity : (2,) [m], [m/s]; speed : v_p,max [m/s].
     """
     r = evader[None, :] - pursuers
     a = float(velocity @ velocity) - speed * speed
-    b = 2.0 * (r @ velocity)
-    c = (r * r).sum(axis=1)
+    b = 2.0 * (r @ velocity - speed * radius)
+    c = (r * r).sum(axis=1) - radius * radius
     if abs(a) < 1e-12:
         t = np.where(b < 0.0, -c / np.minimum(b, -1e-300), np.inf)
     else:
         disc = np.maximum(b * b - 4.0 * a * c, 0.0)
         # a < 0 (a slower evader): the positive root is (−b − √disc)/(2a).
         t = (-b - np.sqrt(disc)) / (2.0 * a) if a < 0.0 else np.full(len(c), np.inf)
+    t = np.where(c <= 0.0, 0.0, t)
     return np.clip(np.where(np.isfinite(t) & (t >= 0.0), t, cap), 0.0, cap)
 
 
@@ -84,6 +99,55 @@ def gap_turns(pursuers: np.ndarray, evader: np.ndarray) -> np.ndarray:
     return out
 
 
+def dominance_radii(pursuers: np.ndarray, evader: np.ndarray, ratio: float, capture_radius: float, u: np.ndarray):
+    """(n, M) ρ_i(θ_j) [m]: how far the evader can run straight along u_j before pursuer i,
+    at ``ratio`` = v_p / v_e > 1 times its speed, could be within ``capture_radius`` of it:
+    the positive root of ‖w_i − ρ u_j‖ = r_c + k ρ, w_i = p_i − p_e (0 for a pursuer
+    already within r_c). u : (M, 2) unit directions."""
+    w = pursuers - evader[None, :]
+    b = w @ u.T + capture_radius * ratio
+    a = 1.0 - ratio * ratio
+    c = np.maximum((w * w).sum(axis=1) - capture_radius * capture_radius, 0.0)[:, None]
+    return np.maximum((b - np.sqrt(b * b - a * c)) / a, 0.0)
+
+
+def escape_gradient(
+    pursuers: np.ndarray, evader: np.ndarray, ratio: float, capture_radius: float, u: np.ndarray, room: np.ndarray
+) -> np.ndarray:
+    """(n, 2) ∇_{p_i} J of the escape excess J = ½ Σ_j max(0, ρ(θ_j) − L_j)², ρ(θ) =
+    min_i ρ_i(θ) (:func:`dominance_radii`) the evader's straight-run dominance along u_j
+    and L_j = ``room`` the distance to the escape window along it: the directions along
+    which the evader reaches the window before any pursuer can reach it. Each direction's
+    excess is charged to the pursuer that bounds it; −∇ moves that pursuer to cut it."""
+    rho = dominance_radii(pursuers, evader, ratio, capture_radius, u)
+    owner = np.argmin(rho, axis=0)
+    j = np.arange(u.shape[0])
+    r = rho[owner, j]
+    excess = np.maximum(r - room, 0.0)
+    grad = np.zeros_like(pursuers)
+    hot = excess > 0.0
+    if not hot.any():
+        return grad
+    # implicit differentiation of F(ρ, w) = ‖w − ρu‖ − r_c − kρ = 0
+    q = pursuers[owner[hot]] - evader[None, :] - r[hot, None] * u[hot]
+    qn = np.maximum(np.hypot(q[:, 0], q[:, 1]), 1e-12)
+    d_rho = (q / qn[:, None]) / ((u[hot] * q).sum(axis=1) / qn + ratio)[:, None]
+    np.add.at(grad, owner[hot], excess[hot, None] * d_rho)
+    return grad
+
+
+def window_room(evader: np.ndarray, u: np.ndarray, window) -> np.ndarray:
+    """(M,) the distance from the evader along each unit u_j to the edge of ``window``."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(u[:, 0] > 0, (window.xmax - evader[0]) / u[:, 0], (window.xmin - evader[0]) / u[:, 0])
+        ty = np.where(u[:, 1] > 0, (window.ymax - evader[1]) / u[:, 1], (window.ymin - evader[1]) / u[:, 1])
+    return np.maximum(np.minimum(np.where(u[:, 0] == 0, np.inf, tx), np.where(u[:, 1] == 0, np.inf, ty)), 0.0)
+
+
+#: Directions θ_j sampled by the escape term (every 5°).
+ESCAPE_DIRECTIONS = 72
+
+
 @register
 class Blockade(ProjectedPursuer):
     """OA-ECBVC cells with Eq. (15) from the first step, interception and gap blocking."""
@@ -97,13 +161,17 @@ class Blockade(ProjectedPursuer):
         first step; min_box_half: Δ_min [m], None for r_c/√2; lead_max: cap on the
         interception time T_i [s] (0: aim at p_e itself); spread: gain of the turn toward
         the wider angular gap [-]; cell_weight: w, weight of the OA-ECBVC cell term in
-        the heading [-] (0: none, 1: OA-ECBVC's goal only)."""
+        the heading [-] (0: none, 1: OA-ECBVC's goal only); escape_weight: weight of the
+        escape-blocking direction added to the unit intercept direction [-] (0: none);
+        lead_radius: intercept to within r_c (true) or to the point itself (false)."""
 
         shrink_gain: float = 4.0
         min_box_half: float | None = None
         lead_max: float = 2.0
         spread: float = 0.0
         cell_weight: float = 0.0
+        escape_weight: float = 4.0
+        lead_radius: bool = True
 
         def __post_init__(self):
             super().__post_init__()
@@ -117,6 +185,8 @@ class Blockade(ProjectedPursuer):
                 raise InputError(f"spread: must be non-negative, got {self.spread}")
             if not 0 <= self.cell_weight <= 1:
                 raise InputError(f"cell_weight: must be in [0, 1], got {self.cell_weight}")
+            if not self.escape_weight >= 0:
+                raise InputError(f"escape_weight: must be non-negative, got {self.escape_weight}")
 
     def reset(self, scene, rng):
         super().reset(scene, rng)
@@ -127,6 +197,11 @@ class Blockade(ProjectedPursuer):
         self._shrink = self.params.shrink_gain * self._speed * self._dt
         self.half = eq8_half(sc.pursuers.positions, sc.evader.positions[0])
         self._last_evader: np.ndarray | None = None
+        self._ratio = self._speed / float(sc.evader.max_speed) if sc.evader.max_speed > 0 else math.inf
+        self._window = sc.escape or sc.world
+        self._capture = float(sc.capture_radius)
+        theta = np.arange(ESCAPE_DIRECTIONS) * (2.0 * math.pi / ESCAPE_DIRECTIONS)
+        self._u = np.column_stack([np.cos(theta), np.sin(theta)])
 
     def _box(self, obs: Observation) -> np.ndarray:
         """E of Eq. (15), shrinking from the first step (never wider than Eq. 8)."""
@@ -140,9 +215,15 @@ class Blockade(ProjectedPursuer):
         p, e = obs.pursuers, obs.evader
         velocity = np.zeros(2) if self._last_evader is None else (e - self._last_evader) / self._dt
         self._last_evader = e.copy()
-        t = intercept_times(p, e, velocity, self._speed, self.params.lead_max)
+        radius = self._capture if self.params.lead_radius else 0.0
+        t = intercept_times(p, e, velocity, self._speed, self.params.lead_max, radius)
         aim = e[None, :] + t[:, None] * velocity[None, :] - p
         aim /= np.maximum(np.hypot(aim[:, 0], aim[:, 1]), 1e-12)[:, None]
+        if self.params.escape_weight > 0.0 and self._ratio > 1.0:
+            room = window_room(e, self._u, self._window)
+            g = -escape_gradient(p, e, self._ratio, self._capture, self._u, room)
+            gn = np.hypot(g[:, 0], g[:, 1])
+            aim += self.params.escape_weight * np.where(gn[:, None] > 0.0, g / np.maximum(gn, 1e-300)[:, None], 0.0)
         beta = np.clip(self.params.spread * 0.5 * gap_turns(p, e), -math.pi / 2, math.pi / 2)
         c, s = np.cos(beta), np.sin(beta)
         heading = np.column_stack([c * aim[:, 0] - s * aim[:, 1], s * aim[:, 0] + c * aim[:, 1]])
