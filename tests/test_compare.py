@@ -172,7 +172,7 @@ def test_cli_json_and_table():
         ["open", "--strategies", "oa-ecbvc,greedy", "--seeds", "0,1", "--jobs", "1", "--max-time", "20", "--json"]
     )
     assert out.exit_code == 0, out.output
-    data = json.loads(out.output)
+    data = json.loads(out.stdout)
     assert data["strategies"] == ["oa-ecbvc", "greedy"] and data["seeds"] == [0, 1]
     assert [s["strategy"] for s in data["summary"]] == ["oa-ecbvc", "greedy"]
     assert len(data["trials"]["greedy"]) == 2
@@ -188,8 +188,8 @@ def test_cli_unsafe_reports_the_raw_laws_collisions(tmp_path):
     path = tmp_path / "wall.yaml"
     path.write_text(WALL)
     base = [str(path), "--strategies", "greedy,sh", "--seeds", "0", "--evader", "static", "--jobs", "1", "--json"]
-    safe = json.loads(_run(base).output)
-    raw = json.loads(_run([*base, "--unsafe"]).output)
+    safe = json.loads(_run(base).stdout)
+    raw = json.loads(_run([*base, "--unsafe"]).stdout)
     assert [s["collisions"] for s in safe["summary"]] == [0, 0]
     assert raw["unsafe"] and all(s["collisions"] > 0 for s in raw["summary"])
 

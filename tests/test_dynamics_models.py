@@ -325,7 +325,7 @@ def test_cli_runs_each_model_and_rejects_bad_uncertainty():
     runner = CliRunner()
     out = runner.invoke(cli, ["run", "open", "--dynamics", "triple", "--max-time", "1", "--json"])
     assert out.exit_code == 0, out.output
-    d = json.loads(out.output)
+    d = json.loads(out.stdout)
     assert d["dynamics"] == "triple" and d["solve_ms_median"] > 0 and d["fallbacks"] >= 0
     out = runner.invoke(cli, ["run", "open", "--uncertainty", "position_noise=0.02", "--uncertainty", "error_bound=0.05", "--max-time", "1", "--json"])
     assert out.exit_code == 0, out.output

@@ -27,7 +27,7 @@ def comparison():
     runner = CliRunner()
     out = runner.invoke(cli, [*COMPARE, "--json"])
     assert out.exit_code == 0, out.output
-    summary = json.loads(out.output)["summary"]
+    summary = json.loads(out.stdout)["summary"]
     tables = {}
     for fmt in ("md", "csv", "latex"):
         r = runner.invoke(cli, [*COMPARE, "--format", fmt])

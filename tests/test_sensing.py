@@ -93,18 +93,18 @@ def test_the_key_round_trips_and_reaches_the_command_line(tmp_path):
     runner = CliRunner()
     out = runner.invoke(cli, ["run", "fig5", "--sensing", "range=4", "--sensing", "communication=neighbours", "--json"])
     assert out.exit_code == 0, out.output
-    assert json.loads(out.output)["collisions"] == 0
+    assert json.loads(out.stdout)["collisions"] == 0
     by_param = runner.invoke(cli, ["run", "fig5", "--param", "sensing_range=4", "--param", "communication=neighbours",
                                    "--json"])
     assert by_param.exit_code == 0, by_param.output
-    assert json.loads(by_param.output) | {"planner_ms_per_step": 0} == json.loads(out.output) | {
+    assert json.loads(by_param.stdout) | {"planner_ms_per_step": 0} == json.loads(out.stdout) | {
         "planner_ms_per_step": 0
     }
     bad = runner.invoke(cli, ["run", "fig5", "--sensing", "range=0.2"])
     assert bad.exit_code == 2 and "sensing.range: 0.2 m is below the safe minimum" in bad.output
     bad = runner.invoke(cli, ["run", "fig5", "--sensing", "mode=x"])
     assert bad.exit_code == 2 and "sensing.mode: unknown key" in bad.output
-    listed = json.loads(runner.invoke(cli, ["scenarios", "--json"]).output)
+    listed = json.loads(runner.invoke(cli, ["scenarios", "--json"]).stdout)
     assert all({"sensing_range", "communication"} <= set(r["params"]) for r in listed)
 
 
