@@ -25,14 +25,21 @@ from multiprocessing import Pool
 from encircle.experiments.compare import parse_seeds
 from encircle.experiments.trials import TrialSpec, run_trial
 
+#: Tuning settings: (scenario, its parameters, dynamics).
 SETTINGS = {
-    "open": ("open", {}),
-    "fig5-0": ("fig5", {"obstacles": 0}),
-    "fig5-16": ("fig5", {"obstacles": 16}),
-    "fig5-32": ("fig5", {"obstacles": 32}),
-    "forest-random": ("forest-random", {}),
-    "large-world": ("large-world", {}),
+    "open": ("open", {}, "single"),
+    "fig5-0": ("fig5", {"obstacles": 0}, "single"),
+    "fig5-16": ("fig5", {"obstacles": 16}, "single"),
+    "fig5-32": ("fig5", {"obstacles": 32}, "single"),
+    "forest-random": ("forest-random", {}, "single"),
+    "large-world": ("large-world", {}, "single"),
+    "fig5-16-triple": ("fig5", {"obstacles": 16}, "triple"),
+    "fig5-16-unicycle": ("fig5", {"obstacles": 16}, "unicycle"),
 }
+
+#: The look-ahead of the projected laws (blockade, sh, am, greedy) [s], None for one step:
+#: tuned per dynamics (movers that plan over a horizon want a goal further out).
+LOOKAHEADS = [None, 0.5, 1.0, 2.0, 4.0, 8.0]
 
 #: The score of a trial that does not capture [s] (max_time of every tuning setting).
 MISSED = 120.0
@@ -40,16 +47,21 @@ MISSED = 120.0
 #: Each strategy's search grid; the first point of every axis is the paper's default.
 GRIDS = {
     "blockade": {
-        "lead_max": [2.0, 0.0, 1.0, 4.0],
+        "lead_max": [4.0, 0.0, 1.0, 2.0],
         "spread": [0.0, 0.25, 0.5, 1.0],
         "cell_weight": [0.0, 0.1, 0.3],
-        "escape_weight": [4.0, 0.0, 2.0, 8.0],
+        "escape_weight": [8.0, 0.0, 2.0, 4.0, 16.0],
         "lead_radius": [True, False],
+        "lookahead": LOOKAHEADS,
     },
     "oavc": {"sigma": [2.0, 0.1, 0.125, 0.25, 0.5, 1.0, 4.0]},
-    "sh": {"deviation": [math.pi / 2, math.pi / 4, math.pi / 8, math.pi / 16, 0.0], "gain": [1.0, 2.0, 4.0]},
-    "am": {"lookahead": [None]},  # AM has no gain to tune (only the look-ahead of the projection)
-    "greedy": {"lookahead": [None]},
+    "sh": {
+        "deviation": [math.pi / 2, math.pi / 4, math.pi / 8, math.pi / 16, 0.0],
+        "gain": [1.0, 2.0, 4.0],
+        "lookahead": LOOKAHEADS,
+    },
+    "am": {"lookahead": LOOKAHEADS},  # AM has no gain to tune (only the look-ahead of the projection)
+    "greedy": {"lookahead": LOOKAHEADS},
     "oa-ecbvc": {"shrink_gain": [1.0]},
 }
 
@@ -64,8 +76,11 @@ def points(grid: dict, full: bool = False) -> list[dict]:
 
 
 def _trial(args) -> tuple[bool, float]:
-    strategy, params, scenario, sparams, evader, seed = args
-    m = run_trial(TrialSpec.make(scenario, seed, strategy, evader, scenario_params=sparams, pursuer_params=params))
+    strategy, params, scenario, sparams, dynamics, evader, seed = args
+    spec = TrialSpec.make(
+        scenario, seed, strategy, evader, scenario_params=sparams, pursuer_params=params, dynamics=dynamics
+    )
+    m = run_trial(spec)
     return bool(m["captured"]), float(m["capture_time"]) if m["captured"] else MISSED
 
 
@@ -93,6 +108,7 @@ def main() -> None:
     ap.add_argument("--evaders", default="voronoi-centroid,flee-nearest,gap-seeking,predictive")
     ap.add_argument("--jobs", type=int, default=1, help="worker processes (the table is the same for any)")
     ap.add_argument("--full", action="store_true", help="the whole grid, not one axis at a time")
+    ap.add_argument("--axes", help="vary only these axes (comma-separated), the others at their default")
     ap.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="fix a parameter (after a first round)"
     )
@@ -105,7 +121,8 @@ def main() -> None:
         print(f"## {strategy}: settings {settings}, evaders {evaders}, seeds {args.seeds}")
         best = None
         fixed = {k: _value(v) for k, v in (item.split("=", 1) for item in args.set)}
-        grid = {k: ([fixed[k]] if k in fixed else v) for k, v in GRIDS[strategy].items()}
+        axes = args.axes.split(",") if args.axes else list(GRIDS[strategy])
+        grid = {k: ([fixed[k]] if k in fixed else v if k in axes else v[:1]) for k, v in GRIDS[strategy].items()}
         for params in points(grid, args.full):
             c, n, s = score(strategy, params, settings, evaders, seeds, pool)
             print(f"{params}  captured {c}/{n}  score {s:.2f} s", flush=True)

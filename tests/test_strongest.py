@@ -148,3 +148,26 @@ def test_new_scenarios_are_deterministic_and_large_world_keeps_fig5s_robots():
     big, small = builtin_scenario("large-world", seed=4), builtin_scenario("fig5", seed=4)
     assert np.array_equal(big.pursuers.positions, small.pursuers.positions)
     assert big.world.xmax - big.world.xmin == 100.0 and big.escape == small.escape
+
+
+def test_the_committed_experiment_files_load_and_pair_every_strategy():
+    from pathlib import Path
+
+    from encircle.experiments.spec import load_experiment
+
+    root = Path(__file__).resolve().parents[1] / "experiments"
+    files = sorted(root.rglob("*.yaml"))
+    assert {"strongest.yaml", "strongest-200.yaml"} <= {f.name for f in files}
+    for f in files:
+        assert load_experiment(f).groups, f
+    for name, seeds in (("strongest.yaml", 100), ("strongest-200.yaml", 200)):
+        exp = load_experiment(root / name)
+        trials = list(exp.trials())
+        assert len(trials) == 8 * 4 * seeds * 8  # 8 series, 4 evaders, 8 settings × dynamics
+        # every series meets every evader on the same seeds in every setting
+        cells = {}
+        for t in trials:
+            key = (t.scenario, tuple(sorted(t.scenario_params)), t.dynamics, t.evader)
+            cells.setdefault(key, {}).setdefault((t.pursuers, tuple(sorted(t.pursuer_params))), set()).add(t.seed)
+        for series in cells.values():
+            assert len(series) == 8 and len({frozenset(s) for s in series.values()}) == 1

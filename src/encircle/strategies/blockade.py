@@ -167,10 +167,10 @@ class Blockade(ProjectedPursuer):
 
         shrink_gain: float = 4.0
         min_box_half: float | None = None
-        lead_max: float = 2.0
+        lead_max: float = 4.0
         spread: float = 0.0
         cell_weight: float = 0.0
-        escape_weight: float = 4.0
+        escape_weight: float = 8.0
         lead_radius: bool = True
 
         def __post_init__(self):
