@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry.polygon import signed_distance
+from ..strategies.blockade import window_room
 from ..world.scenario import Scenario
 
 __all__ = ["EscapeRun", "escape_run", "hindsight_time"]
@@ -60,12 +61,7 @@ def escape_run(scenario: Scenario, directions: int = 1440, spacing: float = 0.01
     k, rc, w = v_p / v_e, float(scenario.capture_radius), scenario.escape
     theta = np.arange(directions) * (2.0 * np.pi / directions)
     u = np.column_stack([np.cos(theta), np.sin(theta)])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tx = np.where(u[:, 0] > 0, (w.xmax - e[0]) / u[:, 0], (w.xmin - e[0]) / u[:, 0])
-        ty = np.where(u[:, 1] > 0, (w.ymax - e[1]) / u[:, 1], (w.ymin - e[1]) / u[:, 1])
-    tx[u[:, 0] == 0] = np.inf
-    ty[u[:, 1] == 0] = np.inf
-    length = np.minimum(tx, ty) + v_e * scenario.dt  # one step beyond the window's edge
+    length = window_room(e, u, w) + v_e * scenario.dt  # one step beyond the window's edge
     s = np.arange(0.0, float(length.max()) + spacing, spacing)
     safe = []
     for j in np.argsort(length, kind="stable"):
