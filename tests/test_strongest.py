@@ -171,3 +171,20 @@ def test_the_committed_experiment_files_load_and_pair_every_strategy():
             cells.setdefault(key, {}).setdefault((t.pursuers, tuple(sorted(t.pursuer_params))), set()).add(t.seed)
         for series in cells.values():
             assert len(series) == 8 and len({frozenset(s) for s in series.values()}) == 1
+
+
+def test_the_tuning_search_prints_the_same_table_for_any_number_of_workers():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "strongest_tuning.py"
+    args = [sys.executable, str(script), "sh", "--settings", "open", "--evaders", "voronoi-centroid,gap-seeking",
+            "--seeds", "1000:1003", "--axes", "deviation"]  # fmt: skip
+    one, two = (subprocess.run([*args, "--jobs", j], capture_output=True, text=True, check=True).stdout for j in "12")
+    assert one == two
+    lines = one.strip().splitlines()
+    assert lines[0].startswith("## sh: settings ['open']") and lines[-1].startswith("best sh: {'deviation': ")
+    points = [line for line in lines if "captured" in line]
+    assert len(points) == 5 and all(line.split("captured ")[1].startswith(tuple(f"{k}/6" for k in range(7)))
+                                    for line in points)  # fmt: skip
