@@ -150,10 +150,11 @@ ESCAPE_DIRECTIONS = 72
 
 @register
 class Blockade(ProjectedPursuer):
-    """OA-ECBVC cells with Eq. (15) from the first step, interception and gap blocking."""
+    """Interception bent toward the escape routes each pursuer bounds, E shrinking by
+    Eq. (15) from the first step, every step projected into S_i."""
 
     name = "blockade"
-    summary = "the project's own: shrink E from step one, intercept and block the widest gap, inside S_i"
+    summary = "the project's own: intercept, cut off the straight escape routes, shrink E from step one, inside S_i"
 
     @dataclass(frozen=True)
     class Params(ProjectedPursuer.Params):
