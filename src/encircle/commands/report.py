@@ -13,8 +13,7 @@ __all__ = ["command"]
     "report",
     epilog=examples(
         "encircle report results.sqlite --out report",
-        "encircle report results.sqlite --out report --format pdf",
-        "encircle report strongest.sqlite --out report --reference blockade",
+        "encircle report strongest.sqlite --out report --reference blockade --format pdf",
     ),
 )
 @click.argument("db", type=click.Path(dir_okay=False))
