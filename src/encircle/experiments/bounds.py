@@ -13,9 +13,10 @@
 The escape certificate: with k = v_p / v_e, a run y(s) = p_e + s·u (s ∈ [0, L], L the
 distance to just outside the window) is safe when
 
-    ‖p_i − y‖ − r_c  >  k · ‖y − p_e‖      at every sampled point y, for every pursuer i,
+    ‖p_i − y‖ − r_c  >  k · ‖y − p_e‖      at every point y of the run, for every pursuer i,
 
-and every point keeps more than r_e from every obstacle. A pursuer would have to cover
+that is, every pursuer's dominance radius along u (``strategies.blockade.dominance_radii``)
+lies beyond L, and every point keeps more than r_e from every obstacle. A pursuer would have to cover
 ‖p_i − y‖ − r_c by the time the evader is at y, at speed v_p; obstacles only slow it
 further. Every point of the run is also nearer the evader than any pursuer can be by
 then, so it stays inside the evader's own Voronoi cell and an evader confined to that
@@ -30,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry.polygon import signed_distance
-from ..strategies.blockade import window_room
+from ..strategies.blockade import dominance_radii, window_room
 from ..world.scenario import Scenario
 
 __all__ = ["EscapeRun", "escape_run", "hindsight_time"]
@@ -48,29 +49,27 @@ class EscapeRun:
 
 def escape_run(scenario: Scenario, directions: int = 1440, spacing: float = 0.01) -> EscapeRun | None:
     """The shortest certified straight escape of the scenario's start (module docstring),
-    or None. Directions every 360°/``directions``, points every ``spacing`` [m] (the
-    obstacle clearance is checked with that spacing as margin). One evader, an escape
+    or None. Directions every 360°/``directions``; the obstacle clearance is checked at
+    points every ``spacing`` [m], with that spacing as margin. One evader, an escape
     window and v_p > v_e are required (ValueError otherwise)."""
     if scenario.escape is None or scenario.evader.size != 1:
         raise ValueError(f"{scenario.name}: an escape bound needs one evader and an escape window")
     v_p, v_e = float(scenario.pursuers.max_speed), float(scenario.evader.max_speed)
     if not v_p > v_e > 0:
         raise ValueError(f"{scenario.name}: an escape bound needs pursuers faster than the evader")
-    P = scenario.pursuers.positions
     e = scenario.evader.positions[0]
-    k, rc, w = v_p / v_e, float(scenario.capture_radius), scenario.escape
     theta = np.arange(directions) * (2.0 * np.pi / directions)
     u = np.column_stack([np.cos(theta), np.sin(theta)])
-    length = window_room(e, u, w) + v_e * scenario.dt  # one step beyond the window's edge
-    s = np.arange(0.0, float(length.max()) + spacing, spacing)
-    safe = []
-    for j in np.argsort(length, kind="stable"):
-        y = e[None, :] + s[s <= length[j], None] * u[j][None, :]
-        d = np.hypot(y[:, None, 0] - P[None, :, 0], y[:, None, 1] - P[None, :, 1]).min(axis=1)
-        if np.all(d - rc > k * np.hypot(*(y - e).T)):
-            safe.append((j, y))
+    length = window_room(e, u, scenario.escape) + v_e * scenario.dt  # one step beyond the window's edge
+    # ‖p_i − y‖ − r_c − k‖y − p_e‖ falls strictly along a run (k > 1), so the condition holds
+    # on the whole run exactly when every pursuer's dominance radius lies beyond its end
+    rho = dominance_radii(scenario.pursuers.positions, e, v_p / v_e, float(scenario.capture_radius), u)
+    reach = rho.min(axis=0)
     r_e = float(scenario.evader.radii[0])
-    for j, y in safe:
+    for j in np.argsort(length, kind="stable"):
+        if not reach[j] > length[j]:
+            continue
+        y = e[None, :] + np.arange(0.0, length[j] + 1e-12, spacing)[:, None] * u[j][None, :]
         if all(signed_distance(o, q) > r_e + spacing for o in scenario.obstacles for q in y):
             return EscapeRun(u[j].copy(), float(length[j]), e + length[j] * u[j])
     return None
