@@ -27,6 +27,7 @@ import numpy as np
 import encircle
 from encircle.experiments.bounds import hindsight_time
 from encircle.experiments.compare import parse_seeds
+from encircle.settings import parse_items
 from encircle.world import load_scenario
 
 
@@ -40,14 +41,9 @@ def main() -> None:
     args = ap.parse_args()
     scenario_params: dict = {}
     strategy_params: dict[str, dict] = {}
-    for item in args.param:
-        key, value = item.split("=", 1)
-        number = float(value) if value.replace(".", "", 1).lstrip("-").isdigit() else value
-        if "." in key:
-            name, sub = key.split(".", 1)
-            strategy_params.setdefault(name, {})[sub] = number
-        else:
-            scenario_params[key] = int(number) if isinstance(number, float) and number.is_integer() else number
+    for key, value in parse_items(args.param, "--param").items():
+        name, _, sub = key.rpartition(".")
+        (strategy_params.setdefault(name, {}) if name else scenario_params)[sub] = value
     seeds = parse_seeds(args.seeds)
     print(f"{args.scenario} {scenario_params} evader {args.evader}, seeds {args.seeds}")
     print("| strategy | captured | Σ t_c [s] | Σ t_lb [s] | Σ t_c / Σ t_lb | mean t_c / t_lb |")

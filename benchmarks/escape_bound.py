@@ -22,6 +22,7 @@ from collections import defaultdict
 
 from encircle.experiments.bounds import escape_run
 from encircle.experiments.compare import parse_seeds
+from encircle.settings import parse_items
 from encircle.world import load_scenario
 
 
@@ -32,10 +33,7 @@ def main() -> None:
     ap.add_argument("--seeds", default="0:100")
     ap.add_argument("--db", help="a results database whose losses to split (trials of this scenario)")
     args = ap.parse_args()
-    params = {}
-    for item in args.param:
-        key, value = item.split("=", 1)
-        params[key] = int(value) if value.lstrip("-").isdigit() else value
+    params = parse_items(args.param, "--param")
     seeds = parse_seeds(args.seeds)
     flags = {seed: escape_run(load_scenario(args.scenario, seed=seed, **params)) is not None for seed in seeds}
     n_esc = sum(flags.values())

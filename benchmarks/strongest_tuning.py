@@ -24,6 +24,7 @@ from multiprocessing import Pool
 
 from encircle.experiments.compare import parse_seeds
 from encircle.experiments.trials import TrialSpec, run_trial
+from encircle.settings import parse_items
 
 #: Tuning settings: (scenario, its parameters, dynamics).
 SETTINGS = {
@@ -92,14 +93,6 @@ def score(strategy: str, params: dict, settings: list[str], evaders: list[str], 
     return sum(c for c, _ in results), len(results), sum(t for _, t in results) / len(results)
 
 
-def _value(text: str):
-    """A --set value: true/false, a number, or None."""
-    lowered = text.strip().lower()
-    if lowered in ("true", "false"):
-        return lowered == "true"
-    return None if lowered == "none" else float(text)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("strategies", nargs="+", choices=sorted(GRIDS))
@@ -116,11 +109,11 @@ def main() -> None:
     seeds = parse_seeds(args.seeds)
     settings = args.settings.split(",")
     evaders = args.evaders.split(",")
+    fixed = parse_items(args.set, "--set")
     pool = Pool(args.jobs) if args.jobs > 1 else None
     for strategy in args.strategies:
         print(f"## {strategy}: settings {settings}, evaders {evaders}, seeds {args.seeds}")
         best = None
-        fixed = {k: _value(v) for k, v in (item.split("=", 1) for item in args.set)}
         axes = args.axes.split(",") if args.axes else list(GRIDS[strategy])
         grid = {k: ([fixed[k]] if k in fixed else v if k in axes else v[:1]) for k, v in GRIDS[strategy].items()}
         for params in points(grid, args.full):
