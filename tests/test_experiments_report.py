@@ -253,6 +253,7 @@ def test_the_matrix_pairs_every_cell_with_the_reference_by_seed(tmp_path):
             assert r["ratio_lo"] <= r["tc_ratio"] <= r["ratio_hi"]
             checked += 1
     assert checked >= 4, "the fixture should pair some captures"
+    assert plot_evader_matrix(table).axes[0].get_title().endswith("(×: Σt_c / Σt_c of greedy)")
     out = tmp_path / "report"
     result = CliRunner().invoke(cli, ["report", str(db), "--out", str(out), "--reference", "greedy"])
     assert result.exit_code == 0, result.output

@@ -198,7 +198,7 @@ class Blockade(ProjectedPursuer):
         self._shrink = self.params.shrink_gain * self._speed * self._dt
         self.half = eq8_half(sc.pursuers.positions, sc.evader.positions[0])
         self._last_evader: np.ndarray | None = None
-        self._ratio = self._speed / float(sc.evader.max_speed) if sc.evader.max_speed > 0 else math.inf
+        self._ratio = self._speed / float(sc.evader.max_speed)  # a scenario's speeds are positive
         self._window = sc.escape or sc.world
         self._capture = float(sc.capture_radius)
         theta = np.arange(ESCAPE_DIRECTIONS) * (2.0 * math.pi / ESCAPE_DIRECTIONS)

@@ -168,12 +168,11 @@ def plot_evader_matrix(table, axes=None):
         ax.set_xticks(range(len(evaders)), [e if len(e) <= 24 else e[:21] + "..." for e in evaders],
                       fontsize="small", rotation=20, ha="right")  # fmt: skip
         ax.set_yticks(range(len(pursuers)), pursuers, fontsize="small")
-        ax.set_title(setting, fontsize="small")
+        ref = next((r.get("reference") for r in table if r["setting"] == setting), None)
+        ax.set_title(setting + (f" (×: Σt_c / Σt_c of {ref})" if ref else ""), fontsize="small")
     if image is not None:
         axes[0].figure.colorbar(image, ax=list(axes), label="capture rate", shrink=0.8)
-    ref = table[0].get("reference") if table else None
-    ratio = f", ×Σt_c / Σt_c of {ref}" if ref else ""
-    axes[0].figure.suptitle(f"Pursuers × evaders: capture rate, mean t_c{ratio}")
+    axes[0].figure.suptitle("Pursuers × evaders: capture rate, mean t_c, paired t_c ratio")
     return axes[0].figure
 
 
