@@ -225,18 +225,18 @@ class Blockade(ProjectedPursuer):
             g = -escape_gradient(p, e, self._ratio, self._capture, self._u, room)
             gn = np.hypot(g[:, 0], g[:, 1])
             aim += self.params.escape_weight * np.where(gn[:, None] > 0.0, g / np.maximum(gn, 1e-300)[:, None], 0.0)
-        beta = np.clip(self.params.spread * 0.5 * gap_turns(p, e), -math.pi / 2, math.pi / 2)
-        c, s = np.cos(beta), np.sin(beta)
-        heading = np.column_stack([c * aim[:, 0] - s * aim[:, 1], s * aim[:, 0] + c * aim[:, 1]])
+        heading = aim
+        if self.params.spread > 0.0:
+            beta = np.clip(self.params.spread * 0.5 * gap_turns(p, e), -math.pi / 2, math.pi / 2)
+            c, s = np.cos(beta), np.sin(beta)
+            heading = np.column_stack([c * aim[:, 0] - s * aim[:, 1], s * aim[:, 0] + c * aim[:, 1]])
         w = self.params.cell_weight
-        if w > 0.0:
+        if w > 0.0:  # E (Eq. 15) is only read here, and cell_weight is fixed for the trial
             _, goals, _ = pursuer_cells_kernel(p, self._radii, e, self._box(obs), self._obstacles)
             to_cell = goals - p
             norm = np.hypot(to_cell[:, 0], to_cell[:, 1])
             to_cell = np.where(norm[:, None] > 1e-12, to_cell / np.maximum(norm, 1e-12)[:, None], 0.0)
             heading = (1.0 - w) * heading + w * to_cell
-        else:
-            self._box(obs)  # keep E's Eq. (15) recursion current
         norm = np.hypot(heading[:, 0], heading[:, 1])
         heading /= np.maximum(norm, 1e-12)[:, None]
         # Near the goal the step ends at the intercept point, not beyond it.
