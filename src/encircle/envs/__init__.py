@@ -1,8 +1,10 @@
 """Reinforcement-learning environments (optional extra ``encircle[rl]``).
 
-- :func:`parallel_env` / :class:`EncircleParallelEnv`: PettingZoo ``ParallelEnv``, any
-  subset of the robots learning (:mod:`.parallel`); :mod:`.pursuit_v0` is the same in
-  PettingZoo's module convention (``env()``, ``raw_env()``, ``parallel_env()``);
+- PettingZoo's module convention, one module per task, each with ``env()``,
+  ``raw_env()`` (AEC) and ``parallel_env()``: :mod:`.evasion_v0` (the evader learns),
+  :mod:`.pursuit_v0` (the pursuers learn), :mod:`.pursuit_evasion_v0` (any subset);
+- :func:`parallel_env` / :class:`EncircleParallelEnv`: the PettingZoo ``ParallelEnv``
+  they build, any subset of the robots learning (:mod:`.parallel`);
 - :class:`EvaderEnv`: Gymnasium, one learning evader against OA-ECBVC pursuers,
   registered as ``encircle/Evader-v0`` (:mod:`.gym_evader`);
 - :class:`PursuitEnv`: Gymnasium, one agent drives the pursuer team against a strategy
@@ -11,6 +13,11 @@
   ids) and :class:`BatchedParallelEnv`: B sub-environments with autoreset (:mod:`.vector`);
 - :class:`PursuitGame`: the rules all adapt (:mod:`.game`), with the observation,
   action, reward and state reference.
+
+Importing this package registers the two Gymnasium ids. Gymnasium 1.x loads no
+plug-ins (its entry-point discovery was removed in 1.0), so in a fresh interpreter name
+the module in the id, ``gymnasium.make("encircle.envs:encircle/Pursuit-v0")``, which
+imports it, or ``import encircle.envs`` first.
 """
 
 from __future__ import annotations

@@ -99,9 +99,12 @@ __all__ = [
     "EnvConfig",
     "PursuitGame",
     "Rewards",
+    "checked_config",
+    "episode_scenario",
     "global_state",
     "observations",
     "obstacle_state",
+    "pursuer_names",
     "robot_names",
     "step_rewards",
     "time_left",
@@ -282,6 +285,28 @@ def robot_names(n_pursuers: int) -> list[str]:
     return [f"pursuer_{i}" for i in range(n_pursuers)] + [EVADER]
 
 
+def episode_scenario(spec: Scenario | str, config: EnvConfig, seed: int) -> Scenario:
+    """The scenario of the episode seeded ``seed``: ``spec`` itself, or the built-in name
+    or file ``spec`` loaded with ``seed`` and ``config.scenario_params``."""
+    if isinstance(spec, Scenario):
+        return spec
+    return load_scenario(spec, seed=seed, **config.scenario_params)
+
+
+def checked_config(config: EnvConfig | None) -> EnvConfig:
+    """``config``, or the defaults for None; anything else is an :class:`InputError`."""
+    if config is None:
+        return EnvConfig()
+    if not isinstance(config, EnvConfig):
+        raise InputError(f"config: expected an EnvConfig or None, got {type(config).__name__} {config!r}")
+    return config
+
+
+def pursuer_names(scenario: Scenario | str = "forest", config: EnvConfig | None = None) -> list[str]:
+    """``pursuer_0`` … ``pursuer_{n-1}`` of ``scenario`` (its episode of seed 0)."""
+    return robot_names(episode_scenario(scenario, checked_config(config), 0).pursuers.size)[:-1]
+
+
 class PursuitGame:
     """One team of pursuers, one evader, some of them learners; the rules of a step.
 
@@ -294,7 +319,7 @@ class PursuitGame:
 
     def __init__(self, scenario: Scenario | str = "forest", learners=(EVADER,), config: EnvConfig | None = None):
         self.spec = scenario
-        self.config = config or EnvConfig()
+        self.config = checked_config(config)
         self.scenario = self._load(0)
         self.names = robot_names(self.scenario.pursuers.size)
         learners = list(learners)
@@ -315,9 +340,7 @@ class PursuitGame:
 
     # -- set-up -------------------------------------------------------------------------
     def _load(self, seed: int) -> Scenario:
-        if isinstance(self.spec, Scenario):
-            return self.spec
-        return load_scenario(self.spec, seed=seed, **self.config.scenario_params)
+        return episode_scenario(self.spec, self.config, seed)
 
     def _strategy(self, side: str) -> Strategy:
         cfg = self.config
@@ -580,6 +603,20 @@ class PursuitGame:
         """The episode so far as a :class:`~encircle.Trajectory` (for ``compute_metrics``)."""
         meta = {"pursuers": self.p_strategy.name, "evader": self.e_strategy.name, "learners": self.learners}
         return self.world.trajectory(meta)
+
+    def drivers(self) -> tuple[str, str]:
+        """Who drives each side, (pursuers, evader), as titles name them: the side's
+        strategy, ``learned pursuers`` / ``learned evader``, or for some learning pursuers
+        ``oa-ecbvc + learned pursuer_0, pursuer_3`` (after :meth:`reset`)."""
+        learning = [n for n in self.learners if n != EVADER]
+        if not learning:
+            pursuers = self.p_strategy.name
+        elif len(learning) == len(self.names) - 1:
+            pursuers = "learned pursuers"
+        else:
+            pursuers = f"{self.p_strategy.name} + learned {', '.join(learning)}"
+        evader = "learned evader" if EVADER in self.learners else self.e_strategy.name
+        return pursuers, evader
 
     def cells(self) -> tuple[np.ndarray, ...]:
         """The current plans' cells (n + 1 arrays (k, 2)), for drawing."""

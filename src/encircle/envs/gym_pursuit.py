@@ -24,7 +24,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..errors import InputError
-from .game import EnvConfig, PursuitGame, robot_names
+from .game import EnvConfig, PursuitGame, pursuer_names
 from .gym_evader import check_render_mode
 from .render import RenderedGame
 from .spaces import Scaling
@@ -55,8 +55,7 @@ class PursuitEnv(RenderedGame, gymnasium.Env):
 
     def __init__(self, scenario="forest", config: EnvConfig | None = None, render_mode: str | None = None):
         check_render_mode(render_mode)
-        probe = PursuitGame(scenario, (), config)
-        self.pursuers = robot_names(probe.scenario.pursuers.size)[:-1]
+        self.pursuers = pursuer_names(scenario, config)
         self.game = PursuitGame(scenario, self.pursuers, config)
         self.render_mode = render_mode
         self.scaling = Scaling(self.game)

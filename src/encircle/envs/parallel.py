@@ -5,7 +5,10 @@
 >>> observations, infos = env.reset(seed=0)                             # doctest: +SKIP
 
 The agents are the learners only (``possible_agents``); the other robots are part of the
-environment and follow their strategies. Observations, actions and rewards are
+environment and follow their strategies. The task the learners make is the env's name,
+``metadata["name"]``, and the module that builds it in PettingZoo's convention
+(:func:`task_name`): ``evasion_v0`` (the evader learns), ``pursuit_v0`` (the pursuer
+team learns) or ``pursuit_evasion_v0`` (any other subset). Observations, actions and rewards are
 documented in :mod:`encircle.envs.game`. ``reset(seed=s)`` fixes the episode (the
 scenario's random layout and every strategy's generator, as ``simulate(seed=s)``);
 ``reset()`` without a seed draws the next episode's seed from a generator seeded by the
@@ -23,20 +26,34 @@ from typing import ClassVar
 
 import numpy as np
 from gymnasium import spaces
-from pettingzoo import ParallelEnv
+from pettingzoo import AECEnv, ParallelEnv
+from pettingzoo.utils import wrappers
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 
 from .game import EVADER, EnvConfig, PursuitGame
 from .render import RenderedGame
 from .spaces import Scaling
 
-__all__ = ["EncircleParallelEnv", "parallel_env"]
+__all__ = ["EncircleParallelEnv", "parallel_env", "standard_aec", "task_name", "unwrapped_aec"]
+
+
+def task_name(learners, names) -> str:
+    """The task ``learners`` make among robots ``names`` (pursuers, then the evader): the
+    name of its PettingZoo module, ``evasion_v0``, ``pursuit_v0`` or ``pursuit_evasion_v0``."""
+    learning, pursuers = set(learners), set(names[:-1])
+    if learning == {EVADER}:
+        return "evasion_v0"
+    if learning == pursuers:
+        return "pursuit_v0"
+    return "pursuit_evasion_v0"
 
 
 class EncircleParallelEnv(RenderedGame, ParallelEnv):
-    """Pursuers and an evader; the ``learners`` act, everyone else follows its strategy."""
+    """Pursuers and an evader; the ``learners`` act, everyone else follows its strategy.
+    ``metadata["name"]`` is the task's (:func:`task_name`)."""
 
     metadata: ClassVar[dict] = {
-        "name": "encircle_v0",
+        "name": "pursuit_evasion_v0",
         "render_modes": ["rgb_array"],
         "render_fps": 10,
         "is_parallelizable": True,
@@ -49,6 +66,7 @@ class EncircleParallelEnv(RenderedGame, ParallelEnv):
             raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         self.game = PursuitGame(scenario, learners, config)
         self.possible_agents = list(self.game.learners)
+        self.metadata = {**type(self).metadata, "name": task_name(self.game.learners, self.game.names)}
         self.agents: list[str] = []
         self.render_mode = render_mode
         self._seeds = np.random.default_rng()
@@ -101,6 +119,20 @@ class EncircleParallelEnv(RenderedGame, ParallelEnv):
 
 def parallel_env(
     scenario="forest", learners=(EVADER,), config: EnvConfig | None = None, render_mode: str | None = None
-):
-    """Build an :class:`EncircleParallelEnv` (the PettingZoo convention's factory)."""
+) -> EncircleParallelEnv:
+    """Build an :class:`EncircleParallelEnv` with any subset of the robots learning (the
+    task modules :mod:`.evasion_v0`, :mod:`.pursuit_v0` and :mod:`.pursuit_evasion_v0`
+    build the same env for a named task)."""
     return EncircleParallelEnv(scenario, learners, config, render_mode)
+
+
+def unwrapped_aec(env: EncircleParallelEnv) -> AECEnv:
+    """The AEC form of ``env`` (PettingZoo's ``parallel_to_aec_wrapper``: the agents act in
+    turn, the game steps once every agent has acted): a task module's ``raw_env``."""
+    return parallel_to_aec_wrapper(env)
+
+
+def standard_aec(env: EncircleParallelEnv) -> AECEnv:
+    """:func:`unwrapped_aec` in PettingZoo's standard wrappers (out-of-bounds actions
+    clipped to the space, calls in the right order): a task module's ``env``."""
+    return wrappers.OrderEnforcingWrapper(wrappers.ClipOutOfBoundsWrapper(unwrapped_aec(env)))

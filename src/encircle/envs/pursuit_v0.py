@@ -1,40 +1,50 @@
-"""The pursuit–evasion game in PettingZoo's module convention.
+"""Pursuit: the pursuer team learns against a strategy evader, in PettingZoo's module convention.
 
 >>> from encircle.envs import pursuit_v0
->>> env = pursuit_v0.parallel_env(scenario="forest", learners=["pursuer_0", "evader_0"])  # doctest: +SKIP
->>> aec = pursuit_v0.env(scenario="forest")                                             # doctest: +SKIP
+>>> env = pursuit_v0.parallel_env(scenario="forest")
+>>> env.possible_agents, env.metadata["name"]
+(['pursuer_0', 'pursuer_1', ..., 'pursuer_6'], 'pursuit_v0')
 
-- :func:`parallel_env`: the :class:`~encircle.envs.parallel.EncircleParallelEnv`;
-- :func:`raw_env`: its AEC form (``pettingzoo.utils.conversions.parallel_to_aec_wrapper``:
-  the agents act in turn, the game steps once every agent has acted);
-- :func:`env`: the AEC form in PettingZoo's standard wrappers (out-of-bounds actions
-  clipped to the space, calls in the right order).
-
-Arguments as :class:`~encircle.envs.parallel.EncircleParallelEnv`: scenario, learners,
-config, render_mode.
+The agents are every pursuer of the scenario, ``pursuer_0`` … ``pursuer_{n-1}``; the
+evader follows ``config.evader`` (the scenario's, else ``voronoi-centroid``).
+``metadata["name"]`` is ``pursuit_v0``. Observations, actions and rewards:
+:mod:`encircle.envs.game`; the env: :class:`~encircle.envs.parallel.EncircleParallelEnv`.
+The evader learning is :mod:`.evasion_v0`, any other subset :mod:`.pursuit_evasion_v0`.
 """
 
 from __future__ import annotations
 
-from pettingzoo.utils import wrappers
-from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo import AECEnv
 
-from .parallel import EncircleParallelEnv
-from .parallel import parallel_env as _parallel_env
+from ..world.scenario import Scenario
+from .game import EnvConfig, pursuer_names
+from .parallel import EncircleParallelEnv, standard_aec, unwrapped_aec
 
 __all__ = ["env", "parallel_env", "raw_env"]
 
 
-def parallel_env(*args, **kwargs) -> EncircleParallelEnv:
-    """The ParallelEnv (arguments of :class:`~encircle.envs.parallel.EncircleParallelEnv`)."""
-    return _parallel_env(*args, **kwargs)
+def parallel_env(
+    scenario: Scenario | str = "forest", config: EnvConfig | None = None, render_mode: str | None = None
+) -> EncircleParallelEnv:
+    """The ParallelEnv whose agents are the pursuers.
+
+    Parameters
+    ----------
+    scenario : a built-in scenario's name, a scenario file, or a :class:`~encircle.Scenario`.
+    config : :class:`~encircle.envs.EnvConfig` (None: the defaults).
+    render_mode : None or ``"rgb_array"`` ((H, W, 3) uint8 frames).
+    """
+    return EncircleParallelEnv(scenario, pursuer_names(scenario, config), config, render_mode)
 
 
-def raw_env(*args, **kwargs):
-    """The AEC environment, unwrapped."""
-    return parallel_to_aec_wrapper(parallel_env(*args, **kwargs))
+def raw_env(
+    scenario: Scenario | str = "forest", config: EnvConfig | None = None, render_mode: str | None = None
+) -> AECEnv:
+    """The AEC form of :func:`parallel_env` (same parameters), unwrapped."""
+    return unwrapped_aec(parallel_env(scenario, config, render_mode))
 
 
-def env(*args, **kwargs):
-    """The AEC environment in PettingZoo's standard wrappers."""
-    return wrappers.OrderEnforcingWrapper(wrappers.ClipOutOfBoundsWrapper(raw_env(*args, **kwargs)))
+def env(scenario: Scenario | str = "forest", config: EnvConfig | None = None, render_mode: str | None = None) -> AECEnv:
+    """The AEC form of :func:`parallel_env` (same parameters) in PettingZoo's standard
+    wrappers: out-of-bounds actions clipped, calls in the right order."""
+    return standard_aec(parallel_env(scenario, config, render_mode))

@@ -2,7 +2,8 @@
 
 The frames are drawn by :class:`encircle.viz.animate.SceneCanvas`, the canvas the MP4
 and GIF animations use: the static scene (obstacles, world box, axes, title) is drawn
-once per layout and every frame only redraws the moving artists — the current cells,
+once per layout (the title names who drives each side: a strategy, or the learner, e.g.
+``forest: learned pursuers vs voronoi-centroid``) and every frame only redraws the moving artists — the current cells,
 box E, hull, the last 4 s of trails, the robots, a time and phase label, and the capture
 ring once captured. A new canvas is made only when an episode's layout (obstacles,
 world box) differs from the last one's. ``python benchmarks/render.py`` times a frame
@@ -46,7 +47,7 @@ class Renderer:
         start = np.vstack([game.pursuers, game.evader[None, :]])
         lo = np.minimum(start.min(axis=0), (w.xmin, w.ymin)) - self.pad
         hi = np.maximum(start.max(axis=0), (w.xmax, w.ymax)) + self.pad
-        title = scene_title(sc, game.p_strategy.name, game.e_strategy.name, game.world.scenario.dynamics)
+        title = scene_title(sc, *game.drivers(), game.world.scenario.dynamics)
         self.canvas = SceneCanvas(sc, (lo[0], lo[1], hi[0], hi[1]), title, size=self.size, dpi=self.dpi)
         return self.canvas
 

@@ -78,7 +78,7 @@ from gymnasium.vector.utils import batch_space
 
 from ..errors import InputError
 from ..sim.loop import OUTCOMES
-from .game import CAPTURED, ESCAPED, EVADER, EnvConfig, PursuitGame, robot_names
+from .game import CAPTURED, ESCAPED, EVADER, EnvConfig, PursuitGame, pursuer_names
 from .gym_pursuit import team_reward, team_spaces
 from .spaces import Scaling
 
@@ -405,8 +405,7 @@ class PursuitVectorEnv(_GymVector):
         render_mode: str | None = None,
         backend="auto",
     ):
-        n = PursuitGame(scenario, (), config).scenario.pursuers.size
-        pursuers = robot_names(n)[:-1]
+        pursuers = pursuer_names(scenario, config)
         super().__init__(num_envs, scenario, pursuers, config, autoreset_mode, render_mode, backend)
         self.single_observation_space, self.single_action_space = team_spaces(self.vector.scaling, pursuers)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
