@@ -109,6 +109,54 @@ def test_every_message_type_encodes_as_an_independent_ros2_encoder_does():
 
 
 # -- shapes in and out ------------------------------------------------------------------------
+def test_odometry_in_a_declared_odom_frame_maps_into_the_world_frame():
+    """A robot's odom-frame pose with a declared origin (x0, y0, yaw0) is the rigid
+    transform of it; a pose in an odom frame without one, or in another robot's odom
+    frame name, is refused naming the topic and the option."""
+    from encircle.ros.robot_io import PoseFrames
+
+    x0, y0, yaw0 = 2.0, -1.0, math.pi / 2
+    frames = PoseFrames("world", "odom", {"tb3_1": (x0, y0, yaw0)})
+    x, y, heading, stamp = frames.world_pose(msg.odometry(1.0, 0.5, 4.0, "odom", 0.25), "tb3_1", "rt/tb3_1/odom")
+    # A quarter turn: the odom x axis is the world's +y, its y axis the world's -x.
+    assert (x, y) == pytest.approx((x0 - 0.5, y0 + 1.0), abs=1e-12) and stamp == 4.0
+    assert heading == pytest.approx(0.25 + math.pi / 2, abs=1e-12)
+    assert frames.world_pose(msg.pose_stamped(1.0, 0.5, 4.0, "world", 0.25), "tb3_1", "rt/x")[:3] == pytest.approx(
+        (1.0, 0.5, 0.25), abs=1e-15
+    )
+    turned = PoseFrames("world", "odom", {"tb3_1": (0.0, 0.0, 3.0)})
+    assert turned.world_pose(msg.odometry(0, 0, 0, "odom", 3.0), "tb3_1", "rt/t")[2] == pytest.approx(6.0 - 2 * math.pi)
+    with pytest.raises(FrameError, match=r"^/tb3_2/odom: pose in frame 'odom', expected .*--odom-origin"):
+        frames.world_pose(msg.odometry(0, 0, 0, "odom"), "tb3_2", "rt/tb3_2/odom")
+    with pytest.raises(FrameError, match=r"^/tb3_1/odom: pose in frame 'map'"):
+        frames.world_pose(msg.odometry(0, 0, 0, "map"), "tb3_1", "rt/tb3_1/odom")
+    prefixed = PoseFrames("world", "{robot}/odom", {"tb3_1": (x0, y0, 0.0)})
+    assert prefixed.world_pose(msg.odometry(1, 1, 0, "tb3_1/odom"), "tb3_1", "rt/a")[:2] == (x0 + 1, y0 + 1)
+    with pytest.raises(FrameError, match="'odom'"):
+        prefixed.world_pose(msg.odometry(1, 1, 0, "odom"), "tb3_1", "rt/a")
+
+
+def test_odom_origin_options_are_parsed_and_bad_ones_refused(tmp_path):
+    from click.testing import CliRunner
+
+    from encircle.cli import cli
+    from encircle.commands.ros import _odom_origins
+
+    sc = encircle.load_scenario("tunnel")
+    names = [f"r{i}" for i in range(sc.pursuers.size + 1)]
+    starts = np.vstack([sc.pursuers.positions, sc.evader.positions])
+    every = _odom_origins(["start"], names, sc)
+    assert list(every) == names and all(every[n] == (*starts[i], 0.0) for i, n in enumerate(names))
+    some = _odom_origins(["r1=0.5, -2, 1.5", "r0=start"], names, sc)
+    assert some == {"r1": (0.5, -2.0, 1.5), "r0": (*starts[0], 0.0)}
+    runner = CliRunner()
+    base = ["ros", "node", "tunnel", "--robot", "pursuer_0", "--odom-origin"]
+    for bad, needle in [("pursuer_9=1,2,3", "pursuer_9"), ("1,2,3", "expected ROBOT=X,Y,YAW"),
+                        ("pursuer_1=1,2", "X,Y,YAW"), ("pursuer_1=1,b,0", "--odom-origin pursuer_1=1,b,0")]:  # fmt: skip
+        result = runner.invoke(cli, [*base, bad])
+        assert result.exit_code == 2 and needle in result.output and "Traceback" not in result.output, bad
+
+
 def test_poses_in_either_type_and_the_frame_check():
     for m in (msg.pose_stamped(1.0, 2.0, 3.5, "world", 0.5), msg.odometry(1.0, 2.0, 3.5, "world", 0.5)):
         x, y, heading, stamp = planar_pose(m)
@@ -203,13 +251,13 @@ class _Robots:
         self.commands = DataReader(dp, Topic(dp, cmd_topic, cmd_kind, qos=qos), qos=every)
         self.got: list = []
 
-    def publish(self, X, heading=0.0, skip=()):
+    def publish(self, X, heading=0.0, skip=(), frame="world"):
         """Every robot's pose but those in ``skip``, stamped a minute ahead: fresh by their
         stamps, so only their arrival ages them (and the plans equal fresh ones)."""
         make = msg.odometry if self.kind is msg.Odometry else msg.pose_stamped
         for i, (w, p) in enumerate(zip(self.writers, X)):
             if i not in skip:
-                w.write(make(p[0], p[1], time.time() + 60.0, "world", heading))
+                w.write(make(p[0], p[1], time.time() + 60.0, frame, heading))
 
     def take(self):
         new = [c for c in self.commands.take(1000) if isinstance(c, msg.Twist | msg.TwistStamped)]
@@ -451,7 +499,121 @@ def test_scene_markers_draw_box_hull_and_obstacles():
     assert "box" not in [m.ns for m in scene_markers(1.0, sc, sc.pursuers.positions).markers]
 
 
-def test_the_launch_file_parses_and_passes_only_options_the_node_has():
+def _launch_commands(monkeypatch, **arguments):
+    """The `encircle ros node` command lines docs/encircle.launch.py gives for its
+    defaults updated by ``arguments``, run with stand-ins for ROS 2's ``launch`` package
+    (not installed here) that record what the file declares and starts."""
+    import importlib.util
+    import types
+    from pathlib import Path
+
+    class Declared:
+        def __init__(self, name, default_value, description):
+            self.name, self.default = name, default_value
+
+    class Opaque:
+        def __init__(self, function):
+            self.function = function
+
+    class Process:
+        def __init__(self, cmd, **kwargs):
+            self.cmd = cmd
+
+    class Configuration:
+        def __init__(self, name):
+            self.name = name
+
+        def perform(self, context):
+            return context[self.name]
+
+    stand_ins = {
+        "launch": {"LaunchDescription": list},
+        "launch.actions": {"DeclareLaunchArgument": Declared, "ExecuteProcess": Process, "OpaqueFunction": Opaque},
+        "launch.substitutions": {"LaunchConfiguration": Configuration},
+    }
+    for name, attributes in stand_ins.items():
+        monkeypatch.setitem(sys.modules, name, types.SimpleNamespace(**attributes))
+    path = Path(__file__).resolve().parents[1] / "docs" / "encircle.launch.py"
+    spec = importlib.util.spec_from_file_location("encircle_launch_file", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    entities = module.generate_launch_description()
+    context = {e.name: e.default for e in entities if isinstance(e, Declared)}
+    assert set(arguments) <= set(context), set(arguments) - set(context)
+    (opaque,) = [e for e in entities if isinstance(e, Opaque)]
+    return [p.cmd for p in opaque.function(context | arguments)]
+
+
+def test_the_launch_files_defaults_take_a_stock_turtlebots_odometry(loopback, monkeypatch, tmp_path):
+    """`ros2 launch docs/encircle.launch.py` with its defaults, on stand-in TurtleBots that
+    publish nav_msgs/Odometry on /<robot>/odom in frame `odom` from where they started:
+    the node (a real `encircle ros node` process with the launch file's command line)
+    accepts it, drives the base with the commands of the world-frame positions (start +
+    odometry), and a stop message ends it with a zero command."""
+    import dataclasses
+    import json
+
+    sc = dataclasses.replace(encircle.load_scenario("tunnel"), dynamics="unicycle")
+    arena = tmp_path / "arena.json"
+    arena.write_text(json.dumps(sc.to_dict()))
+    tag = f"l{os.getpid()}"
+    names = [f"{tag}_tb3_{i}" for i in range(sc.pursuers.size)] + [f"{tag}_target"]
+    me, domain = names[1], _domain()
+    commands = _launch_commands(monkeypatch, scenario=str(arena), names=",".join(names), robots=me)
+    (cmd,) = commands
+    assert cmd[:3] == ["encircle", "ros", "node"] and cmd[cmd.index("--robot") + 1] == me
+    env = dict(os.environ, CYCLONEDDS_URI=msg.loopback_config(), ROS_DOMAIN_ID=str(domain))
+    proc = subprocess.Popen([sys.executable, "-m", "encircle.ros", *cmd[2:]], env=env, stderr=subprocess.PIPE, text=True)
+    robots = _Robots(domain, names, lambda n: f"rt/{n}/odom", msg.Odometry, f"rt/{me}/cmd_vel", msg.TwistStamped)
+    starts = np.vstack([sc.pursuers.positions, sc.evader.positions])
+    X = starts + np.array([0.05, -0.03])  # where the robots are in the world frame
+    heading = 0.3
+
+    def drive():
+        robots.publish(X - starts, heading, frame="odom")  # each base's odometry: moved from its start
+        robots.take()
+
+    try:
+        moved = _until(lambda: proc.poll() is not None or any(any(_linear(c)) for c in robots.got), 90, drive)
+        if not moved or proc.poll() is not None:
+            proc.kill()
+            raise AssertionError(f"no motion commanded; the node said: {proc.stderr.read()}")
+        moving = [c for c in robots.got if any(_linear(c))]
+        plan = RobotPlanner(sc, 1, make_strategy("oa-ecbvc", "pursuer"), 0, keep_inside=True).command(0, X)
+        shaper = CommandShaper("unicycle", "twist-stamped", "body", max_speed=sc.pursuers.max_speed,
+                               max_turn_rate=sc.pursuers.max_turn_rate, dt=sc.dt)  # fmt: skip
+        expected = shaper.velocity(X[1], heading, plan.velocity, plan.goal, plan.safe)
+        np.testing.assert_allclose(_linear(moving[-1]), expected, rtol=0, atol=1e-9)
+        assert moving[-1].header.frame_id == "base_link"
+        _status_writer(robots.dp).write(msg.String("stop"))
+        assert proc.wait(timeout=20) == 0
+        _until(lambda: False, seconds=0.3, every=robots.take)
+        assert _linear(robots.got[-1]) == (0.0, 0.0, 0.0)
+        assert "frame" not in proc.stderr.read()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_docs_say_how_to_install_into_ros2s_python_and_the_launch_file_starts_that_command(monkeypatch):
+    """docs/ros.md's recipe for a ROS 2 interpreter (a venv sharing its site-packages,
+    rclpy and encircle imported together), and the command the launch file starts is
+    the console script this package installs (what the recipe puts on PATH)."""
+    from importlib.metadata import entry_points
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "ros.md").read_text(encoding="utf-8")
+    section = doc.split("\n## Into a ROS 2 Python environment\n")[1].split("\n## ")[0]
+    for needed in ("source /opt/ros/", "python3 -m venv --system-site-packages", 'pip install -e ".[ros]"',
+                   "import rclpy, encircle", "not run here"):  # fmt: skip
+        assert needed in section, needed
+    scripts = {e.name: e.value for e in entry_points(group="console_scripts")}
+    (cmd,) = _launch_commands(monkeypatch, names="a,b,c,d,e", robots="a")
+    assert scripts[cmd[0]] == "encircle.cli:main"
+
+
+def test_the_launch_file_parses_and_passes_only_options_the_node_has(monkeypatch):
     """docs/encircle.launch.py is not run here (no ROS install): it must parse with the
     standard library, define generate_launch_description, and every --option it gives
     `encircle ros node` must be one of the node's."""
@@ -467,3 +629,12 @@ def test_the_launch_file_parses_and_passes_only_options_the_node_has():
     given = {c.value for c in ast.walk(tree) if isinstance(c, ast.Constant) and str(c.value).startswith("--")}
     known = {opt for p in node.params for opt in p.opts + p.secondary_opts}
     assert given and given <= known, given - known
+    # The command lines it builds: one per robot, the odom origins split per robot.
+    names = "a,b,c,d,e"
+    assert [c[c.index("--robot") + 1] for c in _launch_commands(monkeypatch, names=names)] == names.split(",")
+    (default,) = _launch_commands(monkeypatch, names=names, robots="b")
+    assert default[default.index("--odom-origin") + 1] == "start" and default.count("--odom-origin") == 1
+    (declared,) = _launch_commands(monkeypatch, names=names, robots="b", odom_origin="a=0,1,0; b=2,3,1.5")
+    assert [declared[i + 1] for i, a in enumerate(declared) if a == "--odom-origin"] == ["a=0,1,0", "b=2,3,1.5"]
+    (mocap,) = _launch_commands(monkeypatch, names=names, robots="b", odom_origin="none")
+    assert "--odom-origin" not in mocap

@@ -79,7 +79,7 @@ def test_a_late_and_lossy_robot_keeps_the_team_safe_and_capturing(forest):
 
 def test_ros_run_takes_the_model_and_uncertainty_options_of_encircle_run():
     """The command line: `encircle ros run --dynamics … --uncertainty …` gives the metrics
-    of `encircle run` with the same options (the planning-time fields aside)."""
+    of `encircle run` with the same options; the timing figures keep their meanings."""
     import json
 
     from click.testing import CliRunner
@@ -95,6 +95,12 @@ def test_ros_run_takes_the_model_and_uncertainty_options_of_encircle_run():
     a, b = json.loads(ref.output.splitlines()[-1]), json.loads(got.output.splitlines()[-1])
     for key in ("outcome", "steps", "capture_time", "min_pursuer_distance", "mean_path_length", "evader_path_length"):
         assert a[key] == b[key], key
+    # Each timing figure keeps its meaning: the strategies' planning time per step is
+    # measured by `run` and not by the world process (the nodes plan), which reports its
+    # lock-step cycle under a name of its own.
+    assert a["planner_ms_per_step"] > 0 and "cycle_ms_per_step" not in a
+    assert b["planner_ms_per_step"] is None and b["non_finite"]["planner_ms_per_step"] == "nan"
+    assert b["cycle_ms_per_step"] == pytest.approx(1e3 * b["wall_time"] / b["steps"], rel=1e-12)
 
 
 def _strict(text):

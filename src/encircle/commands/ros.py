@@ -158,6 +158,8 @@ def run(
 
     Every robot model and the scenario's uncertainty work as in `encircle run`; in
     lock-step (the default) the run reproduces `encircle run` with the same options.
+    --json prints the metrics of `encircle run` (planner_ms_per_step null: the planning
+    runs in the nodes) and cycle_ms_per_step, the world's wall time per lock-step step.
     """
     _need_cyclonedds()
     from ..ros.launch import run_runtime
@@ -220,6 +222,7 @@ def run(
                     "outcome": result.outcome,
                     "latency": lat,
                     "wall_time": result.wall_time,
+                    "cycle_ms_per_step": result.cycle_ms_per_step,
                     "startup_time": result.startup_time,
                 }
             )
@@ -236,7 +239,7 @@ def run(
     )
     echo(
         f"pose -> command latency: median {lat['median_ms']:.2f} ms, p95 {lat['p95_ms']:.2f} ms "
-        f"over {lat['samples']} commands"
+        f"over {lat['samples']} commands; lock-step cycle {result.cycle_ms_per_step:.2f} ms a step"
     )
     echo(f"start-up: {result.startup_time:.1f} s from the command to the first step")
     if save:
@@ -307,7 +310,18 @@ def _names(value: str | None):
     default=None,
     help="command frame (default: world for the single integrator, body for the unicycle)",
 )
-@click.option("--world-frame", default="world", show_default=True, help="the frame_id every pose must carry")
+@click.option("--world-frame", default="world", show_default=True, help="the frame every robot plans in")
+@click.option(
+    "--odom-origin",
+    "odom_origins",
+    multiple=True,
+    metavar="[ROBOT=]X,Y,YAW|start",
+    help="where ROBOT's odom frame lies in the world frame [m, m, rad]: its odometry is then accepted; "
+    "'start' (alone: every robot) is its scenario start position facing +x",
+)
+@click.option(
+    "--odom-frame", default="odom", show_default=True, help="frame_id of a robot's odometry ({robot}: its name)"
+)
 @click.option("--base-frame", default="base_link", show_default=True, help="frame_id of body-frame TwistStamped")
 @click.option(
     "--max-pose-age",
@@ -366,6 +380,8 @@ def node(
     cmd_type,
     cmd_frame,
     world_frame,
+    odom_origins,
+    odom_frame,
     base_frame,
     max_pose_age,
     keep_inside,
@@ -415,6 +431,8 @@ def node(
         cmd_type=cmd_type,
         cmd_frame=cmd_frame,
         world_frame=world_frame,
+        odom_frame=odom_frame,
+        odom_origins=_odom_origins(odom_origins, ros_names, sc),
         base_frame=base_frame,
         max_pose_age=max_pose_age,
         markers=markers,
@@ -433,6 +451,35 @@ def node(
     except ValueError as e:  # a scenario the planner refuses
         raise InputError(f"ros node: {e}") from None
     ros_node.run()
+
+
+def _odom_origins(items, names: list[str], scenario) -> dict[str, tuple[float, float, float]]:
+    """``{robot: (x [m], y [m], yaw [rad])}`` from ``--odom-origin`` items: ``start`` (every
+    robot at its scenario start, facing +x), ``ROBOT=start`` or ``ROBOT=X,Y,YAW``."""
+    import numpy as np
+
+    starts = np.vstack([scenario.pursuers.positions, scenario.evader.positions])
+    out: dict[str, tuple[float, float, float]] = {}
+    for item in items:
+        robot, sep, value = item.partition("=")
+        if not sep:
+            robot, value = "", item
+        robot, value = robot.strip(), value.strip()
+        if robot and robot not in names:
+            raise InputError(f"--odom-origin {item}: no such robot; robots are {', '.join(names)}")
+        if not robot and value != "start":
+            raise InputError(f"--odom-origin {item}: expected ROBOT=X,Y,YAW, ROBOT=start or start")
+        for name in [robot] if robot else names:
+            if value == "start":
+                x, y = starts[names.index(name)]
+                out[name] = (float(x), float(y), 0.0)
+                continue
+            parts = value.split(",")
+            if len(parts) != 3:
+                raise InputError(f"--odom-origin {item}: expected ROBOT=X,Y,YAW (metres, metres, radians)")
+            x, y, yaw = (number(p.strip(), f"--odom-origin {item}", text=True) for p in parts)
+            out[name] = (x, y, yaw)
+    return out
 
 
 def _pose_types(items, names: list[str]) -> dict[str, str]:

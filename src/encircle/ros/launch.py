@@ -50,6 +50,7 @@ class RuntimeResult:
     wall_time: float
     logs: dict[str, str] = field(default_factory=dict)
     startup_time: float = float("nan")  # [s] from the call to the first step
+    cycle_ms_per_step: float = float("nan")  # [ms] the world's wall time per lock-step step
 
 
 def spawn_command(*args: str) -> list[str]:
@@ -203,6 +204,7 @@ def run_runtime(
         wall_time=report["wall_time"],
         logs=texts,
         startup_time=report.get("started_at", math.nan) - started,
+        cycle_ms_per_step=report["cycle_ms_per_step"],
     )
 
 

@@ -2,10 +2,12 @@
 
 Subscribes to its own localisation (``rt/mocap/<robot>/pose`` by default — the world
 process, or a real motion-capture system), republishes it on its pose topic
-(``rt/<robot>/pose``) for its teammates, subscribes to every teammate's pose topic, and
-publishes what it plans. Topics are templates (``/{robot}/odom``) and each pose is a
-``PoseStamped`` or an ``Odometry`` (:mod:`.robot_io`); a pose in another frame than the
-world frame stops the node with an error naming the topic.
+(``rt/<robot>/pose``, in the world frame) for its teammates, subscribes to every
+teammate's pose topic, and publishes what it plans. Topics are templates
+(``/{robot}/odom``) and each pose is a ``PoseStamped`` or an ``Odometry``
+(:mod:`.robot_io`), in the world frame or in a robot's odom frame whose origin is
+declared (``odom_origins``); a pose in any other frame stops the node with an error
+naming the topic.
 
 Two clocks:
 
@@ -69,7 +71,7 @@ from .messages import (
     step_plan,
 )
 from .planner import RobotPlanner
-from .robot_io import POSE_TYPES, CommandShaper, check_frame, expand, planar_pose
+from .robot_io import POSE_TYPES, CommandShaper, PoseFrames, expand
 
 __all__ = ["NodeOptions", "PlannerNode", "robot_ros_names", "terminate_as_interrupt"]
 
@@ -100,7 +102,9 @@ class NodeOptions:
     cmd_topic: str = "/{robot}/cmd_vel"
     cmd_type: str = "twist"  # "twist" or "twist-stamped"
     cmd_frame: str | None = None  # "world" or "body"; None: world (single), body (unicycle)
-    world_frame: str = "world"  # the frame_id every pose must carry
+    world_frame: str = "world"  # the frame every robot plans in
+    odom_frame: str = "odom"  # the frame_id of a robot's odometry ({robot}: its name)
+    odom_origins: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)  # robot: (x, y, yaw)
     base_frame: str = "base_link"  # the frame_id of a body-frame TwistStamped
     max_pose_age: float | None = None  # [s] own pose older than this: command zero; None: 3·Δt
     markers: bool = False  # publish the safe polygon and goal on rt/<robot>/markers
@@ -154,6 +158,10 @@ class PlannerNode:
         self.options = options
         self.dt = sc.dt
         self.max_pose_age = 3 * sc.dt if options.max_pose_age is None else options.max_pose_age
+        unknown = sorted(set(options.odom_origins) - set(names))
+        if unknown:
+            raise ValueError(f"odom origin of {', '.join(unknown)}: no such robot; robots are {', '.join(names)}")
+        self.frames = PoseFrames(options.world_frame, options.odom_frame, options.odom_origins)
         self._log = log or (lambda line: print(f"{self.me}: {line}", file=sys.stderr, flush=True))
         self.participant = dp = DomainParticipant(domain)
         wqos = lockstep_qos()
@@ -229,20 +237,20 @@ class PlannerNode:
         if seconds > 0:
             self.waitset.wait(duration(seconds=min(seconds, 3600.0)))
 
-    def _drain(self):
-        """Take every pending sample; return the newest own localisation, if any."""
+    def _drain(self) -> tuple[float, float, float, float] | None:
+        """Take every pending sample; return the newest own localisation, if any, as
+        (x [m], y [m], θ [rad], stamp [s]) in the world frame."""
         status = [m for r in self.status_readers for m in r.take(8)]
         if status:
             self.stopped = True
             said = [m.data for m in status if isinstance(m, String)]
             self._log(f"stopping: {said[-1] if said else 'the status writer left'}")
-        world_frame = self.options.world_frame
+        frames = self.frames
         for j, (name, reader) in self.team.items():
             for s in reader.take(64):
                 if not isinstance(s, _POSES):  # an instance-state sample carries no pose
                     continue
-                check_frame(s, world_frame, name)
-                x, y, _, stamp = planar_pose(s)
+                x, y, _, stamp = frames.world_pose(s, self.names[j], name)
                 if stamp >= self.stamps[j]:
                     self.stamps[j] = stamp
                     self.positions[j] = (x, y)
@@ -250,8 +258,7 @@ class PlannerNode:
         for s in self.localisation.take(64):
             if not isinstance(s, _POSES):
                 continue
-            check_frame(s, world_frame, self.local_topic)
-            newest = s
+            newest = frames.world_pose(s, self.me, self.local_topic)
         return newest
 
     # -- output -------------------------------------------------------------------------
@@ -310,15 +317,15 @@ class PlannerNode:
         with contextlib.suppress(Exception):
             self.command_writer.wait_for_acks(duration(seconds=1))
 
-    def _take_localisation(self, msg) -> float:
+    def _take_localisation(self, pose: tuple[float, float, float, float]) -> float:
         i = self.planner.index
-        x, y, heading, stamp = planar_pose(msg)
+        x, y, heading, stamp = pose
         self.positions[i] = (x, y)
         self.heading = heading
         self.stamps[i] = stamp
         self._own_arrival = time.monotonic()
         if self.republish:
-            frame = msg.header.frame_id
+            frame = self.options.world_frame
             if self._own_kind is Odometry:
                 self._publish_own(odometry(x, y, stamp, frame, heading, self.options.base_frame))
             else:

@@ -6,6 +6,16 @@ Poses. A robot's pose arrives as ``geometry_msgs/PoseStamped`` (motion capture) 
 rotation about +z of the orientation) and the stamp [s]; :func:`check_frame` rejects a
 pose whose ``header.frame_id`` is not the configured world frame, naming the topic.
 
+Odometry frames (:class:`PoseFrames`). Every robot plans in the one world frame. A
+base's own odometry (a stock TurtleBot's ``/odom``: ``nav_msgs/Odometry`` in frame
+``odom``) is in a frame of its own, fixed where the base started. A robot whose odom
+frame's pose in the world frame is declared, (x₀, y₀, θ₀) [m, m, rad] (``--odom-origin
+ROBOT=X,Y,YAW``, or ``start``: its scenario start position, facing the world's +x), has
+its odom-frame poses mapped into the world frame, p_world = (x₀, y₀) + R(θ₀) p_odom and
+θ_world = θ₀ + θ_odom (a static world → odom transform, as ``tf2``'s
+``static_transform_publisher`` declares one); a pose in an odom frame with no declared
+origin, or in any other frame, is refused naming the topic.
+
 Commands (``--clock wall``, :class:`CommandShaper`): ``geometry_msgs/Twist`` or
 ``TwistStamped`` (:data:`COMMAND_TYPES`), in one of two frames:
 
@@ -30,7 +40,8 @@ Topic templates (:func:`expand`): ``/{robot}/odom`` becomes ``rt/tb3_1/odom`` fo
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -44,6 +55,7 @@ __all__ = [
     "POSE_TYPES",
     "CommandShaper",
     "FrameError",
+    "PoseFrames",
     "check_frame",
     "expand",
     "planar_pose",
@@ -79,13 +91,47 @@ def planar_pose(msg: PoseStamped | Odometry) -> tuple[float, float, float, float
 
 def check_frame(msg: PoseStamped | Odometry, world_frame: str, topic: str) -> None:
     """Raise :class:`FrameError` naming ``topic`` unless ``msg`` is in ``world_frame``."""
-    got = msg.header.frame_id
-    if got != world_frame:
-        ros = "/" + topic.removeprefix("rt/")
-        raise FrameError(
-            f"{ros}: pose in frame {got!r}, expected the world frame {world_frame!r} "
-            f"(set --world-frame, or publish the poses in one shared frame)"
-        )
+    if msg.header.frame_id != world_frame:
+        raise _frame_error(msg.header.frame_id, world_frame, topic)
+
+
+def _frame_error(got: str, world_frame: str, topic: str) -> FrameError:
+    ros = "/" + topic.removeprefix("rt/")
+    return FrameError(
+        f"{ros}: pose in frame {got!r}, expected the world frame {world_frame!r} "
+        f"(set --world-frame, declare the robot's odometry origin with --odom-origin, "
+        f"or publish the poses in one shared frame)"
+    )
+
+
+@dataclass(frozen=True)
+class PoseFrames:
+    """Which frames a node takes poses in (see the module docstring).
+
+    world_frame : the frame every robot plans in; odom_frame : the ``frame_id`` of a
+    robot's odometry, ``{robot}`` standing for its name (``odom``, or ``{robot}/odom``
+    with tf prefixes); odom_origins : {robot name: (x₀ [m], y₀ [m], θ₀ [rad])}, the pose
+    of that robot's odom frame in the world frame.
+    """
+
+    world_frame: str = "world"
+    odom_frame: str = "odom"
+    odom_origins: Mapping[str, tuple[float, float, float]] = field(default_factory=dict)
+
+    def world_pose(self, msg: PoseStamped | Odometry, robot: str, topic: str) -> tuple[float, float, float, float]:
+        """(x [m], y [m], θ [rad], stamp [s]) of ``robot``'s pose ``msg`` (read on DDS
+        topic ``topic``) in the world frame; :class:`FrameError` naming the topic for a
+        frame it cannot map."""
+        x, y, heading, stamp = planar_pose(msg)
+        got = msg.header.frame_id
+        if got == self.world_frame:
+            return x, y, heading, stamp
+        origin = self.odom_origins.get(robot)
+        if origin is None or got != self.odom_frame.replace("{robot}", robot):
+            raise _frame_error(got, self.world_frame, topic)
+        x0, y0, theta0 = origin
+        c, s = math.cos(theta0), math.sin(theta0)
+        return x0 + c * x - s * y, y0 + s * x + c * y, math.remainder(heading + theta0, math.tau), stamp
 
 
 @dataclass(frozen=True)

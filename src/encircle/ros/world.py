@@ -18,7 +18,11 @@ obstacles as ``visualization_msgs/MarkerArray`` on ``rt/encircle/markers``
 
 Latency: for every robot and step it records the time from publishing the poses of
 step k to receiving that robot's plan of step k (the round trip through localisation,
-the pose exchange and planning).
+the pose exchange and planning). Timing figures keep one meaning each across ``encircle
+run`` and the runtime: ``planner_ms_per_step`` (the strategies' own planning time per
+step in ``run``) is not measured here — the planning happens in the nodes' processes —
+and is NaN; the world's wall time per lock-step step (poses out, every plan back, the
+world advanced) is ``cycle_ms_per_step`` of :class:`WorldResult`.
 
 Trust (docs/ros.md, "Trust"): a robot's plans are obeyed only from the participant that
 announced itself as that robot — the first DDS participant seen both subscribing to
@@ -78,6 +82,12 @@ class WorldResult:
     outcome: str
     latencies: np.ndarray
     wall_time: float
+
+    @property
+    def cycle_ms_per_step(self) -> float:
+        """[ms] the world's wall time per lock-step step: the poses published, every
+        robot's plan received, the world advanced (NaN before the first step)."""
+        return 1e3 * self.wall_time / self.trajectory.steps if self.trajectory.steps else math.nan
     meta: dict = field(default_factory=dict)
 
     def report(self, started_at: float) -> dict:
@@ -89,6 +99,7 @@ class WorldResult:
             "metrics": self.metrics.to_dict(),
             "latency": self.latency_summary(),
             "wall_time": self.wall_time,
+            "cycle_ms_per_step": self.cycle_ms_per_step,
             "started_at": started_at,
         }
 
@@ -274,7 +285,7 @@ class WorldProcess:
                 self.status.wait_for_acks(duration(seconds=1))
         wall = time.perf_counter() - start
         traj = world.trajectory({"runtime": "ros", "names": self.names})
-        metrics = compute_metrics(traj, world.scene.obstacles, planner_ms_per_step=1e3 * wall / max(world.step, 1))
+        metrics = compute_metrics(traj, world.scene.obstacles)  # planner_ms_per_step: NaN, planned elsewhere
         stats = world.solver_stats()
         if stats is not None:
             metrics = dataclasses.replace(metrics, **stats.summary())
