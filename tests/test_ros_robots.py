@@ -151,8 +151,8 @@ def test_odom_origin_options_are_parsed_and_bad_ones_refused(tmp_path):
     assert some == {"r1": (0.5, -2.0, 1.5), "r0": (*starts[0], 0.0)}
     runner = CliRunner()
     base = ["ros", "node", "tunnel", "--robot", "pursuer_0", "--odom-origin"]
-    for bad, needle in [("pursuer_9=1,2,3", "pursuer_9"), ("1,2,3", "expected ROBOT=X,Y,YAW"),
-                        ("pursuer_1=1,2", "X,Y,YAW"), ("pursuer_1=1,b,0", "--odom-origin pursuer_1=1,b,0")]:  # fmt: skip
+    refused = [("pursuer_9=1,2,3", "pursuer_9"), ("1,2,3", "expected ROBOT=X,Y,YAW"), ("pursuer_1=1,2", "X,Y,YAW")]
+    for bad, needle in [*refused, ("pursuer_1=1,b,0", "--odom-origin pursuer_1=1,b,0")]:
         result = runner.invoke(cli, [*base, bad])
         assert result.exit_code == 2 and needle in result.output and "Traceback" not in result.output, bad
 
@@ -563,7 +563,8 @@ def test_the_launch_files_defaults_take_a_stock_turtlebots_odometry(loopback, mo
     (cmd,) = commands
     assert cmd[:3] == ["encircle", "ros", "node"] and cmd[cmd.index("--robot") + 1] == me
     env = dict(os.environ, CYCLONEDDS_URI=msg.loopback_config(), ROS_DOMAIN_ID=str(domain))
-    proc = subprocess.Popen([sys.executable, "-m", "encircle.ros", *cmd[2:]], env=env, stderr=subprocess.PIPE, text=True)
+    argv = [sys.executable, "-m", "encircle.ros", *cmd[2:]]
+    proc = subprocess.Popen(argv, env=env, stderr=subprocess.PIPE, text=True)
     robots = _Robots(domain, names, lambda n: f"rt/{n}/odom", msg.Odometry, f"rt/{me}/cmd_vel", msg.TwistStamped)
     starts = np.vstack([sc.pursuers.positions, sc.evader.positions])
     X = starts + np.array([0.05, -0.03])  # where the robots are in the world frame
