@@ -110,8 +110,10 @@ def test_the_figures_plot_the_tables(db):
     ratio = fig.axes[1].get_lines()[0]
     assert list(ratio.get_xdata()) == pytest.approx([r["tc_ratio"] for r in f6])
     left = {c.get_label(): [b.get_width() for b in c] for c in fig.axes[0].containers}
-    assert left["reference"] == pytest.approx([r["reference_tc_mean"] for r in f6])
-    assert left["other"] == pytest.approx([r["other_tc_mean"] for r in f6])
+    # The bars are named by the strategies (the reference marked), not "reference" / "other".
+    assert set(left) == {"oa-ecbvc (reference)", "greedy"}
+    assert left["oa-ecbvc (reference)"] == pytest.approx([r["reference_tc_mean"] for r in f6])
+    assert left["greedy"] == pytest.approx([r["other_tc_mean"] for r in f6])
 
 
 def test_report_command_writes_pngs_markdown_and_json(db, tmp_path):

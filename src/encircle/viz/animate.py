@@ -7,7 +7,10 @@ alone can write MP4); :func:`ffmpeg_executable` picks it.
 Each frame redraws the OA-ECBVC cells, the box E and the hull of that sample
 (recomputed from the positions, :mod:`encircle.viz.frames`), fading trails, a time and phase
 label (encircling / capturing / captured) and, from the capture on, the capture
-circle r_c around the evader. The static scene (obstacles, axes) is drawn once and
+circle r_c around the evader; with several evaders each has its colour and marker
+(:mod:`encircle.viz.style`) and a thin line joins every pursuer to the evader it
+chases; with a ``sensing`` key every robot's sensing disc R_s is shaded lightly. The
+static scene (world box, escape window, obstacles, axes, scale bar) is drawn once and
 blitted. Frame count = samples / ``every``.
 """
 
@@ -24,7 +27,18 @@ from ..errors import InputError
 from ..outputs import atomic_write, check_output
 from ..settings import number
 from .frames import capture_index, frame_cells, optional_array, phase_labels
-from .static import BOX_COLOUR, EVADER_COLOUR, OBSTACLE_COLOUR, PURSUER_COLOUR, trajectory_limits
+from .static import _emptiest_corner, trajectory_limits
+from .style import (
+    BOX_COLOUR,
+    OBSTACLE_COLOUR,
+    OKABE_ITO,
+    PURSUER_COLOUR,
+    WINDOW_COLOUR,
+    WORLD_COLOUR,
+    evader_colour,
+    evader_marker,
+    scale_bar,
+)
 
 __all__ = [
     "FORMATS",
@@ -78,17 +92,19 @@ def default_fps(traj, every: int = 1) -> float:
 class SceneCanvas:
     """A figure of one scenario whose static part is drawn once and blitted.
 
-    The obstacles, the world box, the axes and the title are drawn once; :meth:`draw`
-    restores that background and draws the moving artists of one frame: cells, box E
-    (one per evader's group when there are several evaders), hull, fading trails, robots
-    (and headings), the evaders, the capture ring and a label.
+    The world box, the escape window, the obstacles, the axes, a scale bar (at
+    ``scale_loc``) and the title are drawn once; :meth:`draw` restores that background
+    and draws the moving artists of one frame: sensing discs, cells, box E (one per
+    evader's group when there are several evaders, in its colour), hull, the assignment
+    lines, fading trails, robots (and headings), the evaders, the capture rings and a label.
 
     limits : (x_lo, y_lo, x_hi, y_hi) [m] of the view; size : frame height [in], the
     width follows the view's aspect ratio; dpi : pixels per inch (both pixel sizes are
     rounded to even numbers, as H.264 needs). ``width``, ``height`` : the frame's pixel size.
     """
 
-    def __init__(self, scenario, limits, title: str, *, size: float = 6.4, dpi: int = 100):
+    def __init__(self, scenario, limits, title: str, *, size: float = 6.4, dpi: int = 100,
+                 scale_loc: str = "lower right"):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.collections import LineCollection
         from matplotlib.colors import to_rgb
@@ -117,34 +133,50 @@ class SceneCanvas:
         for o in sc.obstacles:
             ax.add_patch(Polygon(o, closed=True, fc=OBSTACLE_COLOUR, ec="0.3", lw=0.6, zorder=2))
         w = sc.world
-        ax.add_patch(Rectangle((w.xmin, w.ymin), w.xmax - w.xmin, w.ymax - w.ymin, fill=False, ec="0.75", lw=0.6))
+        ax.add_patch(Rectangle((w.xmin, w.ymin), w.xmax - w.xmin, w.ymax - w.ymin, fill=False, ec=WORLD_COLOUR, lw=0.8))
+        if sc.escape is not None:
+            e = sc.escape
+            ax.add_patch(Rectangle((e.xmin, e.ymin), e.xmax - e.xmin, e.ymax - e.ymin, fill=False, ec=WINDOW_COLOUR,
+                                   ls="-.", lw=0.7))  # fmt: skip
+        scale_bar(ax, x1 - x0, scale_loc)
 
         def live(artist):
             artist.set_animated(True)
             return artist
 
+        r_s = sc.sensing.range if sc.sensing is not None else None
+        self.sensing_discs = [
+            live(ax.add_patch(Circle((0, 0), r_s, fc=OKABE_ITO["sky blue"], alpha=0.07, ec="none", zorder=0.5)))
+            for _ in range(n + m if r_s is not None else 0)
+        ]
+        alpha = 0.09 if m > 1 else 0.16
         self.cell_patches = [
-            live(ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, fc=c, ec=c, alpha=0.18, lw=0.8, zorder=1)))
-            for c in [PURSUER_COLOUR] * n + [EVADER_COLOUR] * m
+            live(ax.add_patch(Polygon(np.zeros((3, 2)), closed=True, fc=c, ec=c, alpha=alpha, lw=0.6, zorder=1)))
+            for c in [PURSUER_COLOUR] * n + [evader_colour(j) for j in range(m)]
         ]
         self.box = live(ax.add_patch(Rectangle((0, 0), 1, 1, fill=False, ec=BOX_COLOUR, ls="--", lw=0.8, zorder=3)))
         self.group_boxes = [
-            live(ax.add_patch(Rectangle((0, 0), 1, 1, fill=False, ec=BOX_COLOUR, ls="--", lw=0.8, zorder=3)))
-            for _ in range(m if m > 1 else 0)
+            live(ax.add_patch(Rectangle((0, 0), 1, 1, fill=False, ec=evader_colour(j), ls="--", lw=0.9, zorder=3)))
+            for j in range(m if m > 1 else 0)
         ]
         (self.hull,) = ax.plot([], [], ls=":", color=PURSUER_COLOUR, lw=1.0, zorder=3, animated=True)
+        self.assignment_lines = live(ax.add_collection(LineCollection([], lw=0.8, alpha=0.8, zorder=3.5)))
         self.trails = live(ax.add_collection(LineCollection([], lw=1.2, zorder=3)))
         self.robots = [
-            live(ax.add_patch(Circle((0, 0), r, fc=PURSUER_COLOUR, ec="navy", lw=0.6, zorder=4)))
+            live(ax.add_patch(Circle((0, 0), r, fc=PURSUER_COLOUR, ec="k", lw=0.6, zorder=4)))
             for r in sc.pursuers.radii
         ]
-        self.heading_lines = live(ax.add_collection(LineCollection([], color="navy", lw=1.0, zorder=4)))
-        (self.evader,) = ax.plot(
-            [], [], marker="^", ms=9, color=EVADER_COLOUR, mec="darkred", ls="none", zorder=5, animated=True
-        )
-        self.capture_ring = live(
-            ax.add_patch(Circle((0, 0), sc.capture_radius, fill=False, ec="darkred", lw=1.2, ls="-", zorder=5))
-        )
+        self.heading_lines = live(ax.add_collection(LineCollection([], color="k", lw=1.0, zorder=4)))
+        self.evaders = [
+            ax.plot([], [], marker=evader_marker(j), ms=9, color=evader_colour(j), mec="k", mew=0.7, ls="none",
+                    zorder=5, animated=True)[0]
+            for j in range(m)
+        ]  # fmt: skip
+        self.capture_rings = [
+            live(ax.add_patch(Circle((0, 0), sc.capture_radius, fill=False, ec=evader_colour(j), lw=1.2, ls="--",
+                                     zorder=5)))
+            for j in range(m)
+        ]  # fmt: skip
         self.label = ax.text(
             0.02, 0.98, "", transform=ax.transAxes, va="top", ha="left", fontsize=10, zorder=6, animated=True,
             bbox={"boxstyle": "round", "fc": "white", "ec": "0.6", "alpha": 0.85},
@@ -152,35 +184,45 @@ class SceneCanvas:
         self.canvas.draw()
         self.background = self.canvas.copy_from_bbox(self.fig.bbox)
         self.width, self.height = self.canvas.get_width_height()
-        self._trail_rgb = np.array([to_rgb(PURSUER_COLOUR)] * n + [to_rgb(EVADER_COLOUR)] * m)
+        self._trail_rgb = np.array([to_rgb(PURSUER_COLOUR)] * n + [to_rgb(evader_colour(j)) for j in range(m)])
+        self._evader_rgba = np.array([(*to_rgb(evader_colour(j)), 0.8) for j in range(m)])
 
     def draw(
-        self, P, e, cells, box, trail, text: str, captured: bool = False, headings=None, group_boxes=None
+        self, P, e, cells, box, trail, text: str, captured=False, headings=None, group_boxes=None, *,
+        assignment=None, in_game=None,
     ) -> np.ndarray:
         """One frame as an RGB array (H, W, 3) uint8.
 
-        P : (n, 2) positions [m]; e : (2,) the evader, or (m, 2) every evader (the capture
-        ring is drawn around the first); cells : n + m polygons (k, 2) (pursuers, then the
-        evaders; fewer than 3 vertices hides one); box : (4,) E, or None to hide it (hidden
-        with several evaders, whose groups' boxes are ``group_boxes`` (m, 4), a non-finite
-        row hiding one); trail : (L, n + m, 2) the last L positions of every robot, oldest
-        first; captured : draw the capture ring; headings : (n,) [rad] or None.
+        P : (n, 2) positions [m]; e : (2,) the evader, or (m, 2) every evader; cells :
+        n + m polygons (k, 2) (pursuers, then the evaders; fewer than 3 vertices hides
+        one); box : (4,) E, or None to hide it (hidden with several evaders, whose groups'
+        boxes are ``group_boxes`` (m, 4), a non-finite row hiding one); trail : (L, n + m, 2)
+        the last L positions of every robot, oldest first; captured : bool, or (m,) bool
+        per evader: draw its capture ring; headings : (n,) [rad] or None; assignment :
+        (n,) the evader each pursuer chases (a line to it), or None; in_game : (m,) bool,
+        the evaders still in the game (the others lose their cell, box and sensing disc).
         """
         from ..geometry.polygon import convex_hull
 
         n = P.shape[0]
         E = np.atleast_2d(e)
+        m = len(E)
         several = bool(self.group_boxes)
-        for patch, poly in zip(self.cell_patches, cells):
-            patch.set_visible(len(poly) >= 3)
-            if len(poly) >= 3:
+        in_game = np.ones(m, dtype=bool) if in_game is None else np.asarray(in_game, dtype=bool)
+        shown = np.r_[np.ones(n, dtype=bool), in_game]
+        for patch, poly, show in zip(self.cell_patches, cells, shown):
+            patch.set_visible(len(poly) >= 3 and bool(show))
+            if patch.get_visible():
                 patch.set_xy(poly)
+        for patch, q, show in zip(self.sensing_discs, np.vstack([P, E]), shown):
+            patch.set_visible(bool(show))
+            patch.set_center(q)
         self.box.set_visible(box is not None and not several)
         if box is not None and not several:
             self.box.set_bounds(box[0], box[1], box[2] - box[0], box[3] - box[1])
         for g, patch in enumerate(self.group_boxes):
             gb = None if group_boxes is None else group_boxes[g]
-            patch.set_visible(gb is not None and bool(np.all(np.isfinite(gb))))
+            patch.set_visible(gb is not None and bool(np.all(np.isfinite(gb))) and bool(in_game[g]))
             if patch.get_visible():
                 patch.set_bounds(gb[0], gb[1], gb[2] - gb[0], gb[3] - gb[1])
         self.hull.set_visible(not several)
@@ -188,6 +230,11 @@ class SceneCanvas:
             h = convex_hull(P)
             loop = np.vstack([P[h], P[h[:1]]])
             self.hull.set_data(loop[:, 0], loop[:, 1])
+        chased = [] if assignment is None or not several else [
+            (i, int(j)) for i, j in enumerate(assignment) if 0 <= j < m and in_game[j]
+        ]  # fmt: skip
+        self.assignment_lines.set_segments([np.stack([P[i], E[j]]) for i, j in chased])
+        self.assignment_lines.set_color(self._evader_rgba[[j for _, j in chased]] if chased else "none")
         if trail.shape[0] >= 2:
             segs = np.stack([trail[:-1], trail[1:]], axis=2)  # (L-1, n+m, 2, 2)
             L = segs.shape[0]
@@ -205,13 +252,16 @@ class SceneCanvas:
             radii = np.asarray(self.scenario.pursuers.radii)
             tips = P + 2.5 * radii[:, None] * np.c_[np.cos(headings), np.sin(headings)]
             self.heading_lines.set_segments(np.stack([P, tips], axis=1))
-        self.evader.set_data(E[:, 0], E[:, 1])
-        self.capture_ring.set_visible(captured)
-        self.capture_ring.set_center(E[0])
+        rings = np.broadcast_to(np.asarray(captured, dtype=bool), (m,))
+        for line, ring, q, ring_on in zip(self.evaders, self.capture_rings, E, rings):
+            line.set_data([q[0]], [q[1]])
+            ring.set_visible(bool(ring_on))
+            ring.set_center(q)
         self.label.set_text(text)
         self.canvas.restore_region(self.background)
-        for artist in (*self.cell_patches, self.box, *self.group_boxes, self.hull, self.trails, *self.robots,
-                       self.heading_lines, self.evader, self.capture_ring, self.label):  # fmt: skip
+        for artist in (*self.sensing_discs, *self.cell_patches, self.box, *self.group_boxes, self.hull,
+                       self.assignment_lines, self.trails, *self.robots, self.heading_lines, *self.evaders,
+                       *self.capture_rings, self.label):  # fmt: skip
             self.ax.draw_artist(artist)
         return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
 
@@ -249,7 +299,10 @@ class FrameRenderer:
             traj.meta.get("evader", "evader"),
             traj.meta.get("dynamics", "single"),
         )
-        self.scene = SceneCanvas(traj.scenario, trajectory_limits(traj), title, size=size, dpi=dpi)
+        limits = trajectory_limits(traj)
+        corner = _emptiest_corner(np.concatenate([traj.pursuers, traj.evader_positions], axis=1), limits,
+                                  avoid=("upper left",))  # the label's corner  # fmt: skip
+        self.scene = SceneCanvas(traj.scenario, limits, title, size=size, dpi=dpi, scale_loc=corner)
         self.width, self.height = self.scene.width, self.scene.height
 
     @property
@@ -262,6 +315,8 @@ class FrameRenderer:
         lo = max(0, k - self.trail_samples)
         trail = np.concatenate([traj.pursuers[lo : k + 1], traj.evader_positions[lo : k + 1]], axis=1)  # (L, n+m, 2)
         captured = self.capture_k is not None and k >= self.capture_k
+        several = traj.evaders is not None
+        status = np.asarray(traj.evader_status)[k] if several else None
         phase = self.labels[k]
         text = f"t = {traj.t[k]:5.1f} s" + (f"   {phase}" if phase else "")
         if captured:
@@ -273,9 +328,11 @@ class FrameRenderer:
             self.cells.boxes[k],
             trail,
             text,
-            captured=captured,
+            captured=status == 1 if several else captured,
             headings=None if self.headings is None else self.headings[k],
             group_boxes=None if self.cells.group_boxes is None else self.cells.group_boxes[k],
+            assignment=None if self.cells.assignment is None else self.cells.assignment[k],
+            in_game=status == 0 if several else None,
         )
 
 

@@ -124,7 +124,9 @@ class FrameCells:
     vertices : (T, n + 1, 2, K) [m], x in row 0, y in row 1, CCW; counts : (T, n + 1)
     int, vertex counts (0 for an empty cell); boxes : (T, 4) E; from_eq8 : (T,) bool.
     With m evaders: n + m cells, the evaders' last; group_boxes : (T, m, 4) each
-    evader's E (NaN while no pursuer chases it), ``boxes`` evader 0's.
+    evader's E (NaN while no pursuer chases it), ``boxes`` evader 0's; assignment :
+    (T, n) int, the evader each pursuer's cell was computed for (the recorded one, else
+    the nearest evader in the game).
     """
 
     vertices: np.ndarray
@@ -132,6 +134,7 @@ class FrameCells:
     boxes: np.ndarray
     from_eq8: np.ndarray
     group_boxes: np.ndarray | None = None
+    assignment: np.ndarray | None = None
 
     def polygon(self, k: int, i: int) -> np.ndarray:
         """Cell i (pursuers 0..n−1, the evader n) at sample k, (m, 2)."""
@@ -203,12 +206,14 @@ def _frame_cells_several(traj) -> FrameCells:
     vertices = np.zeros((T, n + m, 2, K))
     counts = np.zeros((T, n + m), dtype=np.int64)
     from_eq8 = np.zeros(T, dtype=bool)
+    chased = np.zeros((T, n), dtype=np.int64)
     for k in range(T):
         free = np.asarray(traj.evader_status[k]) == 0
         targets = assignment[k]
         if (targets < 0).any() or not free[targets].all():  # none recorded: the nearest evader in the game
             d = np.hypot(*(P_all[k][:, None] - E_all[k][None]).transpose(2, 0, 1))
             targets = np.argmin(np.where(free[None, :] | ~free.any(), d, np.inf), axis=1)
+        chased[k] = targets
         for g in np.unique(targets):
             if not np.all(np.isfinite(group_boxes[k, g])):
                 hx, hy = eq8_half(np.ascontiguousarray(P_all[k][targets == g]), E_all[k, g])
@@ -224,7 +229,7 @@ def _frame_cells_several(traj) -> FrameCells:
         ev, ec, _ = evader_cells_multi_kernel(P_all[k], E_all[k], r_e, held[k], free, world, obstacles.packed, K)
         vertices[k, n:] = ev
         counts[k, n:] = ec
-    return FrameCells(vertices, counts, group_boxes[:, 0].copy(), from_eq8, group_boxes)
+    return FrameCells(vertices, counts, group_boxes[:, 0].copy(), from_eq8, group_boxes, chased)
 
 
 @dataclass(frozen=True, eq=False)
