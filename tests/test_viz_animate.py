@@ -198,3 +198,54 @@ def test_frames_and_replay_data_for_every_dynamics(dynamics):
     velocities = getattr(traj, "pursuer_velocities", None)
     if velocities is not None:  # recorded velocities are the speeds shown
         assert np.allclose(speeds(traj)[:, :-1], np.hypot(velocities[..., 0], velocities[..., 1]))
+
+
+def test_frames_of_several_evaders_give_each_its_colour_and_marker_and_draw_the_assignment():
+    from matplotlib.colors import to_hex
+
+    from encircle.viz.style import evader_colour, evader_marker
+
+    traj = encircle.simulate("multi", max_time=5.0).trajectory
+    r = FrameRenderer(traj, dpi=30)
+    m = traj.evaders.shape[1]
+    scene = r.scene
+    assert [line.get_marker() for line in scene.evaders] == [evader_marker(j) for j in range(m)]
+    assert [line.get_color() for line in scene.evaders] == [evader_colour(j) for j in range(m)]
+    assert [to_hex(b.get_edgecolor()) for b in scene.group_boxes] == [evader_colour(j).lower() for j in range(m)]
+    k = 30
+    r.render(k)
+    for line, e in zip(scene.evaders, traj.evaders[k]):
+        assert np.allclose(np.c_[line.get_xdata(), line.get_ydata()], [e])
+    in_game = traj.evader_status[k] == 0
+    pairs = [(i, j) for i, j in enumerate(r.cells.assignment[k]) if in_game[j]]
+    segments = scene.assignment_lines.get_segments()
+    assert len(pairs) >= 2 and len(segments) == len(pairs)
+    for (i, j), seg in zip(pairs, segments):
+        assert np.allclose(seg, [traj.pursuers[k, i], traj.evaders[k, j]])
+    assert max(p.get_alpha() for p in scene.cell_patches) <= 0.1  # lighter cells with several evaders
+
+
+def test_frames_shade_each_robots_sensing_disc_and_draw_the_escape_window():
+    import dataclasses
+
+    from matplotlib.patches import Rectangle
+
+    from encircle.world import BUILTIN_SCENARIOS
+    from encircle.world.sensing_range import SensingRange
+
+    sc = dataclasses.replace(BUILTIN_SCENARIOS["fig5"](), sensing=SensingRange(4.0))
+    traj = encircle.simulate(sc, max_time=1.0).trajectory
+    r = FrameRenderer(traj, dpi=30)
+    r.render(5)
+    discs = r.scene.sensing_discs
+    robots = np.vstack([traj.pursuers[5], traj.evader[5:6]])
+    assert np.allclose([d.center for d in discs], robots) and all(d.radius == 4.0 for d in discs)
+    assert all(d.get_visible() and d.get_alpha() <= 0.1 for d in discs)
+    e = sc.escape
+    windows = [p for p in r.scene.ax.patches if isinstance(p, Rectangle) and p.get_linestyle() == "-."]
+    assert [(*w.get_xy(), w.get_width(), w.get_height()) for w in windows] == [
+        pytest.approx((e.xmin, e.ymin, e.xmax - e.xmin, e.ymax - e.ymin))
+    ]
+    assert [a.get_gid() for a in r.scene.ax.artists] == ["scale-bar"]
+    # No sensing key, no discs.
+    assert FrameRenderer(encircle.simulate("fig5", max_time=0.3).trajectory, dpi=30).scene.sensing_discs == []

@@ -66,7 +66,12 @@ def metrics_table(metrics, title: str):
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object instead of a table")
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
-@click.option("--plot", type=click.Path(dir_okay=False), default=None, help="draw the paper-style figure to FILE.png")
+@click.option(
+    "--plot",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="draw the paper-style figure to FILE.png (.svg, .pdf or .eps: vector)",
+)
 @click.option(
     "--animate",
     "animation",

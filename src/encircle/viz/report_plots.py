@@ -24,7 +24,7 @@ import itertools
 import re
 from pathlib import Path
 
-from .style import HEATMAP, OKABE_ITO, series_colour
+from .style import HEATMAP, OKABE_ITO, VECTOR_TEXT, series_colour
 
 __all__ = ["plot_evader_matrix", "plot_fig4b", "plot_fig5", "plot_fig6", "save", "wrap_label"]
 
@@ -274,11 +274,14 @@ def plot_evader_matrix(table, axes=None):
 
 def save(fig, path: str | Path, dpi: int = 130) -> Path:
     """Write ``fig`` to ``path`` (PNG, PDF or SVG, by its extension; atomically,
-    :func:`encircle.outputs.atomic_write`) and close it; returns the path."""
+    :func:`encircle.outputs.atomic_write`; vector text as :data:`~encircle.viz.style.VECTOR_TEXT`)
+    and close it; returns the path."""
+    import matplotlib
+
     from ..outputs import atomic_write
 
     path = Path(path)
-    with atomic_write(path) as tmp:
+    with atomic_write(path) as tmp, matplotlib.rc_context(VECTOR_TEXT):
         fig.savefig(tmp, dpi=dpi)
     _plt().close(fig)
     return path

@@ -31,6 +31,7 @@ from .style import (
     OBSTACLE_COLOUR,
     OKABE_ITO,
     PURSUER_COLOUR,
+    VECTOR_TEXT,
     WINDOW_COLOUR,
     WORLD_COLOUR,
     evader_colour,
@@ -196,7 +197,8 @@ def plot_scene(
         colour = PURSUER_COLOUR if j < 0 else evader_colour(j)
         label = None if kind in labelled else LABELS[kind] + ("s" if kind == "evader_cells" and several else "")
         labelled.add(kind)
-        ax.add_patch(Polygon(c, closed=True, fc=colour, ec=colour, alpha=alpha, lw=0.6, zorder=1, label=label))
+        ax.add_patch(Polygon(c, closed=True, fc=colour, ec=colour, alpha=alpha, lw=0.6, zorder=1, label=label,
+                             gid=kind.replace("_cells", "-cell")))  # fmt: skip
     for j, b in enumerate(np.atleast_2d(box) if box is not None else ()):
         if np.all(np.isfinite(b)) and (not several or in_game[j]):
             colour = evader_colour(j) if several else BOX_COLOUR
@@ -212,7 +214,7 @@ def plot_scene(
         for p, j in zip(pursuers, np.asarray(assignment, dtype=int)):
             if 0 <= j < m and in_game[j]:
                 ax.plot(*np.c_[p, evaders[j]], color=evader_colour(j), lw=0.8, alpha=0.8, zorder=3.5,
-                        label=LABELS["assignment"] if first else None)  # fmt: skip
+                        label=LABELS["assignment"] if first else None, gid="assignment")  # fmt: skip
                 first = False
     for p, r in zip(pursuers, scenario.pursuers.radii):
         ax.add_patch(Circle(p, r, fc=PURSUER_COLOUR, ec="k", lw=0.6, zorder=4, gid="pursuer"))
@@ -357,7 +359,8 @@ def plot_distances(traj, ax=None):
     max_{i≠j} r_i + r_j for d_mp (paper Fig. 4a). Returns ax."""
     from .frames import clearances
 
-    ax = _axes(ax)
+    if ax is None:
+        _, ax = new_figure(size=4.2, extra_width=3.4)  # a time series: wide
     c = clearances(traj)
     radii = np.asarray(traj.scenario.pursuers.radii)
     d_mo, d_mp = c.d_mo, c.d_mp
@@ -375,7 +378,7 @@ def plot_distances(traj, ax=None):
     meta = traj.meta if isinstance(traj.meta, dict) else {}
     strategies = f" ({meta['pursuers']})" if "pursuers" in meta else ""
     ax.set_title(f"{traj.scenario.name}{strategies}: collision distances")
-    ax.legend(loc="upper right", fontsize="small")
+    ax.legend(loc="best", fontsize="small")
     ax.grid(True, lw=0.3, alpha=0.5)
     return ax
 
@@ -383,13 +386,16 @@ def plot_distances(traj, ax=None):
 def save_figure(ax, path: str | Path, dpi: int = 150) -> Path:
     """Save the figure holding ``ax`` (an Axes or a sequence of them) to ``path``
     (atomically, its format by extension, :data:`FIGURE_SUFFIXES`: ``.svg``, ``.pdf``
-    and ``.eps`` are vector formats) and close it."""
+    and ``.eps`` are vector formats, their text as :data:`~encircle.viz.style.VECTOR_TEXT`)
+    and close it."""
+    import matplotlib
+
     path = check_figure_path(path)
     first = ax[0] if isinstance(ax, (list, tuple, np.ndarray)) else ax
     fig = first.figure
     if fig.get_layout_engine() is None:  # a figure of the caller's: ours are laid out already
         fig.tight_layout()
-    with atomic_write(path) as tmp:
+    with atomic_write(path) as tmp, matplotlib.rc_context(VECTOR_TEXT):
         fig.savefig(tmp, dpi=dpi)
     try:
         import matplotlib.pyplot as plt

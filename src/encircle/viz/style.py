@@ -5,6 +5,7 @@ each common colour-vision deficiency; heat maps use ``cividis`` (Nuñez et al. 2
 perceptually uniform and readable by viewers with deuteranopia or protanopia.
 
 ==========================  =========================================================
+:data:`VECTOR_TEXT`         savefig settings for vector files (SVG text, TrueType fonts)
 :data:`PURSUER_COLOUR`      the pursuers (Okabe–Ito blue)
 :data:`EVADER_COLOURS`      evader 0, 1, ... (vermillion, reddish purple, orange, ...)
 :data:`EVADER_MARKERS`      evader 0, 1, ... (triangle, square, diamond, ...)
@@ -29,6 +30,7 @@ __all__ = [
     "OKABE_ITO",
     "PURSUER_COLOUR",
     "SERIES_COLOURS",
+    "VECTOR_TEXT",
     "WINDOW_COLOUR",
     "WORLD_COLOUR",
     "evader_colour",
@@ -64,6 +66,10 @@ BOX_COLOUR = "0.2"
 WORLD_COLOUR = "0.3"
 WINDOW_COLOUR = OKABE_ITO["bluish green"]
 HEATMAP = "cividis"
+#: matplotlib settings for vector files: text stays text in SVG and is embedded as
+#: TrueType in PDF and EPS, as journals ask (IEEE's PDF check refuses the Type 3 fonts
+#: matplotlib writes by default).
+VECTOR_TEXT = {"svg.fonttype": "none", "pdf.fonttype": 42, "ps.fonttype": 42}
 
 
 def evader_colour(j: int) -> str:
