@@ -286,7 +286,7 @@ def test_figures_animation_and_replay_show_every_evader(tmp_path):
     assert np.asarray(data["evaders"]).shape == traj.evaders.shape and len(data["cells"][0]) == n + m
     assert "evaders" not in replay_data(encircle.simulate("open", max_time=1.0).trajectory)
     ax = plot_trajectory(traj, result.metrics)
-    assert len([line for line in ax.lines if line.get_marker() == "^"]) == m
+    assert len([line for line in ax.lines if line.get_gid() == "evader"]) == m
     save_figure(ax, tmp_path / "multi.png", dpi=50)
     frame = FrameRenderer(traj, result.metrics, size=3.0, dpi=50).render(traj.steps)
     assert frame.ndim == 3 and frame.shape[2] == 3

@@ -300,8 +300,8 @@ class FrameRenderer:
             traj.meta.get("dynamics", "single"),
         )
         limits = trajectory_limits(traj)
-        corner = _emptiest_corner(np.concatenate([traj.pursuers, traj.evader_positions], axis=1), limits,
-                                  avoid=("upper left",))  # the label's corner  # fmt: skip
+        crowd = [traj.pursuers.reshape(-1, 2), traj.evader_positions.reshape(-1, 2), *traj.scenario.obstacles]
+        corner = _emptiest_corner(np.concatenate(crowd), limits, avoid=("upper left",))  # the label's corner
         self.scene = SceneCanvas(traj.scenario, limits, title, size=size, dpi=dpi, scale_loc=corner)
         self.width, self.height = self.scene.width, self.scene.height
 

@@ -318,7 +318,8 @@ def plot_trajectory(traj, metrics=None, ax=None, k: int | None = None, frames=No
         in_game=np.asarray(traj.evader_status)[k] == 0 if several else None,
         capture=k == traj.steps,
     )
-    scale_bar(ax, limits[2] - limits[0], _emptiest_corner(np.concatenate([P[: k + 1], E[: k + 1]], axis=1), limits))
+    crowd = [P[: k + 1].reshape(-1, 2), E[: k + 1].reshape(-1, 2), *traj.scenario.obstacles]
+    scale_bar(ax, limits[2] - limits[0], _emptiest_corner(np.concatenate(crowd), limits))
     title = f"{traj.scenario.name}, t = {traj.t[k]:.1f} s"
     if metrics is not None and k == traj.steps:
         title += f" — {metrics.outcome}"
@@ -327,13 +328,19 @@ def plot_trajectory(traj, metrics=None, ax=None, k: int | None = None, frames=No
         title += f" ({dynamics})"
     ax.set_title(title)
     if legend:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False, borderaxespad=0.0)
+        _place_legend(ax, *ax.get_legend_handles_labels())
     return ax
+
+
+def _place_legend(ax, handles, labels) -> None:
+    """The legend of a map, beside it on the right."""
+    ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small", frameon=False,
+              borderaxespad=0.0)  # fmt: skip
 
 
 def plot_snapshots(traj, times: Sequence[float], metrics=None, ax=None):
     """The scene at each of ``times`` [s] side by side, trajectories so far drawn
-    (paper Fig. 3a/3b), one legend beside the last. ax : a sequence of len(times) axes,
+    (paper Fig. 3a/3b), one legend beside the last naming what any panel shows. ax : a sequence of len(times) axes,
     or None for a new row. Returns the list of axes."""
     from .frames import frame_cells
 
@@ -350,6 +357,14 @@ def plot_snapshots(traj, times: Sequence[float], metrics=None, ax=None):
     fc = frame_cells(traj)
     for i, (a, time) in enumerate(zip(axes, times)):
         plot_trajectory(traj, metrics, ax=a, k=_sample(traj, time), frames=fc, legend=i == len(times) - 1)
+    # One legend for every panel: what only an earlier panel shows (an assignment, a box E) too.
+    handles, labels = axes[-1].get_legend_handles_labels()
+    for a in axes[:-1]:
+        for handle, label in zip(*a.get_legend_handles_labels()):
+            if label not in labels:
+                handles.append(handle)
+                labels.append(label)
+    _place_legend(axes[-1], handles, labels)
     return axes
 
 
@@ -360,7 +375,7 @@ def plot_distances(traj, ax=None):
     from .frames import clearances
 
     if ax is None:
-        _, ax = new_figure(size=4.2, extra_width=3.4)  # a time series: wide
+        _, ax = new_figure(size=4.8, extra_width=3.4)  # a time series: wide
     c = clearances(traj)
     radii = np.asarray(traj.scenario.pursuers.radii)
     d_mo, d_mp = c.d_mo, c.d_mp
