@@ -1,7 +1,10 @@
 """Figures, animations and the HTML replay of trials (matplotlib imported lazily).
 
-:mod:`.static` paper-style figures, :mod:`.animate` MP4 / GIF, :mod:`.replay` the
-self-contained HTML replay, :mod:`.frames` the per-sample cells and distances they draw.
+:mod:`.static` paper-style figures, :mod:`.animate` MP4 / GIF (drawn on
+:mod:`.canvas`), :mod:`.replay` the self-contained HTML replay, :mod:`.frames` the
+per-sample cells and distances they draw, :mod:`.report_plots` the report's sweep
+figures, :mod:`.style` the colour-blind-safe palette and scale bar they share,
+:mod:`.figure` figures as files (PNG, SVG, PDF).
 """
 
 from .static import plot_distances, plot_scene, plot_snapshots, plot_trajectory, save_figure
