@@ -79,11 +79,25 @@ def test_sensing_refuses_what_its_argument_does_not_cover():
         scenario_from_dict(STRIP | {"sensing": {"range": 4}, "dynamics": "triple"})
     with pytest.raises(InputError, match="^sensing: .*no uncertainty"):
         scenario_from_dict(STRIP | {"sensing": {"range": 4}, "uncertainty": {"delay": 1}})
-    sc = scenario_from_dict(STRIP | {"sensing": {"range": 4}})
-    with pytest.raises(InputError, match="pursuer strategy 'oavc': plans on global positions.*oa-ecbvc"):
-        encircle.simulate(sc, "oavc")
-    with pytest.raises(InputError, match="evader strategy 'predictive'"):
-        encircle.simulate(sc, evader="predictive")
+
+
+def test_every_strategy_plans_from_its_own_view():
+    """Every pursuer and evader strategy plays under limited sensing; with a range wider
+    than the arena each plans exactly as with global information."""
+    from encircle.strategies.base import strategy_names
+
+    evaders = [e for e in strategy_names("evader") if e not in ("policy", "waypoints")]
+    for seed, (pursuers, evader) in enumerate(zip(strategy_names("pursuer"), evaders * 2)):
+        sc = load_scenario("fig5", seed=seed, sensing_range=3)
+        result = encircle.simulate(sc, pursuers, evader, seed=seed, max_time=4.0)
+        assert result.metrics.collisions == 0, (pursuers, evader)
+        assert_trajectory_safe(result.trajectory)
+        wide = load_scenario("fig5", seed=seed, sensing_range=1000)
+        limited = encircle.simulate(wide, pursuers, evader, seed=seed, max_time=4.0).trajectory
+        unlimited = encircle.simulate(load_scenario("fig5", seed=seed), pursuers, evader, seed=seed, max_time=4.0)
+        unlimited = unlimited.trajectory
+        assert np.array_equal(limited.pursuers, unlimited.pursuers), (pursuers, evader)
+        assert np.array_equal(limited.evader, unlimited.evader), (pursuers, evader)
 
 
 def test_the_key_round_trips_and_reaches_the_command_line(tmp_path):
@@ -166,7 +180,8 @@ LIMITED = st.tuples(
     st.sampled_from([(0.0, 0.0), (1e4, -1e4)]),
     st.sampled_from([1.0, 1.05, 2.0, 4.0]),  # R_s as a multiple of the minimum
     st.sampled_from(["none", "neighbours", "multi-hop"]),
-    st.sampled_from(["voronoi-centroid", "flee-nearest", "static", "gap-seeking"]),
+    st.sampled_from(["oa-ecbvc", "greedy", "am", "sh", "oavc", "blockade"]),
+    st.sampled_from(["voronoi-centroid", "flee-nearest", "static", "gap-seeking", "random-walk", "predictive"]),
 )
 
 
@@ -175,12 +190,12 @@ LIMITED = st.tuples(
 def test_limited_sensing_never_collides(scene):
     """From the minimum range up, with one or several evaders: no pursuer, evader or
     obstacle overlap beyond round-off (shapely, from the recorded trajectory)."""
-    seed, n, m, obstacles, origin, factor, communication, evader = scene
+    seed, n, m, obstacles, origin, factor, communication, pursuers, evader = scene
     rng = np.random.default_rng(seed)
     sc = random_scene(rng, n, obstacles, origin=origin, side=9.0 + 0.6 * obstacles**0.5, max_time=6.0, evaders=m)
     low, _ = minimum_sensing_range(sc)
     sc = _with(sc, low * factor, communication)
-    result = encircle.simulate(sc, "oa-ecbvc", evader, seed=seed)
+    result = encircle.simulate(sc, pursuers, evader, seed=seed)
     assert_trajectory_safe(result.trajectory)
     if m > 1:
         assert_evaders_safe(result.trajectory)

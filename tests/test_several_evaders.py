@@ -61,8 +61,8 @@ SEVERAL = st.tuples(
     st.sampled_from([2, 3]),  # evaders
     st.sampled_from([0, 10, 25]),  # obstacles
     st.sampled_from([(0.0, 0.0), (1e4, -1e4)]),
-    st.sampled_from(["oa-ecbvc", "greedy", "am"]),
-    st.sampled_from(["voronoi-centroid", "flee-nearest", "static", "gap-seeking"]),
+    st.sampled_from(["oa-ecbvc", "greedy", "am", "sh", "oavc", "blockade"]),
+    st.sampled_from(["voronoi-centroid", "flee-nearest", "static", "gap-seeking", "random-walk", "predictive"]),
 )
 
 
@@ -242,11 +242,34 @@ def test_bad_evaders_are_named(change, message):
         scenario_from_dict(d)
 
 
-def test_one_evader_strategies_refuse_several():
-    with pytest.raises(InputError, match="pursuer strategy 'sh': plans for one evader, the scenario has 2"):
-        encircle.simulate("multi", "sh")
-    with pytest.raises(InputError, match="evader strategy 'random-walk'"):
-        encircle.simulate("multi", evader="random-walk")
+def test_every_strategy_plays_several_evaders():
+    """Each pursuer chases the evader the assignment gives it, with its own law; each
+    evader plans with its own state (its own random-walk heading, its own route)."""
+    from encircle.strategies.base import strategy_names
+
+    for pursuers in strategy_names("pursuer"):
+        result = encircle.simulate("multi", pursuers, max_time=3.0)
+        assignment = result.trajectory.assignment
+        assert set(assignment[0].tolist()) == {0, 1}, f"{pursuers}: both evaders chased ({assignment[0]})"
+        assert result.metrics.collisions == 0 and result.metrics.evader_collisions == 0
+    walk = encircle.simulate("multi", "greedy", "random-walk", max_time=2.0).trajectory
+    steps = np.diff(walk.evaders[:3], axis=0)  # (2, m, 2)
+    headings = np.arctan2(steps[..., 1], steps[..., 0])
+    assert not np.allclose(headings[:, 0], headings[:, 1]), "each evader walks its own heading"
+    route = {"points": [[5.0, 5.0], [15.0, 15.0]]}
+    way = encircle.simulate("multi", "greedy", "waypoints", evader_params=route, max_time=2.0)
+    assert way.metrics.evader_collisions == 0
+
+
+def test_a_trained_policy_refuses_several_evaders_by_name():
+    from encircle.sim.loop import check_capable
+    from encircle.strategies.base import STRATEGIES
+
+    policy = STRATEGIES["policy"].factory
+    assert not policy.several_evaders and not policy.limited_sensing
+    fake = object.__new__(policy)  # no model file needed to ask what it can play
+    with pytest.raises(InputError, match="evader strategy 'policy': was trained for one evader, the scenario has 2"):
+        check_capable(fake, encircle.load_scenario("multi"))
 
 
 def test_several_evaders_refuse_the_triple_integrator_and_uncertainty():

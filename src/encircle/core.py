@@ -56,8 +56,9 @@ class Observation:
     ``evader`` and d_e are then evader 0's; planners read ``evaders``.
 
     Under limited sensing (None otherwise, docs/sensing.md): views, each pursuer's
-    :class:`View`; evader_views, each evader's. A strategy that plans from them uses
-    nothing else of this Observation.
+    :class:`View`; evader_views, each evader's (the loop plans each robot on its own,
+    :class:`encircle.sim.side.Side`). members : (n,) int64, the team index of each row
+    of ``pursuers`` in a robot's View (None: every pursuer, in team order).
     """
 
     t: float
@@ -70,6 +71,7 @@ class Observation:
     evader_radii: np.ndarray | None = None
     views: tuple[View, ...] | None = None
     evader_views: tuple[View, ...] | None = None
+    members: np.ndarray | None = None
 
     @property
     def several(self) -> bool:

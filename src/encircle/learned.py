@@ -376,7 +376,10 @@ class PolicyEvader(EvaderStrategy):
     """A trained policy (module docstring): deterministic, projected into its own cell."""
 
     name = "policy"
-    several_evaders = False  # the observation holds one evader
+    # The network was trained on the environment's observation: every pursuer's and one
+    # evader's position. It has no input for a second evader, nor for a robot it cannot see.
+    several_evaders = False
+    limited_sensing = False
     summary = "a trained policy: path= a Stable-Baselines3 .zip or TorchScript .pt with its .json metadata"
 
     @dataclass(frozen=True)

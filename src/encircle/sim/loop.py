@@ -214,17 +214,19 @@ def several_outcome(status: np.ndarray, end: str, step: int, max_steps: int) -> 
 
 
 def check_capable(strategy: Strategy, scenario: Scenario) -> Strategy:
-    """``strategy``, if it can play ``scenario``: a game of several evaders needs a
-    strategy that declares ``several_evaders``, a ``sensing`` key one that declares
-    ``limited_sensing``; otherwise an InputError naming it and the strategies that can."""
+    """``strategy``, if it can play ``scenario``. Every built-in plays every game but
+    ``policy``, a trained network whose input is the observation it was trained on (one
+    evader, every position): a game of several evaders needs a strategy that declares
+    ``several_evaders``, a ``sensing`` key one that declares ``limited_sensing``;
+    otherwise an InputError naming it, why, and the strategies that can."""
     m = scenario.evader.size
     if m > 1 and not strategy.several_evaders:
-        _incapable(strategy, "several_evaders", f"plans for one evader, the scenario has {m}", "several")
+        _incapable(strategy, "several_evaders", f"was trained for one evader, the scenario has {m}", "several")
     if scenario.sensing is not None and not strategy.limited_sensing:
         _incapable(
             strategy,
             "limited_sensing",
-            "plans on global positions, the scenario has a sensing key",
+            "was trained on every robot's position, the scenario has a sensing key",
             "limited sensing",
         )
     return strategy

@@ -25,6 +25,7 @@ from ..strategies.base import Strategy
 from ..world.scenario import Scenario
 from ..world.uncertainty import Uncertainty
 from .loop import World, check_capable, team_strategy
+from .side import Side
 from .trajectory import Trajectory
 
 __all__ = ["Result", "simulate"]
@@ -37,15 +38,15 @@ _clock = time.perf_counter
 _WARMED: set[tuple[type, bool]] = set()
 
 
-def warm_up(strategies: tuple[Strategy, ...], obs) -> None:
-    """Plan once on copies of ``strategies`` (their state and generators untouched), so
-    that compiling or loading their kernels happens before the planner is timed. Once per
+def warm_up(sides: tuple[Side, ...], obs) -> None:
+    """Plan once on copies of ``sides`` (their state and generators untouched), so that
+    compiling or loading their kernels happens before the planner is timed. Once per
     strategy class (with and without obstacles) and process: the copy costs about 0.4 ms,
     a twentieth of a forest trial."""
-    for strategy in strategies:
-        key = (type(strategy), strategy.scene.obstacles.count > 0)
+    for side in sides:
+        key = (type(side.strategy), side.strategy.scene.obstacles.count > 0)
         if key not in _WARMED:
-            copy.deepcopy(strategy).plan(copy.deepcopy(obs))
+            copy.deepcopy(side).plan(copy.deepcopy(obs))
             _WARMED.add(key)
 
 
@@ -98,20 +99,21 @@ def simulate(
     for strategy in strategies:
         check_capable(strategy, scenario)
     world = World(scenario, seed=seed, dynamics=dynamics, uncertainty=uncertainty, max_time=max_time)
-    for strategy, rng in zip(strategies, (world.rngs.pursuer, world.rngs.evader)):
-        strategy.reset(world.scene, rng)
-    p_strategy, e_strategy = strategies
+    sides = (Side(strategies[0]), Side(strategies[1]))
+    for side, rng in zip(sides, (world.rngs.pursuer, world.rngs.evader)):
+        side.reset(world.scene, rng)
+    p_side, e_side = sides
     planning = 0.0
     if world.outcome == "running":
-        warm_up(strategies, world.observe())
+        warm_up(sides, world.observe())
     while world.outcome == "running":
         obs = world.observe()
         t0 = _clock()
-        p_plan = p_strategy.plan(obs)
-        e_plan = e_strategy.plan(obs)
+        p_plan = p_side.plan(obs)
+        e_plan = e_side.plan(obs)
         planning += _clock() - t0
         world.advance(p_plan, e_plan)
-    traj = world.trajectory({"pursuers": p_strategy.name, "evader": e_strategy.name})
+    traj = world.trajectory({"pursuers": p_side.name, "evader": e_side.name})
     metrics = compute_metrics(traj, world.scene.obstacles, 1e3 * planning / max(world.step, 1))
     stats = world.solver_stats()
     if stats is not None:

@@ -21,7 +21,7 @@ V_e (bisectors, world box)                 ``cells.evader_cell_kernel`` with no 
 edge of V_e on the bisector of (p_i, p_e)  :func:`shared_edges`: vertices with |a·v − b| ≤ tol
 goal (a + b)/2, else p_e                   :meth:`AreaMinimisation.desired`
 several evaders: cells, nearest neighbour  ``cells.evader_cells_multi_kernel`` (no obstacles,
-                                           no buffers), :meth:`AreaMinimisation._desired_several`
+                                           no buffers), :meth:`AreaMinimisation.desired_several`
 =========================================  ===============================================
 """
 
@@ -90,23 +90,22 @@ class AreaMinimisation(ProjectedPursuer):
 
     name = "am"
     summary = "area minimisation: toward the midpoint of the edge shared with the evader's cell (baseline)"
-    several_evaders = True
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
         self._world = scene.scenario.world.as_array()
 
     def desired(self, obs: Observation):
-        if obs.several:
-            return self._desired_several(obs)
         cell = evader_voronoi_cell(obs.pursuers, obs.evader, self._world)
         shares, mids = shared_edges(obs.pursuers, obs.evader, cell)
         targets = np.where(shares[:, None], mids, obs.evader[None, :])
         return step_toward(obs.pursuers, targets, self._reach)
 
-    def _desired_several(self, obs: Observation):
-        """Each pursuer toward the midpoint of its edge with the nearest evader whose
-        Voronoi cell it shares an edge with, else at the nearest evader in the game."""
+    def desired_several(self, obs: Observation):
+        """Pierson, Wang and Schwager's own rule for several evaders, in place of the
+        assignment (their pursuers choose by the cells): each pursuer toward the
+        midpoint of its edge with the nearest evader whose Voronoi cell it shares an
+        edge with, else at the nearest evader in the game."""
         assert obs.evaders is not None and obs.free is not None
         P, E, free = obs.pursuers, obs.evaders, obs.free
         m = len(E)

@@ -25,7 +25,16 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-__all__ = ["Assigner", "balanced_assignment", "chased_evaders", "nearest_evader"]
+__all__ = [
+    "ASSIGNMENTS",
+    "Assigner",
+    "Groups",
+    "NearestAssigner",
+    "balanced_assignment",
+    "chased_evaders",
+    "make_assigner",
+    "nearest_evader",
+]
 
 
 def _distances(pursuers: np.ndarray, evaders: np.ndarray) -> np.ndarray:
@@ -96,3 +105,73 @@ class Assigner:
             if d[n, new].sum() < (1.0 - self.hysteresis) * d[n, self.current].sum():
                 self.current = new
         return self.current
+
+
+#: The assignment rules a pursuer strategy can chase by (its ``assignment`` parameter):
+#: ``balanced`` is :class:`Assigner` (the rule of the module docstring); ``nearest`` gives
+#: each pursuer its nearest evader still in the game (:func:`nearest_evader`: no
+#: coordination, the greedy chase).
+ASSIGNMENTS = ("balanced", "nearest")
+
+
+class NearestAssigner:
+    """The ``nearest`` rule as an assigner: each pursuer's nearest evader in the game."""
+
+    def __call__(self, pursuers: np.ndarray, evaders: np.ndarray, free: np.ndarray) -> np.ndarray:
+        return nearest_evader(pursuers, evaders, free)
+
+
+def make_assigner(rule: str, min_group: int, hysteresis: float) -> Assigner | NearestAssigner:
+    """The assigner of rule ``rule`` (one of :data:`ASSIGNMENTS`)."""
+    return NearestAssigner() if rule == "nearest" else Assigner(min_group, hysteresis)
+
+
+class Groups:
+    """The pursuers of one planner grouped by the evader each chases, and one planner
+    state ("mind") per chased evader, kept from step to step.
+
+    ``make`` builds a fresh mind (a strategy of the same class and parameters, reset on
+    the scene); ``assigner`` is :func:`make_assigner`'s. :meth:`split` assigns the
+    pursuers of an Observation of several evaders and returns, per chased evader k, its
+    members (n,) bool and its mind; a mind whose members changed is told so
+    (``Strategy.regroup``). Minds of evaders no longer chased are dropped.
+    """
+
+    def __init__(self, make, assigner):
+        self.make = make
+        self.assigner = assigner
+        self.minds: dict[int, tuple[object, np.ndarray]] = {}
+        self._known: tuple[np.ndarray, np.ndarray] | None = None
+
+    def split(self, pursuers: np.ndarray, evaders: np.ndarray, free: np.ndarray):
+        """(targets (n,) int64, [(k, members (n,) bool, mind), ...] in ascending k)."""
+        targets = self.assigner(pursuers, evaders, free)
+        groups = []
+        minds: dict[int, tuple[object, np.ndarray]] = {}
+        for k in np.unique(targets).tolist():
+            members = targets == k
+            mind, known = self.minds.get(k) or (self.make(), members)
+            if not np.array_equal(members, known):
+                mind.regroup()  # type: ignore[attr-defined]
+            minds[k] = (mind, members)
+            groups.append((k, members, mind))
+        self.minds = minds
+        return targets, groups
+
+    def know(self, members: np.ndarray, evaders: np.ndarray, assigner) -> None:
+        """The planner's known team changed (limited sensing: ``members`` the team indices
+        of the pursuers it knows, ``evaders`` of the evaders): the assignment is solved
+        afresh (``assigner``, a new one), and the minds are kept for the evaders it still
+        knows (their rows in the Observation change with the known evaders)."""
+        if (
+            self._known is not None
+            and np.array_equal(self._known[0], members)
+            and np.array_equal(self._known[1], evaders)
+        ):
+            return
+        if self._known is not None:
+            self.assigner = assigner
+            row = {int(e): j for j, e in enumerate(evaders)}
+            was = self._known[1]
+            self.minds = {row[int(was[k])]: g for k, g in self.minds.items() if int(was[k]) in row}
+        self._known = (members, evaders)

@@ -4,6 +4,13 @@
 (goals plus, per robot, a convex safe polygon that contains the robot and its goal).
 "How to move" is a controller's job (:mod:`encircle.control`): any controller that keeps
 the robot inside the safe polygon inherits the collision-avoidance guarantee.
+
+The planning contract (docs/algorithm.md, "Writing a strategy"): every robot plans from
+its own view. The Observation a strategy gets is what one robot knows — with global
+information the whole state, shared by every robot of the side — and the robot's move
+is its own row of the Plan; :class:`encircle.sim.side.Side` gives each robot its own
+planner state ("mind", :meth:`Strategy.mind`) and composes the side's plan from the
+robots' rows.
 """
 
 from __future__ import annotations
@@ -22,6 +29,7 @@ from ..world.scene import Scene
 
 __all__ = [
     "STRATEGIES",
+    "ChaseParams",
     "Strategy",
     "StrategyInfo",
     "coerce_params",
@@ -42,11 +50,12 @@ class Strategy:
     name: ClassVar[str]
     side: ClassVar[Side]
     summary: ClassVar[str] = ""
-    #: Plans for a game of several evaders (``Observation.several``); others refuse one.
-    several_evaders: ClassVar[bool] = False
-    #: Plans from each robot's View under limited sensing (``Observation.views``); others
-    #: refuse a scenario with a ``sensing`` key.
-    limited_sensing: ClassVar[bool] = False
+    #: Plays a game of several evaders. Every built-in does but ``policy``, whose network
+    #: was trained on the observation of one evader.
+    several_evaders: ClassVar[bool] = True
+    #: Plans from what one robot senses (a ``sensing`` key). Every built-in does but
+    #: ``policy``, whose network was trained on every robot's position.
+    limited_sensing: ClassVar[bool] = True
 
     @dataclass(frozen=True)
     class Params:
@@ -62,6 +71,56 @@ class Strategy:
 
     def plan(self, obs: Observation) -> Plan:  # pragma: no cover - interface
         raise NotImplementedError
+
+    def mind(self) -> Strategy:
+        """A fresh planner state of this strategy: the same class and parameters, reset on
+        this scene with this generator (each robot's own, or each chased evader's)."""
+        other = type(self)(self.params)
+        other.reset(self.scene, self.rng)
+        return other
+
+    def know(self, radii: np.ndarray, obstacles: np.ndarray, members: np.ndarray, evaders: np.ndarray) -> None:
+        """What the robot this mind plans for knows, before it plans on its View: the
+        ``radii`` (k,) [m] of the pursuers it knows (team indices ``members`` (k,)), the
+        team indices ``evaders`` (j,) of the evaders it knows, and the packed
+        ``obstacles`` it knows. Strategies that keep state over the known team extend it."""
+        self._radii = np.ascontiguousarray(radii, dtype=np.float64)
+        self._obstacles = obstacles
+
+    def regroup(self) -> None:
+        """The pursuers chasing this mind's evader changed (several evaders): forget what
+        was measured over the old group. Nothing by default."""
+
+
+@dataclass(frozen=True)
+class ChaseParams:
+    """How a pursuer strategy chases in a game of several evaders
+    (:mod:`~encircle.strategies.assignment`): assignment: the rule that gives each pursuer
+    its evader, ``balanced`` (balanced nearest assignment with hysteresis) or ``nearest``;
+    min_group: pursuers per chased evader while enough remain [-] (balanced);
+    reassign_hysteresis: the fraction by which a new assignment must shorten the total
+    pursuer–evader distance to replace the current one (1: reassign only when an evader
+    leaves the game) (balanced)."""
+
+    assignment: str = "balanced"
+    min_group: int = 3
+    reassign_hysteresis: float = 0.2
+
+    def __post_init__(self):
+        from .assignment import ASSIGNMENTS
+
+        if self.assignment not in ASSIGNMENTS:
+            raise InputError(f"assignment: expected one of {', '.join(ASSIGNMENTS)}, got {self.assignment!r}")
+        if not self.min_group >= 1:
+            raise InputError(f"min_group: must be at least 1, got {self.min_group}")
+        if not 0 <= self.reassign_hysteresis <= 1:
+            raise InputError(f"reassign_hysteresis: must be in [0, 1], got {self.reassign_hysteresis}")
+
+    def assigner(self):
+        """A new assigner of this rule (:func:`~encircle.strategies.assignment.make_assigner`)."""
+        from .assignment import make_assigner
+
+        return make_assigner(self.assignment, self.min_group, self.reassign_hysteresis)
 
 
 @dataclass(frozen=True)

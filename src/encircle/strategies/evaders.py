@@ -17,24 +17,23 @@ The wishes of ``voronoi-centroid``, ``flee-nearest``, ``random-walk`` and ``stat
 compiled (:func:`evader_wish`, one function for the four), so the batched engine
 (:mod:`encircle.batch`) runs the very same rule; ``random-walk`` draws its heading noise
 here, from the strategy's generator.
-Several evaders (``several_evaders``: all but ``random-walk`` and ``waypoints``, whose
-state is one evader's, and ``predictive``): each evader still in the game plans as if
-alone (the policy's wish from that evader's own Observation) on its own cell, which is
-also cut by Eq. (10) lines buffered by the radii with every other evader
+Several evaders: each evader still in the game plans as if alone (the policy's wish
+from that evader's own Observation, with its own state: evader k > 0 has its own mind,
+:meth:`EvaderStrategy.mind_of`) on its own cell, which is also cut by Eq. (10) lines
+buffered by the radii with every other evader
 (:func:`encircle.cells.evader_cells_multi_kernel`), so evaders never collide either.
 An evader out of the game stays put.
 
-Limited sensing (``limited_sensing``: all but ``predictive``, whose memory is of every
-pursuer): each evader plans as above on its own View — the pursuers, evaders and
+Limited sensing: each evader plans as above on its own View — the pursuers, evaders and
 obstacles it senses within R_s (:meth:`EvaderStrategy._plan_views`); one that senses no
 pursuer has nothing to flee and stays put.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 from numba import njit
@@ -106,9 +105,6 @@ class EvaderStrategy(Strategy):
     """Shared machinery: the evader's cell and projection of a wish onto it."""
 
     side = "evader"
-    #: Plans for several evaders (each one's wish from its own Observation).
-    several_evaders: ClassVar[bool] = True
-    limited_sensing: ClassVar[bool] = True
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
@@ -117,6 +113,19 @@ class EvaderStrategy(Strategy):
         self._radii = np.ascontiguousarray(sc.evader.radii, dtype=np.float64)
         self._world = sc.world.as_array()
         self._step_length = sc.evader.max_speed * sc.dt
+        self._obstacles = scene.packed  # the obstacles it knows (its View's, under limited sensing)
+        #: Several evaders: evader k's own planner state (k ≥ 1; evader 0's is this one).
+        self._others: dict[int, EvaderStrategy] = {}
+
+    def mind_of(self, k: int) -> EvaderStrategy:
+        """Evader ``k``'s own planner state: this strategy for evader 0, a mind of its own
+        (:meth:`~encircle.strategies.base.Strategy.mind`, made on first use) for the others."""
+        if k == 0:
+            return self
+        other = self._others.get(k)
+        if other is None:
+            other = self._others[k] = self.mind()  # type: ignore[assignment]
+        return other
 
     def wish(self, obs: Observation, centroid: np.ndarray) -> np.ndarray:
         """Where the policy would like to be (projected onto the cell afterwards)."""
@@ -127,7 +136,7 @@ class EvaderStrategy(Strategy):
             return self._plan_views(obs)
         if obs.several:
             return self._plan_several(obs)
-        return self._plan_one(obs, self.scene.packed)
+        return self._plan_one(obs, self._obstacles)
 
     def _plan_one(self, obs: Observation, obstacles: np.ndarray, still: bool = False) -> Plan:
         """The one evader's cell (bisectors with ``obs.pursuers``, ``obstacles`` packed)
@@ -149,7 +158,8 @@ class EvaderStrategy(Strategy):
         if not obs.several:
             v = views[0]
             own = v.obs or Observation(obs.t, obs.step, v.pursuers, obs.evader, math.inf)
-            return self._plan_one(own, v.obstacles, still=v.obs is None)
+            self._obstacles = v.obstacles
+            return self._plan_one(dataclasses.replace(own, members=v.members), v.obstacles, still=v.obs is None)
         assert obs.evaders is not None and obs.free is not None and obs.evader_radii is not None
         E, K = obs.evaders, self.scene.max_vertices
         goals = E.copy()
@@ -168,7 +178,10 @@ class EvaderStrategy(Strategy):
             )
             cells[k], counts[k] = polygons[v.me], c[v.me]
             if obs.free[k] and v.obs is not None:
-                wish = np.asarray(self.wish(observe(obs.t, obs.step, v.pursuers, E[k]), centroids[v.me]))
+                own = dataclasses.replace(observe(obs.t, obs.step, v.pursuers, E[k]), members=v.members)
+                mind = self.mind_of(k)
+                mind._obstacles = v.obstacles
+                wish = np.asarray(mind.wish(own, centroids[v.me]))
                 goals[k] = project_into(cells[k], counts[k], E[k], wish)
         return Plan(goals, cells, counts)
 
@@ -184,13 +197,13 @@ class EvaderStrategy(Strategy):
             obs.evader_radii,
             obs.free,
             self._world,
-            self.scene.packed,
+            self._obstacles,
             self.scene.max_vertices,
         )
         goals = E.copy()
         for k in np.flatnonzero(obs.free):
             own = observe(obs.t, obs.step, obs.pursuers, E[k])
-            wish = np.asarray(self.wish(own, centroids[k]), dtype=np.float64)
+            wish = np.asarray(self.mind_of(int(k)).wish(own, centroids[k]), dtype=np.float64)
             goals[k] = project_into(cells[k], counts[k], E[k], wish)
         return Plan(goals, cells, counts)
 
@@ -227,7 +240,6 @@ class RandomWalk(EvaderStrategy):
     """A correlated random walk: the heading turns by N(0, turn_sigma²) [rad] each step."""
 
     name = "random-walk"
-    several_evaders = False  # one heading
     summary = "correlated random walk at full speed (heading noise turn_sigma per step)"
 
     @dataclass(frozen=True)
@@ -267,7 +279,6 @@ class Waypoints(EvaderStrategy):
     """Visits ``points`` in order at full speed; ``loop`` cycles, otherwise it stops at the last."""
 
     name = "waypoints"
-    several_evaders = False  # one route
     summary = "visits the scripted points in order (param points=[[x,y],...], loop=true|false)"
 
     @dataclass(frozen=True)

@@ -2,14 +2,16 @@
 
 v_i = v_p,max (p_e − p_i)/‖p_e − p_i‖ — the naive baseline, made safe by projecting the
 step into S_i (:mod:`encircle.strategies.safety`; ``safe=false`` runs it raw). With several
-evaders each pursuer heads at the nearest evader still in the game (the greedy
-nearest-evader chase: no coordination).
+evaders each pursuer heads at the evader the assignment rule gives it: by default the
+nearest one still in the game (``assignment="nearest"``, the greedy nearest-evader chase:
+no coordination); ``assignment="balanced"`` chases by the balanced assignment.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from ..core import Observation
-from .assignment import nearest_evader
 from .base import register
 from .safety import ProjectedPursuer, step_toward
 
@@ -22,11 +24,10 @@ class Greedy(ProjectedPursuer):
 
     name = "greedy"
     summary = "straight at the evader at full speed, step projected into S_i (baseline)"
-    several_evaders = True
+
+    @dataclass(frozen=True)
+    class Params(ProjectedPursuer.Params):
+        assignment: str = "nearest"
 
     def desired(self, obs: Observation):
-        if obs.several:
-            assert obs.evaders is not None and obs.free is not None
-            self.assignment = nearest_evader(obs.pursuers, obs.evaders, obs.free)
-            return step_toward(obs.pursuers, obs.evaders[self.assignment], self._reach)
         return step_toward(obs.pursuers, obs.evader[None, :], self._reach)

@@ -12,15 +12,15 @@ Eq. (15) shrinking E        :func:`box_half_rule` (capture phase), D from
 §4 losing encirclement      d_e > ``loss_hysteresis`` while capturing → back to Eq. (8)
                             (:func:`box_half_rule`, which counts the losses)
 several evaders             :meth:`OAECBVC._plan_several`: pursuers assigned to evaders
-                            (:class:`~encircle.strategies.assignment.Assigner`); each
+                            (:class:`~encircle.strategies.assignment.Groups`); each
                             group runs :meth:`OAECBVC._box_half` (Eqs. 8, 15, phases) over
                             its own pursuers and evader, in its own state;
                             V_i = S_i ∩ E_g, S_i cut by every robot
                             (:func:`encircle.cells.pursuer_cells_multi_kernel`)
-limited sensing             :meth:`OAECBVC._plan_views`: each pursuer plans on its own
-                            View with its own state (phase, box, assignment) — the rows
-                            above over the pursuers, evaders and obstacles it knows —
-                            or searches (:mod:`~encircle.strategies.search`)
+limited sensing             each pursuer plans on its own View with its own state (phase,
+                            box, assignment), the rows above over the pursuers, evaders
+                            and obstacles it knows, or searches
+                            (:class:`encircle.sim.side.Side`, as every strategy)
 ==========================  ============================================================
 
 The phase and box rule is compiled (:func:`box_half_rule`): this strategy and the
@@ -45,9 +45,8 @@ from ..core import Observation, Plan, observe
 from ..errors import InputError
 from ..geometry.exact import numpy_sum
 from ..world.scene import Scene
-from .assignment import Assigner
-from .base import Strategy, register
-from .search import Sweep, search_step_kernel
+from .assignment import Groups
+from .base import ChaseParams, Strategy, register
 
 __all__ = ["CAPTURING", "ENCIRCLING", "OAECBVC", "box_half_rule", "shrink_distance"]
 
@@ -106,11 +105,9 @@ class OAECBVC(Strategy):
     name = "oa-ecbvc"
     side = "pursuer"
     summary = "OA-ECBVC: move to the centroid of S_i ∩ E; shrink E once encircled (the paper)"
-    several_evaders = True
-    limited_sensing = True
 
     @dataclass(frozen=True)
-    class Params:
+    class Params(ChaseParams):
         """shrink: "speed" or "displacement" (how D of Eq. 15 is set);
         shrink_gain: multiplies D [-]; min_box_half: Δ_min [m], None for r_c/√2;
         loss_hysteresis: ε [m] beyond the hull before encirclement counts as lost;
@@ -120,20 +117,16 @@ class OAECBVC(Strategy):
         reaches the evader's x or y: the cells become segments and the team can
         freeze in a line behind an obstacle.
 
-        Several evaders (:mod:`~encircle.strategies.assignment`): min_group: pursuers
-        per chased evader while enough remain [-]; reassign_hysteresis: the fraction
-        by which a new assignment must shorten the total pursuer–evader distance to
-        replace the current one (1: reassign only when an evader leaves the game)."""
+        Several evaders: the chase of :class:`~encircle.strategies.base.ChaseParams`."""
 
         shrink: str = "speed"
         shrink_gain: float = 1.0
         min_box_half: float | None = None
         loss_hysteresis: float = 0.05
         encircle_min_half: float | None = 0.5
-        min_group: int = 3
-        reassign_hysteresis: float = 0.2
 
         def __post_init__(self):
+            super().__post_init__()
             if self.shrink not in ("speed", "displacement"):
                 raise InputError(f"shrink: expected 'speed' or 'displacement', got {self.shrink!r}")
             if not self.shrink_gain > 0:
@@ -144,10 +137,6 @@ class OAECBVC(Strategy):
                 raise InputError(f"encircle_min_half: must be positive, got {self.encircle_min_half}")
             if not self.loss_hysteresis >= 0:
                 raise InputError(f"loss_hysteresis: must be non-negative, got {self.loss_hysteresis}")
-            if not self.min_group >= 1:
-                raise InputError(f"min_group: must be at least 1, got {self.min_group}")
-            if not 0 <= self.reassign_hysteresis <= 1:
-                raise InputError(f"reassign_hysteresis: must be in [0, 1], got {self.reassign_hysteresis}")
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
@@ -161,14 +150,15 @@ class OAECBVC(Strategy):
         self._speed_step = self.params.shrink_gain * sc.pursuers.max_speed * sc.dt
         self._previous: np.ndarray | None = None
         #: Several evaders: the assignment, and one OAECBVC per chased evader holding its
-        #: group's phase and box (its members, to restart the displacement shrink).
-        self._assigner = Assigner(self.params.min_group, self.params.reassign_hysteresis)
-        self._groups: dict[int, tuple[OAECBVC, np.ndarray]] = {}
-        #: Limited sensing: each pursuer's own planner state and search state (built on
-        #: the first View).
-        self._minds: list[OAECBVC] = []
-        self._sweeps: list[Sweep] = []
-        self._known: tuple[np.ndarray, np.ndarray] | None = None  # a mind's: its View's members, evaders
+        #: group's phase and box.
+        self._groups = Groups(self.mind, self.params.assigner())
+
+    def know(self, radii, obstacles, members, evaders) -> None:
+        super().know(radii, obstacles, members, evaders)
+        self._groups.know(members, evaders, self.params.assigner())
+
+    def regroup(self) -> None:
+        self._previous = None  # the displacement shrink restarts with the new members
 
     def _box_half(self, obs: Observation) -> tuple[float, float]:
         """Δ of E: Eq. (8) while encircling, Eq. (15) while capturing (:func:`box_half_rule`)."""
@@ -191,8 +181,6 @@ class OAECBVC(Strategy):
         return hx, hy
 
     def plan(self, obs: Observation) -> Plan:
-        if obs.views is not None:
-            return self._plan_views(obs)
         if obs.several:
             return self._plan_several(obs)
         hx, hy = self._box_half(obs)
@@ -209,16 +197,11 @@ class OAECBVC(Strategy):
         :meth:`_box_half` on the group's own Observation, then every cell at once."""
         assert obs.evaders is not None and obs.free is not None and obs.evader_radii is not None
         E = obs.evaders
-        targets = self._assigner(obs.pursuers, E, obs.free)
+        targets, groups = self._groups.split(obs.pursuers, E, obs.free)
         m = len(E)
         boxes = np.full((m, 4), np.nan)
         phases = np.full(m, -1, dtype=np.int8)
-        groups: dict[int, tuple[OAECBVC, np.ndarray]] = {}
-        for k in np.unique(targets).tolist():
-            members = targets == k
-            group, known = self._groups.get(k) or (self._group(), members)
-            if not np.array_equal(members, known):
-                group._previous = None  # the displacement shrink restarts with the new members
+        for k, members, group in groups:
             P = obs.pursuers[members]
             hx, hy = group._box_half(observe(obs.t, obs.step, P, E[k]))
             if self.params.shrink == "displacement":
@@ -226,8 +209,6 @@ class OAECBVC(Strategy):
             e = E[k]
             boxes[k] = (e[0] - hx, e[1] - hy, e[0] + hx, e[1] + hy)
             phases[k] = group.phase
-            groups[k] = (group, members)
-        self._groups = groups  # groups of evaders no longer chased are dropped
         polygons, goals, counts = pursuer_cells_multi_kernel(
             obs.pursuers, self._radii, E, obs.evader_radii, obs.free, targets, boxes, self._obstacles
         )
@@ -240,101 +221,3 @@ class OAECBVC(Strategy):
             "boxes": boxes,
         }
         return Plan(goals, polygons[:, 0:2], counts[:, 0], polygons[:, 2:4], counts[:, 1], info)
-
-    def _plan_views(self, obs: Observation) -> Plan:
-        """One step under limited sensing: pursuer i plans on its View alone. Knowing of
-        an evader, its own state (``_minds[i]``) runs :meth:`plan` on the View's
-        Observation — the known pursuers' radii, the known obstacles — and pursuer i
-        takes its own row; knowing of none, it searches (``_sweeps[i]``). With every
-        position known, every mind sees the team's Observation: the plan is the one of
-        global information, bit for bit."""
-        assert obs.views is not None
-        sc = self.scene.scenario
-        n, m, K = sc.pursuers.size, sc.evader.size, self.scene.max_vertices
-        if not self._minds:
-            R = sc.sensing.range if sc.sensing is not None and sc.sensing.range is not None else math.inf
-            self._minds = [self._group() for _ in range(n)]
-            span = max(sc.world.xmax - sc.world.xmin, sc.world.ymax - sc.world.ymin)
-            self._sweeps = [Sweep(sc, i, min(R, span)) for i in range(n)]
-        goals = np.empty((n, 2))
-        safe = np.zeros((n, 2, K))
-        safe_k = np.zeros(n, dtype=np.int64)
-        cell = np.zeros((n, 2, K))
-        cell_k = np.zeros(n, dtype=np.int64)
-        flags = np.zeros(n, dtype=np.int64)
-        assignment = np.full(n, -1, dtype=np.int16)
-        phases = np.full(m, -1, dtype=np.int8)
-        boxes = np.full((m, 4), np.nan)
-        lead: dict = {}
-        step_length = sc.pursuers.max_speed * sc.dt
-        for i, view in enumerate(obs.views):
-            radii = self._radii[view.members]
-            if view.obs is None:
-                mind, sweep = self._minds[i], self._sweeps[i]
-                if not sweep.searching:
-                    mind.reset(self.scene, self.rng)  # the phase and box start afresh on re-acquiring
-                target = sweep.waypoint(view.pursuers[view.me])
-                polygon, k, goal = search_step_kernel(
-                    view.me,
-                    view.pursuers,
-                    radii,
-                    view.evader_positions,
-                    view.evader_radii,
-                    target,
-                    step_length,
-                    view.obstacles,
-                    K,
-                )
-                goals[i], safe[i], cell[i], safe_k[i], cell_k[i] = goal, polygon, polygon, k, k
-                continue
-            self._sweeps[i].stop()
-            mind = self._minds[i]
-            if m > 1:
-                mind._know(view.members, view.evaders)
-            mind._radii = np.ascontiguousarray(radii)
-            mind._obstacles = view.obstacles
-            plan = mind.plan(view.obs)
-            me = view.me
-            goals[i] = plan.goals[me]
-            assert plan.cell is not None and plan.cell_k is not None
-            safe_k[i], cell_k[i] = plan.safe_k[me], plan.cell_k[me]
-            safe[i, :, : plan.safe.shape[2]] = plan.safe[me]
-            cell[i, :, : plan.cell.shape[2]] = plan.cell[me]
-            flags[i] = plan.info["goal_flags"][me]
-            if m > 1:
-                assignment[i] = view.evaders[plan.info["assignment"][me]]
-            if not lead:
-                lead = plan.info
-                if m > 1:
-                    phases[view.evaders] = plan.info["phases"]
-                    boxes[view.evaders] = plan.info["boxes"]
-        info: dict = {"goal_flags": flags, "searching": int(sum(v.obs is None for v in obs.views))}
-        if m > 1:
-            info |= {"assignment": assignment, "phases": phases, "boxes": boxes}
-            info |= {"phase": int(phases[0]), "box": boxes[0]}
-        elif lead:
-            info |= {"phase": lead["phase"], "box": lead["box"]}
-        return Plan(goals, safe, safe_k, cell, cell_k, info)
-
-    def _know(self, members: np.ndarray, evaders: np.ndarray) -> None:
-        """A mind's known team changed (several evaders): its assignment is solved
-        afresh, and its groups are kept for the evaders it still knows (their rows in
-        the View's Observation change with the known evaders)."""
-        if (
-            self._known is not None
-            and np.array_equal(self._known[0], members)
-            and np.array_equal(self._known[1], evaders)
-        ):
-            return
-        if self._known is not None:
-            self._assigner = Assigner(self.params.min_group, self.params.reassign_hysteresis)
-            row = {int(e): j for j, e in enumerate(evaders)}
-            was = self._known[1]
-            self._groups = {row[int(was[k])]: g for k, g in self._groups.items() if int(was[k]) in row}
-        self._known = (members, evaders)
-
-    def _group(self) -> OAECBVC:
-        """A fresh group state: a strategy of this class and parameters, reset on this scene."""
-        group = type(self)(self.params)
-        group.reset(self.scene, self.rng)
-        return group

@@ -28,12 +28,13 @@ import numpy as np
 from numba import njit
 
 from ..cells import _site_polygon, clip_workspace, max_vertices, pursuer_neighbours, robot_neighbours, store_polygon
-from ..core import Observation, Plan
+from ..core import Observation, Plan, observe
 from ..errors import InputError
 from ..geometry._kernels import ZERO, closest_point_polygon
 from ..geometry.obstacles import obstacle_count
 from ..world.scene import Scene
-from .base import Strategy
+from .assignment import Groups
+from .base import ChaseParams, Strategy
 
 __all__ = ["ProjectedPursuer", "safe_steps_kernel", "safe_steps_multi_kernel", "step_toward", "step_toward_into"]
 
@@ -154,16 +155,18 @@ class ProjectedPursuer(Strategy):
     side = "pursuer"
 
     @dataclass(frozen=True)
-    class Params:
+    class Params(ChaseParams):
         """safe: project each step into S_i (False: the raw law, collisions possible);
         lookahead: how far ahead the law's motion is projected [s], None for one
         step Δt (the exact law for the single integrator; movers that plan over a
-        horizon and stop at their goal, such as ``triple``, want about 1 s)."""
+        horizon and stop at their goal, such as ``triple``, want about 1 s); and the
+        several-evader chase of :class:`~encircle.strategies.base.ChaseParams`."""
 
         safe: bool = True
         lookahead: float | None = None
 
         def __post_init__(self):
+            super().__post_init__()
             if self.lookahead is not None and not self.lookahead > 0:
                 raise InputError(f"lookahead: must be positive, got {self.lookahead}")
 
@@ -177,16 +180,38 @@ class ProjectedPursuer(Strategy):
         self._obstacles = scene.packed
         self._K = scene.max_vertices
         #: Several evaders: (n,) the evader each pursuer went for in the last
-        #: :meth:`desired` (laws for several evaders set it), else None.
+        #: :meth:`desired_several`, else None.
         self.assignment: np.ndarray | None = None
+        self._groups = Groups(self.mind, self.params.assigner())
+
+    def know(self, radii, obstacles, members, evaders) -> None:
+        super().know(radii, obstacles, members, evaders)
+        self._groups.know(members, evaders, self.params.assigner())
 
     def desired(self, obs: Observation) -> np.ndarray:
         """(n, 2) where each pursuer would like to be one look-ahead from now, within
-        ``self._reach`` = v_max · look-ahead of its position (one step Δt by default)."""
+        ``self._reach`` = v_max · look-ahead of its position (one step Δt by default),
+        chasing ``obs.evader`` (one evader)."""
         raise NotImplementedError  # pragma: no cover
 
+    def desired_several(self, obs: Observation) -> np.ndarray:
+        """:meth:`desired` in a game of several evaders: each pursuer is given its evader
+        by the assignment rule (``assignment``, :class:`~encircle.strategies.assignment.Groups`),
+        and each group's own mind runs :meth:`desired` on the Observation of its pursuers
+        and its evader. Sets :attr:`assignment`."""
+        assert obs.evaders is not None and obs.free is not None
+        targets, groups = self._groups.split(obs.pursuers, obs.evaders, obs.free)
+        want = np.empty_like(obs.pursuers)
+        for k, members, mind in groups:
+            mind._radii = np.ascontiguousarray(self._radii[members])
+            mind._obstacles = self._obstacles
+            want[members] = mind.desired(observe(obs.t, obs.step, obs.pursuers[members], obs.evaders[k]))
+        self.assignment = targets
+        return want
+
     def plan(self, obs: Observation) -> Plan:
-        want = np.ascontiguousarray(self.desired(obs), dtype=np.float64)
+        want = self.desired_several(obs) if obs.several else self.desired(obs)
+        want = np.ascontiguousarray(want, dtype=np.float64)
         # Several evaders: the evader each pursuer's law went for this step, if it says.
         extra = {"assignment": self.assignment} if obs.several and self.assignment is not None else {}
         if not self.params.safe:

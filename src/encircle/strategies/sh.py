@@ -84,6 +84,7 @@ class SurroundHunt(ProjectedPursuer):
         gain: float = 1.0
 
         def __post_init__(self):
+            super().__post_init__()
             if not 0.0 <= self.deviation <= math.pi / 2:
                 raise InputError(f"deviation: must be in [0, π/2], got {self.deviation}")
             if not self.gain >= 0.0:

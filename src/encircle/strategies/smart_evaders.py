@@ -91,14 +91,13 @@ class Predictive(EvaderStrategy):
     among the pursuers extrapolated ``horizon`` seconds at their last velocity."""
 
     name = "predictive"
-    several_evaders = False  # one memory of the pursuers' last positions, updated per wish
-    limited_sensing = False  # that memory is of every pursuer
     summary = "toward the centroid of its cell among the pursuers extrapolated over a horizon (param horizon [s])"
 
     @dataclass(frozen=True)
     class Params:
-        """horizon: extrapolation time τ [s]; p̂_i = p_i + τ (p_i − p_i⁻)/Δt, p_i⁻ the
-        previous observation (no motion assumed at the first step)."""
+        """horizon: extrapolation time τ [s]; p̂_i = p_i + τ (p_i − p_i⁻)/Δt, p_i⁻ pursuer
+        i's position in the previous observation (no motion assumed for a pursuer it did
+        not see then: at the first step, or under limited sensing)."""
 
         horizon: float = 1.0
 
@@ -109,16 +108,23 @@ class Predictive(EvaderStrategy):
     def reset(self, scene, rng):
         super().reset(scene, rng)
         self._dt = scene.scenario.dt
-        self._last: np.ndarray | None = None
+        n = scene.scenario.pursuers.size
+        #: Each pursuer's position at the last wish (by team index), and whether it was seen then.
+        self._last = np.zeros((n, 2))
+        self._seen = np.zeros(n, dtype=bool)
         self._scratch = np.empty((2, scene.max_vertices))
 
     def wish(self, obs: Observation, centroid: np.ndarray) -> np.ndarray:
         p = obs.pursuers
-        velocity = np.zeros_like(p) if self._last is None else (p - self._last) / self._dt
-        self._last = p.copy()
+        ids = np.arange(len(p)) if obs.members is None else obs.members
+        seen = self._seen[ids]
+        velocity = np.where(seen[:, None], (p - self._last[ids]) / self._dt, 0.0) if seen.any() else np.zeros_like(p)
+        self._seen[:] = False
+        self._seen[ids] = True
+        self._last[ids] = p
         predicted = np.ascontiguousarray(p + self.params.horizon * velocity)
         k, gx, gy, _ = evader_cell_kernel(
-            predicted, obs.evader, self._radius, self._world, self.scene.packed, self._scratch
+            predicted, obs.evader, self._radius, self._world, self._obstacles, self._scratch
         )
         if k > 0 and math.isfinite(gx):
             return np.array([gx, gy])
