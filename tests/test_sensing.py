@@ -255,3 +255,20 @@ def test_a_lost_evader_is_sought_where_it_was_last_known():
     views = world.observe().views
     assert views[0].obs is not None and views[0].obs.evader.tolist() == [6.0, 2.0]
     assert not views[0].current[0] and all(v.obs is None for v in views[1:])
+
+
+def test_the_evaders_range_is_set_apart_and_checked():
+    sc = scenario_from_dict(STRIP | {"sensing": {"range": 8, "evader_range": 2}})
+    assert scenario_from_dict(sc.to_dict()).sensing == sc.sensing
+    assert sc.sensing.evaders == 2 and SensingRange(4).evaders == 4
+    with pytest.raises(InputError, match=r"^sensing\.evader_range: 0\.3 m is below the safe minimum"):
+        scenario_from_dict(STRIP | {"sensing": {"range": 8, "evader_range": 0.3}})
+    near = STRIP | {"evader": dict(STRIP["evader"], position=[6.0, 6.0])}  # 3–4.2 m from the pursuers
+    world = World(scenario_from_dict(near | {"sensing": {"range": 8, "evader_range": 2}}))
+    obs = world.observe()
+    assert len(obs.evader_views[0].members) == 0, "the evader senses within its own 2 m only"
+    assert all(v.obs is not None for v in obs.views), "the pursuers sense it within their 8 m"
+    both = World(scenario_from_dict(near | {"sensing": {"range": 8}})).observe()
+    assert len(both.evader_views[0].members) == 4
+    built = load_scenario("fig5", seed=0, sensing_range=5, evader_range=3)
+    assert (built.sensing.range, built.sensing.evader_range) == (5, 3)

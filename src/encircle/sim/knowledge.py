@@ -3,7 +3,8 @@
 Each step, from the true positions (docs/sensing.md):
 
 1. **sensing**: robot a senses robot b when ‖p_a − p_b‖ ≤ R_s, and obstacle O when the
-   distance from p_a to O is at most R_s;
+   distance from p_a to O is at most R_s (an evader's R_s is ``sensing.evader_range``
+   when set apart);
 2. **communication** (pursuers only): the pursuers within R_s of each other form a
    graph; with ``neighbours`` each pursuer also knows what its neighbours sense (one
    hop), with ``multi-hop`` what every pursuer of its connected component senses;
@@ -61,6 +62,8 @@ class Knowledge:
     def __init__(self, scene: Scene, sensing: SensingRange):
         self.scene = scene
         self.range = math.inf if sensing.range is None else float(sensing.range)
+        #: The evaders' own range (``sensing.evader_range``, else ``range``).
+        self.evader_range = math.inf if sensing.evaders is None else float(sensing.evaders)
         self.communication = sensing.communication
         sc = scene.scenario
         n, m = sc.pursuers.size, sc.evader.size
@@ -137,11 +140,12 @@ class Knowledge:
             pursuer_views.append(
                 View(obs, me, members, Pk, evs, positions, knows_e[i, evs], radii[evs], self._obstacles(knows_o[i]))
             )
-        e_sees_o = obstacle_distances(E, packed) <= R
+        R_e = self.evader_range
+        e_sees_o = obstacle_distances(E, packed) <= R_e
         evader_views = []
         for k in range(E.shape[0]):
-            sensed = np.flatnonzero(d_pe[:, k] <= R)
-            evs = np.flatnonzero(d_ee[k] <= R) if several else np.zeros(1, dtype=np.int64)
+            sensed = np.flatnonzero(d_pe[:, k] <= R_e)
+            evs = np.flatnonzero(d_ee[k] <= R_e) if several else np.zeros(1, dtype=np.int64)
             Pk = P[sensed]
             if several:
                 obs = observe_several(t, step, Pk, E[evs], free[evs], held[evs].copy()) if len(sensed) else None

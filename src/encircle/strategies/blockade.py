@@ -154,6 +154,7 @@ class Blockade(ProjectedPursuer):
     Eq. (15) from the first step, every step projected into S_i."""
 
     name = "blockade"
+    LOOKAHEAD = {"triple": 1.0, "unicycle": 4.0}
     summary = "the project's own: intercept, cut off the straight escape routes, shrink E from step one, inside S_i"
 
     @dataclass(frozen=True)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
@@ -153,13 +154,18 @@ class ProjectedPursuer(Strategy):
     """
 
     side = "pursuer"
+    #: The look-ahead [s] by robot model when ``lookahead`` is None, tuned per law on the
+    #: tuning seeds 1000–1049 (docs/strongest.md, ``benchmarks/strongest_tuning.py``); a
+    #: model not listed (the single integrator) looks one step Δt ahead.
+    LOOKAHEAD: ClassVar[dict[str, float]] = {"triple": 1.0, "unicycle": 0.5}
 
     @dataclass(frozen=True)
     class Params(ChaseParams):
         """safe: project each step into S_i (False: the raw law, collisions possible);
-        lookahead: how far ahead the law's motion is projected [s], None for one
-        step Δt (the exact law for the single integrator; movers that plan over a
-        horizon and stop at their goal, such as ``triple``, want about 1 s); and the
+        lookahead: how far ahead the law's motion is projected [s], None for the law's
+        tuned value for the robot model (:attr:`ProjectedPursuer.LOOKAHEAD`; one step
+        Δt for the single integrator, the exact law; movers that plan over a horizon
+        and stop at their goal, such as ``triple``, want about 1 s); and the
         several-evader chase of :class:`~encircle.strategies.base.ChaseParams`."""
 
         safe: bool = True
@@ -175,7 +181,7 @@ class ProjectedPursuer(Strategy):
         sc = scene.scenario
         self._radii = np.ascontiguousarray(sc.pursuers.radii, dtype=np.float64)
         #: The look-ahead [s] and the distance v_max · look-ahead [m] the law moves in it.
-        self._horizon = float(self.params.lookahead or sc.dt)
+        self._horizon = float(self.params.lookahead or self.LOOKAHEAD.get(sc.dynamics, sc.dt))
         self._reach = float(sc.pursuers.max_speed * self._horizon)
         self._obstacles = scene.packed
         self._K = scene.max_vertices

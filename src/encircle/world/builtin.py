@@ -46,9 +46,11 @@ class BuiltinScenario:
 
     def __call__(self, seed: int = 0, **params: Any) -> Scenario:
         merged = self.parameters(params)
-        sensing = {k: merged.pop(f"{p}{k}") for p, k in (("sensing_", "range"), ("", "communication"))}
+        sensing = {
+            k: merged.pop(f"{p}{k}") for p, k in (("sensing_", "range"), ("", "communication"), ("", "evader_range"))
+        }
         sc = self.build(seed, **merged)
-        if sensing["range"] is not None or sensing["communication"] is not None:
+        if any(v is not None for v in sensing.values()):
             given = {k: v for k, v in sensing.items() if v is not None}
             sc = replace(sc, sensing=sensing_from_dict(given, f"{self.name}.sensing"))
         return validate(sc)
@@ -86,6 +88,7 @@ BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {}
 SENSING_PARAMS: dict[str, tuple[Any, str]] = {
     "sensing_range": (None, "sensing.range R_s [m] (none: unlimited)"),
     "communication": (None, "sensing.communication: none, neighbours or multi-hop"),
+    "evader_range": (None, "sensing.evader_range, the evaders' R_s [m] (none: sensing_range)"),
 }
 
 

@@ -408,11 +408,14 @@ def check_sensing(sc: Scenario) -> Scenario:
         raise InputError("sensing: limited sensing runs with the single integrator or the unicycle, not triple")
     if sc.uncertainty is not None and sc.uncertainty.active:
         raise InputError("sensing: limited sensing runs with perfect positions (no uncertainty block)")
-    if s.range is not None:
-        low, why = minimum_sensing_range(sc)
-        if s.range < low:
+    for key, side, value in (("range", "pursuer", s.range), ("evader_range", "evader", s.evaders)):
+        if value is None:
+            continue
+        low, why = minimum_sensing_range(sc, side)
+        if value < low:
+            named = key if key == "range" or s.evader_range is not None else "range (the evaders' too)"
             raise InputError(
-                f"sensing.range: {s.range:g} m is below the safe minimum {low:.4g} m ({why}): robots farther apart "
+                f"sensing.{named}: {value:g} m is below the safe minimum {low:.4g} m ({why}): robots farther apart "
                 "than that are the only ones a step cannot bring into contact"
             )
     return sc

@@ -8,6 +8,8 @@ key                meaning                                                      
 ``communication``  what the pursuers share: ``none``; ``neighbours`` (one hop: what   –
                    the pursuers within R_s sense); ``multi-hop`` (flooded over the
                    graph of pursuers within R_s of each other)
+``evader_range``   the evaders' own R_s, set apart from the pursuers'; ``null``: the   m
+                   same as ``range``
 =================  ===============================================================  ====
 
 The models are in :mod:`encircle.sim.knowledge`; why they stay collision-free, and the
@@ -32,19 +34,30 @@ COMMUNICATION = ("none", "neighbours", "multi-hop")
 
 @dataclass(frozen=True)
 class SensingRange:
-    """Limited sensing: ``range`` R_s [m] (None: unlimited) and the pursuers'
-    ``communication`` (one of :data:`COMMUNICATION`)."""
+    """Limited sensing: ``range`` R_s [m] (None: unlimited), the pursuers'
+    ``communication`` (one of :data:`COMMUNICATION`) and the evaders' own range
+    ``evader_range`` [m] (None: ``range``)."""
 
     range: float | None = None
     communication: str = "none"
+    evader_range: float | None = None
 
     def __post_init__(self):
-        if self.range is not None:
-            object.__setattr__(self, "range", number(self.range, "range", positive=True))
+        for key in ("range", "evader_range"):
+            if getattr(self, key) is not None:
+                object.__setattr__(self, key, number(getattr(self, key), key, positive=True))
         choice(self.communication, "communication", COMMUNICATION)
 
+    @property
+    def evaders(self) -> float | None:
+        """The evaders' R_s [m] (None: unlimited)."""
+        return self.range if self.evader_range is None else self.evader_range
+
     def to_dict(self) -> dict[str, Any]:
-        return {"range": self.range, "communication": self.communication}
+        d: dict[str, Any] = {"range": self.range, "communication": self.communication}
+        if self.evader_range is not None:
+            d["evader_range"] = self.evader_range
+        return d
 
 
 def sensing_from_dict(d: Any, where: str = "sensing") -> SensingRange:
@@ -54,8 +67,10 @@ def sensing_from_dict(d: Any, where: str = "sensing") -> SensingRange:
     return settings_from_dict(SensingRange, d, where)
 
 
-def minimum_sensing_range(sc: Scenario) -> tuple[float, str]:
-    """The smallest R_s [m] that keeps the game collision-free, and which pair sets it.
+def minimum_sensing_range(sc: Scenario, side: str | None = None) -> tuple[float, str]:
+    """The smallest R_s [m] that keeps the game collision-free, and which pair sets it:
+    of ``side``'s robots (``pursuer``: ``range``, ``evader``: ``evader_range``), or of
+    both (None: one range for every robot).
 
     Two robots a, b more than (v_a + v_b)·Δt + r_a + r_b apart cannot touch within one
     step (each moves at most v·Δt), so they need no separating half-plane; with R_s at
@@ -64,7 +79,9 @@ def minimum_sensing_range(sc: Scenario) -> tuple[float, str]:
     pursuer and an evader ((v_p + v_e)·Δt + r_p + r_e: the bisector of Eq. 12, and an
     evader's disc once it left the game), two evaders (2·v_e·Δt + the two largest r_e,
     with several); an obstacle needs v·Δt + r, less than any of these. The radii are
-    the planners' (inflated by a declared error bound).
+    the planners' (inflated by a declared error bound). Both sides must sense a
+    pursuer–evader pair (each cuts its own cell by their bisector); only the pursuers
+    need the pursuer pairs, only the evaders the evader pairs.
     """
     dt = sc.dt
     vp, ve = sc.pursuers.max_speed, sc.evader.max_speed
@@ -76,14 +93,14 @@ def minimum_sensing_range(sc: Scenario) -> tuple[float, str]:
             f"a pursuer and an evader: (v_p + v_e)·dt + r_p + r_e = ({vp:g} + {ve:g})·{dt:g} + {rp[0]:g} + {re[0]:g}",
         )
     ]
-    if len(rp) > 1:
+    if len(rp) > 1 and side != "evader":
         pairs.append(
             (
                 2 * vp * dt + rp[0] + rp[1],
                 f"two pursuers: 2·v_p·dt + r_i + r_j = 2·{vp:g}·{dt:g} + {rp[0]:g} + {rp[1]:g}",
             )
         )
-    if len(re) > 1:
+    if len(re) > 1 and side != "pursuer":
         pairs.append(
             (
                 2 * ve * dt + re[0] + re[1],
