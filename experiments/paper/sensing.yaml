@@ -1,15 +1,25 @@
-# Limited sensing (issue 15, docs/sensing.md): fig5 (4 pursuers, 16 obstacles) with the
-# sensing range R_s = 2, 4, 6, 8 m under each communication mode, and unlimited (the
-# paper's global information), 100 seeds each. The evader senses within R_s too.
+# Limited sensing (issues 15 and 22, docs/sensing.md): fig5 (4 pursuers, 16 obstacles)
+# with the sensing range R_s = 2, 4, 6 m, the pursuers sharing with their neighbours,
+# and unlimited (the paper's global information); every pursuer strategy against the
+# Eq. (20) evader and the gap-seeking one, which sense within R_s too, on the same 200
+# seeds. The baselines run with the values tuned in docs/strongest.md (oavc sigma 0.25 m,
+# sh deviation pi/8; seeds 1000-1049, disjoint from these).
 #   encircle sweep experiments/paper/sensing.yaml --db sensing.sqlite --jobs 2
-#   encircle report sensing.sqlite --out report
+#   encircle report sensing.sqlite --out report --reference blockade
+#   python benchmarks/sensing_table.py sensing.sqlite
 name: sensing
-description: fig5, capture rate and t_c against the sensing range and the communication mode, 100 seeds
+description: fig5, every pursuer vs voronoi-centroid and gap-seeking against the sensing range, 200 seeds
 scenarios:
-  fig5: {sensing_range: [2, 4, 6, 8], communication: [none, neighbours, multi-hop]}
-pursuers: [oa-ecbvc]
-evaders: [voronoi-centroid]
-seeds: {from: 0, to: 99}
+  fig5: {sensing_range: [2, 4, 6], communication: neighbours}
+pursuers:
+  blockade:
+  oa-ecbvc:
+  oavc: {sigma: 0.25}
+  sh: {deviation: 0.39269908169872414}
+  am:
+  greedy:
+evaders: [voronoi-centroid, gap-seeking]
+seeds: {from: 0, to: 199}
 groups:
   - {}
   - scenarios: fig5  # unlimited
