@@ -18,8 +18,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-import encircle  # noqa: E402
-from test_capability_grid import EVADERS, MODELS, PURSUERS, SENSING, _scenario  # noqa: E402
+from test_capability_grid import EVADERS, MODELS, PURSUERS, SENSING, _scenario
+
+import encircle
 
 
 def main() -> None:

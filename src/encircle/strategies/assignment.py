@@ -22,6 +22,8 @@ array of evader indices.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
@@ -140,19 +142,19 @@ class Groups:
     def __init__(self, make, assigner):
         self.make = make
         self.assigner = assigner
-        self.minds: dict[int, tuple[object, np.ndarray]] = {}
+        self.minds: dict[int, tuple[Any, np.ndarray]] = {}
         self._known: tuple[np.ndarray, np.ndarray] | None = None
 
     def split(self, pursuers: np.ndarray, evaders: np.ndarray, free: np.ndarray):
         """(targets (n,) int64, [(k, members (n,) bool, mind), ...] in ascending k)."""
         targets = self.assigner(pursuers, evaders, free)
         groups = []
-        minds: dict[int, tuple[object, np.ndarray]] = {}
+        minds: dict[int, tuple[Any, np.ndarray]] = {}
         for k in np.unique(targets).tolist():
             members = targets == k
             mind, known = self.minds.get(k) or (self.make(), members)
             if not np.array_equal(members, known):
-                mind.regroup()  # type: ignore[attr-defined]
+                mind.regroup()
             minds[k] = (mind, members)
             groups.append((k, members, mind))
         self.minds = minds

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -154,7 +155,7 @@ class Blockade(ProjectedPursuer):
     Eq. (15) from the first step, every step projected into S_i."""
 
     name = "blockade"
-    LOOKAHEAD = {"triple": 1.0, "unicycle": 4.0}
+    LOOKAHEAD: ClassVar[dict[str, float]] = {"triple": 1.0, "unicycle": 4.0}
     summary = "the project's own: intercept, cut off the straight escape routes, shrink E from step one, inside S_i"
 
     @dataclass(frozen=True)

@@ -122,10 +122,11 @@ class EvaderStrategy(Strategy):
         (:meth:`~encircle.strategies.base.Strategy.mind`, made on first use) for the others."""
         if k == 0:
             return self
-        other = self._others.get(k)
-        if other is None:
-            other = self._others[k] = self.mind()  # type: ignore[assignment]
-        return other
+        if k not in self._others:
+            mind = self.mind()
+            assert isinstance(mind, EvaderStrategy)
+            self._others[k] = mind
+        return self._others[k]
 
     def wish(self, obs: Observation, centroid: np.ndarray) -> np.ndarray:
         """Where the policy would like to be (projected onto the cell afterwards)."""

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -73,7 +74,7 @@ class SurroundHunt(ProjectedPursuer):
     """Angle-based surrounding and hunting, each step projected into S_i."""
 
     name = "sh"
-    LOOKAHEAD = {"triple": 1.0, "unicycle": 2.0}
+    LOOKAHEAD: ClassVar[dict[str, float]] = {"triple": 1.0, "unicycle": 2.0}
     summary = "surrounding and hunting (Fang et al. 2022): deviate to even the angular gaps (baseline)"
 
     @dataclass(frozen=True)
