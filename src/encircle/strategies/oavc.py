@@ -40,6 +40,7 @@ from ..geometry._kernels import ZERO
 from ..geometry.obstacles import obstacle_count
 from ..geometry.quadrature import default_rule, gaussian_centroid
 from ..world.scene import Scene
+from .assignment import Groups
 from .base import ChaseParams, Strategy, register
 
 __all__ = ["MIN_SIGMA", "OAVC", "oavc_kernel", "oavc_multi_kernel"]
@@ -141,22 +142,18 @@ class OAVC(Strategy):
         self._radii = np.ascontiguousarray(sc.pursuers.radii, dtype=np.float64)
         self._world = sc.world.as_array()
         self._obstacles = scene.packed
-        self._assigner = self.params.assigner()
+        #: Several evaders: the assignment (no per-group state: the law has none).
+        self._groups = Groups(self.mind, self.params.assigner())
 
     def know(self, radii, obstacles, members, evaders) -> None:
-        if not (
-            np.array_equal(getattr(self, "_members", members), members)
-            and np.array_equal(getattr(self, "_evaders", evaders), evaders)
-        ):
-            self._assigner = self.params.assigner()  # the known team changed: assign afresh
         super().know(radii, obstacles, members, evaders)
-        self._members, self._evaders = members, evaders
+        self._groups.know(members, evaders, self.params.assigner())
 
     def plan(self, obs: Observation) -> Plan:
         sigma = float(self.params.sigma)
         if obs.several:
             assert obs.evaders is not None and obs.free is not None and obs.evader_radii is not None
-            targets = self._assigner(obs.pursuers, obs.evaders, obs.free)
+            targets = self._groups.assigner(obs.pursuers, obs.evaders, obs.free)
             polygons, counts, goals = oavc_multi_kernel(
                 obs.pursuers, self._radii, obs.evaders, obs.evader_radii, obs.free, targets, self._world, sigma,
                 self._obstacles, default_rule(),
