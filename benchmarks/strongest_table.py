@@ -1,7 +1,10 @@
-"""The README's side-by-side table of the strongest-pursuer evaluation.
+"""The side-by-side table of a sweep of several pursuer series: the strongest-pursuer
+evaluation, and the sensing and several-evader tables (docs/sensing.md, docs/multi.md).
 
     encircle sweep experiments/strongest.yaml --db strongest.sqlite --jobs 2
     python benchmarks/strongest_table.py strongest.sqlite [--reference blockade]
+    python benchmarks/strongest_table.py sensing.sqlite     # experiments/paper/sensing.yaml
+    python benchmarks/strongest_table.py multi.sqlite       # experiments/paper/multi.yaml
 
 One table per group of settings that ran the same pursuer series (the look-ahead of the
 projected laws differs per dynamics), one row per setting × evader, one column per

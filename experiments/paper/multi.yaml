@@ -4,6 +4,7 @@
 # (oavc sigma 0.25 m, sh deviation pi/8; seeds 1000-1049, disjoint from these).
 #   encircle sweep experiments/paper/multi.yaml --db multi.sqlite --jobs 2
 #   encircle report multi.sqlite --out report --reference blockade
+#   python benchmarks/strongest_table.py multi.sqlite
 name: multi
 description: multi-fig5, 8 pursuers and 2 evaders, every pursuer vs voronoi-centroid and gap-seeking, 200 seeds
 scenarios:

@@ -6,7 +6,7 @@
 # sh deviation pi/8; seeds 1000-1049, disjoint from these).
 #   encircle sweep experiments/paper/sensing.yaml --db sensing.sqlite --jobs 2
 #   encircle report sensing.sqlite --out report --reference blockade
-#   python benchmarks/sensing_table.py sensing.sqlite
+#   python benchmarks/strongest_table.py sensing.sqlite --reference blockade
 name: sensing
 description: fig5, every pursuer vs voronoi-centroid and gap-seeking against the sensing range, 200 seeds
 scenarios:
