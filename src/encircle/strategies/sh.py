@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -73,6 +74,7 @@ class SurroundHunt(ProjectedPursuer):
     """Angle-based surrounding and hunting, each step projected into S_i."""
 
     name = "sh"
+    LOOKAHEAD: ClassVar[dict[str, float]] = {"triple": 1.0, "unicycle": 2.0}
     summary = "surrounding and hunting (Fang et al. 2022): deviate to even the angular gaps (baseline)"
 
     @dataclass(frozen=True)
@@ -84,6 +86,7 @@ class SurroundHunt(ProjectedPursuer):
         gain: float = 1.0
 
         def __post_init__(self):
+            super().__post_init__()
             if not 0.0 <= self.deviation <= math.pi / 2:
                 raise InputError(f"deviation: must be in [0, π/2], got {self.deviation}")
             if not self.gain >= 0.0:
