@@ -26,9 +26,10 @@ from encircle.world.builtin import builtin_scenario
 from encircle.world.scenario import scenario_from_dict
 
 
-def assert_evaders_safe(traj) -> None:
+def assert_evaders_safe(traj, held=None) -> None:
     """Evaders clear of obstacles (shapely) and of each other; after an evader leaves the
-    game, every pursuer stays clear of the disc it held then."""
+    game, every pursuer stays clear of the disc it held then: ``held`` (m,) [m] the discs
+    the world gave them (``World.evader_radii``), else recomputed from the positions."""
     sc = traj.scenario
     E = traj.evaders  # (T, m, 2)
     T, m, _ = E.shape
@@ -51,8 +52,8 @@ def assert_evaders_safe(traj) -> None:
         c = out[0]
         assert np.all(E[c:, k] == E[c, k]), f"evader {k} moved after leaving the game"
         d = np.linalg.norm(P[c:] - E[c, k], axis=2) - rp[None, :]  # (T - c, n) gaps
-        held = min(r[k], max(0.0, d[0].min()))
-        assert d.min() >= held - TOL, f"a pursuer entered evader {k}'s held disc ({d.min():.3e} < {held:.3e})"
+        disc = min(r[k], max(0.0, d[0].min())) if held is None else held[k]
+        assert d.min() >= disc - TOL, f"a pursuer entered evader {k}'s held disc ({d.min():.3e} < {disc:.3e})"
 
 
 SEVERAL = st.tuples(

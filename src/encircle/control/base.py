@@ -11,9 +11,15 @@ member                 meaning (k robots of the side)
 ``from_team(team,      the reset: a mover at the team's start state (at rest), with the
 scene, dt)``           team's limits, the scene's obstacles and planner settings
 ``positions``          (k, 2) current positions [m] (a copy)
-``move(plan, sensed)`` advance one Δt toward ``plan.goals`` inside ``plan.safe``;
-                       ``sensed`` (k, 2) [m] are the positions the plan was made from
-                       when sensing is imperfect (None: the true ones)
+``move(plan, sensed,    advance one Δt toward ``plan.goals`` inside ``plan.safe``;
+known=, held=,         ``sensed`` (k, 2) [m] are the positions the plan was made from
+stopped=)``            when sensing is imperfect (None: the true ones); ``known`` (k, k)
+                       bool, whose committed plans robot i may use (None: all);
+                       ``held`` (h, 3) [x, y, ρ] [m] static discs to keep clear of
+                       (evaders out of the game); ``stopped`` (k,) bool robots out of
+                       the game, which stay where they are (None: none)
+``committed_points()`` (k, M, 2) points whose convex hull holds each robot's path
+                       until it can be at rest [m] (its position when it stops at once)
 ``disturb(d)``         actuation noise: displace the robots by ``d`` (k, 2) [m]
 ``derivatives()``      the state beyond positions to record per sample, by trajectory
                        field name (``velocities`` (k, 2) [m/s], ``accelerations`` (k, 2)
@@ -74,7 +80,17 @@ class Mover(Protocol):
     @property
     def positions(self) -> np.ndarray: ...
 
-    def move(self, plan: Plan, sensed: np.ndarray | None = None) -> None: ...
+    def move(
+        self,
+        plan: Plan,
+        sensed: np.ndarray | None = None,
+        *,
+        known: np.ndarray | None = None,
+        held: np.ndarray | None = None,
+        stopped: np.ndarray | None = None,
+    ) -> None: ...
+
+    def committed_points(self) -> np.ndarray: ...
 
     def disturb(self, displacement: np.ndarray) -> None: ...
 

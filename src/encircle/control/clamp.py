@@ -76,16 +76,34 @@ class SingleIntegratorMover:
     def positions(self) -> np.ndarray:
         return self._positions.copy()
 
-    def move(self, plan: Plan, sensed: np.ndarray | None = None) -> None:
+    def move(
+        self,
+        plan: Plan,
+        sensed: np.ndarray | None = None,
+        *,
+        known: np.ndarray | None = None,
+        held: np.ndarray | None = None,
+        stopped: np.ndarray | None = None,
+    ) -> None:
+        """The clamped step toward each goal, inside ``plan.safe`` (already cut by what
+        each robot knows and by the held discs, so ``known`` and ``held`` add nothing);
+        ``stopped`` (k,) bool robots stay where they are."""
+        before = self._positions
         if sensed is None:
             self._positions = clamped_step(self._positions, plan.goals, self.max_speed, self.dt)
         else:
             self._positions = self._positions + (clamped_step(sensed, plan.goals, self.max_speed, self.dt) - sensed)
+        if stopped is not None and stopped.any():
+            self._positions[stopped] = before[stopped]
 
     def place(self, i: int, position: np.ndarray) -> None:
         """Put robot ``i`` at ``position`` (2,) [m] for this step instead: a robot whose
         velocity someone else commands (a learner of :mod:`encircle.envs`)."""
         self._positions[i] = position
+
+    def committed_points(self) -> np.ndarray:
+        """(k, 1, 2) each robot's position [m]: a single integrator stops at once."""
+        return self._positions[:, None, :].copy()
 
     def disturb(self, displacement: np.ndarray) -> None:
         self._positions = self._positions + np.asarray(displacement, dtype=np.float64).reshape(-1, 2)

@@ -11,6 +11,12 @@ the sets T_i:
   a = (c_j − c_i)/d: a·p ≤ a·c_i + (d − r_i − r_j)/2 for i (and the mirror for j), the
   line that splits the free gap, exactly the kernel's bisector when T_i, T_j are points;
 - obstacle O: (c_i, q) the closest points of T_i and O: a·p ≤ a·q − r_i;
+- static disc (h, ρ) (an evader that left the game and holds its disc, docs/multi.md):
+  c_i the point of T_i closest to h, a = (h − c_i)/‖h − c_i‖, q = h − ρ·a the disc's
+  point closest to T_i: a·p ≤ a·q − r_i, the obstacle rule for a disc;
+- only the robots j that robot i knows (``known[i, j]``: their committed plans reach it,
+  docs/sensing.md); the others are far enough apart that no plan of either can reach
+  the other within the horizon;
 - a box |p − p_i|∞ ≤ R around the robot (R = v_max·N·Δt, which no plan leaves);
 - each edge of the strategy's safe polygon that T_i satisfies (S_i wherever it is
   consistent with what the robot can still do).
@@ -29,7 +35,7 @@ from numba import njit
 from ..geometry._kernels import clip_halfplane, closest_pair, convex_hull
 from ..geometry.obstacles import obstacle_count, unpack
 
-__all__ = ["REDUNDANCY_TOLERANCE", "committed_halfplanes"]
+__all__ = ["REDUNDANCY_TOLERANCE", "committed_halfplanes", "committed_halfplanes_known", "hull_distances"]
 
 #: A half-plane is kept unless every vertex of the clipped set is this far [m] inside it.
 REDUNDANCY_TOLERANCE = 1e-6
@@ -48,8 +54,58 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, obstacles, o
     obstacles : ``ObstacleSet.packed``; out : (n, H, 3) with
     H ≥ 4 + (n − 1) + obstacles + K.
 
-    Returns counts (n,): rows ``out[i, :counts[i]]`` (redundant ones dropped).
+    Returns counts (n,): rows ``out[i, :counts[i]]`` (redundant ones dropped). Every robot
+    knows every other and there is no static disc: :func:`committed_halfplanes_known`.
     """
+    n = tails.shape[0]
+    known = np.ones((n, n), dtype=np.bool_)
+    no_discs = np.empty((0, 3))
+    return committed_halfplanes_known(tails, radii, origin, reach, safe, safe_k, obstacles, known, no_discs, out)
+
+
+@njit(cache=True, error_model="numpy")
+def hull_distances(tails, x, y):
+    """(n,) distance [m] from the point (x, y) to the convex hull of each ``tails[i]``
+    (n, M, 2) (0 inside); the closest pair of the hull and the point."""
+    n = tails.shape[0]
+    out = np.empty(n)
+    px = np.array([x])
+    py = np.array([y])
+    for i in range(n):
+        idx = convex_hull(tails[i, :, 0].copy(), tails[i, :, 1].copy())
+        if idx.shape[0] == 0:
+            idx = np.zeros(1, dtype=np.int64)
+        hx = tails[i, idx, 0].copy()
+        hy = tails[i, idx, 1].copy()
+        if idx.shape[0] >= 3 and _inside(hx, hy, x, y):
+            out[i] = 0.0
+        else:
+            out[i] = closest_pair(hx, hy, idx.shape[0], px, py, 1)[4]
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _inside(hx, hy, x, y):
+    """Whether (x, y) is in the convex polygon (hx, hy) (either orientation, boundary in)."""
+    k = hx.shape[0]
+    sign = 0.0
+    for e in range(k):
+        f = e + 1 if e + 1 < k else 0
+        c = (hx[f] - hx[e]) * (y - hy[e]) - (hy[f] - hy[e]) * (x - hx[e])
+        if c != 0.0:
+            if sign == 0.0:
+                sign = c
+            elif c * sign < 0.0:
+                return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def committed_halfplanes_known(tails, radii, origin, reach, safe, safe_k, obstacles, known, discs, out):
+    """:func:`committed_halfplanes` where robot i is cut only by the robots j it knows
+    (``known`` (n, n) bool, ``known[i, j]``) and by the static ``discs`` (h, 3)
+    [x, y, ρ] [m], each like an obstacle; out : (n, H, 3) with
+    H ≥ 4 + (n − 1) + obstacles + h + K."""
     n, M, _ = tails.shape
     hx = np.empty((n, M))
     hy = np.empty((n, M))
@@ -79,20 +135,24 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, obstacles, o
     # Other robots: one closest pair per couple, shared, so the two sets agree.
     for i in range(n):
         for j in range(i + 1, n):
+            if not (known[i, j] or known[j, i]):
+                continue
             cix, ciy, cjx, cjy, d = closest_pair(hx[i], hy[i], hk[i], hx[j], hy[j], hk[j])
             if d <= 0.0:
                 continue  # overlapping plans: already in collision, no separating line
             ax = (cjx - cix) / d
             ay = (cjy - ciy) / d
             gap = max(0.5 * (d - radii[i] - radii[j]), 0.0)
-            raw[i, cnt[i], 0] = ax
-            raw[i, cnt[i], 1] = ay
-            raw[i, cnt[i], 2] = ax * cix + ay * ciy + gap
-            cnt[i] += 1
-            raw[j, cnt[j], 0] = -ax
-            raw[j, cnt[j], 1] = -ay
-            raw[j, cnt[j], 2] = -(ax * cjx + ay * cjy) + gap
-            cnt[j] += 1
+            if known[i, j]:
+                raw[i, cnt[i], 0] = ax
+                raw[i, cnt[i], 1] = ay
+                raw[i, cnt[i], 2] = ax * cix + ay * ciy + gap
+                cnt[i] += 1
+            if known[j, i]:
+                raw[j, cnt[j], 0] = -ax
+                raw[j, cnt[j], 1] = -ay
+                raw[j, cnt[j], 2] = -(ax * cjx + ay * cjy) + gap
+                cnt[j] += 1
     m = obstacle_count(obstacles)
     if m > 0:
         vx, vy, cx, cy, obs_r, _meta, offsets, _start, _items = unpack(obstacles)
@@ -114,6 +174,30 @@ def committed_halfplanes(tails, radii, origin, reach, safe, safe_k, obstacles, o
                 raw[i, cnt[i], 1] = ay
                 raw[i, cnt[i], 2] = ax * cix + ay * ciy + max(d - radii[i], 0.0)
                 cnt[i] += 1
+    # Static discs (held evaders): the obstacle rule, with the disc's closest point to T_i.
+    px = np.empty(1)
+    py = np.empty(1)
+    for i in range(n):
+        lim = reach[i] * math.sqrt(2.0) + radii[i]
+        for h in range(discs.shape[0]):
+            hx0 = discs[h, 0]
+            hy0 = discs[h, 1]
+            rho = discs[h, 2]
+            if math.sqrt((hx0 - origin[i, 0]) ** 2 + (hy0 - origin[i, 1]) ** 2) - rho > lim:
+                continue
+            px[0] = hx0
+            py[0] = hy0
+            if hk[i] >= 3 and _inside(hx[i, : hk[i]], hy[i, : hk[i]], hx0, hy0):
+                continue  # the plan covers the centre: no separating line (held_radius is 0 then)
+            cix, ciy, _, _, d = closest_pair(hx[i], hy[i], hk[i], px, py, 1)
+            if d <= 0.0:
+                continue
+            ax = (hx0 - cix) / d
+            ay = (hy0 - ciy) / d
+            raw[i, cnt[i], 0] = ax
+            raw[i, cnt[i], 1] = ay
+            raw[i, cnt[i], 2] = ax * cix + ay * ciy + max(d - rho - radii[i], 0.0)
+            cnt[i] += 1
     # The strategy's own polygon, edge by edge, where the committed plan satisfies it.
     for i in range(n):
         k = safe_k[i]

@@ -62,7 +62,7 @@ from ..world.scenario import Team
 from ..world.scene import Scene
 from .base import SolverStats
 from .mpc import MPCSettings, TripleMPC
-from .tails import committed_halfplanes
+from .tails import committed_halfplanes, committed_halfplanes_known
 
 __all__ = ["TripleIntegratorMover", "default_limits"]
 
@@ -167,24 +167,51 @@ class TripleIntegratorMover:
     def solver_stats(self) -> SolverStats:
         return SolverStats(tuple(self.solve_ms), self.statuses["fallback"])
 
-    def move(self, plan: Plan, sensed: np.ndarray | None = None) -> None:
+    def move(
+        self,
+        plan: Plan,
+        sensed: np.ndarray | None = None,
+        *,
+        known: np.ndarray | None = None,
+        held: np.ndarray | None = None,
+        stopped: np.ndarray | None = None,
+    ) -> None:
         """One step inside the planning sets built around the committed plans. ``sensed``
         is not used: the planner separates robots by their committed plans, which each
-        robot knows exactly; sensing error moves only the goals (module docstring)."""
+        robot knows exactly; sensing error moves only the goals (module docstring).
+
+        ``known`` (k, k) bool: robot i uses robot j's committed plan only where
+        ``known[i, j]`` (None: every plan; docs/sensing.md says when that is safe).
+        ``held`` (h, 3) [x, y, ρ] [m]: static discs every robot keeps clear of, cut like
+        obstacles (evaders out of the game). ``stopped`` (k,) bool: robots out of the
+        game; they stop where they are, at rest, and their plan is "stay"."""
         k = self.state.shape[0]
         N = self.settings.horizon_steps
+        if stopped is not None and stopped.any():
+            self.state[stopped, 2:] = 0.0
+            self.plan_states[stopped] = self.state[stopped, None, :]
+            self.plan_jerks[stopped] = 0.0
         reach = np.full(k, self.max_speed * N * self.dt * (1.0 + 1e-9) + 1e-9)
+        discs = np.empty((0, 3)) if held is None else np.ascontiguousarray(held, dtype=np.float64).reshape(-1, 3)
         K = plan.safe.shape[2]
-        H = 4 + k + self.obstacles.count + K
+        H = 4 + k + self.obstacles.count + discs.shape[0] + K
         out = np.empty((k, H, 3))
-        counts = committed_halfplanes(
+        args = (
             self.control_points(), self.radii, self.state[:, 0:2].copy(), reach,
             np.ascontiguousarray(plan.safe), np.ascontiguousarray(plan.safe_k, dtype=np.int64),
-            self.obstacles.packed, out,
+            self.obstacles.packed,
         )
+        if known is None and not discs.shape[0]:
+            counts = committed_halfplanes(*args, out)
+        else:
+            mask = np.ones((k, k), dtype=np.bool_) if known is None else np.ascontiguousarray(known, dtype=np.bool_)
+            counts = committed_halfplanes_known(*args, mask, discs, out)
         new_states = np.empty_like(self.plan_states)
         new_jerks = np.empty_like(self.plan_jerks)
         for i in range(k):
+            if stopped is not None and stopped[i]:
+                new_states[i], new_jerks[i] = self.plan_states[i], 0.0
+                continue
             res = self.solvers[i].solve(self.state[i], plan.goals[i], out[i, : counts[i]], self.plan_jerks[i])
             self.solve_ms.append(res.solve_ms)
             self.statuses[res.status] += 1
@@ -194,6 +221,11 @@ class TripleIntegratorMover:
             new_jerks[i, -1] = 0.0
         self.plan_states, self.plan_jerks = new_states, new_jerks
         self.state = new_states[:, 0].copy()
+
+    def committed_points(self) -> np.ndarray:
+        """(k, 3N + 1, 2) points whose convex hull holds each robot's path until it is at
+        rest: the control points of its committed plan [m]."""
+        return self.control_points()
 
     def disturb(self, displacement: np.ndarray) -> None:
         """Actuation noise: shift each robot (and its committed plan) by (k, 2) [m]."""

@@ -111,18 +111,35 @@ class UnicycleMover:
     def solver_stats(self) -> SolverStats:
         return SolverStats()
 
-    def move(self, plan: Plan, sensed: np.ndarray | None = None) -> None:
+    def move(
+        self,
+        plan: Plan,
+        sensed: np.ndarray | None = None,
+        *,
+        known: np.ndarray | None = None,
+        held: np.ndarray | None = None,
+        stopped: np.ndarray | None = None,
+    ) -> None:
         """One step toward ``plan.goals``. ``sensed`` (k, 2): the positions the plan was
         made from; the arc is checked from there, and driven from the true position — so
-        with sensing error ≤ β the path stays within β of S_i."""
+        with sensing error ≤ β the path stays within β of S_i. ``plan.safe`` is already
+        cut by what each robot knows and by the held discs (``known``, ``held`` add
+        nothing); ``stopped`` (k,) bool robots stay where they are, at rest."""
         start = self._positions if sensed is None else np.asarray(sensed, dtype=np.float64).reshape(-1, 2)
         for i in range(self._positions.shape[0]):
+            if stopped is not None and stopped[i]:
+                self.speeds[i], self.turn_rates[i] = 0.0, 0.0
+                continue
             v, w = self._inputs(start[i], float(self.headings[i]), plan.goals[i], plan.safe[i], int(plan.safe_k[i]))
             self.speeds[i], self.turn_rates[i] = v, w
             p = self._positions[i]
             x, y, th = unicycle.step(p[0], p[1], float(self.headings[i]), v, w, self.dt)
             self._positions[i] = (x, y)
             self.headings[i] = math.remainder(th, 2.0 * math.pi)
+
+    def committed_points(self) -> np.ndarray:
+        """(k, 1, 2) each robot's position [m]: a kinematic unicycle stops at once."""
+        return self._positions[:, None, :].copy()
 
     def disturb(self, displacement: np.ndarray) -> None:
         """Actuation noise: shift each robot by (k, 2) [m]."""

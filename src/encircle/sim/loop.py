@@ -191,12 +191,27 @@ def event_code(pursuers, evader, capture_radius_sq, window, step, max_steps):
 IN_GAME, CAPTURED, ESCAPED = 0, 1, 2
 
 
-def held_radius(pursuers: np.ndarray, radii: np.ndarray, evader: np.ndarray, radius: float) -> float:
+def held_radius(
+    pursuers: np.ndarray,
+    radii: np.ndarray,
+    evader: np.ndarray,
+    radius: float,
+    committed: np.ndarray | None = None,
+) -> float:
     """The disc [m] an evader keeps once it leaves the game: its radius, shrunk to the gap
     the nearest pursuer leaves (min_i ‖p_i − p_e‖ − r_i, at least 0), so every pursuer
     starts clear of it; the Eq. (10) lines with it then keep every pursuer clear, since
-    the held evader does not move."""
-    gap = float((np.hypot(*(pursuers - evader).T) - radii).min())
+    the held evader does not move.
+
+    ``committed`` (n, M, 2): each pursuer's :meth:`~encircle.control.base.Mover.committed_points`;
+    with M > 1 (the triple integrator) the gap is to the convex hull of each pursuer's
+    committed plan instead, which holds the path it is still bound to fly."""
+    if committed is not None and committed.shape[1] > 1:
+        from ..control.tails import hull_distances
+
+        gap = float((hull_distances(committed, float(evader[0]), float(evader[1])) - radii).min())
+    else:
+        gap = float((np.hypot(*(pursuers - evader).T) - radii).min())
     return min(radius, max(0.0, gap))
 
 
@@ -372,11 +387,6 @@ class World:
         #: Several evaders: each one's status (IN_GAME, CAPTURED, ESCAPED) and the disc it
         #: is kept clear by (its planner radius, :func:`held_radius` once out of the game).
         self.several = sc.evader.size > 1
-        if self.several:
-            if sc.dynamics == "triple":
-                raise InputError("dynamics: several evaders run with the single integrator or the unicycle, not triple")
-            if self.sensing is not None:
-                raise InputError("uncertainty: several evaders run with perfect sensing and actuation")
         self.status = np.zeros(sc.evader.size, dtype=np.int8)
         self.evader_radii = np.array(planned.evader.radii, dtype=np.float64)
         #: Limited sensing: what each robot knows (None: every robot knows every position).
@@ -415,19 +425,57 @@ class World:
         with each robot's View under limited sensing, computed once per sample).
 
         Under imperfect sensing :meth:`move` calls it (once per sample), since the sensing
-        model draws from its generator once per sample."""
+        model draws from its generator once per sample. Evaders out of the game are
+        observed where they are: they stand still and the world holds them, like an
+        obstacle (docs/multi.md). Under limited sensing the views are built from the
+        sensed positions."""
         if self._observed is None:
             truth = self.truth
+            P, E = truth.pursuers, self.evaders
+            if self.sensing is not None:
+                P, e = self.sensing.sense(P, E if self.several else truth.evader)
+                if self.several:
+                    out = self.status != IN_GAME
+                    E = np.where(out[:, None], self.evaders, e)
+                else:
+                    E = e[None, :]
             if self.knowledge is not None:
                 free = self.status == IN_GAME
-                views = self.knowledge.views(truth.t, truth.step, self.pursuers, self.evaders, free, self.evader_radii)
-                self._observed = dataclasses.replace(truth, views=views[0], evader_views=views[1])
+                views = self.knowledge.views(truth.t, truth.step, P, E, free, self.evader_radii)
+                base = truth if self.sensing is None else self._sensed(P, E)
+                self._observed = dataclasses.replace(base, views=views[0], evader_views=views[1])
             elif self.sensing is None:
                 self._observed = truth
             else:
-                P, e = self.sensing.sense(truth.pursuers, truth.evader)
-                self._observed = observe(truth.t, truth.step, P, e)
+                self._observed = self._sensed(P, E)
         return self._observed
+
+    def _sensed(self, P: np.ndarray, E: np.ndarray) -> Observation:
+        """The shared Observation of the sensed pursuers ``P`` (n, 2) and evaders ``E`` (m, 2)."""
+        t, step = self.truth.t, self.truth.step
+        if self.several:
+            return observe_several(t, step, P, E, self.status == IN_GAME, self.evader_radii.copy())
+        return observe(t, step, P, E[0])
+
+    def _known(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Whose committed plans each robot may use, per side ((n, n), (m, m) bool): the
+        teammates within R_s (true distance, the link they exchange plans over); None
+        for both without a sensing range (every robot knows every plan)."""
+        if self.knowledge is None or not np.isfinite(self.knowledge.range):
+            return None, None
+        R = self.knowledge.range
+        P, E = self.pursuers, self.evaders
+        near = [np.hypot(*(X[:, None, :] - X[None, :, :]).transpose(2, 0, 1)) <= R for X in (P, E)]
+        return near[0], near[1]
+
+    def _held_discs(self) -> np.ndarray | None:
+        """(h, 3) [x, y, ρ] [m] the discs of the evaders out of the game, or None."""
+        if not self.several:
+            return None
+        out = self.status != IN_GAME
+        if not out.any():
+            return None
+        return np.column_stack([self.evaders[out], self.evader_radii[out]])
 
     # -- the step ---------------------------------------------------------------------------
     def move(self, pursuer_plan: Plan, evader_plan: Plan) -> None:
@@ -445,15 +493,26 @@ class World:
             evader_plan = dataclasses.replace(evader_plan, goals=goals)
         plans = (pursuer_plan, evader_plan)
         sensing = self.sensing
+        stopped = (self.status != IN_GAME) if self.several and (self.status != IN_GAME).any() else None
+        known = self._known()
+        held = (self._held_discs(), None)
+        stops = (None, stopped)
         if sensing is None:
-            for mover, plan in zip(self.movers, plans):
-                mover.move(plan)
+            for s, (mover, plan) in enumerate(zip(self.movers, plans)):
+                if known[s] is None and held[s] is None and stops[s] is None:
+                    mover.move(plan)
+                else:
+                    mover.move(plan, known=known[s], held=held[s], stopped=stops[s])
         else:
             seen = self.observe()
-            for mover, plan, sensed in zip(self.movers, plans, (seen.pursuers, seen.evader[None, :])):
-                mover.move(plan, sensed)
+            evaders = seen.evaders if seen.evaders is not None else seen.evader[None, :]
+            for s, (mover, plan, sensed) in enumerate(zip(self.movers, plans, (seen.pursuers, evaders))):
+                mover.move(plan, sensed, known=known[s], held=held[s], stopped=stops[s])
                 if sensing.u.actuation_noise > 0.0:
-                    mover.disturb(sensing.actuation(sensed.shape[0]))
+                    push = sensing.actuation(sensed.shape[0])
+                    if stops[s] is not None:
+                        push[stops[s]] = 0.0  # out of the game: held where it stopped
+                    mover.disturb(push)
         self.plans = plans
 
     def close_step(self) -> str:
@@ -498,7 +557,8 @@ class World:
                 if code in (1, 2):
                     self.status[k] = CAPTURED if code == 1 else ESCAPED
                     radii = self.scene.scenario.pursuers.radii
-                    self.evader_radii[k] = held_radius(P, radii, E[k], float(self.evader_radii[k]))
+                    plans = self.movers[0].committed_points()
+                    self.evader_radii[k] = held_radius(P, radii, E[k], float(self.evader_radii[k]), plans)
             self.outcome = several_outcome(self.status, sc.end, self.step, self.max_steps)
         else:
             self.outcome = "timeout" if self.max_steps == 0 else "running"

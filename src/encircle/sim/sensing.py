@@ -57,7 +57,7 @@ def truncated_gaussian(
 class Sensing:
     """The uncertainty models of one trial; ``rng`` drives all of them.
 
-    ``sense(P, e)`` once per step with the true positions, then ``actuation(k)`` for each
+    ``sense(P, E)`` once per step with the true positions, then ``actuation(k)`` for each
     side after the plans, pursuers first.
     """
 
@@ -68,10 +68,13 @@ class Sensing:
         self._last: tuple[np.ndarray, np.ndarray] | None = None
         self.drops = 0
 
-    def sense(self, pursuers: np.ndarray, evader: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(pursuers (n, 2), evader (2,)) [m] as sensed now, from the true positions."""
+    def sense(self, pursuers: np.ndarray, evaders: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(pursuers (n, 2), evaders) [m] as sensed now, from the true positions;
+        ``evaders`` is one evader's (2,) or several (m, 2), and comes back in its shape.
+        One noise draw of shape (n + m, 2) per update, pursuers first (m = 1: the draw of
+        one evader, unchanged)."""
         u = self.u
-        self._history.append((pursuers.copy(), evader.copy()))
+        self._history.append((pursuers.copy(), evaders.copy()))
         if len(self._history) > u.delay + 1:
             self._history.pop(0)
         if self._last is not None and u.drop_probability > 0.0 and self.rng.random() < u.drop_probability:
@@ -79,9 +82,10 @@ class Sensing:
             return self._last
         P, e = self._history[0]
         if u.position_noise > 0.0:
-            noise = truncated_gaussian(self.rng, u.position_noise, u.noise_bound, (P.shape[0] + 1, 2))
-            P = P + noise[:-1]
-            e = e + noise[-1]
+            m = 1 if e.ndim == 1 else e.shape[0]
+            noise = truncated_gaussian(self.rng, u.position_noise, u.noise_bound, (P.shape[0] + m, 2))
+            P = P + noise[:-m]
+            e = e + (noise[-1] if e.ndim == 1 else noise[-m:])
         self._last = (P, e)
         return P, e
 

@@ -398,16 +398,12 @@ def check_scale(sc: Scenario) -> Scenario:
 
 def check_sensing(sc: Scenario) -> Scenario:
     """Refuse a ``sensing`` range below :func:`~encircle.world.sensing_range.minimum_sensing_range`
-    (naming it and the minimum), and limited sensing combined with what its safety
-    argument does not cover: the triple integrator (separated by committed plans over a
-    horizon, not by one step's motion) and an ``uncertainty`` block."""
+    (naming it and the minimum), which depends on the robot model (the triple
+    integrator's committed plans reach over its horizon) and on a declared error bound
+    (it inflates the radii)."""
     s = sc.sensing
     if s is None:
         return sc
-    if sc.dynamics == "triple":
-        raise InputError("sensing: limited sensing runs with the single integrator or the unicycle, not triple")
-    if sc.uncertainty is not None and sc.uncertainty.active:
-        raise InputError("sensing: limited sensing runs with perfect positions (no uncertainty block)")
     if s.range is not None:
         low, why = minimum_sensing_range(sc)
         if s.range < low:
