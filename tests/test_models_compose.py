@@ -185,3 +185,24 @@ def test_a_short_error_bound_still_warns_under_several_evaders_and_sensing():
     with pytest.warns(ErrorBoundWarning, match=r"error_bound: 0.14 or more"):
         World(sc, uncertainty={"position_noise": 0.02, "noise_bound": 0.04, "error_bound": 0.04, "delay": 1})
     assert math.isfinite(minimum_sensing_range(sc)[0])
+
+
+def test_hull_distances_match_shapely_and_shrink_the_held_disc():
+    from encircle.control.tails import hull_distances
+    from encircle.sim.loop import held_radius
+
+    rng = np.random.default_rng(5)
+    tails = rng.normal(size=(20, 31, 2)) * rng.uniform(0.01, 2.0, size=(20, 1, 1))
+    for x, y in rng.normal(scale=1.5, size=(10, 2)):
+        got = hull_distances(tails, x, y)
+        want = [shapely.distance(shapely.MultiPoint(t).convex_hull, shapely.Point(x, y)) for t in tails]
+        assert np.allclose(got, want, atol=1e-12, rtol=0)
+    # A pursuer at (0, 0) whose committed plan runs to (1, 0), an evader captured at (1.5, 0):
+    # the disc is the gap to the plan (0.5 − r), not to the position (1.5 − r).
+    plan = np.zeros((1, 31, 2))
+    plan[0, :, 0] = np.linspace(0.0, 1.0, 31)
+    radii = np.array([0.15])
+    at = np.array([1.5, 0.0])
+    assert held_radius(plan[:, 0], radii, at, 2.0) == pytest.approx(1.5 - 0.15)
+    assert held_radius(plan[:, 0], radii, at, 2.0, plan) == pytest.approx(0.5 - 0.15)
+    assert held_radius(plan[:, 0], radii, at, 2.0, plan[:, :1]) == pytest.approx(1.5 - 0.15)

@@ -74,11 +74,12 @@ def test_the_minimum_range_is_the_closest_pair_a_step_can_close():
     assert low == pytest.approx((1.0 + 3.0) * 0.1 + 0.3) and "a pursuer and an evader" in why
 
 
-def test_sensing_refuses_what_its_argument_does_not_cover():
-    with pytest.raises(InputError, match="^sensing: .*not triple"):
-        scenario_from_dict(STRIP | {"sensing": {"range": 4}, "dynamics": "triple"})
-    with pytest.raises(InputError, match="^sensing: .*no uncertainty"):
-        scenario_from_dict(STRIP | {"sensing": {"range": 4}, "uncertainty": {"delay": 1}})
+def test_sensing_refuses_below_its_model_minimum_and_incapable_strategies():
+    # the triple integrator and uncertainty run (tests/test_models_compose.py), above their minimum
+    scenario_from_dict(STRIP | {"sensing": {"range": 4}, "dynamics": "triple"})
+    scenario_from_dict(STRIP | {"sensing": {"range": 4}, "uncertainty": {"delay": 1}})
+    with pytest.raises(InputError, match="^sensing.range: 0.5 m is below the safe minimum 2.3 m"):
+        scenario_from_dict(STRIP | {"sensing": {"range": 0.5}, "dynamics": "triple"})
     sc = scenario_from_dict(STRIP | {"sensing": {"range": 4}})
     with pytest.raises(InputError, match="pursuer strategy 'oavc': plans on global positions.*oa-ecbvc"):
         encircle.simulate(sc, "oavc")

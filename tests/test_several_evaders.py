@@ -250,12 +250,11 @@ def test_one_evader_strategies_refuse_several():
         encircle.simulate("multi", evader="random-walk")
 
 
-def test_several_evaders_refuse_the_triple_integrator_and_uncertainty():
-    with pytest.raises(InputError, match="^dynamics: several evaders .* not triple"):
-        encircle.simulate("multi", dynamics="triple", max_time=0.5)
-    with pytest.raises(InputError, match="^uncertainty: several evaders"):
-        encircle.simulate("multi", uncertainty={"position_noise": 0.01}, max_time=0.5)
-    assert encircle.simulate("multi", dynamics="unicycle", max_time=0.5).trajectory.evaders.shape[1] == 2
+def test_several_evaders_run_with_every_model_and_uncertainty():
+    for dynamics in ("triple", "unicycle"):
+        assert encircle.simulate("multi", dynamics=dynamics, max_time=0.5).trajectory.evaders.shape[1] == 2
+    noisy = encircle.simulate("multi", uncertainty={"position_noise": 0.01}, max_time=0.5)
+    assert noisy.trajectory.evaders.shape[1] == 2
 
 
 def test_save_and_load_keep_every_evader(tmp_path):

@@ -22,7 +22,9 @@ the sets T_i:
   consistent with what the robot can still do).
 
 Every T_i lies in its own set (a·p ≤ a·c_i on T_i by the closest-point property), and
-the sets of two robots are ≥ r_i + r_j apart, of a robot and an obstacle ≥ r_i.
+the sets of two robots that know each other are ≥ r_i + r_j apart, of a robot and an
+obstacle ≥ r_i, of a robot and a static disc ≥ r_i + ρ (when T_i is at least that far
+from it, which ``held_radius`` arranges at the capture).
 """
 
 from __future__ import annotations

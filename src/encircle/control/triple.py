@@ -44,8 +44,12 @@ otherwise (the constraints are affine in the jerks).
 
 For robots at rest the planning set is the paper's S_i (closest points of two points
 are the points), so the single- and triple-integrator guarantees coincide there.
-Pursuer–evader separation is not a constraint (capture at r_c ends the trial first,
-as for the single integrator). With actuation noise (:meth:`disturb`), the plan is
+Pursuer–evader separation is not a constraint (capture at r_c ends that evader's game
+first, as for the single integrator); an evader out of the game is a static disc
+(``held``) cut like an obstacle, and in its own side's mover it is ``stopped`` at rest.
+Under limited sensing a robot uses only the committed plans of the teammates it knows
+(``known``): plans stay within v_max·N·Δt of their robot, so farther pairs cannot meet
+(docs/sensing.md, the minimum range). With actuation noise (:meth:`disturb`), the plan is
 shifted with the robot; the step's motion then lies within the disturbance bound of
 P_i(k), which the declared error bound (radius inflation) covers.
 """

@@ -30,7 +30,10 @@ limited sensing             :class:`World` with :class:`~encircle.sim.knowledge.
                             :func:`check_capable`
 several evaders             :class:`World`: an evader captured (or, with ``end: count``,
                             escaped) stops and leaves the game, keeping the disc it holds
-                            (:func:`held_radius`) in every cell; :func:`several_outcome`
+                            (:func:`held_radius`) in every cell; the movers get the held
+                            discs and the stopped robots; :func:`several_outcome`
+what a mover may use        ``World._known``: under a sensing range, the teammates within
+                            R_s (whose committed plans a triple integrator uses)
 ==========================  ==================================================================
 
 State: the movers (each side's dynamic state, :class:`~encircle.control.base.Mover`), the

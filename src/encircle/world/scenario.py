@@ -408,8 +408,8 @@ def check_sensing(sc: Scenario) -> Scenario:
         low, why = minimum_sensing_range(sc)
         if s.range < low:
             raise InputError(
-                f"sensing.range: {s.range:g} m is below the safe minimum {low:.4g} m ({why}): robots farther apart "
-                "than that are the only ones a step cannot bring into contact"
+                f"sensing.range: {s.range:g} m is below the safe minimum {low:.4g} m ({why}): robots closer than "
+                "that must sense each other to stay apart"
             )
     return sc
 
