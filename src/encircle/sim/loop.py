@@ -502,10 +502,7 @@ class World:
         stops = (None, stopped)
         if sensing is None:
             for s, (mover, plan) in enumerate(zip(self.movers, plans)):
-                if known[s] is None and held[s] is None and stops[s] is None:
-                    mover.move(plan)
-                else:
-                    mover.move(plan, known=known[s], held=held[s], stopped=stops[s])
+                mover.move(plan, known=known[s], held=held[s], stopped=stops[s])
         else:
             seen = self.observe()
             evaders = seen.evaders if seen.evaders is not None else seen.evader[None, :]
