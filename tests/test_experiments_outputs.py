@@ -17,7 +17,7 @@ from encircle.cli import cli
 from encircle.experiments.spec import experiment_from_dict
 from encircle.experiments.stats import kaplan_meier, km_quantile
 from encircle.experiments.sweep import run_sweep
-from encircle.experiments.tables import COLUMNS, summary_records
+from encircle.experiments.tables import COLUMNS, ROUNDING, summary_records
 
 COMPARE = ["compare", "open", "--strategies", "oa-ecbvc,greedy", "--seeds", "0:4", "--max-time", "8", "--jobs", "1"]
 
@@ -48,15 +48,27 @@ def _value(text: str, missing: str):
             return text
 
 
-def _compare_numbers(records, rows):
-    """``rows``: parsed records; every value equal to the JSON's, timing columns aside."""
+def _compare_numbers(records, rows, rounded=False):
+    """``rows``: parsed records; every value equal to the JSON's (``rounded``: to the
+    column's :data:`ROUNDING`, and written with no more digits than it), timing columns aside."""
     assert len(rows) == len(records)
     for want, got in zip(records, rows):
         for name, _ in COLUMNS:
             if name == "planner_ms":  # wall-clock: differs between the two runs
                 continue
             w, g = want[name], got[name]
+            if rounded and isinstance(w, float) and math.isfinite(w):
+                w = float(format(w, ROUNDING[name]))
             assert g == w or (isinstance(w, float) and isinstance(g, float) and math.isnan(w) and math.isnan(g)), name
+
+
+def test_markdown_and_latex_round_every_float_column_and_csv_does_not(comparison):
+    records, tables = comparison
+    floats = {n for r in records for n, v in r.items() if isinstance(v, float) and math.isfinite(v)}
+    assert floats <= set(ROUNDING), floats - set(ROUNDING)
+    long = re.compile(r"\d\.\d{5,}")  # 5 or more decimals: an unrounded float
+    assert not long.search(tables["md"]) and not long.search(tables["latex"])
+    assert long.search(tables["csv"])  # the same comparison's exact numbers do have them
 
 
 def test_csv_reads_back_to_the_json_numbers(comparison):
@@ -74,13 +86,13 @@ def _md_rows(text: str) -> list[list[str]]:
     return cells
 
 
-def test_markdown_reads_back_to_the_json_numbers(comparison):
+def test_markdown_reads_back_to_the_rounded_json_numbers(comparison):
     records, tables = comparison
     header, _, *body = _md_rows(tables["md"])
-    _compare_numbers(records, [{h: _value(c, "—") for h, c in zip(header, row)} for row in body])
+    _compare_numbers(records, [{h: _value(c, "—") for h, c in zip(header, row)} for row in body], rounded=True)
 
 
-def test_latex_reads_back_to_the_json_numbers(comparison):
+def test_latex_reads_back_to_the_rounded_json_numbers(comparison):
     records, tables = comparison
     text = tables["latex"]
     assert text.startswith(r"\begin{table}") and r"\end{tabular}" in text
@@ -89,7 +101,7 @@ def test_latex_reads_back_to_the_json_numbers(comparison):
     assert header == [n for n, _ in COLUMNS]
     rows = [ln.strip().removesuffix(r"\\").split("&") for ln in body[1].strip().splitlines()]
     parsed = [{h: _value(c.strip().replace(r"\_", "_"), "--") for h, c in zip(header, r)} for r in rows]
-    _compare_numbers(records, parsed)
+    _compare_numbers(records, parsed, rounded=True)
 
 
 def test_format_and_json_together_is_a_one_line_error():

@@ -11,7 +11,7 @@ from encircle.errors import InputError
 from encircle.experiments.spec import experiment_from_dict, load_experiment
 from encircle.experiments.trials import TrialSpec
 
-RECIPES = Path(__file__).resolve().parent.parent / "experiments" / "paper"
+RECIPES = Path(__file__).resolve().parent.parent / "src" / "encircle" / "recipes" / "paper"
 
 
 def write(tmp_path, data, name="exp.yaml"):

@@ -297,12 +297,13 @@ def test_without_the_extra_the_error_says_what_to_install(trained, monkeypatch):
 
     monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # import fails as if not installed
     monkeypatch.setattr(learned, "_CACHE", {})
-    with pytest.raises(InputError, match=r'needs stable_baselines3: pip install "encircle\[train\]"'):
+    expected = r"needs stable_baselines3: the train extra: pip install torch==2\.13\.0 stable-baselines3"
+    with pytest.raises(InputError, match=expected):
         learned.load_policy(trained[0])
 
 
 def test_the_committed_model_plays_open_as_its_training_evaluation_did(sb3):
-    """experiments/models/evader-open.zip is small, loads, and, as the ``policy`` evader
+    """The shipped model (recipe models/evader-open) is small, loads, and, as the ``policy`` evader
     through ``simulate``, ends the held-out episodes against oa-ecbvc exactly as the
     training run's own evaluation in the environment did (docs/img/train_evader_safe.json)."""
     from pathlib import Path
@@ -310,7 +311,7 @@ def test_the_committed_model_plays_open_as_its_training_evaluation_did(sb3):
     from encircle.learned import load_policy
 
     root = Path(__file__).resolve().parents[1]
-    path = root / "experiments" / "models" / "evader-open.zip"
+    path = root / "src" / "encircle" / "recipes" / "models" / "evader-open.zip"
     assert path.stat().st_size < 500_000
     policy = load_policy(path)
     assert (policy.algorithm, policy.observation_size, policy.env["safe_actions"]) == ("PPO", 30, True)

@@ -452,7 +452,7 @@ def test_scene_markers_draw_box_hull_and_obstacles():
 
 
 def test_the_launch_file_parses_and_passes_only_options_the_node_has():
-    """docs/encircle.launch.py is not run here (no ROS install): it must parse with the
+    """The shipped launch file (recipe ros/encircle.launch) is not run here (no ROS install): it must parse with the
     standard library, define generate_launch_description, and every --option it gives
     `encircle ros node` must be one of the node's."""
     import ast
@@ -460,7 +460,7 @@ def test_the_launch_file_parses_and_passes_only_options_the_node_has():
 
     from encircle.commands.ros import node
 
-    path = Path(__file__).resolve().parents[1] / "docs" / "encircle.launch.py"
+    path = Path(__file__).resolve().parents[1] / "src" / "encircle" / "recipes" / "ros" / "encircle.launch.py"
     tree = ast.parse(path.read_text(encoding="utf-8"))
     functions = {f.name for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)}
     assert "generate_launch_description" in functions

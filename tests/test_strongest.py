@@ -151,17 +151,15 @@ def test_new_scenarios_are_deterministic_and_large_world_keeps_fig5s_robots():
 
 
 def test_the_committed_experiment_files_load_and_pair_every_strategy():
-    from pathlib import Path
-
     from encircle.experiments.spec import load_experiment
+    from encircle.recipes import recipes
 
-    root = Path(__file__).resolve().parents[1] / "experiments"
-    files = sorted(root.rglob("*.yaml"))
-    assert {"strongest.yaml", "strongest-200.yaml"} <= {f.name for f in files}
-    for f in files:
-        assert load_experiment(f).groups, f
-    for name, seeds in (("strongest.yaml", 100), ("strongest-200.yaml", 200)):
-        exp = load_experiment(root / name)
+    shipped = [r for r in recipes().values() if r.kind == "experiment"]
+    assert {"strongest", "strongest-200"} <= {r.name for r in shipped}
+    for r in shipped:
+        assert load_experiment(r.path).groups, r.name
+    for name, seeds in (("strongest", 100), ("strongest-200", 200)):
+        exp = load_experiment(name)
         trials = list(exp.trials())
         assert len(trials) == 8 * 4 * seeds * 8  # 8 series, 4 evaders, 8 settings × dynamics
         # every series meets every evader on the same seeds in every setting

@@ -81,6 +81,7 @@ COMMAND_MODULES: list[str] = [
     "encircle.commands.export",
     "encircle.commands.report",
     "encircle.commands.ros",
+    "encircle.commands.recipes",
 ]
 
 

@@ -63,13 +63,13 @@ class ErrorBoundWarning(EncircleWarning):
     delay can add: the inflated radii no longer absorb it, and robots may collide."""
 
 
-def suggest(name: str, choices: Iterable[str]) -> str:
-    """'; did you mean X?' for the closest choices, or a list of all of them."""
+def suggest(name: str, choices: Iterable[str], list_all: bool = True) -> str:
+    """'; did you mean X?' for the closest choices, or (``list_all``) a list of all of them."""
     choices = sorted(choices)
     near = difflib.get_close_matches(name, choices, n=3, cutoff=0.5)
     if near:
         return f"; did you mean {' or '.join(repr(c) for c in near)}?"
-    return f"; choose from {', '.join(choices)}" if choices else ""
+    return f"; choose from {', '.join(choices)}" if choices and list_all else ""
 
 
 def unknown_name(kind: str, name: str, choices: Iterable[str]) -> InputError:

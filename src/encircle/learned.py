@@ -82,7 +82,7 @@ SB3_ALGORITHMS = ("A2C", "DDPG", "PPO", "SAC", "TD3")
 TORCHSCRIPT = "torchscript"
 SB3_SUFFIXES = (".zip",)
 TORCHSCRIPT_SUFFIXES = (".pt", ".pth", ".ts")
-INSTALL = 'pip install "encircle[train]" (stable-baselines3, torch; a CPU build: pip install torch==2.13.0 first)'
+INSTALL = "the train extra: pip install torch==2.13.0 stable-baselines3 (a CPU build of torch)"
 
 _METADATA_KEYS = (
     "encircle_policy",
@@ -270,10 +270,17 @@ _CACHE: dict[tuple, LoadedPolicy] = {}
 
 def load_policy(path: str | Path, algorithm: str = "") -> LoadedPolicy:
     """The policy at ``path`` with its metadata, loaded once per process for each
-    (path, modification times, algorithm); InputError naming the file on any problem."""
+    (path, modification times, algorithm); InputError naming the file on any problem.
+    A ``path`` where no file is, that names a model the package ships
+    (``models/evader-open``, see :mod:`encircle.recipes`), is that model."""
+    from .recipes import find_recipe, near_recipes
+
     p = Path(path)
     if not p.is_file():
-        raise InputError(f"policy.path: {path}: no such file")
+        shipped = find_recipe(path, "model")
+        if shipped is None:
+            raise InputError(f"policy.path: {path}: no such file{near_recipes(path, 'model')}")
+        p = shipped.path
     meta_file = metadata_path(p)
     try:
         key = (str(p.resolve()), os.stat(p).st_mtime_ns, os.stat(meta_file).st_mtime_ns, algorithm)

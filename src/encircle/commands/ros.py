@@ -27,7 +27,7 @@ def _need_cyclonedds() -> None:
     try:
         import cyclonedds  # noqa: F401
     except ImportError:
-        raise InputError("the ROS 2 runtime needs the cyclonedds package: pip install 'encircle[ros]'") from None
+        raise InputError("the ROS 2 runtime needs cyclonedds (the ros extra): pip install cyclonedds") from None
 
 
 def _scenario(spec: str, seed: int, scenario_params: dict):

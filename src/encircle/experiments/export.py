@@ -35,7 +35,7 @@ def load_frame(db: str | Path, status: str | None = "ok"):
     try:
         import pandas as pd
     except ImportError:
-        raise InputError("load_frame needs pandas: pip install pandas") from None
+        raise InputError("load_frame needs pandas (the experiments extra): pip install pandas") from None
     if not Path(db).is_file():
         raise InputError(f"{db}: no such results database")
     with reading(db) as store:
@@ -84,7 +84,7 @@ def export_parquet(db: str | Path, out_dir: str | Path) -> list[Path]:
         import pyarrow as pa
         import pyarrow.parquet as pq
     except ImportError:
-        raise InputError("Parquet export: needs pyarrow; pip install 'encircle[experiments]'") from None
+        raise InputError("Parquet export: needs pyarrow (the experiments extra): pip install pyarrow") from None
     out = check_output_dir(out_dir, "Parquet files")
     with reading(db) as store:  # read and checked before anything is written
         rows = store.rows(status=None)

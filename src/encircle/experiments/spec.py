@@ -259,12 +259,16 @@ def _group(d: dict, where: str, base: Path | None) -> Group:
 
 
 def _resolve(name: str, base: Path) -> str:
+    """A scenario file's path relative to the experiment file's directory ``base``; a
+    built-in's name, or a shipped scenario's when no file is there, stays a name."""
+    from ..recipes import find_recipe
     from ..world import BUILTIN_SCENARIOS
 
     if name in BUILTIN_SCENARIOS or not (Path(name).suffix or "/" in name):
         return name
     path = Path(name)
-    return str(path if path.is_absolute() else (base / path).resolve())
+    path = path if path.is_absolute() else (base / path).resolve()
+    return name if not path.exists() and find_recipe(name, "scenario") is not None else str(path)
 
 
 def experiment_from_dict(data: Any, source: str = "<experiment>", base: Path | None = None) -> Experiment:
@@ -335,11 +339,13 @@ def check_names(experiment: Experiment) -> None:
 
 
 def load_experiment(path: str | Path, check: bool = True) -> Experiment:
-    """Read and validate an experiment file; ``check`` also resolves every name
-    (:func:`check_names`)."""
+    """Read and validate an experiment file, or the experiment the package ships under
+    that name (``paper/fig5``, see :mod:`encircle.recipes`; a file at that path wins);
+    ``check`` also resolves every name (:func:`check_names`)."""
+    from ..recipes import resolve
     from ..world.loader import read_mapping
 
-    path = Path(path)
+    path = resolve(path, "experiment")
     exp = experiment_from_dict(read_mapping(path), source=path.name, base=path.parent)
     if check:
         check_names(exp)

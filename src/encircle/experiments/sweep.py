@@ -332,7 +332,7 @@ def iter_dask(
         from distributed import Client, Security, as_completed
         from distributed.scheduler import KilledWorker
     except ImportError:
-        raise InputError("scheduler: needs dask distributed; pip install 'encircle[experiments]'") from None
+        raise InputError("scheduler: needs dask distributed (the experiments extra): pip install distributed") from None
     kwargs: dict[str, Any] = {}
     if tls is not None:
         kwargs["security"] = Security(

@@ -1,9 +1,11 @@
 """A comparison's summary as a table to paste: Markdown, CSV or LaTeX.
 
 One row per strategy, one column per number of the summary (``encircle compare
---json``'s ``summary``), every number written so that it reads back exactly (Python's
-shortest round-trip form); a missing number (no capture, no pair) is an empty CSV field,
-``—`` in Markdown and ``--`` in LaTeX.
+--json``'s ``summary``). CSV, data to read back, writes every number exactly (Python's
+shortest round-trip form); Markdown and LaTeX, tables to read, round each column as
+:data:`ROUNDING` says (rates and distances to 3 decimals, times in seconds to 2, the
+planner's milliseconds to 3 significant digits). A missing number (no capture, no pair)
+is an empty CSV field, ``—`` in Markdown and ``--`` in LaTeX.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import Any
 
 from ..text import markdown_cell
 
-__all__ = ["COLUMNS", "FORMATS", "format_summary", "summary_records"]
+__all__ = ["COLUMNS", "FORMATS", "ROUNDING", "format_summary", "summary_records"]
 
 #: (column, how to read it from one summary dict).
 COLUMNS: list[tuple[str, Callable[[dict[str, Any]], Any]]] = [
@@ -46,17 +48,27 @@ COLUMNS: list[tuple[str, Callable[[dict[str, Any]], Any]]] = [
 
 FORMATS = ("md", "csv", "latex")
 
+#: How Markdown and LaTeX write each column's floats (a format spec); CSV writes them exactly.
+ROUNDING: dict[str, str] = {
+    **dict.fromkeys(("capture_rate", "capture_ci_lo", "capture_ci_hi"), ".3f"),
+    **dict.fromkeys(("tc_mean_s", "tc_median_s", "tc_km_median_s", "te_mean_s"), ".2f"),
+    **dict.fromkeys(("tc_ratio", "tc_ratio_lo", "tc_ratio_hi"), ".3f"),
+    **dict.fromkeys(("d_mo_min_m", "d_mo_mean_m", "d_mp_min_m", "d_mp_mean_m"), ".3f"),
+    "planner_ms": ".3g",
+}
+
 
 def summary_records(summary: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The summary dicts flattened to the :data:`COLUMNS`, one record per strategy."""
     return [{name: get(s) for name, get in COLUMNS} for s in summary]
 
 
-def _text(v: Any, missing: str) -> str:
+def _text(v: Any, missing: str, rounding: str = "") -> str:
+    """``v`` as a cell: ``missing`` for None, a float in format ``rounding`` (exact when empty)."""
     if v is None:
         return missing
     if isinstance(v, float):
-        return repr(v)
+        return format(v, rounding) if rounding else repr(v)
     return str(v)
 
 
@@ -80,7 +92,7 @@ def format_summary(summary: list[dict[str, Any]], fmt: str, caption: str = "") -
     if fmt == "md":
         lines = ["| " + " | ".join(names) + " |", "|" + "---|" * len(names)]
         for r in records:
-            lines.append("| " + " | ".join(markdown_cell(_text(r[n], "—")) for n in names) + " |")
+            lines.append("| " + " | ".join(markdown_cell(_text(r[n], "—", ROUNDING.get(n, ""))) for n in names) + " |")
         return "\n".join(lines) + "\n"
     if fmt == "latex":
         lines = [r"\begin{table}", r"\centering"]
@@ -93,7 +105,7 @@ def format_summary(summary: list[dict[str, Any]], fmt: str, caption: str = "") -
             r"\hline",
         ]
         for r in records:
-            lines.append(" & ".join(_latex_escape(_text(r[n], "--")) for n in names) + r" \\")
+            lines.append(" & ".join(_latex_escape(_text(r[n], "--", ROUNDING.get(n, ""))) for n in names) + r" \\")
         lines += [r"\hline", r"\end{tabular}", r"\end{table}"]
         return "\n".join(lines) + "\n"
     raise ValueError(f"unknown table format {fmt!r} (one of {', '.join(FORMATS)})")

@@ -47,7 +47,10 @@ class BuiltinScenario:
     def __call__(self, seed: int = 0, **params: Any) -> Scenario:
         merged = self.parameters(params)
         sensing = {k: merged.pop(f"{p}{k}") for p, k in (("sensing_", "range"), ("", "communication"))}
+        dt = merged.pop("dt")
         sc = self.build(seed, **merged)
+        if dt is not None:
+            sc = replace(sc, dt=number(dt, f"{self.name}.dt", positive=True))
         if sensing["range"] is not None or sensing["communication"] is not None:
             given = {k: v for k, v in sensing.items() if v is not None}
             sc = replace(sc, sensing=sensing_from_dict(given, f"{self.name}.sensing"))
@@ -81,9 +84,10 @@ MAX_GENERATED_VERTICES = 6
 BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {}
 
 
-#: Parameters every built-in takes: its ``sensing`` key (docs/sensing.md), so a sweep can
-#: grid over it.
-SENSING_PARAMS: dict[str, tuple[Any, str]] = {
+#: Parameters every built-in takes: its replanning step ``dt`` and its ``sensing`` key
+#: (docs/sensing.md), as a scenario file sets them, so a sweep can grid over them.
+SHARED_PARAMS: dict[str, tuple[Any, str]] = {
+    "dt": (None, "replanning step Δt [s]; none: the scenario's, 0.1 s or tunnel's 0.25 s"),
     "sensing_range": (None, "sensing.range R_s [m] (none: unlimited)"),
     "communication": (None, "sensing.communication: none, neighbours or multi-hop"),
 }
@@ -91,7 +95,7 @@ SENSING_PARAMS: dict[str, tuple[Any, str]] = {
 
 def _register(name: str, summary: str, params: dict[str, tuple[Any, str]], seeded: bool):
     def deco(fn):
-        BUILTIN_SCENARIOS[name] = BuiltinScenario(name, summary, params | SENSING_PARAMS, fn, seeded)
+        BUILTIN_SCENARIOS[name] = BuiltinScenario(name, summary, params | SHARED_PARAMS, fn, seeded)
         return fn
 
     return deco

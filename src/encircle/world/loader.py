@@ -93,19 +93,27 @@ def _check_bounded(data: Any, path: str | Path) -> None:
 
 
 def load_scenario(spec: str | Path, seed: int = 0, **params: Any) -> Scenario:
-    """A built-in scenario by name (``forest``, ``fig5``, ...) or a scenario file.
+    """A built-in scenario by name (``forest``, ``fig5``, ...), a scenario file, or a
+    scenario the package ships (``scenarios/arena``, see :mod:`encircle.recipes`; a
+    file at that path wins).
 
     ``params`` go to the built-in's factory (``obstacles=32`` for ``fig5``); files take
     none. Raises InputError naming the bad item.
     """
+    from ..recipes import find_recipe, near_recipes, recipes
+
     spec_s = str(spec)
     if spec_s in BUILTIN_SCENARIOS:
         return builtin_scenario(spec_s, seed, **params)
     path = Path(spec_s)
-    if not path.exists():
-        if path.suffix or "/" in spec_s:
-            raise InputError(f"{spec_s}: no such file")
-        raise unknown_name("scenario", spec_s, BUILTIN_SCENARIOS)
+    if not path.exists():  # a file there wins over a shipped scenario of that name
+        shipped = find_recipe(spec_s, "scenario")
+        if shipped is None and (path.suffix or "/" in spec_s):
+            raise InputError(f"{spec_s}: no such file{near_recipes(spec_s, 'scenario')}")
+        if shipped is None:
+            names = [*BUILTIN_SCENARIOS, *(r.name for r in recipes().values() if r.kind == "scenario")]
+            raise unknown_name("scenario", spec_s, names)
+        path = shipped.path
     if params:
         raise InputError(f"scenario parameter {next(iter(params))}: scenario files take no parameters")
     data = read_mapping(path)  # its errors name the file already

@@ -1,9 +1,10 @@
 """ROS 2 launch file: encircle's planner nodes for a fleet of differential-drive robots.
 
-    ros2 launch docs/encircle.launch.py scenario:=arena.yaml \\
+    encircle recipes copy ros/encircle.launch .     # or use `encircle recipes path ros/encircle.launch`
+    ros2 launch encircle.launch.py scenario:=arena.yaml \\
         names:=tb3_0,tb3_1,tb3_2,tb3_3,target robots:=tb3_1
 
-starts ``encircle ros node`` (``pip install 'encircle[ros]'`` on the machine) for each
+starts ``encircle ros node`` (encircle with its ``ros`` extra on the machine) for each
 robot of ``robots`` (default: every robot of ``names``, all on this machine), in wall
 clock, reading every robot's ``nav_msgs/Odometry`` on ``pose_topic`` and commanding
 ``geometry_msgs/TwistStamped`` in the body frame on ``cmd_topic``, as docs/ros.md's lab

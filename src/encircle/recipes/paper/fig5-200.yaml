@@ -1,6 +1,6 @@
 # Fig. 5: capture rate vs the number of random obstacles, OA-ECBVC vs OAVC: 4 pursuers
 # start in [10, 15]², 20 m arena, 19.8 m escape window, 200 random configurations per count.
-#   encircle sweep experiments/paper/fig5-200.yaml --db results.sqlite --jobs 2
+#   encircle sweep paper/fig5-200 --db results.sqlite --jobs 2
 #   encircle report results.sqlite --out report
 name: fig5-200
 description: capture rate vs obstacle count, OA-ECBVC vs OAVC, 200 seeds per count

@@ -1,15 +1,15 @@
 # Issue 11: the project's own pursuer (blockade) against the paper's method and every
-# baseline, paper-default and tuned, over settings × evaders on paired seeds (200 per cell).
+# baseline, paper-default and tuned, over settings × evaders on paired seeds (100 per cell).
 # Tuned values come from benchmarks/strongest_tuning.py on seeds 1000–1049 (disjoint from
-# the evaluation seeds 0–199); see docs/strongest.md. sigma and deviation are tuned once
+# the evaluation seeds 0–99); see docs/strongest.md. sigma and deviation are tuned once
 # for all settings; the look-ahead of the projected laws (blockade, sh, am, greedy) per
 # dynamics (one step Δt for the single integrator, their default).
-#   encircle sweep experiments/strongest-200.yaml --db strongest.sqlite --jobs 2
+#   encircle sweep strongest --db strongest.sqlite --jobs 2
 #   encircle report strongest.sqlite --out report --reference blockade
 #   python benchmarks/strongest_table.py strongest.sqlite
-name: strongest-200
-description: blockade vs oa-ecbvc and the paper-default and tuned baselines, settings x evaders, 200 seeds
-seeds: {from: 0, to: 199}
+name: strongest
+description: blockade vs oa-ecbvc and the paper-default and tuned baselines, settings x evaders, 100 seeds
+seeds: {from: 0, to: 99}
 evaders: [voronoi-centroid, flee-nearest, gap-seeking, predictive]
 pursuers:
   blockade:

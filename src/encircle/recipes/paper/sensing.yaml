@@ -1,7 +1,7 @@
 # Limited sensing (issue 15, docs/sensing.md): fig5 (4 pursuers, 16 obstacles) with the
 # sensing range R_s = 2, 4, 6, 8 m under each communication mode, and unlimited (the
 # paper's global information), 100 seeds each. The evader senses within R_s too.
-#   encircle sweep experiments/paper/sensing.yaml --db sensing.sqlite --jobs 2
+#   encircle sweep paper/sensing --db sensing.sqlite --jobs 2
 #   encircle report sensing.sqlite --out report
 name: sensing
 description: fig5, capture rate and t_c against the sensing range and the communication mode, 100 seeds

@@ -1,6 +1,6 @@
 # Fig. 4b: mean minimum distances d_mo (to obstacles, Eq. 3) and d_mp (between pursuers,
 # Eq. 4) of OA-ECBVC vs the number of random obstacles, 40 random configurations each.
-#   encircle sweep experiments/paper/fig4b.yaml --db results.sqlite --jobs 2
+#   encircle sweep paper/fig4b --db results.sqlite --jobs 2
 #   encircle report results.sqlite --out report
 name: fig4b
 description: mean d_mo and d_mp vs obstacle count, OA-ECBVC, 40 seeds per count
