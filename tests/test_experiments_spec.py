@@ -11,7 +11,6 @@ from encircle.errors import InputError
 from encircle.experiments.spec import experiment_from_dict, load_experiment
 from encircle.experiments.trials import TrialSpec
 
-RECIPES = Path(__file__).resolve().parent.parent / "src" / "encircle" / "recipes" / "paper"
 
 
 def write(tmp_path, data, name="exp.yaml"):
@@ -161,7 +160,7 @@ EXPECTED = {
 
 @pytest.mark.parametrize("recipe", sorted(EXPECTED))
 def test_recipes_validate_and_have_the_papers_grid(recipe):
-    exp = load_experiment(RECIPES / f"{recipe}.yaml")  # every name resolves
+    exp = load_experiment(f"paper/{recipe}")  # the shipped recipe; every name in it resolves
     n, strategies, seeds = EXPECTED[recipe]
     trials = exp.trials()
     assert exp.name == recipe and len(trials) == n

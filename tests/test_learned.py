@@ -302,17 +302,20 @@ def test_without_the_extra_the_error_says_what_to_install(trained, monkeypatch):
         learned.load_policy(trained[0])
 
 
-def test_the_committed_model_plays_open_as_its_training_evaluation_did(sb3):
-    """The shipped model (recipe models/evader-open) is small, loads, and, as the ``policy`` evader
-    through ``simulate``, ends the held-out episodes against oa-ecbvc exactly as the
-    training run's own evaluation in the environment did (docs/img/train_evader_safe.json)."""
+def test_the_committed_model_plays_open_as_its_training_evaluation_did(sb3, tmp_path, monkeypatch):
+    """The shipped model (recipe models/evader-open) is small, loads by its name from any
+    directory, and, as the ``policy`` evader through ``simulate``, ends the held-out
+    episodes against oa-ecbvc exactly as the training run's own evaluation in the
+    environment did (docs/img/train_evader_safe.json)."""
     from pathlib import Path
 
     from encircle.learned import load_policy
+    from encircle.recipes import find_recipe
 
     root = Path(__file__).resolve().parents[1]
-    path = root / "src" / "encircle" / "recipes" / "models" / "evader-open.zip"
-    assert path.stat().st_size < 500_000
+    monkeypatch.chdir(tmp_path)  # no file at models/evader-open.zip here: the shipped one
+    path = "models/evader-open.zip"
+    assert find_recipe(path, "model").path.stat().st_size < 500_000
     policy = load_policy(path)
     assert (policy.algorithm, policy.observation_size, policy.env["safe_actions"]) == ("PPO", 30, True)
     run = json.loads((root / "docs" / "img" / "train_evader_safe.json").read_text(encoding="utf-8"))
