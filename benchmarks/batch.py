@@ -34,7 +34,7 @@ from encircle.world import load_scenario
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from env_steps import env_rate
 
-RECIPE = Path(__file__).resolve().parents[1] / "experiments" / "paper" / "fig5.yaml"
+RECIPE = "paper/fig5"  # the shipped recipe (encircle recipes)
 
 
 def load() -> str:

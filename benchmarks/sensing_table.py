@@ -1,10 +1,10 @@
 """Capture rate and t_c against the sensing range and the communication mode.
 
-Reads a results store written by ``encircle sweep experiments/paper/sensing.yaml`` and
+Reads a results store written by ``encircle sweep paper/sensing`` and
 prints one Markdown row per (R_s, communication): trials, capture rate with its Wilson
 95 % interval, mean and median t_c over the captured trials, timeouts, collisions.
 
-    encircle sweep experiments/paper/sensing.yaml --db sensing.sqlite --jobs 2
+    encircle sweep paper/sensing --db sensing.sqlite --jobs 2
     python benchmarks/sensing_table.py sensing.sqlite
 """
 

@@ -1,6 +1,6 @@
 """The README's side-by-side table of the strongest-pursuer evaluation.
 
-    encircle sweep experiments/strongest.yaml --db strongest.sqlite --jobs 2
+    encircle sweep strongest --db strongest.sqlite --jobs 2
     python benchmarks/strongest_table.py strongest.sqlite [--reference blockade]
 
 One table per group of settings that ran the same pursuer series (the look-ahead of the

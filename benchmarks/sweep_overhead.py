@@ -1,6 +1,6 @@
 """What the sweep machinery costs per trial, and the wall time of the Fig. 5 recipe.
 
-    python benchmarks/sweep_overhead.py              # overhead, then experiments/paper/fig5.yaml
+    python benchmarks/sweep_overhead.py              # overhead, then the recipe paper/fig5
     python benchmarks/sweep_overhead.py --no-fig5    # overhead only
     python benchmarks/sweep_overhead.py --trials 1000 --jobs 2
 
@@ -29,7 +29,7 @@ from pathlib import Path
 from encircle.experiments.spec import experiment_from_dict, load_experiment
 from encircle.experiments.sweep import run_sweep
 
-RECIPE = Path(__file__).resolve().parent.parent / "experiments" / "paper" / "fig5.yaml"
+RECIPE = "paper/fig5"  # the shipped recipe (encircle recipes)
 
 
 def overhead(n: int, jobs: int, tmp: Path) -> None:

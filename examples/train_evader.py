@@ -5,7 +5,7 @@
     python examples/train_evader.py --timesteps 300000 --plot docs/img/train_evader.png \\
         --json docs/img/train_evader.json
     python examples/train_evader.py --timesteps 400000 --safe-actions \\
-        --model experiments/models/evader-open.zip --plot docs/img/train_evader_safe.png \\
+        --model src/encircle/recipes/models/evader-open.zip --plot docs/img/train_evader_safe.png \\
         --json docs/img/train_evader_safe.json
 
 The evader learns in :class:`encircle.envs.EvaderVectorEnv` (``--num-envs``
