@@ -128,7 +128,8 @@ def summary_table(comparison):
     type=click.Choice(["table", "md", "csv", "latex"]),
     default="table",
     show_default=True,
-    help="the summary as the terminal table, or one row per strategy as Markdown, CSV or LaTeX",
+    help="the summary as the terminal table, or one row per strategy as Markdown, CSV or LaTeX "
+    "(Markdown and LaTeX rounded per column, CSV exact)",
 )
 def command(scenario, strategies, seeds, evader, dynamics, params, max_time, jobs, unsafe, engine, as_json, fmt):
     """Run pursuer strategies on exactly the same seeds and print a paired table.

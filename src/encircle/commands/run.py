@@ -107,7 +107,8 @@ def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, p
             uncertainty, mpc, sensing):
     """Simulate one trial and print its metrics.
 
-    SCENARIO is a built-in name (see `encircle scenarios`) or a YAML/JSON/TOML file.
+    SCENARIO is a built-in name (see `encircle scenarios`), a YAML/JSON/TOML file, or a
+    scenario the package ships (`scenarios/arena`, see `encircle recipes`).
     """
     import dataclasses
 

@@ -34,8 +34,8 @@ def _progress_bar(console):
 @click.command(
     "sweep",
     epilog=examples(
-        "encircle sweep experiments/paper/fig5.yaml --db results.sqlite --jobs 2",
-        "encircle sweep experiments/paper/fig6.yaml --db results.sqlite --scheduler tls://HOST:8786 "
+        "encircle sweep paper/fig5 --db results.sqlite --jobs 2",
+        "encircle sweep paper/fig6 --db results.sqlite --scheduler tls://HOST:8786 "
         "--tls-ca-file ca.pem --tls-cert client.pem --tls-key client-key.pem",
     ),
 )
@@ -69,7 +69,8 @@ def _progress_bar(console):
 @click.option("--quiet", "-q", is_flag=True, help="no progress bar, only the closing line")
 def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, insecure, connect_timeout, retry_failed,
             engine, quiet):
-    """Run every trial of EXPERIMENT (a YAML file) not yet in the database.
+    """Run every trial of EXPERIMENT (a YAML file, or a shipped recipe's name such as
+    paper/fig5: see `encircle recipes`) not yet in the database.
 
     Each finished trial is committed on its own, so after a crash the same command
     finishes the rest without redoing, losing or duplicating a trial. A trial that
