@@ -224,6 +224,9 @@ def test_the_version_is_written_once():
     project = tomllib.loads(PYPROJECT.read_text())
     assert "version" not in project["project"] and project["project"]["dynamic"] == ["version"]
     assert project["tool"]["setuptools"]["dynamic"]["version"] == {"attr": "encircle.__version__"}
+    # the citation names a version too: the same one
+    citation = yaml.safe_load((PYPROJECT.parent / "CITATION.cff").read_text(encoding="utf-8"))
+    assert str(citation["version"]) == encircle.__version__
 
 
 def test_pandas_is_in_the_extra_of_load_frame():
