@@ -1,7 +1,7 @@
 """The side-by-side table of a sweep of several pursuer series: the strongest-pursuer
 evaluation, and the sensing and several-evader tables (docs/sensing.md, docs/multi.md).
 
-    encircle sweep experiments/strongest.yaml --db strongest.sqlite --jobs 2
+    encircle sweep strongest --db strongest.sqlite --jobs 2
     python benchmarks/strongest_table.py strongest.sqlite [--reference blockade]
     python benchmarks/strongest_table.py sensing.sqlite     # experiments/paper/sensing.yaml
     python benchmarks/strongest_table.py multi.sqlite       # experiments/paper/multi.yaml

@@ -500,7 +500,7 @@ def test_scene_markers_draw_box_hull_and_obstacles():
 
 
 def _launch_commands(monkeypatch, **arguments):
-    """The `encircle ros node` command lines docs/encircle.launch.py gives for its
+    """The `encircle ros node` command lines the shipped launch file (recipe ros/encircle.launch) gives for its
     defaults updated by ``arguments``, run with stand-ins for ROS 2's ``launch`` package
     (not installed here) that record what the file declares and starts."""
     import importlib.util
@@ -533,7 +533,7 @@ def _launch_commands(monkeypatch, **arguments):
     }
     for name, attributes in stand_ins.items():
         monkeypatch.setitem(sys.modules, name, types.SimpleNamespace(**attributes))
-    path = Path(__file__).resolve().parents[1] / "docs" / "encircle.launch.py"
+    path = Path(__file__).resolve().parents[1] / "src" / "encircle" / "recipes" / "ros" / "encircle.launch.py"
     spec = importlib.util.spec_from_file_location("encircle_launch_file", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -545,7 +545,7 @@ def _launch_commands(monkeypatch, **arguments):
 
 
 def test_the_launch_files_defaults_take_a_stock_turtlebots_odometry(loopback, monkeypatch, tmp_path):
-    """`ros2 launch docs/encircle.launch.py` with its defaults, on stand-in TurtleBots that
+    """`ros2 launch the shipped launch file (recipe ros/encircle.launch)` with its defaults, on stand-in TurtleBots that
     publish nav_msgs/Odometry on /<robot>/odom in frame `odom` from where they started:
     the node (a real `encircle ros node` process with the launch file's command line)
     accepts it, drives the base with the commands of the world-frame positions (start +
@@ -615,7 +615,7 @@ def test_docs_say_how_to_install_into_ros2s_python_and_the_launch_file_starts_th
 
 
 def test_the_launch_file_parses_and_passes_only_options_the_node_has(monkeypatch):
-    """docs/encircle.launch.py is not run here (no ROS install): it must parse with the
+    """the shipped launch file (recipe ros/encircle.launch) is not run here (no ROS install): it must parse with the
     standard library, define generate_launch_description, and every --option it gives
     `encircle ros node` must be one of the node's."""
     import ast
@@ -623,7 +623,7 @@ def test_the_launch_file_parses_and_passes_only_options_the_node_has(monkeypatch
 
     from encircle.commands.ros import node
 
-    path = Path(__file__).resolve().parents[1] / "docs" / "encircle.launch.py"
+    path = Path(__file__).resolve().parents[1] / "src" / "encircle" / "recipes" / "ros" / "encircle.launch.py"
     tree = ast.parse(path.read_text(encoding="utf-8"))
     functions = {f.name for f in ast.walk(tree) if isinstance(f, ast.FunctionDef)}
     assert "generate_launch_description" in functions

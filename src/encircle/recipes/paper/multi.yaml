@@ -2,7 +2,7 @@
 # evaders, every pursuer strategy against the Eq. (20) evader and the gap-seeking one,
 # on the same 200 seeds. The baselines run with the values tuned in docs/strongest.md
 # (oavc sigma 0.25 m, sh deviation pi/8; seeds 1000-1049, disjoint from these).
-#   encircle sweep experiments/paper/multi.yaml --db multi.sqlite --jobs 2
+#   encircle sweep paper/multi --db multi.sqlite --jobs 2
 #   encircle report multi.sqlite --out report --reference blockade
 #   python benchmarks/strongest_table.py multi.sqlite
 name: multi

@@ -4,7 +4,7 @@
 # Eq. (20) evader and the gap-seeking one, which sense within R_s too, on the same 200
 # seeds. The baselines run with the values tuned in docs/strongest.md (oavc sigma 0.25 m,
 # sh deviation pi/8; seeds 1000-1049, disjoint from these).
-#   encircle sweep experiments/paper/sensing.yaml --db sensing.sqlite --jobs 2
+#   encircle sweep paper/sensing --db sensing.sqlite --jobs 2
 #   encircle report sensing.sqlite --out report --reference blockade
 #   python benchmarks/strongest_table.py sensing.sqlite --reference blockade
 name: sensing
