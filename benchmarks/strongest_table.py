@@ -3,8 +3,8 @@ evaluation, and the sensing and several-evader tables (docs/sensing.md, docs/mul
 
     encircle sweep strongest --db strongest.sqlite --jobs 2
     python benchmarks/strongest_table.py strongest.sqlite [--reference blockade]
-    python benchmarks/strongest_table.py sensing.sqlite     # experiments/paper/sensing.yaml
-    python benchmarks/strongest_table.py multi.sqlite       # experiments/paper/multi.yaml
+    python benchmarks/strongest_table.py sensing.sqlite     # the recipe paper/sensing
+    python benchmarks/strongest_table.py multi.sqlite       # the recipe paper/multi
 
 One table per group of settings that ran the same pursuer series (the look-ahead of the
 projected laws differs per dynamics), one row per setting × evader, one column per

@@ -11,7 +11,7 @@ numbers can be read back (``line.get_ydata()``).
   heat map per setting, each cell annotated with the rate and the mean t_c.
 
 Where every series ran at one obstacle count only (a sweep over other parameters, such
-as ``experiments/paper/sensing.yaml``), Fig. 4b and Fig. 5 become dot plots with one row
+as the recipe ``paper/sensing``), Fig. 4b and Fig. 5 become dot plots with one row
 per series instead of lines of one point. Colours are the colour-blind-safe
 :mod:`encircle.viz.style` palette (with a marker per series too), the heat maps
 ``cividis``; long labels are wrapped, never cut, and the figures use constrained layout
