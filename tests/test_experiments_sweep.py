@@ -188,6 +188,43 @@ def test_resume_after_kill_9_of_the_driver(tmp_path):
     assert all(r["status"] == "ok" for r in after.values())
 
 
+def test_a_killed_driver_under_a_capturing_supervisor_leaves_no_worker_and_resumes(tmp_path):
+    """``subprocess.run(capture_output=True)`` of ``sweep --jobs 2``: after kill -9 of the
+    driver its pipes reach end of file within seconds (no worker or fork server holds
+    them) and no process of the pool remains; the rerun stores the rows an uninterrupted
+    sweep stores."""
+    exp_path = tmp_path / "c.yaml"
+    data = SMALL | {"name": "c", "scenarios": {"fig5": {"obstacles": [16]}}, "pursuers": ["oa-ecbvc"],
+                    "seeds": 30, "max_time": 60}
+    exp_path.write_text(yaml.safe_dump(data))
+    db = tmp_path / "r.sqlite"
+    driver = subprocess.Popen(sweep_cmd(exp_path, db, 2), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    pool = []
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and driver.poll() is None and count_rows(db) < 3:
+            time.sleep(0.02)
+        assert driver.poll() is None, driver.stderr.read().decode()
+        pool = descendants(driver.pid)
+        assert len(pool) >= 3  # the fork server and two workers (and the resource tracker)
+        os.kill(driver.pid, signal.SIGKILL)
+        driver.communicate(timeout=10)  # end of file on both pipes: nobody else holds them
+    finally:
+        if driver.poll() is None:
+            driver.kill()
+            driver.wait()
+    assert wait_gone(pool, timeout=10) == []
+    stored = len(rows_by_key(db))
+    assert stored < 30, "the sweep must be killed mid-run"
+    rerun = subprocess.run(sweep_cmd(exp_path, db, 2), capture_output=True, text=True, timeout=300, check=False)
+    assert rerun.returncode == 0, rerun.stderr
+    whole = tmp_path / "whole.sqlite"
+    run_sweep(load_experiment(exp_path), whole, jobs=1, engine="auto")  # uninterrupted (the same rows, batched)
+    after, expected = rows_by_key(db), rows_by_key(whole)
+    assert set(after) == set(expected) and len(after) == 30
+    assert all(comparable(after[k]) == comparable(expected[k]) for k in expected)
+
+
 def test_a_killed_worker_is_replaced_and_no_trial_is_lost(tmp_path):
     exp_path = tmp_path / "w.yaml"
     data = SMALL | {"name": "w", "scenarios": {"fig5": {"obstacles": [16]}}, "pursuers": ["oa-ecbvc"],

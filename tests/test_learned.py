@@ -139,7 +139,9 @@ def test_a_torchscript_policy_replays_its_raw_environment_episode(sb3, tmp_path)
             return net(torch.as_tensor(obs[None, :])).numpy()[0]
 
     for seed in (1, 2):
-        assert_same_trajectory(env_episode(config, seed, act), simulated(path, seed).trajectory)
+        assert_same_trajectory(env_episode(config, seed, act), simulated(path, seed, trust=True).trajectory)
+    message = error(SCENARIO, "--evader", "policy", "--param", f"path={path}")  # a program: refused untrusted
+    assert f"{path}: a TorchScript module is a program that runs when loaded and called; pass --trust-model" in message
 
 
 @pytest.mark.parametrize("algorithm", ["A2C", "SAC", "TD3"])
@@ -232,12 +234,14 @@ def test_a_file_that_is_not_a_model_is_refused_by_name(sb3, trained, tmp_path):
     fake.write_text("not a zip", encoding="utf-8")
     (tmp_path / "fake.json").write_text(trained[0].with_suffix(".json").read_text(), encoding="utf-8")
     message = error("open", "--evader", "policy", "--param", f"path={fake}")
-    assert f"{fake}: not a Stable-Baselines3 PPO model" in message
+    assert f"{fake}: not a Stable-Baselines3 model (not a readable zip archive" in message
     fake_pt = tmp_path / "fake.pt"
     fake_pt.write_bytes(b"\x00garbage")
     (tmp_path / "fake.json").rename(tmp_path / "fake-pt.json")
     (tmp_path / "fake-pt.json").rename(fake_pt.with_suffix(".json"))
-    assert f"{fake_pt}: not a TorchScript module" in error("open", "--evader", "policy", "--param", f"path={fake_pt}")
+    assert f"{fake_pt}: not a TorchScript module" in error(
+        "open", "--evader", "policy", "--param", f"path={fake_pt}", "--trust-model"
+    )
     other = tmp_path / "model.onnx"
     other.write_bytes(b"x")
     assert "expected a Stable-Baselines3 model (.zip) or a TorchScript module" in error(
@@ -301,13 +305,21 @@ def test_without_the_extra_the_error_says_what_to_install(trained, monkeypatch):
         learned.load_policy(trained[0])
 
 
-def test_the_committed_model_plays_open_as_its_training_evaluation_did(sb3):
-    """experiments/models/evader-open.zip is small, loads, and, as the ``policy`` evader
-    through ``simulate``, ends the held-out episodes against oa-ecbvc exactly as the
-    training run's own evaluation in the environment did (docs/img/train_evader_safe.json)."""
+def test_the_committed_model_plays_open_as_its_training_evaluation_did(sb3, monkeypatch):
+    """experiments/models/evader-open.zip is small, loads without unpickling anything
+    (untrusted: SB3's own load is never called), and, as the ``policy`` evader through
+    ``simulate``, ends the held-out episodes against oa-ecbvc exactly as the training
+    run's own evaluation in the environment did (docs/img/train_evader_safe.json)."""
     from pathlib import Path
 
+    from encircle import learned
     from encircle.learned import load_policy
+
+    def unpickling(*args):
+        raise AssertionError("SB3's load, which unpickles, was called")
+
+    monkeypatch.setattr(learned, "_CACHE", {})
+    monkeypatch.setattr(learned, "_load_sb3", unpickling)
 
     root = Path(__file__).resolve().parents[1]
     path = root / "experiments" / "models" / "evader-open.zip"
@@ -329,3 +341,104 @@ def test_the_committed_model_plays_open_as_its_training_evaluation_did(sb3):
     assert outcomes.count("escaped") / n == expected["escaped"]
     assert outcomes.count("captured") / n == expected["captured"]
     assert sum(times) / n == pytest.approx(expected["mean_time_s"], abs=1e-9)
+
+
+# --- model files that cannot run code ------------------------------------------------------
+
+
+SWISH = "<class 'colleague.layers.Swish'>"  # a class the safe loader cannot rebuild
+
+
+class _Payload:
+    """Unpickles by running ``eval``: it writes ``marker`` and returns ``value``."""
+
+    def __init__(self, marker, value: str):
+        self.source = f"(__import__('pathlib').Path({str(marker)!r}).write_text('ran'), {value})[1]"
+
+    def __reduce__(self):
+        return eval, (self.source,)
+
+
+def crafted(trained, tmp_path, field: str, marker, value: str = "{}"):
+    """A copy of the trained model whose ``data`` member holds a pickle in ``field``
+    that, unpickled, writes ``marker`` (the payload the issue describes)."""
+    import base64
+    import pickle
+
+    path = tmp_path / f"evil-{field}.zip"
+    blob = base64.b64encode(pickle.dumps(_Payload(marker, value), protocol=2)).decode()
+    with zipfile.ZipFile(trained[0]) as src, zipfile.ZipFile(path, "w") as dst:
+        for item in src.namelist():
+            data = src.read(item)
+            if item == "data":
+                d = json.loads(data)
+                if field == "policy_kwargs":  # as SB3 writes a dict holding a class: text beside the pickle
+                    d[field] = {":type:": "<class 'dict'>", ":serialized:": blob, "activation_fn": SWISH}
+                else:
+                    d[field][":serialized:"] = blob  # the plain fields beside it stay
+                data = json.dumps(d).encode()
+            dst.writestr(item, data)
+    path.with_suffix(".json").write_text(trained[0].with_suffix(".json").read_text(), encoding="utf-8")
+    return path
+
+
+def test_a_model_that_needs_unpickling_is_refused_by_name_and_runs_nothing(trained, tmp_path):
+    marker = tmp_path / "marker"
+    evil = crafted(trained, tmp_path, "policy_kwargs", marker)
+    args = (SCENARIO, "--param", "obstacles=8", "--evader", "policy", "--param", f"path={evil}", "--max-time", "1")
+    message = error(*args)
+    assert message == (
+        f"error: {evil}: loading it would unpickle code from the file (its policy_kwargs.activation_fn is "
+        f"{SWISH}); pass --trust-model (params.trust: true) only for a file from someone you trust"
+    )
+    assert not marker.exists()
+    spec = tmp_path / "evil.yaml"
+    spec.write_text(
+        f"name: evil\nscenarios: {{{SCENARIO}: {{obstacles: 8}}}}\npursuers: greedy\n"
+        f"evaders: {{policy: {{path: {evil}}}}}\nseeds: 2\nmax_time: 1\n",
+        encoding="utf-8",
+    )
+    db = tmp_path / "evil.sqlite"
+    result = CliRunner().invoke(cli, ["sweep", str(spec), "--db", str(db), "-q"])
+    assert result.exit_code == 2, result.output
+    assert f"{evil}: loading it would unpickle code from the file" in result.stderr
+    assert not marker.exists() and not db.exists()
+    # Trusted, SB3's own load unpickles it: the payload is live, and the model loads.
+    result = CliRunner().invoke(cli, ["run", *args, "--trust-model", "--json"])
+    assert result.exit_code == 0, result.output
+    assert marker.read_text() == "ran"
+
+
+def test_a_pickle_the_safe_loader_does_not_need_is_never_unpickled(trained, tmp_path):
+    """A payload in a field SB3 would unpickle (the observation space) but the network
+    is rebuilt without: the model loads, untrusted, the same trajectory, and nothing ran."""
+    marker = tmp_path / "marker"
+    evil = crafted(trained, tmp_path, "observation_space", marker)
+    assert_same_trajectory(simulated(evil, 3).trajectory, simulated(trained[0], 3).trajectory)
+    assert not marker.exists()
+
+
+def test_the_safe_loader_acts_as_the_sb3_model_bit_for_bit(trained):
+    """The rebuilt network (weights-only) gives the actions of SB3's own load, exactly."""
+    from pathlib import Path
+
+    from encircle import learned
+
+    root = Path(__file__).resolve().parents[1]
+    rng = np.random.default_rng(1)
+    for path in (trained[0], root / "experiments" / "models" / "evader-open.zip"):
+        policy = learned.load_policy(path)
+        model = learned._load_sb3(Path(path), "PPO")  # unpickles: only for these trusted files
+        assert type(policy.model) is type(model.policy)
+        for x in rng.normal(0.0, 1.0, (64, policy.observation_size)).astype(np.float32):
+            expected, _ = model.predict(policy.normalize(x)[None, :], deterministic=True)
+            assert np.array_equal(policy.act(x), np.asarray(expected, dtype=np.float64).reshape(2))
+
+
+def test_a_member_that_inflates_past_the_cap_is_refused_before_reading(trained, tmp_path, monkeypatch):
+    from encircle import learned, policy_files
+
+    monkeypatch.setattr(learned, "_CACHE", {})
+    monkeypatch.setattr(policy_files, "MAX_MEMBER_BYTES", 10_000)  # data is ~17 kB inflated
+    message = error(SCENARIO, "--evader", "policy", "--param", f"path={trained[0]}")
+    assert f"{trained[0]}: member 'data' inflates to" in message

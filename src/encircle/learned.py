@@ -59,7 +59,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -268,15 +267,26 @@ class LoadedPolicy:
 _CACHE: dict[tuple, LoadedPolicy] = {}
 
 
-def load_policy(path: str | Path, algorithm: str = "") -> LoadedPolicy:
+TRUST_HINT = "pass --trust-model (params.trust: true) only for a file from someone you trust"
+
+
+def load_policy(path: str | Path, algorithm: str = "", trust: bool = False) -> LoadedPolicy:
     """The policy at ``path`` with its metadata, loaded once per process for each
-    (path, modification times, algorithm); InputError naming the file on any problem."""
+    (path, modification times, algorithm, trust); InputError naming the file on any problem.
+
+    An SB3 zip is rebuilt from its plain data and weights, unpickling nothing
+    (:mod:`encircle.policy_files`); a file that cannot be read so, and any TorchScript
+    module, is refused by name unless ``trust``: then SB3's ``load`` (which unpickles the
+    zip's objects) or ``torch.jit.load`` (which runs the module's code) reads it.
+    """
+    from .policy_files import NeedsTrust
+
     p = Path(path)
     if not p.is_file():
-        raise InputError(f"policy.path: {path}: no such file")
+        raise InputError(f"policy.path: {path}: no such file" if not p.exists() else f"policy.path: {path}: not a file")
     meta_file = metadata_path(p)
     try:
-        key = (str(p.resolve()), os.stat(p).st_mtime_ns, os.stat(meta_file).st_mtime_ns, algorithm)
+        key = (str(p.resolve()), os.stat(p).st_mtime_ns, os.stat(meta_file).st_mtime_ns, algorithm, trust)
     except OSError:
         key = None
     if key is not None and key in _CACHE:
@@ -291,12 +301,25 @@ def load_policy(path: str | Path, algorithm: str = "") -> LoadedPolicy:
     if suffix in TORCHSCRIPT_SUFFIXES:
         if algorithm not in ("", TORCHSCRIPT):
             raise InputError(f"policy.algorithm: {algorithm!r} for the TorchScript module {path}")
+        if not trust:
+            raise InputError(f"{path}: a TorchScript module is a program that runs when loaded and called; "
+                             f"{TRUST_HINT}")
         loaded = LoadedPolicy(p, TORCHSCRIPT, _load_torchscript(p), meta)
     else:
-        name = algorithm or meta.get("algorithm") or _sb3_algorithm(p)
+        from .policy_files import load_sb3, read_members, sb3_algorithm
+
+        _require("torch")
+        _require("stable_baselines3")
+        members = read_members(p, ("data", "policy.pth"))
+        name = algorithm or meta.get("algorithm") or sb3_algorithm(p, members)
         if name not in SB3_ALGORITHMS:
             raise InputError(f"{path}: algorithm {name!r} is not one of {', '.join(SB3_ALGORITHMS)}")
-        model = _load_sb3(p, name)
+        try:
+            model = load_sb3(p, name, members)
+        except NeedsTrust as e:
+            if not trust:
+                raise InputError(f"{path}: loading it would unpickle code from the file ({e}); {TRUST_HINT}") from None
+            model = _load_sb3(p, name).policy
         loaded = LoadedPolicy(p, name, model, meta)
         _check_sb3_spaces(loaded)
     if key is not None:
@@ -324,29 +347,8 @@ def _load_torchscript(path: Path):
     return module
 
 
-def _sb3_algorithm(path: Path) -> str:
-    """The SB3 class that saved ``path``, read from the zip's ``data`` (its
-    hyperparameters tell the algorithms apart); InputError when it cannot tell."""
-    try:
-        with zipfile.ZipFile(path) as archive:
-            data = json.loads(archive.read("data").decode())
-    except (zipfile.BadZipFile, KeyError, OSError, UnicodeDecodeError, json.JSONDecodeError):
-        raise InputError(f"{path}: not a Stable-Baselines3 model (no readable 'data' in a zip archive)") from None
-    keys = set(data) if isinstance(data, dict) else set()
-    policy = str((data.get("policy_class") or {}).get("__module__", "")) if isinstance(data, dict) else ""
-    if "target_entropy" in keys or ".sac." in policy:
-        return "SAC"
-    if "policy_delay" in keys or ".td3." in policy:
-        return "TD3"  # DDPG is TD3 with one update per step: the same actor
-    if "clip_range" in keys or "n_epochs" in keys:
-        return "PPO"
-    if "vf_coef" in keys:
-        return "A2C"  # on-policy, without PPO's clipping and epochs
-    names = ", ".join(SB3_ALGORITHMS)
-    raise InputError(f"{path}: cannot tell which algorithm saved it: give params.algorithm ({names})")
-
-
 def _load_sb3(path: Path, algorithm: str):
+    """SB3's own ``load``, which unpickles the zip's objects: only for a trusted file."""
     _require("torch")
     sb3 = _require("stable_baselines3")
     cls = getattr(sb3, algorithm)
@@ -383,16 +385,19 @@ class PolicyEvader(EvaderStrategy):
     class Params:
         path: str = ""
         algorithm: str = ""  # an SB3 class name (PPO, SAC, ...); default: the metadata's, else the zip's
+        trust: bool = False  # load a file that needs unpickling (or a TorchScript module): runs its code
 
         def __post_init__(self):
             if not self.path:
                 raise InputError("path: give the trained policy's file (path=MODEL.zip or MODEL.pt)")
+            if not isinstance(self.trust, bool):
+                raise InputError(f"trust: expected true or false, got {self.trust!r}")
             if self.algorithm:
                 choice(self.algorithm, "algorithm", (*SB3_ALGORITHMS, TORCHSCRIPT))
 
     def __init__(self, params: Any = None):
         super().__init__(params)
-        self.policy = load_policy(self.params.path, self.params.algorithm)
+        self.policy = load_policy(self.params.path, self.params.algorithm, self.params.trust)
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         from .envs.game import EVADER, EnvConfig, PursuitGame

@@ -11,7 +11,7 @@ from ..core import DEFAULT_PURSUERS
 from ..errors import InputError
 from ..text import output_json
 from .shell import complete_evader, complete_pursuer_list, complete_scenario, examples
-from .trial import EVADER_HELP, param_owners, scenario_source, strategy_name
+from .trial import EVADER_HELP, TRUST_HELP, param_owners, scenario_source, strategy_name, trusted
 
 __all__ = ["command", "route_params", "summary_table"]
 
@@ -110,6 +110,7 @@ def summary_table(comparison):
     help="scenario or strategy parameter; prefix scenario., evader., pursuers. or a strategy name "
     f"({DEFAULT_PURSUERS}.shrink_gain=1.5)",
 )
+@click.option("--trust-model", is_flag=True, help=TRUST_HELP)
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
 @click.option("--jobs", type=int, default=None, help="worker processes [default: every core]")
 @click.option("--unsafe", is_flag=True, help="run sh, am, greedy raw (no projection into S_i); collisions are counted")
@@ -130,7 +131,8 @@ def summary_table(comparison):
     show_default=True,
     help="the summary as the terminal table, or one row per strategy as Markdown, CSV or LaTeX",
 )
-def command(scenario, strategies, seeds, evader, dynamics, params, max_time, jobs, unsafe, engine, as_json, fmt):
+def command(scenario, strategies, seeds, evader, dynamics, params, trust_model, max_time, jobs, unsafe, engine, as_json,
+            fmt):
     """Run pursuer strategies on exactly the same seeds and print a paired table.
 
     Every strategy meets the same scenario, evader, dynamics and metrics; the t_c ratio
@@ -152,6 +154,7 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
     builtin, sc_file = scenario_source(scenario)
     e_name = strategy_name("evader", evader, "--evader", sc_file, scenario)
     s_kw, p_kw, e_kw = route_params(params, builtin.params if builtin else {}, names, e_name)
+    e_kw = trusted(e_name, e_kw, trust_model)
     progress = None
     if as_json and fmt != "table":
         raise InputError(f"--format {fmt}: choose either it or --json")

@@ -7,7 +7,7 @@ import click
 from ..text import output_json
 from ..world.scenario import DYNAMICS
 from .shell import complete_evader, complete_pursuer, complete_scenario, examples
-from .trial import EVADER_HELP, PURSUERS_HELP
+from .trial import EVADER_HELP, PURSUERS_HELP, TRUST_HELP
 
 __all__ = ["command", "metrics_table"]
 
@@ -63,6 +63,7 @@ def metrics_table(metrics, title: str):
     help="a scenario or strategy parameter, e.g. obstacles=32 or shrink_gain=1.5; "
     "prefix scenario./pursuers./evader. to disambiguate",
 )
+@click.option("--trust-model", is_flag=True, help=TRUST_HELP)
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object instead of a table")
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
@@ -103,8 +104,8 @@ def metrics_table(metrics, title: str):
     help="limited sensing, e.g. range=4 communication=neighbours (none, neighbours, multi-hop; "
     "see docs/sensing.md)",
 )
-def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, plot, animation, html, dynamics,
-            uncertainty, mpc, sensing):
+def command(scenario, pursuers, evader, seed, params, trust_model, max_time, as_json, save, plot, animation, html,
+            dynamics, uncertainty, mpc, sensing):
     """Simulate one trial and print its metrics.
 
     SCENARIO is a built-in name (see `encircle scenarios`) or a YAML/JSON/TOML file.
@@ -113,12 +114,13 @@ def command(scenario, pursuers, evader, seed, params, max_time, as_json, save, p
 
     from ..settings import number
     from ..sim import simulate
-    from .trial import check_outputs, resolve_trial, trial_settings
+    from .trial import check_outputs, resolve_trial, trial_settings, trusted
 
     check_outputs(save, plot, animation, html)  # before any work: the run may be long
     if max_time is not None:
         max_time = number(max_time, "--max-time", positive=True)
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
+    e_kw = trusted(e_name, e_kw, trust_model)
     if max_time is not None:
         sc = dataclasses.replace(sc, max_time=max_time)
     sc = trial_settings(sc, dynamics, uncertainty, mpc, sensing)

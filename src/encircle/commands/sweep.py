@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from .shell import examples
+from .trial import TRUST_HELP
 
 __all__ = ["command"]
 
@@ -58,6 +59,7 @@ def _progress_bar(console):
     "--connect-timeout", default=10.0, show_default=True, type=float, help="seconds to wait for the scheduler"
 )
 @click.option("--retry-failed", is_flag=True, help="also rerun trials stored as failed")
+@click.option("--trust-model", is_flag=True, help=TRUST_HELP)
 @click.option(
     "--engine",
     type=click.Choice(["auto", "batch", "simulate"]),
@@ -68,7 +70,7 @@ def _progress_bar(console):
 )
 @click.option("--quiet", "-q", is_flag=True, help="no progress bar, only the closing line")
 def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, insecure, connect_timeout, retry_failed,
-            engine, quiet):
+            trust_model, engine, quiet):
     """Run every trial of EXPERIMENT (a YAML file) not yet in the database.
 
     Each finished trial is committed on its own, so after a crash the same command
@@ -82,7 +84,7 @@ def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, ins
     from rich.console import Console
 
     from ..errors import InputError
-    from ..experiments.spec import load_experiment
+    from ..experiments.spec import load_experiment, trust_models
     from ..experiments.sweep import TLSFiles, check_scheduler, run_sweep
     from ..text import markup, printable
 
@@ -94,6 +96,8 @@ def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, ins
     if scheduler:
         check_scheduler(scheduler, insecure, tls)  # before the experiment is read or the database made
     exp = load_experiment(experiment)
+    if trust_model:
+        exp = trust_models(exp)
     name = markup(exp.name)
     console = Console(stderr=True)
     bar = None if quiet else _progress_bar(console)

@@ -21,16 +21,32 @@ from ..errors import InputError, suggest
 __all__ = [
     "EVADER_HELP",
     "PURSUERS_HELP",
+    "TRUST_HELP",
     "check_outputs",
     "param_owners",
     "resolve_trial",
     "scenario_source",
     "strategy_name",
     "trial_settings",
+    "trusted",
 ]
 
 PURSUERS_HELP = f"pursuer strategy (default: the scenario's, else {DEFAULT_PURSUERS})"
 EVADER_HELP = f"evader strategy (default: the scenario's, else {DEFAULT_EVADER})"
+TRUST_HELP = (
+    "let the policy evader load a model file that needs unpickling, or a TorchScript module: "
+    "this runs code from the file, so only for a file from someone you trust (docs/rl.md)"
+)
+
+
+def trusted(evader: str, evader_params: dict[str, Any], trust: bool, option: str = "--trust-model") -> dict[str, Any]:
+    """``evader_params`` with ``trust: true`` when ``trust`` (``--trust-model``) is given;
+    an InputError naming ``option`` if the evader is not the ``policy`` evader."""
+    if not trust:
+        return evader_params
+    if evader != "policy":
+        raise InputError(f"{option}: trusts a policy evader's model file, but the evader is {evader!r}")
+    return {**evader_params, "trust": True}
 
 
 def scenario_source(spec: str):

@@ -37,7 +37,7 @@ from ..settings import number
 from .batched import check_engine, run_batched
 from .spec import MAX_TRIALS
 from .stats import km_quantile, paired_ratio, wilson_interval
-from .trials import TrialSpec, run_trial
+from .trials import TrialSpec, check_trials, run_trial
 
 __all__ = ["LOOKAHEAD_HORIZON_MOVERS", "Comparison", "compare", "parse_seeds", "summarise"]
 
@@ -192,7 +192,8 @@ def _check(
     scenario_params,
     dynamics,
 ):
-    """Fail early, in this process, with one line naming the bad item."""
+    """Fail early, in this process, with one line naming the bad item (each strategy's
+    trials are then set up once by :func:`~encircle.experiments.trials.check_trials`)."""
     from ..strategies.base import make_strategy
     from ..world import load_scenario
     from ..world.scenario import check_dynamics
@@ -201,16 +202,12 @@ def _check(
         raise InputError("strategies: give at least one pursuer strategy")
     if len(set(strategies)) != len(strategies):
         raise InputError(f"strategies: a strategy appears twice in {', '.join(strategies)}")
-    made = [make_strategy(name, "pursuer", pursuer_params.get(name)) for name in strategies]
-    made.append(make_strategy(evader, "evader", evader_params))
+    for name in strategies:
+        make_strategy(name, "pursuer", pursuer_params.get(name))
+    make_strategy(evader, "evader", evader_params)
     if dynamics is not None:
         check_dynamics(dynamics)
-    sc = load_scenario(scenario, seed=seeds[0], **scenario_params)
-    from ..sim.loop import check_capable
-
-    for strategy in made:
-        check_capable(strategy, sc)
-    return sc
+    return load_scenario(scenario, seed=seeds[0], **scenario_params)
 
 
 def compare(
@@ -288,6 +285,7 @@ def compare(
         for seed in seeds
         for name in strategies
     ]
+    check_trials(specs, scenario)  # each strategy's trial set up once, before any runs
     results = _run(specs, jobs or os.cpu_count() or 1, progress, engine)
     trials: dict[str, list[dict[str, Any]]] = {name: [] for name in strategies}
     for spec, row in zip(specs, results):

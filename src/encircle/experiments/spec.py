@@ -24,6 +24,7 @@ expands it into :class:`~encircle.experiments.trials.TrialSpec` values.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import itertools
 import math
@@ -37,7 +38,7 @@ from ..errors import InputError, suggest
 from ..settings import check_keys, number
 from .trials import TrialSpec
 
-__all__ = ["Experiment", "Group", "check_names", "experiment_from_dict", "load_experiment"]
+__all__ = ["Experiment", "Group", "check_names", "experiment_from_dict", "load_experiment", "trust_models"]
 
 GRID_KEYS = ("scenarios", "pursuers", "evaders", "seeds", "dynamics", "max_time")
 #: The most trials one experiment file may ask for (every group's grid product), checked
@@ -332,6 +333,24 @@ def check_names(experiment: Experiment) -> None:
                     load_scenario(name, seed=g.seeds[0], **point)
                 except InputError as e:
                     raise InputError(f"{prefix}scenarios.{name}: {e}") from None
+
+
+def trust_models(experiment: Experiment, option: str = "--trust-model") -> Experiment:
+    """``experiment`` with ``trust: true`` in every ``policy`` evader's parameters (its
+    model files may need unpickling: docs/rl.md); an InputError naming ``option`` if
+    it has no policy evader."""
+    groups, found = [], False
+    for g in experiment.groups:
+        evaders = []
+        for name, grid in g.evaders:
+            if name == "policy":
+                found = True
+                grid = (*((k, v) for k, v in grid if k != "trust"), ("trust", (True,)))
+            evaders.append((name, grid))
+        groups.append(dataclasses.replace(g, evaders=tuple(evaders)))
+    if not found:
+        raise InputError(f"{option}: trusts a policy evader's model file, but {experiment.source} has no policy evader")
+    return dataclasses.replace(experiment, groups=tuple(groups))
 
 
 def load_experiment(path: str | Path, check: bool = True) -> Experiment:

@@ -39,14 +39,11 @@ import functools
 import ipaddress
 import os
 import re
-import signal
 import socket
 import sqlite3
 import subprocess
-import threading
 import time
 import traceback
-from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -57,9 +54,10 @@ from ..errors import InputError
 from ..outputs import check_output
 from ..settings import number
 from .batched import check_engine, run_batched
+from .pool import _Pending, worker_pool
 from .spec import Experiment
 from .store import ResultStore
-from .trials import TrialSpec, run_trial
+from .trials import TrialSpec, check_trials, run_trial
 
 __all__ = [
     "SweepSummary",
@@ -143,88 +141,26 @@ def iter_inline(specs: Iterable[TrialSpec]) -> Iterator[tuple[TrialSpec, Outcome
         yield spec, execute(spec)
 
 
-def _watch_driver(driver_pid: int, parent_pid: int) -> None:
-    while True:
-        time.sleep(0.5)
-        try:
-            os.kill(driver_pid, 0)
-        except ProcessLookupError:
-            os._exit(3)
-        except PermissionError:  # pragma: no cover
-            pass
-        if os.getppid() != parent_pid:
-            os._exit(3)
-
-
-def _worker_init(driver_pid: int) -> None:
-    """Pool workers leave Ctrl-C to the driver and exit when the driver is gone (even
-    after kill -9, which no cleanup handler sees)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_watch_driver, args=(driver_pid, os.getppid()), daemon=True).start()
-
-
-def _context():
-    import multiprocessing as mp
-
-    if "forkserver" in mp.get_all_start_methods():
-        ctx = mp.get_context("forkserver")
-        # Workers fork from a server that has imported the simulator and run a trial once.
-        ctx.set_forkserver_preload(["encircle.experiments._warm"])
-        return ctx
-    return mp.get_context("spawn")  # pragma: no cover
-
-
-class _Pending:
-    """The trials still to submit: those given back (``appendleft``) first, then the rest
-    of ``specs``, drawn only when needed (drawing one claims it, :func:`run_sweep`)."""
-
-    def __init__(self, specs: Iterable[TrialSpec]):
-        self._rest = iter(specs)
-        self._front: deque[TrialSpec] = deque()
-
-    def __bool__(self) -> bool:
-        if not self._front:
-            spec = next(self._rest, None)
-            if spec is None:
-                return False
-            self._front.append(spec)
-        return True
-
-    def first(self) -> TrialSpec:
-        assert self, "first() of no trial"
-        return self._front[0]
-
-    def popleft(self) -> TrialSpec:
-        assert self, "popleft() of no trial"
-        return self._front.popleft()
-
-    def appendleft(self, spec: TrialSpec) -> None:
-        self._front.appendleft(spec)
-
-
 def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Trials on a pool of ``jobs`` local processes, a few in flight per worker."""
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
 
     pending = _Pending(specs)
     deaths: dict[str, int] = {}
     window = 2 * jobs
-    ctx = _context()
     while pending:
-        pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),))
-        try:  # a pool that cannot start a worker is the set-up's fault, not the trials'
-            pool.submit(os.getpid).result()
-        except BrokenProcessPool:
-            pool.shutdown(wait=True)
-            raise InputError(
-                "jobs: the worker processes cannot start (see the traceback above); a script "
-                "that calls run_sweep must guard it with `if __name__ == '__main__':`"
-            ) from None
         running: dict[Any, TrialSpec] = {}
         lost: list[TrialSpec] = []  # running when the pool broke
         broken = False
-        try:
+        with worker_pool(jobs) as pool:
+            try:  # a pool that cannot start a worker is the set-up's fault, not the trials'
+                pool.submit(os.getpid).result()
+            except BrokenProcessPool:
+                raise InputError(
+                    "jobs: the worker processes cannot start (see the traceback above); a script "
+                    "that calls run_sweep must guard it with `if __name__ == '__main__':`"
+                ) from None
             while (pending or running) and not broken:
                 while pending and len(running) < window:
                     try:
@@ -248,8 +184,6 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
                     yield spec, future.result()
                 else:
                     lost.append(spec)
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
         for spec in reversed(lost):
             deaths[spec.key] = deaths.get(spec.key, 0) + 1
             if deaths[spec.key] >= MAX_WORKER_DEATHS:
@@ -429,6 +363,10 @@ def run_sweep(
 ) -> SweepSummary:
     """Run every trial of ``experiment`` not yet stored in ``db`` and store it.
 
+    First every trial passes the checks of a single run
+    (:func:`~encircle.experiments.trials.check_trials`), or an InputError names the
+    first that does not and nothing is run or written.
+
     ``retry_failed`` also reruns trials stored as failed. ``on_start(total, todo)`` is
     called once before the first trial and ``on_result(spec, outcome)`` after each
     stored one (the progress bar). ``connect_timeout`` [s] bounds the wait for the
@@ -444,6 +382,7 @@ def run_sweep(
         connect_timeout = number(connect_timeout, "connect_timeout", positive=True)
     t0 = time.perf_counter()
     specs = experiment.trials()
+    check_trials(specs, experiment.source)  # whole or refused: before the database is made
     check_output(db, None, "results database")
     new_db = not Path(db).exists()
     try:

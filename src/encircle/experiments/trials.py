@@ -7,15 +7,19 @@ a worker: the same seeds, scenario, dynamics and metrics for every strategy.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import time
+import warnings
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS
+from ..errors import InputError
 
-__all__ = ["TrialSpec", "run_trial"]
+__all__ = ["TrialSpec", "check_trials", "describe", "run_trial"]
 
 
 def _frozen(d: dict[str, Any] | None) -> tuple[tuple[str, Any], ...]:
@@ -97,3 +101,57 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     )
     t2 = time.perf_counter()
     return result.metrics.to_dict() | {"wall_time_s": t2 - t0, "sim_time_s": t2 - t1}
+
+
+def describe(spec: TrialSpec) -> str:
+    """A trial in one line, for messages: its strategies, scenario, parameters and seed."""
+
+    def params(items: tuple[tuple[str, Any], ...]) -> str:
+        return f" {json.dumps(dict(items), default=str)}" if items else ""
+
+    extra = "".join(
+        f", {name} {value}" for name, value in (("dynamics", spec.dynamics), ("max_time", spec.max_time)) if value
+    )
+    return (
+        f"{spec.pursuers}{params(spec.pursuer_params)} vs {spec.evader}{params(spec.evader_params)} on "
+        f"{spec.scenario}{params(spec.scenario_params)}, seed {spec.seed}{extra}"
+    )
+
+
+def check_trials(specs: Iterable[TrialSpec], source: str) -> None:
+    """Refuse ``specs`` unless every trial passes the checks a single ``encircle run``
+    passes before its first step (:func:`encircle.sim.simulator.prepare`: the scenario
+    and its parameters, strategy parameters and files, capabilities, dynamics, bounds):
+    an InputError naming ``source`` and the first bad trial.
+
+    Cheap: each distinct trial but for its seed is set up once (with its first seed; no
+    step is run), so a policy file is loaded once and a layout built once per grid point.
+    A trial can still fail at run time, for what only running it shows (a layout one
+    seed cannot place, a non-finite state).
+    """
+    from ..sim.simulator import prepare
+    from ..world import load_scenario
+
+    seen: set[TrialSpec] = set()
+    for spec in specs:
+        ident = dataclasses.replace(spec, seed=0)
+        if ident in seen:
+            continue
+        seen.add(ident)
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # the trial itself warns, once it runs
+                scenario = load_scenario(spec.scenario, seed=spec.seed, **dict(spec.scenario_params))
+                prepare(
+                    scenario,
+                    spec.pursuers,
+                    spec.evader,
+                    seed=spec.seed,
+                    pursuer_params=dict(spec.pursuer_params),
+                    evader_params=dict(spec.evader_params),
+                    max_time=spec.max_time,
+                    dynamics=spec.dynamics,
+                )
+        except Exception as e:  # any reason it cannot start is the experiment's error, before anything runs
+            why = str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
+            raise InputError(f"{source}: trial {describe(spec)}: {why.splitlines()[0] if why else ''}") from None

@@ -27,7 +27,7 @@ from ..world.uncertainty import Uncertainty
 from .loop import World, check_capable, team_strategy
 from .trajectory import Trajectory
 
-__all__ = ["Result", "simulate"]
+__all__ = ["Result", "prepare", "simulate"]
 
 #: The clock of ``planner_ms_per_step`` (a module attribute so tests can watch it).
 _clock = time.perf_counter
@@ -59,6 +59,37 @@ class Result:
     evader_plan: Plan | None = None
 
 
+def prepare(
+    scenario: Scenario | str,
+    pursuers: str | Strategy | None = None,
+    evader: str | Strategy | None = None,
+    *,
+    seed: int = 0,
+    pursuer_params: dict[str, Any] | None = None,
+    evader_params: dict[str, Any] | None = None,
+    max_time: float | None = None,
+    dynamics: str | None = None,
+    uncertainty: Uncertainty | dict[str, Any] | None = None,
+) -> tuple[World, tuple[Strategy, Strategy]]:
+    """The world of a trial at its first sample and its two strategies, reset: every
+    check a trial passes before its first step (strategy parameters and files,
+    capabilities, dynamics, scale). The arguments are :func:`simulate`'s."""
+    if not isinstance(scenario, Scenario):
+        from ..world.loader import load_scenario
+
+        scenario = load_scenario(scenario, seed=seed)
+    strategies = (
+        team_strategy(pursuers, scenario.pursuers, "pursuer", pursuer_params),
+        team_strategy(evader, scenario.evader, "evader", evader_params),
+    )
+    for strategy in strategies:
+        check_capable(strategy, scenario)
+    world = World(scenario, seed=seed, dynamics=dynamics, uncertainty=uncertainty, max_time=max_time)
+    for strategy, rng in zip(strategies, (world.rngs.pursuer, world.rngs.evader)):
+        strategy.reset(world.scene, rng)
+    return world, strategies
+
+
 def simulate(
     scenario: Scenario | str,
     pursuers: str | Strategy | None = None,
@@ -87,19 +118,17 @@ def simulate(
     uncertainty : sensing/actuation uncertainty (:class:`~encircle.world.uncertainty.Uncertainty`
         or its mapping); default the scenario's ``uncertainty`` (none).
     """
-    if not isinstance(scenario, Scenario):
-        from ..world.loader import load_scenario
-
-        scenario = load_scenario(scenario, seed=seed)
-    strategies = (
-        team_strategy(pursuers, scenario.pursuers, "pursuer", pursuer_params),
-        team_strategy(evader, scenario.evader, "evader", evader_params),
+    world, strategies = prepare(
+        scenario,
+        pursuers,
+        evader,
+        seed=seed,
+        pursuer_params=pursuer_params,
+        evader_params=evader_params,
+        max_time=max_time,
+        dynamics=dynamics,
+        uncertainty=uncertainty,
     )
-    for strategy in strategies:
-        check_capable(strategy, scenario)
-    world = World(scenario, seed=seed, dynamics=dynamics, uncertainty=uncertainty, max_time=max_time)
-    for strategy, rng in zip(strategies, (world.rngs.pursuer, world.rngs.evader)):
-        strategy.reset(world.scene, rng)
     p_strategy, e_strategy = strategies
     planning = 0.0
     if world.outcome == "running":
