@@ -215,3 +215,24 @@ def test_cli_bad_input_is_one_line_and_exit_2(args, message):
     assert out.exit_code == 2, out.output
     lines = out.output.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], out.output
+
+
+def test_under_the_batched_engine_each_strategy_reports_its_own_planner_cost(monkeypatch):
+    """Issue 23: the batch timed all strategies as one chunk, so every strategy showed the
+    same planner_ms. Each chunk now holds one strategy, timed on its own."""
+    import encircle.batch
+
+    real, chunks = encircle.batch.run_batch, []
+
+    def recording(trials, **kw):
+        chunks.append({t.pursuers for t in trials})
+        return real(trials, **kw)
+
+    monkeypatch.setattr(encircle.batch, "run_batch", recording)
+    names = ["oa-ecbvc", "oavc", "greedy"]
+    result = compare("fig5", names, range(3), scenario_params={"obstacles": 16}, jobs=1, max_time=5.0, engine="batch")
+    assert sorted(map(sorted, chunks)) == [[n] for n in sorted(names)]
+    planner = [s["planner_ms"] for s in result.summary]
+    assert all(p is not None and p > 0 for p in planner) and len(set(planner)) == 3
+    for name in names:  # one chunk's time per step: the same for each of a strategy's trials
+        assert len({r["planner_ms_per_step"] for r in result.trials[name]}) == 1

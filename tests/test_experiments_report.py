@@ -30,9 +30,16 @@ def db(tmp_path_factory):
     path = tmp_path_factory.mktemp("report") / "r.sqlite"
     exp = experiment_from_dict(EXPERIMENT)
     run_sweep(exp, path, jobs=1)
-    # A failed trial must not enter the figures.
-    bad = experiment_from_dict(EXPERIMENT | {"name": "bad", "scenarios": ["missing/scene.yaml"], "seeds": 1})
-    assert run_sweep(bad, path, jobs=1).failed == 2
+    # A failed trial must not enter the figures: one that raises while it runs.
+    import encircle.experiments.sweep as sweep_module
+
+    def raising(spec):
+        raise RuntimeError("boom")
+
+    bad = experiment_from_dict(EXPERIMENT | {"name": "bad", "scenarios": ["open"], "seeds": 1})
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(sweep_module, "run_trial", raising)
+        assert run_sweep(bad, path, jobs=1, engine="simulate").failed == 2
     return path
 
 
@@ -271,3 +278,53 @@ def test_a_reference_that_never_ran_is_refused_by_name(tmp_path):
     assert result.exit_code == 2 and isinstance(result.exception, SystemExit), result.output
     assert "reference 'blockade'" in result.output and "greedy, oa-ecbvc" in result.output
     assert not out.exists(), "nothing is written for a refused report"
+
+
+# --- honest reports: impossible rows are refused by name, none vanishes ------------------
+
+
+def tampered(db, tmp_path, statement):
+    copy = tmp_path / "tampered.sqlite"
+    copy.write_bytes(db.read_bytes())
+    conn = sqlite3.connect(copy)
+    with conn:
+        key = conn.execute("SELECT key FROM trials WHERE status = 'ok' AND collisions = 0 ORDER BY key").fetchone()[0]
+        conn.execute(statement, (key,))
+    conn.close()
+    return copy, key
+
+
+@pytest.mark.parametrize(
+    "statement, why",
+    [
+        ("UPDATE trials SET min_pursuer_distance = -1e999 WHERE key = ?", "min_pursuer_distance is -inf"),
+        ("UPDATE trials SET min_obstacle_distance = -0.5 WHERE key = ?", "min_obstacle_distance is -0.5"),
+        ("UPDATE trials SET collisions = -3 WHERE key = ?", "collisions is -3"),
+        ("UPDATE trials SET outcome = 'teleported' WHERE key = ?", "outcome is 'teleported'"),
+        ("UPDATE trials SET status = 'weird' WHERE key = ?", "has 'weird'"),
+    ],
+)
+@pytest.mark.parametrize("command", ["report", "export"])
+def test_report_and_export_refuse_an_impossible_row_by_name(db, tmp_path, statement, why, command):
+    copy, key = tampered(db, tmp_path, statement)
+    out = ["--out", str(tmp_path / "out")] if command == "report" else ["--parquet", str(tmp_path / "pq")]
+    if command == "export":
+        pytest.importorskip("pyarrow")
+    result = CliRunner().invoke(cli, [command, str(copy), *out])
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and why in lines[0] and key[:40] in lines[0], lines
+    assert not (tmp_path / "out").exists() and not (tmp_path / "pq").exists()
+
+
+def test_rows_of_an_unknown_status_do_not_vanish_from_the_counts(db, tmp_path):
+    copy = tmp_path / "unknown.sqlite"
+    copy.write_bytes(db.read_bytes())
+    conn = sqlite3.connect(copy)
+    with conn:
+        conn.execute("UPDATE trials SET status = 'done'")
+        total = conn.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+    conn.close()
+    result = CliRunner().invoke(cli, ["report", str(copy), "--out", str(tmp_path / "out")])
+    assert result.exit_code == 2
+    assert f"{total} trials with a status neither ok nor failed" in result.stderr

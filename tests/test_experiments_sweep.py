@@ -118,22 +118,31 @@ def test_rows_match_run_trial_and_a_rerun_adds_nothing(tmp_path):
     assert rows_by_key(db) == rows
 
 
-def test_a_raising_trial_is_stored_as_failed_and_the_sweep_goes_on(tmp_path):
-    # Not validated (experiment_from_dict checks no names): loading the missing scenario
-    # file raises in the worker.
-    exp = experiment_from_dict(SMALL | {"scenarios": ["fig5", "missing/scene.yaml"], "pursuers": ["oa-ecbvc"]})
+def test_a_raising_trial_is_stored_as_failed_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    # A trial that raises while it runs (a reason no check before can know).
+    import encircle.experiments.sweep as sweep_module
+
+    real = sweep_module.run_trial
+
+    def raising_on_open(spec):
+        if spec.scenario == "open":
+            raise RuntimeError("open: the layout moved")
+        return real(spec)
+
+    monkeypatch.setattr(sweep_module, "run_trial", raising_on_open)
+    exp = experiment_from_dict(SMALL | {"scenarios": ["fig5", "open"], "pursuers": ["oa-ecbvc"]})
     db = tmp_path / "r.sqlite"
-    summary = run_sweep(exp, db, jobs=2)
+    summary = run_sweep(exp, db, jobs=1, engine="simulate")
     assert (summary.ran, summary.failed) == (10, 5)
     rows = rows_by_key(db).values()
     failed = [r for r in rows if r["status"] == "failed"]
-    assert len(failed) == 5 and all(r["scenario"] == "missing/scene.yaml" for r in failed)
-    assert all(r["error"].startswith("InputError: missing/scene.yaml: no such file") for r in failed)
+    assert len(failed) == 5 and all(r["scenario"] == "open" for r in failed)
+    assert all(r["error"].startswith("RuntimeError: open: the layout moved") for r in failed)
     assert all(r["captured"] is None and r["capture_time"] is None for r in failed)
     assert sum(r["status"] == "ok" for r in rows) == 5
     # A rerun skips the failed trials too; --retry-failed reruns (and here re-fails) them.
-    assert run_sweep(exp, db, jobs=1).ran == 0
-    retry = run_sweep(exp, db, jobs=1, retry_failed=True)
+    assert run_sweep(exp, db, jobs=1, engine="simulate").ran == 0
+    retry = run_sweep(exp, db, jobs=1, retry_failed=True, engine="simulate")
     assert (retry.ran, retry.failed) == (5, 5)
     assert len(rows_by_key(db)) == 10
 
@@ -454,8 +463,11 @@ def test_a_live_sweeps_claim_is_respected_and_a_dead_ones_is_taken_over(tmp_path
     with ResultStore(db) as a, ResultStore(db) as b:
         assert a.claim("k1") and not b.claim("k1")  # a's process is alive: b keeps off
         assert b.claim("k2") and not a.claim("k2")
+        a.started(["k1"])
+        b.started(["k2", "k1"])  # only a sweep's own claims count
         a.release()
         assert b.claim("k1")  # released: free
+        b.started(["k1"])
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
     conn = sqlite3.connect(db)
@@ -468,7 +480,34 @@ def test_a_live_sweeps_claim_is_respected_and_a_dead_ones_is_taken_over(tmp_path
     conn.close()
     with ResultStore(db) as c:
         assert c.claim("k2") and not c.claim("k3") and c.claim("k4")
+        assert c.attempts() == {"k1": 2, "k2": 1, "k3": 1, "k4": 1}  # a claim is not an attempt
+        c.started(["k2", "k4"])
         assert c.attempts() == {"k1": 2, "k2": 2, "k3": 1, "k4": 2}
+
+
+def test_attempts_count_the_trials_an_executor_started_not_those_claimed(tmp_path):
+    """The batched engine claims a chunk (and the trials it does not cover) before running
+    any: a sweep that dies after its first stored trial attempted the chunk it started,
+    not the uncovered trials it had only claimed; the rerun adds one attempt per start."""
+    exp = experiment_from_dict({"name": "a", "scenarios": {"fig5": {"obstacles": 0}}, "pursuers": ["oa-ecbvc", "sh"],
+                                "seeds": 3, "max_time": 2})
+    batched = {t.key for t in exp.trials() if t.pursuers == "oa-ecbvc"}  # covered; sh is not
+    db = tmp_path / "a.sqlite"
+
+    def die(spec, outcome):
+        raise KeyboardInterrupt  # as a kill: after the first stored trial
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(exp, db, jobs=1, on_result=die)
+    with ResultStore(db) as store:
+        first = store.attempts()
+        (stored,) = store.keys()
+    assert stored in batched and set(first) == {t.key for t in exp.trials()}  # all claimed
+    assert {k for k, n in first.items() if n} == batched  # the chunk started, sh never did
+    run_sweep(exp, db, jobs=1)
+    with ResultStore(db) as store:
+        again = store.attempts()
+    assert again == {k: 1 if k == stored or k not in batched else 2 for k in first}
 
 
 def test_two_sweeps_on_one_database_run_every_trial_once(tmp_path):

@@ -13,26 +13,29 @@
 The rows are the same either way (the batch equals ``simulate`` bit for bit, see
 ``tests/test_batch.py``), except the timing columns: a batched trial's
 ``planner_ms_per_step`` is the compiled loop's wall time per step of its chunk times
-the threads (planning and moving together), and ``wall_time_s`` / ``sim_time_s`` are
+the threads (planning and moving together; each chunk holds one pursuer strategy, so
+that is the strategy's own cost, averaged over the chunk's trials: not the planner
+alone, which ``simulate`` times), and ``wall_time_s`` / ``sim_time_s`` are
 its share of the chunk's wall time (with / without building the scenarios). A trial
 that stops on a non-finite state is run again through ``run_trial``, so its failed row
 (and error) is the one ``simulate`` gives.
 
-Trials are batched in chunks of :data:`CHUNK` in the order given: a chunk's rows come
-back when it ends, so a sweep killed mid-chunk loses that chunk's trials (stored
+Trials are batched in chunks of :data:`CHUNK`, one pursuer strategy a chunk, in the
+order given: a chunk's rows come back when it ends, so a sweep killed mid-chunk loses that chunk's trials (stored
 nothing, rerun next time) and duplicates none.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 from ..errors import InputError
-from .trials import TrialSpec
+from .trials import TrialSpec, describe
 
-__all__ = ["CHUNK", "ENGINES", "batch_trial", "check_engine", "run_batched"]
+__all__ = ["CHUNK", "ENGINES", "batch_trial", "check_covered", "check_engine", "run_batched"]
 
 ENGINES = ("auto", "batch", "simulate")
 #: Trials per call of the batched engine: its memory, and the most a kill can lose.
@@ -72,9 +75,13 @@ def batch_trial(spec: TrialSpec) -> tuple[Any, str | None]:
 
 
 def run_batched(
-    specs: Iterable[TrialSpec], engine: str = "auto", threads: int | None = None
+    specs: Iterable[TrialSpec],
+    engine: str = "auto",
+    threads: int | None = None,
+    begin: Callable[[list[TrialSpec]], None] | None = None,
 ) -> Iterator[tuple[TrialSpec, dict[str, Any] | None]]:
-    """Run ``specs`` by ``engine`` and yield ``(spec, row)`` as chunks finish.
+    """Run ``specs`` by ``engine`` and yield ``(spec, row)`` as chunks finish;
+    ``begin(chunk)`` is called with a chunk's trials just before it runs.
 
     ``row`` is what :func:`~encircle.experiments.trials.run_trial` returns (metrics and
     timings); None for a trial the batch did not run (not covered, or stopped on a
@@ -87,31 +94,46 @@ def run_batched(
             yield spec, None
         return
     rest: list[TrialSpec] = []
-    chunk: list[tuple[TrialSpec, Any]] = []
-    loading = 0.0
-    t0 = time.perf_counter()
+    # One chunk per pursuer strategy: a chunk's time per step is then that strategy's own.
+    chunks: dict[str, list[tuple[TrialSpec, Any]]] = {}
+    loading: dict[str, float] = {}
     for spec in specs:
+        t0 = time.perf_counter()
         trial, why = batch_trial(spec)
         if trial is None:
             if engine == "batch":
-                raise InputError(f"--engine batch: trial {spec.pursuers} vs {spec.evader} seed {spec.seed} "
-                                 f"on {spec.scenario}: {why}")
+                raise InputError(f"--engine batch: trial {describe(spec)}: {why}")
             rest.append(spec)
             continue
+        chunk = chunks.setdefault(spec.pursuers, [])
         chunk.append((spec, trial))
+        loading[spec.pursuers] = loading.get(spec.pursuers, 0.0) + time.perf_counter() - t0
         if len(chunk) >= CHUNK:
-            loading += time.perf_counter() - t0
-            yield from _run_chunk(chunk, threads, loading)
-            chunk, loading, t0 = [], 0.0, time.perf_counter()
-    if chunk:
-        yield from _run_chunk(chunk, threads, loading + time.perf_counter() - t0)
+            yield from _run_chunk(chunks.pop(spec.pursuers), threads, loading.pop(spec.pursuers), begin)
+    for name, chunk in chunks.items():
+        yield from _run_chunk(chunk, threads, loading[name], begin)
     for spec in rest:
         yield spec, None
 
 
-def _run_chunk(chunk, threads, loading: float) -> Iterator[tuple[TrialSpec, dict[str, Any] | None]]:
+def check_covered(specs: Iterable[TrialSpec], source: str) -> None:
+    """For ``engine="batch"``: an InputError naming ``source`` and the first trial the
+    batch does not cover, checked before any runs (each distinct trial but for its seed once)."""
+    seen: set[TrialSpec] = set()
+    for spec in specs:
+        ident = dataclasses.replace(spec, seed=0)
+        if ident not in seen:
+            seen.add(ident)
+            trial, why = batch_trial(spec)
+            if trial is None:
+                raise InputError(f"{source}: --engine batch: trial {describe(spec)}: {why}")
+
+
+def _run_chunk(chunk, threads, loading: float, begin=None) -> Iterator[tuple[TrialSpec, dict[str, Any] | None]]:
     from ..batch import run_batch
 
+    if begin:
+        begin([spec for spec, _ in chunk])
     result = run_batch([trial for _, trial in chunk], threads=threads)
     share = result.wall_time_s / len(chunk)
     load_share = loading / len(chunk)

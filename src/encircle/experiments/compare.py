@@ -34,7 +34,7 @@ import numpy as np
 from ..core import DEFAULT_EVADER
 from ..errors import InputError
 from ..settings import number
-from .batched import check_engine, run_batched
+from .batched import check_covered, check_engine, run_batched
 from .spec import MAX_TRIALS
 from .stats import km_quantile, paired_ratio, wilson_interval
 from .trials import TrialSpec, check_trials, run_trial
@@ -286,6 +286,8 @@ def compare(
         for name in strategies
     ]
     check_trials(specs, scenario)  # each strategy's trial set up once, before any runs
+    if engine == "batch":
+        check_covered(specs, scenario)
     results = _run(specs, jobs or os.cpu_count() or 1, progress, engine)
     trials: dict[str, list[dict[str, Any]]] = {name: [] for name in strategies}
     for spec, row in zip(specs, results):
@@ -314,10 +316,10 @@ def _run(specs: list[TrialSpec], jobs: int, progress, engine: str = "simulate") 
             if progress:
                 progress(len(rows), total)
         return [rows[i] for i in range(total)]
-    from concurrent.futures import ProcessPoolExecutor
+    from .pool import worker_pool
 
     chunk = max(1, len(rest) // (jobs * 16))
-    with ProcessPoolExecutor(max_workers=min(jobs, len(rest))) as pool:
+    with worker_pool(min(jobs, len(rest)), "fork") as pool:  # workers that die with this process
         for i, row in zip(others, pool.map(run_trial, rest, chunksize=chunk)):
             rows[i] = row
             if progress:

@@ -71,18 +71,23 @@ def _watch_driver(watch: Any) -> None:
     os._exit(3)
 
 
-def _worker_init(watch: Any) -> None:
+def _worker_init(watch: Any, writer: Any = None) -> None:
     """Pool workers leave Ctrl-C to the driver and exit when the driver is gone
-    (module docstring)."""
+    (module docstring). ``writer``: the pipe's writing end a forked worker inherited,
+    closed so that only the driver holds it."""
+    if writer is not None:
+        writer.close()
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     die_with_parent()
     quiet_stdio()
     threading.Thread(target=_watch_driver, args=(watch,), daemon=True).start()
 
 
-def _context():
+def _context(start_method: str = "forkserver"):
     import multiprocessing as mp
 
+    if start_method == "fork":
+        return mp.get_context("fork")
     if "forkserver" in mp.get_all_start_methods():
         # The fork server, started by this process on first use, dies with it: _warm reads this.
         os.environ[DRIVER_ENV] = str(os.getpid())
@@ -94,14 +99,18 @@ def _context():
 
 
 @contextmanager
-def worker_pool(jobs: int) -> Iterator[Any]:
+def worker_pool(jobs: int, start_method: str = "forkserver") -> Iterator[Any]:
     """A ``ProcessPoolExecutor`` of ``jobs`` workers that die with this process (module
-    docstring); shut down (waiting for its workers) on leaving."""
+    docstring); shut down (waiting for its workers) on leaving. ``start_method``:
+    ``forkserver`` (warm workers; a script must guard its entry point with
+    ``if __name__ == "__main__":``) or ``fork`` (workers are copies of this process:
+    no guard needed, and strategies registered at run time are there)."""
     from concurrent.futures import ProcessPoolExecutor
 
-    ctx = _context()
+    ctx = _context(start_method)
     watch, keep = ctx.Pipe(duplex=False)  # the workers read; only this process holds the writer
-    pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init, initargs=(watch,))
+    initargs = (watch, keep if ctx.get_start_method() == "fork" else None)
+    pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init, initargs=initargs)
     try:
         yield pool
     finally:

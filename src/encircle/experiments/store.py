@@ -19,7 +19,9 @@ claim and every stored trial. A claim is stale, and taken over, when its owner i
 on the same host, its process no longer runs (or the pid now belongs to a newer
 process); from another host, its heartbeat is older than :data:`CLAIM_LEASE_S`. So a
 ``kill -9``'d sweep's trials are run by the next sweep, and ``attempts`` counts how
-many sweeps started each trial. Storing a trial ends its claim (the row stays, without an
+many times a sweep started each trial: handed it to an executor (the batched engine
+starting its chunk, a worker pool or a cluster taking it, or this process running it),
+not merely claimed it (:meth:`ResultStore.started`). Storing a trial ends its claim (the row stays, without an
 owner); a sweep that ends (or fails) releases the rest.
 """
 
@@ -27,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import os
 import socket
 import sqlite3
@@ -227,13 +230,25 @@ class ResultStore:
             if held is not None and self._claim_is_live(*held):
                 return False
             self.conn.execute(
-                "INSERT INTO claims VALUES (?, ?, ?, ?, ?, ?, 1) ON CONFLICT(key) DO UPDATE SET "
+                "INSERT INTO claims VALUES (?, ?, ?, ?, ?, ?, 0) ON CONFLICT(key) DO UPDATE SET "
                 "owner = excluded.owner, host = excluded.host, pid = excluded.pid, "
-                "process_start = excluded.process_start, heartbeat = excluded.heartbeat, attempts = attempts + 1",
+                "process_start = excluded.process_start, heartbeat = excluded.heartbeat",
                 (key, owner, self._host, self._pid, _process_start(self._pid), now),
             )
             self.conn.execute("UPDATE claims SET heartbeat = ? WHERE owner = ?", (now, owner))
         return True
+
+    def started(self, keys: list[str]) -> None:
+        """Count an attempt of each of this sweep's claimed trials ``keys``: an executor
+        starts them now (a claim alone is not an attempt: a sweep killed before it starts
+        a claimed trial did not attempt it)."""
+        if not keys:
+            return
+        with self.conn:
+            self.conn.execute("BEGIN IMMEDIATE")
+            self.conn.executemany(
+                "UPDATE claims SET attempts = attempts + 1 WHERE key = ? AND owner = ?", [(k, self.owner) for k in keys]
+            )
 
     def release(self) -> None:
         """Give up this sweep's claims (a claim row stays, ownerless, with its ``attempts``)."""
@@ -243,7 +258,7 @@ class ResultStore:
                 self.conn.execute("UPDATE claims SET owner = NULL WHERE owner = ?", (self._owner,))
 
     def attempts(self) -> dict[str, int]:
-        """How many sweeps started each claimed trial, by key."""
+        """How many times a sweep started each claimed trial (:meth:`started`), by key."""
         try:
             return dict(self.conn.execute("SELECT key, attempts FROM claims").fetchall())
         except sqlite3.OperationalError:  # a database from before claims
@@ -381,10 +396,51 @@ _PYTHON_TYPES: dict[str, tuple[type, ...]] = {"INTEGER": (int,), "REAL": (int, f
 _OWN_TYPES = {"key": "TEXT", "status": "TEXT", "error": "TEXT"} | IDENTITY_COLUMNS | METRIC_COLUMNS | PROVENANCE_COLUMNS
 
 
+#: The statuses a trial is stored with.
+STATUSES = ("ok", "failed")
+#: Metrics that are distances or lengths [m]: never negative, never NaN (the minima are
+#: also finite: a trial with no obstacle or one pursuer stores NULL).
+_DISTANCES = ("min_obstacle_distance", "min_pursuer_distance", "evader_min_obstacle_distance")
+_LENGTHS = ("final_capture_distance", "mean_path_length", "evader_path_length")
+#: Metrics that count: integers, never negative.
+_COUNTS = ("steps", "collisions", "obstacle_collisions", "pursuer_collisions", "encirclement_losses", "fallbacks",
+           "evaders", "evaders_captured", "evaders_escaped", "evader_collisions")
+_TIMES = ("capture_time", "encirclement_time")
+_OUTCOMES = ("captured", "escaped", "timeout")
+
+
+def _impossible(r: dict[str, Any]) -> str | None:
+    """What is impossible in the metrics of stored ``ok`` trial ``r`` (a value no trial
+    gives: a negative or non-finite minimum distance, a negative count, an outcome that
+    is not one, a capture without a capture time), or None."""
+    for k in _DISTANCES:
+        v = r.get(k)
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            return f"{k} is {v!r} (a distance: finite and >= 0, or null)"
+    for k in _LENGTHS:
+        v = r.get(k)
+        if v is not None and not v >= 0:  # NaN fails too
+            return f"{k} is {v!r} (a length: >= 0)"
+    for k in _COUNTS:
+        v = r.get(k)
+        if v is not None and (isinstance(v, float) or v < 0):
+            return f"{k} is {v!r} (a count: an integer >= 0)"
+    for k in _TIMES:
+        v = r.get(k)
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            return f"{k} is {v!r} (a time: finite and >= 0, or null)"
+    if "outcome" in r and r["outcome"] not in _OUTCOMES:
+        return f"outcome is {r['outcome']!r} (one of {', '.join(_OUTCOMES)})"
+    if r.get("captured") and r.get("capture_time") is None:
+        return "captured without a capture_time"
+    return None
+
+
 def _check_row(r: dict[str, Any], types: dict[str, str], path: Path, complete: bool) -> None:
     """Decode the parameter and list JSON of row ``r`` (in place) and check every value has its
     column's type (SQLite stores any value in any column), and if ``complete`` that the
-    key, status, names and seed are there; an InputError otherwise."""
+    key, status, names and seed are there, the status is known and an ``ok`` trial's
+    metrics are possible (:func:`_impossible`); an InputError otherwise."""
     for k, v in r.items():
         want = _OWN_TYPES.get(k) or types.get(k, "")
         allowed = _PYTHON_TYPES.get(want, ())
@@ -396,6 +452,11 @@ def _check_row(r: dict[str, Any], types: dict[str, str], path: Path, complete: b
     for k in ("scenario", "pursuers", "evader", "seed") if complete else ():
         if r.get(k) is None:
             raise InputError(f"{path}: trial {r['key'][:40]!r}: no {k}")
+    if complete and r["status"] not in STATUSES:
+        raise InputError(f"{path}: trial {r['key'][:40]!r}: unknown status {r['status'][:40]!r} (ok or failed)")
+    why = _impossible(r) if complete and r["status"] == "ok" else None
+    if why is not None:
+        raise InputError(f"{path}: trial {r['key'][:40]!r}: impossible metrics: {why}")
     for k in ("scenario_params", "pursuer_params", "evader_params"):
         try:
             value = json.loads(r[k]) if r.get(k) else {}
@@ -416,12 +477,28 @@ def _check_row(r: dict[str, Any], types: dict[str, str], path: Path, complete: b
         r[k] = value
 
 
+def _check_statuses(store: ResultStore) -> None:
+    """InputError naming the first trial whose status is neither ok nor failed (such a
+    row would vanish from every count of a report: it is refused instead)."""
+    marks = ", ".join("?" for _ in STATUSES)
+    found = store.conn.execute(
+        f"SELECT key, status, COUNT(*) OVER () FROM trials WHERE status IS NULL OR status NOT IN ({marks}) "
+        "ORDER BY key LIMIT 1",
+        STATUSES,
+    ).fetchone()
+    if found is not None:
+        key, status, count = found
+        raise InputError(f"{store.path}: {count} trials with a status neither ok nor failed; trial "
+                         f"{str(key)[:40]!r} has {str(status)[:40]!r}")
+
+
 @contextmanager
 def reading(db: str | Path) -> Iterator[ResultStore]:
     """The results database ``db`` opened read-only, for reports and exports: a
     damaged file, found while opening or while reading it, is an InputError naming it."""
     with ResultStore(db, readonly=True) as store:
         try:
+            _check_statuses(store)
             yield store
         except (sqlite3.DatabaseError, UnicodeDecodeError) as e:  # text that is not UTF-8 too
             raise InputError(f"{db}: damaged results database ({e})") from None

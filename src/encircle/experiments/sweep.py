@@ -53,7 +53,7 @@ from typing import Any
 from ..errors import InputError
 from ..outputs import check_output
 from ..settings import number
-from .batched import check_engine, run_batched
+from .batched import check_covered, check_engine, run_batched
 from .pool import _Pending, worker_pool
 from .spec import Experiment
 from .store import ResultStore
@@ -135,13 +135,20 @@ def _failed(error: str) -> Outcome:
 # --- executors: each yields (spec, outcome) as trials finish -----------------------------
 
 
-def iter_inline(specs: Iterable[TrialSpec]) -> Iterator[tuple[TrialSpec, Outcome]]:
+#: Told the trials an executor starts, just before it starts them (the store counts
+#: ``claims.attempts`` by it); None: nobody is told.
+Begin = Callable[[list[TrialSpec]], None] | None
+
+
+def iter_inline(specs: Iterable[TrialSpec], begin: Begin = None) -> Iterator[tuple[TrialSpec, Outcome]]:
     """One trial after another in this process."""
     for spec in specs:
+        if begin:
+            begin([spec])
         yield spec, execute(spec)
 
 
-def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpec, Outcome]]:
+def iter_local(specs: Iterable[TrialSpec], jobs: int, begin: Begin = None) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Trials on a pool of ``jobs`` local processes, a few in flight per worker."""
     from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -163,6 +170,8 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
                 ) from None
             while (pending or running) and not broken:
                 while pending and len(running) < window:
+                    if begin:
+                        begin([pending.first()])
                     try:
                         running[pool.submit(execute, pending.first())] = pending.first()
                     except BrokenProcessPool:
@@ -254,7 +263,11 @@ def _tls_configured() -> bool:
 
 
 def iter_dask(
-    specs: Iterable[TrialSpec], scheduler: str, connect_timeout: float = 10.0, tls: TLSFiles | None = None
+    specs: Iterable[TrialSpec],
+    scheduler: str,
+    connect_timeout: float = 10.0,
+    tls: TLSFiles | None = None,
+    begin: Begin = None,
 ) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Trials on the Dask cluster at ``scheduler`` (checked by :func:`check_scheduler`
     first); gives up connecting after ``connect_timeout`` [s]. ``tls``: the client's
@@ -285,6 +298,8 @@ def iter_dask(
             out = []
             while pending:
                 spec = pending.popleft()
+                if begin:
+                    begin([spec])
                 future = client.submit(execute, spec, pure=False)
                 running[future] = spec
                 out.append(future)
@@ -313,21 +328,23 @@ def iter_dask(
         client.close()
 
 
-def iter_batched(specs: Iterable[TrialSpec], jobs: int, engine: str) -> Iterator[tuple[TrialSpec, Outcome]]:
+def iter_batched(
+    specs: Iterable[TrialSpec], jobs: int, engine: str, begin: Begin = None
+) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Covered trials through the batched engine (``jobs`` threads), as each chunk ends;
     then every other trial (and any the batch stopped as non-finite) through
-    :func:`iter_inline` or :func:`iter_local`."""
+    :func:`iter_inline` or :func:`iter_local`. ``begin`` is told each chunk as it starts."""
     others: list[TrialSpec] = []
-    for spec, row in run_batched(specs, engine, threads=jobs):
+    for spec, row in run_batched(specs, engine, threads=jobs, begin=begin):
         if row is None:
             others.append(spec)
             continue
         now = datetime.now(UTC).isoformat(timespec="milliseconds")
         yield spec, {"status": "ok", "error": None} | row | provenance() | {"finished_at": now}
     if jobs == 1 or len(others) <= 1:
-        yield from iter_inline(others)
+        yield from iter_inline(others, begin)
     else:
-        yield from iter_local(others, min(jobs, len(others)))
+        yield from iter_local(others, min(jobs, len(others)), begin)
 
 
 # --- the driver ---------------------------------------------------------------------------
@@ -383,6 +400,8 @@ def run_sweep(
     t0 = time.perf_counter()
     specs = experiment.trials()
     check_trials(specs, experiment.source)  # whole or refused: before the database is made
+    if engine == "batch":
+        check_covered(specs, experiment.source)
     check_output(db, None, "results database")
     new_db = not Path(db).exists()
     try:
@@ -437,14 +456,17 @@ def _sweep(experiment, db, specs, jobs, scheduler, retry_failed, on_start, on_re
                 else:  # stored, or held by another live sweep, since we looked
                     elsewhere += 1
 
+        def begin(specs: list[TrialSpec]) -> None:
+            store.started([keys[id(s)] for s in specs])
+
         if scheduler:
-            results = iter_dask(claim(todo), scheduler, connect_timeout, tls)
+            results = iter_dask(claim(todo), scheduler, connect_timeout, tls, begin)
         elif engine != "simulate":
-            results = iter_batched(claim(todo), jobs, engine)
+            results = iter_batched(claim(todo), jobs, engine, begin)
         elif jobs == 1 or len(todo) <= 1:
-            results = iter_inline(claim(todo))
+            results = iter_inline(claim(todo), begin)
         else:
-            results = iter_local(claim(todo), min(jobs, len(todo)))
+            results = iter_local(claim(todo), min(jobs, len(todo)), begin)
         failed = 0
         name, digest = experiment.name, experiment.hash
         try:
