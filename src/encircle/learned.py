@@ -8,6 +8,12 @@ module mapping a (1, size) float32 batch of observations to (1, 2) actions) — 
 metadata beside it, ``MODEL`` with the suffix ``.json`` (:func:`write_metadata` writes
 it; ``examples/train_evader.py --model`` calls it).
 
+Nothing from the file runs: an SB3 zip is rebuilt from its plain JSON and its
+weights-only ``policy.pth`` (:mod:`encircle.policy_files`). A file that cannot be read
+so (pickled objects it needs) and any TorchScript module (a program) are refused by name
+unless the ``trust`` parameter is true (``--trust-model``): then SB3's ``load`` or
+``torch.jit.load`` reads it, running whatever code it holds (docs/rl.md).
+
 Each step the strategy shows the policy exactly what the environment showed the
 learner, and moves the evader as the environment moved it:
 
