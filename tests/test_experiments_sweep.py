@@ -560,14 +560,17 @@ def test_a_killed_sweeps_claims_are_taken_over_on_rerun(tmp_path):
             driver.wait()
     assert wait_gone(workers) == []
     stored = set(rows_by_key(db))
-    held = {k for k, (owner, _, _) in _claims(db).items() if owner is not None}
+    first = _claims(db)
+    held = {k for k, (owner, _, _) in first.items() if owner is not None}
     assert held and not held & stored and len(stored) < total  # the dead sweep's trials in flight
+    # Started (handed to the pool) or only claimed (the next one drawn while the pool was full).
+    assert all(first[k][2] in (0, 1) for k in held) and sum(first[k][2] for k in held) >= 2
     rerun = subprocess.run(sweep_cmd(exp_path, db, 2), capture_output=True, text=True, timeout=300, check=False)
     assert rerun.returncode == 0, rerun.stderr
     assert _sweep_summary(rerun.stderr) == (total - len(stored), 0)
     assert count_rows(db) == total
     claims = _claims(db)
-    assert all(claims[k][2] == 2 for k in held)  # taken over: started a second time
+    assert all(claims[k][2] == first[k][2] + 1 for k in held)  # taken over: started once more
     assert all(claims[k][2] == 1 for k in set(claims) - held)
     assert all(owner is None for owner, _, _ in claims.values())
 

@@ -70,7 +70,7 @@ def test_a_damaged_policy_file_refuses_the_experiment(tmp_path):
     )
     code, lines, db = sweep(tmp_path, {"scenarios": "open", "evaders": {"policy": {"path": str(damaged)}}})
     assert code == 2 and len(lines) == 1
-    assert f"{damaged}: not a Stable-Baselines3 model (not a readable zip archive" in lines[0]
+    assert f"{damaged}: the policy model is not a readable zip archive" in lines[0]
     assert lines[0].startswith("error: mixed.yaml: trial oa-ecbvc vs policy")
     assert not db.exists()
 

@@ -234,7 +234,7 @@ def test_a_file_that_is_not_a_model_is_refused_by_name(sb3, trained, tmp_path):
     fake.write_text("not a zip", encoding="utf-8")
     (tmp_path / "fake.json").write_text(trained[0].with_suffix(".json").read_text(), encoding="utf-8")
     message = error("open", "--evader", "policy", "--param", f"path={fake}")
-    assert f"{fake}: not a Stable-Baselines3 model (not a readable zip archive" in message
+    assert f"{fake}: the policy model is not a readable zip archive" in message
     fake_pt = tmp_path / "fake.pt"
     fake_pt.write_bytes(b"\x00garbage")
     (tmp_path / "fake.json").rename(tmp_path / "fake-pt.json")
@@ -382,7 +382,9 @@ def crafted(trained, tmp_path, field: str, marker, value: str = "{}"):
     return path
 
 
-def test_a_model_that_needs_unpickling_is_refused_by_name_and_runs_nothing(trained, tmp_path):
+def test_a_model_that_needs_unpickling_is_refused_by_name_and_runs_nothing(trained, tmp_path, monkeypatch):
+    from encircle import learned
+
     marker = tmp_path / "marker"
     evil = crafted(trained, tmp_path, "policy_kwargs", marker)
     args = (SCENARIO, "--param", "obstacles=8", "--evader", "policy", "--param", f"path={evil}", "--max-time", "1")
@@ -407,6 +409,13 @@ def test_a_model_that_needs_unpickling_is_refused_by_name_and_runs_nothing(train
     result = CliRunner().invoke(cli, ["run", *args, "--trust-model", "--json"])
     assert result.exit_code == 0, result.output
     assert marker.read_text() == "ran"
+    marker.unlink()
+    monkeypatch.setattr(learned, "_CACHE", {})  # loaded once per process: load it again
+    result = CliRunner().invoke(cli, ["sweep", str(spec), "--db", str(db), "-q", "--trust-model"])
+    assert result.exit_code == 0 and "ran 2 trials" in result.output and "(0 failed)" in result.output, result.output
+    assert marker.read_text() == "ran"
+    result = CliRunner().invoke(cli, ["run", "open", "--trust-model"])
+    assert result.exit_code == 2 and "--trust-model: trusts a policy evader's model file" in result.stderr
 
 
 def test_a_pickle_the_safe_loader_does_not_need_is_never_unpickled(trained, tmp_path):
@@ -441,4 +450,4 @@ def test_a_member_that_inflates_past_the_cap_is_refused_before_reading(trained, 
     monkeypatch.setattr(learned, "_CACHE", {})
     monkeypatch.setattr(policy_files, "MAX_MEMBER_BYTES", 10_000)  # data is ~17 kB inflated
     message = error(SCENARIO, "--evader", "policy", "--param", f"path={trained[0]}")
-    assert f"{trained[0]}: member 'data' inflates to" in message
+    assert f"{trained[0]}: member 'data' declares " in message and "more than the limit of 10,000" in message

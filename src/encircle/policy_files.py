@@ -28,8 +28,9 @@ is called and its constants are read by torch's unpickler); PyTorch's security p
 says to run one only from a provider you trust, and there is no weights-only way to
 load it. A trusted file (``trust``) is loaded by SB3's ``load`` or ``torch.jit.load``.
 
-Every member is read from the zip with a size cap checked against its declared size
-before it is inflated, and then again while it is read (:func:`read_members`).
+Every member is read from the zip through the bounded reader, with size caps checked
+against the declared sizes before anything inflates, and again while it is read
+(:func:`read_members`).
 """
 
 from __future__ import annotations
@@ -37,7 +38,6 @@ from __future__ import annotations
 import io
 import json
 import re
-import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -49,8 +49,11 @@ __all__ = ["MAX_MEMBER_BYTES", "MAX_MODEL_BYTES", "NeedsTrust", "load_sb3", "rea
 
 #: The largest policy file read [bytes] (the shipped model is 0.2 MB).
 MAX_MODEL_BYTES = 256 * 2**20
-#: The largest member of a policy zip, inflated [bytes].
+#: The largest member of a policy zip, inflated [bytes]; the members of one inflate to
+#: at most :data:`MAX_MODEL_BYTES` in all.
 MAX_MEMBER_BYTES = 64 * 2**20
+#: The most members a policy zip may have (SB3 writes six).
+MAX_MEMBERS = 64
 #: SB3 algorithms whose policy takes ``use_sde`` from the algorithm (on-policy ones).
 _ON_POLICY = ("A2C", "PPO")
 _BOX = "<class 'gymnasium.spaces.box.Box'>"
@@ -62,32 +65,18 @@ class NeedsTrust(Exception):
 
 
 def read_members(path: Path, names: tuple[str, ...]) -> dict[str, bytes]:
-    """The members ``names`` of the zip archive ``path`` (those it has), each at most
-    :data:`MAX_MEMBER_BYTES` inflated; InputError naming the file otherwise."""
-    if not path.is_file():
-        raise InputError(f"{path}: not a regular file")
-    size = path.stat().st_size
-    if size > MAX_MODEL_BYTES:
-        raise InputError(f"{path}: {size:,} bytes; a policy file may have at most {MAX_MODEL_BYTES:,}")
-    out: dict[str, bytes] = {}
-    try:
-        with zipfile.ZipFile(path) as archive:
-            for info in archive.infolist():
-                if info.filename not in names:
-                    continue
-                if info.file_size > MAX_MEMBER_BYTES:
-                    raise InputError(
-                        f"{path}: member {info.filename!r} inflates to {info.file_size:,} bytes "
-                        f"(at most {MAX_MEMBER_BYTES:,})"
-                    )
-                with archive.open(info) as member:
-                    data = member.read(MAX_MEMBER_BYTES + 1)
-                if len(data) > MAX_MEMBER_BYTES:  # a size that lied
-                    raise InputError(f"{path}: member {info.filename!r} inflates past {MAX_MEMBER_BYTES:,} bytes")
-                out[info.filename] = data
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, OSError, EOFError, NotImplementedError, ValueError) as e:
-        raise InputError(f"{path}: not a Stable-Baselines3 model (not a readable zip archive: {e})") from None
-    return out
+    """The members ``names`` of the zip archive ``path`` (those it has), read through the
+    bounded reader (:mod:`encircle.reading`): the file at most :data:`MAX_MODEL_BYTES`,
+    the members' declared sizes checked before any inflates, each read at most
+    :data:`MAX_MEMBER_BYTES`; InputError naming the file otherwise."""
+    from .reading import open_zip, read_member
+
+    with open_zip(
+        path, what="policy model", max_bytes=MAX_MODEL_BYTES, max_members=MAX_MEMBERS, max_inflated=MAX_MODEL_BYTES
+    ) as archive:
+        present = set(archive.namelist())
+        return {name: read_member(archive, name, where=path, max_bytes=MAX_MEMBER_BYTES) for name in names
+                if name in present}
 
 
 def _data(path: Path, members: dict[str, bytes]) -> dict[str, Any]:
