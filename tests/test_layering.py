@@ -16,14 +16,14 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "encircle"
 #: Top-level modules and packages of encircle, bottom first.
 LAYERS = [
     {"errors", "text"},
-    {"settings", "outputs", "geometry", "dynamics"},
+    {"settings", "outputs", "geometry", "dynamics", "reading"},
     {"core", "cells", "metrics"},
     {"world"},
     {"control", "strategies"},
     {"sim"},
     {"batch"},
     {"viz"},
-    {"experiments", "envs", "ros"},
+    {"experiments", "envs", "ros", "policy_files"},
     {"learned"},
     {"commands"},
     {"cli"},

@@ -73,6 +73,7 @@ import numpy as np
 
 from .dynamics import single
 from .errors import InputError
+from .policy_files import SB3_ALGORITHMS
 from .settings import check_keys, choice, number
 from .strategies.base import register
 from .strategies.evaders import EvaderStrategy
@@ -82,8 +83,6 @@ __all__ = ["FORMAT", "LoadedPolicy", "PolicyEvader", "load_policy", "read_metada
 
 #: The metadata format's version (``encircle_policy``).
 FORMAT = 1
-#: Stable-Baselines3's algorithms for continuous actions, by class name.
-SB3_ALGORITHMS = ("A2C", "DDPG", "PPO", "SAC", "TD3")
 TORCHSCRIPT = "torchscript"
 SB3_SUFFIXES = (".zip",)
 TORCHSCRIPT_SUFFIXES = (".pt", ".pth", ".ts")

@@ -45,8 +45,18 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["MAX_MEMBER_BYTES", "MAX_MODEL_BYTES", "NeedsTrust", "load_sb3", "read_members", "sb3_algorithm"]
+__all__ = [
+    "MAX_MEMBER_BYTES",
+    "MAX_MODEL_BYTES",
+    "SB3_ALGORITHMS",
+    "NeedsTrust",
+    "load_sb3",
+    "read_members",
+    "sb3_algorithm",
+]
 
+#: Stable-Baselines3's algorithms for continuous actions, by class name.
+SB3_ALGORITHMS = ("A2C", "DDPG", "PPO", "SAC", "TD3")
 #: The largest policy file read [bytes] (the shipped model is 0.2 MB).
 MAX_MODEL_BYTES = 256 * 2**20
 #: The largest member of a policy zip, inflated [bytes]; the members of one inflate to
@@ -92,8 +102,6 @@ def _data(path: Path, members: dict[str, bytes]) -> dict[str, Any]:
 def sb3_algorithm(path: Path, members: dict[str, bytes]) -> str:
     """The SB3 class that saved ``path``, told from the plain JSON of its ``data``
     member (the hyperparameters tell the algorithms apart); InputError when it cannot tell."""
-    from .learned import SB3_ALGORITHMS
-
     data = _data(path, members)
     keys = set(data)
     policy = data.get("policy_class")
