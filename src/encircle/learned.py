@@ -73,7 +73,8 @@ import numpy as np
 
 from .dynamics import single
 from .errors import InputError
-from .policy_files import SB3_ALGORITHMS
+from .policy_files import MAX_MODEL_BYTES, SB3_ALGORITHMS, NeedsTrust, load_sb3, read_members, sb3_algorithm
+from .reading import check_regular
 from .settings import check_keys, choice, number
 from .strategies.base import register
 from .strategies.evaders import EvaderStrategy
@@ -284,8 +285,6 @@ def load_policy(path: str | Path, algorithm: str = "", trust: bool = False) -> L
     module, is refused by name unless ``trust``: then SB3's ``load`` (which unpickles the
     zip's objects) or ``torch.jit.load`` (which runs the module's code) reads it.
     """
-    from .policy_files import NeedsTrust
-
     p = Path(path)
     if not p.is_file():
         raise InputError(f"policy.path: {path}: no such file" if not p.exists() else f"policy.path: {path}: not a file")
@@ -311,8 +310,6 @@ def load_policy(path: str | Path, algorithm: str = "", trust: bool = False) -> L
                              f"{TRUST_HINT}")
         loaded = LoadedPolicy(p, TORCHSCRIPT, _load_torchscript(p), meta)
     else:
-        from .policy_files import load_sb3, read_members, sb3_algorithm
-
         _require("torch")
         _require("stable_baselines3")
         members = read_members(p, ("data", "policy.pth"))
@@ -342,7 +339,9 @@ def _require(module: str):
 
 
 def _load_torchscript(path: Path):
+    """``torch.jit.load``, which runs the module's code: only for a trusted file."""
     torch = _require("torch")
+    check_regular(path, what="policy model", max_bytes=MAX_MODEL_BYTES)
     try:
         module = torch.jit.load(str(path), map_location="cpu")
     except Exception as e:  # torch raises RuntimeError / ValueError on a non-TorchScript file

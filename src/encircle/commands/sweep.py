@@ -76,6 +76,7 @@ def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, ins
     Before anything runs or the database is created, every trial is set up once (the
     checks of a single `encircle run`: parameters, files, capabilities); the first bad
     one is named and nothing is written.
+
     Each finished trial is committed on its own, so after a crash the same command
     finishes the rest without redoing, losing or duplicating a trial. A trial that
     raises is stored as failed with its error, and the sweep goes on. Several sweeps
