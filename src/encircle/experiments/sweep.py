@@ -14,9 +14,10 @@ Executors
 ``jobs == 1`` and no scheduler
     in this process, one trial after another.
 ``jobs > 1``
-    a local process pool (forkserver where available). If a worker dies (kill -9, a
-    crash in compiled code) the pool is rebuilt and the trials it was running are
-    retried; a trial running during three deaths is stored as failed.
+    a local process pool (forkserver where available) whose workers die with the driver
+    and hold none of its output (:mod:`encircle.experiments.pool`). If a worker dies
+    (kill -9, a crash in compiled code) the pool is rebuilt and the trials it was
+    running are retried; a trial running during three deaths is stored as failed.
 ``scheduler="tls://HOST:PORT"``
     a Dask distributed cluster; the workers need the same ``encircle`` installed.
     A trial whose worker dies repeatedly (Dask's ``KilledWorker``) is stored as failed.
