@@ -118,22 +118,31 @@ def test_rows_match_run_trial_and_a_rerun_adds_nothing(tmp_path):
     assert rows_by_key(db) == rows
 
 
-def test_a_raising_trial_is_stored_as_failed_and_the_sweep_goes_on(tmp_path):
-    # Not validated (experiment_from_dict checks no names): loading the missing scenario
-    # file raises in the worker.
-    exp = experiment_from_dict(SMALL | {"scenarios": ["fig5", "missing/scene.yaml"], "pursuers": ["oa-ecbvc"]})
+def test_a_raising_trial_is_stored_as_failed_and_the_sweep_goes_on(tmp_path, monkeypatch):
+    # A trial that raises while it runs (a reason no check before can know).
+    import encircle.experiments.sweep as sweep_module
+
+    real = sweep_module.run_trial
+
+    def raising_on_open(spec):
+        if spec.scenario == "open":
+            raise RuntimeError("open: the layout moved")
+        return real(spec)
+
+    monkeypatch.setattr(sweep_module, "run_trial", raising_on_open)
+    exp = experiment_from_dict(SMALL | {"scenarios": ["fig5", "open"], "pursuers": ["oa-ecbvc"]})
     db = tmp_path / "r.sqlite"
-    summary = run_sweep(exp, db, jobs=2)
+    summary = run_sweep(exp, db, jobs=1, engine="simulate")
     assert (summary.ran, summary.failed) == (10, 5)
     rows = rows_by_key(db).values()
     failed = [r for r in rows if r["status"] == "failed"]
-    assert len(failed) == 5 and all(r["scenario"] == "missing/scene.yaml" for r in failed)
-    assert all(r["error"].startswith("InputError: missing/scene.yaml: no such file") for r in failed)
+    assert len(failed) == 5 and all(r["scenario"] == "open" for r in failed)
+    assert all(r["error"].startswith("RuntimeError: open: the layout moved") for r in failed)
     assert all(r["captured"] is None and r["capture_time"] is None for r in failed)
     assert sum(r["status"] == "ok" for r in rows) == 5
     # A rerun skips the failed trials too; --retry-failed reruns (and here re-fails) them.
-    assert run_sweep(exp, db, jobs=1).ran == 0
-    retry = run_sweep(exp, db, jobs=1, retry_failed=True)
+    assert run_sweep(exp, db, jobs=1, engine="simulate").ran == 0
+    retry = run_sweep(exp, db, jobs=1, retry_failed=True, engine="simulate")
     assert (retry.ran, retry.failed) == (5, 5)
     assert len(rows_by_key(db)) == 10
 
@@ -186,6 +195,43 @@ def test_resume_after_kill_9_of_the_driver(tmp_path):
     assert set(after) == {t.key for t in load_experiment(exp_path).trials()}
     assert all(after[k] == row for k, row in before.items())  # not recomputed: same timings, same instant
     assert all(r["status"] == "ok" for r in after.values())
+
+
+def test_a_killed_driver_under_a_capturing_supervisor_leaves_no_worker_and_resumes(tmp_path):
+    """``subprocess.run(capture_output=True)`` of ``sweep --jobs 2``: after kill -9 of the
+    driver its pipes reach end of file within seconds (no worker or fork server holds
+    them) and no process of the pool remains; the rerun stores the rows an uninterrupted
+    sweep stores."""
+    exp_path = tmp_path / "c.yaml"
+    data = SMALL | {"name": "c", "scenarios": {"fig5": {"obstacles": [16]}}, "pursuers": ["oa-ecbvc"],
+                    "seeds": 30, "max_time": 60}
+    exp_path.write_text(yaml.safe_dump(data))
+    db = tmp_path / "r.sqlite"
+    driver = subprocess.Popen(sweep_cmd(exp_path, db, 2), stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    pool = []
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and driver.poll() is None and count_rows(db) < 3:
+            time.sleep(0.02)
+        assert driver.poll() is None, driver.stderr.read().decode()
+        pool = descendants(driver.pid)
+        assert len(pool) >= 3  # the fork server and two workers (and the resource tracker)
+        os.kill(driver.pid, signal.SIGKILL)
+        driver.communicate(timeout=10)  # end of file on both pipes: nobody else holds them
+    finally:
+        if driver.poll() is None:
+            driver.kill()
+            driver.wait()
+    assert wait_gone(pool, timeout=10) == []
+    stored = len(rows_by_key(db))
+    assert stored < 30, "the sweep must be killed mid-run"
+    rerun = subprocess.run(sweep_cmd(exp_path, db, 2), capture_output=True, text=True, timeout=300, check=False)
+    assert rerun.returncode == 0, rerun.stderr
+    whole = tmp_path / "whole.sqlite"
+    run_sweep(load_experiment(exp_path), whole, jobs=1, engine="auto")  # uninterrupted (the same rows, batched)
+    after, expected = rows_by_key(db), rows_by_key(whole)
+    assert set(after) == set(expected) and len(after) == 30
+    assert all(comparable(after[k]) == comparable(expected[k]) for k in expected)
 
 
 def test_a_killed_worker_is_replaced_and_no_trial_is_lost(tmp_path):
@@ -417,8 +463,11 @@ def test_a_live_sweeps_claim_is_respected_and_a_dead_ones_is_taken_over(tmp_path
     with ResultStore(db) as a, ResultStore(db) as b:
         assert a.claim("k1") and not b.claim("k1")  # a's process is alive: b keeps off
         assert b.claim("k2") and not a.claim("k2")
+        a.started(["k1"])
+        b.started(["k2", "k1"])  # only a sweep's own claims count
         a.release()
         assert b.claim("k1")  # released: free
+        b.started(["k1"])
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
     conn = sqlite3.connect(db)
@@ -431,7 +480,34 @@ def test_a_live_sweeps_claim_is_respected_and_a_dead_ones_is_taken_over(tmp_path
     conn.close()
     with ResultStore(db) as c:
         assert c.claim("k2") and not c.claim("k3") and c.claim("k4")
+        assert c.attempts() == {"k1": 2, "k2": 1, "k3": 1, "k4": 1}  # a claim is not an attempt
+        c.started(["k2", "k4"])
         assert c.attempts() == {"k1": 2, "k2": 2, "k3": 1, "k4": 2}
+
+
+def test_attempts_count_the_trials_an_executor_started_not_those_claimed(tmp_path):
+    """The batched engine claims a chunk (and the trials it does not cover) before running
+    any: a sweep that dies after its first stored trial attempted the chunk it started,
+    not the uncovered trials it had only claimed; the rerun adds one attempt per start."""
+    exp = experiment_from_dict({"name": "a", "scenarios": {"fig5": {"obstacles": 0}}, "pursuers": ["oa-ecbvc", "sh"],
+                                "seeds": 3, "max_time": 2})
+    batched = {t.key for t in exp.trials() if t.pursuers == "oa-ecbvc"}  # covered; sh is not
+    db = tmp_path / "a.sqlite"
+
+    def die(spec, outcome):
+        raise KeyboardInterrupt  # as a kill: after the first stored trial
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(exp, db, jobs=1, on_result=die)
+    with ResultStore(db) as store:
+        first = store.attempts()
+        (stored,) = store.keys()
+    assert stored in batched and set(first) == {t.key for t in exp.trials()}  # all claimed
+    assert {k for k, n in first.items() if n} == batched  # the chunk started, sh never did
+    run_sweep(exp, db, jobs=1)
+    with ResultStore(db) as store:
+        again = store.attempts()
+    assert again == {k: 1 if k == stored or k not in batched else 2 for k in first}
 
 
 def test_two_sweeps_on_one_database_run_every_trial_once(tmp_path):
@@ -484,14 +560,17 @@ def test_a_killed_sweeps_claims_are_taken_over_on_rerun(tmp_path):
             driver.wait()
     assert wait_gone(workers) == []
     stored = set(rows_by_key(db))
-    held = {k for k, (owner, _, _) in _claims(db).items() if owner is not None}
+    first = _claims(db)
+    held = {k for k, (owner, _, _) in first.items() if owner is not None}
     assert held and not held & stored and len(stored) < total  # the dead sweep's trials in flight
+    # Started (handed to the pool) or only claimed (the next one drawn while the pool was full).
+    assert all(first[k][2] in (0, 1) for k in held) and sum(first[k][2] for k in held) >= 2
     rerun = subprocess.run(sweep_cmd(exp_path, db, 2), capture_output=True, text=True, timeout=300, check=False)
     assert rerun.returncode == 0, rerun.stderr
     assert _sweep_summary(rerun.stderr) == (total - len(stored), 0)
     assert count_rows(db) == total
     claims = _claims(db)
-    assert all(claims[k][2] == 2 for k in held)  # taken over: started a second time
+    assert all(claims[k][2] == first[k][2] + 1 for k in held)  # taken over: started once more
     assert all(claims[k][2] == 1 for k in set(claims) - held)
     assert all(owner is None for owner, _, _ in claims.values())
 
