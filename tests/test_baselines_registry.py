@@ -45,7 +45,7 @@ def test_every_pursuer_strategy_runs_every_builtin_scenario_safely(scenario):
     several = BUILTIN_SCENARIOS[scenario](seed=1).evader_count > 1
     for name in strategy_names("pursuer"):
         if several and not STRATEGIES[name].factory.several_evaders:  # type: ignore[attr-defined]
-            with pytest.raises(InputError, match="plans for one evader"):
+            with pytest.raises(InputError, match="was trained for one evader"):
                 encircle.simulate(scenario, name, seed=1, max_time=8.0)
             continue
         result = encircle.simulate(scenario, name, seed=1, max_time=8.0)

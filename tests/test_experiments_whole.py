@@ -30,19 +30,14 @@ def sweep(tmp_path, bad_group):
     "group, message",
     [
         (
-            {"scenarios": {"fig5": {"obstacles": 4, "sensing_range": 4}}, "pursuers": ["oa-ecbvc", "greedy"]},
-            'trial greedy vs voronoi-centroid on fig5 {"obstacles": 4, "sensing_range": 4}, seed 0, max_time 2.0: '
-            "pursuer strategy 'greedy': plans on global positions, the scenario has a sensing key",
+            {"scenarios": {"fig5": {"obstacles": 4, "sensing_range": 1}}, "dynamics": "triple"},
+            'trial oa-ecbvc vs voronoi-centroid on fig5 {"obstacles": 4, "sensing_range": 1}, seed 0, dynamics '
+            "triple, max_time 2.0: sensing.range: 1 m is below the safe minimum 2.3 m",
         ),
         (
-            {"scenarios": "multi-fig5", "pursuers": ["oa-ecbvc", "sh"]},
-            "trial sh vs voronoi-centroid on multi-fig5, seed 0, max_time 2.0: pursuer strategy 'sh': plans for "
-            "one evader, the scenario has 2",
-        ),
-        (
-            {"scenarios": "multi-fig5", "dynamics": "triple"},
-            "trial oa-ecbvc vs voronoi-centroid on multi-fig5, seed 0, dynamics triple, max_time 2.0: dynamics: "
-            "several evaders run with the single integrator or the unicycle, not triple",
+            {"scenarios": "multi-fig5", "pursuers": ["oa-ecbvc", "sh"], "evaders": {"policy": {"path": "none.zip"}}},
+            'trial oa-ecbvc vs policy {"path": "none.zip"} on multi-fig5, seed 0, max_time 2.0: policy.path: '
+            "none.zip: no such file",
         ),
         (
             {"evaders": {"policy": {"path": "missing.zip"}}},
@@ -56,6 +51,15 @@ def test_a_bad_trial_refuses_the_whole_experiment_before_anything_is_written(tmp
     assert code == 2
     assert len(lines) == 1 and lines[0].startswith(f"error: mixed.yaml: {message}"), lines
     assert not db.exists() and not list(tmp_path.glob("mixed.sqlite*"))
+
+
+def test_a_trained_policy_in_a_game_of_several_evaders_refuses_the_experiment(tmp_path):
+    pytest.importorskip("torch")
+    pytest.importorskip("stable_baselines3")
+    code, lines, db = sweep(tmp_path, {"scenarios": "multi-fig5", "evaders": {"policy": {"path": "models/evader-open"}}})
+    assert code == 2 and len(lines) == 1
+    assert "evader strategy 'policy': was trained for one evader, the scenario has 2" in lines[0], lines
+    assert not db.exists()
 
 
 def test_a_damaged_policy_file_refuses_the_experiment(tmp_path):
@@ -101,5 +105,5 @@ def test_compare_refuses_a_strategy_that_cannot_play_before_any_trial_runs(monke
 
     monkeypatch.setattr("encircle.experiments.compare.run_trial", never)
     monkeypatch.setattr("encircle.experiments.compare.run_batched", never)
-    with pytest.raises(InputError, match=r"^fig5: trial greedy vs voronoi-centroid on fig5 .*plans on global"):
-        compare("fig5", ["oa-ecbvc", "greedy"], [0, 1], scenario_params={"sensing_range": 4}, jobs=1)
+    with pytest.raises(InputError, match=r"^fig5: trial oa-ecbvc vs voronoi-centroid on fig5 .*below the safe minimum"):
+        compare("fig5", ["oa-ecbvc", "greedy"], [0, 1], scenario_params={"sensing_range": 1}, dynamics="triple", jobs=1)

@@ -273,7 +273,7 @@ def test_a_policy_for_another_team_size_is_refused_by_name(trained):
 
 def test_several_evaders_are_refused_by_name(trained):
     message = error("multi", "--evader", "policy", "--param", f"path={trained[0]}")
-    assert message.startswith("error: evader strategy 'policy': plans for one evader, the scenario has 2")
+    assert message.startswith("error: evader strategy 'policy': was trained for one evader, the scenario has 2")
 
 
 def test_an_unknown_algorithm_is_refused(trained, tmp_path):
@@ -439,7 +439,7 @@ def test_the_safe_loader_acts_as_the_sb3_model_bit_for_bit(trained):
 
     root = Path(__file__).resolve().parents[1]
     rng = np.random.default_rng(1)
-    for path in (trained[0], root / "experiments" / "models" / "evader-open.zip"):
+    for path in (trained[0], root / "src" / "encircle" / "recipes" / "models" / "evader-open.zip"):
         policy = learned.load_policy(path)
         model = learned._load_sb3(Path(path), "PPO")  # unpickles: only for these trusted files
         assert type(policy.model) is type(model.policy)
