@@ -19,7 +19,7 @@ from encircle.strategies.greedy import Greedy
 def test_notice_is_one_line_at_the_first_compilation(capsys, monkeypatch):
     if compiling._listener is not None:  # a CLI test of this process installed the real one: quiet it
         monkeypatch.setattr(compiling._listener, "shown", True)
-    listener = compiling._Notice()
+    listener = compiling._notice_listener()
     event.register("numba:compile", listener)
     try:
         njit(lambda x: x + 1)(1)

@@ -3,43 +3,64 @@
 The public API: :func:`simulate` a trial, :func:`load_scenario` by name or file,
 :func:`oa_ecbvc_cells` for your own robot stack (with
 :func:`pack_obstacles` to pack its obstacles once), and the strategy registry.
+
+Each name is imported from its module on first use (PEP 562), so ``import encircle``
+costs nothing until a name is used, and the command line starts without numpy or numba.
 """
 
-from . import learned  # noqa: F401  (registers the "policy" evader: a trained policy, extra train)
-from .cells import oa_ecbvc_cells
-from .core import Observation, Plan
-from .errors import InputError
-from .geometry.obstacles import ObstacleSet, pack_obstacles
-from .metrics import Metrics, compute_metrics
-from .sim import Result, Trajectory, load_trajectory, simulate
-from .strategies import Strategy, make_strategy, register, strategy_names
-from .world import Box, Scenario, Team, builtin_scenario, load_scenario, scenario_from_dict
-from .world.scene import Scene
+import importlib as _importlib
+import typing as _typing
 
 __version__ = "0.1.0"
 
-__all__ = [
-    "Box",
-    "InputError",
-    "Metrics",
-    "Observation",
-    "ObstacleSet",
-    "Plan",
-    "Result",
-    "Scenario",
-    "Scene",
-    "Strategy",
-    "Team",
-    "Trajectory",
-    "builtin_scenario",
-    "compute_metrics",
-    "load_scenario",
-    "load_trajectory",
-    "make_strategy",
-    "oa_ecbvc_cells",
-    "pack_obstacles",
-    "register",
-    "scenario_from_dict",
-    "simulate",
-    "strategy_names",
-]
+#: Each public name and the module that defines it.
+_SOURCES = {
+    "Box": "encircle.world",
+    "InputError": "encircle.errors",
+    "Metrics": "encircle.metrics",
+    "Observation": "encircle.core",
+    "ObstacleSet": "encircle.geometry.obstacles",
+    "Plan": "encircle.core",
+    "Result": "encircle.sim",
+    "Scenario": "encircle.world",
+    "Scene": "encircle.world.scene",
+    "Strategy": "encircle.strategies",
+    "Team": "encircle.world",
+    "Trajectory": "encircle.sim",
+    "builtin_scenario": "encircle.world",
+    "compute_metrics": "encircle.metrics",
+    "load_scenario": "encircle.world",
+    "load_trajectory": "encircle.sim",
+    "make_strategy": "encircle.strategies",
+    "oa_ecbvc_cells": "encircle.cells",
+    "pack_obstacles": "encircle.geometry.obstacles",
+    "register": "encircle.strategies",
+    "scenario_from_dict": "encircle.world",
+    "simulate": "encircle.sim",
+    "strategy_names": "encircle.strategies",
+}
+
+__all__ = sorted(_SOURCES)
+
+if _typing.TYPE_CHECKING:  # the same names, for type checkers and editors
+    from .cells import oa_ecbvc_cells  # noqa: F401
+    from .core import Observation, Plan  # noqa: F401
+    from .errors import InputError  # noqa: F401
+    from .geometry.obstacles import ObstacleSet, pack_obstacles  # noqa: F401
+    from .metrics import Metrics, compute_metrics  # noqa: F401
+    from .sim import Result, Trajectory, load_trajectory, simulate  # noqa: F401
+    from .strategies import Strategy, make_strategy, register, strategy_names  # noqa: F401
+    from .world import Box, Scenario, Team, builtin_scenario, load_scenario, scenario_from_dict  # noqa: F401
+    from .world.scene import Scene  # noqa: F401
+
+
+def __getattr__(name: str) -> object:
+    if name not in _SOURCES:
+        raise AttributeError(f"module 'encircle' has no attribute {name!r}")
+    value = getattr(_importlib.import_module(_SOURCES[name]), name)
+    globals()[name] = value  # once: the next look-up is a plain attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -1,25 +1,27 @@
 """The value types every layer shares: what a planner sees and what it returns.
 
-Neutral ground: this module imports only numpy and the geometry kernels, so the world,
-the movers (``control``), the strategies and the loop (``sim``) all import it and none
-imports another through it.
+Neutral ground: this module imports only numpy, the geometry kernels and
+:mod:`encircle.names`, so the world, the movers (``control``), the strategies and the
+loop (``sim``) all import it and none imports another through it.
 
 - :class:`Observation`: positions at one step, as a side senses them.
 - :class:`View`: what one robot knows under limited sensing (``Observation.views``).
 - :class:`Plan`: one side's goals and convex safe polygons for one step.
 - :func:`observe`: the Observation of positions, with d_e (Eq. 1) computed once;
   :func:`observe_several` for a game of several evaders.
-- :data:`DEFAULT_STRATEGIES`: the strategy each side runs when nothing else is named.
+- :data:`DEFAULT_STRATEGIES`: the strategy each side runs when nothing else is named
+  (with :data:`SIDES`, from :mod:`encircle.names`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
 from .geometry._kernels import encirclement_distance
+from .names import DEFAULT_EVADER, DEFAULT_PURSUERS, DEFAULT_STRATEGIES, SIDES, Side
 
 __all__ = [
     "DEFAULT_EVADER",
@@ -33,15 +35,6 @@ __all__ = [
     "observe",
     "observe_several",
 ]
-
-Side = Literal["pursuer", "evader"]
-#: The two sides, pursuers first (the order of every per-side tuple).
-SIDES: tuple[Side, Side] = ("pursuer", "evader")
-
-#: The paper's method and its evader (Eq. 20): what runs when no strategy is named.
-DEFAULT_PURSUERS = "oa-ecbvc"
-DEFAULT_EVADER = "voronoi-centroid"
-DEFAULT_STRATEGIES: dict[Side, str] = {"pursuer": DEFAULT_PURSUERS, "evader": DEFAULT_EVADER}
 
 
 @dataclass(frozen=True, eq=False)

@@ -60,7 +60,6 @@ import json
 import math
 import os
 import zipfile
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -69,7 +68,8 @@ import numpy as np
 from .dynamics import single
 from .errors import InputError
 from .settings import check_keys, choice, number
-from .strategies.base import register
+from .strategies.base import builtin
+from .strategies.catalogue import SB3_ALGORITHMS, TORCHSCRIPT
 from .strategies.evaders import EvaderStrategy
 from .world.scene import Scene
 
@@ -77,9 +77,6 @@ __all__ = ["FORMAT", "LoadedPolicy", "PolicyEvader", "load_policy", "read_metada
 
 #: The metadata format's version (``encircle_policy``).
 FORMAT = 1
-#: Stable-Baselines3's algorithms for continuous actions, by class name.
-SB3_ALGORITHMS = ("A2C", "DDPG", "PPO", "SAC", "TD3")
-TORCHSCRIPT = "torchscript"
 SB3_SUFFIXES = (".zip",)
 TORCHSCRIPT_SUFFIXES = (".pt", ".pth", ".ts")
 INSTALL = 'pip install "encircle[train]" (stable-baselines3, torch; a CPU build: pip install torch==2.13.0 first)'
@@ -371,24 +368,11 @@ def _check_sb3_spaces(policy: LoadedPolicy) -> None:
         raise InputError(f"{policy.path}: the model's actions have shape {act_shape}, not (2,) (a velocity)")
 
 
-@register
+@builtin("policy")
 class PolicyEvader(EvaderStrategy):
     """A trained policy (module docstring): deterministic, projected into its own cell."""
 
-    name = "policy"
     several_evaders = False  # the observation holds one evader
-    summary = "a trained policy: path= a Stable-Baselines3 .zip or TorchScript .pt with its .json metadata"
-
-    @dataclass(frozen=True)
-    class Params:
-        path: str = ""
-        algorithm: str = ""  # an SB3 class name (PPO, SAC, ...); default: the metadata's, else the zip's
-
-        def __post_init__(self):
-            if not self.path:
-                raise InputError("path: give the trained policy's file (path=MODEL.zip or MODEL.pt)")
-            if self.algorithm:
-                choice(self.algorithm, "algorithm", (*SB3_ALGORITHMS, TORCHSCRIPT))
 
     def __init__(self, params: Any = None):
         super().__init__(params)

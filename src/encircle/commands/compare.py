@@ -6,9 +6,8 @@ import math
 
 import click
 
-from .. import settings
-from ..core import DEFAULT_PURSUERS
 from ..errors import InputError
+from ..names import DEFAULT_PURSUERS
 from ..text import output_json
 from .shell import complete_evader, complete_pursuer_list, complete_scenario, examples
 from .trial import EVADER_HELP, param_owners, scenario_source, strategy_name
@@ -24,6 +23,8 @@ def route_params(pairs, scenario_names, strategies, evader: str):
     ``encircle run`` (:func:`encircle.settings.route_params`). Returns (scenario,
     {strategy: params}, evader) dicts.
     """
+    from .. import settings
+
     routed = settings.route_params(pairs, param_owners(scenario_names, strategies, evader))
     return routed["scenario"]["scenario"], routed["pursuers"], routed["evader"][evader]
 
@@ -138,6 +139,7 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
     """
     import sys
 
+    from .. import settings
     from ..experiments.compare import compare, parse_seeds
     from ..world.scenario import check_dynamics
 

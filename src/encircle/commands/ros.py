@@ -12,8 +12,7 @@ import time
 import click
 
 from ..errors import InputError
-from ..settings import number, parse_items
-from ..world.scenario import DYNAMICS
+from ..names import DYNAMICS
 from .shell import examples
 from .trial import EVADER_HELP, PURSUERS_HELP
 
@@ -75,6 +74,8 @@ def _domain(domain: int | None) -> int:
 def _parse_pairs(pairs, what: str, form: str, **rules) -> dict:
     """``{ROBOT: value}`` of the ``--what ROBOT=VALUE`` items, each value checked by
     :func:`encircle.settings.number` with ``rules``."""
+    from ..settings import number, parse_items
+
     items = parse_items(pairs, f"--{what}", form)
     return {robot: number(v, f"--{what} {robot}", **rules) for robot, v in items.items()}
 
@@ -388,6 +389,7 @@ def node(
     from ..ros.node import NodeOptions, PlannerNode
     from ..ros.planner import RobotPlanner
     from ..ros.robot_io import expand
+    from ..settings import parse_items
     from ..sim.loop import team_strategy
 
     domain = _domain(domain)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import click
 
+from ..names import DYNAMICS
 from ..text import output_json
-from ..world.scenario import DYNAMICS
 from .shell import complete_evader, complete_pursuer, complete_scenario, examples
 from .trial import EVADER_HELP, PURSUERS_HELP
 

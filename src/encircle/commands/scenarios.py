@@ -17,7 +17,7 @@ __all__ = ["command"]
 )
 def command(as_json):
     """List the built-in scenarios, one line each."""
-    from ..world import BUILTIN_SCENARIOS
+    from ..world.catalogue import BUILTIN_SCENARIOS
 
     specs = sorted(BUILTIN_SCENARIOS.items())
     if as_json:
@@ -34,8 +34,9 @@ def command(as_json):
         return
     # Parameters every built-in takes with the same default are listed once, at the end.
     shared = {k: v for k, v in specs[0][1].params.items() if all(s.params.get(k) == v for _, s in specs)}
+    width = max(len(name) for name, _ in specs)  # the summaries in one column
     for name, spec in specs:
         params = ", ".join(f"{k}={v[0]}" for k, v in spec.params.items() if k not in shared)
-        click.echo(f"{name:10s} {spec.summary}" + (f"  [params: {params}]" if params else ""))
+        click.echo(f"{name:{width}s} {spec.summary}" + (f"  [params: {params}]" if params else ""))
     if shared:
         click.echo("every scenario also takes: " + "; ".join(f"{k} ({v[1]})" for k, v in shared.items()))

@@ -33,7 +33,7 @@ def _strategy_names(side: str) -> list[str]:
 
 def complete_scenario(ctx, param, incomplete: str) -> list[CompletionItem]:
     """The built-in scenario names starting with ``incomplete``; files otherwise."""
-    from ..world import BUILTIN_SCENARIOS
+    from ..world.catalogue import BUILTIN_SCENARIOS
 
     names = [CompletionItem(name) for name in sorted(BUILTIN_SCENARIOS) if name.startswith(incomplete)]
     if names and os.sep not in incomplete:

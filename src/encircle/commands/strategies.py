@@ -18,7 +18,7 @@ def command(as_json):
     """List the registered pursuer and evader strategies, one line each."""
     import dataclasses
 
-    from ..core import SIDES
+    from ..names import SIDES
     from ..strategies.base import STRATEGIES, strategy_names
 
     rows = []
@@ -30,6 +30,9 @@ def command(as_json):
     if as_json:
         click.echo(json.dumps(rows, default=str))
         return
+    width = max(len(row["name"]) for row in rows) + 1  # the summaries in one column
     for row in rows:
         params = ", ".join(f"{k}={v}" for k, v in row["params"].items())
-        click.echo(f"{row['side']:8s} {row['name']:17s} {row['summary']}" + (f"  [params: {params}]" if params else ""))
+        click.echo(
+            f"{row['side']:8s} {row['name']:{width}s} {row['summary']}" + (f"  [params: {params}]" if params else "")
+        )

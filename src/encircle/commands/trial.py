@@ -15,8 +15,8 @@ from collections.abc import Collection, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS, DEFAULT_STRATEGIES, Side
 from ..errors import InputError, suggest
+from ..names import DEFAULT_EVADER, DEFAULT_PURSUERS, DEFAULT_STRATEGIES, Side
 
 __all__ = [
     "EVADER_HELP",

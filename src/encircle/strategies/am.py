@@ -33,7 +33,7 @@ from ..cells import evader_cell_kernel, evader_cells_multi_kernel
 from ..core import Observation
 from ..geometry.obstacles import pack_obstacles
 from ..world.scene import Scene
-from .base import register
+from .base import builtin
 from .safety import ProjectedPursuer, step_toward
 
 __all__ = ["AreaMinimisation", "evader_voronoi_cell", "shared_edges"]
@@ -84,12 +84,10 @@ def shared_edges(pursuers: np.ndarray, evader: np.ndarray, cell: np.ndarray):
     return shares, mids
 
 
-@register
+@builtin("am")
 class AreaMinimisation(ProjectedPursuer):
     """Toward the midpoint of the edge shared with the evader's cell, else at the evader."""
 
-    name = "am"
-    summary = "area minimisation: toward the midpoint of the edge shared with the evader's cell (baseline)"
     several_evaders = True
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:

@@ -9,21 +9,26 @@ the robot inside the safe polygon inherits the collision-avoidance guarantee.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
-import numpy as np
-
-from ..core import Observation, Plan, Side
 from ..errors import InputError, unknown_name
-from ..settings import check_keys, number
-from ..world.scene import Scene
+from ..names import Side
+from .catalogue import BUILTIN_STRATEGIES, NoParams
+
+if TYPE_CHECKING:  # the registry itself is read without numpy (the command line lists it)
+    import numpy as np
+
+    from ..core import Observation, Plan
+    from ..world.scene import Scene
 
 __all__ = [
     "STRATEGIES",
     "Strategy",
     "StrategyInfo",
+    "builtin",
     "coerce_params",
     "make_strategy",
     "register",
@@ -47,10 +52,9 @@ class Strategy:
     #: Plans from each robot's View under limited sensing (``Observation.views``); others
     #: refuse a scenario with a ``sensing`` key.
     limited_sensing: ClassVar[bool] = False
-
-    @dataclass(frozen=True)
-    class Params:
-        pass
+    #: The parameters, a frozen dataclass whose fields have defaults (the built-ins'
+    #: are declared in :mod:`~encircle.strategies.catalogue`).
+    Params: ClassVar[type] = NoParams
 
     def __init__(self, params: Any = None):
         #: The subclass's own ``Params`` instance (typed Any: each subclass has its fields).
@@ -66,25 +70,68 @@ class Strategy:
 
 @dataclass(frozen=True)
 class StrategyInfo:
+    """A registered strategy: what it is called, plans for, does and takes.
+
+    module : the module that registers its class; :attr:`factory` imports it on first use,
+    so a built-in is listed (:data:`~encircle.strategies.catalogue.BUILTIN_STRATEGIES`)
+    without importing its kernels.
+    """
+
     name: str
     side: Side
     summary: str
-    factory: Callable[..., Strategy]
     params_type: type
+    module: str
+
+    @property
+    def factory(self) -> Callable[..., Strategy]:
+        """The Strategy subclass (imported from :attr:`module` on first use)."""
+        if self.name not in _CLASSES:
+            importlib.import_module(self.module)
+        return _CLASSES[self.name]
 
 
-STRATEGIES: dict[str, StrategyInfo] = {}
+#: Every strategy by name: the built-ins from the catalogue, then what :func:`register`
+#: and the ``encircle.strategies`` entry points add.
+STRATEGIES: dict[str, StrategyInfo] = {
+    spec.name: StrategyInfo(spec.name, spec.side, spec.summary, spec.params, spec.module)
+    for spec in BUILTIN_STRATEGIES.values()
+}
+#: The class of each registered strategy whose module has been imported.
+_CLASSES: dict[str, type[Strategy]] = {}
 
 
 def register(cls: type[Strategy]) -> type[Strategy]:
     """Register a Strategy subclass under ``cls.name`` (usable as a class decorator).
 
-    Names are unique across both sides; registering a name twice is an error.
+    Names are unique across both sides; registering a name twice is an error. A
+    built-in's module registers its class with :func:`builtin` instead.
     """
-    if cls.name in STRATEGIES and STRATEGIES[cls.name].factory is not cls:
+    info = StrategyInfo(cls.name, cls.side, cls.summary, cls.Params, cls.__module__)
+    known = STRATEGIES.get(cls.name)
+    # Allowed again: the same class, or the class of a built-in the catalogue declares.
+    if known is not None and _CLASSES.get(cls.name) is not cls and (cls.name in _CLASSES or known != info):
         raise ValueError(f"strategy {cls.name!r} is already registered")
-    STRATEGIES[cls.name] = StrategyInfo(cls.name, cls.side, cls.summary, cls, cls.Params)
+    STRATEGIES[cls.name] = info
+    _CLASSES[cls.name] = cls
     return cls
+
+
+def builtin(name: str) -> Callable[[type[Strategy]], type[Strategy]]:
+    """Register the decorated class as the built-in strategy ``name``: it takes its side,
+    summary and ``Params`` from :data:`~encircle.strategies.catalogue.BUILTIN_STRATEGIES`
+    (the one place they are written)."""
+    spec = BUILTIN_STRATEGIES[name]
+
+    def deco(cls: type[Strategy]) -> type[Strategy]:
+        if cls.__module__ != spec.module:
+            raise ValueError(f"built-in strategy {name!r} is declared in {spec.module}, not {cls.__module__}")
+        for attribute, value in (("name", name), ("side", spec.side), ("summary", spec.summary)):
+            setattr(cls, attribute, value)
+        cls.Params = spec.params
+        return register(cls)
+
+    return deco
 
 
 def strategy_names(side: Side | None = None) -> list[str]:
@@ -95,6 +142,8 @@ def strategy_names(side: Side | None = None) -> list[str]:
 def coerce_params(params_type: type, values: dict[str, Any], where: str) -> Any:
     """Build ``params_type`` from a mapping, each value converted to its field's type
     (numbers may come as text); errors name ``where.KEY`` and suggest near keys."""
+    from ..settings import check_keys  # here: the registry is read without yaml
+
     fields = {f.name: f for f in dataclasses.fields(params_type)}
     check_keys(values, where, fields, what="parameter")
     kwargs: dict[str, Any] = {}
@@ -112,6 +161,7 @@ def coerce_params(params_type: type, values: dict[str, Any], where: str) -> Any:
 
 def _coerce(v: Any, default: Any, where: str) -> Any:
     """Convert ``v`` to the type of the field's default (numbers may come as text)."""
+    from ..settings import number
     if v is None:
         raise InputError(f"{where}: a value is required")
     if isinstance(default, bool):
@@ -148,8 +198,7 @@ _plugins_loaded = False
 def _load_plugins() -> None:
     """Register the strategies of installed packages that declare an
     ``encircle.strategies`` entry point (each names a Strategy subclass); the built-ins
-    are registered by importing :mod:`encircle.strategies`, which every import of this
-    module does first."""
+    are listed from the catalogue and imported when first made."""
     global _plugins_loaded
     if _plugins_loaded:
         return

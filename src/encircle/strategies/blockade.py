@@ -45,14 +45,12 @@ safety                          the step p_i + v_p,max Δt · heading projected 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..cells import eq8_half, pursuer_cells_kernel
 from ..core import Observation
-from ..errors import InputError
-from .base import register
+from .base import builtin
 from .safety import ProjectedPursuer
 
 __all__ = ["Blockade", "escape_gradient", "gap_turns", "intercept_times"]
@@ -148,46 +146,10 @@ def window_room(evader: np.ndarray, u: np.ndarray, window) -> np.ndarray:
 ESCAPE_DIRECTIONS = 72
 
 
-@register
+@builtin("blockade")
 class Blockade(ProjectedPursuer):
     """Interception bent toward the escape routes each pursuer bounds, E shrinking by
     Eq. (15) from the first step, every step projected into S_i."""
-
-    name = "blockade"
-    summary = "the project's own: intercept, cut off the straight escape routes, shrink E from step one, inside S_i"
-
-    @dataclass(frozen=True)
-    class Params(ProjectedPursuer.Params):
-        """shrink_gain: D of Eq. (15) = shrink_gain · v_p,max · Δt [-], applied from the
-        first step; min_box_half: Δ_min [m], None for r_c/√2; lead_max: cap on the
-        interception time T_i [s] (0: aim at p_e itself); spread: gain of the turn toward
-        the wider angular gap [-]; cell_weight: w, weight of the OA-ECBVC cell term in
-        the heading [-] (0: none, 1: OA-ECBVC's goal only); escape_weight: weight of the
-        escape-blocking direction added to the unit intercept direction [-] (0: none);
-        lead_radius: intercept to within r_c (true) or to the point itself (false)."""
-
-        shrink_gain: float = 4.0
-        min_box_half: float | None = None
-        lead_max: float = 4.0
-        spread: float = 0.0
-        cell_weight: float = 0.0
-        escape_weight: float = 8.0
-        lead_radius: bool = True
-
-        def __post_init__(self):
-            super().__post_init__()
-            if not self.shrink_gain > 0:
-                raise InputError(f"shrink_gain: must be positive, got {self.shrink_gain}")
-            if self.min_box_half is not None and not self.min_box_half > 0:
-                raise InputError(f"min_box_half: must be positive, got {self.min_box_half}")
-            if not self.lead_max >= 0:
-                raise InputError(f"lead_max: must be non-negative, got {self.lead_max}")
-            if not self.spread >= 0:
-                raise InputError(f"spread: must be non-negative, got {self.spread}")
-            if not 0 <= self.cell_weight <= 1:
-                raise InputError(f"cell_weight: must be in [0, 1], got {self.cell_weight}")
-            if not self.escape_weight >= 0:
-                raise InputError(f"escape_weight: must be non-negative, got {self.escape_weight}")
 
     def reset(self, scene, rng):
         super().reset(scene, rng)

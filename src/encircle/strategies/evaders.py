@@ -33,7 +33,6 @@ pursuer has nothing to flee and stays put.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
@@ -41,10 +40,9 @@ from numba import njit
 
 from ..cells import evader_cell_kernel, evader_cells_multi_kernel, project_into
 from ..core import Observation, Plan, observe
-from ..errors import InputError
 from ..geometry.exact import python_hypot
 from ..world.scene import Scene
-from .base import Strategy, register
+from .base import Strategy, builtin
 
 __all__ = [
     "EVADER_RULES",
@@ -195,12 +193,9 @@ class EvaderStrategy(Strategy):
         return Plan(goals, cells, counts)
 
 
-@register
+@builtin("voronoi-centroid")
 class VoronoiCentroid(EvaderStrategy):
     """Eq. (20): full speed toward the centroid of its own world-bounded Voronoi cell."""
-
-    name = "voronoi-centroid"
-    summary = "Eq. 20: toward the centroid of its own Voronoi cell, bounded by the world box (default)"
 
     def wish(self, obs, centroid):
         return np.array(evader_wish(_CENTROID, obs.pursuers, obs.evader, centroid[0], centroid[1], 0.0, 0.0))
@@ -211,34 +206,19 @@ def _direction_step(origin: np.ndarray, direction: np.ndarray, length: float) ->
     return np.array(direction_step(ox, oy, float(direction[0]), float(direction[1]), length))
 
 
-@register
+@builtin("flee-nearest")
 class FleeNearest(EvaderStrategy):
     """One full step straight away from the nearest pursuer."""
-
-    name = "flee-nearest"
-    summary = "one full-speed step straight away from the nearest pursuer"
 
     def wish(self, obs, centroid):
         return np.array(evader_wish(_FLEE, obs.pursuers, obs.evader, centroid[0], centroid[1], self._step_length, 0.0))
 
 
-@register
+@builtin("random-walk")
 class RandomWalk(EvaderStrategy):
     """A correlated random walk: the heading turns by N(0, turn_sigma²) [rad] each step."""
 
-    name = "random-walk"
     several_evaders = False  # one heading
-    summary = "correlated random walk at full speed (heading noise turn_sigma per step)"
-
-    @dataclass(frozen=True)
-    class Params:
-        turn_sigma: float = 0.5
-
-        def __post_init__(self):
-            # Beyond a few radians the heading is uniform anyway; the bound keeps the
-            # summed heading finite over any run (MAX_STEPS turns of 1000 σ).
-            if not 0 <= self.turn_sigma <= 1000:
-                raise InputError(f"turn_sigma: must be between 0 and 1000 rad, got {self.turn_sigma}")
 
     def reset(self, scene, rng):
         super().reset(scene, rng)
@@ -251,39 +231,19 @@ class RandomWalk(EvaderStrategy):
         )
 
 
-@register
+@builtin("static")
 class Static(EvaderStrategy):
     """Does not move."""
-
-    name = "static"
-    summary = "does not move"
 
     def wish(self, obs, centroid):
         return np.array(evader_wish(_STAY, obs.pursuers, obs.evader, centroid[0], centroid[1], 0.0, 0.0))
 
 
-@register
+@builtin("waypoints")
 class Waypoints(EvaderStrategy):
     """Visits ``points`` in order at full speed; ``loop`` cycles, otherwise it stops at the last."""
 
-    name = "waypoints"
     several_evaders = False  # one route
-    summary = "visits the scripted points in order (param points=[[x,y],...], loop=true|false)"
-
-    @dataclass(frozen=True)
-    class Params:
-        points: tuple = ()
-        loop: bool = False
-        tolerance: float = 0.05
-
-        def __post_init__(self):
-            try:
-                pts = np.asarray(self.points, dtype=float).reshape(-1, 2)
-            except (TypeError, ValueError):
-                raise InputError(f"points: expected [[x, y], ...], got {self.points!r}") from None
-            if len(pts) == 0 or not np.all(np.isfinite(pts)):
-                raise InputError("points: give at least one finite [x, y] waypoint")
-            object.__setattr__(self, "points", tuple(map(tuple, pts.tolist())))
 
     def reset(self, scene, rng):
         super().reset(scene, rng)

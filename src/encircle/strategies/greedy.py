@@ -10,18 +10,16 @@ from __future__ import annotations
 
 from ..core import Observation
 from .assignment import nearest_evader
-from .base import register
+from .base import builtin
 from .safety import ProjectedPursuer, step_toward
 
 __all__ = ["Greedy"]
 
 
-@register
+@builtin("greedy")
 class Greedy(ProjectedPursuer):
     """Straight at the evader at full speed, projected into S_i."""
 
-    name = "greedy"
-    summary = "straight at the evader at full speed, step projected into S_i (baseline)"
     several_evaders = True
 
     def desired(self, obs: Observation):

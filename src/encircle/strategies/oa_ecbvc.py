@@ -35,18 +35,16 @@ the previous step.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 from ..cells import eq8_half, pursuer_cells_kernel, pursuer_cells_multi_kernel
 from ..core import Observation, Plan, observe
-from ..errors import InputError
 from ..geometry.exact import numpy_sum
 from ..world.scene import Scene
 from .assignment import Assigner
-from .base import Strategy, register
+from .base import Strategy, builtin
 from .search import Sweep, search_step_kernel
 
 __all__ = ["CAPTURING", "ENCIRCLING", "OAECBVC", "box_half_rule", "shrink_distance"]
@@ -99,55 +97,12 @@ def box_half_rule(phase, losses, half_x, half_y, pursuers, evader, d_e, floor, l
     return phase, losses, half_x, half_y, half_x, half_y
 
 
-@register
+@builtin("oa-ecbvc")
 class OAECBVC(Strategy):
     """Obstacle-aware evader-centred bounded Voronoi cells (the paper's method)."""
 
-    name = "oa-ecbvc"
-    side = "pursuer"
-    summary = "OA-ECBVC: move to the centroid of S_i ∩ E; shrink E once encircled (the paper)"
     several_evaders = True
     limited_sensing = True
-
-    @dataclass(frozen=True)
-    class Params:
-        """shrink: "speed" or "displacement" (how D of Eq. 15 is set);
-        shrink_gain: multiplies D [-]; min_box_half: Δ_min [m], None for r_c/√2;
-        loss_hysteresis: ε [m] beyond the hull before encirclement counts as lost;
-        encircle_min_half: floor [m] on Δx, Δy of Eq. (8) while encircling, None for
-        none (the paper); default 0.5 m, chosen by measurement (benchmarks/fig5.py
-        --floor-study). Without it, E can collapse to a segment when every pursuer
-        reaches the evader's x or y: the cells become segments and the team can
-        freeze in a line behind an obstacle.
-
-        Several evaders (:mod:`~encircle.strategies.assignment`): min_group: pursuers
-        per chased evader while enough remain [-]; reassign_hysteresis: the fraction
-        by which a new assignment must shorten the total pursuer–evader distance to
-        replace the current one (1: reassign only when an evader leaves the game)."""
-
-        shrink: str = "speed"
-        shrink_gain: float = 1.0
-        min_box_half: float | None = None
-        loss_hysteresis: float = 0.05
-        encircle_min_half: float | None = 0.5
-        min_group: int = 3
-        reassign_hysteresis: float = 0.2
-
-        def __post_init__(self):
-            if self.shrink not in ("speed", "displacement"):
-                raise InputError(f"shrink: expected 'speed' or 'displacement', got {self.shrink!r}")
-            if not self.shrink_gain > 0:
-                raise InputError(f"shrink_gain: must be positive, got {self.shrink_gain}")
-            if self.min_box_half is not None and not self.min_box_half > 0:
-                raise InputError(f"min_box_half: must be positive, got {self.min_box_half}")
-            if self.encircle_min_half is not None and not self.encircle_min_half > 0:
-                raise InputError(f"encircle_min_half: must be positive, got {self.encircle_min_half}")
-            if not self.loss_hysteresis >= 0:
-                raise InputError(f"loss_hysteresis: must be non-negative, got {self.loss_hysteresis}")
-            if not self.min_group >= 1:
-                raise InputError(f"min_group: must be at least 1, got {self.min_group}")
-            if not 0 <= self.reassign_hysteresis <= 1:
-                raise InputError(f"reassign_hysteresis: must be in [0, 1], got {self.reassign_hysteresis}")
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)

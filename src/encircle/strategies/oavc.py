@@ -21,27 +21,19 @@ The integrals are computed by quadrature on triangles, exact for polynomials of 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from numba import njit
 
 from ..cells import _site_polygon, box_holding, clip_workspace, max_vertices, store_polygon
 from ..core import Observation, Plan
-from ..errors import InputError
 from ..geometry._kernels import ZERO
 from ..geometry.obstacles import obstacle_count
 from ..geometry.quadrature import default_rule, gaussian_centroid
 from ..world.scene import Scene
-from .base import Strategy, register
+from .base import Strategy, builtin
+from .catalogue import MIN_SIGMA
 
 __all__ = ["MIN_SIGMA", "OAVC", "oavc_kernel"]
-
-
-#: The least σ [m]: below a centimetre φ is a point mass next to robots of decimetres, and
-#: the adaptive quadrature's work grows as 1/σ (fig5, 4 pursuers: 1 ms a step at σ = 0.5,
-#: 25 ms at 0.01, over a second at 0.001; σ = 1e-300 never finishes a step).
-MIN_SIGMA = 0.01
 
 
 @njit(cache=True, error_model="numpy")
@@ -78,26 +70,9 @@ def oavc_kernel(pursuers, radii, evader, world, sigma, obstacles, rule):
     return polygons, counts, goals
 
 
-@register
+@builtin("oavc")
 class OAVC(Strategy):
     """To the evader-density-weighted centroid of the obstacle-aware buffered Voronoi cell."""
-
-    name = "oavc"
-    side = "pursuer"
-    summary = "OAVC (Pierson & Rus 2017): to the Gaussian-weighted centroid of the obstacle-aware BVC (baseline)"
-
-    @dataclass(frozen=True)
-    class Params:
-        """sigma: σ of the evader's information density φ [m], at least :data:`MIN_SIGMA`."""
-
-        sigma: float = 2.0
-
-        def __post_init__(self):
-            if not self.sigma >= MIN_SIGMA:
-                raise InputError(
-                    f"sigma: must be at least {MIN_SIGMA:g} m (a point mass at the robots' scale; "
-                    f"the adaptive quadrature's work grows as 1/sigma), got {self.sigma}"
-                )
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)

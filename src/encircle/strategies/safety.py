@@ -22,18 +22,17 @@ the projection and runs the law raw, so its collisions show in the metrics.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
 
 from ..cells import _site_polygon, clip_workspace, max_vertices, pursuer_neighbours, robot_neighbours, store_polygon
 from ..core import Observation, Plan
-from ..errors import InputError
 from ..geometry._kernels import ZERO, closest_point_polygon
 from ..geometry.obstacles import obstacle_count
 from ..world.scene import Scene
 from .base import Strategy
+from .catalogue import ProjectedParams
 
 __all__ = ["ProjectedPursuer", "safe_steps_kernel", "safe_steps_multi_kernel", "step_toward", "step_toward_into"]
 
@@ -152,20 +151,7 @@ class ProjectedPursuer(Strategy):
     """
 
     side = "pursuer"
-
-    @dataclass(frozen=True)
-    class Params:
-        """safe: project each step into S_i (False: the raw law, collisions possible);
-        lookahead: how far ahead the law's motion is projected [s], None for one
-        step Δt (the exact law for the single integrator; movers that plan over a
-        horizon and stop at their goal, such as ``triple``, want about 1 s)."""
-
-        safe: bool = True
-        lookahead: float | None = None
-
-        def __post_init__(self):
-            if self.lookahead is not None and not self.lookahead > 0:
-                raise InputError(f"lookahead: must be positive, got {self.lookahead}")
+    Params = ProjectedParams  # safe, lookahead
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)

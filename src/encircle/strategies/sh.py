@@ -20,13 +20,11 @@ With one pursuer there are no gaps (Δ = 0) and it heads straight at the evader.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..core import Observation
-from ..errors import InputError
-from .base import register
+from .base import builtin
 from .safety import ProjectedPursuer
 
 __all__ = ["SurroundHunt", "sh_velocities"]
@@ -68,26 +66,9 @@ def sh_velocities(
     return v, beta
 
 
-@register
+@builtin("sh")
 class SurroundHunt(ProjectedPursuer):
     """Angle-based surrounding and hunting, each step projected into S_i."""
-
-    name = "sh"
-    summary = "surrounding and hunting (Fang et al. 2022): deviate to even the angular gaps (baseline)"
-
-    @dataclass(frozen=True)
-    class Params(ProjectedPursuer.Params):
-        """deviation: λ, the largest deviation from the line of sight [rad];
-        gain: k in β = λ(1 − exp(−k S C)) [-]."""
-
-        deviation: float = math.pi / 2
-        gain: float = 1.0
-
-        def __post_init__(self):
-            if not 0.0 <= self.deviation <= math.pi / 2:
-                raise InputError(f"deviation: must be in [0, π/2], got {self.deviation}")
-            if not self.gain >= 0.0:
-                raise InputError(f"gain: must be non-negative, got {self.gain}")
 
     def desired(self, obs: Observation):
         p = self.params

@@ -19,15 +19,13 @@ crosses an obstacle's buffer or a bisector with a pursuer.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..cells import evader_cell_kernel
 from ..core import Observation
-from ..errors import InputError
 from ..geometry.polygon import closest_point, convex_hull
-from .base import register
+from .base import builtin
 from .evaders import EvaderStrategy, _direction_step
 
 __all__ = ["GapSeeking", "Predictive", "widest_gap"]
@@ -52,27 +50,9 @@ def widest_gap(pursuers: np.ndarray, evader: np.ndarray, distance_weight: float 
     return mid[j], normal
 
 
-@register
+@builtin("gap-seeking")
 class GapSeeking(EvaderStrategy):
     """Heads for the widest gap of the pursuers' hull, or straight away from the hull."""
-
-    name = "gap-seeking"
-    summary = "through the widest gap between hull neighbours; outside the hull, straight away from it"
-
-    @dataclass(frozen=True)
-    class Params:
-        """overshoot: how far beyond the gap's midpoint the evader aims [m];
-        distance_weight: gap score = width − distance_weight · distance to its midpoint
-        [-] (0: the widest gap)."""
-
-        overshoot: float = 2.0
-        distance_weight: float = 0.0
-
-        def __post_init__(self):
-            if not self.overshoot >= 0:
-                raise InputError(f"overshoot: must be non-negative, got {self.overshoot}")
-            if not self.distance_weight >= 0:
-                raise InputError(f"distance_weight: must be non-negative, got {self.distance_weight}")
 
     def wish(self, obs: Observation, centroid: np.ndarray) -> np.ndarray:
         e = obs.evader
@@ -85,26 +65,13 @@ class GapSeeking(EvaderStrategy):
         return _direction_step(e, e - q, self._step_length)
 
 
-@register
+@builtin("predictive")
 class Predictive(EvaderStrategy):
     """Eq. (20) against where the pursuers will be: the centroid of the evader's cell
     among the pursuers extrapolated ``horizon`` seconds at their last velocity."""
 
-    name = "predictive"
     several_evaders = False  # one memory of the pursuers' last positions, updated per wish
     limited_sensing = False  # that memory is of every pursuer
-    summary = "toward the centroid of its cell among the pursuers extrapolated over a horizon (param horizon [s])"
-
-    @dataclass(frozen=True)
-    class Params:
-        """horizon: extrapolation time τ [s]; p̂_i = p_i + τ (p_i − p_i⁻)/Δt, p_i⁻ the
-        previous observation (no motion assumed at the first step)."""
-
-        horizon: float = 1.0
-
-        def __post_init__(self):
-            if not self.horizon >= 0:
-                raise InputError(f"horizon: must be non-negative, got {self.horizon}")
 
     def reset(self, scene, rng):
         super().reset(scene, rng)

@@ -1,18 +1,41 @@
-"""Scenarios: the arena, obstacles and both teams; validation; built-ins; files."""
+"""Scenarios: the arena, obstacles and both teams; validation; built-ins; files.
 
-from .builtin import BUILTIN_SCENARIOS, builtin_scenario
-from .loader import load_scenario, read_mapping
-from .scenario import DYNAMICS, Box, Scenario, Team, scenario_from_dict, validate
+Each name is imported from its module on first use (PEP 562): the built-ins' catalogue
+(:mod:`encircle.world.catalogue`) is read without numpy, for the command line.
+"""
 
-__all__ = [
-    "BUILTIN_SCENARIOS",
-    "DYNAMICS",
-    "Box",
-    "Scenario",
-    "Team",
-    "builtin_scenario",
-    "load_scenario",
-    "read_mapping",
-    "scenario_from_dict",
-    "validate",
-]
+import importlib as _importlib
+import typing as _typing
+
+#: Each public name and the module that defines it.
+_SOURCES = {
+    "BUILTIN_SCENARIOS": "encircle.world.catalogue",
+    "DYNAMICS": "encircle.world.scenario",
+    "Box": "encircle.world.scenario",
+    "Scenario": "encircle.world.scenario",
+    "Team": "encircle.world.scenario",
+    "builtin_scenario": "encircle.world.catalogue",
+    "load_scenario": "encircle.world.loader",
+    "read_mapping": "encircle.world.loader",
+    "scenario_from_dict": "encircle.world.scenario",
+    "validate": "encircle.world.scenario",
+}
+
+__all__ = sorted(_SOURCES)
+
+if _typing.TYPE_CHECKING:  # the same names, for type checkers and editors
+    from .catalogue import BUILTIN_SCENARIOS, builtin_scenario  # noqa: F401
+    from .loader import load_scenario, read_mapping  # noqa: F401
+    from .scenario import DYNAMICS, Box, Scenario, Team, scenario_from_dict, validate  # noqa: F401
+
+
+def __getattr__(name: str) -> object:
+    if name not in _SOURCES:
+        raise AttributeError(f"module 'encircle.world' has no attribute {name!r}")
+    value = getattr(_importlib.import_module(_SOURCES[name]), name)
+    globals()[name] = value  # once: the next look-up is a plain attribute
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

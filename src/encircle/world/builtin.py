@@ -2,7 +2,8 @@
 ``fig5`` (Fig. 5), ``open``, ``large-world`` (Fig. 5's layout, a 100 m world), ``tunnel`` (Fig. 7),
 and games of several evaders: ``multi`` (a fixed layout) and ``multi-fig5`` (random per seed).
 
-Each is a function ``build(seed, **params) -> Scenario`` registered with its parameters.
+Each is a function ``build(seed, **params) -> Scenario`` registered in :data:`LAYOUTS`
+under the name :mod:`encircle.world.catalogue` declares with its summary and parameters.
 Random layouts draw from ``numpy.random.default_rng(seed)`` only, so a (name, seed,
 params) triple always gives the same scenario.
 """
@@ -11,97 +12,38 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import replace
 
 import numpy as np
 
-from ..errors import InputError, unknown_name
-from ..settings import check_keys, number
-from .scenario import Box, Scenario, Team, validate
-from .sensing_range import sensing_from_dict
+from ..errors import InputError
+from .catalogue import BUILTIN_SCENARIOS
+from .scenario import Box, Scenario, Team
 
-__all__ = [
-    "BUILTIN_SCENARIOS",
-    "MAX_COUNTS",
-    "MAX_GENERATED_VERTICES",
-    "BuiltinScenario",
-    "builtin_scenario",
-    "random_convex_polygon",
-]
+__all__ = ["LAYOUTS", "MAX_GENERATED_VERTICES", "random_convex_polygon"]
 
 # Paper defaults (ALGORITHM.md §1).
 SIM = {"radius": 0.15, "pursuer_speed": 1.0, "evader_speed": 0.9, "dt": 0.1, "capture_radius": 1.0}
 
 
-@dataclass(frozen=True)
-class BuiltinScenario:
-    """A registered scenario factory: its parameters are ``{name: (default, doc)}``."""
-
-    name: str
-    summary: str
-    params: dict[str, tuple[Any, str]]
-    build: Callable[..., Scenario]
-    seeded: bool
-
-    def __call__(self, seed: int = 0, **params: Any) -> Scenario:
-        merged = self.parameters(params)
-        sensing = {k: merged.pop(f"{p}{k}") for p, k in (("sensing_", "range"), ("", "communication"))}
-        sc = self.build(seed, **merged)
-        if sensing["range"] is not None or sensing["communication"] is not None:
-            given = {k: v for k, v in sensing.items() if v is not None}
-            sc = replace(sc, sensing=sensing_from_dict(given, f"{self.name}.sensing"))
-        return validate(sc)
-
-    def parameters(self, params: dict[str, Any], where: str | None = None) -> dict[str, Any]:
-        """Every parameter: the defaults with ``params`` over them, checked (unknown names,
-        counts that are not non-negative integers, more than :data:`MAX_COUNTS`, no
-        pursuers); errors name ``where.KEY`` (``where``
-        defaults to the scenario's name: ``fig5.obstacles``)."""
-        where = self.name if where is None else where
-        check_keys(params, where, self.params, what="parameter")
-        merged = {k: v[0] for k, v in self.params.items()} | params
-        for k, v in merged.items():
-            default = self.params[k][0]
-            if isinstance(default, int) and not isinstance(default, bool):
-                merged[k] = n = number(v, f"{where}.{k}", integer=True, non_negative=True)
-                low, high = (1 if k in ("pursuers", "evaders") else 0), MAX_COUNTS.get(k, n)
-                if not low <= n <= high:
-                    number(n, f"{where}.{k}", integer=True, at_least=low, at_most=high)  # raises, naming it
-        return merged
-
-
-#: The largest generated team and obstacle count (a bound on the work, checked before
-#: placing anything): more do not fit the built-in arenas.
-MAX_COUNTS = {"pursuers": 32, "obstacles": 64, "evaders": 8}
-
 #: The most vertices of a generated obstacle (:func:`random_convex_polygon`).
 MAX_GENERATED_VERTICES = 6
 
-BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {}
+#: Each built-in's layout by name: ``build(seed, **params) -> Scenario``, its name,
+#: summary and parameters declared in :data:`~encircle.world.catalogue.BUILTIN_SCENARIOS`.
+LAYOUTS: dict[str, Callable[..., Scenario]] = {}
 
 
-#: Parameters every built-in takes: its ``sensing`` key (docs/sensing.md), so a sweep can
-#: grid over it.
-SENSING_PARAMS: dict[str, tuple[Any, str]] = {
-    "sensing_range": (None, "sensing.range R_s [m] (none: unlimited)"),
-    "communication": (None, "sensing.communication: none, neighbours or multi-hop"),
-}
+def _layout(name: str):
+    """Register the decorated function as the layout of the declared built-in ``name``."""
+    if name not in BUILTIN_SCENARIOS:
+        raise ValueError(f"{name!r} is not declared in encircle.world.catalogue")
 
-
-def _register(name: str, summary: str, params: dict[str, tuple[Any, str]], seeded: bool):
     def deco(fn):
-        BUILTIN_SCENARIOS[name] = BuiltinScenario(name, summary, params | SENSING_PARAMS, fn, seeded)
+        LAYOUTS[name] = fn
         return fn
 
     return deco
-
-
-def builtin_scenario(name: str, seed: int = 0, **params: Any) -> Scenario:
-    """Build the built-in scenario ``name``; unknown names suggest the near ones."""
-    if name not in BUILTIN_SCENARIOS:
-        raise unknown_name("scenario", name, BUILTIN_SCENARIOS)
-    return BUILTIN_SCENARIOS[name](seed, **params)
 
 
 def random_convex_polygon(
@@ -159,12 +101,7 @@ def _scatter_obstacles(rng, count, world: Box, robots, clearance, r_range):
     return tuple(polys)
 
 
-@_register(
-    "fig5",
-    "Fig. 5: 4 pursuers in [10,15]², 20 m arena, 19.8 m escape window, random obstacles per seed",
-    {"obstacles": (16, "number of random convex obstacles"), "pursuers": (4, "number of pursuers")},
-    seeded=True,
-)
+@_layout("fig5")
 def _fig5(seed: int, obstacles: int, pursuers: int) -> Scenario:
     rng = np.random.default_rng(seed)
     world = Box(0.0, 0.0, 20.0, 20.0)
@@ -173,12 +110,7 @@ def _fig5(seed: int, obstacles: int, pursuers: int) -> Scenario:
     return _sim_scenario(f"fig5-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
 
 
-@_register(
-    "open",
-    "free space: pursuers and evader in [10,15]² of a 20 m arena (Fig. 6c-d), random per seed",
-    {"pursuers": (4, "number of pursuers")},
-    seeded=True,
-)
+@_layout("open")
 def _open(seed: int, pursuers: int) -> Scenario:
     rng = np.random.default_rng(seed)
     P, e = _place_robots(rng, 10.0, 15.0, pursuers, SIM["radius"], 10.0, 15.0, SIM["capture_radius"])
@@ -192,7 +124,7 @@ _FOREST_PURSUERS = [[3.0, 3.0], [5.0, 2.5], [2.5, 5.5], [7.0, 3.5], [4.5, 6.5], 
 _FOREST_EVADER = [11.5, 11.0]
 
 
-@_register("forest", "Fig. 3: 7 pursuers, 16 convex obstacles, evader not encircled at start", {}, seeded=False)
+@_layout("forest")
 def _forest(seed: int) -> Scenario:
     world = Box(0.0, 0.0, 20.0, 20.0)
     P = np.array(_FOREST_PURSUERS)
@@ -201,12 +133,7 @@ def _forest(seed: int) -> Scenario:
     return _sim_scenario("forest", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
 
 
-@_register(
-    "forest-random",
-    "Fig. 3 with a random forest per seed: 7 pursuers south-west of the evader, 16 random convex obstacles",
-    {"obstacles": (16, "number of random convex obstacles")},
-    seeded=True,
-)
+@_layout("forest-random")
 def _forest_random(seed: int, obstacles: int) -> Scenario:
     # Fig. 3's start (the pursuers bunched south-west, not encircled) with the trees of
     # ``forest`` drawn afresh from the seed; obstacle sizes as in ``forest``.
@@ -223,12 +150,7 @@ def _forest_random(seed: int, obstacles: int) -> Scenario:
 LARGE_WORLD = Box(-40.0, -40.0, 60.0, 60.0)
 
 
-@_register(
-    "large-world",
-    "fig5's layout (4 pursuers in [10,15]², random obstacles) in a 100 m world; escape = leaving the 20 m arena",
-    {"obstacles": (16, "number of random convex obstacles"), "pursuers": (4, "number of pursuers")},
-    seeded=True,
-)
+@_layout("large-world")
 def _large_world(seed: int, obstacles: int, pursuers: int) -> Scenario:
     small = _fig5(seed, obstacles, pursuers)  # the same robots and obstacles as fig5, seed for seed
     return replace(small, name=f"large-world-{obstacles}", world=LARGE_WORLD)
@@ -250,16 +172,7 @@ def _place_several(rng, lo, hi, n, m, radius, capture_radius, evader_gap):
     raise InputError(f"cannot place {n} pursuers and {m} evaders of radius {radius:g} m in the arena")
 
 
-@_register(
-    "multi-fig5",
-    "several evaders: pursuers and evaders random in [7,13]² of fig5's 20 m arena, random obstacles per seed",
-    {
-        "obstacles": (16, "number of random convex obstacles"),
-        "pursuers": (8, "number of pursuers"),
-        "evaders": (2, "number of evaders"),
-    },
-    seeded=True,
-)
+@_layout("multi-fig5")
 def _multi_fig5(seed: int, obstacles: int, pursuers: int, evaders: int) -> Scenario:
     rng = np.random.default_rng(seed)
     world = Box(0.0, 0.0, 20.0, 20.0)
@@ -283,12 +196,7 @@ _MULTI_PURSUERS = [
 _MULTI_EVADERS = [[5.0, 15.0], [15.5, 5.0]]
 
 
-@_register(
-    "multi",
-    "several evaders: 8 pursuers in the middle of a 20 m arena, 2 evaders, 16 convex obstacles",
-    {},
-    seeded=False,
-)
+@_layout("multi")
 def _multi(seed: int) -> Scenario:
     world = Box(0.0, 0.0, 20.0, 20.0)
     P, E = np.array(_MULTI_PURSUERS), np.array(_MULTI_EVADERS)
@@ -318,12 +226,7 @@ def _rect(x0, y0, x1, y1) -> np.ndarray:
     return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float)
 
 
-@_register(
-    "tunnel",
-    "Fig. 7: 8 m × 16 m hall with a 2 m corridor; 4 pursuers start at one side; hardware speeds",
-    {},
-    seeded=False,
-)
+@_layout("tunnel")
 def _tunnel(seed: int) -> Scenario:
     world = Box(0.0, 0.0, 8.0, 16.0)
     walls = (

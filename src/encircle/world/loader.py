@@ -20,7 +20,7 @@ import yaml
 
 from ..errors import InputError, unknown_name
 from ..settings import DuplicateKeyError, StrictLoader
-from .builtin import BUILTIN_SCENARIOS, builtin_scenario
+from .catalogue import BUILTIN_SCENARIOS, builtin_scenario
 from .scenario import Scenario, scenario_from_dict
 
 __all__ = ["MAX_DEPTH", "MAX_VALUES", "load_scenario", "parse_mapping", "read_mapping"]

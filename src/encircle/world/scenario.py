@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import InputError, suggest
 from ..geometry.polygon import as_convex_polygon, signed_distance
+from ..names import DYNAMICS
 from ..settings import check_keys, number
 from .planner import MPCSettings, mpc_from_dict
 from .sensing_range import SensingRange, minimum_sensing_range, sensing_from_dict
@@ -39,10 +40,6 @@ __all__ = [
     "steps_for",
     "validate",
 ]
-
-#: Robot models a scenario can name (``dynamics`` key); ``single`` is the clamped
-#: single integrator of ALGORITHM.md §3.
-DYNAMICS = ("single", "triple", "unicycle")
 
 
 def check_dynamics(name: Any, where: str = "dynamics") -> str:
