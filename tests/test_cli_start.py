@@ -21,8 +21,20 @@ from encircle.world.catalogue import BUILTIN_SCENARIOS
 HEAVY = {"numpy", "numba", "scipy", "matplotlib"}
 
 
+#: Run as ``python -c``: records every module in ``sys.modules`` at exit (importtime does not
+#: see what ``importlib.import_module`` loads), then runs the command line as the
+#: ``encircle`` script does, with ``sys.argv`` from the test.
+_PRELUDE = """
+import atexit, sys
+atexit.register(lambda: sys.stderr.write("modules: " + " ".join(sorted(sys.modules)) + "\\n"))
+"""
+
+
 def _imported(args: list[str], env: dict[str, str] | None = None) -> tuple[set[str], str]:
-    """The top-level modules ``python -X importtime ARGS`` imports, and its stdout."""
+    """The top-level modules ``python -X importtime ARGS`` imports (its report, and with
+    ``-c`` the modules loaded at exit too), and its stdout."""
+    if args[0] == "-c":
+        args = ["-c", _PRELUDE + args[1], *args[2:]]
     run = subprocess.run(
         [sys.executable, "-X", "importtime", *args],
         capture_output=True,
@@ -36,7 +48,15 @@ def _imported(args: list[str], env: dict[str, str] | None = None) -> tuple[set[s
         if line.startswith("import time:") and "|" in line
     }
     assert "encircle" in names  # the parse read the report
+    for line in run.stderr.splitlines():
+        if line.startswith("modules: "):
+            names |= {name.split(".")[0] for name in line.split()[1:]}
     return names, run.stdout
+
+
+def _main(args: list[str]) -> list[str]:
+    """``python -c`` arguments that run ``encircle ARGS`` as the installed script does."""
+    return ["-c", f"import sys; sys.argv = ['encircle', *{args!r}]; from encircle.cli import main; main()"]
 
 
 @pytest.mark.parametrize(
@@ -45,9 +65,10 @@ def _imported(args: list[str], env: dict[str, str] | None = None) -> tuple[set[s
     ids=" ".join,
 )
 def test_light_commands_import_no_heavy_module(args):
-    names, out = _imported(["-m", "encircle", *args])
-    assert out  # it printed its message
-    assert not names & HEAVY, f"encircle {' '.join(args)} imports {sorted(names & HEAVY)}"
+    for form in (["-m", "encircle", *args], _main(args)):
+        names, out = _imported(form)
+        assert out  # it printed its message
+        assert not names & HEAVY, f"encircle {' '.join(args)} imports {sorted(names & HEAVY)}"
 
 
 def test_every_help_imports_no_heavy_module():
@@ -81,8 +102,7 @@ for path in [(), *paths(cli)]:
 )
 def test_shell_completion_imports_no_heavy_module(words, expected):
     env = {"_ENCIRCLE_COMPLETE": "bash_complete", "COMP_WORDS": words, "COMP_CWORD": str(len(words.split(" ")) - 1)}
-    script = "from encircle.cli import cli; cli.main(prog_name='encircle')"
-    names, out = _imported(["-c", script], env)
+    names, out = _imported(_main([]), env)
     assert f"plain,{expected}" in out.splitlines()
     assert not names & HEAVY, f"completing {words!r} imports {sorted(names & HEAVY)}"
 
@@ -130,7 +150,7 @@ def test_every_builtin_scenario_has_its_layout():
 
 
 def test_scenarios_line_up_their_summaries():
-    _, out = _imported(["-m", "encircle", "scenarios"])
+    _, out = _imported(_main(["scenarios"]))
     rows = [line for line in out.splitlines() if not line.startswith("every scenario")]
     names = sorted(BUILTIN_SCENARIOS)
     assert [row.split(" ", 1)[0] for row in rows] == names

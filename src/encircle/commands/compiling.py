@@ -11,20 +11,22 @@ needs no kernel (``--help``, ``scenarios``, shell completion) does not import nu
 
 from __future__ import annotations
 
-import importlib.abc
-import importlib.machinery
-import importlib.util
 import sys
 from collections.abc import Callable, Sequence
-from types import ModuleType
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from importlib.machinery import ModuleSpec
+    from types import ModuleType
 
 __all__ = ["NOTICE", "announce_compilation"]
 
 NOTICE = "compiling geometry kernels (first run only, cached afterwards)…"
 
 
-class _AfterImport(importlib.abc.MetaPathFinder):
-    """Calls ``then()`` once, right after the module ``name`` is first executed."""
+class _AfterImport:
+    """A finder on ``sys.meta_path`` that calls ``then()`` once, right after the module
+    ``name`` is first executed (the spec and loader are the other finders')."""
 
     def __init__(self, name: str, then: Callable[[], None]) -> None:
         self.name = name
@@ -32,13 +34,19 @@ class _AfterImport(importlib.abc.MetaPathFinder):
 
     def find_spec(
         self, fullname: str, path: Sequence[str] | None, target: ModuleType | None = None
-    ) -> importlib.machinery.ModuleSpec | None:
+    ) -> ModuleSpec | None:
         if fullname != self.name:
             return None
-        sys.meta_path.remove(self)  # one use; the spec comes from the other finders
-        spec = importlib.util.find_spec(fullname)
-        loader = spec.loader if spec is not None else None
-        if spec is None or loader is None or not hasattr(loader, "exec_module"):
+        sys.meta_path.remove(self)  # one use
+        for finder in sys.meta_path:
+            find = getattr(finder, "find_spec", None)
+            spec = find(fullname, path, target) if find is not None else None
+            if spec is not None:
+                break
+        else:
+            return None
+        loader = spec.loader
+        if loader is None or not hasattr(loader, "exec_module"):
             return spec
         execute = loader.exec_module
         then = self.then
