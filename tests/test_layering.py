@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "encircle"
 
 #: Top-level modules and packages of encircle, bottom first.
 LAYERS = [
-    {"errors", "text", "names"},
+    {"errors", "text", "names", "lazy"},
     {"settings", "outputs", "geometry", "dynamics"},
     {"core", "cells", "metrics"},
     {"world"},

@@ -8,8 +8,9 @@ Each name is imported from its module on first use (PEP 562), so ``import encirc
 costs nothing until a name is used, and the command line starts without numpy or numba.
 """
 
-import importlib as _importlib
 import typing as _typing
+
+from .lazy import lazy_names as _lazy_names
 
 __version__ = "0.1.0"
 
@@ -54,13 +55,4 @@ if _typing.TYPE_CHECKING:  # the same names, for type checkers and editors
     from .world.scene import Scene  # noqa: F401
 
 
-def __getattr__(name: str) -> object:
-    if name not in _SOURCES:
-        raise AttributeError(f"module 'encircle' has no attribute {name!r}")
-    value = getattr(_importlib.import_module(_SOURCES[name]), name)
-    globals()[name] = value  # once: the next look-up is a plain attribute
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = _lazy_names(__name__, _SOURCES)

@@ -5,8 +5,9 @@ importing its kernels; a strategy's module is imported when it is first made. Ea
 name here is imported from its module on first use (PEP 562).
 """
 
-import importlib as _importlib
 import typing as _typing
+
+from ..lazy import lazy_names as _lazy_names
 
 #: Each public name and the module that defines it.
 _SOURCES = {
@@ -29,13 +30,4 @@ if _typing.TYPE_CHECKING:  # the same names, for type checkers and editors
     from .base import STRATEGIES, Strategy, StrategyInfo, make_strategy, register, strategy_names  # noqa: F401
 
 
-def __getattr__(name: str) -> object:
-    if name not in _SOURCES:
-        raise AttributeError(f"module 'encircle.strategies' has no attribute {name!r}")
-    value = getattr(_importlib.import_module(_SOURCES[name]), name)
-    globals()[name] = value  # once: the next look-up is a plain attribute
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = _lazy_names(__name__, _SOURCES)

@@ -4,8 +4,9 @@ Each name is imported from its module on first use (PEP 562): the built-ins' cat
 (:mod:`encircle.world.catalogue`) is read without numpy, for the command line.
 """
 
-import importlib as _importlib
 import typing as _typing
+
+from ..lazy import lazy_names as _lazy_names
 
 #: Each public name and the module that defines it.
 _SOURCES = {
@@ -29,13 +30,4 @@ if _typing.TYPE_CHECKING:  # the same names, for type checkers and editors
     from .scenario import DYNAMICS, Box, Scenario, Team, scenario_from_dict, validate  # noqa: F401
 
 
-def __getattr__(name: str) -> object:
-    if name not in _SOURCES:
-        raise AttributeError(f"module 'encircle.world' has no attribute {name!r}")
-    value = getattr(_importlib.import_module(_SOURCES[name]), name)
-    globals()[name] = value  # once: the next look-up is a plain attribute
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = _lazy_names(__name__, _SOURCES)

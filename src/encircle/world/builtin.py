@@ -17,10 +17,19 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import InputError
-from .catalogue import BUILTIN_SCENARIOS
+from .catalogue import BUILTIN_SCENARIOS, MAX_COUNTS, BuiltinScenario, builtin_scenario
 from .scenario import Box, Scenario, Team
 
-__all__ = ["LAYOUTS", "MAX_GENERATED_VERTICES", "random_convex_polygon"]
+# The catalogue's names are importable from here too, as before it held them.
+__all__ = [
+    "BUILTIN_SCENARIOS",
+    "LAYOUTS",
+    "MAX_COUNTS",
+    "MAX_GENERATED_VERTICES",
+    "BuiltinScenario",
+    "builtin_scenario",
+    "random_convex_polygon",
+]
 
 # Paper defaults (ALGORITHM.md §1).
 SIM = {"radius": 0.15, "pursuer_speed": 1.0, "evader_speed": 0.9, "dt": 0.1, "capture_radius": 1.0}
