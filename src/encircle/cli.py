@@ -69,7 +69,8 @@ def cli() -> None:
 
 #: The sub-commands, one module each under encircle/commands/ (each defines a click
 #: command named ``command``). Heavy imports stay inside the command functions so that
-#: `encircle --help` stays fast.
+#: `encircle --help`, the listings and completion import no numpy, numba, scipy or
+#: matplotlib (tests/test_cli_start.py).
 COMMAND_MODULES: list[str] = [
     "encircle.commands.run",
     "encircle.commands.scenarios",

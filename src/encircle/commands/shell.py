@@ -1,8 +1,9 @@
 """What the commands share for the shell: the examples closing each ``--help``, and
 completion of scenario and strategy names (click's shell completion, see the README).
 
-Completion runs in a fresh process on every key press, so the name lists are read from
-the registries only when asked for.
+Completion runs in a fresh process on every key press, so the name lists are read only
+when asked for, from the catalogues (:mod:`encircle.world.catalogue`, the strategy
+registry), which import no numpy.
 """
 
 from __future__ import annotations
