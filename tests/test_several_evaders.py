@@ -26,9 +26,10 @@ from encircle.world.builtin import builtin_scenario
 from encircle.world.scenario import scenario_from_dict
 
 
-def assert_evaders_safe(traj) -> None:
+def assert_evaders_safe(traj, held=None) -> None:
     """Evaders clear of obstacles (shapely) and of each other; after an evader leaves the
-    game, every pursuer stays clear of the disc it held then."""
+    game, every pursuer stays clear of the disc it held then: ``held`` (m,) [m] the discs
+    the world gave them (``World.evader_radii``), else recomputed from the positions."""
     sc = traj.scenario
     E = traj.evaders  # (T, m, 2)
     T, m, _ = E.shape
@@ -51,8 +52,8 @@ def assert_evaders_safe(traj) -> None:
         c = out[0]
         assert np.all(E[c:, k] == E[c, k]), f"evader {k} moved after leaving the game"
         d = np.linalg.norm(P[c:] - E[c, k], axis=2) - rp[None, :]  # (T - c, n) gaps
-        held = min(r[k], max(0.0, d[0].min()))
-        assert d.min() >= held - TOL, f"a pursuer entered evader {k}'s held disc ({d.min():.3e} < {held:.3e})"
+        disc = min(r[k], max(0.0, d[0].min())) if held is None else held[k]
+        assert d.min() >= disc - TOL, f"a pursuer entered evader {k}'s held disc ({d.min():.3e} < {disc:.3e})"
 
 
 SEVERAL = st.tuples(
@@ -61,8 +62,8 @@ SEVERAL = st.tuples(
     st.sampled_from([2, 3]),  # evaders
     st.sampled_from([0, 10, 25]),  # obstacles
     st.sampled_from([(0.0, 0.0), (1e4, -1e4)]),
-    st.sampled_from(["oa-ecbvc", "greedy", "am"]),
-    st.sampled_from(["voronoi-centroid", "flee-nearest", "static", "gap-seeking"]),
+    st.sampled_from(["oa-ecbvc", "greedy", "am", "sh", "oavc", "blockade"]),
+    st.sampled_from(["voronoi-centroid", "flee-nearest", "static", "gap-seeking", "random-walk", "predictive"]),
 )
 
 
@@ -242,19 +243,41 @@ def test_bad_evaders_are_named(change, message):
         scenario_from_dict(d)
 
 
-def test_one_evader_strategies_refuse_several():
-    with pytest.raises(InputError, match="pursuer strategy 'sh': plans for one evader, the scenario has 2"):
-        encircle.simulate("multi", "sh")
-    with pytest.raises(InputError, match="evader strategy 'random-walk'"):
-        encircle.simulate("multi", evader="random-walk")
+def test_every_strategy_plays_several_evaders():
+    """Each pursuer chases the evader the assignment gives it, with its own law; each
+    evader plans with its own state (its own random-walk heading, its own route)."""
+    from encircle.strategies.base import strategy_names
+
+    for pursuers in strategy_names("pursuer"):
+        result = encircle.simulate("multi", pursuers, max_time=3.0)
+        assignment = result.trajectory.assignment
+        assert set(assignment[0].tolist()) == {0, 1}, f"{pursuers}: both evaders chased ({assignment[0]})"
+        assert result.metrics.collisions == 0 and result.metrics.evader_collisions == 0
+    walk = encircle.simulate("multi", "greedy", "random-walk", max_time=2.0).trajectory
+    steps = np.diff(walk.evaders[:3], axis=0)  # (2, m, 2)
+    headings = np.arctan2(steps[..., 1], steps[..., 0])
+    assert not np.allclose(headings[:, 0], headings[:, 1]), "each evader walks its own heading"
+    route = {"points": [[5.0, 5.0], [15.0, 15.0]]}
+    way = encircle.simulate("multi", "greedy", "waypoints", evader_params=route, max_time=2.0)
+    assert way.metrics.evader_collisions == 0
 
 
-def test_several_evaders_refuse_the_triple_integrator_and_uncertainty():
-    with pytest.raises(InputError, match="^dynamics: several evaders .* not triple"):
-        encircle.simulate("multi", dynamics="triple", max_time=0.5)
-    with pytest.raises(InputError, match="^uncertainty: several evaders"):
-        encircle.simulate("multi", uncertainty={"position_noise": 0.01}, max_time=0.5)
-    assert encircle.simulate("multi", dynamics="unicycle", max_time=0.5).trajectory.evaders.shape[1] == 2
+def test_a_trained_policy_refuses_several_evaders_by_name():
+    from encircle.sim.loop import check_capable
+    from encircle.strategies.base import STRATEGIES
+
+    policy = STRATEGIES["policy"].factory
+    assert not policy.several_evaders and not policy.limited_sensing
+    fake = object.__new__(policy)  # no model file needed to ask what it can play
+    with pytest.raises(InputError, match="evader strategy 'policy': was trained for one evader, the scenario has 2"):
+        check_capable(fake, encircle.load_scenario("multi"))
+
+
+def test_several_evaders_run_with_every_model_and_uncertainty():
+    for dynamics in ("triple", "unicycle"):
+        assert encircle.simulate("multi", dynamics=dynamics, max_time=0.5).trajectory.evaders.shape[1] == 2
+    noisy = encircle.simulate("multi", uncertainty={"position_noise": 0.01}, max_time=0.5)
+    assert noisy.trajectory.evaders.shape[1] == 2
 
 
 def test_save_and_load_keep_every_evader(tmp_path):
@@ -286,7 +309,7 @@ def test_figures_animation_and_replay_show_every_evader(tmp_path):
     assert np.asarray(data["evaders"]).shape == traj.evaders.shape and len(data["cells"][0]) == n + m
     assert "evaders" not in replay_data(encircle.simulate("open", max_time=1.0).trajectory)
     ax = plot_trajectory(traj, result.metrics)
-    assert len([line for line in ax.lines if line.get_marker() == "^"]) == m
+    assert len([line for line in ax.lines if line.get_gid() == "evader"]) == m
     save_figure(ax, tmp_path / "multi.png", dpi=50)
     frame = FrameRenderer(traj, result.metrics, size=3.0, dpi=50).render(traj.steps)
     assert frame.ndim == 3 and frame.shape[2] == 3

@@ -1,5 +1,6 @@
 """The names every layer shares and the command line offers before any heavy import:
-the two sides, the strategy each runs when none is named, and the robot models.
+the two sides, the strategy each runs when none is named, the robot models, and what
+a trained policy's algorithm may be.
 
 Plain data, importable without numpy: ``encircle --help`` and shell completion read it.
 :mod:`encircle.core` and :mod:`encircle.world.scenario` export the same objects.
@@ -9,7 +10,16 @@ from __future__ import annotations
 
 from typing import Literal
 
-__all__ = ["DEFAULT_EVADER", "DEFAULT_PURSUERS", "DEFAULT_STRATEGIES", "DYNAMICS", "SIDES", "Side"]
+__all__ = [
+    "DEFAULT_EVADER",
+    "DEFAULT_PURSUERS",
+    "DEFAULT_STRATEGIES",
+    "DYNAMICS",
+    "SB3_ALGORITHMS",
+    "SIDES",
+    "TORCHSCRIPT",
+    "Side",
+]
 
 Side = Literal["pursuer", "evader"]
 #: The two sides, pursuers first (the order of every per-side tuple).
@@ -23,3 +33,8 @@ DEFAULT_STRATEGIES: dict[Side, str] = {"pursuer": DEFAULT_PURSUERS, "evader": DE
 #: Robot models a scenario can name (``dynamics`` key); ``single`` is the clamped
 #: single integrator of ALGORITHM.md §3.
 DYNAMICS = ("single", "triple", "unicycle")
+
+#: What a trained policy's ``algorithm`` may be: Stable-Baselines3's algorithms for
+#: continuous actions, by class name, or a TorchScript module.
+SB3_ALGORITHMS = ("A2C", "DDPG", "PPO", "SAC", "TD3")
+TORCHSCRIPT = "torchscript"

@@ -24,6 +24,7 @@ expands it into :class:`~encircle.experiments.trials.TrialSpec` values.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import itertools
 import math
@@ -37,7 +38,7 @@ from ..errors import InputError, suggest
 from ..settings import check_keys, number
 from .trials import TrialSpec
 
-__all__ = ["Experiment", "Group", "check_names", "experiment_from_dict", "load_experiment"]
+__all__ = ["Experiment", "Group", "check_names", "experiment_from_dict", "load_experiment", "trust_models"]
 
 GRID_KEYS = ("scenarios", "pursuers", "evaders", "seeds", "dynamics", "max_time")
 #: The most trials one experiment file may ask for (every group's grid product), checked
@@ -259,12 +260,16 @@ def _group(d: dict, where: str, base: Path | None) -> Group:
 
 
 def _resolve(name: str, base: Path) -> str:
+    """A scenario file's path relative to the experiment file's directory ``base``; a
+    built-in's name, or a shipped scenario's when no file is there, stays a name."""
+    from ..recipes import find_recipe
     from ..world import BUILTIN_SCENARIOS
 
     if name in BUILTIN_SCENARIOS or not (Path(name).suffix or "/" in name):
         return name
     path = Path(name)
-    return str(path if path.is_absolute() else (base / path).resolve())
+    path = path if path.is_absolute() else (base / path).resolve()
+    return name if not path.exists() and find_recipe(name, "scenario") is not None else str(path)
 
 
 def experiment_from_dict(data: Any, source: str = "<experiment>", base: Path | None = None) -> Experiment:
@@ -334,12 +339,32 @@ def check_names(experiment: Experiment) -> None:
                     raise InputError(f"{prefix}scenarios.{name}: {e}") from None
 
 
+def trust_models(experiment: Experiment, option: str = "--trust-model") -> Experiment:
+    """``experiment`` with ``trust: true`` in every ``policy`` evader's parameters (its
+    model files may need unpickling: docs/rl.md); an InputError naming ``option`` if
+    it has no policy evader."""
+    groups, found = [], False
+    for g in experiment.groups:
+        evaders = []
+        for name, grid in g.evaders:
+            if name == "policy":
+                found = True
+                grid = (*((k, v) for k, v in grid if k != "trust"), ("trust", (True,)))
+            evaders.append((name, grid))
+        groups.append(dataclasses.replace(g, evaders=tuple(evaders)))
+    if not found:
+        raise InputError(f"{option}: trusts a policy evader's model file, but {experiment.source} has no policy evader")
+    return dataclasses.replace(experiment, groups=tuple(groups))
+
+
 def load_experiment(path: str | Path, check: bool = True) -> Experiment:
-    """Read and validate an experiment file; ``check`` also resolves every name
-    (:func:`check_names`)."""
+    """Read and validate an experiment file, or the experiment the package ships under
+    that name (``paper/fig5``, see :mod:`encircle.recipes`; a file at that path wins);
+    ``check`` also resolves every name (:func:`check_names`)."""
+    from ..recipes import resolve
     from ..world.loader import read_mapping
 
-    path = Path(path)
+    path = resolve(path, "experiment")
     exp = experiment_from_dict(read_mapping(path), source=path.name, base=path.parent)
     if check:
         check_names(exp)

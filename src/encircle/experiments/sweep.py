@@ -14,9 +14,10 @@ Executors
 ``jobs == 1`` and no scheduler
     in this process, one trial after another.
 ``jobs > 1``
-    a local process pool (forkserver where available). If a worker dies (kill -9, a
-    crash in compiled code) the pool is rebuilt and the trials it was running are
-    retried; a trial running during three deaths is stored as failed.
+    a local process pool (forkserver where available) whose workers die with the driver
+    and hold none of its output (:mod:`encircle.experiments.pool`). If a worker dies
+    (kill -9, a crash in compiled code) the pool is rebuilt and the trials it was
+    running are retried; a trial running during three deaths is stored as failed.
 ``scheduler="tls://HOST:PORT"``
     a Dask distributed cluster; the workers need the same ``encircle`` installed.
     A trial whose worker dies repeatedly (Dask's ``KilledWorker``) is stored as failed.
@@ -39,14 +40,11 @@ import functools
 import ipaddress
 import os
 import re
-import signal
 import socket
 import sqlite3
 import subprocess
-import threading
 import time
 import traceback
-from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -56,10 +54,11 @@ from typing import Any
 from ..errors import InputError
 from ..outputs import check_output
 from ..settings import number
-from .batched import check_engine, run_batched
+from .batched import check_covered, check_engine, run_batched
+from .pool import _Pending, worker_pool
 from .spec import Experiment
 from .store import ResultStore
-from .trials import TrialSpec, run_trial
+from .trials import TrialSpec, check_trials, run_trial
 
 __all__ = [
     "SweepSummary",
@@ -137,96 +136,43 @@ def _failed(error: str) -> Outcome:
 # --- executors: each yields (spec, outcome) as trials finish -----------------------------
 
 
-def iter_inline(specs: Iterable[TrialSpec]) -> Iterator[tuple[TrialSpec, Outcome]]:
+#: Told the trials an executor starts, just before it starts them (the store counts
+#: ``claims.attempts`` by it); None: nobody is told.
+Begin = Callable[[list[TrialSpec]], None] | None
+
+
+def iter_inline(specs: Iterable[TrialSpec], begin: Begin = None) -> Iterator[tuple[TrialSpec, Outcome]]:
     """One trial after another in this process."""
     for spec in specs:
+        if begin:
+            begin([spec])
         yield spec, execute(spec)
 
 
-def _watch_driver(driver_pid: int, parent_pid: int) -> None:
-    while True:
-        time.sleep(0.5)
-        try:
-            os.kill(driver_pid, 0)
-        except ProcessLookupError:
-            os._exit(3)
-        except PermissionError:  # pragma: no cover
-            pass
-        if os.getppid() != parent_pid:
-            os._exit(3)
-
-
-def _worker_init(driver_pid: int) -> None:
-    """Pool workers leave Ctrl-C to the driver and exit when the driver is gone (even
-    after kill -9, which no cleanup handler sees)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    threading.Thread(target=_watch_driver, args=(driver_pid, os.getppid()), daemon=True).start()
-
-
-def _context():
-    import multiprocessing as mp
-
-    if "forkserver" in mp.get_all_start_methods():
-        ctx = mp.get_context("forkserver")
-        # Workers fork from a server that has imported the simulator and run a trial once.
-        ctx.set_forkserver_preload(["encircle.experiments._warm"])
-        return ctx
-    return mp.get_context("spawn")  # pragma: no cover
-
-
-class _Pending:
-    """The trials still to submit: those given back (``appendleft``) first, then the rest
-    of ``specs``, drawn only when needed (drawing one claims it, :func:`run_sweep`)."""
-
-    def __init__(self, specs: Iterable[TrialSpec]):
-        self._rest = iter(specs)
-        self._front: deque[TrialSpec] = deque()
-
-    def __bool__(self) -> bool:
-        if not self._front:
-            spec = next(self._rest, None)
-            if spec is None:
-                return False
-            self._front.append(spec)
-        return True
-
-    def first(self) -> TrialSpec:
-        assert self, "first() of no trial"
-        return self._front[0]
-
-    def popleft(self) -> TrialSpec:
-        assert self, "popleft() of no trial"
-        return self._front.popleft()
-
-    def appendleft(self, spec: TrialSpec) -> None:
-        self._front.appendleft(spec)
-
-
-def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpec, Outcome]]:
+def iter_local(specs: Iterable[TrialSpec], jobs: int, begin: Begin = None) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Trials on a pool of ``jobs`` local processes, a few in flight per worker."""
-    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures import FIRST_COMPLETED, wait
     from concurrent.futures.process import BrokenProcessPool
 
     pending = _Pending(specs)
     deaths: dict[str, int] = {}
     window = 2 * jobs
-    ctx = _context()
     while pending:
-        pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_worker_init, initargs=(os.getpid(),))
-        try:  # a pool that cannot start a worker is the set-up's fault, not the trials'
-            pool.submit(os.getpid).result()
-        except BrokenProcessPool:
-            pool.shutdown(wait=True)
-            raise InputError(
-                "jobs: the worker processes cannot start (see the traceback above); a script "
-                "that calls run_sweep must guard it with `if __name__ == '__main__':`"
-            ) from None
         running: dict[Any, TrialSpec] = {}
         lost: list[TrialSpec] = []  # running when the pool broke
         broken = False
-        try:
+        with worker_pool(jobs) as pool:
+            try:  # a pool that cannot start a worker is the set-up's fault, not the trials'
+                pool.submit(os.getpid).result()
+            except BrokenProcessPool:
+                raise InputError(
+                    "jobs: the worker processes cannot start (see the traceback above); a script "
+                    "that calls run_sweep must guard it with `if __name__ == '__main__':`"
+                ) from None
             while (pending or running) and not broken:
                 while pending and len(running) < window:
+                    if begin:
+                        begin([pending.first()])
                     try:
                         running[pool.submit(execute, pending.first())] = pending.first()
                     except BrokenProcessPool:
@@ -248,8 +194,6 @@ def iter_local(specs: Iterable[TrialSpec], jobs: int) -> Iterator[tuple[TrialSpe
                     yield spec, future.result()
                 else:
                     lost.append(spec)
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
         for spec in reversed(lost):
             deaths[spec.key] = deaths.get(spec.key, 0) + 1
             if deaths[spec.key] >= MAX_WORKER_DEATHS:
@@ -320,7 +264,11 @@ def _tls_configured() -> bool:
 
 
 def iter_dask(
-    specs: Iterable[TrialSpec], scheduler: str, connect_timeout: float = 10.0, tls: TLSFiles | None = None
+    specs: Iterable[TrialSpec],
+    scheduler: str,
+    connect_timeout: float = 10.0,
+    tls: TLSFiles | None = None,
+    begin: Begin = None,
 ) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Trials on the Dask cluster at ``scheduler`` (checked by :func:`check_scheduler`
     first); gives up connecting after ``connect_timeout`` [s]. ``tls``: the client's
@@ -332,7 +280,7 @@ def iter_dask(
         from distributed import Client, Security, as_completed
         from distributed.scheduler import KilledWorker
     except ImportError:
-        raise InputError("scheduler: needs dask distributed; pip install 'encircle[experiments]'") from None
+        raise InputError("scheduler: needs dask distributed (the experiments extra): pip install distributed") from None
     kwargs: dict[str, Any] = {}
     if tls is not None:
         kwargs["security"] = Security(
@@ -351,6 +299,8 @@ def iter_dask(
             out = []
             while pending:
                 spec = pending.popleft()
+                if begin:
+                    begin([spec])
                 future = client.submit(execute, spec, pure=False)
                 running[future] = spec
                 out.append(future)
@@ -379,21 +329,23 @@ def iter_dask(
         client.close()
 
 
-def iter_batched(specs: Iterable[TrialSpec], jobs: int, engine: str) -> Iterator[tuple[TrialSpec, Outcome]]:
+def iter_batched(
+    specs: Iterable[TrialSpec], jobs: int, engine: str, begin: Begin = None
+) -> Iterator[tuple[TrialSpec, Outcome]]:
     """Covered trials through the batched engine (``jobs`` threads), as each chunk ends;
     then every other trial (and any the batch stopped as non-finite) through
-    :func:`iter_inline` or :func:`iter_local`."""
+    :func:`iter_inline` or :func:`iter_local`. ``begin`` is told each chunk as it starts."""
     others: list[TrialSpec] = []
-    for spec, row in run_batched(specs, engine, threads=jobs):
+    for spec, row in run_batched(specs, engine, threads=jobs, begin=begin):
         if row is None:
             others.append(spec)
             continue
         now = datetime.now(UTC).isoformat(timespec="milliseconds")
         yield spec, {"status": "ok", "error": None} | row | provenance() | {"finished_at": now}
     if jobs == 1 or len(others) <= 1:
-        yield from iter_inline(others)
+        yield from iter_inline(others, begin)
     else:
-        yield from iter_local(others, min(jobs, len(others)))
+        yield from iter_local(others, min(jobs, len(others)), begin)
 
 
 # --- the driver ---------------------------------------------------------------------------
@@ -429,6 +381,10 @@ def run_sweep(
 ) -> SweepSummary:
     """Run every trial of ``experiment`` not yet stored in ``db`` and store it.
 
+    First every trial passes the checks of a single run
+    (:func:`~encircle.experiments.trials.check_trials`), or an InputError names the
+    first that does not and nothing is run or written.
+
     ``retry_failed`` also reruns trials stored as failed. ``on_start(total, todo)`` is
     called once before the first trial and ``on_result(spec, outcome)`` after each
     stored one (the progress bar). ``connect_timeout`` [s] bounds the wait for the
@@ -444,6 +400,9 @@ def run_sweep(
         connect_timeout = number(connect_timeout, "connect_timeout", positive=True)
     t0 = time.perf_counter()
     specs = experiment.trials()
+    check_trials(specs, experiment.source)  # whole or refused: before the database is made
+    if engine == "batch":
+        check_covered(specs, experiment.source)
     check_output(db, None, "results database")
     new_db = not Path(db).exists()
     try:
@@ -498,14 +457,17 @@ def _sweep(experiment, db, specs, jobs, scheduler, retry_failed, on_start, on_re
                 else:  # stored, or held by another live sweep, since we looked
                     elsewhere += 1
 
+        def begin(specs: list[TrialSpec]) -> None:
+            store.started([keys[id(s)] for s in specs])
+
         if scheduler:
-            results = iter_dask(claim(todo), scheduler, connect_timeout, tls)
+            results = iter_dask(claim(todo), scheduler, connect_timeout, tls, begin)
         elif engine != "simulate":
-            results = iter_batched(claim(todo), jobs, engine)
+            results = iter_batched(claim(todo), jobs, engine, begin)
         elif jobs == 1 or len(todo) <= 1:
-            results = iter_inline(claim(todo))
+            results = iter_inline(claim(todo), begin)
         else:
-            results = iter_local(claim(todo), min(jobs, len(todo)))
+            results = iter_local(claim(todo), min(jobs, len(todo)), begin)
         failed = 0
         name, digest = experiment.name, experiment.hash
         try:

@@ -4,6 +4,13 @@
 (goals plus, per robot, a convex safe polygon that contains the robot and its goal).
 "How to move" is a controller's job (:mod:`encircle.control`): any controller that keeps
 the robot inside the safe polygon inherits the collision-avoidance guarantee.
+
+The planning contract (docs/algorithm.md, "Writing a strategy"): every robot plans from
+its own view. The Observation a strategy gets is what one robot knows — with global
+information the whole state, shared by every robot of the side — and the robot's move
+is its own row of the Plan; :class:`encircle.sim.side.Side` gives each robot its own
+planner state ("mind", :meth:`Strategy.mind`) and composes the side's plan from the
+robots' rows.
 """
 
 from __future__ import annotations
@@ -16,7 +23,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from ..errors import InputError, unknown_name
 from ..names import Side
-from .catalogue import BUILTIN_STRATEGIES, NoParams
+from .catalogue import BUILTIN_STRATEGIES, ChaseParams, NoParams
 
 if TYPE_CHECKING:  # the registry itself is read without numpy (the command line lists it)
     import numpy as np
@@ -26,6 +33,7 @@ if TYPE_CHECKING:  # the registry itself is read without numpy (the command line
 
 __all__ = [
     "STRATEGIES",
+    "ChaseParams",
     "Strategy",
     "StrategyInfo",
     "builtin",
@@ -47,11 +55,12 @@ class Strategy:
     name: ClassVar[str]
     side: ClassVar[Side]
     summary: ClassVar[str] = ""
-    #: Plans for a game of several evaders (``Observation.several``); others refuse one.
-    several_evaders: ClassVar[bool] = False
-    #: Plans from each robot's View under limited sensing (``Observation.views``); others
-    #: refuse a scenario with a ``sensing`` key.
-    limited_sensing: ClassVar[bool] = False
+    #: Plays a game of several evaders. Every built-in does but ``policy``, whose network
+    #: was trained on the observation of one evader.
+    several_evaders: ClassVar[bool] = True
+    #: Plans from what one robot senses (a ``sensing`` key). Every built-in does but
+    #: ``policy``, whose network was trained on every robot's position.
+    limited_sensing: ClassVar[bool] = True
     #: The parameters, a frozen dataclass whose fields have defaults (the built-ins'
     #: are declared in :mod:`~encircle.strategies.catalogue`).
     Params: ClassVar[type] = NoParams
@@ -66,6 +75,27 @@ class Strategy:
 
     def plan(self, obs: Observation) -> Plan:  # pragma: no cover - interface
         raise NotImplementedError
+
+    def mind(self) -> Strategy:
+        """A fresh planner state of this strategy: the same class and parameters, reset on
+        this scene with this generator (each robot's own, or each chased evader's)."""
+        other = type(self)(self.params)
+        other.reset(self.scene, self.rng)
+        return other
+
+    def know(self, radii: np.ndarray, obstacles: np.ndarray, members: np.ndarray, evaders: np.ndarray) -> None:
+        """What the robot this mind plans for knows, before it plans on its View: the
+        ``radii`` (k,) [m] of the pursuers it knows (team indices ``members`` (k,)), the
+        team indices ``evaders`` (j,) of the evaders it knows, and the packed
+        ``obstacles`` it knows. Strategies that keep state over the known team extend it."""
+        import numpy as np  # here: the registry is read without numpy
+
+        self._radii = np.ascontiguousarray(radii, dtype=np.float64)
+        self._obstacles = obstacles
+
+    def regroup(self) -> None:
+        """The pursuers chasing this mind's evader changed (several evaders): forget what
+        was measured over the old group. Nothing by default."""
 
 
 @dataclass(frozen=True)

@@ -45,6 +45,7 @@ safety                          the step p_i + v_p,max Δt · heading projected 
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 
@@ -150,6 +151,8 @@ ESCAPE_DIRECTIONS = 72
 class Blockade(ProjectedPursuer):
     """Interception bent toward the escape routes each pursuer bounds, E shrinking by
     Eq. (15) from the first step, every step projected into S_i."""
+
+    LOOKAHEAD: ClassVar[dict[str, float]] = {"triple": 1.0, "unicycle": 4.0}
 
     def reset(self, scene, rng):
         super().reset(scene, rng)

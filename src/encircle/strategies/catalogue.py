@@ -14,16 +14,16 @@ import math
 from dataclasses import dataclass
 
 from ..errors import InputError
-from ..names import Side
+from ..names import SB3_ALGORITHMS, TORCHSCRIPT, Side
 
 __all__ = [
     "BUILTIN_STRATEGIES",
     "MIN_SIGMA",
-    "SB3_ALGORITHMS",
-    "TORCHSCRIPT",
     "BlockadeParams",
     "BuiltinStrategy",
+    "ChaseParams",
     "GapSeekingParams",
+    "GreedyParams",
     "NoParams",
     "OAECBVCParams",
     "OAVCParams",
@@ -42,22 +42,61 @@ class NoParams:
 
 
 @dataclass(frozen=True)
-class ProjectedParams:
+class ChaseParams:
+    """How a pursuer strategy chases in a game of several evaders
+    (:mod:`~encircle.strategies.assignment`): assignment: the rule that gives each pursuer
+    its evader, ``balanced`` (balanced nearest assignment with hysteresis) or ``nearest``;
+    min_group: pursuers per chased evader while enough remain [-] (balanced);
+    reassign_hysteresis: the fraction by which a new assignment must shorten the total
+    pursuer–evader distance to replace the current one (1: reassign only when an evader
+    leaves the game) (balanced)."""
+
+    assignment: str = "balanced"
+    min_group: int = 3
+    reassign_hysteresis: float = 0.2
+
+    def __post_init__(self):
+        from .assignment import ASSIGNMENTS
+
+        if self.assignment not in ASSIGNMENTS:
+            raise InputError(f"assignment: expected one of {', '.join(ASSIGNMENTS)}, got {self.assignment!r}")
+        if not self.min_group >= 1:
+            raise InputError(f"min_group: must be at least 1, got {self.min_group}")
+        if not 0 <= self.reassign_hysteresis <= 1:
+            raise InputError(f"reassign_hysteresis: must be in [0, 1], got {self.reassign_hysteresis}")
+
+    def assigner(self):
+        """A new assigner of this rule (:func:`~encircle.strategies.assignment.make_assigner`)."""
+        from .assignment import make_assigner
+
+        return make_assigner(self.assignment, self.min_group, self.reassign_hysteresis)
+
+
+@dataclass(frozen=True)
+class ProjectedParams(ChaseParams):
     """safe: project each step into S_i (False: the raw law, collisions possible);
-    lookahead: how far ahead the law's motion is projected [s], None for one
-    step Δt (the exact law for the single integrator; movers that plan over a
-    horizon and stop at their goal, such as ``triple``, want about 1 s)."""
+    lookahead: how far ahead the law's motion is projected [s], None for the law's
+    tuned value for the robot model (:attr:`ProjectedPursuer.LOOKAHEAD`; one step
+    Δt for the single integrator, the exact law; movers that plan over a horizon
+    and stop at their goal, such as ``triple``, want about 1 s); and the
+    several-evader chase of :class:`ChaseParams`."""
 
     safe: bool = True
     lookahead: float | None = None
 
     def __post_init__(self):
+        super().__post_init__()
         if self.lookahead is not None and not self.lookahead > 0:
             raise InputError(f"lookahead: must be positive, got {self.lookahead}")
 
 
 @dataclass(frozen=True)
-class OAECBVCParams:
+class GreedyParams(ProjectedParams):
+    assignment: str = "nearest"
+
+
+@dataclass(frozen=True)
+class OAECBVCParams(ChaseParams):
     """shrink: "speed" or "displacement" (how D of Eq. 15 is set);
     shrink_gain: multiplies D [-]; min_box_half: Δ_min [m], None for r_c/√2;
     loss_hysteresis: ε [m] beyond the hull before encirclement counts as lost;
@@ -67,20 +106,16 @@ class OAECBVCParams:
     reaches the evader's x or y: the cells become segments and the team can
     freeze in a line behind an obstacle.
 
-    Several evaders (:mod:`~encircle.strategies.assignment`): min_group: pursuers
-    per chased evader while enough remain [-]; reassign_hysteresis: the fraction
-    by which a new assignment must shorten the total pursuer–evader distance to
-    replace the current one (1: reassign only when an evader leaves the game)."""
+    Several evaders: the chase of :class:`ChaseParams`."""
 
     shrink: str = "speed"
     shrink_gain: float = 1.0
     min_box_half: float | None = None
     loss_hysteresis: float = 0.05
     encircle_min_half: float | None = 0.5
-    min_group: int = 3
-    reassign_hysteresis: float = 0.2
 
     def __post_init__(self):
+        super().__post_init__()
         if self.shrink not in ("speed", "displacement"):
             raise InputError(f"shrink: expected 'speed' or 'displacement', got {self.shrink!r}")
         if not self.shrink_gain > 0:
@@ -91,10 +126,6 @@ class OAECBVCParams:
             raise InputError(f"encircle_min_half: must be positive, got {self.encircle_min_half}")
         if not self.loss_hysteresis >= 0:
             raise InputError(f"loss_hysteresis: must be non-negative, got {self.loss_hysteresis}")
-        if not self.min_group >= 1:
-            raise InputError(f"min_group: must be at least 1, got {self.min_group}")
-        if not 0 <= self.reassign_hysteresis <= 1:
-            raise InputError(f"reassign_hysteresis: must be in [0, 1], got {self.reassign_hysteresis}")
 
 
 #: The least σ [m] of OAVC: below a centimetre φ is a point mass next to robots of
@@ -104,12 +135,14 @@ MIN_SIGMA = 0.01
 
 
 @dataclass(frozen=True)
-class OAVCParams:
-    """sigma: σ of the evader's information density φ [m], at least :data:`MIN_SIGMA`."""
+class OAVCParams(ChaseParams):
+    """sigma: σ of the evader's information density φ [m], at least :data:`MIN_SIGMA`;
+    and the several-evader chase of :class:`ChaseParams`."""
 
     sigma: float = 2.0
 
     def __post_init__(self):
+        super().__post_init__()
         if not self.sigma >= MIN_SIGMA:
             raise InputError(
                 f"sigma: must be at least {MIN_SIGMA:g} m (a point mass at the robots' scale; "
@@ -126,6 +159,7 @@ class SurroundHuntParams(ProjectedParams):
     gain: float = 1.0
 
     def __post_init__(self):
+        super().__post_init__()
         if not 0.0 <= self.deviation <= math.pi / 2:
             raise InputError(f"deviation: must be in [0, π/2], got {self.deviation}")
         if not self.gain >= 0.0:
@@ -213,8 +247,9 @@ class GapSeekingParams:
 
 @dataclass(frozen=True)
 class PredictiveParams:
-    """horizon: extrapolation time τ [s]; p̂_i = p_i + τ (p_i − p_i⁻)/Δt, p_i⁻ the
-    previous observation (no motion assumed at the first step)."""
+    """horizon: extrapolation time τ [s]; p̂_i = p_i + τ (p_i − p_i⁻)/Δt, p_i⁻ pursuer
+    i's position in the previous observation (no motion assumed for a pursuer it did
+    not see then: at the first step, or under limited sensing)."""
 
     horizon: float = 1.0
 
@@ -223,19 +258,17 @@ class PredictiveParams:
             raise InputError(f"horizon: must be non-negative, got {self.horizon}")
 
 
-#: Stable-Baselines3's algorithms for continuous actions, by class name.
-SB3_ALGORITHMS = ("A2C", "DDPG", "PPO", "SAC", "TD3")
-TORCHSCRIPT = "torchscript"
-
-
 @dataclass(frozen=True)
 class PolicyParams:
     path: str = ""
     algorithm: str = ""  # an SB3 class name (PPO, SAC, ...); default: the metadata's, else the zip's
+    trust: bool = False  # load a file that needs unpickling (or a TorchScript module): runs its code
 
     def __post_init__(self):
         if not self.path:
             raise InputError("path: give the trained policy's file (path=MODEL.zip or MODEL.pt)")
+        if not isinstance(self.trust, bool):
+            raise InputError(f"trust: expected true or false, got {self.trust!r}")
         if self.algorithm:
             from ..settings import choice  # here: the catalogue is read without yaml
 
@@ -279,7 +312,7 @@ BUILTIN_STRATEGIES: dict[str, BuiltinStrategy] = {
             "greedy",
             "pursuer",
             "straight at the evader at full speed, step projected into S_i (baseline)",
-            ProjectedParams,
+            GreedyParams,
             "encircle.strategies.greedy",
         ),
         BuiltinStrategy(

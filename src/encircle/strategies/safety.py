@@ -22,15 +22,17 @@ the projection and runs the law raw, so its collisions show in the metrics.
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 from numba import njit
 
 from ..cells import _site_polygon, clip_workspace, max_vertices, pursuer_neighbours, robot_neighbours, store_polygon
-from ..core import Observation, Plan
+from ..core import Observation, Plan, observe
 from ..geometry._kernels import ZERO, closest_point_polygon
 from ..geometry.obstacles import obstacle_count
 from ..world.scene import Scene
+from .assignment import Groups
 from .base import Strategy
 from .catalogue import ProjectedParams
 
@@ -151,28 +153,55 @@ class ProjectedPursuer(Strategy):
     """
 
     side = "pursuer"
-    Params = ProjectedParams  # safe, lookahead
+    #: The look-ahead [s] by robot model when ``lookahead`` is None, tuned per law on the
+    #: tuning seeds 1000–1049 (docs/strongest.md, ``benchmarks/strongest_tuning.py``); a
+    #: model not listed (the single integrator) looks one step Δt ahead.
+    LOOKAHEAD: ClassVar[dict[str, float]] = {"triple": 1.0, "unicycle": 0.5}
+
+    Params = ProjectedParams  # safe, lookahead and the chase of ChaseParams
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
         sc = scene.scenario
         self._radii = np.ascontiguousarray(sc.pursuers.radii, dtype=np.float64)
         #: The look-ahead [s] and the distance v_max · look-ahead [m] the law moves in it.
-        self._horizon = float(self.params.lookahead or sc.dt)
+        self._horizon = float(self.params.lookahead or self.LOOKAHEAD.get(sc.dynamics, sc.dt))
         self._reach = float(sc.pursuers.max_speed * self._horizon)
         self._obstacles = scene.packed
         self._K = scene.max_vertices
         #: Several evaders: (n,) the evader each pursuer went for in the last
-        #: :meth:`desired` (laws for several evaders set it), else None.
+        #: :meth:`desired_several`, else None.
         self.assignment: np.ndarray | None = None
+        self._groups = Groups(self.mind, self.params.assigner())
+
+    def know(self, radii, obstacles, members, evaders) -> None:
+        super().know(radii, obstacles, members, evaders)
+        self._groups.know(members, evaders, self.params.assigner())
 
     def desired(self, obs: Observation) -> np.ndarray:
         """(n, 2) where each pursuer would like to be one look-ahead from now, within
-        ``self._reach`` = v_max · look-ahead of its position (one step Δt by default)."""
+        ``self._reach`` = v_max · look-ahead of its position (one step Δt by default),
+        chasing ``obs.evader`` (one evader)."""
         raise NotImplementedError  # pragma: no cover
 
+    def desired_several(self, obs: Observation) -> np.ndarray:
+        """:meth:`desired` in a game of several evaders: each pursuer is given its evader
+        by the assignment rule (``assignment``, :class:`~encircle.strategies.assignment.Groups`),
+        and each group's own mind runs :meth:`desired` on the Observation of its pursuers
+        and its evader. Sets :attr:`assignment`."""
+        assert obs.evaders is not None and obs.free is not None
+        targets, groups = self._groups.split(obs.pursuers, obs.evaders, obs.free)
+        want = np.empty_like(obs.pursuers)
+        for k, members, mind in groups:
+            mind._radii = np.ascontiguousarray(self._radii[members])
+            mind._obstacles = self._obstacles
+            want[members] = mind.desired(observe(obs.t, obs.step, obs.pursuers[members], obs.evaders[k]))
+        self.assignment = targets
+        return want
+
     def plan(self, obs: Observation) -> Plan:
-        want = np.ascontiguousarray(self.desired(obs), dtype=np.float64)
+        want = self.desired_several(obs) if obs.several else self.desired(obs)
+        want = np.ascontiguousarray(want, dtype=np.float64)
         # Several evaders: the evader each pursuer's law went for this step, if it says.
         extra = {"assignment": self.assignment} if obs.several and self.assignment is not None else {}
         if not self.params.safe:

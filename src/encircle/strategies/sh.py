@@ -20,6 +20,7 @@ With one pursuer there are no gaps (Δ = 0) and it heads straight at the evader.
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 
@@ -69,6 +70,8 @@ def sh_velocities(
 @builtin("sh")
 class SurroundHunt(ProjectedPursuer):
     """Angle-based surrounding and hunting, each step projected into S_i."""
+
+    LOOKAHEAD: ClassVar[dict[str, float]] = {"triple": 1.0, "unicycle": 2.0}
 
     def desired(self, obs: Observation):
         p = self.params

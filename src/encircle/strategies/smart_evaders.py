@@ -70,22 +70,26 @@ class Predictive(EvaderStrategy):
     """Eq. (20) against where the pursuers will be: the centroid of the evader's cell
     among the pursuers extrapolated ``horizon`` seconds at their last velocity."""
 
-    several_evaders = False  # one memory of the pursuers' last positions, updated per wish
-    limited_sensing = False  # that memory is of every pursuer
-
     def reset(self, scene, rng):
         super().reset(scene, rng)
         self._dt = scene.scenario.dt
-        self._last: np.ndarray | None = None
+        n = scene.scenario.pursuers.size
+        #: Each pursuer's position at the last wish (by team index), and whether it was seen then.
+        self._last = np.zeros((n, 2))
+        self._seen = np.zeros(n, dtype=bool)
         self._scratch = np.empty((2, scene.max_vertices))
 
     def wish(self, obs: Observation, centroid: np.ndarray) -> np.ndarray:
         p = obs.pursuers
-        velocity = np.zeros_like(p) if self._last is None else (p - self._last) / self._dt
-        self._last = p.copy()
+        ids = np.arange(len(p)) if obs.members is None else obs.members
+        seen = self._seen[ids]
+        velocity = np.where(seen[:, None], (p - self._last[ids]) / self._dt, 0.0) if seen.any() else np.zeros_like(p)
+        self._seen[:] = False
+        self._seen[ids] = True
+        self._last[ids] = p
         predicted = np.ascontiguousarray(p + self.params.horizon * velocity)
         k, gx, gy, _ = evader_cell_kernel(
-            predicted, obs.evader, self._radius, self._world, self.scene.packed, self._scratch
+            predicted, obs.evader, self._radius, self._world, self._obstacles, self._scratch
         )
         if k > 0 and math.isfinite(gx):
             return np.array([gx, gy])

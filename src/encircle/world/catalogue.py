@@ -18,7 +18,7 @@ from ..errors import unknown_name
 if TYPE_CHECKING:
     from .scenario import Scenario
 
-__all__ = ["BUILTIN_SCENARIOS", "MAX_COUNTS", "SENSING_PARAMS", "BuiltinScenario", "builtin_scenario"]
+__all__ = ["BUILTIN_SCENARIOS", "MAX_COUNTS", "SHARED_PARAMS", "BuiltinScenario", "builtin_scenario"]
 
 
 @dataclass(frozen=True)
@@ -38,13 +38,19 @@ class BuiltinScenario:
         return LAYOUTS[self.name]
 
     def __call__(self, seed: int = 0, **params: Any) -> Scenario:
+        from ..settings import number
         from .scenario import validate
         from .sensing_range import sensing_from_dict
 
         merged = self.parameters(params)
-        sensing = {k: merged.pop(f"{p}{k}") for p, k in (("sensing_", "range"), ("", "communication"))}
+        sensing = {
+            k: merged.pop(f"{p}{k}") for p, k in (("sensing_", "range"), ("", "communication"), ("", "evader_range"))
+        }
+        dt = merged.pop("dt")
         sc = self.build(seed, **merged)
-        if sensing["range"] is not None or sensing["communication"] is not None:
+        if dt is not None:
+            sc = replace(sc, dt=number(dt, f"{self.name}.dt", positive=True))
+        if any(v is not None for v in sensing.values()):
             given = {k: v for k, v in sensing.items() if v is not None}
             sc = replace(sc, sensing=sensing_from_dict(given, f"{self.name}.sensing"))
         return validate(sc)
@@ -73,11 +79,13 @@ class BuiltinScenario:
 #: placing anything): more do not fit the built-in arenas.
 MAX_COUNTS = {"pursuers": 32, "obstacles": 64, "evaders": 8}
 
-#: Parameters every built-in takes: its ``sensing`` key (docs/sensing.md), so a sweep can
-#: grid over it.
-SENSING_PARAMS: dict[str, tuple[Any, str]] = {
+#: Parameters every built-in takes: its replanning step ``dt`` and its ``sensing`` key
+#: (docs/sensing.md), as a scenario file sets them, so a sweep can grid over them.
+SHARED_PARAMS: dict[str, tuple[Any, str]] = {
+    "dt": (None, "replanning step Δt [s]; none: the scenario's, 0.1 s or tunnel's 0.25 s"),
     "sensing_range": (None, "sensing.range R_s [m] (none: unlimited)"),
     "communication": (None, "sensing.communication: none, neighbours or multi-hop"),
+    "evader_range": (None, "sensing.evader_range, the evaders' R_s [m] (none: sensing_range)"),
 }
 
 _OBSTACLES = (16, "number of random convex obstacles")
@@ -88,51 +96,51 @@ BUILTIN_SCENARIOS: dict[str, BuiltinScenario] = {
         BuiltinScenario(
             "fig5",
             "Fig. 5: 4 pursuers in [10,15]², 20 m arena, 19.8 m escape window, random obstacles per seed",
-            {"obstacles": _OBSTACLES, "pursuers": (4, "number of pursuers")} | SENSING_PARAMS,
+            {"obstacles": _OBSTACLES, "pursuers": (4, "number of pursuers")} | SHARED_PARAMS,
             seeded=True,
         ),
         BuiltinScenario(
             "open",
             "free space: pursuers and evader in [10,15]² of a 20 m arena (Fig. 6c-d), random per seed",
-            {"pursuers": (4, "number of pursuers")} | SENSING_PARAMS,
+            {"pursuers": (4, "number of pursuers")} | SHARED_PARAMS,
             seeded=True,
         ),
         BuiltinScenario(
             "forest",
             "Fig. 3: 7 pursuers, 16 convex obstacles, evader not encircled at start",
-            SENSING_PARAMS,
+            SHARED_PARAMS,
             seeded=False,
         ),
         BuiltinScenario(
             "forest-random",
             "Fig. 3 with a random forest per seed: 7 pursuers south-west of the evader, 16 random convex obstacles",
-            {"obstacles": _OBSTACLES} | SENSING_PARAMS,
+            {"obstacles": _OBSTACLES} | SHARED_PARAMS,
             seeded=True,
         ),
         BuiltinScenario(
             "large-world",
             "fig5's layout (4 pursuers in [10,15]², random obstacles) in a 100 m world; "
             "escape = leaving the 20 m arena",
-            {"obstacles": _OBSTACLES, "pursuers": (4, "number of pursuers")} | SENSING_PARAMS,
+            {"obstacles": _OBSTACLES, "pursuers": (4, "number of pursuers")} | SHARED_PARAMS,
             seeded=True,
         ),
         BuiltinScenario(
             "multi-fig5",
             "several evaders: pursuers and evaders random in [7,13]² of fig5's 20 m arena, random obstacles per seed",
             {"obstacles": _OBSTACLES, "pursuers": (8, "number of pursuers"), "evaders": (2, "number of evaders")}
-            | SENSING_PARAMS,
+            | SHARED_PARAMS,
             seeded=True,
         ),
         BuiltinScenario(
             "multi",
             "several evaders: 8 pursuers in the middle of a 20 m arena, 2 evaders, 16 convex obstacles",
-            SENSING_PARAMS,
+            SHARED_PARAMS,
             seeded=False,
         ),
         BuiltinScenario(
             "tunnel",
             "Fig. 7: 8 m × 16 m hall with a 2 m corridor; 4 pursuers start at one side; hardware speeds",
-            SENSING_PARAMS,
+            SHARED_PARAMS,
             seeded=False,
         ),
     )
