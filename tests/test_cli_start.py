@@ -61,7 +61,7 @@ def _main(args: list[str]) -> list[str]:
 
 @pytest.mark.parametrize(
     "args",
-    [["--help"], ["scenarios"], ["scenarios", "--json"], ["strategies"], ["run", "--help"]],
+    [["--help"], ["scenarios"], ["scenarios", "--json"], ["strategies"], ["recipes"], ["run", "--help"]],
     ids=" ".join,
 )
 def test_light_commands_import_no_heavy_module(args):

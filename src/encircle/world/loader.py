@@ -14,14 +14,16 @@ from __future__ import annotations
 import json
 import tomllib
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
 from ..errors import InputError, unknown_name
 from ..settings import DuplicateKeyError, StrictLoader
 from .catalogue import BUILTIN_SCENARIOS, builtin_scenario
-from .scenario import Scenario, scenario_from_dict
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
 
 __all__ = ["MAX_DEPTH", "MAX_VALUES", "load_scenario", "parse_mapping", "read_mapping"]
 
@@ -117,6 +119,8 @@ def load_scenario(spec: str | Path, seed: int = 0, **params: Any) -> Scenario:
     if params:
         raise InputError(f"scenario parameter {next(iter(params))}: scenario files take no parameters")
     data = read_mapping(path)  # its errors name the file already
+    from .scenario import scenario_from_dict  # here: reading a mapping needs no numpy
+
     try:
         return scenario_from_dict(data, default_name=path.stem)
     except InputError as e:
