@@ -65,7 +65,6 @@ from __future__ import annotations
 import json
 import math
 import os
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -73,10 +72,11 @@ import numpy as np
 
 from .dynamics import single
 from .errors import InputError
+from .names import TORCHSCRIPT
 from .policy_files import MAX_MODEL_BYTES, SB3_ALGORITHMS, NeedsTrust, load_sb3, read_members, sb3_algorithm
 from .reading import check_regular
 from .settings import check_keys, choice, number
-from .strategies.base import register
+from .strategies.base import builtin
 from .strategies.evaders import EvaderStrategy
 from .world.scene import Scene
 
@@ -84,7 +84,6 @@ __all__ = ["FORMAT", "LoadedPolicy", "PolicyEvader", "load_policy", "read_metada
 
 #: The metadata format's version (``encircle_policy``).
 FORMAT = 1
-TORCHSCRIPT = "torchscript"
 SB3_SUFFIXES = (".zip",)
 TORCHSCRIPT_SUFFIXES = (".pt", ".pth", ".ts")
 INSTALL = "the train extra: pip install torch==2.13.0 stable-baselines3 (a CPU build of torch)"
@@ -385,30 +384,14 @@ def _check_sb3_spaces(policy: LoadedPolicy) -> None:
         raise InputError(f"{policy.path}: the model's actions have shape {act_shape}, not (2,) (a velocity)")
 
 
-@register
+@builtin("policy")
 class PolicyEvader(EvaderStrategy):
     """A trained policy (module docstring): deterministic, projected into its own cell."""
 
-    name = "policy"
     # The network was trained on the environment's observation: every pursuer's and one
     # evader's position. It has no input for a second evader, nor for a robot it cannot see.
     several_evaders = False
     limited_sensing = False
-    summary = "a trained policy: path= a Stable-Baselines3 .zip or TorchScript .pt with its .json metadata"
-
-    @dataclass(frozen=True)
-    class Params:
-        path: str = ""
-        algorithm: str = ""  # an SB3 class name (PPO, SAC, ...); default: the metadata's, else the zip's
-        trust: bool = False  # load a file that needs unpickling (or a TorchScript module): runs its code
-
-        def __post_init__(self):
-            if not self.path:
-                raise InputError("path: give the trained policy's file (path=MODEL.zip or MODEL.pt)")
-            if not isinstance(self.trust, bool):
-                raise InputError(f"trust: expected true or false, got {self.trust!r}")
-            if self.algorithm:
-                choice(self.algorithm, "algorithm", (*SB3_ALGORITHMS, TORCHSCRIPT))
 
     def __init__(self, params: Any = None):
         super().__init__(params)

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
+from .names import SB3_ALGORITHMS  # Stable-Baselines3's algorithms, by class name
 
 __all__ = [
     "MAX_MEMBER_BYTES",
@@ -55,8 +56,6 @@ __all__ = [
     "sb3_algorithm",
 ]
 
-#: Stable-Baselines3's algorithms for continuous actions, by class name.
-SB3_ALGORITHMS = ("A2C", "DDPG", "PPO", "SAC", "TD3")
 #: The largest policy file read [bytes] (the shipped model is 0.2 MB).
 MAX_MODEL_BYTES = 256 * 2**20
 #: The largest member of a policy zip, inflated [bytes]; the members of one inflate to

@@ -16,22 +16,27 @@ robots' rows.
 from __future__ import annotations
 
 import dataclasses
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
-import numpy as np
-
-from ..core import Observation, Plan, Side
 from ..errors import InputError, unknown_name
-from ..settings import check_keys, number
-from ..world.scene import Scene
+from ..names import Side
+from .catalogue import BUILTIN_STRATEGIES, ChaseParams, NoParams
+
+if TYPE_CHECKING:  # the registry itself is read without numpy (the command line lists it)
+    import numpy as np
+
+    from ..core import Observation, Plan
+    from ..world.scene import Scene
 
 __all__ = [
     "STRATEGIES",
     "ChaseParams",
     "Strategy",
     "StrategyInfo",
+    "builtin",
     "coerce_params",
     "make_strategy",
     "register",
@@ -56,10 +61,9 @@ class Strategy:
     #: Plans from what one robot senses (a ``sensing`` key). Every built-in does but
     #: ``policy``, whose network was trained on every robot's position.
     limited_sensing: ClassVar[bool] = True
-
-    @dataclass(frozen=True)
-    class Params:
-        pass
+    #: The parameters, a frozen dataclass whose fields have defaults (the built-ins'
+    #: are declared in :mod:`~encircle.strategies.catalogue`).
+    Params: ClassVar[type] = NoParams
 
     def __init__(self, params: Any = None):
         #: The subclass's own ``Params`` instance (typed Any: each subclass has its fields).
@@ -84,6 +88,8 @@ class Strategy:
         ``radii`` (k,) [m] of the pursuers it knows (team indices ``members`` (k,)), the
         team indices ``evaders`` (j,) of the evaders it knows, and the packed
         ``obstacles`` it knows. Strategies that keep state over the known team extend it."""
+        import numpy as np  # here: the registry is read without numpy
+
         self._radii = np.ascontiguousarray(radii, dtype=np.float64)
         self._obstacles = obstacles
 
@@ -93,57 +99,69 @@ class Strategy:
 
 
 @dataclass(frozen=True)
-class ChaseParams:
-    """How a pursuer strategy chases in a game of several evaders
-    (:mod:`~encircle.strategies.assignment`): assignment: the rule that gives each pursuer
-    its evader, ``balanced`` (balanced nearest assignment with hysteresis) or ``nearest``;
-    min_group: pursuers per chased evader while enough remain [-] (balanced);
-    reassign_hysteresis: the fraction by which a new assignment must shorten the total
-    pursuer–evader distance to replace the current one (1: reassign only when an evader
-    leaves the game) (balanced)."""
-
-    assignment: str = "balanced"
-    min_group: int = 3
-    reassign_hysteresis: float = 0.2
-
-    def __post_init__(self):
-        from .assignment import ASSIGNMENTS
-
-        if self.assignment not in ASSIGNMENTS:
-            raise InputError(f"assignment: expected one of {', '.join(ASSIGNMENTS)}, got {self.assignment!r}")
-        if not self.min_group >= 1:
-            raise InputError(f"min_group: must be at least 1, got {self.min_group}")
-        if not 0 <= self.reassign_hysteresis <= 1:
-            raise InputError(f"reassign_hysteresis: must be in [0, 1], got {self.reassign_hysteresis}")
-
-    def assigner(self):
-        """A new assigner of this rule (:func:`~encircle.strategies.assignment.make_assigner`)."""
-        from .assignment import make_assigner
-
-        return make_assigner(self.assignment, self.min_group, self.reassign_hysteresis)
-
-
-@dataclass(frozen=True)
 class StrategyInfo:
+    """A registered strategy: what it is called, plans for, does and takes.
+
+    module : the module that registers its class; :attr:`factory` imports it on first use,
+    so a built-in is listed (:data:`~encircle.strategies.catalogue.BUILTIN_STRATEGIES`)
+    without importing its kernels.
+    """
+
     name: str
     side: Side
     summary: str
-    factory: Callable[..., Strategy]
     params_type: type
+    module: str
+
+    @property
+    def factory(self) -> Callable[..., Strategy]:
+        """The Strategy subclass (imported from :attr:`module` on first use)."""
+        if self.name not in _CLASSES:
+            importlib.import_module(self.module)
+        return _CLASSES[self.name]
 
 
-STRATEGIES: dict[str, StrategyInfo] = {}
+#: Every strategy by name: the built-ins from the catalogue, then what :func:`register`
+#: and the ``encircle.strategies`` entry points add.
+STRATEGIES: dict[str, StrategyInfo] = {
+    spec.name: StrategyInfo(spec.name, spec.side, spec.summary, spec.params, spec.module)
+    for spec in BUILTIN_STRATEGIES.values()
+}
+#: The class of each registered strategy whose module has been imported.
+_CLASSES: dict[str, type[Strategy]] = {}
 
 
 def register(cls: type[Strategy]) -> type[Strategy]:
     """Register a Strategy subclass under ``cls.name`` (usable as a class decorator).
 
-    Names are unique across both sides; registering a name twice is an error.
+    Names are unique across both sides; registering a name twice is an error. A
+    built-in's module registers its class with :func:`builtin` instead.
     """
-    if cls.name in STRATEGIES and STRATEGIES[cls.name].factory is not cls:
+    info = StrategyInfo(cls.name, cls.side, cls.summary, cls.Params, cls.__module__)
+    known = STRATEGIES.get(cls.name)
+    # Allowed again: the same class, or the class of a built-in the catalogue declares.
+    if known is not None and _CLASSES.get(cls.name) is not cls and (cls.name in _CLASSES or known != info):
         raise ValueError(f"strategy {cls.name!r} is already registered")
-    STRATEGIES[cls.name] = StrategyInfo(cls.name, cls.side, cls.summary, cls, cls.Params)
+    STRATEGIES[cls.name] = info
+    _CLASSES[cls.name] = cls
     return cls
+
+
+def builtin(name: str) -> Callable[[type[Strategy]], type[Strategy]]:
+    """Register the decorated class as the built-in strategy ``name``: it takes its side,
+    summary and ``Params`` from :data:`~encircle.strategies.catalogue.BUILTIN_STRATEGIES`
+    (the one place they are written)."""
+    spec = BUILTIN_STRATEGIES[name]
+
+    def deco(cls: type[Strategy]) -> type[Strategy]:
+        if cls.__module__ != spec.module:
+            raise ValueError(f"built-in strategy {name!r} is declared in {spec.module}, not {cls.__module__}")
+        for attribute, value in (("name", name), ("side", spec.side), ("summary", spec.summary)):
+            setattr(cls, attribute, value)
+        cls.Params = spec.params
+        return register(cls)
+
+    return deco
 
 
 def strategy_names(side: Side | None = None) -> list[str]:
@@ -154,6 +172,8 @@ def strategy_names(side: Side | None = None) -> list[str]:
 def coerce_params(params_type: type, values: dict[str, Any], where: str) -> Any:
     """Build ``params_type`` from a mapping, each value converted to its field's type
     (numbers may come as text); errors name ``where.KEY`` and suggest near keys."""
+    from ..settings import check_keys  # here: the registry is read without yaml
+
     fields = {f.name: f for f in dataclasses.fields(params_type)}
     check_keys(values, where, fields, what="parameter")
     kwargs: dict[str, Any] = {}
@@ -171,6 +191,7 @@ def coerce_params(params_type: type, values: dict[str, Any], where: str) -> Any:
 
 def _coerce(v: Any, default: Any, where: str) -> Any:
     """Convert ``v`` to the type of the field's default (numbers may come as text)."""
+    from ..settings import number
     if v is None:
         raise InputError(f"{where}: a value is required")
     if isinstance(default, bool):
@@ -207,8 +228,7 @@ _plugins_loaded = False
 def _load_plugins() -> None:
     """Register the strategies of installed packages that declare an
     ``encircle.strategies`` entry point (each names a Strategy subclass); the built-ins
-    are registered by importing :mod:`encircle.strategies`, which every import of this
-    module does first."""
+    are listed from the catalogue and imported when first made."""
     global _plugins_loaded
     if _plugins_loaded:
         return

@@ -9,25 +9,16 @@ no coordination); ``assignment="balanced"`` chases by the balanced assignment.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 from ..core import Observation
-from .base import register
+from .base import builtin
 from .safety import ProjectedPursuer, step_toward
 
 __all__ = ["Greedy"]
 
 
-@register
+@builtin("greedy")
 class Greedy(ProjectedPursuer):
     """Straight at the evader at full speed, projected into S_i."""
-
-    name = "greedy"
-    summary = "straight at the evader at full speed, step projected into S_i (baseline)"
-
-    @dataclass(frozen=True)
-    class Params(ProjectedPursuer.Params):
-        assignment: str = "nearest"
 
     def desired(self, obs: Observation):
         return step_toward(obs.pursuers, obs.evader[None, :], self._reach)

@@ -22,7 +22,6 @@ the projection and runs the law raw, so its collisions show in the metrics.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
@@ -30,12 +29,12 @@ from numba import njit
 
 from ..cells import _site_polygon, clip_workspace, max_vertices, pursuer_neighbours, robot_neighbours, store_polygon
 from ..core import Observation, Plan, observe
-from ..errors import InputError
 from ..geometry._kernels import ZERO, closest_point_polygon
 from ..geometry.obstacles import obstacle_count
 from ..world.scene import Scene
 from .assignment import Groups
-from .base import ChaseParams, Strategy
+from .base import Strategy
+from .catalogue import ProjectedParams
 
 __all__ = ["ProjectedPursuer", "safe_steps_kernel", "safe_steps_multi_kernel", "step_toward", "step_toward_into"]
 
@@ -159,22 +158,7 @@ class ProjectedPursuer(Strategy):
     #: model not listed (the single integrator) looks one step Δt ahead.
     LOOKAHEAD: ClassVar[dict[str, float]] = {"triple": 1.0, "unicycle": 0.5}
 
-    @dataclass(frozen=True)
-    class Params(ChaseParams):
-        """safe: project each step into S_i (False: the raw law, collisions possible);
-        lookahead: how far ahead the law's motion is projected [s], None for the law's
-        tuned value for the robot model (:attr:`ProjectedPursuer.LOOKAHEAD`; one step
-        Δt for the single integrator, the exact law; movers that plan over a horizon
-        and stop at their goal, such as ``triple``, want about 1 s); and the
-        several-evader chase of :class:`~encircle.strategies.base.ChaseParams`."""
-
-        safe: bool = True
-        lookahead: float | None = None
-
-        def __post_init__(self):
-            super().__post_init__()
-            if self.lookahead is not None and not self.lookahead > 0:
-                raise InputError(f"lookahead: must be positive, got {self.lookahead}")
+    Params = ProjectedParams  # safe, lookahead and the chase of ChaseParams
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         super().reset(scene, rng)
