@@ -69,7 +69,7 @@ def test_a_file_reporting_a_wrong_size_is_read_at_most_to_the_cap(tmp_path, monk
 def test_text_that_is_no_utf8_names_the_byte(tmp_path):
     p = tmp_path / "bin.yaml"
     p.write_bytes(b"ab\xff")
-    with pytest.raises(InputError, match=r"bin.yaml: the scenario file is not UTF-8 text \(byte 2"):
+    with pytest.raises(InputError, match=r"bin.yaml: cannot read the scenario file \(not UTF-8 text: byte 2,"):
         read_text(p, what="scenario file", max_bytes=100)
 
 

@@ -169,11 +169,15 @@ def test_run_animate_and_bad_input(tmp_path):
     res = runner.invoke(cli, ["run", "open", "--max-time", "0.5", "--animate", str(out), "--json"])
     assert res.exit_code == 0, res.output
     assert _probe(out)["frames"] == 6
+    missing = ["animate", str(tmp_path / "missing.npz"), str(tmp_path / "x.gif")]
     for args, message in (
         (["run", "open", "--animate", str(tmp_path / "x.avi")], "x.avi: animation format must be one of .mp4, .gif"),
-        (["animate", str(tmp_path / "missing.npz"), str(tmp_path / "x.gif")], "missing.npz: not a readable trajectory"),
-        (["animate", str(tmp_path / "missing.npz"), str(tmp_path / "x.gif"), "--every", "0"], "--every: must be a positive"),
-        (["animate", str(tmp_path / "missing.npz"), str(tmp_path / "x.gif"), "--fps", "-2"], "--fps: must be positive"),
+        ([*missing], "missing.npz: cannot read the trajectory file"),
+        ([*missing, "--every", "0"], "--every: expected an integer from 1 to 100000, got 0"),
+        ([*missing, "--every", "1000000"], "--every: expected an integer from 1 to 100000, got 1000000"),
+        ([*missing, "--fps", "-2"], "--fps: must be at least 0.1"),
+        ([*missing, "--trail", "1e308"], "--trail: must be at most 86400"),
+        ([*missing, "--dpi", "100000"], "--dpi: expected an integer from 10 to 600"),
     ):
         res = runner.invoke(cli, args)
         assert res.exit_code == 2, (args, res.output)

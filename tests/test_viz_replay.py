@@ -208,7 +208,7 @@ def test_cli_writes_replays(tmp_path):
     assert res.exit_code == 0, res.output
     assert '"name":"open"' in html.read_text()
     res = runner.invoke(cli, ["replay", str(tmp_path / "none.npz"), "--html", str(html)])
-    assert res.exit_code == 2 and "none.npz: not a readable trajectory" in res.output
+    assert res.exit_code == 2 and "none.npz: cannot read the trajectory file" in res.output
 
 
 @pytest.mark.parametrize(

@@ -68,9 +68,11 @@ import numpy as np
 
 from .dynamics import single
 from .errors import InputError
+from .reading import read_text
 from .settings import check_keys, choice, number
 from .strategies.base import register
 from .strategies.evaders import EvaderStrategy
+from .world.loader import MAX_FILE_BYTES, parse_mapping
 from .world.scene import Scene
 
 __all__ = ["FORMAT", "LoadedPolicy", "PolicyEvader", "load_policy", "read_metadata", "write_metadata"]
@@ -150,10 +152,7 @@ def read_metadata(model: str | Path) -> dict[str, Any]:
     path = metadata_path(model)
     if not path.is_file():
         raise InputError(f"{model}: no metadata {path.name} beside it (examples/train_evader.py --model writes it)")
-    try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise InputError(f"{path}: not JSON metadata ({e})") from None
+    meta = parse_mapping(read_text(path, what="policy metadata", max_bytes=MAX_FILE_BYTES), ".json", path)
     where = str(path)
     try:
         check_keys(meta, "", _METADATA_KEYS, required=("encircle_policy", "observation_size", "env"))

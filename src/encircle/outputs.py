@@ -17,6 +17,9 @@ Every writer (``run --save/--plot/--animate/--html``, ``animate``, ``replay``,
 :func:`write_text`         :func:`atomic_write` for a text file
 :func:`output_dir`         creates a directory of outputs; on failure removes the
                            directories it created if they are still empty
+:func:`staged_output_dir`  a set of files (``report --out``, ``export --parquet``)
+                           written into a hidden staging directory and renamed into
+                           place together; on failure none of them is left
 :func:`write_error`        an OSError while writing as one line: "no space left writing
                            X; ..." for a full disk, else "X: cannot write (reason)"
 =========================  ==================================================================
@@ -30,6 +33,7 @@ from __future__ import annotations
 
 import errno
 import os
+import shutil
 import stat
 import tempfile
 from collections.abc import Iterator
@@ -38,7 +42,15 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["atomic_write", "check_output", "check_output_dir", "output_dir", "write_error", "write_text"]
+__all__ = [
+    "atomic_write",
+    "check_output",
+    "check_output_dir",
+    "output_dir",
+    "staged_output_dir",
+    "write_error",
+    "write_text",
+]
 
 #: errno values that mean the disk (or the user's quota) is full.
 _FULL = {errno.ENOSPC, errno.EDQUOT}
@@ -133,6 +145,34 @@ def output_dir(path: str | Path) -> Iterator[Path]:
             with suppress(OSError):
                 d.rmdir()
         raise
+
+
+@contextmanager
+def staged_output_dir(path: str | Path) -> Iterator[Path]:
+    """A set of files written whole or not at all: yield a hidden staging directory
+    inside directory ``path`` (created as by :func:`output_dir`) for the block to write
+    every file into; when the block ends they are renamed into ``path`` together
+    (``os.replace``, no data copied, so a full disk cannot strike then). If the block
+    raises (a full disk at the third figure), the staging directory and everything in
+    it are removed, and so is ``path`` if this created it: nothing of the set is left."""
+    with output_dir(path) as out:
+        try:
+            stage = Path(tempfile.mkdtemp(dir=out, prefix=".staging.", suffix=".tmp"))
+        except OSError as e:
+            raise write_error(out, e) from None
+        try:
+            yield stage
+            for f in sorted(stage.iterdir()):
+                os.replace(f, out / f.name)
+            stage.rmdir()
+            with suppress(OSError):
+                _fsync(out, directory=True)
+        except OSError as e:
+            shutil.rmtree(stage, ignore_errors=True)
+            raise write_error(out, e) from None
+        except BaseException:
+            shutil.rmtree(stage, ignore_errors=True)
+            raise
 
 
 def _fsync(path: str | Path, directory: bool = False) -> None:

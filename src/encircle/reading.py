@@ -14,6 +14,7 @@ inflates to gigabytes. Every read here
 
 - :func:`read_bytes`, :func:`read_text`: a whole file, capped.
 - :func:`check_regular`: the checks alone, for a file another library opens (SQLite).
+- :func:`open_regular`: the file opened after the checks, for a reader that streams.
 - :func:`open_zip`: a zip archive read through :func:`read_bytes`, its members' count
   and declared sizes checked before anything is decompressed; :func:`read_member`
   reads one member, capped again while inflating.
@@ -30,7 +31,7 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["check_regular", "open_zip", "read_bytes", "read_member", "read_text"]
+__all__ = ["check_regular", "open_regular", "open_zip", "read_bytes", "read_member", "read_text"]
 
 _KINDS = (
     (stat.S_ISDIR, "a directory"),
@@ -78,6 +79,27 @@ def check_regular(path: str | Path, *, what: str, max_bytes: int) -> os.stat_res
     return st
 
 
+def open_regular(path: str | Path, *, what: str, max_bytes: int) -> io.BufferedReader:
+    """The regular file ``path`` of at most ``max_bytes`` bytes opened for reading
+    (binary): checked with ``os.stat``, opened with ``O_NONBLOCK`` and checked again with
+    ``os.fstat`` on the descriptor; an InputError naming it otherwise (as :func:`read_bytes`)."""
+    check_regular(path, what=what, max_bytes=max_bytes)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as e:
+        raise _refuse(path, what, e.strerror or type(e).__name__) from None
+    try:
+        st = os.fstat(fd)
+        kind = _kind(st.st_mode)
+        if kind is not None:  # replaced between the stat and the open
+            raise _refuse(path, what, f"{kind}, not a regular file")
+        _check_size(path, what, st.st_size, max_bytes)
+    except BaseException:
+        os.close(fd)
+        raise
+    return open(fd, "rb")
+
+
 def read_bytes(path: str | Path, *, what: str, max_bytes: int) -> bytes:
     """The bytes of the regular file ``path``, at most ``max_bytes`` of them.
 
@@ -93,28 +115,18 @@ def read_bytes(path: str | Path, *, what: str, max_bytes: int) -> bytes:
         Naming ``path``: no such file, not a regular file (a FIFO, a device, a
         directory), too large, or unreadable.
     """
-    check_regular(path, what=what, max_bytes=max_bytes)
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
-    except OSError as e:
-        raise _refuse(path, what, e.strerror or type(e).__name__) from None
-    try:
-        st = os.fstat(fd)
-        kind = _kind(st.st_mode)
-        if kind is not None:  # replaced between the stat and the open
-            raise _refuse(path, what, f"{kind}, not a regular file")
-        _check_size(path, what, st.st_size, max_bytes)
+    with open_regular(path, what=what, max_bytes=max_bytes) as f:
+        fd = f.fileno()
         chunks, left = [], max_bytes + 1
-        while left > 0:
-            chunk = os.read(fd, min(left, 1 << 20))
-            if not chunk:
-                break
-            chunks.append(chunk)
-            left -= len(chunk)
-    except OSError as e:
-        raise _refuse(path, what, e.strerror or type(e).__name__) from None
-    finally:
-        os.close(fd)
+        try:
+            while left > 0:
+                chunk = os.read(fd, min(left, 1 << 20))
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                left -= len(chunk)
+        except OSError as e:
+            raise _refuse(path, what, e.strerror or type(e).__name__) from None
     data = b"".join(chunks)
     if len(data) > max_bytes:
         raise InputError(f"{path}: the {what} holds more than the limit of {max_bytes:,} bytes")
@@ -128,14 +140,28 @@ def read_text(path: str | Path, *, what: str, max_bytes: int) -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:
-        raise InputError(f"{path}: the {what} is not UTF-8 text (byte {e.start:,}: {e.reason})") from None
+        raise _refuse(path, what, f"not UTF-8 text: byte {e.start:,}, {e.reason}") from None
+
+
+class _OwnedZip(zipfile.ZipFile):
+    """A ZipFile that closes the file it was given when it closes."""
+
+    def __init__(self, f: io.BufferedReader):
+        self._owned = f
+        super().__init__(f)
+
+    def close(self) -> None:
+        try:
+            super().close()
+        finally:
+            self._owned.close()
 
 
 def open_zip(
     path: str | Path, *, what: str, max_bytes: int, max_members: int, max_inflated: int
 ) -> zipfile.ZipFile:
-    """The zip archive ``path`` (read whole through :func:`read_bytes`, at most
-    ``max_bytes``), its members checked before any is decompressed: at most
+    """The zip archive ``path`` (a regular file of at most ``max_bytes``, opened by
+    :func:`open_regular`), its members checked before any is decompressed: at most
     ``max_members`` of them, declaring at most ``max_inflated`` bytes decompressed in
     all. A member's declared size is also the most :func:`read_member` inflates.
 
@@ -145,12 +171,16 @@ def open_zip(
         Naming ``path``: unreadable (as :func:`read_bytes`), not a zip archive, too
         many members or too many bytes declared.
     """
-    data = read_bytes(path, what=what, max_bytes=max_bytes)
+    f = open_regular(path, what=what, max_bytes=max_bytes)
     try:
-        archive = zipfile.ZipFile(io.BytesIO(data))
+        archive: zipfile.ZipFile = _OwnedZip(f)
         infos = archive.infolist()
     except _DAMAGED as e:
+        f.close()
         raise InputError(f"{path}: the {what} is not a readable zip archive ({e})") from None
+    except BaseException:
+        f.close()
+        raise
     if len(infos) > max_members:
         archive.close()
         raise InputError(f"{path}: the {what} holds {len(infos):,} members, more than the limit of {max_members:,}")

@@ -36,8 +36,13 @@ import yaml
 from .errors import InputError, suggest
 
 __all__ = [
+    "MAX_DEPTH",
+    "MAX_INTEGER",
+    "MAX_VALUES",
     "DuplicateKeyError",
     "StrictLoader",
+    "TooLargeError",
+    "check_bounded",
     "check_keys",
     "choice",
     "number",
@@ -61,14 +66,20 @@ def number(
     at_least: float | None = None,
     at_most: float | None = None,
     below: float | None = None,
+    within: float | None = None,
     text: bool = False,
 ) -> Any:
     """``value`` as a float (an int with ``integer``), or an InputError naming ``where``.
 
     Booleans are not numbers, NaN and infinity are rejected, and an integer must be
     integral (``3.0`` gives 3). Bounds: ``positive`` (> 0), ``non_negative`` (≥ 0),
-    ``at_least`` (≥), ``at_most`` (≤), ``below`` (<). ``text`` also reads numbers
-    written as text (``"1.5"``).
+    ``at_least`` (≥), ``at_most`` (≤), ``below`` (<), ``within`` (absolute value ≤).
+    ``text`` also reads numbers written as text (``"1.5"``).
+
+    Every value has a range even without bounds: an integer fits 64 bits
+    (|n| ≤ :data:`MAX_INTEGER`, what SQLite and numpy store), a float fits a double, so
+    an integer literal past float range (``dt: 1000…0`` of 400 digits) is refused by
+    name like ``1e400``.
 
     >>> number(3, "dt")
     3.0
@@ -80,12 +91,22 @@ def number(
     Traceback (most recent call last):
     ...
     encircle.errors.InputError: delay: expected a non-negative integer, got 1.5
+    >>> number(10**400, "dt")
+    Traceback (most recent call last):
+    ...
+    encircle.errors.InputError: dt: out of range (an integer of 401 digits)
     """
     x = value
     if text and isinstance(x, str):
         with contextlib.suppress(ValueError):
             x = float(x)
     is_number = isinstance(x, numbers.Real) and not isinstance(x, bool)
+    if is_number and isinstance(x, numbers.Integral) and not -MAX_INTEGER <= x <= MAX_INTEGER:
+        digits = len(str(abs(int(x))))
+        raise InputError(f"{where}: out of range (an integer of {digits:,} digits)")
+    if within is not None:
+        at_least = -within if at_least is None else max(at_least, -within)
+        at_most = within if at_most is None else min(at_most, within)
     if integer:
         low, high = _integer_range(positive, non_negative, at_least, at_most, below)
         if (
@@ -95,17 +116,19 @@ def number(
             or (low is not None and x < low)
             or (high is not None and x > high)
         ):
-            raise InputError(f"{where}: expected {_integer_kind(low, high)}, got {value!r}")
+            raise InputError(f"{where}: expected {_integer_kind(low, high)}, got {_shown(value)}")
         return int(x)
     if not is_number:
-        raise InputError(f"{where}: expected a number, got {value!r}")
+        raise InputError(f"{where}: expected a number, got {_shown(value)}")
     x = float(x)
     if not math.isfinite(x):
-        raise InputError(f"{where}: must be finite, got {value!r}")
+        raise InputError(f"{where}: must be finite, got {_shown(value)}")
     if positive and not x > 0:
         rule = "positive"
     elif non_negative and not x >= 0:
         rule = "non-negative"
+    elif within is not None and not abs(x) <= within:
+        raise InputError(f"{where}: out of range (at most {within:g} in absolute value), got {_shown(value)}")
     elif at_least is not None and not x >= at_least:
         rule = f"at least {at_least:g}"
     elif at_most is not None and not x <= at_most:
@@ -114,7 +137,17 @@ def number(
         rule = f"below {below:g}"
     else:
         return x
-    raise InputError(f"{where}: must be {rule}, got {value!r}")
+    raise InputError(f"{where}: must be {rule}, got {_shown(value)}")
+
+
+#: The largest integer magnitude :func:`number` accepts (64-bit signed: SQLite, numpy).
+MAX_INTEGER = 2**63 - 1
+
+
+def _shown(value: Any) -> str:
+    """``repr(value)``, cut for a long value (a 400-digit integer, a huge list)."""
+    text = repr(value) if not isinstance(value, (list, dict, tuple)) or len(value) < 20 else type(value).__name__
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _integer_range(positive, non_negative, at_least, at_most, below) -> tuple[int | None, int | None]:
@@ -195,8 +228,51 @@ class DuplicateKeyError(ValueError):
         super().__init__(f"duplicate key {key!r}" + (f" (line {line})" if line else ""))
 
 
+#: The most values (mappings, lists and scalars, aliases counted as often as they are
+#: used) one file or one command-line value may hold. A scenario of a thousand
+#: ten-vertex obstacles holds about 31,000.
+MAX_VALUES = 100_000
+#: The deepest nesting of mappings and lists a file or a command-line value may have.
+MAX_DEPTH = 64
+
+
+class TooLargeError(ValueError):
+    """Data past :data:`MAX_VALUES` values or :data:`MAX_DEPTH` levels (the message says which)."""
+
+
+def too_many_values() -> TooLargeError:
+    return TooLargeError(f"more than {MAX_VALUES:,} values (YAML aliases expand to every use)")
+
+
+def too_deep() -> TooLargeError:
+    return TooLargeError(f"nested more than {MAX_DEPTH} levels deep")
+
+
 class StrictLoader(yaml.SafeLoader):
-    """yaml.SafeLoader refusing duplicate keys and reading ``1e-3`` as a float."""
+    """yaml.SafeLoader refusing duplicate keys and reading ``1e-3`` as a float.
+
+    The document is bounded while it is composed, before anything is built: past
+    :data:`MAX_VALUES` nodes or :data:`MAX_DEPTH` levels it stops with
+    :class:`TooLargeError` (a 2 MB file of a million values is refused after reading
+    the first hundred thousand; aliases are counted once here and by use in
+    :func:`check_bounded`)."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._nodes = 0
+        self._depth = 0
+
+    def compose_node(self, parent, index):
+        self._nodes += 1
+        if self._nodes > MAX_VALUES:
+            raise too_many_values()
+        self._depth += 1
+        if self._depth > MAX_DEPTH:
+            raise too_deep()
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
@@ -224,6 +300,24 @@ StrictLoader.add_implicit_resolver(
 )
 
 
+def check_bounded(data: Any) -> None:
+    """:class:`TooLargeError` unless ``data`` holds at most MAX_VALUES values, MAX_DEPTH
+    deep; the walk stops at the first excess, so an alias bomb costs no more than the limit."""
+    stack = [(data, 1)]
+    count = 0
+    while stack:
+        value, depth = stack.pop()
+        count += 1
+        if count > MAX_VALUES:
+            raise too_many_values()
+        if depth > MAX_DEPTH:
+            raise too_deep()
+        if isinstance(value, dict):
+            stack.extend((v, depth + 1) for v in value.values())
+        elif isinstance(value, list):
+            stack.extend((v, depth + 1) for v in value)
+
+
 def read_value(text: str) -> Any:
     """One command-line value read as files are (:class:`StrictLoader`: ``3``, ``0.5``,
     ``1e-3``, ``true``, ``[1, 2]``, ``null``); text that is no YAML, the text itself.
@@ -232,11 +326,15 @@ def read_value(text: str) -> Any:
     (16, 0.001, 'osqp', [1, 2])
     """
     try:
-        return yaml.load(text, Loader=StrictLoader)
+        value = yaml.load(text, Loader=StrictLoader)
+        check_bounded(value)
     except DuplicateKeyError as e:
-        raise InputError(f"{text!r}: {e}") from None
+        raise InputError(f"{_shown(text)}: {e}") from None
+    except TooLargeError as e:
+        raise InputError(str(e)) from None
     except yaml.YAMLError:
         return text.strip()
+    return value
 
 
 def parse_items(items: Iterable[str], option: str, form: str = "KEY=VALUE") -> dict[str, Any]:
@@ -253,7 +351,10 @@ def parse_items(items: Iterable[str], option: str, form: str = "KEY=VALUE") -> d
         key = key.strip()
         if not sep or not key:
             raise InputError(f"{option}: expected {form}, got {item!r}")
-        out[key] = read_value(text)
+        try:
+            out[key] = read_value(text)
+        except InputError as e:
+            raise InputError(f"{option} {key}: {e}") from None
     return out
 
 

@@ -55,7 +55,8 @@ def _progress_bar(console):
     "--insecure", is_flag=True, help="allow tcp:// to another machine (unauthenticated: only on a network you trust)"
 )
 @click.option(
-    "--connect-timeout", default=10.0, show_default=True, type=float, help="seconds to wait for the scheduler"
+    "--connect-timeout", default=10.0, show_default=True, type=float,
+    help="seconds to wait for the scheduler (at most 3600)"
 )
 @click.option("--retry-failed", is_flag=True, help="also rerun trials stored as failed")
 @click.option(
@@ -83,7 +84,7 @@ def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, ins
 
     from ..errors import InputError
     from ..experiments.spec import load_experiment
-    from ..experiments.sweep import TLSFiles, check_scheduler, run_sweep
+    from ..experiments.sweep import TLSFiles, check_connect_timeout, check_scheduler, run_sweep
     from ..text import markup, printable
 
     tls = None
@@ -91,7 +92,8 @@ def command(experiment, db, jobs, scheduler, tls_ca_file, tls_cert, tls_key, ins
         if not (scheduler and tls_ca_file and tls_cert):
             raise InputError("--tls-ca-file and --tls-cert (with --tls-key) go together, with --scheduler tls://...")
         tls = TLSFiles(tls_ca_file, tls_cert, tls_key)
-    if scheduler:
+    connect_timeout = check_connect_timeout(connect_timeout, "--connect-timeout")
+    if scheduler is not None:  # '' too: refused by name, not run here
         check_scheduler(scheduler, insecure, tls)  # before the experiment is read or the database made
     exp = load_experiment(experiment)
     name = markup(exp.name)

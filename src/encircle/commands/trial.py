@@ -47,9 +47,11 @@ def strategy_name(side: Side, name: str | None, option: str, scenario_file=None,
     unknown name is an InputError naming ``option`` (or the file's key)."""
     from ..strategies.base import strategy_names
 
+    if name is not None and not name.strip():
+        raise InputError(f"{option}: expected the name of a {side} strategy, got {name!r}")
     key = "pursuers" if side == "pursuer" else "evader"
     own = getattr(scenario_file, key).strategy if scenario_file is not None else None
-    chosen = name or own or DEFAULT_STRATEGIES[side]
+    chosen = name if name is not None else own or DEFAULT_STRATEGIES[side]
     if chosen not in strategy_names(side):
         where = option if name else f"{Path(spec).name}: {key}.strategy"
         raise InputError(f"{where}: unknown {side} strategy {chosen!r}{suggest(chosen, strategy_names(side))}")

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from ..outputs import atomic_write, check_output_dir, output_dir
+from ..outputs import atomic_write, check_output_dir, staged_output_dir
 from .store import BOOL_COLUMNS, reading
 
 __all__ = ["export_parquet", "flat_param_columns", "load_frame"]
@@ -93,9 +93,9 @@ def export_parquet(db: str | Path, out_dir: str | Path) -> list[Path]:
         cols = {k: _array(v, types.get(k)) for k, v in cols.items()}
         trials = pa.table(cols | {k: _array(v) for k, v in flat_param_columns(rows).items()})
         experiments = _table(store.conn.execute("SELECT * FROM experiments ORDER BY first_run_at"))
-    paths = [out / "trials.parquet", out / "experiments.parquet"]
-    with output_dir(out):
-        for table, path in zip((trials, experiments), paths):
-            with atomic_write(path) as tmp:
+    names = ["trials.parquet", "experiments.parquet"]
+    with staged_output_dir(out) as stage:  # both files or neither
+        for table, name in zip((trials, experiments), names):
+            with atomic_write(stage / name) as tmp:
                 pq.write_table(table, tmp)
-    return paths
+    return [out / name for name in names]

@@ -30,7 +30,7 @@ import numpy as np
 
 from ..core import DEFAULT_EVADER, DEFAULT_PURSUERS
 from ..errors import InputError
-from ..outputs import check_output_dir, output_dir, write_text
+from ..outputs import check_output_dir, staged_output_dir, write_text
 from ..text import markdown_cell, output_json
 from .stats import paired_ratio, wilson_interval
 from .store import ResultStore, reading
@@ -396,12 +396,12 @@ def write_report(db: str | Path, out_dir: str | Path, fmt: str = "png", referenc
         raise InputError(f"{db}: {e}") from None
     plots = {"fig4b": plot_fig4b, "fig5": plot_fig5, "fig6": plot_fig6, "evaders": plot_evader_matrix}
     written = []
-    with output_dir(out):
+    with staged_output_dir(out) as stage:  # a full disk leaves no part of the report
         for name, table in tables.items():
             if table:
-                written.append(save(plots[name](table), out / f"{name}.{fmt}"))
-        written += _write_markdown(db, out, fmt, tables, overview)
-    return written
+                written.append(save(plots[name](table), stage / f"{name}.{fmt}"))
+        written += _write_markdown(db, stage, fmt, tables, overview)
+    return [out / p.name for p in written]
 
 
 def _write_markdown(db, out: Path, fmt: str, tables: dict[str, list], overview: str) -> list[Path]:

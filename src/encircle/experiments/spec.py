@@ -221,8 +221,9 @@ def _seeds(v: Any, where: str) -> tuple[int, ...]:
     else:
         raise InputError(f"{where}: expected a count, a list or a range of seeds, got {v!r}")
     for s in seeds:
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+        if isinstance(s, float) or not isinstance(s, int) or isinstance(s, bool):
             raise InputError(f"{where}: seeds must be non-negative integers, got {s!r}")
+        number(s, where, integer=True, non_negative=True)
     return tuple(seeds)
 
 
@@ -340,7 +341,7 @@ def load_experiment(path: str | Path, check: bool = True) -> Experiment:
     from ..world.loader import read_mapping
 
     path = Path(path)
-    exp = experiment_from_dict(read_mapping(path), source=path.name, base=path.parent)
+    exp = experiment_from_dict(read_mapping(path, "experiment file"), source=path.name, base=path.parent)
     if check:
         check_names(exp)
     return exp

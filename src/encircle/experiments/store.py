@@ -40,6 +40,7 @@ from typing import Any
 
 from ..errors import InputError
 from ..metrics import Metrics
+from ..reading import open_regular
 from .trials import TrialSpec
 
 __all__ = [
@@ -137,23 +138,30 @@ class ResultStore:
     def __init__(self, path: str | Path, readonly: bool = False):
         self.path = Path(path)
         self.readonly = readonly
-        if readonly and not self.path.is_file():
-            raise InputError(f"{self.path}: no such database" if not self.path.exists()
-                             else f"{self.path}: not a database file")
+        if readonly and not self.path.exists():
+            raise InputError(f"{self.path}: no such database")
+        existing = check_database(self.path) if readonly or self.path.exists() else False
         try:
             if readonly:
                 self.conn = sqlite3.connect(_readonly_uri(self.path), uri=True, timeout=30.0, isolation_level=None)
             else:
                 self.conn = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
             self.conn.execute("PRAGMA busy_timeout = 30000")
+            if existing and (readonly or self.conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0]):
+                _check_schema(self.conn, self.path)  # a sweep adds nothing to another program's database
             if not readonly:
                 self.conn.execute("PRAGMA journal_mode = WAL")
                 self.conn.execute("PRAGMA synchronous = NORMAL")
                 self._create()
             info = self.conn.execute("PRAGMA table_info(trials)").fetchall()
-            if readonly:
-                _check_schema(self.conn, self.path)
+        except InputError:
+            self.conn.close()
+            raise
         except (sqlite3.DatabaseError, UnicodeDecodeError) as e:
+            if hasattr(self, "conn"):
+                self.conn.close()
+            if isinstance(e, sqlite3.Error) and disk_full(e):
+                raise InputError(f"no space left writing {self.path}; free some space and rerun") from None
             raise InputError(f"{self.path}: not a results database ({e})") from None
         #: Column names of the trials table, in order, and their declared SQLite types.
         self.column_types: dict[str, str] = {r[1]: (r[2].split() or ["TEXT"])[0] for r in info}
@@ -337,6 +345,44 @@ class ResultStore:
 
 
 # --- reading a database anyone may have written -----------------------------------------
+
+
+#: The largest results database opened [bytes] (a million trials take about 2 GB).
+MAX_DATABASE_BYTES = 64 * 2**30
+_SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def check_database(path: Path) -> bool:
+    """Whether ``path`` holds a database (False: an empty file, which SQLite treats as a
+    new one). It must be a regular file of at most :data:`MAX_DATABASE_BYTES`
+    (:func:`encircle.reading.check_regular`) that starts with SQLite's header and is a
+    whole number of its pages; an InputError naming it otherwise."""
+    with open_regular(path, what="results database", max_bytes=MAX_DATABASE_BYTES) as f:
+        size = os.fstat(f.fileno()).st_size
+        header = f.read(100)
+    if size == 0:
+        return False
+    if len(header) < 100 or not header.startswith(_SQLITE_MAGIC):
+        raise InputError(f"{path}: not a results database (not an SQLite file)")
+    page = int.from_bytes(header[16:18], "big")
+    page = 65536 if page == 1 else page
+    if page < 512 or page & (page - 1) or size % page:
+        raise InputError(f"{path}: damaged results database (its size, {size:,} bytes, is not a whole number of "
+                         f"{page:,}-byte pages)")
+    return True
+
+
+def disk_full(e: sqlite3.Error) -> bool:
+    """Whether SQLite's error ``e`` says the disk (or the quota) is full."""
+    return getattr(e, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL or "disk is full" in str(e)
+
+
+def damaged(path: str | Path, e: sqlite3.Error) -> InputError | None:
+    """The one-line error for SQLite's "database disk image is malformed" or "file is
+    not a database" met while using ``path``; None for any other error."""
+    if getattr(e, "sqlite_errorcode", None) in (sqlite3.SQLITE_CORRUPT, sqlite3.SQLITE_NOTADB):
+        return InputError(f"{path}: damaged results database ({e})")
+    return None
 
 
 def _readonly_uri(path: Path) -> str:

@@ -58,12 +58,13 @@ from ..outputs import check_output
 from ..settings import number
 from .batched import check_engine, run_batched
 from .spec import Experiment
-from .store import ResultStore
+from .store import ResultStore, damaged, disk_full
 from .trials import TrialSpec, run_trial
 
 __all__ = [
     "SweepSummary",
     "TLSFiles",
+    "check_connect_timeout",
     "check_scheduler",
     "execute",
     "iter_batched",
@@ -76,6 +77,8 @@ __all__ = [
 
 #: A trial running when its pool's workers died this many times is stored as failed.
 MAX_WORKER_DEATHS = 3
+#: The longest ``connect_timeout`` [s] (``--connect-timeout``): an hour.
+MAX_CONNECT_TIMEOUT = 3600.0
 
 Outcome = dict[str, Any]
 
@@ -302,6 +305,12 @@ def check_scheduler(address: str, insecure: bool = False, tls: TLSFiles | None =
     return address.strip()
 
 
+def check_connect_timeout(seconds: Any, where: str = "connect_timeout") -> float:
+    """``seconds`` [s] if it is a positive number of at most :data:`MAX_CONNECT_TIMEOUT`,
+    else an InputError naming ``where``."""
+    return number(seconds, where, positive=True, at_most=MAX_CONNECT_TIMEOUT)
+
+
 def _loopback(host: str) -> bool:
     if host.lower() == "localhost":
         return True
@@ -317,6 +326,23 @@ def _tls_configured() -> bool:
     except ImportError:
         return False
     return bool(dask.config.get("distributed.comm.tls.ca-file", None))
+
+
+def _drop_quietly(e: BaseException) -> None:
+    """Free what exception ``e`` holds (a half-made Dask client, whose ``__del__`` times
+    out closing a connection that never opened) without that noise on stderr."""
+    import gc
+    import sys
+
+    hook = sys.unraisablehook
+    sys.unraisablehook = lambda unraisable: None
+    try:
+        while e is not None:
+            e.__traceback__ = None
+            e = e.__context__ or e.__cause__  # type: ignore[assignment]
+        gc.collect()
+    finally:
+        sys.unraisablehook = hook
 
 
 def iter_dask(
@@ -340,8 +366,10 @@ def iter_dask(
         )
     try:
         client = Client(scheduler, timeout=f"{connect_timeout}s", set_as_default=False, **kwargs)
-    except (OSError, TimeoutError, ValueError, TypeError) as e:
-        raise InputError(f"scheduler {scheduler}: cannot connect ({e})") from None
+    except Exception as e:
+        error = InputError(f"scheduler {scheduler}: cannot connect ({type(e).__name__}: {str(e)[:200]})")
+        _drop_quietly(e)
+        raise error from None
     try:
         threads = sum(client.nthreads().values()) or 1
         window = max(32, 4 * threads)
@@ -437,11 +465,11 @@ def run_sweep(
     """
     jobs = number(jobs, "jobs", integer=True, positive=True)
     check_engine(engine)
-    if scheduler and engine == "batch":
+    if scheduler is not None and engine == "batch":
         raise InputError("engine batch: the batched engine runs in this process, not with a scheduler")
-    if scheduler:
+    if scheduler is not None:
         scheduler = check_scheduler(scheduler, insecure, tls)
-        connect_timeout = number(connect_timeout, "connect_timeout", positive=True)
+    connect_timeout = check_connect_timeout(connect_timeout)
     t0 = time.perf_counter()
     specs = experiment.trials()
     check_output(db, None, "results database")
@@ -454,9 +482,11 @@ def run_sweep(
         if new_db:
             _remove_if_empty(Path(db))
         if (isinstance(e, OSError) and e.errno in (errno.ENOSPC, errno.EDQUOT)) or (
-            isinstance(e, sqlite3.OperationalError) and "disk is full" in str(e)
+            isinstance(e, sqlite3.Error) and disk_full(e)
         ):
             raise InputError(f"no space left writing {db}; the database is consistent, rerun to resume") from None
+        if isinstance(e, sqlite3.Error) and (error := damaged(db, e)) is not None:
+            raise error from None
         raise
 
 
@@ -468,12 +498,15 @@ def _remove_if_empty(db: Path) -> None:
     try:
         conn = sqlite3.connect(str(db))
         try:
-            if conn.execute("SELECT COUNT(*) FROM trials").fetchone()[0]:
+            tables = conn.execute("SELECT COUNT(*) FROM sqlite_master WHERE name = 'trials'").fetchone()[0]
+            if tables and conn.execute("SELECT COUNT(*) FROM trials").fetchone()[0]:
                 return
         finally:
             conn.close()
-    except sqlite3.Error:
-        return
+    except sqlite3.Error:  # unreadable: removed only when it holds nothing at all
+        with contextlib.suppress(OSError):
+            if db.stat().st_size:
+                return
     for suffix in ("", "-wal", "-shm"):
         with contextlib.suppress(OSError):
             os.unlink(f"{db}{suffix}")

@@ -368,6 +368,8 @@ class World:
             make_mover(sc.dynamics, planned.evader, self.scene, sc.dt),
         )
         self.max_steps = sc.max_steps if max_time is None else steps_for(max_time, sc.dt)
+        if u is not None:
+            u.check_trial(self.max_steps)
         self._events = (sc.capture_radius**2, _NO_WINDOW if sc.escape is None else sc.escape.as_array())
         #: Several evaders: each one's status (IN_GAME, CAPTURED, ESCAPED) and the disc it
         #: is kept clear by (its planner radius, :func:`held_radius` once out of the game).

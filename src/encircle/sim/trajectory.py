@@ -26,6 +26,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..outputs import atomic_write, check_output
+from ..reading import open_zip
 from ..world.loader import parse_mapping
 from ..world.scenario import Scenario, scenario_from_dict
 
@@ -155,25 +156,13 @@ def read_npz(path: str | Path) -> dict[str, np.ndarray]:
     """The arrays of ``.npz`` file ``path`` by name, checked as the module docstring says
     before any is decompressed (no pickled objects); an InputError naming the file and
     the problem otherwise."""
-    try:
-        zf = zipfile.ZipFile(path)
-    except FileNotFoundError:
-        raise InputError(f"{path}: not a readable trajectory file (no such file)") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: not a readable trajectory file (a directory)") from None
-    except _DAMAGED as e:
-        raise InputError(f"{path}: not a readable trajectory file (.npz: {e})") from None
+    zf = open_zip(
+        path, what="trajectory file", max_bytes=MAX_NPZ_BYTES, max_members=MAX_NPZ_MEMBERS, max_inflated=MAX_NPZ_BYTES
+    )
     with zf:
         infos = zf.infolist()
         if not infos:
             raise InputError(f"{path}: not a trajectory file (an empty archive)")
-        if len(infos) > MAX_NPZ_MEMBERS:
-            raise InputError(f"{path}: holds {len(infos):,} arrays, more than {MAX_NPZ_MEMBERS:,}")
-        total = sum(i.file_size for i in infos)
-        if total > MAX_NPZ_BYTES:
-            raise InputError(
-                f"{path}: its arrays declare {total:,} bytes decompressed, more than the limit of {MAX_NPZ_BYTES:,}"
-            )
         data: dict[str, np.ndarray] = {}
         for info in infos:
             name = info.filename

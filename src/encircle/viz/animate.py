@@ -17,6 +17,7 @@ import contextlib
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -31,6 +32,7 @@ __all__ = [
     "FrameRenderer",
     "SceneCanvas",
     "animate",
+    "animation_options",
     "check_animation_path",
     "default_fps",
     "ffmpeg_executable",
@@ -38,6 +40,14 @@ __all__ = [
 ]
 
 FORMATS = (".mp4", ".gif")
+#: Bounds of :func:`animate`'s options (``encircle animate``, ``run --animate``): the
+#: pixels per inch (600: a 3840-pixel-tall frame), the frames per second (a GIF frame
+#: lasts at most 655 s), every N-th sample, and the trail [s].
+MAX_DPI = 600
+MIN_DPI = 10
+MIN_FPS, MAX_FPS = 0.1, 240.0
+MAX_EVERY = 100_000
+MAX_TRAIL = 86_400.0
 
 
 def ffmpeg_executable() -> str | None:
@@ -71,8 +81,8 @@ def check_animation_path(path: str | Path) -> str:
 
 
 def default_fps(traj, every: int = 1) -> float:
-    """Real time (1 / (Δt · every)), capped at 30 frames per second."""
-    return float(min(30.0, 1.0 / (traj.scenario.dt * every)))
+    """Real time (1 / (Δt · every)), capped at 30 frames per second and at least :data:`MIN_FPS`."""
+    return float(max(MIN_FPS, min(30.0, 1.0 / (traj.scenario.dt * every))))
 
 
 class SceneCanvas:
@@ -307,6 +317,17 @@ class _Mp4Sink:
             raise InputError(f"{self.name}: ffmpeg failed: {err.splitlines()[-1] if err else 'unknown error'}")
 
 
+def animation_options(every: Any, fps: Any, dpi: Any, trail: Any) -> tuple[int, float | None, int, float]:
+    """:func:`animate`'s ``every``, ``fps`` (None: the default), ``dpi`` and ``trail``
+    checked against their bounds (``MAX_DPI``, ...); an InputError naming the first bad one."""
+    return (
+        number(every, "--every", integer=True, positive=True, at_most=MAX_EVERY),
+        None if fps is None else number(fps, "--fps", at_least=MIN_FPS, at_most=MAX_FPS),
+        number(dpi, "--dpi", integer=True, at_least=MIN_DPI, at_most=MAX_DPI),
+        number(trail, "--trail", non_negative=True, at_most=MAX_TRAIL),
+    )
+
+
 def animate(
     traj,
     path: str | Path,
@@ -328,8 +349,8 @@ def animate(
     """
     path = Path(path)
     suffix = check_animation_path(path)
-    every = number(every, "every", integer=True, positive=True)
-    fps = default_fps(traj, every) if fps is None else number(fps, "fps", positive=True)
+    every, fps, dpi, trail = animation_options(every, fps, dpi, trail)
+    fps = default_fps(traj, every) if fps is None else fps
     renderer = FrameRenderer(traj, metrics, size=size, dpi=dpi, trail=trail)
     samples = list(range(0, renderer.samples, every))
     if samples[-1] != renderer.samples - 1:

@@ -3,10 +3,11 @@
 Files are read strictly: a key given twice in one mapping is an error naming it (YAML
 and JSON would silently keep the last; TOML refuses it itself), and YAML numbers in
 exponent form without a dot or an exponent sign (``1e-3``, ``2E5``, which YAML 1.1
-leaves as text) read as numbers, as YAML 1.2 and JSON read them. A file's data is
-bounded before anything reads it: at most :data:`MAX_VALUES` values once YAML aliases are
-expanded (a 1 KB alias "bomb" expands to billions) and :data:`MAX_DEPTH` levels of
-nesting.
+leaves as text) read as numbers, as YAML 1.2 and JSON read them. A file is read only if
+it is a regular file of at most :data:`MAX_FILE_BYTES` (:mod:`encircle.reading`), and its
+data is bounded while it is parsed: at most :data:`MAX_VALUES` values once YAML aliases
+are expanded (a 1 KB alias "bomb" expands to billions) and :data:`MAX_DEPTH` levels of
+nesting (:class:`encircle.settings.StrictLoader` counts YAML nodes as it composes them).
 """
 
 from __future__ import annotations
@@ -19,17 +20,15 @@ from typing import Any
 import yaml
 
 from ..errors import InputError, unknown_name
-from ..settings import DuplicateKeyError, StrictLoader
+from ..reading import read_text
+from ..settings import MAX_DEPTH, MAX_VALUES, DuplicateKeyError, StrictLoader, TooLargeError, check_bounded
 from .builtin import BUILTIN_SCENARIOS, builtin_scenario
 from .scenario import Scenario, scenario_from_dict
 
-__all__ = ["MAX_DEPTH", "MAX_VALUES", "load_scenario", "parse_mapping", "read_mapping"]
+__all__ = ["MAX_DEPTH", "MAX_FILE_BYTES", "MAX_VALUES", "load_scenario", "parse_mapping", "read_mapping"]
 
-#: The most values (mappings, lists and scalars, aliases counted as often as they are
-#: used) a scenario or experiment file may hold.
-MAX_VALUES = 1_000_000
-#: The deepest nesting of mappings and lists a file may have.
-MAX_DEPTH = 64
+#: The largest scenario or experiment file read [bytes].
+MAX_FILE_BYTES = 4 * 2**20
 
 
 def _json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
@@ -41,14 +40,12 @@ def _json_object(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def read_mapping(path: str | Path) -> Any:
+def read_mapping(path: str | Path, what: str = "scenario file") -> Any:
     """Read a YAML (default), JSON or TOML file into Python data; InputError on failure
-    (a duplicate key too, named)."""
+    (a duplicate key too, named). The file is read through :func:`encircle.reading.read_text`
+    (a regular file of at most :data:`MAX_FILE_BYTES`); ``what`` names it in messages."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"{path}: cannot read ({e.strerror if isinstance(e, OSError) else e})") from None
+    text = read_text(path, what=what, max_bytes=MAX_FILE_BYTES)
     return parse_mapping(text, path.suffix, path)
 
 
@@ -63,33 +60,15 @@ def parse_mapping(text: str, suffix: str, where: str | Path) -> Any:
             data = json.loads(text, object_pairs_hook=_json_object)
         else:
             data = yaml.load(text, Loader=StrictLoader)  # a SafeLoader
-    except DuplicateKeyError as e:
+        check_bounded(data)
+    except (DuplicateKeyError, TooLargeError) as e:
         raise InputError(f"{path}: {e}") from None
     except RecursionError:
         raise InputError(f"{path}: nested more than {MAX_DEPTH} levels deep") from None
     except (yaml.YAMLError, json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
         first = str(e).strip().splitlines()
         raise InputError(f"{path}: malformed file ({' '.join(s.strip() for s in first[:3])})") from None
-    _check_bounded(data, path)
     return data
-
-
-def _check_bounded(data: Any, path: str | Path) -> None:
-    """InputError unless ``data`` holds at most MAX_VALUES values, MAX_DEPTH deep; the walk
-    stops at the first excess, so an alias bomb costs no more than the limit."""
-    stack = [(data, 1)]
-    count = 0
-    while stack:
-        value, depth = stack.pop()
-        count += 1
-        if count > MAX_VALUES:
-            raise InputError(f"{path}: more than {MAX_VALUES:,} values (YAML aliases expand to every use)")
-        if depth > MAX_DEPTH:
-            raise InputError(f"{path}: nested more than {MAX_DEPTH} levels deep")
-        if isinstance(value, dict):
-            stack.extend((v, depth + 1) for v in value.values())
-        elif isinstance(value, list):
-            stack.extend((v, depth + 1) for v in value)
 
 
 def load_scenario(spec: str | Path, seed: int = 0, **params: Any) -> Scenario:

@@ -26,6 +26,8 @@ from .uncertainty import LENGTHS, Uncertainty, needed_error_bound, uncertainty_f
 __all__ = [
     "DYNAMICS",
     "END_RULES",
+    "MAX_COORDINATE",
+    "MAX_OBSTACLE_VERTICES",
     "MAX_STEPS",
     "Box",
     "Scenario",
@@ -214,15 +216,26 @@ _PURSUERS = {"radius", "max_speed", "positions", "strategy", "params", *_LIMITS}
 _EVADER = {"radius", "max_speed", "position", "strategy", "params", *_LIMITS}
 
 
+#: The largest coordinate of a scene [m] (a million kilometres): squares of coordinates,
+#: areas and distances then stay far inside floating point.
+MAX_COORDINATE = 1e9
+#: The most vertices one obstacle may have, checked before its geometry is.
+MAX_OBSTACLE_VERTICES = 1_000
+
+
+def _coordinate(v: Any, where: str) -> float:
+    return number(v, where, within=MAX_COORDINATE)
+
+
 def _point(v: Any, where: str) -> np.ndarray:
     if not isinstance(v, (list, tuple)) or len(v) != 2:
         raise InputError(f"{where}: expected [x, y], got {v!r}")
-    return np.array([number(v[0], f"{where}[0]"), number(v[1], f"{where}[1]")])
+    return np.array([_coordinate(v[0], f"{where}[0]"), _coordinate(v[1], f"{where}[1]")])
 
 
 def _box(d: Any, where: str) -> Box:
     d = check_keys(d, where, set(_BOX), _BOX)
-    b = Box(*(number(d[k], f"{where}.{k}") for k in _BOX))
+    b = Box(*(_coordinate(d[k], f"{where}.{k}") for k in _BOX))
     if not b.xmin < b.xmax:
         raise InputError(f"{where}: xmin ({b.xmin}) must be below xmax ({b.xmax})")
     if not b.ymin < b.ymax:
@@ -333,6 +346,8 @@ def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
         where = f"obstacles[{o}]"
         if not isinstance(poly, (list, tuple)):
             raise InputError(f"{where}: expected a list of [x, y] vertices")
+        if len(poly) > MAX_OBSTACLE_VERTICES:
+            raise InputError(f"{where}: {len(poly):,} vertices, more than {MAX_OBSTACLE_VERTICES:,}")
         pts = [_point(v, f"{where}[{j}]") for j, v in enumerate(poly)]
         try:
             obstacles.append(as_convex_polygon(np.array(pts).reshape(-1, 2), where))

@@ -36,6 +36,7 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from ..errors import InputError
 from ..settings import number, settings_from_dict
 
 __all__ = ["LENGTHS", "Uncertainty", "needed_error_bound", "uncertainty_from_dict"]
@@ -68,6 +69,15 @@ class Uncertainty:
                 checked[name] = number(getattr(self, name), name, non_negative=True)
         for name, value in checked.items():
             object.__setattr__(self, name, value)
+
+    def check_trial(self, steps: int) -> None:
+        """InputError unless a trial of ``steps`` steps outlasts the ``delay``: with a delay
+        of ``steps`` or more every robot would see only the start positions."""
+        if self.delay >= steps:
+            raise InputError(
+                f"uncertainty.delay: {self.delay:,} steps is not shorter than the trial ({steps:,} steps); "
+                "every observation would be the start positions"
+            )
 
     @property
     def active(self) -> bool:
