@@ -14,6 +14,15 @@ experiment      ``encircle sweep FILE``: load it, list its trials, run the first
                 (cut to a few steps)
 npz             ``encircle replay`` / ``animate``: load, the replay page, one frame
 sqlite          ``encircle report`` / ``export``: both, into a fresh directory
+metadata        a policy's metadata ``.json`` (``--evader policy``): read and checked
+mixed           ``encircle sweep FILE`` of an experiment whose groups mix valid and
+                mutated trials: load it, run the first trial of every group (cut)
+options         the command line's own numbers and names: ``run`` (``--seed``,
+                ``--max-time``, ``--param``, ``--uncertainty``, ``--sensing``,
+                ``--evader``) and ``animate`` (``--every``, ``--fps``, ``--dpi``,
+                ``--trail``) with hostile values, through the CLI in this process
+special         what is no regular file (``/dev/zero``, ``/dev/urandom``, a FIFO, a
+                directory, a symlink to a device) given to every reader above
 ==============  ===================================================================
 
 and the outcome is classified: *clean* (an ``InputError`` of one line, or a valid
@@ -35,6 +44,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import functools
 import io
 import json
 import math
@@ -57,7 +67,7 @@ from hypothesis import strategies as st
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-CLASSES = ("clean", "traceback", "hung", "wrong", "partial output")
+CLASSES = ("clean", "traceback", "hung", "wrong", "partial output", "late refusal")
 
 #: Values a careless or hostile file may hold where a number or name is expected.
 NASTY: list[Any] = [
@@ -65,6 +75,8 @@ NASTY: list[Any] = [
     float("nan"), float("inf"), float("-inf"), True, False, None, "", "x", "results [/] final", "\x1b[31mred\x1b[0m",
     "<!--<script>", "</script><script>alert(1)</script>", "a | b", "${x}", "1e-3", "forest", "open", "fig5",
     [], [[]], [0], [1.0, 2.0], [[0, 0], [1, 0]], {}, {"a": 1}, "é\u202e", "x" * 2000,
+    10**400, -(10**400), 2**63, 2**63 - 1, 1e300, [[1e300, 1e300], [-1e300, 1e300], [0, -1e300]],
+    "/dev/zero", "/dev/urandom", ".", functools.reduce(lambda inner, _: [inner], range(200), []),
 ]
 
 # --------------------------------------------------------------------------- the seeds
@@ -129,6 +141,29 @@ def experiment_seeds() -> list[tuple[str, Any]]:
                    "pursuers": {"oa-ecbvc": {"shrink_gain": [1.0, 1.5]}}, "seeds": {"from": 0, "to": 1},
                    "dynamics": ["single"], "max_time": [1.0]}),
     ]
+
+
+def mixed_seeds() -> list[tuple[str, Any]]:
+    """Experiments of two groups: the first stays valid, mutations go to the second."""
+    return [
+        (".yaml", {"name": "mixed", "max_time": 0.3, "groups": [
+            {"scenarios": "open", "seeds": 1},
+            {"scenarios": {"fig5": {"obstacles": [0, 1]}}, "pursuers": ["oavc", "oa-ecbvc"], "seeds": [3]},
+        ]}),
+        (".yaml", {"name": "mixed", "scenarios": "open", "seeds": 1, "max_time": [0.3], "groups": [
+            {"pursuers": {"oa-ecbvc": {"shrink_gain": 1.5}}},
+            {"evaders": ["flee-nearest"], "dynamics": "unicycle", "seeds": {"from": 0, "to": 1}},
+        ]}),
+    ]
+
+
+def metadata_seeds() -> list[tuple[str, Any]]:
+    """Valid policy metadata (what ``write_metadata`` writes), with and without normalisation."""
+    env = {"normalize": True, "obstacle_slots": 2, "safe_actions": True, "max_time": 30.0}
+    norm = {"mean": [0.0] * 6, "var": [1.0] * 6, "epsilon": 1e-8, "clip": 10.0}
+    base = {"encircle_policy": 1, "algorithm": "PPO", "scenario": "open", "observation_size": 6, "env": env,
+            "observation_normalization": norm, "training": {"timesteps": 1000, "seed": 0}}
+    return [(".json", base), (".json", base | {"observation_normalization": None, "algorithm": "torchscript"})]
 
 
 def npz_seeds(workdir: Path) -> list[Path]:
@@ -283,6 +318,10 @@ class Partial(Exception):
     pass
 
 
+class Late(Exception):
+    """An experiment accepted whole whose trial then could not run (it should have been refused)."""
+
+
 def _alarm(signum, frame):
     raise Hung
 
@@ -397,6 +436,28 @@ def run_experiment(path: Path, out: Path) -> None:
         run_trial(dataclasses.replace(spec, max_time=0.3))
 
 
+def run_mixed(path: Path, out: Path) -> None:
+    """Load an experiment; run the first trial of every group (a trial that the loading
+    accepted and that cannot run is a late refusal, :class:`Late`)."""
+    from encircle.errors import InputError
+    from encircle.experiments.spec import load_experiment
+    from encircle.experiments.trials import run_trial
+
+    exp = load_experiment(path)
+    for group in exp.groups:
+        spec = group.trials()[0]
+        try:
+            run_trial(dataclasses.replace(spec, max_time=0.3))
+        except InputError as e:
+            raise Late(f"{group.where}: accepted, then the trial failed: {e}") from None
+
+
+def run_metadata(path: Path, out: Path) -> None:
+    from encircle.learned import read_metadata
+
+    read_metadata(path.with_suffix(".zip"))
+
+
 def run_npz(path: Path, out: Path) -> None:
     from encircle.metrics import compute_metrics
     from encircle.viz.animate import FrameRenderer
@@ -424,16 +485,68 @@ def run_sqlite(path: Path, out: Path) -> None:
         raise errors[0]
 
 
-RUNNERS = {"scenario": run_scenario, "experiment": run_experiment, "npz": run_npz, "sqlite": run_sqlite}
+def run_options(path: Path, out: Path) -> None:
+    """The command line of ``path`` (a JSON list of arguments) through the CLI in this
+    process: exit 0, or exit 2 with one ``error:`` line."""
+    from click.testing import CliRunner
+
+    from encircle.cli import cli
+
+    args = json.loads(path.read_text(encoding="utf-8"))
+    res = CliRunner().invoke(cli, [a.replace("{out}", str(out)) for a in args])
+    if res.exit_code not in (0, 2):
+        exc = res.exception
+        if exc is not None and not isinstance(exc, SystemExit):
+            raise exc
+        raise Wrong(f"exit status {res.exit_code}: {res.output[-200:]!r}")
+    if res.exit_code == 2:
+        lines = [x for x in res.output.strip().splitlines() if x.strip()]
+        if not lines or not lines[-1].startswith("error: ") or sum(x.startswith("error: ") for x in lines) != 1:
+            raise Wrong(f"exit 2 without one error line: {res.output[-300:]!r}")
+        if "Warning" in res.output:
+            raise Wrong(f"a raw warning: {res.output[-300:]!r}")
 
 
-def classify(kind: str, path: Path, timeout: float) -> tuple[str, str]:
-    """(class, detail) of feeding ``path`` to the ``kind`` runner."""
+#: Special files given to every reader (kind ``special``): what the path names, made in a directory.
+SPECIAL = ("/dev/zero", "/dev/urandom", "fifo", "directory", "symlink to /dev/zero", "/dev/null")
+
+
+SUFFIXES = {"scenario": ".yaml", "experiment": ".yaml", "npz": ".npz", "sqlite": ".sqlite", "metadata": ".json"}
+
+
+def make_special(how: str, where: Path, suffix: str) -> Path:
+    """The special file ``how`` as a reader is given it: the device itself, or a FIFO, a
+    directory or a symlink named with the reader's ``suffix`` (the metadata reader is
+    given the model beside a metadata file that is the special one)."""
+    if how.startswith("/dev/") and suffix != ".json":
+        return Path(how)
+    path = where / f"special{suffix}"
+    if how.startswith("/dev/"):
+        path.symlink_to(how)
+        return path
+    if how == "fifo":
+        os.mkfifo(path)
+    elif how == "directory":
+        path.mkdir()
+    else:
+        path.symlink_to("/dev/zero")
+    return path
+
+
+RUNNERS = {"scenario": run_scenario, "experiment": run_experiment, "npz": run_npz, "sqlite": run_sqlite,
+           "metadata": run_metadata, "mixed": run_mixed, "options": run_options}
+SPECIAL_READERS = ("scenario", "experiment", "npz", "sqlite", "metadata")
+
+
+def classify(kind: str, path: Path, timeout: float, workdir: Path | None = None) -> tuple[str, str]:
+    """(class, detail) of feeding ``path`` to the ``kind`` runner; outputs go to a fresh
+    directory in ``workdir`` (default: beside ``path``), which must be left as it was."""
     from encircle.errors import InputError
 
-    out = Path(tempfile.mkdtemp(prefix="out-", dir=path.parent))
+    workdir = path.parent if workdir is None else workdir
+    out = Path(tempfile.mkdtemp(prefix="out-", dir=workdir))
     existed = set(out.rglob("*"))
-    before = set(path.parent.iterdir())
+    before = set(workdir.iterdir())
     signal.signal(signal.SIGALRM, _alarm)
     signal.setitimer(signal.ITIMER_REAL, timeout)
     try:
@@ -446,7 +559,7 @@ def classify(kind: str, path: Path, timeout: float) -> tuple[str, str]:
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
         check_outputs(out, existed)
-        left = {p for p in set(path.parent.iterdir()) - before - {out}}
+        left = {p for p in set(workdir.iterdir()) - before - {out}}
         if left:
             raise Partial(f"left beside the input: {sorted(p.name for p in left)}")
     except Hung:
@@ -455,6 +568,8 @@ def classify(kind: str, path: Path, timeout: float) -> tuple[str, str]:
         verdict = ("wrong", str(e))
     except Partial as e:
         verdict = ("partial output", str(e))
+    except Late as e:
+        verdict = ("late refusal", str(e)[:200])
     except BaseException as e:  # noqa: BLE001 - anything else would be a traceback from the CLI
         if isinstance(e, KeyboardInterrupt):
             raise
@@ -465,6 +580,32 @@ def classify(kind: str, path: Path, timeout: float) -> tuple[str, str]:
         signal.setitimer(signal.ITIMER_REAL, 0)
         shutil.rmtree(out, ignore_errors=True)
     return verdict
+
+
+# --------------------------------------------------------------------------- the command line
+
+OPTION_VALUES = ["0", "-1", "1", "29", "0.5", "1e308", "-1e308", "1e400", "1" + "0" * 400, "inf", "nan", "",
+                 " ", "100000", "1000000000", "9223372036854775808", "abc", "[" * 100 + "]" * 100, "[1, 2]",
+                 "{a: 1}", "true", "null", "\x1b[31m", "1e-300"]
+RUN_KEYS = {"--param": ["shrink_gain", "loss_hysteresis", "pursuers", "min_group", "evader.max_speed"],
+            "--uncertainty": ["delay", "position_noise", "noise_bound", "drop_probability", "error_bound"],
+            "--sensing": ["range", "communication"]}
+
+
+@st.composite
+def option_lines(draw) -> tuple[list[str], str]:
+    """An ``encircle run`` or ``animate`` command line with one hostile option value."""
+    value = draw(st.one_of(st.sampled_from(OPTION_VALUES), st.integers().map(str), st.floats().map(repr),
+                           st.text(max_size=12)))
+    if draw(st.booleans()):
+        option = draw(st.sampled_from(["--seed", "--max-time", "--evader", "--pursuers", *RUN_KEYS]))
+        if option in RUN_KEYS:
+            value = f"{draw(st.sampled_from(RUN_KEYS[option]))}={value}"
+        args = ["run", "open", "--max-time", "0.2", "--json", option, value]
+    else:
+        option = draw(st.sampled_from(["--every", "--fps", "--dpi", "--trail"]))
+        args = ["animate", "{out}/none.npz", "{out}/a.gif", option, value]
+    return args, f"options {' '.join(args[3:])[:80]}"
 
 
 # --------------------------------------------------------------------------- the campaign
@@ -574,8 +715,24 @@ def campaign(kinds: list[str], examples: int, timeout: float, save_failures: Pat
 
             cfg = settings(max_examples=examples, derandomize=derandomize, database=None, deadline=None,
                            suppress_health_check=list(HealthCheck), print_blob=False)
-            if kind in ("scenario", "experiment"):
-                seeds = scenario_seeds() if kind == "scenario" else experiment_seeds()
+            if kind == "special":
+                for reader in SPECIAL_READERS:
+                    for how in SPECIAL:
+                        counter[0] += 1
+                        where = case_dir / f"case{counter[0]}"
+                        where.mkdir()
+                        path = make_special(how, where, SUFFIXES[reader])
+                        cls, detail = classify(reader, path, timeout, where)
+                        tally[kind][cls] += 1
+                        if cls != "clean":
+                            failures.append((kind, cls, f"{reader} {how}", detail))
+                        if verbose:
+                            print(f"special {reader} {how}: {cls} -> {detail[:100]}", file=sys.stderr)
+                        shutil.rmtree(where, ignore_errors=True)
+                continue
+            if kind in ("scenario", "experiment", "metadata", "mixed"):
+                seeds = {"scenario": scenario_seeds, "experiment": experiment_seeds, "metadata": metadata_seeds,
+                         "mixed": mixed_seeds}[kind]()
                 texts = [(fmt, _dump(d, fmt), d) for fmt, d in seeds]
 
                 @cfg
@@ -585,13 +742,25 @@ def campaign(kinds: list[str], examples: int, timeout: float, save_failures: Pat
                     if data.draw(st.booleans()):
                         payload, how = data.draw(byte_mutations(text))
                     else:
-                        mutated, how = data.draw(tree_mutations(tree))
+                        if kind == "mixed":  # the first group stays valid, the second is mutated
+                            second, how = data.draw(tree_mutations(tree["groups"][1]))
+                            mutated = tree | {"groups": [tree["groups"][0], second]}
+                        else:
+                            mutated, how = data.draw(tree_mutations(tree))
                         try:
                             payload = _dump(mutated, fmt)
                         except (TypeError, ValueError, OverflowError, yaml.YAMLError):
                             payload = _dump(mutated, ".yaml")
                             fmt = ".yaml"
                     feed(payload, fmt, f"{fmt} {how}")
+
+            elif kind == "options":
+
+                @cfg
+                @given(option_lines())
+                def one(line):
+                    args, how = line
+                    feed(json.dumps(args).encode(), ".json", how)
 
             elif kind == "npz":
                 seeds = [(p.read_bytes(), _npz_tree(p)) for p in npz_seeds(seed_dir)]
@@ -658,7 +827,7 @@ def table(tally: dict[str, Counter]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--kinds", default="scenario,experiment,npz,sqlite")
+    ap.add_argument("--kinds", default="scenario,experiment,npz,sqlite,metadata,mixed,options,special")
     ap.add_argument("--examples", type=int, default=int(os.environ.get("ENCIRCLE_FUZZ_EXAMPLES", "100")))
     ap.add_argument("--timeout", type=float, default=30.0, help="seconds one input may take")
     ap.add_argument("--save-failures", type=Path, default=None)

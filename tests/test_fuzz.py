@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 import yaml
 
-from fuzz_driver import check_outputs
+from fuzz_driver import SPECIAL, SPECIAL_READERS, check_outputs
 
 #: Address space of each subprocess: numba and matplotlib fit; a 24 GiB allocation does not.
 MEMORY_LIMIT = 3 * 2**30
@@ -75,6 +75,8 @@ def _polygon(k: int, centre=(16.0, 4.0), r=2.0) -> list:
 
 DEEP = 100_000
 BIG = "1" + "0" * 299  # a 300-digit integer
+HUGE_INT = 10**400  # past float range
+HUGE = str(HUGE_INT)
 
 FILES: dict[str, str] = {
     "seeds.yaml": "name: x\nscenarios: open\nseeds: 1000000000\n",
@@ -101,6 +103,24 @@ FILES: dict[str, str] = {
     "script.yaml": yaml.safe_dump(_scenario(name="<!--<script>", description="</script><script>alert(1)</script>")),
     "pipe.yaml": yaml.safe_dump(_scenario(name="a | b <i>x</i>")),
     "tiny-exp.yaml": "name: tiny | <b>[/]</b>\nscenarios: open\nseeds: 2\nmax_time: 0.5\n",
+    # bounded reading: a device inside an experiment, a million values, 100,000 vertices
+    "zero-exp.yaml": "name: x\nscenarios: /dev/zero\nseeds: 1\n",
+    "million.yaml": "name: m\nobstacles:\n  - [" + "0," * 1_200_000 + "0]\n",
+    "vertices-100k.json": json.dumps(_scenario(obstacles=[[[float(i % 7), float(i % 5)] for i in range(100_000)]])),
+    # integer literals past float range, in the scenario's numbers and in seeds
+    **{f"huge-{key}.yaml": yaml.safe_dump(_scenario(**{key: "HUGE"})).replace("HUGE", HUGE)
+       for key in ("dt", "max_time", "capture_radius")},
+    "huge-radius.yaml": yaml.safe_dump(_scenario(pursuers=_scenario()["pursuers"] | {"radius": "HUGE"})).replace(
+        "HUGE", HUGE),
+    "huge-speed.yaml": yaml.safe_dump(_scenario(evader=_scenario()["evader"] | {"max_speed": "HUGE"})).replace(
+        "HUGE", HUGE),
+    "huge-seeds.yaml": f"name: x\nscenarios: open\nseeds: [{HUGE}]\nmax_time: 0.3\n",
+    "far-vertices.yaml": yaml.safe_dump(_scenario(obstacles=[[[1e300, 1e300], [-1e300, 1e300], [0.0, -1e300]]])),
+    "policy.zip": "not read: its metadata is refused first",
+    "policy.json": json.dumps({"encircle_policy": 1, "observation_size": HUGE_INT, "env": {}}),
+    "deep-policy.zip": "not read: its metadata is refused first",
+    "deep-policy.json": '{"a": ' + "[" * DEEP + "]" * DEEP + "}",
+    "foreign.sqlite": "",  # made an SQLite database of another program by the fixture
 }
 
 
@@ -112,7 +132,7 @@ FILES: dict[str, str] = {
 CASES = [
     ("seeds-count", ["sweep", "seeds.yaml", "--db", "r.sqlite"], "error", "seeds must be at most"),
     ("grid-product", ["sweep", "grid.yaml", "--db", "r.sqlite"], "error", "trials"),
-    ("alias-bomb-description", ["run", "bomb-description.yaml"], "error", "more than 1,000,000 values"),
+    ("alias-bomb-description", ["run", "bomb-description.yaml"], "error", "more than 100,000 values"),
     ("alias-bomb-params", ["sweep", "bomb-params.yaml", "--db", "r.sqlite"], "error", "values"),
     ("alias-bomb-grid", ["sweep", "bomb-grid.yaml", "--db", "r.sqlite"], "error", "values"),
     ("1000-vertices", ["run", "vertices.yaml", "--max-time", "0.3"], "either", "obstacles"),
@@ -152,6 +172,43 @@ CASES = [
     ("report-ok", ["report", "results.sqlite", "--out", "rep", "--format", "svg"], "ok", None),
     ("export-ok", ["export", "results.sqlite", "--parquet", "pq"], "ok", None),
     ("report-out-is-a-file", ["report", "results.sqlite", "--out", "run.npz"], "error", "is a file|not a directory"),
+    # bounded reading (issue 25, part 4)
+    ("dev-zero-scenario", ["run", "/dev/zero"], "error", "/dev/zero: cannot read the scenario file"),
+    ("dev-urandom-scenario", ["run", "/dev/urandom"], "error", "a character device"),
+    ("fifo-scenario", ["run", "pipe.fifo"], "error", "pipe.fifo: cannot read the scenario file .a FIFO"),
+    ("dev-zero-experiment", ["sweep", "/dev/zero", "--db", "r.sqlite"], "error", "cannot read the experiment file"),
+    ("dev-zero-in-experiment", ["sweep", "zero-exp.yaml", "--db", "r.sqlite"], "error", "scenarios./dev/zero"),
+    ("fifo-npz", ["replay", "pipe.fifo", "--html", "r.html"], "error", "cannot read the trajectory file .a FIFO"),
+    ("dev-zero-db", ["report", "/dev/zero", "--out", "rep"], "error", "cannot read the results database"),
+    ("million-values", ["run", "million.yaml"], "error", "more than 100,000 values"),
+    ("vertices-100k", ["run", "vertices-100k.json"], "error", "values|vertices"),
+    # one number path (part 5)
+    *[(f"huge-{key}", ["run", f"huge-{key}.yaml"], "error", f"{name}: out of range")
+      for key, name in (("dt", "dt"), ("max_time", "max_time"), ("capture_radius", "capture_radius"),
+                        ("radius", "pursuers.radius"), ("speed", "evader.max_speed"))],
+    ("huge-seeds", ["sweep", "huge-seeds.yaml", "--db", "r.sqlite"], "error", "seeds: out of range"),
+    ("huge-policy-metadata", ["run", "open", "--evader", "policy", "--param", "path=policy.zip"], "error",
+     "observation_size: out of range|stable-baselines3|torch"),
+    ("deep-policy-metadata", ["run", "open", "--evader", "policy", "--param", "path=deep-policy.zip"], "error",
+     "nested more than 64|stable-baselines3|torch"),
+    ("deep-param", ["run", "open", "--param", "obstacles=" + "[" * 5000 + "]" * 5000], "error", "nested"),
+    ("deep-uncertainty", ["run", "open", "--uncertainty", "delay=" + "[" * 5000 + "]" * 5000], "error", "nested"),
+    ("animate-trail-1e308", ["animate", "run.npz", "a.gif", "--trail", "1e308"], "error", "--trail"),
+    ("animate-every-100000", ["animate", "run.npz", "a.gif", "--every", "100000"], "ok", None),
+    ("animate-dpi-100000", ["animate", "run.npz", "a.gif", "--dpi", "100000"], "error", "--dpi"),
+    ("connect-timeout-1e308", ["sweep", "tiny-exp.yaml", "--db", "r.sqlite", "--scheduler", "tcp://127.0.0.1:9",
+                               "--connect-timeout", "1e308"], "error", "--connect-timeout: must be at most"),
+    ("sweep-foreign-db", ["sweep", "tiny-exp.yaml", "--db", "foreign.sqlite"], "error", "not a results database"),
+    ("sweep-text-db", ["sweep", "tiny-exp.yaml", "--db", "bad-text.sqlite"], "error", "not a results database"),
+    ("sweep-truncated-db", ["sweep", "tiny-exp.yaml", "--db", "bad-truncated.sqlite"], "error", "damaged"),
+    ("insecure-unreachable", ["sweep", "tiny-exp.yaml", "--db", "r.sqlite", "--scheduler", "tcp://127.0.0.1:9",
+                              "--insecure", "--connect-timeout", "1", "-q"], "error", "cannot connect|distributed"),
+    # silent answers (part 5)
+    ("delay-longer-than-trial", ["run", "open", "--max-time", "3", "--uncertainty", "delay=1000000000"], "error",
+     "uncertainty.delay"),
+    ("evader-empty", ["run", "open", "--evader", ""], "error", "--evader: expected the name"),
+    ("scheduler-empty", ["sweep", "tiny-exp.yaml", "--db", "r.sqlite", "--scheduler", ""], "error", "scheduler ''"),
+    ("far-vertices", ["run", "far-vertices.yaml"], "error", r"obstacles\[0\]\[0\]\[0\]: out of range"),
 ]
 DAMAGED_NPZ = ["truncated", "bit-flipped", "empty", "huge-member", "wrong-shape", "text"]
 DAMAGED_DB = ["truncated", "text", "empty", "no-tables", "bad-column", "bad-value"]
@@ -234,6 +291,11 @@ def inputs(tmp_path_factory) -> Path:
         _damage_npz(d / "run.npz", d / f"bad-{how}.npz", how)
     for how in DAMAGED_DB:
         _damage_db(d / "results.sqlite", d / f"bad-{how}.sqlite", how)
+    (d / "foreign.sqlite").unlink()
+    conn = sqlite3.connect(d / "foreign.sqlite")  # another program's database: a sweep must not write into it
+    conn.execute("CREATE TABLE notes (body TEXT)")
+    conn.commit()
+    conn.close()
     return d
 
 
@@ -257,6 +319,8 @@ def test_hostile_input_through_the_command_line(inputs, tmp_path, args, expected
     work = tmp_path / "work"
     shutil.copytree(inputs, work)
     (work / "sub").mkdir()
+    os.mkfifo(work / "pipe.fifo")  # made here: copying a FIFO would block
+    unchanged = {p: p.read_bytes() for p in work.glob("*.sqlite")}
     existed = set(work.rglob("*"))
     res = _encircle(args, work)
     lines = _stderr_lines(res.stderr)
@@ -271,6 +335,7 @@ def test_hostile_input_through_the_command_line(inputs, tmp_path, args, expected
             assert re.search(pattern, lines[-1]), lines[-1]
         new = set(work.rglob("*")) - existed
         assert not new, f"a failed command left {sorted(p.name for p in new)}"
+        assert {p: p.read_bytes() for p in unchanged} == unchanged, "a failed command changed a database"
     else:
         assert expected in ("ok", "either"), f"accepted: {res.stdout[-500:]} {res.stderr[-500:]}"
         assert "\x1b" not in res.stdout, "raw escape codes reached the terminal"
@@ -286,7 +351,7 @@ def test_hostile_input_through_the_command_line(inputs, tmp_path, args, expected
 
 
 def test_mutated_files_never_crash_the_readers(tmp_path):
-    """Four kinds of mutants in two processes (the CI machine has two cores)."""
+    """Eight kinds of mutants in two processes (the CI machine has two cores)."""
     driver = Path(__file__).with_name("fuzz_driver.py")
     procs = [
         subprocess.Popen(
@@ -294,7 +359,7 @@ def test_mutated_files_never_crash_the_readers(tmp_path):
             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_limits,
             env=os.environ | {"MPLBACKEND": "Agg"},
         )  # fmt: skip
-        for kinds in ("scenario,npz", "experiment,sqlite")
+        for kinds in ("scenario,npz,metadata,special", "experiment,sqlite,mixed,options")
     ]
     reports = []
     for p in procs:
@@ -308,5 +373,7 @@ def test_mutated_files_never_crash_the_readers(tmp_path):
         reports.append(json.loads(out.strip().splitlines()[-1]))
     failures = [f for r in reports for f in r["failures"]]
     tally = {k: v for r in reports for k, v in r["tally"].items()}
-    assert all(sum(c.values()) == EXAMPLES for c in tally.values()), tally
+    special = len(SPECIAL) * len(SPECIAL_READERS)  # every special file to every reader, once
+    assert all(sum(c.values()) == (special if k == "special" else EXAMPLES) for k, c in tally.items()), tally
+    assert set(tally) == {"scenario", "npz", "metadata", "special", "experiment", "sqlite", "mixed", "options"}
     assert not failures, "\n".join(" | ".join(f) for f in failures[:20])

@@ -174,7 +174,7 @@ def test_integer_literals_past_float_range_in_a_scenario_are_one_line(tmp_path, 
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(d).replace("HUGE", HUGE))
     line = _one_line_error("run", path)
-    assert line == f"error: s.yaml: {key}: out of range (an integer of 401 digits)"
+    assert line == f"error: s.yaml: {key}: out of range (an integer of 401 digits, past 64 bits)"
 
 
 @pytest.mark.parametrize("seeds", [f"[{HUGE}]", f"{{from: 0, to: {HUGE}}}", f"[{2**63}]", f"[1, {HUGE}]"])

@@ -45,6 +45,7 @@ __all__ = [
     "check_bounded",
     "check_keys",
     "choice",
+    "load_yaml",
     "number",
     "parse_items",
     "read_value",
@@ -94,16 +95,16 @@ def number(
     >>> number(10**400, "dt")
     Traceback (most recent call last):
     ...
-    encircle.errors.InputError: dt: out of range (an integer of 401 digits)
+    encircle.errors.InputError: dt: out of range (an integer of 401 digits, past 64 bits)
     """
     x = value
     if text and isinstance(x, str):
         with contextlib.suppress(ValueError):
             x = float(x)
     is_number = isinstance(x, numbers.Real) and not isinstance(x, bool)
-    if is_number and isinstance(x, numbers.Integral) and not -MAX_INTEGER <= x <= MAX_INTEGER:
+    if is_number and isinstance(x, numbers.Integral) and abs(int(x)) > MAX_INTEGER:
         digits = len(str(abs(int(x))))
-        raise InputError(f"{where}: out of range (an integer of {digits:,} digits)")
+        raise InputError(f"{where}: out of range (an integer of {digits:,} digits, past 64 bits)")
     if within is not None:
         at_least = -within if at_least is None else max(at_least, -within)
         at_most = within if at_most is None else min(at_most, within)
@@ -248,7 +249,26 @@ def too_deep() -> TooLargeError:
     return TooLargeError(f"nested more than {MAX_DEPTH} levels deep")
 
 
-class StrictLoader(yaml.SafeLoader):
+def _base_loader() -> type:
+    """yaml.SafeLoader's parts with libyaml's parser where PyYAML was built with it
+    (about 3 times faster, so a bounded file is refused sooner) and Python's composer, so
+    that :class:`StrictLoader` counts nodes as they are composed."""
+    try:
+        from yaml._yaml import CParser
+    except ImportError:
+        return yaml.SafeLoader
+
+    class FastSafeLoader(yaml.composer.Composer, CParser, yaml.constructor.SafeConstructor, yaml.resolver.Resolver):
+        def __init__(self, stream):
+            CParser.__init__(self, stream)
+            yaml.composer.Composer.__init__(self)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
+
+    return FastSafeLoader
+
+
+class StrictLoader(_base_loader()):  # type: ignore[misc]
     """yaml.SafeLoader refusing duplicate keys and reading ``1e-3`` as a float.
 
     The document is bounded while it is composed, before anything is built: past
@@ -318,6 +338,20 @@ def check_bounded(data: Any) -> None:
             stack.extend((v, depth + 1) for v in value)
 
 
+def load_yaml(text: str) -> Any:
+    """``text`` read by :class:`StrictLoader` and bounded (:func:`check_bounded`): a
+    :class:`TooLargeError` past the limits (libyaml's own nesting limit too), a
+    :class:`DuplicateKeyError` or a ``yaml.YAMLError`` otherwise."""
+    try:
+        data = yaml.load(text, Loader=StrictLoader)
+    except yaml.YAMLError as e:
+        if "maximum nesting depth" in str(e):
+            raise too_deep() from None
+        raise
+    check_bounded(data)
+    return data
+
+
 def read_value(text: str) -> Any:
     """One command-line value read as files are (:class:`StrictLoader`: ``3``, ``0.5``,
     ``1e-3``, ``true``, ``[1, 2]``, ``null``); text that is no YAML, the text itself.
@@ -326,8 +360,7 @@ def read_value(text: str) -> Any:
     (16, 0.001, 'osqp', [1, 2])
     """
     try:
-        value = yaml.load(text, Loader=StrictLoader)
-        check_bounded(value)
+        value = load_yaml(text)
     except DuplicateKeyError as e:
         raise InputError(f"{_shown(text)}: {e}") from None
     except TooLargeError as e:

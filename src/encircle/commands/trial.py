@@ -82,11 +82,10 @@ def resolve_trial(scenario: str, pursuers: str | None, evader: str | None, seed:
     scenario file's, else the defaults); ``params`` are ``--param KEY=VALUE`` items.
     Returns ``(scenario, pursuer_name, evader_name, pursuer_params, evader_params)``.
     """
-    from ..settings import route_params
+    from ..settings import number, route_params
     from ..world import load_scenario
 
-    if seed < 0:
-        raise InputError(f"--seed: must be non-negative, got {seed}")
+    seed = number(seed, "--seed", integer=True, non_negative=True)
     builtin, sc_file = scenario_source(scenario)
     p_name = strategy_name("pursuer", pursuers, "--pursuers", sc_file, scenario)
     e_name = strategy_name("evader", evader, "--evader", sc_file, scenario)

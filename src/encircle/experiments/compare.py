@@ -76,6 +76,8 @@ def parse_seeds(text: str, where: str = "seeds") -> list[int]:
         raise InputError(f"{where} {text!r}: no seeds")
     if any(s < 0 for s in seeds):
         raise InputError(f"{where} {text!r}: seeds must be non-negative")
+    for s in seeds:
+        number(s, f"{where} {text!r}", integer=True, non_negative=True)  # 64 bits, as stored
     if len(set(seeds)) != len(seeds):
         raise InputError(f"{where} {text!r}: a seed appears twice")
     return seeds

@@ -21,7 +21,7 @@ import yaml
 
 from ..errors import InputError, unknown_name
 from ..reading import read_text
-from ..settings import MAX_DEPTH, MAX_VALUES, DuplicateKeyError, StrictLoader, TooLargeError, check_bounded
+from ..settings import MAX_DEPTH, MAX_VALUES, DuplicateKeyError, TooLargeError, check_bounded, load_yaml
 from .builtin import BUILTIN_SCENARIOS, builtin_scenario
 from .scenario import Scenario, scenario_from_dict
 
@@ -59,7 +59,7 @@ def parse_mapping(text: str, suffix: str, where: str | Path) -> Any:
         elif suffix.lower() == ".json":
             data = json.loads(text, object_pairs_hook=_json_object)
         else:
-            data = yaml.load(text, Loader=StrictLoader)  # a SafeLoader
+            return load_yaml(text)  # a SafeLoader, bounded while composed
         check_bounded(data)
     except (DuplicateKeyError, TooLargeError) as e:
         raise InputError(f"{path}: {e}") from None
