@@ -174,7 +174,18 @@ def test_integer_literals_past_float_range_in_a_scenario_are_one_line(tmp_path, 
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(d).replace("HUGE", HUGE))
     line = _one_line_error("run", path)
-    assert line == f"error: s.yaml: {key}: out of range (an integer of 401 digits, past 64 bits)"
+    assert line == f"error: s.yaml: {key}: out of range (an integer of 1,329 bits, past 64)"
+
+
+@pytest.mark.parametrize("suffix", [".yaml", ".json", ".toml"])
+def test_integer_literals_of_thousands_of_digits_are_one_line(tmp_path, suffix):
+    digits = "1" * 5000  # past what Python converts from text
+    path = tmp_path / f"s{suffix}"
+    path.write_text({".yaml": f"dt: {digits}\n", ".json": f'{{"dt": {digits}}}', ".toml": f"dt = {digits}\n"}[suffix])
+    assert _one_line_error("run", path) == f"error: {path}: an integer literal of more than 4,300 digits"
+    assert _one_line_error("run", "open", "--param", f"shrink_gain={digits}") == (
+        "error: --param shrink_gain: an integer literal of more than 4,300 digits"
+    )
 
 
 @pytest.mark.parametrize("seeds", [f"[{HUGE}]", f"{{from: 0, to: {HUGE}}}", f"[{2**63}]", f"[1, {HUGE}]"])

@@ -27,6 +27,7 @@ import contextlib
 import math
 import numbers
 import re
+import sys
 from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import fields
 from typing import Any, TypeVar
@@ -45,6 +46,7 @@ __all__ = [
     "check_bounded",
     "check_keys",
     "choice",
+    "huge_literal",
     "load_yaml",
     "number",
     "parse_items",
@@ -95,7 +97,7 @@ def number(
     >>> number(10**400, "dt")
     Traceback (most recent call last):
     ...
-    encircle.errors.InputError: dt: out of range (an integer of 401 digits, past 64 bits)
+    encircle.errors.InputError: dt: out of range (an integer of 1,329 bits, past 64)
     """
     x = value
     if text and isinstance(x, str):
@@ -103,8 +105,7 @@ def number(
             x = float(x)
     is_number = isinstance(x, numbers.Real) and not isinstance(x, bool)
     if is_number and isinstance(x, numbers.Integral) and abs(int(x)) > MAX_INTEGER:
-        digits = len(str(abs(int(x))))
-        raise InputError(f"{where}: out of range (an integer of {digits:,} digits, past 64 bits)")
+        raise InputError(f"{where}: out of range (an integer of {int(x).bit_length():,} bits, past 64)")
     if within is not None:
         at_least = -within if at_least is None else max(at_least, -within)
         at_most = within if at_most is None else min(at_most, within)
@@ -348,8 +349,18 @@ def load_yaml(text: str) -> Any:
         if "maximum nesting depth" in str(e):
             raise too_deep() from None
         raise
+    except ValueError as e:
+        raise huge_literal(e) from None
     check_bounded(data)
     return data
+
+
+def huge_literal(e: ValueError) -> Exception:
+    """:class:`TooLargeError` for Python's refusal to read an integer literal of more
+    than 4,300 digits (``e`` itself for any other ValueError)."""
+    if "integer string conversion" in str(e):
+        return TooLargeError(f"an integer literal of more than {sys.get_int_max_str_digits():,} digits")
+    return e
 
 
 def read_value(text: str) -> Any:

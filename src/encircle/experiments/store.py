@@ -347,7 +347,7 @@ class ResultStore:
 # --- reading a database anyone may have written -----------------------------------------
 
 
-#: The largest results database opened [bytes] (a million trials take about 2 GB).
+#: The largest results database opened [bytes]: 64 GiB, a bound on what a damaged size field can claim.
 MAX_DATABASE_BYTES = 64 * 2**30
 _SQLITE_MAGIC = b"SQLite format 3\x00"
 

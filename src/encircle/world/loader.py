@@ -21,7 +21,7 @@ import yaml
 
 from ..errors import InputError, unknown_name
 from ..reading import read_text
-from ..settings import MAX_DEPTH, MAX_VALUES, DuplicateKeyError, TooLargeError, check_bounded, load_yaml
+from ..settings import MAX_DEPTH, MAX_VALUES, DuplicateKeyError, TooLargeError, check_bounded, huge_literal, load_yaml
 from .builtin import BUILTIN_SCENARIOS, builtin_scenario
 from .scenario import Scenario, scenario_from_dict
 
@@ -68,6 +68,8 @@ def parse_mapping(text: str, suffix: str, where: str | Path) -> Any:
     except (yaml.YAMLError, json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
         first = str(e).strip().splitlines()
         raise InputError(f"{path}: malformed file ({' '.join(s.strip() for s in first[:3])})") from None
+    except ValueError as e:  # an integer literal of thousands of digits
+        raise InputError(f"{path}: {huge_literal(e)}") from None
     return data
 
 
