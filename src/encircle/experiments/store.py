@@ -148,7 +148,7 @@ class ResultStore:
                 self.conn = sqlite3.connect(str(self.path), timeout=30.0, isolation_level=None)
             self.conn.execute("PRAGMA busy_timeout = 30000")
             if existing and (readonly or self.conn.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0]):
-                _check_schema(self.conn, self.path)  # a sweep adds nothing to another program's database
+                _check_schema(self.conn, self.path, complete=readonly)  # nothing added to another program's file
             if not readonly:
                 self.conn.execute("PRAGMA journal_mode = WAL")
                 self.conn.execute("PRAGMA synchronous = NORMAL")
@@ -408,13 +408,18 @@ _EXPERIMENT_COLUMNS = ("hash", "name", "source", "description", "trials", "packa
                        "first_run_at")
 
 
-def _check_schema(conn: sqlite3.Connection, path: Path) -> None:
+def _check_schema(conn: sqlite3.Connection, path: Path, complete: bool = True) -> None:
+    """An InputError unless ``conn`` holds this package's results tables; ``complete``
+    False (a sweep, which adds the columns and tables an older version lacked) asks only
+    for a trials table keyed as every version wrote it."""
     have = {r[1] for r in conn.execute("PRAGMA table_info(trials)")}
     if not have:
         raise InputError(f"{path}: not a results database (no trials table)")
-    missing = [c for c in _REQUIRED if c not in have]
+    missing = [c for c in (_REQUIRED if complete else _REQUIRED[:2]) if c not in have]
     if missing:
         raise InputError(f"{path}: not a results database (the trials table has no column {', '.join(missing)})")
+    if not complete:
+        return
     have = {r[1] for r in conn.execute("PRAGMA table_info(experiments)")}
     missing = [c for c in _EXPERIMENT_COLUMNS if c not in have]
     if missing:
