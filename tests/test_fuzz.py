@@ -206,7 +206,7 @@ CASES = [
     # silent answers (part 5)
     ("delay-longer-than-trial", ["run", "open", "--max-time", "3", "--uncertainty", "delay=1000000000"], "error",
      "uncertainty.delay"),
-    ("evader-empty", ["run", "open", "--evader", ""], "error", "--evader: expected the name"),
+    ("evader-empty", ["run", "open", "--evader", ""], "error", "--evader: expected the evader strategy's name"),
     ("scheduler-empty", ["sweep", "tiny-exp.yaml", "--db", "r.sqlite", "--scheduler", ""], "error", "scheduler ''"),
     ("far-vertices", ["run", "far-vertices.yaml"], "error", r"obstacles\[0\]\[0\]\[0\]: out of range"),
 ]

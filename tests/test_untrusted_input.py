@@ -155,7 +155,7 @@ def test_number_reads_integers_past_float_and_64_bit_range_as_errors():
     assert number(MAX_INTEGER, "seed", integer=True) == MAX_INTEGER
     for value in (10**400, -(10**400), MAX_INTEGER + 1):
         for integer in (False, True):
-            with pytest.raises(InputError, match="^dt: out of range"):
+            with pytest.raises(InputError, match=r"^dt: out of range"):
                 number(value, "dt", integer=integer)
     with pytest.raises(InputError, match=r"x: out of range \(at most 1e\+09 in absolute value\), got -1e\+300"):
         number(-1e300, "x", within=1e9)
@@ -202,7 +202,8 @@ def test_deep_command_line_values_are_one_line():
     assert _one_line_error("run", "open", "--param", f"obstacles={deep}") == (
         "error: --param obstacles: nested more than 64 levels deep"
     )
-    assert "--uncertainty delay: nested more than 64" in _one_line_error("run", "open", "--uncertainty", f"delay={deep}")
+    line = _one_line_error("run", "open", "--uncertainty", f"delay={deep}")
+    assert line == "error: --uncertainty delay: nested more than 64 levels deep"
 
 
 def test_sweep_options_and_schedulers_are_checked_by_name(tmp_path):
@@ -249,9 +250,10 @@ def test_a_delay_as_long_as_the_trial_is_refused():
 @pytest.mark.parametrize(("option", "side"), [("--evader", "evader"), ("--pursuers", "pursuer")])
 def test_an_empty_strategy_name_is_refused_by_name(option, side):
     assert _one_line_error("run", "open", option, "") == (
-        f"error: {option}: expected the name of a {side} strategy, got ''"
+        f"error: {option}: expected the {side} strategy's name, got ''"
     )
-    assert _one_line_error("run", "open", option, "  ").startswith(f"error: {option}: expected the name")
+    line = _one_line_error("run", "open", option, "  ")
+    assert line.startswith(f"error: {option}: expected the {side} strategy's name")
 
 
 def test_vertices_out_of_range_are_named_without_a_numpy_warning(tmp_path):

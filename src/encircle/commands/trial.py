@@ -48,7 +48,7 @@ def strategy_name(side: Side, name: str | None, option: str, scenario_file=None,
     from ..strategies.base import strategy_names
 
     if name is not None and not name.strip():
-        raise InputError(f"{option}: expected the name of a {side} strategy, got {name!r}")
+        raise InputError(f"{option}: expected the {side} strategy's name, got {name!r}")
     key = "pursuers" if side == "pursuer" else "evader"
     own = getattr(scenario_file, key).strategy if scenario_file is not None else None
     chosen = name if name is not None else own or DEFAULT_STRATEGIES[side]
