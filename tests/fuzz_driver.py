@@ -639,7 +639,10 @@ def npz_mutations(draw, arrays: dict[str, np.ndarray]) -> tuple[dict[str, np.nda
         elif op == "huge" and a is not None and a.dtype.kind in "fi" and a.size:
             arrays[key] = a * draw(st.sampled_from([1e300, -1e300, 0.0]))
         elif op in ("scenario", "meta"):
-            data = json.loads(str(arrays.get(op, np.array("{}"))))
+            try:
+                data = json.loads(str(arrays.get(op, np.array("{}"))))
+            except ValueError:  # an earlier edit of this mutant retyped or reshaped it
+                data = {}
             data, how = draw(tree_mutations(data))
             arrays[op] = np.array(json.dumps(data))
             what.append(how)
