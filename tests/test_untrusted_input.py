@@ -214,6 +214,12 @@ def test_sweep_options_and_schedulers_are_checked_by_name(tmp_path):
         "error: --connect-timeout: must be at most 3600, got 1e+308"
     )
     assert "scheduler '': not a scheduler address" in _one_line_error("sweep", exp, "--db", db, "--scheduler", "")
+    assert _one_line_error("sweep", exp, "--db", db, "--jobs", "100000", "-q") == (
+        "error: jobs: expected an integer from 1 to 1024, got 100000"
+    )
+    assert _one_line_error("compare", "open", "--seeds", "0:2", "--jobs", "100000") == (
+        "error: --jobs: expected an integer from 1 to 1024, got 100000"
+    )
     assert not db.exists()
 
 

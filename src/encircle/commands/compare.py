@@ -111,7 +111,7 @@ def summary_table(comparison):
     f"({DEFAULT_PURSUERS}.shrink_gain=1.5)",
 )
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
-@click.option("--jobs", type=int, default=None, help="worker processes [default: every core]")
+@click.option("--jobs", type=int, default=None, help="worker processes, at most 1024 [default: every core]")
 @click.option("--unsafe", is_flag=True, help="run sh, am, greedy raw (no projection into S_i); collisions are counted")
 @click.option(
     "--engine",
@@ -139,6 +139,7 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
     import sys
 
     from ..experiments.compare import compare, parse_seeds
+    from ..experiments.spec import MAX_JOBS
     from ..world.scenario import check_dynamics
 
     names = [strategy_name("pursuer", s.strip(), "--strategies") for s in strategies.split(",") if s.strip()]
@@ -146,7 +147,7 @@ def command(scenario, strategies, seeds, evader, dynamics, params, max_time, job
     if dynamics is not None:
         check_dynamics(dynamics, "--dynamics")
     if jobs is not None:
-        jobs = settings.number(jobs, "--jobs", integer=True, positive=True)
+        jobs = settings.number(jobs, "--jobs", integer=True, positive=True, at_most=MAX_JOBS)
     if max_time is not None:
         max_time = settings.number(max_time, "--max-time", positive=True)
     builtin, sc_file = scenario_source(scenario)

@@ -41,7 +41,7 @@ def _progress_bar(console):
 )
 @click.argument("experiment", type=click.Path(dir_okay=False))
 @click.option("--db", required=True, type=click.Path(dir_okay=False), help="SQLite results database (created if new)")
-@click.option("--jobs", "-j", default=1, show_default=True, type=int, help="local worker processes")
+@click.option("--jobs", "-j", default=1, show_default=True, type=int, help="local worker processes (at most 1024)")
 @click.option(
     "--scheduler",
     default=None,

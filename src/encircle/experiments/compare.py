@@ -35,7 +35,7 @@ from ..core import DEFAULT_EVADER
 from ..errors import InputError
 from ..settings import number
 from .batched import check_engine, run_batched
-from .spec import MAX_TRIALS
+from .spec import MAX_JOBS, MAX_TRIALS
 from .stats import km_quantile, paired_ratio, wilson_interval
 from .trials import TrialSpec, run_trial
 
@@ -262,7 +262,7 @@ def compare(
     scenario_params = dict(scenario_params or {})
     evader_params = dict(evader_params or {})
     if jobs is not None:
-        jobs = number(jobs, "jobs", integer=True, positive=True)
+        jobs = number(jobs, "jobs", integer=True, positive=True, at_most=MAX_JOBS)
     if max_time is not None:
         max_time = number(max_time, "max_time", positive=True)
     check_engine(engine)

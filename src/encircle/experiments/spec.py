@@ -43,6 +43,9 @@ GRID_KEYS = ("scenarios", "pursuers", "evaders", "seeds", "dynamics", "max_time"
 #: The most trials one experiment file may ask for (every group's grid product), checked
 #: before any trial is listed.
 MAX_TRIALS = 1_000_000
+#: The most worker processes (or batched-engine threads) a sweep or a comparison starts
+#: (``--jobs``).
+MAX_JOBS = 1024
 TOP_KEYS = ("name", "description", *GRID_KEYS, "groups")
 DEFAULTS: dict[str, Any] = {"pursuers": DEFAULT_PURSUERS, "evaders": DEFAULT_EVADER}
 

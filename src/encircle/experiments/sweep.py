@@ -57,7 +57,7 @@ from ..errors import InputError
 from ..outputs import check_output
 from ..settings import number
 from .batched import check_engine, run_batched
-from .spec import Experiment
+from .spec import MAX_JOBS, Experiment
 from .store import ResultStore, damaged, disk_full
 from .trials import TrialSpec, run_trial
 
@@ -463,7 +463,7 @@ def run_sweep(
     scheduler; ``insecure`` and ``tls``: :func:`check_scheduler`, done before the
     database is opened. ``engine``: ``auto``, ``batch`` or ``simulate`` (module docstring).
     """
-    jobs = number(jobs, "jobs", integer=True, positive=True)
+    jobs = number(jobs, "jobs", integer=True, positive=True, at_most=MAX_JOBS)
     check_engine(engine)
     if scheduler is not None and engine == "batch":
         raise InputError("engine batch: the batched engine runs in this process, not with a scheduler")
