@@ -74,10 +74,11 @@ from .dynamics import single
 from .errors import InputError
 from .names import TORCHSCRIPT
 from .policy_files import MAX_MODEL_BYTES, SB3_ALGORITHMS, NeedsTrust, load_sb3, read_members, sb3_algorithm
-from .reading import check_regular
+from .reading import check_regular, read_text
 from .settings import check_keys, choice, number
 from .strategies.base import builtin
 from .strategies.evaders import EvaderStrategy
+from .world.loader import MAX_FILE_BYTES, parse_mapping
 from .world.scene import Scene
 
 __all__ = ["FORMAT", "LoadedPolicy", "PolicyEvader", "load_policy", "read_metadata", "write_metadata"]
@@ -154,10 +155,7 @@ def read_metadata(model: str | Path) -> dict[str, Any]:
     path = metadata_path(model)
     if not path.is_file():
         raise InputError(f"{model}: no metadata {path.name} beside it (examples/train_evader.py --model writes it)")
-    try:
-        meta = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise InputError(f"{path}: not JSON metadata ({e})") from None
+    meta = parse_mapping(read_text(path, what="policy metadata", max_bytes=MAX_FILE_BYTES), ".json", path)
     where = str(path)
     try:
         check_keys(meta, "", _METADATA_KEYS, required=("encircle_policy", "observation_size", "env"))

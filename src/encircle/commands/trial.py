@@ -63,9 +63,11 @@ def strategy_name(side: Side, name: str | None, option: str, scenario_file=None,
     unknown name is an InputError naming ``option`` (or the file's key)."""
     from ..strategies.base import strategy_names
 
+    if name is not None and not name.strip():
+        raise InputError(f"{option}: expected the {side} strategy's name, got {name!r}")
     key = "pursuers" if side == "pursuer" else "evader"
     own = getattr(scenario_file, key).strategy if scenario_file is not None else None
-    chosen = name or own or DEFAULT_STRATEGIES[side]
+    chosen = name if name is not None else own or DEFAULT_STRATEGIES[side]
     if chosen not in strategy_names(side):
         where = option if name else f"{Path(spec).name}: {key}.strategy"
         raise InputError(f"{where}: unknown {side} strategy {chosen!r}{suggest(chosen, strategy_names(side))}")
@@ -96,11 +98,10 @@ def resolve_trial(scenario: str, pursuers: str | None, evader: str | None, seed:
     scenario file's, else the defaults); ``params`` are ``--param KEY=VALUE`` items.
     Returns ``(scenario, pursuer_name, evader_name, pursuer_params, evader_params)``.
     """
-    from ..settings import route_params
+    from ..settings import number, route_params
     from ..world import load_scenario
 
-    if seed < 0:
-        raise InputError(f"--seed: must be non-negative, got {seed}")
+    seed = number(seed, "--seed", integer=True, non_negative=True)
     builtin, sc_file = scenario_source(scenario)
     p_name = strategy_name("pursuer", pursuers, "--pursuers", sc_file, scenario)
     e_name = strategy_name("evader", evader, "--evader", sc_file, scenario)

@@ -35,7 +35,7 @@ from ..core import DEFAULT_EVADER
 from ..errors import InputError
 from ..settings import number
 from .batched import check_covered, check_engine, run_batched
-from .spec import MAX_TRIALS
+from .spec import MAX_JOBS, MAX_TRIALS
 from .stats import km_quantile, paired_ratio, wilson_interval
 from .trials import TrialSpec, check_trials, run_trial
 
@@ -76,6 +76,8 @@ def parse_seeds(text: str, where: str = "seeds") -> list[int]:
         raise InputError(f"{where} {text!r}: no seeds")
     if any(s < 0 for s in seeds):
         raise InputError(f"{where} {text!r}: seeds must be non-negative")
+    for s in seeds:
+        number(s, f"{where} {text!r}", integer=True, non_negative=True)  # 64 bits, as stored
     if len(set(seeds)) != len(seeds):
         raise InputError(f"{where} {text!r}: a seed appears twice")
     return seeds
@@ -257,7 +259,7 @@ def compare(
     scenario_params = dict(scenario_params or {})
     evader_params = dict(evader_params or {})
     if jobs is not None:
-        jobs = number(jobs, "jobs", integer=True, positive=True)
+        jobs = number(jobs, "jobs", integer=True, positive=True, at_most=MAX_JOBS)
     if max_time is not None:
         max_time = number(max_time, "max_time", positive=True)
     check_engine(engine)

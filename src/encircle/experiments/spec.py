@@ -44,6 +44,9 @@ GRID_KEYS = ("scenarios", "pursuers", "evaders", "seeds", "dynamics", "max_time"
 #: The most trials one experiment file may ask for (every group's grid product), checked
 #: before any trial is listed.
 MAX_TRIALS = 1_000_000
+#: The most worker processes (or batched-engine threads) a sweep or a comparison starts
+#: (``--jobs``).
+MAX_JOBS = 1024
 TOP_KEYS = ("name", "description", *GRID_KEYS, "groups")
 DEFAULTS: dict[str, Any] = {"pursuers": DEFAULT_PURSUERS, "evaders": DEFAULT_EVADER}
 
@@ -222,8 +225,9 @@ def _seeds(v: Any, where: str) -> tuple[int, ...]:
     else:
         raise InputError(f"{where}: expected a count, a list or a range of seeds, got {v!r}")
     for s in seeds:
-        if isinstance(s, bool) or not isinstance(s, int) or s < 0:
+        if isinstance(s, float) or not isinstance(s, int) or isinstance(s, bool):
             raise InputError(f"{where}: seeds must be non-negative integers, got {s!r}")
+        number(s, where, integer=True, non_negative=True)
     return tuple(seeds)
 
 
@@ -365,7 +369,7 @@ def load_experiment(path: str | Path, check: bool = True) -> Experiment:
     from ..world.loader import read_mapping
 
     path = resolve(path, "experiment")
-    exp = experiment_from_dict(read_mapping(path), source=path.name, base=path.parent)
+    exp = experiment_from_dict(read_mapping(path, "experiment file"), source=path.name, base=path.parent)
     if check:
         check_names(exp)
     return exp
