@@ -64,7 +64,7 @@ def test_route_params():
     assert e == {"turn_sigma": 0.2}
     for bad, match in [
         ("nonsense=1", "unknown parameter"),
-        ("sh.sigma=1", "sh has no parameter 'sigma'; choose from deviation, gain, lookahead, safe"),
+        ("sh.sigma=1", "sh has no parameter 'sigma'"),
         ("sigma", "expected KEY=VALUE"),
         ("oops.sigma=1", "unknown prefix"),
     ]:

@@ -28,21 +28,24 @@ from encircle.cli import cli
 from encircle.errors import ErrorBoundWarning
 from encircle.world.uncertainty import Uncertainty, needed_error_bound
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+DYNAMICS_PAGE = Path(__file__).resolve().parents[1] / "docs" / "dynamics.md"
 
 
-def _readme_uncertainty_example() -> list[str]:
-    """The README's `encircle run ... --uncertainty ...` command, as arguments."""
-    text = README.read_text(encoding="utf-8").replace("\\\n", " ")
-    lines = [ln for ln in text.splitlines() if ln.startswith("encircle run ") and "error_bound=" in ln]
-    assert len(lines) == 1, lines
+def _uncertainty_example() -> list[str]:
+    """The first `encircle run ... --uncertainty ...` command of docs/dynamics.md (the one
+    at the top of the page, which declares the bound it needs), as arguments."""
+    text = DYNAMICS_PAGE.read_text(encoding="utf-8").replace("\\\n", " ")
+    lines = [
+        ln.removeprefix("$ ") for ln in text.splitlines() if ln.startswith("$ encircle run ") and "error_bound=" in ln
+    ]
+    assert len(lines) == 2, lines  # the example, and the warning shown with too small a bound
     args = shlex.split(lines[0].split("#")[0])
     assert args[:2] == ["encircle", "run"]
     return args[1:]
 
 
-def test_the_readme_uncertainty_example_declares_enough_and_collides_nowhere():
-    args = _readme_uncertainty_example()
+def test_the_uncertainty_example_declares_enough_and_collides_nowhere():
+    args = _uncertainty_example()
     items = dict(a.split("=", 1) for a, flag in zip(args[1:], args) if flag == "--uncertainty")
     u = Uncertainty(**{k: float(v) if k != "delay" else int(v) for k, v in items.items()})
     assert u.delay >= 1 and u.position_noise > 0  # the example shows noise and delay at work

@@ -17,7 +17,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "encircle"
 LAYERS = [
     {"errors", "text", "names", "lazy"},
     {"settings", "outputs", "geometry", "dynamics", "reading"},
-    {"core", "cells", "metrics"},
+    {"core", "cells", "metrics", "recipes"},
     {"world"},
     {"control", "strategies"},
     {"sim"},

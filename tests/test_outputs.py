@@ -294,10 +294,10 @@ def test_the_read_only_store_creates_and_deletes_nothing(tmp_path, db):
         store.conn.execute("PRAGMA wal_autocheckpoint = 0")
         shutil.copy(src / "db.sqlite", tmp_path / "stale.sqlite")
         store.conn.execute("INSERT INTO trials (key, status, scenario, pursuers, evader, seed) "
-                           "VALUES ('k', 'ok', 'open', 'oa-ecbvc', 'voronoi-centroid', 0)")
+                           "VALUES ('k', 'failed', 'open', 'oa-ecbvc', 'voronoi-centroid', 0)")
         shutil.copy(src / "db.sqlite-wal", tmp_path / "stale.sqlite-wal")
     live.close()
     wal = (tmp_path / "stale.sqlite-wal").read_bytes()
     with ResultStore(tmp_path / "stale.sqlite", readonly=True) as store:
-        assert [r["key"] for r in store.rows()] == ["k"]
+        assert [r["key"] for r in store.rows(status=None)] == ["k"]
     assert (tmp_path / "stale.sqlite-wal").read_bytes() == wal

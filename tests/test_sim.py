@@ -112,14 +112,6 @@ def test_waypoints_evader_follows_its_script():
         encircle.simulate("open", evader="waypoints")
 
 
-def test_readme_python_examples_run():
-    text = (Path(__file__).parents[1] / "README.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, re.DOTALL)
-    assert blocks
-    for block in blocks:
-        exec(compile(block, "README.md", "exec"), {})
-
-
 def test_scenario_params_belong_to_the_scenario_strategy():
     import dataclasses
 

@@ -80,9 +80,10 @@ def _describe(path: Path) -> tuple[str, str]:
     if path.suffix == ".py":
         doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
         return "launch file", _first_line(doc)
-    from ..world.loader import read_mapping
+    from ..reading import read_text
+    from ..settings import load_yaml
 
-    data = read_mapping(path)
+    data = load_yaml(read_text(path, what="recipe", max_bytes=4 * 2**20))  # the package's own YAML
     # Every experiment has seeds (at the top or in its groups); a scenario has none.
     kind = "experiment" if isinstance(data, dict) and ("seeds" in data or "groups" in data) else "scenario"
     return kind, _first_line(str(data.get("description", ""))) if isinstance(data, dict) else ""
