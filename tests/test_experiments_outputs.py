@@ -66,9 +66,15 @@ def test_markdown_and_latex_round_every_float_column_and_csv_does_not(comparison
     records, tables = comparison
     floats = {n for r in records for n, v in r.items() if isinstance(v, float) and math.isfinite(v)}
     assert floats <= set(ROUNDING), floats - set(ROUNDING)
-    long = re.compile(r"\d\.\d{5,}")  # 5 or more decimals: an unrounded float
-    assert not long.search(tables["md"]) and not long.search(tables["latex"])
-    assert long.search(tables["csv"])  # the same comparison's exact numbers do have them
+    long = re.compile(r"\d\.\d{5,}")  # 5 or more decimals
+
+    def unrounded(text: str) -> list[str]:
+        """Numbers with 5 or more decimals and more than 3 significant digits (the planner's
+        milliseconds keep 3 significant digits, so 0.00688 is rounded)."""
+        return [m for m in long.findall(text) if len(m.replace(".", "").lstrip("0")) > 3]
+
+    assert not unrounded(tables["md"]) and not unrounded(tables["latex"])
+    assert unrounded(tables["csv"])  # the same comparison's exact numbers do have them
 
 
 def test_csv_reads_back_to_the_json_numbers(comparison):
