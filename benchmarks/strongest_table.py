@@ -18,14 +18,9 @@ interval (above 1: the reference is faster). The numbers are
 from __future__ import annotations
 
 import argparse
-import re
 
 from encircle.experiments.report import evader_table, load_rows
-
-
-def _short(label: str) -> str:
-    """A series label with its numbers to 3 significant digits (0.39269908169872414 → 0.393)."""
-    return re.sub(r"\d+\.\d{4,}", lambda m: f"{float(m.group()):.3g}", label)
+from encircle.viz.report_plots import short_numbers as _short
 
 
 def main() -> None:

@@ -70,6 +70,13 @@ def wrap_label(text: str, width: int = 28) -> str:
     return "\n".join(lines)
 
 
+def short_numbers(label: str) -> str:
+    """``label`` with every number of four or more decimals written to 3 significant
+    digits (``sh (deviation=0.39269908169872414)`` → ``sh (deviation=0.393)``), for
+    tick labels and tables; the stored labels keep every digit."""
+    return re.sub(r"\d+\.\d{4,}", lambda m: f"{float(m.group()):.3g}", label)
+
+
 def _legend(ax, entries: int) -> None:
     """Inside the axes for a few entries, below them for many (labels wrapped)."""
     handles, labels = ax.get_legend_handles_labels()
@@ -263,9 +270,10 @@ def plot_evader_matrix(table, axes=None):
         ax.set_xticks(range(len(evaders)), [wrap_label(e, 16) for e in evaders], fontsize="small")
         ax.set_xlabel("evader strategy", fontsize="small")
         ax.set_ylabel("pursuer strategy", fontsize="small")
-        ax.set_yticks(range(len(pursuers)), pursuers, fontsize="small")
+        ax.set_yticks(range(len(pursuers)), [short_numbers(p) for p in pursuers], fontsize="small")
         ref = next((r.get("reference") for r in table if r["setting"] == setting), None)
-        ax.set_title(setting + (f" (×: Σt_c / Σt_c of {ref})" if ref else ""), fontsize="small")
+        title = setting + (f" (×: Σt_c / Σt_c of {ref})" if ref else "")
+        ax.set_title(wrap_label(short_numbers(title), 48), fontsize="small")  # never wider than the map
     if image is not None:
         axes[0].figure.colorbar(image, ax=list(axes), label="capture rate", shrink=0.8)
     axes[0].figure.suptitle("Pursuers × evaders: capture rate, mean t_c, paired t_c ratio")
