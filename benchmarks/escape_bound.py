@@ -10,7 +10,11 @@ necessary). No pursuer strategy can promise a capture from such a start: the cou
 every strategy's capture rate against an evader that plays well. It does *not* bound the
 rate against a given evader policy, which may not find the run. With ``--db`` it splits
 each stored single-integrator series' losses (trials that ended without capture) into
-those from escapable starts and the rest, which a better pursuer could still win.
+those from escapable starts and the rest, which a better pursuer could still win, one
+row per series and per setting of the other scenario parameters (a sensing range, say;
+a parameter a row does not give is the built-in's default).
+
+    python benchmarks/escape_bound.py fig5 --seeds 0:200 --db sensing.sqlite   # the recipe paper/sensing
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ from encircle.experiments.bounds import escape_run
 from encircle.experiments.compare import parse_seeds
 from encircle.settings import parse_items
 from encircle.world import load_scenario
+from encircle.world.catalogue import BUILTIN_SCENARIOS
 
 
 def main() -> None:
@@ -45,21 +50,25 @@ def main() -> None:
     con = sqlite3.connect(f"file:{args.db}?mode=ro", uri=True)
     con.row_factory = sqlite3.Row
     rows = con.execute(
-        "SELECT * FROM trials WHERE status = 'ok' AND scenario = ? AND dynamics = 'single'", (args.scenario,)
+        "SELECT * FROM trials WHERE status = 'ok' AND scenario = ? AND coalesce(dynamics, 'single') = 'single'",
+        (args.scenario,),  # no dynamics stored: the scenario's own, the built-ins' single integrator
     ).fetchall()
+    builtin = BUILTIN_SCENARIOS.get(args.scenario)
+    defaults = {k: default for k, (default, _) in builtin.params.items()} if builtin else {}
     cells: dict[tuple, list] = defaultdict(list)
     for r in rows:
-        sp = json.loads(r["scenario_params"] or "{}")
+        sp = defaults | json.loads(r["scenario_params"] or "{}")
         if any(str(sp.get(k)) != str(v) for k, v in params.items()) or r["seed"] not in flags:
             continue
-        cells[(r["evader"], r["pursuers"], r["pursuer_params"] or "")].append(r)
-    print("\n| evader | pursuers | trials | not captured | of them from escapable starts | from the other starts |")
-    print("|---|---|---|---|---|---|")
-    for (evader, pursuers, pp), group in sorted(cells.items()):
+        setting = " ".join(f"{k}={v}" for k, v in sorted(sp.items()) if k not in params and v != defaults.get(k))
+        cells[(setting or "—", r["evader"], r["pursuers"], r["pursuer_params"] or "")].append(r)
+    print("\n| setting | evader | pursuers | trials | not captured | of them from escapable starts | from the other starts |")
+    print("|---|---|---|---|---|---|---|")
+    for (setting, evader, pursuers, pp), group in sorted(cells.items()):
         lost = [r for r in group if not r["captured"]]
         certified = sum(flags[r["seed"]] for r in lost)
         name = pursuers + ("" if pp in ("", "{}") else f" {pp}")
-        print(f"| {evader} | {name} | {len(group)} | {len(lost)} | {certified} | {len(lost) - certified} |")
+        print(f"| {setting} | {evader} | {name} | {len(group)} | {len(lost)} | {certified} | {len(lost) - certified} |")
 
 
 if __name__ == "__main__":
