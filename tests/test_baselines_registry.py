@@ -7,7 +7,6 @@ import shapely
 from scenes import random_scene
 
 import encircle
-from encircle.errors import InputError
 from encircle.strategies import STRATEGIES, strategy_names
 from encircle.world import BUILTIN_SCENARIOS
 from encircle.world.scenario import Box, Scenario, Team
@@ -42,12 +41,7 @@ def test_the_baselines_are_registered():
 
 @pytest.mark.parametrize("scenario", sorted(BUILTIN_SCENARIOS))
 def test_every_pursuer_strategy_runs_every_builtin_scenario_safely(scenario):
-    several = BUILTIN_SCENARIOS[scenario](seed=1).evader_count > 1
     for name in strategy_names("pursuer"):
-        if several and not STRATEGIES[name].factory.several_evaders:  # type: ignore[attr-defined]
-            with pytest.raises(InputError, match="was trained for one evader"):
-                encircle.simulate(scenario, name, seed=1, max_time=8.0)
-            continue
         result = encircle.simulate(scenario, name, seed=1, max_time=8.0)
         assert result.metrics.collisions == 0, (name, scenario)
         assert _clearance(result.trajectory) >= -TOL, (name, scenario)

@@ -53,12 +53,12 @@ def test_a_bad_trial_refuses_the_whole_experiment_before_anything_is_written(tmp
     assert not db.exists() and not list(tmp_path.glob("mixed.sqlite*"))
 
 
-def test_a_trained_policy_in_a_game_of_several_evaders_refuses_the_experiment(tmp_path):
+def test_a_trained_policy_for_another_team_size_refuses_the_experiment(tmp_path):
     pytest.importorskip("torch")
     pytest.importorskip("stable_baselines3")
     code, lines, db = sweep(tmp_path, {"scenarios": "multi-fig5", "evaders": {"policy": {"path": "models/evader-open"}}})
     assert code == 2 and len(lines) == 1
-    assert "evader strategy 'policy': was trained for one evader, the scenario has 2" in lines[0], lines
+    assert "(8 pursuers, 4 obstacle slots): it was trained for another team size" in lines[0], lines
     assert not db.exists()
 
 

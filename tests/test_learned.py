@@ -271,9 +271,9 @@ def test_a_policy_for_another_team_size_is_refused_by_name(trained):
     )
 
 
-def test_several_evaders_are_refused_by_name(trained):
+def test_several_evaders_with_another_team_size_are_refused_by_name(trained):
     message = error("multi", "--evader", "policy", "--param", f"path={trained[0]}")
-    assert message.startswith("error: evader strategy 'policy': was trained for one evader, the scenario has 2")
+    assert "(8 pursuers, 4 obstacle slots): it was trained for another team size" in message
 
 
 def test_an_unknown_algorithm_is_refused(trained, tmp_path):

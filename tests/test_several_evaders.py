@@ -262,15 +262,17 @@ def test_every_strategy_plays_several_evaders():
     assert way.metrics.evader_collisions == 0
 
 
-def test_a_trained_policy_refuses_several_evaders_by_name():
-    from encircle.sim.loop import check_capable
-    from encircle.strategies.base import STRATEGIES
-
-    policy = STRATEGIES["policy"].factory
-    assert not policy.several_evaders and not policy.limited_sensing
-    fake = object.__new__(policy)  # no model file needed to ask what it can play
-    with pytest.raises(InputError, match="evader strategy 'policy': was trained for one evader, the scenario has 2"):
-        check_capable(fake, encircle.load_scenario("multi"))
+def test_a_trained_policy_plays_several_evaders_each_on_its_own_observation():
+    """Each evader's mind gives the network the observation it was trained on (every
+    pursuer and itself, its own last velocity); the other evaders cut its cell."""
+    pytest.importorskip("torch")
+    pytest.importorskip("stable_baselines3")
+    sc = encircle.load_scenario("multi-fig5", seed=3, pursuers=4, evaders=2, obstacles=8)  # the model's team size
+    result = encircle.simulate(sc, "greedy", "policy", evader_params={"path": "models/evader-open"}, seed=3)
+    assert result.metrics.collisions == 0 and result.metrics.evader_collisions == 0
+    assert_evaders_safe(result.trajectory)
+    moved = np.abs(np.diff(result.trajectory.evaders[:5], axis=0)).sum(axis=(0, 2))
+    assert (moved > 0).all(), "both evaders follow the policy"
 
 
 def test_several_evaders_run_with_every_model_and_uncertainty():

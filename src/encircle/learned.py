@@ -386,9 +386,9 @@ def _check_sb3_spaces(policy: LoadedPolicy) -> None:
 class PolicyEvader(EvaderStrategy):
     """A trained policy (module docstring): deterministic, projected into its own cell."""
 
-    # The network was trained on the environment's observation: every pursuer's and one
-    # evader's position. It has no input for a second evader, nor for a robot it cannot see.
-    several_evaders = False
+    # The network was trained on the environment's observation: every pursuer's position
+    # and its own. With several evaders each evader's mind gets exactly that (the other
+    # evaders cut its cell, not its input); it has no input for a robot it cannot see.
     limited_sensing = False
 
     def __init__(self, params: Any = None):

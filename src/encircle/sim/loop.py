@@ -233,26 +233,18 @@ def several_outcome(status: np.ndarray, end: str, step: int, max_steps: int) -> 
 
 def check_capable(strategy: Strategy, scenario: Scenario) -> Strategy:
     """``strategy``, if it can play ``scenario``. Every built-in plays every game but
-    ``policy``, a trained network whose input is the observation it was trained on (one
-    evader, every position): a game of several evaders needs a strategy that declares
-    ``several_evaders``, a ``sensing`` key one that declares ``limited_sensing``;
-    otherwise an InputError naming it, why, and the strategies that can."""
-    m = scenario.evader.size
-    if m > 1 and not strategy.several_evaders:
-        _incapable(strategy, "several_evaders", f"was trained for one evader, the scenario has {m}", "several")
+    ``policy`` under a ``sensing`` key: a trained network has an input for every robot's
+    position and none for a robot it cannot see. A strategy that does not declare
+    ``limited_sensing`` is refused there, by name, with the strategies that can."""
     if scenario.sensing is not None and not strategy.limited_sensing:
-        _incapable(
-            strategy,
-            "limited_sensing",
-            "was trained on every robot's position, the scenario has a sensing key",
-            "limited sensing",
+        able = sorted(
+            k for k, v in STRATEGIES.items() if v.side == strategy.side and getattr(v.factory, "limited_sensing", True)
+        )
+        raise InputError(
+            f"{strategy.side} strategy {strategy.name!r}: was trained on every robot's position, the scenario has a "
+            f"sensing key (strategies for limited sensing: {', '.join(able)})"
         )
     return strategy
-
-
-def _incapable(strategy: Strategy, flag: str, why: str, what: str) -> None:
-    able = sorted(k for k, v in STRATEGIES.items() if v.side == strategy.side and getattr(v.factory, flag, False))
-    raise InputError(f"{strategy.side} strategy {strategy.name!r}: {why} (strategies for {what}: {', '.join(able)})")
 
 
 class Recorder:

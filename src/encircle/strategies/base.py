@@ -55,9 +55,6 @@ class Strategy:
     name: ClassVar[str]
     side: ClassVar[Side]
     summary: ClassVar[str] = ""
-    #: Plays a game of several evaders. Every built-in does but ``policy``, whose network
-    #: was trained on the observation of one evader.
-    several_evaders: ClassVar[bool] = True
     #: Plans from what one robot senses (a ``sensing`` key). Every built-in does but
     #: ``policy``, whose network was trained on every robot's position.
     limited_sensing: ClassVar[bool] = True
