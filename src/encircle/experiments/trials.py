@@ -89,18 +89,20 @@ def run_trial(spec: TrialSpec) -> dict[str, Any]:
     t0 = time.perf_counter()
     scenario = load_scenario(spec.scenario, seed=spec.seed, **dict(spec.scenario_params))
     t1 = time.perf_counter()
-    result = simulate(
-        scenario,
-        spec.pursuers,
-        spec.evader,
-        seed=spec.seed,
-        pursuer_params=dict(spec.pursuer_params),
-        evader_params=dict(spec.evader_params),
-        max_time=spec.max_time,
-        dynamics=spec.dynamics,
-    )
+    result = simulate(scenario, spec.pursuers, spec.evader, **_run_arguments(spec))
     t2 = time.perf_counter()
     return result.metrics.to_dict() | {"wall_time_s": t2 - t0, "sim_time_s": t2 - t1}
+
+
+def _run_arguments(spec: TrialSpec) -> dict[str, Any]:
+    """The keyword arguments of :func:`encircle.simulate` (and ``prepare``) for ``spec``."""
+    return {
+        "seed": spec.seed,
+        "pursuer_params": dict(spec.pursuer_params),
+        "evader_params": dict(spec.evader_params),
+        "max_time": spec.max_time,
+        "dynamics": spec.dynamics,
+    }
 
 
 def describe(spec: TrialSpec) -> str:
@@ -142,16 +144,7 @@ def check_trials(specs: Iterable[TrialSpec], source: str) -> None:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # the trial itself warns, once it runs
                 scenario = load_scenario(spec.scenario, seed=spec.seed, **dict(spec.scenario_params))
-                prepare(
-                    scenario,
-                    spec.pursuers,
-                    spec.evader,
-                    seed=spec.seed,
-                    pursuer_params=dict(spec.pursuer_params),
-                    evader_params=dict(spec.evader_params),
-                    max_time=spec.max_time,
-                    dynamics=spec.dynamics,
-                )
+                prepare(scenario, spec.pursuers, spec.evader, **_run_arguments(spec))
         except Exception as e:  # any reason it cannot start is the experiment's error, before anything runs
             why = str(e) if isinstance(e, InputError) else f"{type(e).__name__}: {e}"
             raise InputError(f"{source}: trial {describe(spec)}: {why.splitlines()[0] if why else ''}") from None
