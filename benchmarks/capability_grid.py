@@ -18,7 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from test_capability_grid import EVADERS, MODELS, PURSUERS, SENSING, _scenario
+from test_capability_grid import CANNOT_EXIST, EVADER_PARAMS, EVADERS, MODELS, PURSUERS, SENSING, _scenario
 
 import encircle
 
@@ -30,7 +30,7 @@ def main() -> None:
     ran, refused = 0, []
     cells = itertools.product(PURSUERS, MODELS, EVADERS, (1, 3), SENSING, (False, True))
     for seed, (pursuers, model, evader, m, sensing, noisy) in enumerate(cells):
-        params = {"points": [[10.0, 10.0], [12.0, 8.0]]} if evader == "waypoints" else None
+        params = EVADER_PARAMS.get(evader)
         try:
             sc = _scenario(model, m, sensing, noisy, seed)
             encircle.simulate(sc, pursuers, evader, seed=seed, max_time=0.6, evader_params=params)
@@ -38,7 +38,8 @@ def main() -> None:
         except encircle.InputError as e:
             refused.append(((pursuers, evader, model, m, sensing, noisy), str(e)))
     total = ran + len(refused)
-    print(f"{ran} of {total} cells run, {len(refused)} refused")
+    expected = sum(1 for cell, _ in refused if cell in CANNOT_EXIST)
+    print(f"{ran} of {total} cells run, {len(refused)} refused ({expected} of them cells that cannot exist)")
     for reason, count in collections.Counter(r for _, r in refused).most_common():
         print(f"  {count:4d}  {reason}")
     if args.cells:
