@@ -43,10 +43,16 @@ class Side:
 
     def __init__(self, strategy: Strategy):
         self.strategy = strategy
-        self.name = strategy.name
-        self.side = strategy.side
         self._minds: list[Strategy] = []
         self._sweeps: list[Sweep] = []
+
+    @property
+    def name(self) -> str:
+        return self.strategy.name
+
+    @property
+    def side(self) -> str:
+        return self.strategy.side
 
     def reset(self, scene: Scene, rng: np.random.Generator) -> None:
         self.strategy.reset(scene, rng)
@@ -83,7 +89,7 @@ class Side:
         step_length = sc.pursuers.max_speed * sc.dt
         for i, view in enumerate(obs.views):
             radii = np.ascontiguousarray(radii_all[view.members], dtype=np.float64)
-            mind, sweep = self._minds[i], self._sweeps[i]
+            sweep = self._sweeps[i]
             if view.obs is None:
                 if not sweep.searching:
                     self._minds[i] = self.strategy.mind()  # its state starts afresh on re-acquiring
@@ -95,6 +101,7 @@ class Side:
                 goals[i], safe[i], cell[i], safe_k[i], cell_k[i] = goal, polygon, polygon, k, k
                 continue
             sweep.stop()
+            mind = self._minds[i]
             mind.know(radii, view.obstacles, view.members, view.evaders)
             plan = mind.plan(view.obs)
             me = view.me
