@@ -74,6 +74,7 @@ __all__ = [
     "held_radius",
     "non_finite_error",
     "planner_scene",
+    "sensed_observation",
     "several_outcome",
     "team_strategy",
     "trial_rngs",
@@ -229,6 +230,34 @@ def several_outcome(status: np.ndarray, end: str, step: int, max_steps: int) -> 
     if (status == ESCAPED).any() and (end == "all-captured" or not (status == IN_GAME).any()):
         return "escaped"
     return "timeout" if step >= max_steps else "running"
+
+
+def sensed_observation(
+    t: float,
+    step: int,
+    pursuers: np.ndarray,
+    evaders: np.ndarray,
+    free: np.ndarray,
+    evader_radii: np.ndarray,
+    knowledge: Knowledge | None = None,
+) -> Observation:
+    """The Observation the robots plan on at sample ``step`` (time ``t`` [s]) from the
+    sensed positions ``pursuers`` (n, 2) and ``evaders`` (m, 2) [m]: the shared one, with
+    each robot's View under limited sensing (``knowledge``, whose memory it updates).
+
+    free : (m,) bool, the evaders in the game; evader_radii : (m,) [m], the disc each is
+    kept clear by (:func:`held_radius` once out of it); both are read only with m > 1 or
+    a ``knowledge``. :meth:`World.observe` and each robot's node of the ROS 2 runtime
+    (:class:`encircle.ros.planner.RobotPlanner`) build it here.
+    """
+    if evaders.shape[0] > 1:
+        base = observe_several(t, step, pursuers, evaders, free, evader_radii.copy())
+    else:
+        base = observe(t, step, pursuers, evaders[0])
+    if knowledge is None:
+        return base
+    views = knowledge.views(t, step, pursuers, evaders, free, evader_radii)
+    return dataclasses.replace(base, views=views[0], evader_views=views[1])
 
 
 def check_capable(strategy: Strategy, scenario: Scenario) -> Strategy:
@@ -438,23 +467,14 @@ class World:
                     E = np.where(out[:, None], self.evaders, e)
                 else:
                     E = e[None, :]
-            if self.knowledge is not None:
-                free = self.status == IN_GAME
-                views = self.knowledge.views(truth.t, truth.step, P, E, free, self.evader_radii)
-                base = truth if self.sensing is None else self._sensed(P, E)
-                self._observed = dataclasses.replace(base, views=views[0], evader_views=views[1])
-            elif self.sensing is None:
+            if self.sensing is None and self.knowledge is None:
                 self._observed = truth
             else:
-                self._observed = self._sensed(P, E)
+                free = self.status == IN_GAME
+                self._observed = sensed_observation(
+                    truth.t, truth.step, P, E, free, self.evader_radii, self.knowledge
+                )
         return self._observed
-
-    def _sensed(self, P: np.ndarray, E: np.ndarray) -> Observation:
-        """The shared Observation of the sensed pursuers ``P`` (n, 2) and evaders ``E`` (m, 2)."""
-        t, step = self.truth.t, self.truth.step
-        if self.several:
-            return observe_several(t, step, P, E, self.status == IN_GAME, self.evader_radii.copy())
-        return observe(t, step, P, E[0])
 
     def _known(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Whose committed plans each robot may use, per side ((n, n), (m, m) bool): the
