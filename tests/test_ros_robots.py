@@ -32,6 +32,13 @@ geometry_msgs/Point[] safe
 int8 phase
 float64[4] box
 bool tightened
+bool searching
+"""
+
+GAME_STATE_MSG = """\
+std_msgs/Header header
+int8[] status
+float64[] held
 """
 
 
@@ -46,6 +53,7 @@ def test_every_message_type_encodes_as_an_independent_ros2_encoder_does():
     rosbags = pytest.importorskip("rosbags.typesys")
     ts = rosbags.get_typestore(rosbags.Stores.ROS2_JAZZY)
     ts.register(rosbags.get_types_from_msg(STEP_PLAN_MSG, "encircle_msgs/msg/StepPlan"))
+    ts.register(rosbags.get_types_from_msg(GAME_STATE_MSG, "encircle_msgs/msg/GameState"))
     T = ts.types
 
     def header(sec, nanosec, frame):
@@ -89,10 +97,13 @@ def test_every_message_type_encodes_as_an_independent_ros2_encoder_does():
              T["geometry_msgs/msg/PoseWithCovariance"](pose(2.0, -1.0, -2.0), cov),
              T["geometry_msgs/msg/TwistWithCovariance"](twist(0.0, 0.0, 0.0), cov))),
         (msg.String("done captured 225"), T["std_msgs/msg/String"]("done captured 225")),
-        (msg.step_plan(0.5, (1.0, 2.0), triangle, 1, (-1.0, -2.0, 3.0, 4.0), True),
+        (msg.step_plan(0.5, (1.0, 2.0), triangle, 1, (-1.0, -2.0, 3.0, 4.0), True, True),
          T["encircle_msgs/msg/StepPlan"](
              header(0, 500_000_000, "world"), point(1.0, 2.0), [point(*v) for v in triangle], 1,
-             np.array([-1.0, -2.0, 3.0, 4.0]), True)),
+             np.array([-1.0, -2.0, 3.0, 4.0]), True, True)),
+        (msg.game_state(2.5, [0, 1, 2], [0.15, 0.125, 0.0]),
+         T["encircle_msgs/msg/GameState"](
+             header(2, 500_000_000, "world"), np.array([0, 1, 2], dtype=np.int8), np.array([0.15, 0.125, 0.0]))),
         (MarkerArray([delete_all(0.5), outline_marker(0.5, "safe", 0, triangle, blue),
                       sphere_marker(0.5, "goal", 3, (1.0, 2.0), 0.2, blue)]),
          T["visualization_msgs/msg/MarkerArray"]([

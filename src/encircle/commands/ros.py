@@ -124,6 +124,13 @@ def command() -> None:
 @click.option(
     "--mpc", "mpc", multiple=True, metavar="KEY=VALUE", help="triple-integrator planner settings, as in `encircle run`"
 )
+@click.option(
+    "--sensing",
+    "sensing",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="limited sensing, as in `encircle run` (each node plans from what its robot senses and hears)",
+)
 @click.option("--progress-every", default=50, show_default=True, type=int, help="print a status line every N steps")
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object at the end")
@@ -148,6 +155,7 @@ def run(
     dynamics,
     uncertainty,
     mpc,
+    sensing,
     progress_every,
     save,
     as_json,
@@ -157,8 +165,9 @@ def run(
 ):
     """Run SCENARIO with one process per robot and a world process, on loopback.
 
-    Every robot model and the scenario's uncertainty work as in `encircle run`; in
-    lock-step (the default) the run reproduces `encircle run` with the same options.
+    Every robot model, several evaders (one process each), the scenario's uncertainty
+    and limited sensing work as in `encircle run`; in lock-step (the default) the run
+    reproduces `encircle run` with the same options.
     --json prints the metrics of `encircle run` (planner_ms_per_step null: the planning
     runs in the nodes) and cycle_ms_per_step, the world's wall time per lock-step step.
     """
@@ -175,7 +184,7 @@ def run(
     check_outputs(save)
     domain = _domain(domain)
     sc, p_name, e_name, p_kw, e_kw = resolve_trial(scenario, pursuers, evader, seed, params)
-    sc = trial_settings(sc, dynamics, uncertainty, mpc)
+    sc = trial_settings(sc, dynamics, uncertainty, mpc, sensing)
     delay_steps = _parse_pairs(delays, "delay", "ROBOT=STEPS", integer=True, non_negative=True)
     drop = _parse_pairs(drops, "drop", "ROBOT=P", non_negative=True, at_most=1)
     if pose_timeout is None:
@@ -184,10 +193,12 @@ def run(
     from .compare import _num  # "—" for a metric without a value (d_mo with no obstacle)
 
     echo = (lambda line: click.echo(line, err=True)) if as_json else click.echo
-    n = sc.pursuers.size
+    n, m = sc.pursuers.size, sc.evader.size
+    evaders = "1 evader process" if m == 1 else f"{m} evader processes"
+    sensing = "" if sc.sensing is None else ", each node planning from what its robot senses"
     echo(
-        f"{printable(sc.name)}: {n} pursuer processes ({p_name}), 1 evader process ({e_name}), 1 world process "
-        f"({sc.dynamics} dynamics); DDS domain {domain} {'on the network' if network else 'on loopback'}"
+        f"{printable(sc.name)}: {n} pursuer processes ({p_name}), {evaders} ({e_name}), 1 world process "
+        f"({sc.dynamics} dynamics{sensing}); DDS domain {domain} {'on the network' if network else 'on loopback'}"
     )
     try:
         result = run_runtime(
@@ -259,14 +270,14 @@ def _names(value: str | None):
 )
 @click.argument("scenario", metavar="SCENARIO|FILE")
 @click.option(
-    "--robot", required=True, help="which robot this node plans for: pursuer_<i> or evader_0 (or its name in --names)"
+    "--robot", required=True, help="which robot this node plans for: pursuer_<i> or evader_<k> (or its name in --names)"
 )
 @click.option("--seed", default=0, show_default=True, type=int, help="seeds the side's strategy as in `encircle run`")
 @click.option("--pursuers", default=None, help="pursuer strategy (for a pursuer node)")
-@click.option("--evader", default=None, help="evader strategy (for the evader node)")
+@click.option("--evader", default=None, help="evader strategy (for an evader's node)")
 @click.option("--param", "params", multiple=True, metavar="KEY=VALUE", help="a parameter of this robot's strategy")
 @click.option("--domain", default=None, type=int, help="DDS domain id 0..232 (default: ROS_DOMAIN_ID, else 0)")
-@click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evader")
+@click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evaders")
 @click.option(
     "--clock",
     type=click.Choice(["world", "wall"]),
@@ -419,7 +430,7 @@ def node(
     if max_pose_age is not None and not max_pose_age > 0:
         raise InputError(f"--max-pose-age: must be positive, got {max_pose_age}")
     index = ros_names.index(robot)
-    side = "evader" if index == sc.pursuers.size else "pursuer"
+    side = "evader" if index >= sc.pursuers.size else "pursuer"
     team = sc.evader if side == "evader" else sc.pursuers
     strategy = team_strategy(evader if side == "evader" else pursuers, team, side, parse_items(params, "--param"))
     options = NodeOptions(
@@ -510,7 +521,7 @@ def _pose_types(items, names: list[str]) -> dict[str, str]:
     "--seed", default=0, show_default=True, type=int, help="seeds the uncertainty models (and a built-in's layout)"
 )
 @click.option("--domain", default=None, type=int, help="DDS domain id 0..232 (default: ROS_DOMAIN_ID, else 0)")
-@click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evader")
+@click.option("--names", default=None, help="comma-separated ROS names of the robots, pursuers then the evaders")
 @click.option("--max-time", type=float, default=None, help="override the scenario's max_time [s]")
 @click.option("--progress-every", default=50, show_default=True, type=int)
 @click.option("--save", type=click.Path(dir_okay=False), default=None, help="write the trajectory to FILE.npz")

@@ -14,11 +14,12 @@ nav_msgs/Odometry        ``nav_msgs::msg::dds_::Odometry_``                  a r
 geometry_msgs/Twist      ``geometry_msgs::msg::dds_::Twist_``                ``rt/<robot>/cmd_vel``
 geometry_msgs/TwistStamped ``geometry_msgs::msg::dds_::TwistStamped_``       ``rt/<robot>/cmd_vel`` (``--cmd-type``)
 encircle_msgs/StepPlan   ``encircle_msgs::msg::dds_::StepPlan_``             ``rt/<robot>/plan``
+encircle_msgs/GameState  ``encircle_msgs::msg::dds_::GameState_``            ``rt/encircle/game`` (several evaders)
 std_msgs/String          ``std_msgs::msg::dds_::String_``                    ``rt/encircle/status``
 =======================  ==================================================  =========================
 
-``encircle_msgs/msg/StepPlan`` is the one message of encircle's own: one robot's row of
-its side's :class:`~encircle.core.Plan` for one step, in float64 (``Point32`` of
+``encircle_msgs/msg/StepPlan`` is encircle's own: one robot's row of its side's
+:class:`~encircle.core.Plan` for one step, in float64 (``Point32`` of
 ``geometry_msgs/Polygon`` would round the polygon to float32). As a ROS 2 ``.msg``::
 
     std_msgs/Header header        # stamp: the step's time k·Δt (simulated runtime)
@@ -27,6 +28,15 @@ its side's :class:`~encircle.core.Plan` for one step, in float64 (``Point32`` of
     int8 phase                    # -1 none, 0 encircling, 1 capturing (pursuers)
     float64[4] box                # E as x_lo, y_lo, x_hi, y_hi [m]; NaN when none
     bool tightened                # shrunk for stale teammates' poses
+    bool searching                # knows of no evader (limited sensing): the search rule planned it
+
+``encircle_msgs/msg/GameState`` is the referee's word in a game of several evaders: which
+evaders are still in the game and the disc each is kept clear by, at step k::
+
+    std_msgs/Header header        # stamp: the step's time k·Δt
+    int8[] status                 # per evader: 0 in the game, 1 captured, 2 escaped
+    float64[] held                # per evader: the disc it is kept clear by [m] (its planning
+                                  # radius in the game; sim.loop.held_radius once out of it)
 
 Units are ROS's (REP 103): metres, seconds, m/s, the ``world`` frame (x, y in the
 plane, z = 0). In the simulated runtime a pose's ``header.stamp`` is the simulated time
@@ -49,7 +59,9 @@ from cyclonedds.idl import IdlStruct, types
 from cyclonedds.util import duration
 
 __all__ = [
+    "GAME_TOPIC",
     "STATUS_TOPIC",
+    "GameState",
     "Header",
     "Odometry",
     "Point",
@@ -65,6 +77,8 @@ __all__ = [
     "TwistWithCovariance",
     "Vector3",
     "cmd_topic",
+    "game_of",
+    "game_state",
     "header",
     "live_qos",
     "lockstep_qos",
@@ -183,6 +197,15 @@ class StepPlan(IdlStruct, typename="encircle_msgs::msg::dds_::StepPlan_"):
     phase: types.int8 = -1
     box: types.array[types.float64, 4] = field(default_factory=lambda: [math.nan] * 4)
     tightened: bool = False
+    searching: bool = False
+
+
+@dataclass
+@annotate.final
+class GameState(IdlStruct, typename="encircle_msgs::msg::dds_::GameState_"):
+    header: Header = field(default_factory=Header)
+    status: types.sequence[types.int8] = field(default_factory=list)
+    held: types.sequence[types.float64] = field(default_factory=list)
 
 
 @dataclass
@@ -214,7 +237,9 @@ def header(t: float, frame_id: str = "world") -> Header:
     return Header(Time(sec, nanosec), frame_id)
 
 
-def step_plan(t: float, goal, safe, phase: int = -1, box=None, tightened: bool = False) -> StepPlan:
+def step_plan(
+    t: float, goal, safe, phase: int = -1, box=None, tightened: bool = False, searching: bool = False
+) -> StepPlan:
     """A StepPlan stamped ``t`` [s]: ``goal`` (2,), ``safe`` (k, 2) vertices [m]."""
     return StepPlan(
         header(t),
@@ -223,10 +248,24 @@ def step_plan(t: float, goal, safe, phase: int = -1, box=None, tightened: bool =
         int(phase),
         [math.nan] * 4 if box is None else [float(b) for b in box],
         bool(tightened),
+        bool(searching),
     )
 
 
-def stamp_seconds(msg: PoseStamped | Odometry | StepPlan | TwistStamped) -> float:
+def game_state(t: float, status, held) -> GameState:
+    """A GameState stamped ``t`` [s]: ``status`` (m,) (0 in the game, 1 captured, 2
+    escaped) and ``held`` (m,) [m] (:class:`GameState`)."""
+    return GameState(header(t), [int(s) for s in status], [float(h) for h in held])
+
+
+def game_of(msg: GameState):
+    """(status (m,) int8, held (m,) [m]) of a GameState, as :meth:`RobotPlanner.command` takes them."""
+    import numpy as np
+
+    return np.asarray(msg.status, dtype=np.int8), np.asarray(msg.held, dtype=np.float64)
+
+
+def stamp_seconds(msg: PoseStamped | Odometry | StepPlan | TwistStamped | GameState) -> float:
     """The header stamp of a pose in seconds."""
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
@@ -274,6 +313,8 @@ def mocap_topic(robot: str) -> str:
 
 
 STATUS_TOPIC = "rt/encircle/status"
+#: Several evaders: the world's GameState of every step.
+GAME_TOPIC = "rt/encircle/game"
 
 
 def lockstep_qos(depth: int = 64) -> Qos:

@@ -56,10 +56,13 @@ import numpy as np
 
 from ..world.scenario import Scenario
 from .messages import (
+    GAME_TOPIC,
     STATUS_TOPIC,
+    GameState,
     Odometry,
     StepPlan,
     String,
+    game_of,
     live_qos,
     lockstep_qos,
     mocap_topic,
@@ -67,6 +70,7 @@ from .messages import (
     plan_topic,
     pose_stamped,
     sensor_qos,
+    stamp_seconds,
     status_qos,
     step_plan,
 )
@@ -79,12 +83,16 @@ _POSES = tuple(POSE_TYPES.values())
 
 
 def robot_ros_names(scenario: Scenario, names: list[str] | None = None) -> list[str]:
-    """ROS names of the robots, pursuers then the evader (``pursuer_0`` … ``evader_0``)."""
-    default = [f"pursuer_{i}" for i in range(scenario.pursuers.size)] + ["evader_0"]
+    """ROS names of the robots, pursuers then the evaders (``pursuer_0`` … ``evader_0`` …)."""
+    n, m = scenario.pursuers.size, scenario.evader.size
+    default = [f"pursuer_{i}" for i in range(n)] + [f"evader_{k}" for k in range(m)]
     if names is None:
         return default
     if len(names) != len(default):
-        raise ValueError(f"names: expected {len(default)} names (pursuers, then the evader), got {len(names)}")
+        evaders = "the evader" if m == 1 else f"the {m} evaders"
+        raise ValueError(f"names: expected {len(default)} names ({n} pursuers, then {evaders}), got {len(names)}")
+    if len(set(names)) < len(names):
+        raise ValueError(f"names: each robot needs a name of its own, got {', '.join(names)}")
     return list(names)
 
 
@@ -212,9 +220,16 @@ class PlannerNode:
             DataReader(dp, status, qos=lockstep_qos(depth=4)),
             DataReader(dp, status, qos=status_qos()),
         ]
+        # Several evaders: the world's word on who is in the game (GameState, per step).
+        self.game_reader = None
+        if sc.evader.size > 1:
+            self.game_reader = DataReader(dp, topic(GAME_TOPIC, GameState), qos=rqos)
+        self.game = None  # (status, held) of the newest GameState
+        self.game_stamp = -math.inf if self.game_reader is not None else math.inf
         self.waitset = WaitSet(dp)
         mask = SampleState.Any | ViewState.Any | InstanceState.Any
         readers = [self.localisation, *self.status_readers, *(r for _, r in self.team.values())]
+        readers += [] if self.game_reader is None else [self.game_reader]
         self._conditions = [ReadCondition(r, mask) for r in readers]
         for c in self._conditions:
             self.waitset.attach(c)
@@ -254,6 +269,10 @@ class PlannerNode:
                 if stamp >= self.stamps[j]:
                     self.stamps[j] = stamp
                     self.positions[j] = (x, y)
+        if self.game_reader is not None:
+            for s in self.game_reader.take(64):
+                if isinstance(s, GameState) and stamp_seconds(s) >= self.game_stamp:
+                    self.game_stamp, self.game = stamp_seconds(s), game_of(s)
         newest = None
         for s in self.localisation.take(64):
             if not isinstance(s, _POSES):
@@ -275,9 +294,10 @@ class PlannerNode:
     def _plan_and_send(self, step: int, now: float) -> None:
         ages = np.maximum(now - self.stamps, 0.0)
         ages[self.planner.index] = 0.0
-        cmd = self.planner.command(step, self.positions, ages)
+        cmd = self.planner.command(step, self.positions, ages, self.game)
         if self.shaper is None:
-            self.command_writer.write(step_plan(step * self.dt, cmd.goal, cmd.safe, cmd.phase, cmd.box, cmd.tightened))
+            plan = step_plan(step * self.dt, cmd.goal, cmd.safe, cmd.phase, cmd.box, cmd.tightened, cmd.searching)
+            self.command_writer.write(plan)
         else:
             p = self.positions[self.planner.index]
             lx, ly, wz = self.shaper.velocity(p, self.heading, cmd.velocity, cmd.goal, cmd.safe)
@@ -378,8 +398,9 @@ class PlannerNode:
                 continue
             last_step = step
             deadline = time.monotonic() + self.options.pose_timeout
-            # Lock-step: wait for every teammate's pose of this step (or the timeout).
-            while not self.stopped and np.any(self.stamps < t - 0.5 * self.dt):
+            # Lock-step: wait for every teammate's pose of this step (and, with several
+            # evaders, the step's GameState), or the timeout.
+            while not self.stopped and (np.any(self.stamps < t - 0.5 * self.dt) or self.game_stamp < t - 0.5 * self.dt):
                 left = deadline - time.monotonic()
                 if left <= 0:
                     break

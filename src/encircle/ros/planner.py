@@ -1,14 +1,33 @@
 """One robot's planner, free of DDS: poses in, this robot's plan (and velocity command) out.
 
-A :class:`RobotPlanner` owns its side's strategy (OA-ECBVC for a pursuer, a registered
-evader policy for the evader), seeded and given the scene exactly as
+A :class:`RobotPlanner` owns its side's strategy (a registered pursuer strategy, or an
+evader strategy for one of the evaders), seeded and given the scene exactly as
 :class:`encircle.sim.loop.World` gives them (:func:`~encircle.sim.loop.trial_rngs`,
-:func:`~encircle.sim.loop.planner_scene`), and keeps only its own row of the side's
-:class:`~encircle.Plan`. Every robot therefore runs the same deterministic computation
-on the same poses as the centralised loop, and the team's rows put together are the
-loop's plans. The row (goal and safe polygon) is what the simulated world executes
-with the scenario's robot model; :attr:`Command.velocity` is the single integrator's
-velocity command for a real base.
+:func:`~encircle.sim.loop.planner_scene`), builds the Observation as the loop does
+(:func:`~encircle.sim.loop.sensed_observation`), plans through the loop's
+:class:`~encircle.sim.side.Side`, and keeps only its own row of the side's
+:class:`~encircle.Plan`. The row (goal and safe polygon) is what the simulated world
+executes with the scenario's robot model; :attr:`Command.velocity` is the single
+integrator's velocity command for a real base.
+
+What a robot plans on (docs/ros.md, "What a node reads"):
+
+- **Global information** (no ``sensing`` key): every robot's view is the whole state,
+  so the robot runs its side's strategy on every position (each evader's own mind,
+  :meth:`~encircle.strategies.evaders.EvaderStrategy.mind_of`, included) and keeps its
+  row: the same deterministic computation on the same poses as the centralised loop,
+  so the team's rows put together are the loop's plans.
+- **Limited sensing** (a ``sensing`` key): the robot's View is built from the poses by
+  the simulator's own :class:`~encircle.sim.knowledge.Knowledge` — what lies within its
+  sensing range, what the teammates within communication reach sense, and its memory of
+  each evader's last-known position — and a pursuer plans on its View alone
+  (:meth:`~encircle.sim.side.Side.plan_robot`: its own mind, its own search). An evader
+  plans its side's plan on the evaders' Views (:meth:`EvaderStrategy.plan`) and keeps its
+  row: its row depends on its own View only, but a ``random-walk`` side draws every
+  evader's heading from one generator, in evader order, as the simulator does.
+- **Several evaders**: which evaders are still in the game and the disc each is kept
+  clear by (``game``: the world's :class:`~encircle.ros.messages.GameState`) come from
+  the referee, as capture does.
 
 Stale teammates. A pursuer that last heard of teammate j ``age_j`` seconds ago only
 knows that j lies within δ_j = age_j · v_max of the reported pose, so it treats j as a
@@ -34,10 +53,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..control.clamp import clamped_step
-from ..core import observe
 from ..dynamics.single import landing_velocity
 from ..geometry.polygon import clip_halfplane, closest_point
-from ..sim.loop import planner_scene, trial_rngs
+from ..sim.knowledge import Knowledge
+from ..sim.loop import IN_GAME, check_capable, planner_scene, sensed_observation, trial_rngs
+from ..sim.side import Side
 from ..strategies.base import Strategy
 from ..world.scenario import Scenario
 
@@ -50,7 +70,8 @@ class Command:
 
     velocity (2,) [m/s]: the single integrator's command toward the goal; goal (2,) [m];
     safe (k, 2) [m]: the convex safe polygon (CCW), tightened when teammates' poses are
-    stale (``tightened``); phase, box: the side's plan facts (pursuers' phase and E).
+    stale (``tightened``); phase, box: the side's plan facts (pursuers' phase and E);
+    searching: planned by the search rule, knowing of no evader (limited sensing).
     """
 
     velocity: np.ndarray
@@ -59,47 +80,73 @@ class Command:
     tightened: bool
     phase: int = -1
     box: np.ndarray | None = None
+    searching: bool = False
 
 
 class RobotPlanner:
-    """Plans for robot ``index`` (0 … n−1 a pursuer, n the evader) with ``strategy``.
+    """Plans for robot ``index`` (0 … n−1 the pursuers, n … n+m−1 the evaders) with ``strategy``.
 
-    ``strategy`` is the side's Strategy instance (``make_strategy``); ``seed`` the trial
-    seed, split per side as in ``simulate``; ``scenario`` carries the model and the
-    uncertainty (whose declared error bound inflates the radii the strategy plans with);
+    ``strategy`` is the side's Strategy instance (``make_strategy``), checked to play the
+    scenario as ``encircle run`` checks it; ``seed`` the trial seed, split per side as in
+    ``simulate``; ``scenario`` carries the model, the uncertainty (whose declared error
+    bound inflates the radii the strategy plans with) and the ``sensing`` key;
     ``keep_inside`` keeps a pursuer inside the world box (module docstring).
     """
 
     def __init__(self, scenario: Scenario, index: int, strategy: Strategy, seed: int = 0, keep_inside: bool = False):
-        n = scenario.pursuers.size
-        if not 0 <= index <= n:
-            raise ValueError(f"robot index {index} out of range 0..{n}")
+        n, m = scenario.pursuers.size, scenario.evader.size
+        if not 0 <= index < n + m:
+            raise ValueError(f"robot index {index} out of range 0..{n + m - 1}")
         self.scenario = scenario
         self.index = index
-        self.is_evader = index == n
+        self.is_evader = index >= n
+        #: The robot's row in its side's plan (its index in its team).
+        self.row = index - n if self.is_evader else index
         if strategy.side != ("evader" if self.is_evader else "pursuer"):
             raise ValueError(f"strategy {strategy.name!r} plans for the {strategy.side}s")
-        self.strategy = strategy
+        self.strategy = check_capable(strategy, scenario)
         self.scene = planner_scene(scenario)
-        strategy.reset(self.scene, trial_rngs(seed).side(strategy.side))
+        self.side = Side(strategy)
+        self.side.reset(self.scene, trial_rngs(seed).side(strategy.side))
+        #: What each robot knows under limited sensing (None: every position).
+        self.knowledge = Knowledge(self.scene, scenario.sensing) if scenario.sensing is not None else None
         team = self.scene.scenario.evader if self.is_evader else self.scene.scenario.pursuers
         self.max_speed = team.max_speed
-        self.radius = float(team.radii[0 if self.is_evader else index])
+        self.radius = float(team.radii[self.row])
         self.keep_inside = bool(keep_inside) and not self.is_evader
+        #: Every evader in the game, each kept clear by its planning radius (the world's
+        #: start); ``command``'s ``game`` replaces it.
+        self._game = (np.zeros(m, dtype=np.int8), np.array(self.scene.scenario.evader.radii, dtype=np.float64))
 
-    def command(self, step: int, positions: np.ndarray, ages: np.ndarray | None = None) -> Command:
-        """Plan step ``step`` on ``positions`` (n + 1, 2) [m] (pursuers, then the evader).
+    def command(
+        self,
+        step: int,
+        positions: np.ndarray,
+        ages: np.ndarray | None = None,
+        game: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> Command:
+        """Plan step ``step`` on ``positions`` (n + m, 2) [m] (pursuers, then the evaders).
 
-        ages : (n + 1,) how old each pose is [s] (0 = current); only a pursuer uses them.
+        ages : (n + m,) how old each pose is [s] (0 = current); only a pursuer uses them.
+        game : with several evaders, (status (m,) int8: 0 in the game, 1 captured, 2
+            escaped; held (m,) [m]: the disc each evader is kept clear by), as the world
+            decided them at this step; None: the last given (at first, every evader in
+            the game).
         """
         sc = self.scenario
         n = sc.pursuers.size
+        if game is not None:
+            self._game = (np.asarray(game[0], dtype=np.int8), np.asarray(game[1], dtype=np.float64))
+        status, held = self._game
         P = np.ascontiguousarray(positions[:n], dtype=np.float64)
-        e = np.ascontiguousarray(positions[n], dtype=np.float64)
-        plan = self.strategy.plan(observe(step * sc.dt, step, P, e))
-        row = 0 if self.is_evader else self.index
+        E = np.ascontiguousarray(positions[n:], dtype=np.float64)
+        obs = sensed_observation(step * sc.dt, step, P, E, status == IN_GAME, held, self.knowledge)
+        if obs.views is not None and not self.is_evader:
+            plan, row = self.side.plan_robot(obs, self.index), 0  # its own View alone
+        else:
+            plan, row = self.side.plan(obs), self.row
         goal = plan.goals[row]
-        p = e if self.is_evader else P[self.index]
+        p = E[self.row] if self.is_evader else P[self.index]
         safe = plan.safe_polygon(row)
         tightened = False
         if self.keep_inside:
@@ -115,6 +162,7 @@ class RobotPlanner:
             tightened,
             int(plan.info.get("phase", -1)),
             None if box is None else np.asarray(box, dtype=np.float64),
+            bool(plan.info.get("searching", 0)) and obs.views is not None and not self.is_evader,
         )
 
     def _inside_box(self, polygon, goal, p):

@@ -4,17 +4,23 @@ decentralised runtime, stepping :class:`encircle.sim.loop.World` — the loop of
 
 Each step k it publishes every robot's pose as sensed — the truth, or the scenario's
 ``uncertainty`` applied (one shared observation, :mod:`encircle.sim.sensing`) — on
-``rt/mocap/<robot>/pose`` stamped k·Δt, waits until it holds the step-k
-``rt/<robot>/plan`` (``encircle_msgs/StepPlan``) of every robot (lock-step), and
-advances the world: each side's mover (the scenario's robot model, ``--dynamics``)
-executes its robots' goals inside their safe polygons, actuation noise is applied, and
-the events of ``encircle run`` (capture, escape, timeout) are checked by the same
-function. It stops on an event or Ctrl-C and then says so on ``rt/encircle/status``
-(``std_msgs/String``, ``"done <outcome> <step>"``).
+``rt/mocap/<robot>/pose`` stamped k·Δt (every pursuer and every evader: it plays the
+motion-capture system, also under a ``sensing`` key, where each node keeps only what its
+robot senses and hears), waits until it holds the step-k ``rt/<robot>/plan``
+(``encircle_msgs/StepPlan``) of every robot (lock-step), and advances the world: each
+side's mover (the scenario's robot model, ``--dynamics``) executes its robots' goals
+inside their safe polygons, actuation noise is applied, and the events of ``encircle
+run`` (capture, escape, timeout; with several evaders each evader's, and the scenario's
+``end`` rule) are checked by the same function. With several evaders it is also the
+referee: before the poses of step k it publishes which evaders are in the game and the
+disc each is kept clear by (``encircle_msgs/GameState`` on ``rt/encircle/game``). It
+stops on an event or Ctrl-C and then says so on ``rt/encircle/status``
+(``std_msgs/String``, ``"done <outcome> <step>"``, followed with several evaders by each
+evader's state, ``in-game``, ``captured`` or ``escaped``, comma-separated).
 
-With ``markers`` it also publishes, every step, box E, the pursuers' convex hull and the
-obstacles as ``visualization_msgs/MarkerArray`` on ``rt/encircle/markers``
-(:mod:`.markers`).
+With ``markers`` it also publishes, every step, box E, the pursuers' convex hull, the
+obstacles and every evader (a sphere coloured by its state) as
+``visualization_msgs/MarkerArray`` on ``rt/encircle/markers`` (:mod:`.markers`).
 
 Latency: for every robot and step it records the time from publishing the poses of
 step k to receiving that robot's plan of step k (the round trip through localisation,
@@ -49,16 +55,19 @@ import numpy as np
 from ..core import Plan
 from ..errors import InputError
 from ..metrics import Metrics, compute_metrics
-from ..sim.loop import World
+from ..sim.loop import IN_GAME, World
 from ..sim.trajectory import Trajectory
 from ..world.scenario import Scenario
 from .messages import (
+    GAME_TOPIC,
     STATUS_TOPIC,
+    GameState,
     PoseStamped,
     StepPlan,
     String,
     Twist,
     cmd_topic,
+    game_state,
     lockstep_qos,
     mocap_topic,
     plan_topic,
@@ -67,7 +76,7 @@ from .messages import (
     stamp_seconds,
 )
 
-__all__ = ["MARKER_TOPIC", "WorldProcess", "WorldResult", "scene_markers", "side_plan"]
+__all__ = ["EVADER_STATES", "MARKER_TOPIC", "WorldProcess", "WorldResult", "scene_markers", "side_plan", "status_line"]
 
 #: Where the world process draws the scene (``--markers``).
 MARKER_TOPIC = "rt/encircle/markers"
@@ -134,8 +143,6 @@ class WorldProcess:
         from cyclonedds.sub import DataReader
         from cyclonedds.topic import Topic
 
-        if scenario.sensing is not None:
-            raise InputError("sensing: limited sensing runs in simulate (run, compare, sweep), not on ROS 2")
         self.world = World(scenario, seed=seed, max_time=max_time)
         self.names = names
         self.participant = dp = DomainParticipant(domain)
@@ -145,6 +152,9 @@ class WorldProcess:
         self.status = DataWriter(
             dp, Topic(dp, STATUS_TOPIC, String, qos=lockstep_qos(depth=4)), qos=lockstep_qos(depth=4)
         )
+        self.game = None
+        if self.world.several:  # the referee's word: who is in the game, the held discs
+            self.game = DataWriter(dp, Topic(dp, GAME_TOPIC, GameState, qos=qos), qos=qos)
         self.markers = None
         if markers:
             from .markers import MarkerArray
@@ -236,7 +246,7 @@ class WorldProcess:
         world = self.world
         sc = world.scenario
         dt, n = sc.dt, sc.pursuers.size
-        R = n + 1
+        R = n + sc.evader.size
         latencies = np.full((world.max_steps, R), np.nan)
         start = time.perf_counter()
         outcome = "running"
@@ -244,7 +254,9 @@ class WorldProcess:
             while world.outcome == "running":
                 k = world.step
                 seen = world.observe()
-                positions = np.vstack([seen.pursuers, seen.evader[None, :]])
+                positions = np.vstack([seen.pursuers, seen.evader[None, :] if seen.evaders is None else seen.evaders])
+                if self.game is not None:
+                    self.game.write(game_state(k * dt, world.status, world.evader_radii))
                 t_pub = time.perf_counter()
                 for r in range(R):
                     self.mocap[r].write(pose_stamped(positions[r, 0], positions[r, 1], k * dt))
@@ -268,18 +280,21 @@ class WorldProcess:
                 self._check_commands()
                 p_plan = side_plan(rows[:n], world.scene.max_vertices)  # type: ignore[arg-type]
                 if self.markers is not None:
-                    self.markers.write(scene_markers(k * dt, sc, seen.pursuers, p_plan.info.get("box")))
+                    evaders = positions[n:]
+                    self.markers.write(scene_markers(k * dt, sc, seen.pursuers, p_plan.info.get("box"), evaders,
+                                                     world.status))
                 e_plan = side_plan(rows[n:], world.scene.max_vertices)  # type: ignore[arg-type]
                 outcome = world.advance(p_plan, e_plan)
                 if progress is not None and world.step % progress_every == 0:
-                    P, e = world.pursuers, world.evader
-                    d_c = float(np.sqrt(np.min(((P - e) ** 2).sum(axis=1))))
+                    P, E = world.pursuers, world.evaders[world.status == IN_GAME]
+                    E = world.evaders if len(E) == 0 else E
+                    d_c = float(np.sqrt(np.min(((P[:, None, :] - E[None, :, :]) ** 2).sum(axis=2))))
                     d_e = world.truth.encirclement_distance
                     progress(f"step {world.step:5d}  t = {world.time:6.1f} s  d_c = {d_c:6.2f} m  d_e = {d_e:6.2f} m")
         except KeyboardInterrupt:
             outcome = "stopped"
         finally:
-            self.status.write(String(f"done {outcome} {world.step}"))
+            self.status.write(String(status_line(outcome, world.step, world.status if world.several else None)))
             # Best effort: the launcher reaps the nodes anyway.
             with contextlib.suppress(Exception):
                 self.status.wait_for_acks(duration(seconds=1))
@@ -303,8 +318,11 @@ def _signed(handle: int) -> int:
 
 
 def side_plan(rows: list[StepPlan], capacity: int) -> Plan:
-    """One side's :class:`~encircle.core.Plan` from its robots' StepPlan rows, in robot order
-    (the phase and box of the first row, which every robot of a side plans alike)."""
+    """One side's :class:`~encircle.core.Plan` from its robots' StepPlan rows, in robot order:
+    the phase and box of the first row not ``searching`` (with global information every
+    robot of a side plans them alike; under limited sensing, as
+    :class:`~encircle.sim.side.Side` takes them from the first pursuer that knows of an
+    evader)."""
     k = len(rows)
     K = max([capacity, *(len(r.safe) for r in rows)])
     goals = np.array([(r.goal.x, r.goal.y) for r in rows], dtype=np.float64).reshape(k, 2)
@@ -315,18 +333,46 @@ def side_plan(rows: list[StepPlan], capacity: int) -> Plan:
         safe[i, 0, :m] = [v.x for v in r.safe]
         safe[i, 1, :m] = [v.y for v in r.safe]
         safe_k[i] = m
-    info: dict = {"phase": int(rows[0].phase)}
-    box = np.asarray(rows[0].box, dtype=np.float64)
+    lead = next((r for r in rows if not r.searching), rows[0])
+    info: dict = {"phase": int(lead.phase)}
+    box = np.asarray(lead.box, dtype=np.float64)
     if np.isfinite(box).all():
         info["box"] = box
     return Plan(goals, safe, safe_k, info=info)
 
 
-def scene_markers(t: float, scenario: Scenario, pursuers: np.ndarray, box=None, frame_id: str = "world"):
+#: What ``rt/encircle/status`` calls each evader's state (sim.loop's IN_GAME, CAPTURED, ESCAPED).
+EVADER_STATES = ("in-game", "captured", "escaped")
+
+
+def status_line(outcome: str, step: int, status: np.ndarray | None = None) -> str:
+    """``done <outcome> <step>``, then each evader's :data:`EVADER_STATES` comma-separated
+    when ``status`` (m,) is given (several evaders)."""
+    line = f"done {outcome} {step}"
+    if status is None:
+        return line
+    return f"{line} {','.join(EVADER_STATES[int(s)] for s in status)}"
+
+
+#: RGBA of an evader's marker by its state.
+_EVADER_COLOURS = ((0.9, 0.2, 0.2, 1.0), (0.5, 0.5, 0.5, 1.0), (1.0, 0.6, 0.0, 1.0))
+
+
+def scene_markers(
+    t: float,
+    scenario: Scenario,
+    pursuers: np.ndarray,
+    box=None,
+    evaders: np.ndarray | None = None,
+    status: np.ndarray | None = None,
+    frame_id: str = "world",
+):
     """The MarkerArray of the scene at time ``t`` [s]: box E ``box`` (4,) [m] when there is
-    one, the hull of ``pursuers`` (n, 2) [m] and every obstacle (:mod:`.markers`)."""
+    one, the hull of ``pursuers`` (n, 2) [m], every obstacle, and each of ``evaders``
+    (m, 2) [m] as a sphere of its radius, coloured by its ``status`` (m,) (red in the
+    game, grey captured, orange escaped; :mod:`.markers`)."""
     from ..geometry.polygon import convex_hull
-    from .markers import MarkerArray, delete_all, outline_marker
+    from .markers import MarkerArray, delete_all, outline_marker, sphere_marker
 
     markers = [delete_all(t, frame_id)]
     if box is not None and np.isfinite(box).all():
@@ -338,4 +384,9 @@ def scene_markers(t: float, scenario: Scenario, pursuers: np.ndarray, box=None, 
         markers.append(outline_marker(t, "hull", 0, hull, (0.2, 0.7, 0.2, 1.0), frame_id=frame_id))
     for i, obstacle in enumerate(scenario.obstacles):
         markers.append(outline_marker(t, "obstacle", i, obstacle, (0.4, 0.4, 0.4, 1.0), frame_id=frame_id))
+    if evaders is not None:
+        states = np.zeros(len(evaders), dtype=np.int8) if status is None else status
+        for k, (e, radius) in enumerate(zip(evaders, scenario.evader.radii)):
+            colour = _EVADER_COLOURS[int(states[k])]
+            markers.append(sphere_marker(t, "evader", k, e, 2 * float(radius), colour, frame_id))
     return MarkerArray(markers)

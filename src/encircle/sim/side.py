@@ -118,8 +118,8 @@ class Side:
         drawn, drawn_k = (plan.safe, plan.safe_k) if plan.cell is None else (plan.cell, plan.cell_k)
         assert drawn_k is not None
         flag = plan.info["goal_flags"][me] if "goal_flags" in plan.info else 0
-        target = view.evaders[plan.info["assignment"][me]] if m > 1 and "assignment" in plan.info else -1
-        return plan.goals[me], plan.safe[me], plan.safe_k[me], drawn[me], drawn_k[me], flag, target, plan.info
+        chased = int(view.evaders[plan.info["assignment"][me]]) if m > 1 and "assignment" in plan.info else -1
+        return plan.goals[me], plan.safe[me], plan.safe_k[me], drawn[me], drawn_k[me], flag, chased, plan.info
 
     def _plan_views(self, obs: Observation) -> Plan:
         """Every pursuer plans on its own View (module docstring)."""

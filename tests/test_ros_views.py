@@ -1,0 +1,141 @@
+"""The runtime with several evaders and under a sensing key, without processes: each
+robot plans alone (one node per evader, a pursuer on its own View), its row crosses the
+wire as a StepPlan, the world's GameState crosses it the other way, and the World
+executes the rows — `encircle run`, bit for bit. One short run with real processes on
+loopback DDS checks the same through `encircle ros run`'s launcher."""
+
+import dataclasses
+import random
+
+import numpy as np
+import pytest
+
+pytest.importorskip("cyclonedds")
+
+import encircle
+from encircle.errors import InputError
+from encircle.ros import messages as msg
+from encircle.ros.planner import RobotPlanner
+from encircle.ros.world import side_plan, status_line
+from encircle.sim.loop import World, team_strategy
+from encircle.strategies.base import Strategy
+
+
+def _planners(sc, seed, pursuers=None, evader=None):
+    n, m = sc.pursuers.size, sc.evader.size
+    out = [RobotPlanner(sc, i, team_strategy(pursuers, sc.pursuers, "pursuer"), seed) for i in range(n)]
+    return out + [RobotPlanner(sc, n + k, team_strategy(evader, sc.evader, "evader"), seed) for k in range(m)]
+
+
+def _over_the_wire(sc, seed, pursuers=None, evader=None):
+    """The world process's loop in one process: poses out, each robot's plan back as the
+    bytes of a StepPlan, the GameState as the bytes the nodes read."""
+    n = sc.pursuers.size
+    planners = _planners(sc, seed, pursuers, evader)
+    world = World(sc, seed=seed)
+    searched = 0
+    while world.outcome == "running":
+        seen = world.observe()
+        X = np.vstack([seen.pursuers, seen.evader[None, :] if seen.evaders is None else seen.evaders])
+        wire = msg.GameState.deserialize(msg.game_state(world.time, world.status, world.evader_radii).serialize())
+        rows = []
+        for planner in planners:
+            c = planner.command(world.step, X, game=msg.game_of(wire))
+            searched += c.searching
+            sent = msg.step_plan(world.time, c.goal, c.safe, c.phase, c.box, c.tightened, c.searching)
+            rows.append(msg.StepPlan.deserialize(sent.serialize()))
+        K = world.scene.max_vertices
+        world.advance(side_plan(rows[:n], K), side_plan(rows[n:], K))
+    return world.trajectory(), searched
+
+
+@pytest.mark.parametrize(
+    "scenario, seed, options, max_time, evader",
+    [
+        ("multi-fig5", 1, {}, 3.0, None),
+        ("multi", 0, {"sensing_range": 2.0}, 6.0, None),
+        ("multi-fig5", 3, {"sensing_range": 3.0, "communication": "multi-hop"}, 5.0, "random-walk"),
+        ("fig5", 2, {"sensing_range": 4.0, "communication": "neighbours"}, 4.0, "flee-nearest"),
+    ],
+    ids=["several", "several-sensing", "several-sensing-random-walk", "sensing"],
+)
+def test_rows_over_the_wire_replay_encircle_run(scenario, seed, options, max_time, evader):
+    sc = dataclasses.replace(encircle.load_scenario(scenario, seed=seed, **options), max_time=max_time)
+    ref = encircle.simulate(sc, seed=seed, evader=evader).trajectory
+    got, searched = _over_the_wire(sc, seed, evader=evader)
+    assert got.steps == ref.steps
+    np.testing.assert_array_equal(got.pursuers, ref.pursuers)
+    np.testing.assert_array_equal(got.evader, ref.evader)
+    np.testing.assert_array_equal(got.phase, ref.phase)
+    np.testing.assert_array_equal(got.box, ref.box)
+    if sc.evader.size > 1:
+        np.testing.assert_array_equal(got.evaders, ref.evaders)
+        np.testing.assert_array_equal(got.evader_status, ref.evader_status)
+    if "sensing_range" in options and scenario == "multi":
+        assert searched > 0  # the search rule planned some rows: the lead is not always pursuer 0
+
+
+def test_a_pursuer_node_plans_on_what_its_robot_senses_only():
+    """Without communication, pursuer 0's command does not change when a robot it cannot
+    sense moves (still out of its range); it changes when one comes into range."""
+    sc = encircle.load_scenario("multi", seed=0, sensing_range=3.0, communication="none")
+    n = sc.pursuers.size
+    X = np.vstack([sc.pursuers.positions, sc.evader.positions])
+    d = np.hypot(*(X - X[0]).T)
+    far = int(np.flatnonzero(d > 3.0 + 1.0)[0])
+    moved = X.copy()
+    moved[far] += 0.5 * (X[0] - X[far]) / d[far]  # half a metre closer: still out of range
+    assert np.hypot(*(moved[far] - X[0])) > 3.0
+
+    def command(positions):
+        return RobotPlanner(sc, 0, team_strategy(None, sc.pursuers, "pursuer"), 0).command(0, positions)
+
+    a, b = command(X), command(moved)
+    np.testing.assert_array_equal(a.goal, b.goal)
+    np.testing.assert_array_equal(a.safe, b.safe)
+    near = X.copy()
+    near[n] = X[0] + np.array([1.2, 0.0])  # evader 0 within range: now it knows of it
+    assert not np.array_equal(command(near).goal, a.goal)
+
+
+class _Blind(Strategy):
+    """A stand-in for a strategy that needs every position (as the trained policy)."""
+
+    name = "blind-test"
+    side = "evader"
+    limited_sensing = False
+
+
+def test_a_strategy_that_needs_every_position_is_refused_under_sensing_as_in_encircle_run():
+    sc = encircle.load_scenario("fig5", seed=0, sensing_range=4.0)
+    with pytest.raises(InputError, match="sensing key"):
+        RobotPlanner(sc, sc.pursuers.size, _Blind(), 0)
+
+
+def test_every_evader_has_a_robot_name_and_a_state_on_the_status_topic():
+    from encircle.ros.node import robot_ros_names
+
+    sc = encircle.load_scenario("multi-fig5", seed=0, evaders=3)
+    names = robot_ros_names(sc)
+    assert names[-3:] == ["evader_0", "evader_1", "evader_2"] and len(names) == sc.pursuers.size + 3
+    with pytest.raises(ValueError, match="8 pursuers, then the 3 evaders"):
+        robot_ros_names(sc, names[:-1])
+    assert status_line("escaped", 40, np.array([1, 2, 0])) == "done escaped 40 captured,escaped,in-game"
+    assert status_line("captured", 40) == "done captured 40"
+
+
+def test_ros_run_with_several_evaders_and_sensing_gives_encircle_runs_rows():
+    """Real processes on loopback: two evader nodes, four pursuer nodes planning on their
+    own views, and the world process; the trajectory equals `encircle run`'s."""
+    from encircle.ros.launch import run_runtime
+
+    sc = encircle.load_scenario("multi-fig5", seed=1, pursuers=4, evaders=2, obstacles=4, sensing_range=3.0)
+    ref = encircle.simulate(sc, seed=1, max_time=1.5)
+    got = run_runtime(sc, seed=1, domain=random.randrange(100, 230), max_time=1.5, pose_timeout=float("inf"),
+                      timeout=170, progress=None)
+    traj = got.trajectory
+    assert got.outcome == ref.metrics.outcome and traj.steps == ref.trajectory.steps == 15
+    np.testing.assert_array_equal(traj.pursuers, ref.trajectory.pursuers)
+    np.testing.assert_array_equal(traj.evaders, ref.trajectory.evaders)
+    np.testing.assert_array_equal(traj.evader_status, ref.trajectory.evader_status)
+    assert got.latency["samples"] == 6 * traj.steps
