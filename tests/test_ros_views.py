@@ -139,3 +139,5 @@ def test_ros_run_with_several_evaders_and_sensing_gives_encircle_runs_rows():
     np.testing.assert_array_equal(traj.evaders, ref.trajectory.evaders)
     np.testing.assert_array_equal(traj.evader_status, ref.trajectory.evader_status)
     assert got.latency["samples"] == 6 * traj.steps
+    said = "stopping: done timeout 15 in-game,in-game"  # the world's status line names each evader's state
+    assert all(said in got.logs[name] for name in ("pursuer_0", "evader_1")), got.logs
