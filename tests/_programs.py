@@ -27,6 +27,7 @@ INSTALL = {
     "ffprobe": "apt-get install ffmpeg (Debian; ffprobe comes with it)",
     "stable_baselines3": 'pip install -e ".[train]" (after pip install torch==2.13.0 for a CPU build)',
     "torch": 'pip install torch==2.13.0, then pip install -e ".[train]"',
+    "cyclonedds": 'pip install -e ".[ros]"',
 }
 
 
@@ -59,4 +60,4 @@ def require_module(name: str, why: str):
     message = f"needs {name}: {INSTALL.get(name, 'pip install it')} — {why}"
     if in_ci():
         pytest.fail(f"{message} (CI is set, so a missing module is a failure)", pytrace=False)
-    pytest.skip(message)
+    pytest.skip(message, allow_module_level=True)  # also at a test module's top, before its imports

@@ -15,7 +15,9 @@ import time
 import numpy as np
 import pytest
 
-pytest.importorskip("cyclonedds")
+from _programs import require_module
+
+require_module("cyclonedds", "the ROS 2 runtime speaks DDS through it")
 
 import encircle
 from encircle.errors import InputError

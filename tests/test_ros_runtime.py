@@ -8,7 +8,9 @@ import random
 import numpy as np
 import pytest
 
-pytest.importorskip("cyclonedds")
+from _programs import require_module
+
+require_module("cyclonedds", "the ROS 2 runtime speaks DDS through it")
 
 import encircle
 from encircle.ros.launch import run_runtime

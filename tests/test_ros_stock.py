@@ -18,9 +18,9 @@ import sys
 
 import pytest
 
-pytest.importorskip("cyclonedds")
+from _programs import in_ci, require_module, require_program
 
-from _programs import in_ci, require_program
+require_module("cyclonedds", "the ROS 2 runtime speaks DDS through it")
 
 PROBE = r"""
 import json, os, subprocess, sys, time

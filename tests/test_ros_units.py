@@ -6,7 +6,9 @@ import os
 import numpy as np
 import pytest
 
-pytest.importorskip("cyclonedds")
+from _programs import require_module
+
+require_module("cyclonedds", "the ROS 2 runtime speaks DDS through it")
 
 import encircle
 from encircle.dynamics.single import landing_velocity, saturate

@@ -10,7 +10,9 @@ import random
 import numpy as np
 import pytest
 
-pytest.importorskip("cyclonedds")
+from _programs import require_module
+
+require_module("cyclonedds", "the ROS 2 runtime speaks DDS through it")
 
 import encircle
 from encircle.errors import InputError
@@ -113,7 +115,7 @@ def test_a_strategy_that_needs_every_position_is_refused_under_sensing_as_in_enc
 
 
 def test_every_evader_has_a_robot_name_and_a_state_on_the_status_topic():
-    from encircle.ros.node import robot_ros_names
+    from encircle.ros.fleet import robot_ros_names
 
     sc = encircle.load_scenario("multi-fig5", seed=0, evaders=3)
     names = robot_ros_names(sc)

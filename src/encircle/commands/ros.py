@@ -40,8 +40,8 @@ def _robots(scenario: str, seed: int, names: str | None, loopback: bool):
     ``loopback`` this process's DDS is confined to the loopback interface."""
     import os
 
+    from ..ros.fleet import robot_ros_names
     from ..ros.messages import loopback_config
-    from ..ros.node import robot_ros_names
 
     if loopback:
         os.environ["CYCLONEDDS_URI"] = loopback_config()

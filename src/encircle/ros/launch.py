@@ -112,7 +112,7 @@ def run_runtime(
     """
     started = time.time()
     say = progress or (lambda line: None)
-    from .node import robot_ros_names
+    from .fleet import robot_ros_names
 
     names = robot_ros_names(scenario)
     for what, faults in (("delay", delay_steps), ("drop", drop)):

@@ -28,7 +28,7 @@ from launch.substitutions import LaunchConfiguration
 
 ARGUMENTS = {
     "scenario": ("arena.yaml", "the scenario file (arena, obstacles, robots)"),
-    "names": ("tb3_0,tb3_1,tb3_2,tb3_3,target", "ROS names of the robots: pursuers in file order, then the evader"),
+    "names": ("tb3_0,tb3_1,tb3_2,tb3_3,target", "ROS names of the robots: pursuers in file order, then the evaders"),
     "robots": ("", "the robots whose nodes run on this machine (default: all of names)"),
     "pose_topic": ("/{robot}/odom", "every robot's pose topic ({robot} is its name)"),
     "pose_type": ("odometry", "pose (geometry_msgs/PoseStamped) or odometry (nav_msgs/Odometry)"),
