@@ -51,18 +51,32 @@ def _over_the_wire(sc, seed, pursuers=None, evader=None):
     return world.trajectory(), searched
 
 
+#: Bounded sensing noise with its declared bound, a one-step delay and actuation noise.
+UNCERTAINTY = {"position_noise": 0.02, "noise_bound": 0.04, "delay": 1, "actuation_noise": 0.005,
+               "actuation_bound": 0.01, "error_bound": 0.16}
+
+
 @pytest.mark.parametrize(
-    "scenario, seed, options, max_time, evader",
+    "scenario, seed, options, max_time, evader, changes",
     [
-        ("multi-fig5", 1, {}, 3.0, None),
-        ("multi", 0, {"sensing_range": 2.0}, 6.0, None),
-        ("multi-fig5", 3, {"sensing_range": 3.0, "communication": "multi-hop"}, 5.0, "random-walk"),
-        ("fig5", 2, {"sensing_range": 4.0, "communication": "neighbours"}, 4.0, "flee-nearest"),
+        ("multi-fig5", 1, {}, 3.0, None, {}),
+        ("multi", 0, {"sensing_range": 2.0}, 6.0, None, {}),
+        ("multi-fig5", 3, {"sensing_range": 3.0, "communication": "multi-hop"}, 5.0, "random-walk", {}),
+        ("fig5", 2, {"sensing_range": 4.0, "communication": "neighbours"}, 4.0, "flee-nearest", {}),
+        ("fig5", 2, {"sensing_range": 4.0}, 2.0, None, {"dynamics": "triple"}),
+        ("multi-fig5", 1, {}, 2.0, None, {"dynamics": "triple"}),
+        ("multi-fig5", 1, {"sensing_range": 4.0}, 3.0, None, {"dynamics": "unicycle"}),
+        ("multi-fig5", 1, {"sensing_range": 4.0}, 3.0, None, {"uncertainty": UNCERTAINTY}),
     ],
-    ids=["several", "several-sensing", "several-sensing-random-walk", "sensing"],
+    ids=["several", "several-sensing", "several-sensing-random-walk", "sensing", "sensing-triple", "several-triple",
+         "several-sensing-unicycle", "several-sensing-uncertainty"],
 )
-def test_rows_over_the_wire_replay_encircle_run(scenario, seed, options, max_time, evader):
-    sc = dataclasses.replace(encircle.load_scenario(scenario, seed=seed, **options), max_time=max_time)
+def test_rows_over_the_wire_replay_encircle_run(scenario, seed, options, max_time, evader, changes):
+    from encircle.world.uncertainty import uncertainty_from_dict
+
+    if "uncertainty" in changes:
+        changes = changes | {"uncertainty": uncertainty_from_dict(changes["uncertainty"])}
+    sc = dataclasses.replace(encircle.load_scenario(scenario, seed=seed, **options), max_time=max_time, **changes)
     ref = encircle.simulate(sc, seed=seed, evader=evader).trajectory
     got, searched = _over_the_wire(sc, seed, evader=evader)
     assert got.steps == ref.steps
@@ -78,25 +92,26 @@ def test_rows_over_the_wire_replay_encircle_run(scenario, seed, options, max_tim
 
 
 def test_a_pursuer_node_plans_on_what_its_robot_senses_only():
-    """Without communication, pursuer 0's command does not change when a robot it cannot
-    sense moves (still out of its range); it changes when one comes into range."""
+    """Without communication, pursuer 4's command does not change when the evaders, out
+    of its range, move (still out of it; with every position known it does); it changes
+    when one comes into range."""
     sc = encircle.load_scenario("multi", seed=0, sensing_range=3.0, communication="none")
     n = sc.pursuers.size
     X = np.vstack([sc.pursuers.positions, sc.evader.positions])
-    d = np.hypot(*(X - X[0]).T)
-    far = int(np.flatnonzero(d > 3.0 + 1.0)[0])
     moved = X.copy()
-    moved[far] += 0.5 * (X[0] - X[far]) / d[far]  # half a metre closer: still out of range
-    assert np.hypot(*(moved[far] - X[0])) > 3.0
+    moved[n:] += [[0.5, 0.0], [0.0, 0.5]]
+    assert np.hypot(*(np.vstack([X[n:], moved[n:]]) - X[4]).T).min() > 3.0 + 1.0
 
-    def command(positions):
-        return RobotPlanner(sc, 0, team_strategy(None, sc.pursuers, "pursuer"), 0).command(0, positions)
+    def command(positions, scenario=sc):
+        return RobotPlanner(scenario, 4, team_strategy(None, scenario.pursuers, "pursuer"), 0).command(0, positions)
 
     a, b = command(X), command(moved)
     np.testing.assert_array_equal(a.goal, b.goal)
     np.testing.assert_array_equal(a.safe, b.safe)
+    every = encircle.load_scenario("multi", seed=0)  # global information: the same move matters
+    assert not np.array_equal(command(X, every).goal, command(moved, every).goal)
     near = X.copy()
-    near[n] = X[0] + np.array([1.2, 0.0])  # evader 0 within range: now it knows of it
+    near[n] = X[4] + np.array([0.0, 1.2])  # evader 0 within range: now it knows of it
     assert not np.array_equal(command(near).goal, a.goal)
 
 
