@@ -35,6 +35,9 @@ int8 phase
 float64[4] box
 bool tightened
 bool searching
+int16 target
+int8[] phases
+float64[] boxes
 """
 
 GAME_STATE_MSG = """\
@@ -102,7 +105,13 @@ def test_every_message_type_encodes_as_an_independent_ros2_encoder_does():
         (msg.step_plan(0.5, (1.0, 2.0), triangle, 1, (-1.0, -2.0, 3.0, 4.0), True, True),
          T["encircle_msgs/msg/StepPlan"](
              header(0, 500_000_000, "world"), point(1.0, 2.0), [point(*v) for v in triangle], 1,
-             np.array([-1.0, -2.0, 3.0, 4.0]), True, True)),
+             np.array([-1.0, -2.0, 3.0, 4.0]), True, True, -1, np.zeros(0, dtype=np.int8), np.zeros(0))),
+        (msg.step_plan(0.5, (1.0, 2.0), triangle, 0, (-1.0, -2.0, 3.0, 4.0), False, False, 1, [0, -1],
+                       [(-1.0, -2.0, 3.0, 4.0), (math.nan,) * 4]),
+         T["encircle_msgs/msg/StepPlan"](
+             header(0, 500_000_000, "world"), point(1.0, 2.0), [point(*v) for v in triangle], 0,
+             np.array([-1.0, -2.0, 3.0, 4.0]), False, False, 1, np.array([0, -1], dtype=np.int8),
+             np.array([-1.0, -2.0, 3.0, 4.0] + [math.nan] * 4))),
         (msg.game_state(2.5, [0, 1, 2], [0.15, 0.125, 0.0]),
          T["encircle_msgs/msg/GameState"](
              header(2, 500_000_000, "world"), np.array([0, 1, 2], dtype=np.int8), np.array([0.15, 0.125, 0.0]))),

@@ -18,7 +18,7 @@ import encircle
 from encircle.errors import InputError
 from encircle.ros import messages as msg
 from encircle.ros.planner import RobotPlanner
-from encircle.ros.world import side_plan, status_line
+from encircle.ros.world import scene_markers, side_plan, status_line
 from encircle.sim.loop import World, team_strategy
 from encircle.strategies.base import Strategy
 
@@ -44,7 +44,8 @@ def _over_the_wire(sc, seed, pursuers=None, evader=None):
         for planner in planners:
             c = planner.command(world.step, X, game=msg.game_of(wire))
             searched += c.searching
-            sent = msg.step_plan(world.time, c.goal, c.safe, c.phase, c.box, c.tightened, c.searching)
+            sent = msg.step_plan(world.time, c.goal, c.safe, c.phase, c.box, c.tightened, c.searching, c.target,
+                                 c.phases, c.boxes)
             rows.append(msg.StepPlan.deserialize(sent.serialize()))
         K = world.scene.max_vertices
         world.advance(side_plan(rows[:n], K), side_plan(rows[n:], K))
@@ -87,6 +88,9 @@ def test_rows_over_the_wire_replay_encircle_run(scenario, seed, options, max_tim
     if sc.evader.size > 1:
         np.testing.assert_array_equal(got.evaders, ref.evaders)
         np.testing.assert_array_equal(got.evader_status, ref.evader_status)
+        np.testing.assert_array_equal(got.assignment, ref.assignment)
+        np.testing.assert_array_equal(got.group_phase, ref.group_phase)
+        np.testing.assert_array_equal(got.group_box, ref.group_box)
     if "sensing_range" in options and scenario == "multi":
         assert searched > 0  # the search rule planned some rows: the lead is not always pursuer 0
 
@@ -155,6 +159,22 @@ def test_ros_run_with_several_evaders_and_sensing_gives_encircle_runs_rows():
     np.testing.assert_array_equal(traj.pursuers, ref.trajectory.pursuers)
     np.testing.assert_array_equal(traj.evaders, ref.trajectory.evaders)
     np.testing.assert_array_equal(traj.evader_status, ref.trajectory.evader_status)
+    np.testing.assert_array_equal(traj.assignment, ref.trajectory.assignment)
+    np.testing.assert_array_equal(traj.group_box, ref.trajectory.group_box)
     assert got.latency["samples"] == 6 * traj.steps
     said = "stopping: done timeout 15 in-game,in-game"  # the world's status line names each evader's state
     assert all(said in got.logs[name] for name in ("pursuer_0", "evader_1")), got.logs
+
+
+def test_the_worlds_markers_draw_every_evader_and_every_groups_box():
+    from encircle.ros.markers import MarkerArray
+
+    sc = encircle.load_scenario("multi", seed=0)
+    boxes = np.array([[4.0, 14.0, 6.0, 16.0], [np.nan] * 4])  # evader 1's group has no box
+    scene = scene_markers(1.0, sc, sc.pursuers.positions, boxes, sc.evader.positions, np.array([1, 0]))
+    drawn = MarkerArray.deserialize(scene.serialize()).markers
+    spheres = [m for m in drawn if m.ns == "evader"]
+    assert [m.id for m in spheres] == [0, 1]
+    assert [(m.pose.position.x, m.pose.position.y) for m in spheres] == [tuple(p) for p in sc.evader.positions]
+    assert spheres[0].color.r == pytest.approx(0.5) and spheres[1].color.r == pytest.approx(0.9)  # captured, in game
+    assert [m.id for m in drawn if m.ns == "box"] == [0]

@@ -533,7 +533,9 @@ def _pose_types(items, names: list[str]) -> dict[str, str]:
 )
 @click.option("--loopback", is_flag=True, help="use a loopback-only DDS configuration")
 @click.option(
-    "--markers", is_flag=True, help="publish box E, the pursuers' hull and the obstacles on /encircle/markers"
+    "--markers",
+    is_flag=True,
+    help="publish box E, the pursuers' hull, the obstacles and the evaders on /encircle/markers",
 )
 def world(scenario, seed, domain, names, max_time, progress_every, save, result, startup_timeout, loopback, markers):
     """The simulated world: publish the sensed poses on /mocap/<robot>/pose and execute

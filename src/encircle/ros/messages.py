@@ -29,6 +29,9 @@ std_msgs/String          ``std_msgs::msg::dds_::String_``                    ``r
     float64[4] box                # E as x_lo, y_lo, x_hi, y_hi [m]; NaN when none
     bool tightened                # shrunk for stale teammates' poses
     bool searching                # knows of no evader (limited sensing): the search rule planned it
+    int16 target                  # several evaders: the evader this pursuer chases (-1: none)
+    int8[] phases                 # several evaders: each evader's group phase (empty: none planned)
+    float64[] boxes               # several evaders: each group's E, 4 numbers per evader (NaN: none)
 
 ``encircle_msgs/msg/GameState`` is the referee's word in a game of several evaders: which
 evaders are still in the game and the disc each is kept clear by, at step k::
@@ -198,6 +201,9 @@ class StepPlan(IdlStruct, typename="encircle_msgs::msg::dds_::StepPlan_"):
     box: types.array[types.float64, 4] = field(default_factory=lambda: [math.nan] * 4)
     tightened: bool = False
     searching: bool = False
+    target: types.int16 = -1
+    phases: types.sequence[types.int8] = field(default_factory=list)
+    boxes: types.sequence[types.float64] = field(default_factory=list)
 
 
 @dataclass
@@ -238,9 +244,19 @@ def header(t: float, frame_id: str = "world") -> Header:
 
 
 def step_plan(
-    t: float, goal, safe, phase: int = -1, box=None, tightened: bool = False, searching: bool = False
+    t: float,
+    goal,
+    safe,
+    phase: int = -1,
+    box=None,
+    tightened: bool = False,
+    searching: bool = False,
+    target: int = -1,
+    phases=None,
+    boxes=None,
 ) -> StepPlan:
-    """A StepPlan stamped ``t`` [s]: ``goal`` (2,), ``safe`` (k, 2) vertices [m]."""
+    """A StepPlan stamped ``t`` [s]: ``goal`` (2,), ``safe`` (k, 2) vertices [m]; with
+    several evaders ``phases`` (m,) and ``boxes`` (m, 4) [m] (None: none planned)."""
     return StepPlan(
         header(t),
         Point(float(goal[0]), float(goal[1]), 0.0),
@@ -249,6 +265,9 @@ def step_plan(
         [math.nan] * 4 if box is None else [float(b) for b in box],
         bool(tightened),
         bool(searching),
+        int(target),
+        [] if phases is None else [int(v) for v in phases],
+        [] if boxes is None else [float(v) for box4 in boxes for v in box4],
     )
 
 

@@ -256,7 +256,10 @@ class PlannerNode:
         ages[self.planner.index] = 0.0
         cmd = self.planner.command(step, self.positions, ages, self.game)
         if self.shaper is None:
-            plan = step_plan(step * self.dt, cmd.goal, cmd.safe, cmd.phase, cmd.box, cmd.tightened, cmd.searching)
+            plan = step_plan(
+                step * self.dt, cmd.goal, cmd.safe, cmd.phase, cmd.box, cmd.tightened, cmd.searching, cmd.target,
+                cmd.phases, cmd.boxes,
+            )
             self.command_writer.write(plan)
         else:
             p = self.positions[self.planner.index]

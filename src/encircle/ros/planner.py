@@ -71,7 +71,10 @@ class Command:
     velocity (2,) [m/s]: the single integrator's command toward the goal; goal (2,) [m];
     safe (k, 2) [m]: the convex safe polygon (CCW), tightened when teammates' poses are
     stale (``tightened``); phase, box: the side's plan facts (pursuers' phase and E);
-    searching: planned by the search rule, knowing of no evader (limited sensing).
+    searching: planned by the search rule, knowing of no evader (limited sensing);
+    target: several evaders, the team index of the evader this pursuer chases (−1:
+    none); phases (m,), boxes (m, 4) [m]: several evaders, each evader's group phase and
+    box as its side's plan says them (None: not planned).
     """
 
     velocity: np.ndarray
@@ -81,6 +84,9 @@ class Command:
     phase: int = -1
     box: np.ndarray | None = None
     searching: bool = False
+    target: int = -1
+    phases: np.ndarray | None = None
+    boxes: np.ndarray | None = None
 
 
 class RobotPlanner:
@@ -163,7 +169,18 @@ class RobotPlanner:
             int(plan.info.get("phase", -1)),
             None if box is None else np.asarray(box, dtype=np.float64),
             bool(plan.info.get("searching", 0)) and obs.views is not None and not self.is_evader,
+            *self._several_facts(plan.info, row),
         )
+
+    def _several_facts(self, info: dict, row: int) -> tuple[int, np.ndarray | None, np.ndarray | None]:
+        """(target, phases, boxes) of a pursuer's row in a game of several evaders, from
+        its plan's ``info`` (the side's, or under limited sensing its own, team-indexed)."""
+        if self.is_evader or self.scenario.evader.size == 1:
+            return -1, None, None
+        target = int(info["assignment"][row]) if "assignment" in info else -1
+        if "phases" not in info:
+            return target, None, None
+        return target, np.asarray(info["phases"]), np.asarray(info["boxes"], dtype=np.float64)
 
     def _inside_box(self, polygon, goal, p):
         lo_x, lo_y, hi_x, hi_y = self.scenario.world.as_array()

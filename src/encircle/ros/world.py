@@ -19,7 +19,8 @@ stops on an event or Ctrl-C and then says so on ``rt/encircle/status``
 evader's state, ``in-game``, ``captured`` or ``escaped``, comma-separated).
 
 With ``markers`` it also publishes, every step, box E, the pursuers' convex hull, the
-obstacles and every evader (a sphere coloured by its state) as
+obstacles and every evader (a sphere coloured by its state; with several evaders each
+group's box E) as
 ``visualization_msgs/MarkerArray`` on ``rt/encircle/markers`` (:mod:`.markers`).
 
 Latency: for every robot and step it records the time from publishing the poses of
@@ -281,8 +282,8 @@ class WorldProcess:
                 p_plan = side_plan(rows[:n], world.scene.max_vertices)  # type: ignore[arg-type]
                 if self.markers is not None:
                     evaders = positions[n:]
-                    self.markers.write(scene_markers(k * dt, sc, seen.pursuers, p_plan.info.get("box"), evaders,
-                                                     world.status))
+                    box = p_plan.info.get("boxes", p_plan.info.get("box"))
+                    self.markers.write(scene_markers(k * dt, sc, seen.pursuers, box, evaders, world.status))
                 e_plan = side_plan(rows[n:], world.scene.max_vertices)  # type: ignore[arg-type]
                 outcome = world.advance(p_plan, e_plan)
                 if progress is not None and world.step % progress_every == 0:
@@ -319,10 +320,11 @@ def _signed(handle: int) -> int:
 
 def side_plan(rows: list[StepPlan], capacity: int) -> Plan:
     """One side's :class:`~encircle.core.Plan` from its robots' StepPlan rows, in robot order:
-    the phase and box of the first row not ``searching`` (with global information every
-    robot of a side plans them alike; under limited sensing, as
-    :class:`~encircle.sim.side.Side` takes them from the first pursuer that knows of an
-    evader)."""
+    the phase and box (with several evaders also each group's, ``phases`` and ``boxes``)
+    of the first row not ``searching`` (with global information every robot of a side
+    plans them alike; under limited sensing, as :class:`~encircle.sim.side.Side` takes
+    them from the first pursuer that knows of an evader), and each row's ``target``
+    (the assignment)."""
     k = len(rows)
     K = max([capacity, *(len(r.safe) for r in rows)])
     goals = np.array([(r.goal.x, r.goal.y) for r in rows], dtype=np.float64).reshape(k, 2)
@@ -338,6 +340,11 @@ def side_plan(rows: list[StepPlan], capacity: int) -> Plan:
     box = np.asarray(lead.box, dtype=np.float64)
     if np.isfinite(box).all():
         info["box"] = box
+    if any(r.target >= 0 for r in rows):  # several evaders: who chases whom
+        info["assignment"] = np.array([r.target for r in rows], dtype=np.int16)
+    if len(lead.phases):  # several evaders: each group's phase and box
+        info["phases"] = np.asarray(lead.phases, dtype=np.int8)
+        info["boxes"] = np.asarray(lead.boxes, dtype=np.float64).reshape(-1, 4)
     return Plan(goals, safe, safe_k, info=info)
 
 
@@ -368,17 +375,19 @@ def scene_markers(
     frame_id: str = "world",
 ):
     """The MarkerArray of the scene at time ``t`` [s]: box E ``box`` (4,) [m] when there is
-    one, the hull of ``pursuers`` (n, 2) [m], every obstacle, and each of ``evaders``
+    one (with several evaders each group's, (m, 4), NaN rows skipped), the hull of
+    ``pursuers`` (n, 2) [m], every obstacle, and each of ``evaders``
     (m, 2) [m] as a sphere of its radius, coloured by its ``status`` (m,) (red in the
     game, grey captured, orange escaped; :mod:`.markers`)."""
     from ..geometry.polygon import convex_hull
     from .markers import MarkerArray, delete_all, outline_marker, sphere_marker
 
     markers = [delete_all(t, frame_id)]
-    if box is not None and np.isfinite(box).all():
-        x0, y0, x1, y1 = (float(b) for b in box)
-        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
-        markers.append(outline_marker(t, "box", 0, corners, (1.0, 0.6, 0.0, 1.0), frame_id=frame_id))
+    for i, row in enumerate(np.empty((0, 4)) if box is None else np.atleast_2d(box)):
+        if np.isfinite(row).all():
+            x0, y0, x1, y1 = (float(b) for b in row)
+            corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+            markers.append(outline_marker(t, "box", i, corners, (1.0, 0.6, 0.0, 1.0), frame_id=frame_id))
     if pursuers.shape[0] >= 3:
         hull = pursuers[convex_hull(pursuers)]
         markers.append(outline_marker(t, "hull", 0, hull, (0.2, 0.7, 0.2, 1.0), frame_id=frame_id))
