@@ -74,7 +74,7 @@ __all__ = [
     "held_radius",
     "non_finite_error",
     "planner_scene",
-    "sensed_observation",
+    "planning_observation",
     "several_outcome",
     "team_strategy",
     "trial_rngs",
@@ -232,7 +232,7 @@ def several_outcome(status: np.ndarray, end: str, step: int, max_steps: int) -> 
     return "timeout" if step >= max_steps else "running"
 
 
-def sensed_observation(
+def planning_observation(
     t: float,
     step: int,
     pursuers: np.ndarray,
@@ -471,7 +471,7 @@ class World:
                 self._observed = truth
             else:
                 free = self.status == IN_GAME
-                self._observed = sensed_observation(
+                self._observed = planning_observation(
                     truth.t, truth.step, P, E, free, self.evader_radii, self.knowledge
                 )
         return self._observed
