@@ -62,6 +62,7 @@ refused by name.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -411,7 +412,11 @@ class PolicyEvader(EvaderStrategy):
             safe_actions=env["safe_actions"],
             max_time=max_time,
         )
-        # The environment's view of this scenario: its observation bounds and scaling.
+        # The environment's view of this scenario as the network was trained on it, one
+        # evader (every pursuer and itself): its observation bounds and scaling.
+        if sc.evader.size > 1:
+            first = dataclasses.replace(sc.evader, positions=sc.evader.positions[:1], radii=sc.evader.radii[:1])
+            sc = dataclasses.replace(sc, evader=first)
         game = PursuitGame(sc, (EVADER,), config)
         self._evader_name = EVADER
         self._bounds = game.observation_bounds()

@@ -58,7 +58,7 @@ def _side(game: PursuitGame) -> str | None:
         return "none"
     if learners == [EVADER]:
         return "evader"
-    if learners == names[:-1]:
+    if learners == names[: game.n]:
         return "pursuers"
     return None
 

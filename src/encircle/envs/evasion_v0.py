@@ -1,11 +1,12 @@
-"""Evasion: the evader learns against the pursuer team, in PettingZoo's module convention.
+"""Evasion: the evaders learn against the pursuer team, in PettingZoo's module convention.
 
 >>> from encircle.envs import evasion_v0
 >>> env = evasion_v0.parallel_env(scenario="forest")
 >>> env.possible_agents, env.metadata["name"]
 (['evader_0'], 'evasion_v0')
 
-The one agent is ``evader_0``; the pursuers follow ``config.pursuers`` (the scenario's,
+The agents are the evaders: ``evader_0`` (with several evaders, ``evader_0`` …
+``evader_{m-1}``, each observing and rewarded for itself); the pursuers follow ``config.pursuers`` (the scenario's,
 else ``oa-ecbvc``). ``metadata["name"]`` is ``evasion_v0``. Observations, actions and
 rewards: :mod:`encircle.envs.game`; the env:
 :class:`~encircle.envs.parallel.EncircleParallelEnv`. Its single-agent Gymnasium form is
@@ -17,7 +18,7 @@ from __future__ import annotations
 from pettingzoo import AECEnv
 
 from ..world.scenario import Scenario
-from .game import EVADER, EnvConfig
+from .game import EnvConfig, evader_names
 from .parallel import EncircleParallelEnv, standard_aec, unwrapped_aec
 
 __all__ = ["env", "parallel_env", "raw_env"]
@@ -26,7 +27,7 @@ __all__ = ["env", "parallel_env", "raw_env"]
 def parallel_env(
     scenario: Scenario | str = "forest", config: EnvConfig | None = None, render_mode: str | None = None
 ) -> EncircleParallelEnv:
-    """The ParallelEnv whose agent is the evader.
+    """The ParallelEnv whose agents are the evaders.
 
     Parameters
     ----------
@@ -34,7 +35,7 @@ def parallel_env(
     config : :class:`~encircle.envs.EnvConfig` (None: the defaults).
     render_mode : None or ``"rgb_array"`` ((H, W, 3) uint8 frames).
     """
-    return EncircleParallelEnv(scenario, (EVADER,), config, render_mode)
+    return EncircleParallelEnv(scenario, evader_names(scenario, config), config, render_mode)
 
 
 def raw_env(

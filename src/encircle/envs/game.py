@@ -3,55 +3,96 @@
 :class:`PursuitGame` holds the rules of a learning game: who learns, their actions,
 rewards and observations. The world itself — seeding, sensing, movers, recording and
 the events — is :class:`encircle.sim.loop.World`, the loop :func:`encircle.simulate`
-steps too, so an episode whose learning agents command
-:meth:`PursuitGame.default_velocity` reproduces ``simulate`` (same capture step,
-same positions), and an episode without learners *is* ``simulate``. The API adapters
-(:mod:`.parallel`, :mod:`.gym_evader`) only translate dictionaries and spaces.
+steps too, and the robots that do not learn plan through their sides
+(:class:`encircle.sim.side.Side`) exactly as in ``simulate``, so an episode whose
+learning agents command :meth:`PursuitGame.default_velocity` reproduces ``simulate``
+(same capture step, same positions), and an episode without learners *is*
+``simulate`` — with several evaders and under a ``sensing`` key too. The API adapters
+(:mod:`.parallel`, :mod:`.gym_evader`) only translate dictionaries and spaces; the
+arrays are assembled in :mod:`.layout`, the rewards in :mod:`.rewards`.
 
-Robots are named ``pursuer_0`` … ``pursuer_{n-1}`` and ``evader_0``. Any subset of them
-can be *learners*: each step a learner commands a velocity; every other robot follows
-its side's strategy.
+Robots are named ``pursuer_0`` … ``pursuer_{n-1}`` and ``evader_0`` … ``evader_{m-1}``
+(m = 1 in the paper's game; ``evaders:`` in a scenario, docs/multi.md). Any subset of
+them can be *learners*: each step a learner commands a velocity; every other robot
+follows its side's strategy, planning from its own view under a ``sensing`` key.
 
 Action of a learner: ``(vx, vy)`` [m/s] in the world frame, the desired velocity,
 float32. Its norm is clipped to the robot's top speed, and the robot moves
 ``v·Δt`` (the world box is no wall: as in ``simulate``, pursuers may leave it). With
-``safe_actions=True`` the target is projected into the robot's safe polygon from the
-OA-ECBVC plan (pursuers) or the evader's own cell (evader), which makes every learner
-collision-free by construction (ALGORITHM.md §3). Default ``False``: a learner's move
-that would end inside an obstacle, or overlapping a pursuer, is rejected (the robot
-stays put) and costs it the ``collision`` penalty. With dynamics other than ``single``
-the learner's target is the mover's goal, and the mover (which keeps every robot in
-its safe polygon) decides the motion.
+``safe_actions=True`` the target is projected into the robot's safe polygon from its
+side's plan (pursuers: S_i, under a sensing key the one of its own view) or the
+evader's own cell, which makes every learner collision-free by construction
+(ALGORITHM.md §3). Default ``False``: a learner's move that would end inside an
+obstacle, overlapping a pursuer, or (an evader) overlapping another evader, is rejected
+(the robot stays put) and costs it the ``collision`` penalty. With dynamics other than
+``single`` the learner's target is the mover's goal, and the mover (which keeps every
+robot in its safe polygon) decides the motion. An evader out of the game (captured or
+escaped, several evaders) stands still, whatever it commands.
 
 A scenario's ``uncertainty`` applies as in ``simulate``: the strategies of the
-non-learning robots plan on the sensed positions; learners observe the true ones.
+non-learning robots plan on the sensed positions; learners observe the true ones (of
+the robots they know, under a ``sensing`` key).
 
-Observation of robot a (float32, world axes, metres and seconds), in this order:
+Observation of robot a (float32, world axes, metres and seconds), in this order, R = n +
+m robots:
 
-======================  =====  ========================================================
-entries                 size   meaning
-======================  =====  ========================================================
-own position            2      (x, y) of a in the world frame [m]
-own velocity            2      (vx, vy) of a's last step [m/s]
-others                  2n     (Δx, Δy) = p_b − p_a of every other robot b [m]: the
-                               other pursuers in index order, then the evader; for the
-                               evader, the n pursuers
-nearest obstacles       3s     for the s = ``obstacle_slots`` nearest obstacles, the
-                               closest point q − p_a (Δx, Δy) [m] and a flag 1 (0 and
-                               zeros for an empty slot, fewer than s obstacles)
-walls                   4      x − x_min, x_max − x, y − y_min, y_max − y of the world
-                               box [m]
-encirclement distance   1      d_e (Eq. 1) [m], negative when the evader is encircled
-time left               1      fraction of ``max_time`` left, in [0, 1]
-======================  =====  ========================================================
+======================  ========  ======================================================
+entries                 size      meaning
+======================  ========  ======================================================
+own position            2         (x, y) of a in the world frame [m]
+own velocity            2         (vx, vy) of a's last step [m/s]
+others                  2(R − 1)  (Δx, Δy) = p_b − p_a of every other robot b [m], in
+                                  robot order (pursuers, then evaders; one evader: for a
+                                  pursuer the other pursuers then the evader, for the
+                                  evader the n pursuers)
+nearest obstacles       3s        for the s = ``obstacle_slots`` nearest obstacles, the
+                                  closest point q − p_a (Δx, Δy) [m] and a flag 1 (0 and
+                                  zeros for an empty slot, fewer than s obstacles)
+walls                   4         x − x_min, x_max − x, y − y_min, y_max − y of the world
+                                  box [m]
+encirclement distance   1         d_e (Eq. 1) [m], negative when encircled: of the evader
+                                  itself for an evader, of ``evader_0`` for a pursuer
+time left               1         fraction of ``max_time`` left, in [0, 1]
+*several evaders only*
+evaders                 2m        per evader in index order: 1 while in the game, 0 once
+                                  captured or escaped; its d_e (Eq. 1) [m]
+*under a sensing key*
+knowledge of others     2(R − 1)  per other robot b, in the order of "others": a flag —
+                                  1 known now (sensed, or told of over the pursuers'
+                                  communication), 0 remembered, −1 never known — and
+                                  the age [s] of what a knows of b (0 when known now or
+                                  never known), in [0, max_time]
+obstacles known now     s         per obstacle slot: 1 if a knows that obstacle now, 0 if
+                                  it only remembers it (or the slot is empty)
+======================  ========  ======================================================
 
-Every entry is clipped to the observation space's finite bounds (±2 world diagonals).
+Under a ``sensing`` key (docs/sensing.md) robot a is not told what it does not know
+(its views, :class:`encircle.sim.knowledge.Knowledge`): "others" holds a robot known now
+at its true position, a remembered one where a last knew it, and (0, 0) for one a never
+knew (the flag tells which); the obstacle slots list the s nearest of the obstacles a
+knows now or knew (obstacles stay where they are); d_e (and each evader's in the
+evaders' block) is Eq. (1) of a's beliefs — the pursuers it knows or knew around where it
+believes the evader is — or the bound L (below) when a never knew that evader. Whether
+an evader is still in the game is known to all: the world holds an evader that left.
+Without a sensing key these blocks are absent and the layout is the one of global
+information. Every entry is clipped to the observation space's finite bounds (±L,
+L = 2 world diagonals, unless stated).
 
 Rewards (:class:`Rewards`, per step, per learner; defaults in brackets): capture —
 ``+capture`` [10] to each pursuer, ``−capture`` to the evader; escape — ``+escape`` [10]
 to the evader, ``−escape`` to each pursuer; ``−collision`` [1] to a learner whose move
 was rejected; time — ``−step`` [0.01] to each pursuer and ``+step`` to the evader every
-step. Capture and escape terminate the episode; reaching ``max_time`` truncates it.
+step. With several evaders each evader counts for itself (:func:`~.rewards.several_rewards`):
+a capture of evader k pays ``+capture`` to each pursuer and ``−capture`` to evader k, an
+escape of k ``+escape`` to k and ``−escape`` to each pursuer, each evader in the game
+earns ``+step`` a step, and an evader out of the game earns nothing.
+
+The episode ends when the game does — capture or escape of the one evader; with
+several, the scenario's ``end:`` rule (``all-captured``: every evader captured, or the
+first escape; ``count``: none left in the game) — which terminates it, or when no
+learner is left in the game (learners all evaders, each captured or escaped: the
+outcome is ``captured`` when every learner was captured, else ``escaped``), which
+terminates it too; reaching ``max_time`` truncates it.
 
 Shaping by progress (off by default: both weights 0), for the step from sample k to
 k + 1, with d_c = min_i ‖p_i − p_e‖ (Eq. 2) and d_e the encirclement distance (Eq. 1),
@@ -59,16 +100,19 @@ both of the true positions::
 
     shaping = capture_progress · (d_c,k − d_c,k+1) + encircle_progress · (d_e,k − d_e,k+1)
 
-``+shaping`` to each pursuer and ``−shaping`` to the evader (:func:`step_rewards`).
-It is potential-based (Φ = −capture_progress·d_c − encircle_progress·d_e, undiscounted),
-so over an episode it adds Φ(end) − Φ(start) and leaves the game's optimal play alone.
+``+shaping`` to each pursuer and ``−shaping`` to the evader (:func:`step_rewards`);
+with several evaders each evader's own to it, and their sum over the evaders in the
+game to each pursuer. It is potential-based (Φ = −capture_progress·d_c −
+encircle_progress·d_e, undiscounted, per evader while it is in the game), so over an
+episode it adds Φ(end) − Φ(start) and leaves the game's optimal play alone.
 
-Global state (:meth:`PursuitGame.state`, float32, for centralised critics), in order:
-every robot's position (pursuers, then the evader) 2(n + 1) [m]; their velocities
-2(n + 1) [m/s]; d_e [m]; the fraction of time left; then M = ``state_obstacles`` slots of
-(flag, K vertices (x, y) [m]) with K = ``state_vertices``: flag 1 and the obstacle's
-vertices in CCW order, padded by repeating the last vertex (the same polygon); flag 0 and
-zeros for an empty slot. Clipped to :meth:`PursuitGame.state_bounds`.
+Global state (:meth:`PursuitGame.state`, float32, for centralised critics; the truth,
+under a sensing key too), in order: every robot's position (robot order) 2R [m]; their
+velocities 2R [m/s]; d_e of ``evader_0`` [m]; the fraction of time left; then M =
+``state_obstacles`` slots of (flag, K vertices (x, y) [m]) with K = ``state_vertices``:
+flag 1 and the obstacle's vertices in CCW order, padded by repeating the last vertex
+(the same polygon); flag 0 and zeros for an empty slot; with several evaders the
+evaders' block of the observation (2m). Clipped to :meth:`PursuitGame.state_bounds`.
 """
 
 from __future__ import annotations
@@ -85,22 +129,40 @@ from ..control.clamp import SingleIntegratorMover, clamped_step
 from ..core import Plan
 from ..dynamics import single
 from ..errors import InputError, unknown_name
-from ..sim.loop import OUTCOMES, World, team_strategy
+from ..geometry.polygon import encirclement_distance
+from ..sim.loop import CAPTURED as STATUS_CAPTURED
+from ..sim.loop import IN_GAME, OUTCOMES, World
+from ..sim.simulator import prepare
 from ..sim.trajectory import Trajectory
-from ..strategies.base import Strategy
 from ..world.builtin import MAX_GENERATED_VERTICES
 from ..world.loader import load_scenario
 from ..world.scenario import Scenario
-from ..world.scene import Scene
-from .kernels import observation_table, overlaps
+from .kernels import overlaps
+from .layout import (
+    Beliefs,
+    base_size,
+    evader_block,
+    global_state,
+    observation_bounds,
+    observations,
+    obstacle_state,
+    sensed_observation,
+    span,
+    state_bounds,
+    time_left,
+)
+from .rewards import CAPTURED, ESCAPED, Rewards, several_rewards, step_rewards
 
 __all__ = [
+    "CAPTURED",
+    "ESCAPED",
     "EVADER",
     "EnvConfig",
     "PursuitGame",
     "Rewards",
     "checked_config",
     "episode_scenario",
+    "evader_names",
     "global_state",
     "observations",
     "obstacle_state",
@@ -110,97 +172,8 @@ __all__ = [
     "time_left",
 ]
 
+#: The first evader, the only one in a game of one evader (and the learner of ``Evader-v0``).
 EVADER = "evader_0"
-
-#: Indices into :data:`encircle.sim.loop.OUTCOMES`.
-CAPTURED, ESCAPED = OUTCOMES.index("captured"), OUTCOMES.index("escaped")
-
-
-@dataclass(frozen=True)
-class Rewards:
-    """Reward terms (see the module docstring for who gets what)."""
-
-    capture: float = 10.0  # [-] pursuers +, evader −
-    escape: float = 10.0  # [-] evader +, pursuers −
-    collision: float = 1.0  # [-] penalty for a rejected (colliding) move
-    step: float = 0.01  # [-] per step: pursuers −, evader +
-    capture_progress: float = 0.0  # [1/m] weight of the progress in d_c (module docstring)
-    encircle_progress: float = 0.0  # [1/m] weight of the progress in d_e
-
-    def __post_init__(self):
-        for name in ("capture", "escape", "collision", "step", "capture_progress", "encircle_progress"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise InputError(f"rewards.{name}: expected a finite number, got {value!r}")
-
-    @property
-    def shaped(self) -> bool:
-        return self.capture_progress != 0.0 or self.encircle_progress != 0.0
-
-
-def step_rewards(rewards: Rewards, evader, outcome, rejected, d_c, d_e) -> np.ndarray:
-    """The rewards of one step (module docstring), for any batch shape.
-
-    evader : bool, whether the learner is the evader; outcome : index into
-    :data:`~encircle.sim.loop.OUTCOMES` after the step; rejected : bool, the learner's
-    move was rejected; d_c, d_e : pairs (before, after) [m] of the true d_c and d_e.
-    All broadcast together; returns float64.
-    """
-    sign = np.where(evader, -1.0, 1.0)
-    outcome = np.asarray(outcome)
-    r = -sign * rewards.step
-    r = r + np.where(outcome == CAPTURED, sign * rewards.capture, 0.0)
-    r = r - np.where(outcome == ESCAPED, sign * rewards.escape, 0.0)
-    r = r - np.where(rejected, rewards.collision, 0.0)
-    if rewards.shaped:
-        (c0, c1), (e0, e1) = d_c, d_e
-        shaping = rewards.capture_progress * (np.asarray(c0) - c1) + rewards.encircle_progress * (np.asarray(e0) - e1)
-        r = r + sign * shaping
-    return np.asarray(r, dtype=np.float64)
-
-
-def obstacle_state(obstacles, M: int, K: int, seed: int) -> np.ndarray:
-    """The obstacle part of the global state (module docstring): (M, 1 + 2K) float64, M
-    slots of (flag, K vertices); too many obstacles or vertices is an InputError naming
-    ``state_obstacles`` / ``state_vertices`` and the seed."""
-    if len(obstacles) > M:
-        raise InputError(
-            f"state_obstacles: the scenario at seed {seed} has {len(obstacles)} obstacles, more than the "
-            f"state's {M} slots (set EnvConfig(state_obstacles=...))"
-        )
-    out = np.zeros((M, 1 + 2 * K))
-    for o, polygon in enumerate(obstacles):
-        v = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
-        if v.shape[0] > K:
-            raise InputError(
-                f"state_vertices: obstacle {o} at seed {seed} has {v.shape[0]} vertices, more than the "
-                f"state's {K} (set EnvConfig(state_vertices=...))"
-            )
-        padded = np.vstack([v, np.repeat(v[-1:], K - v.shape[0], axis=0)])
-        out[o, 0] = 1.0
-        out[o, 1:] = padded.reshape(-1)
-    return out
-
-
-def global_state(positions, velocities, d_e, left, obstacles, low, high) -> np.ndarray:
-    """The global state (module docstring) as float32, for any leading batch shape.
-
-    positions, velocities : (..., n + 1, 2), pursuers then the evader [m], [m/s]; d_e,
-    left : (...) [m] and the fraction of time left; obstacles : (..., M, 1 + 2K) of
-    :func:`obstacle_state`; low, high : float64 bounds (:meth:`PursuitGame.state_bounds`).
-    """
-    positions = np.asarray(positions)
-    lead = positions.shape[:-2]
-    raw = np.concatenate(
-        [
-            positions.reshape(*lead, -1),
-            np.asarray(velocities).reshape(*lead, -1),
-            np.stack(np.broadcast_arrays(np.asarray(d_e, dtype=np.float64), np.asarray(left, dtype=np.float64)), -1),
-            np.asarray(obstacles).reshape(*lead, -1),
-        ],
-        axis=-1,
-    )
-    return np.clip(raw, low, high).astype(np.float32)
 
 
 @dataclass(frozen=True)
@@ -230,7 +203,7 @@ class EnvConfig:
     dynamics: str | None = None
     safe_actions: bool = False
     obstacle_slots: int = 4
-    rewards: Rewards = Rewards()
+    rewards: Rewards = Rewards()  # noqa: RUF009 (a frozen dataclass: immutable)
     normalize: bool = False
     state_obstacles: int | None = None
     state_vertices: int | None = None
@@ -250,39 +223,9 @@ class EnvConfig:
             raise InputError(f"max_time: must be positive, got {self.max_time}")
 
 
-def time_left(step: int, max_steps: int) -> float:
-    """The observation's and state's "time left": the fraction of ``max_steps`` not yet taken."""
-    return 1.0 - step / max_steps
-
-
-def observations(scene: Scene, slots: int, bounds, positions, velocities, d_e: float, left: float) -> np.ndarray:
-    """Every robot's observation (R, size) float32 (layout in the module docstring).
-
-    scene : the planners' :class:`~encircle.world.scene.Scene` (its obstacles and world
-    box); slots : ``obstacle_slots``; bounds : (low, high) of
-    :meth:`PursuitGame.observation_bounds`; positions, velocities : (R, 2), pursuers then
-    the evader [m], [m/s]; d_e : Eq. (1) [m]; left : :func:`time_left`. The one
-    assembly of an observation: the environments and the ``policy`` evader
-    (:mod:`encircle.learned`) both call it.
-    """
-    low, high = bounds
-    return observation_table(
-        positions,
-        velocities,
-        scene.packed,
-        slots,
-        scene.scenario.world.as_array(),
-        d_e,
-        left,
-        np.asarray(low, dtype=np.float64),
-        np.asarray(high, dtype=np.float64),
-        np.arange(len(positions)),
-    )
-
-
-def robot_names(n_pursuers: int) -> list[str]:
-    """``pursuer_0`` … ``pursuer_{n-1}``, then ``evader_0``."""
-    return [f"pursuer_{i}" for i in range(n_pursuers)] + [EVADER]
+def robot_names(n_pursuers: int, n_evaders: int = 1) -> list[str]:
+    """``pursuer_0`` … ``pursuer_{n-1}``, then ``evader_0`` … ``evader_{m-1}``."""
+    return [f"pursuer_{i}" for i in range(n_pursuers)] + [f"evader_{k}" for k in range(n_evaders)]
 
 
 def episode_scenario(spec: Scenario | str, config: EnvConfig, seed: int) -> Scenario:
@@ -304,11 +247,18 @@ def checked_config(config: EnvConfig | None) -> EnvConfig:
 
 def pursuer_names(scenario: Scenario | str = "forest", config: EnvConfig | None = None) -> list[str]:
     """``pursuer_0`` … ``pursuer_{n-1}`` of ``scenario`` (its episode of seed 0)."""
-    return robot_names(episode_scenario(scenario, checked_config(config), 0).pursuers.size)[:-1]
+    sc = episode_scenario(scenario, checked_config(config), 0)
+    return robot_names(sc.pursuers.size, 0)
+
+
+def evader_names(scenario: Scenario | str = "forest", config: EnvConfig | None = None) -> list[str]:
+    """``evader_0`` … ``evader_{m-1}`` of ``scenario`` (its episode of seed 0)."""
+    sc = episode_scenario(scenario, checked_config(config), 0)
+    return robot_names(0, sc.evader.size)
 
 
 class PursuitGame:
-    """One team of pursuers, one evader, some of them learners; the rules of a step.
+    """A team of pursuers, one or several evaders, some of them learners; the rules of a step.
 
     Parameters
     ----------
@@ -320,8 +270,9 @@ class PursuitGame:
     def __init__(self, scenario: Scenario | str = "forest", learners=(EVADER,), config: EnvConfig | None = None):
         self.spec = scenario
         self.config = checked_config(config)
-        self.scenario = self._load(0)
-        self.names = robot_names(self.scenario.pursuers.size)
+        self.scenario = sc = self._load(0)
+        self.n, self.m = sc.pursuers.size, sc.evader.size
+        self.names = robot_names(self.n, self.m)
         learners = list(learners)
         for name in learners:
             if name not in self.names:
@@ -329,10 +280,9 @@ class PursuitGame:
         if len(set(learners)) != len(learners):
             raise InputError(f"learners: repeated names in {learners}")
         self.learners = [n for n in self.names if n in learners]
-        w = self.scenario.world
-        self._span = 2.0 * math.hypot(w.xmax - w.xmin, w.ymax - w.ymin)
+        self._span = span(sc)
         self._world: World | None = None
-        obstacles = self.scenario.obstacles
+        obstacles = sc.obstacles
         cfg = self.config
         self.state_obstacles = len(obstacles) if cfg.state_obstacles is None else cfg.state_obstacles
         most = max((len(o) for o in obstacles), default=0)
@@ -342,27 +292,29 @@ class PursuitGame:
     def _load(self, seed: int) -> Scenario:
         return episode_scenario(self.spec, self.config, seed)
 
-    def _strategy(self, side: str) -> Strategy:
-        cfg = self.config
-        if side == "pursuer":
-            return team_strategy(cfg.pursuers, self.scenario.pursuers, side, dict(cfg.pursuer_params))
-        return team_strategy(cfg.evader, self.scenario.evader, side, dict(cfg.evader_params))
-
     def reset(self, seed: int) -> None:
-        """Start an episode: the scenario's layout and every generator from ``seed``
-        (exactly as :func:`encircle.simulate` does)."""
+        """Start an episode: the scenario's layout, every generator and both sides from
+        ``seed``, with every check a trial passes (exactly as :func:`encircle.simulate`)."""
         sc = self.scenario = self._load(seed)
-        if sc.pursuers.size + 1 != len(self.names):
+        if sc.pursuers.size != self.n:
             raise InputError("scenario: the number of pursuers changed between seeds")
-        if sc.sensing is not None:
-            raise InputError("sensing: limited sensing runs in simulate (run, compare, sweep), not in the environments")
+        if sc.evader.size != self.m:
+            raise InputError("scenario: the number of evaders changed between seeds")
+        cfg = self.config
         self.seed = seed
-        self._world = world = World(sc, seed=seed, dynamics=self.config.dynamics, max_time=self.config.max_time)
+        self._world, (self.p_side, self.e_side) = prepare(
+            sc,
+            cfg.pursuers,
+            cfg.evader,
+            seed=seed,
+            pursuer_params=dict(cfg.pursuer_params),
+            evader_params=dict(cfg.evader_params),
+            max_time=cfg.max_time,
+            dynamics=cfg.dynamics,
+        )
+        world = self._world
         self.scene = world.scene
-        self.p_strategy = self._strategy("pursuer")
-        self.e_strategy = self._strategy("evader")
-        self.p_strategy.reset(world.scene, world.rngs.pursuer)
-        self.e_strategy.reset(world.scene, world.rngs.evader)
+        self.p_strategy, self.e_strategy = self.p_side.strategy, self.e_side.strategy
         self.max_steps = world.max_steps
         self.done = False
         self.outcome = "running"
@@ -371,6 +323,9 @@ class PursuitGame:
         self._velocity = np.zeros((len(self.names), 2))
         self._obs_cache: tuple[int, np.ndarray] | None = None
         self._obstacle_state = self._pack_obstacles(seed)
+        self._beliefs = None if world.knowledge is None else Beliefs(len(self.names), len(sc.obstacles))
+        if self._beliefs is not None:
+            self._believe()
 
     # -- state --------------------------------------------------------------------------
     @property
@@ -392,34 +347,57 @@ class PursuitGame:
 
     @property
     def evader(self) -> np.ndarray:
-        """(2,) evader position [m]."""
+        """(2,) position of ``evader_0`` [m]."""
         return self.world.evader
 
     @property
+    def evaders(self) -> np.ndarray:
+        """(m, 2) every evader's position [m]."""
+        return self.world.evaders
+
+    @property
+    def in_game(self) -> np.ndarray:
+        """(m,) bool: the evaders still in the game."""
+        return self.world.status == IN_GAME
+
+    @property
     def capture_distance(self) -> float:
-        """d_c = min_i ‖p_i − p_e‖ (Eq. 2) of the true positions [m]."""
+        """d_c = min_i ‖p_i − p_e‖ (Eq. 2) of the true positions [m] (``evader_0``'s)."""
         d = self.pursuers - self.evader
         return float(np.sqrt((d * d).sum(axis=1)).min())
 
     @property
     def encirclement_distance(self) -> float:
-        """d_e (Eq. 1) of the true positions [m], negative when the evader is encircled."""
+        """d_e (Eq. 1) of the true positions [m], negative when ``evader_0`` is encircled."""
         return float(self.world.truth.encirclement_distance)
+
+    def _distances(self) -> tuple[np.ndarray, np.ndarray]:
+        """(m,) d_c and (m,) d_e of every evader [m], true positions (several evaders)."""
+        P, E = self.pursuers, self.evaders
+        d = P[None, :, :] - E[:, None, :]
+        d_c = np.sqrt((d * d).sum(axis=2)).min(axis=1)
+        return d_c, np.array([encirclement_distance(P, e) for e in E])
 
     @property
     def outcome_code(self) -> int:
         """:attr:`outcome` as an index into :data:`~encircle.sim.loop.OUTCOMES`."""
         return OUTCOMES.index(self.outcome)
 
+    def _robot(self, name: str) -> tuple[int, int]:
+        """(side, index): 0 and the pursuer's index, or 1 and the evader's."""
+        i = self.names.index(name)
+        return (0, i) if i < self.n else (1, i - self.n)
+
     def position(self, name: str) -> np.ndarray:
         """(2,) position [m] of robot ``name`` (a copy)."""
-        return self.evader if name == EVADER else self.pursuers[self.names.index(name)]
+        side, i = self._robot(name)
+        return self.evaders[i] if side else self.pursuers[i]
 
     def plans(self) -> tuple[Plan, Plan]:
         """Both sides' plans for the current step (planned once per step, as in simulate)."""
         if self._plans is None:
             obs = self.world.observe()
-            self._plans = (self.p_strategy.plan(obs), self.e_strategy.plan(obs))
+            self._plans = (self.p_side.plan(obs), self.e_side.plan(obs))
         return self._plans
 
     def default_velocity(self, name: str) -> np.ndarray:
@@ -430,13 +408,13 @@ class PursuitGame:
         :func:`encircle.simulate` (to round-off under sensing uncertainty, where the
         command is computed from the sensed position).
         """
-        p_plan, e_plan = self.plans()
-        goal = e_plan.goals[0] if name == EVADER else p_plan.goals[self.names.index(name)]
-        team = self.scenario.evader if name == EVADER else self.scenario.pursuers
+        side, i = self._robot(name)
+        goal = self.plans()[side].goals[i]
+        team = self.scenario.evader if side else self.scenario.pursuers
         p = self.position(name)
         if self.world.sensing is not None:
             seen = self.world.observe()
-            p = seen.evader if name == EVADER else seen.pursuers[self.names.index(name)]
+            p = (seen.evader if seen.evaders is None else seen.evaders[i]) if side else seen.pursuers[i]
         target = clamped_step(p[None, :], goal[None, :], team.max_speed, self.scenario.dt)[0]
         return single.landing_velocity(p, target, self.scenario.dt)
 
@@ -446,8 +424,9 @@ class PursuitGame:
         if self.done or self.k < 0:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         sc, dt, world = self.scenario, self.scenario.dt, self.world
-        p_plan, e_plan = self.plans()
-        p_goals, e_goals = p_plan.goals.copy(), e_plan.goals.copy()
+        plans = self.plans()
+        goals = (plans[0].goals.copy(), plans[1].goals.copy())
+        in_game = self.in_game.copy()
         before = {name: self.position(name) for name in self.learners}
         targets: dict[str, np.ndarray] = {}
         for name in self.learners:
@@ -456,109 +435,156 @@ class PursuitGame:
             v = np.asarray(velocities[name], dtype=np.float64).reshape(2)
             if not (math.isfinite(v[0]) and math.isfinite(v[1])):
                 raise InputError(f"actions[{name!r}]: not finite: {v.tolist()}")
-            team, plan, goals, i = (
-                (sc.evader, e_plan, e_goals, 0)
-                if name == EVADER
-                else (sc.pursuers, p_plan, p_goals, self.names.index(name))
-            )
+            side, i = self._robot(name)
+            if side and not in_game[i]:
+                continue  # out of the game: the world holds it
+            team = sc.evader if side else sc.pursuers
             p = before[name]
             target = single.step(p, single.saturate(v, team.max_speed), dt)
             if self.config.safe_actions:
-                target = project_into(plan.safe[i], plan.safe_k[i], p, target)
-            goals[i] = target
+                target = project_into(plans[side].safe[i], plans[side].safe_k[i], p, target)
+            goals[side][i] = target
             targets[name] = target
-        P0, e0 = self.pursuers, self.evader
+        P0, E0 = self.pursuers, self.evaders
         shaped = self.config.rewards.shaped
-        before_d = (self.capture_distance, self.encirclement_distance) if shaped else (0.0, 0.0)
+        several = self.m > 1
+        if several:
+            before_d = self._distances() if shaped else (np.zeros(self.m), np.zeros(self.m))
+        else:
+            before_d = (self.capture_distance, self.encirclement_distance) if shaped else (0.0, 0.0)
+        p_plan, e_plan = plans
         world.move(
-            Plan(p_goals, p_plan.safe, p_plan.safe_k, info=p_plan.info), Plan(e_goals, e_plan.safe, e_plan.safe_k)
+            Plan(goals[0], p_plan.safe, p_plan.safe_k, info=p_plan.info), Plan(goals[1], e_plan.safe, e_plan.safe_k)
         )
         self.rejected = dict.fromkeys(self.learners, False)
         # A learner of a single integrator commands its robot's velocity itself; other movers
         # keep every robot in its safe polygon themselves (and own their state).
-        for name in self.learners:
-            mover = world.movers[1 if name == EVADER else 0]
+        for name in targets:
+            side, i = self._robot(name)
+            mover = world.movers[side]
             if not isinstance(mover, SingleIntegratorMover):
                 continue
-            i = 0 if name == EVADER else self.names.index(name)
             # A full-speed target can sit an ulp beyond the mover's reach: land on it.
             if math.hypot(*(self.position(name) - targets[name])) <= 1e-12:
                 mover.place(i, targets[name])
             if self._collides(name):
                 self.rejected[name] = True
                 mover.place(i, before[name])
-        self.outcome = world.close_step()
-        P, e = self.pursuers, self.evader
-        self._velocity[:-1] = (P - P0) / dt
-        self._velocity[-1] = (e - e0) / dt
+        world_outcome = world.close_step()
+        self._velocity[: self.n] = (self.pursuers - P0) / dt
+        self._velocity[self.n :] = (self.evaders - E0) / dt
         self._plans = None
+        self.outcome = self._episode_outcome(world_outcome)
         self.done = self.outcome != "running"
-        after_d = (self.capture_distance, self.encirclement_distance) if shaped else (0.0, 0.0)
-        r = step_rewards(
-            self.config.rewards,
-            np.array([name == EVADER for name in self.learners]),
-            self.outcome_code,
-            np.array([self.rejected[name] for name in self.learners]),
-            (before_d[0], after_d[0]),
-            (before_d[1], after_d[1]),
-        )
+        if self._beliefs is not None:
+            self._believe()
+        rejected = np.array([self.rejected[name] for name in self.learners])
+        if several:
+            status = world.status
+            left = np.where(in_game & (status != IN_GAME), np.where(status == STATUS_CAPTURED, CAPTURED, ESCAPED), 0)
+            after_d = self._distances() if shaped else (np.zeros(self.m), np.zeros(self.m))
+            evader_of = [self._robot(name)[1] if self._robot(name)[0] else -1 for name in self.learners]
+            r = several_rewards(
+                self.config.rewards, evader_of, in_game, left, rejected,
+                (before_d[0], after_d[0]), (before_d[1], after_d[1]),
+            )  # fmt: skip
+        else:
+            after_d = (self.capture_distance, self.encirclement_distance) if shaped else (0.0, 0.0)
+            r = step_rewards(
+                self.config.rewards,
+                np.array([name == EVADER for name in self.learners]),
+                self.outcome_code,
+                rejected,
+                (before_d[0], after_d[0]),
+                (before_d[1], after_d[1]),
+            )
         return {name: float(r[j]) for j, name in enumerate(self.learners)}
 
+    def _episode_outcome(self, world_outcome: str) -> str:
+        """The world's outcome, or, while the game goes on with no learner left in it (the
+        learners all evaders, each out of the game), ``captured`` if every one of them was
+        captured, else ``escaped`` (module docstring)."""
+        if world_outcome != "running" or not self.learners:
+            return world_outcome
+        sides = [self._robot(name) for name in self.learners]
+        if any(side == 0 for side, _ in sides):
+            return world_outcome
+        status = self.world.status[[i for _, i in sides]]
+        if (status == IN_GAME).any():
+            return world_outcome
+        return "captured" if (status == STATUS_CAPTURED).all() else "escaped"
+
     def _collides(self, name: str) -> bool:
-        """Whether robot ``name`` overlaps an obstacle or (a pursuer) another pursuer,
-        beyond round-off (the metrics' ``COLLISION_TOLERANCE``)."""
-        sc = self.scenario
-        i = self.names.index(name)
-        if name == EVADER:
-            return overlaps(
-                self.pursuers, self.evader, -1, sc.pursuers.radii, float(sc.evader.radii[0]), self.scene.packed
-            )
-        return overlaps(
-            self.pursuers, self.pursuers[i], i, sc.pursuers.radii, float(sc.pursuers.radii[i]), self.scene.packed
-        )
+        """Whether robot ``name`` overlaps an obstacle, (any robot) a pursuer or (an evader)
+        another evader, beyond round-off (the metrics' ``COLLISION_TOLERANCE``)."""
+        sc, packed = self.scenario, self.scene.packed
+        side, i = self._robot(name)
+        P, P_radii = self.pursuers, sc.pursuers.radii
+        if side == 0:
+            return overlaps(P, P[i], i, P_radii, float(P_radii[i]), packed)
+        E, E_radii = self.evaders, sc.evader.radii
+        if overlaps(P, E[i], -1, P_radii, float(E_radii[i]), packed):
+            return True
+        return self.m > 1 and overlaps(E, E[i], i, E_radii, float(E_radii[i]), packed)
 
     # -- observations -------------------------------------------------------------------
     def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """(low, high) float32 arrays of the observation space."""
-        n, s, L = self.scenario.pursuers.size, self.config.obstacle_slots, self._span
-        w = self.scenario.world
-        vmax = max(self.scenario.pursuers.max_speed, self.scenario.evader.max_speed)
-        low = np.concatenate(
-            [
-                [w.xmin - L, w.ymin - L],
-                [-vmax, -vmax],
-                np.full(2 * n, -L),
-                np.tile([-L, -L, 0.0], s),
-                np.full(4, -L),
-                [-L, 0.0],
-            ]
-        )
-        high = np.concatenate(
-            [
-                [w.xmax + L, w.ymax + L],
-                [vmax, vmax],
-                np.full(2 * n, L),
-                np.tile([L, L, 1.0], s),
-                np.full(4, L),
-                [L, 1.0],
-            ]
-        )
-        return low.astype(np.float32), high.astype(np.float32)
+        """(low, high) float32 arrays of the observation space (module docstring)."""
+        max_time = self.config.max_time if self.config.max_time is not None else self.scenario.max_time
+        return observation_bounds(self.scenario, self.config.obstacle_slots, float(max_time))
 
     def observation(self, name: str) -> np.ndarray:
-        """(4 + 2n + 3s + 6,) float32 observation of robot ``name`` (layout in the module docstring)."""
+        """(size,) float32 observation of robot ``name`` (layout in the module docstring)."""
         if self._obs_cache is None or self._obs_cache[0] != self.k:
-            table = observations(
-                self.scene,
-                self.config.obstacle_slots,
-                self._bounds,
-                np.vstack([self.pursuers, self.evader[None, :]]),
-                self._velocity,
-                self.world.truth.encirclement_distance,
-                time_left(self.k, self.max_steps),
-            )
-            self._obs_cache = (self.k, table)
+            self._obs_cache = (self.k, self._observations())
         return self._obs_cache[1][self.names.index(name)].copy()
+
+    def _observations(self) -> np.ndarray:
+        """(R, size) every robot's observation of the current sample."""
+        left = time_left(self.k, self.max_steps)
+        slots, bounds = self.config.obstacle_slots, self._bounds
+        if self._beliefs is not None:
+            if self._beliefs.step != self.k:
+                self._believe()
+            knowledge = self.world.knowledge
+            assert knowledge is not None
+            beliefs, free = self._beliefs, self.in_game
+            return np.stack([
+                sensed_observation(
+                    a, beliefs, self.scene, knowledge.obstacles(beliefs.obstacles_ever[a]), slots, bounds,
+                    self._velocity, self.n, free, left,
+                )
+                for a in range(len(self.names))
+            ])  # fmt: skip
+        positions = np.vstack([self.pursuers, self.evaders])
+        table = observations(
+            self.scene, slots, bounds, positions, self._velocity, self.world.truth.encirclement_distance, left
+        )
+        if self.m == 1:
+            return table
+        low, high = bounds
+        d_e = self._distances()[1]
+        raw = table.astype(np.float64)
+        raw[self.n :, base_size(len(self.names), slots) - 2] = d_e
+        block = evader_block(self.in_game, d_e, self._span)
+        raw = np.hstack([raw, np.tile(block, (len(self.names), 1))])
+        return np.clip(raw, low, high).astype(np.float32)
+
+    def _believe(self) -> None:
+        """Update what each robot knows from the views of the current sample (sensing)."""
+        assert self._beliefs is not None and self.world.knowledge is not None
+        obs = self.world.observe()
+        assert obs.views is not None and obs.evader_views is not None
+        n, R = self.n, len(self.names)
+        known = np.zeros((R, R), dtype=bool)
+        for i, view in enumerate(obs.views):
+            known[i, view.members] = True
+            known[i, n + view.evaders[view.current]] = True
+        for k, view in enumerate(obs.evader_views):
+            known[n + k, view.members] = True
+            known[n + k, n + view.evaders] = True
+        positions = np.vstack([self.pursuers, self.evaders])
+        self._beliefs.update(self.k, positions, known, self.world.knowledge.known_obstacles)
 
     @functools.cached_property
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -567,18 +593,7 @@ class PursuitGame:
     # -- global state -------------------------------------------------------------------
     def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) float32 arrays of the global state's space (module docstring)."""
-        R, L, w = len(self.names), self._span, self.scenario.world
-        vmax = max(self.scenario.pursuers.max_speed, self.scenario.evader.max_speed)
-        corner_lo, corner_hi = [w.xmin - L, w.ymin - L], [w.xmax + L, w.ymax + L]
-        slot_lo = np.concatenate([[0.0], np.tile(corner_lo, self.state_vertices)])
-        slot_hi = np.concatenate([[1.0], np.tile(corner_hi, self.state_vertices)])
-        low = np.concatenate(
-            [np.tile(corner_lo, R), np.full(2 * R, -vmax), [-L, 0.0], np.tile(slot_lo, self.state_obstacles)]
-        )
-        high = np.concatenate(
-            [np.tile(corner_hi, R), np.full(2 * R, vmax), [L, 1.0], np.tile(slot_hi, self.state_obstacles)]
-        )
-        return low.astype(np.float32), high.astype(np.float32)
+        return state_bounds(self.scenario, self.state_obstacles, self.state_vertices)
 
     def _pack_obstacles(self, seed: int) -> np.ndarray:
         """The obstacle part of the state: (M, 1 + 2K) float64."""
@@ -586,12 +601,13 @@ class PursuitGame:
 
     def state(self) -> np.ndarray:
         """The global state (float32, layout in the module docstring): every position and
-        velocity, d_e, the time left and the obstacles."""
-        positions = np.vstack([self.pursuers, self.evader[None, :]])
+        velocity, d_e, the time left and the obstacles (and with several evaders, theirs)."""
+        positions = np.vstack([self.pursuers, self.evaders])
         low, high = self._state_bounds
         d_e = self.encirclement_distance
         left = time_left(self.k, self.max_steps)
-        return global_state(positions, self._velocity, d_e, left, self._obstacle_state, low, high)
+        block = evader_block(self.in_game, self._distances()[1], self._span) if self.m > 1 else None
+        return global_state(positions, self._velocity, d_e, left, self._obstacle_state, low, high, block)
 
     @functools.cached_property
     def _state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
@@ -606,20 +622,24 @@ class PursuitGame:
 
     def drivers(self) -> tuple[str, str]:
         """Who drives each side, (pursuers, evader), as titles name them: the side's
-        strategy, ``learned pursuers`` / ``learned evader``, or for some learning pursuers
-        ``oa-ecbvc + learned pursuer_0, pursuer_3`` (after :meth:`reset`)."""
-        learning = [n for n in self.learners if n != EVADER]
-        if not learning:
-            pursuers = self.p_strategy.name
-        elif len(learning) == len(self.names) - 1:
-            pursuers = "learned pursuers"
-        else:
-            pursuers = f"{self.p_strategy.name} + learned {', '.join(learning)}"
-        evader = "learned evader" if EVADER in self.learners else self.e_strategy.name
-        return pursuers, evader
+        strategy, ``learned pursuers`` / ``learned evader`` (``learned evaders``), or for
+        some learning robots of a side ``oa-ecbvc + learned pursuer_0, pursuer_3``
+        (after :meth:`reset`)."""
+        names = []
+        for side, strategy, what in ((0, self.p_strategy, "pursuers"), (1, self.e_strategy, "evader")):
+            learning = [name for name in self.learners if self._robot(name)[0] == side]
+            size = self.m if side else self.n
+            if side and size > 1:
+                what = "evaders"
+            if not learning:
+                names.append(strategy.name)
+            elif len(learning) == size:
+                names.append(f"learned {what}")
+            else:
+                names.append(f"{strategy.name} + learned {', '.join(learning)}")
+        return names[0], names[1]
 
     def cells(self) -> tuple[np.ndarray, ...]:
-        """The current plans' cells (n + 1 arrays (k, 2)), for drawing."""
+        """The current plans' cells (n + m arrays (k, 2)), for drawing."""
         p_plan, e_plan = self.plans()
-        n = self.scenario.pursuers.size
-        return (*(p_plan.cell_polygon(i) for i in range(n)), e_plan.cell_polygon(0))
+        return (*(p_plan.cell_polygon(i) for i in range(self.n)), *(e_plan.cell_polygon(k) for k in range(self.m)))

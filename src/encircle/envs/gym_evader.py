@@ -11,6 +11,12 @@ scenario's layout and the pursuers' generator, as ``simulate(seed=s)``). ``state
 and ``state_space``: the global state (:mod:`encircle.envs.game`); with
 ``EnvConfig(normalize=True)`` the spaces are [-1, 1] (:mod:`encircle.envs.spaces`).
 Its vector form is :class:`encircle.envs.vector.EvaderVectorEnv`.
+
+With several evaders (``evaders:``, docs/multi.md) ``evader_0`` learns and the other
+evaders follow ``config.evader``; the episode ends when the game does (the scenario's
+``end:`` rule) or when ``evader_0`` leaves it (captured: terminated with −capture;
+escaped: +escape), since nothing it does can matter after that. Under a ``sensing`` key
+it observes from its own view (the layout's knowledge block, :mod:`encircle.envs.game`).
 """
 
 from __future__ import annotations
@@ -33,7 +39,8 @@ def check_render_mode(render_mode) -> None:
 
 
 class EvaderEnv(RenderedGame, gymnasium.Env):
-    """The evader learns; the pursuers follow ``config.pursuers`` (OA-ECBVC by default)."""
+    """``evader_0`` learns; the pursuers follow ``config.pursuers`` (OA-ECBVC by default),
+    any other evader ``config.evader``."""
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 10}
 

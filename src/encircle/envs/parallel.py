@@ -38,10 +38,12 @@ __all__ = ["EncircleParallelEnv", "parallel_env", "standard_aec", "task_name", "
 
 
 def task_name(learners, names) -> str:
-    """The task ``learners`` make among robots ``names`` (pursuers, then the evader): the
-    name of its PettingZoo module, ``evasion_v0``, ``pursuit_v0`` or ``pursuit_evasion_v0``."""
-    learning, pursuers = set(learners), set(names[:-1])
-    if learning == {EVADER}:
+    """The task ``learners`` make among robots ``names`` (pursuers, then the evaders): the
+    name of its PettingZoo module, ``evasion_v0`` (every evader), ``pursuit_v0`` (every
+    pursuer) or ``pursuit_evasion_v0`` (any other subset)."""
+    learning = set(learners)
+    pursuers = {name for name in names if name.startswith("pursuer_")}
+    if learning == set(names) - pursuers:
         return "evasion_v0"
     if learning == pursuers:
         return "pursuit_v0"
@@ -49,8 +51,10 @@ def task_name(learners, names) -> str:
 
 
 class EncircleParallelEnv(RenderedGame, ParallelEnv):
-    """Pursuers and an evader; the ``learners`` act, everyone else follows its strategy.
-    ``metadata["name"]`` is the task's (:func:`task_name`)."""
+    """Pursuers and evaders; the ``learners`` act, everyone else follows its strategy.
+    ``metadata["name"]`` is the task's (:func:`task_name`). An evader agent that leaves the
+    game (captured or escaped) while it goes on is terminated and leaves ``agents``; the
+    others play on until the episode ends (:mod:`encircle.envs.game`)."""
 
     metadata: ClassVar[dict] = {
         "name": "pursuit_evasion_v0",
@@ -102,18 +106,22 @@ class EncircleParallelEnv(RenderedGame, ParallelEnv):
 
     def step(self, actions):
         game, scaling = self.game, self.scaling
-        rewards = game.step(
+        step = game.step(
             {a: scaling.velocity(a, actions[a]) for a in self.agents if a in actions}
-            | {a: np.zeros(2) for a in self.agents if a not in actions}
+            | {a: np.zeros(2) for a in game.learners if a not in actions or a not in self.agents}
         )
+        rewards = {a: step[a] for a in self.agents}
         terminated = game.outcome in ("captured", "escaped")
         truncated = game.outcome == "timeout"
+        out = {a: not game.in_game[game.names.index(a) - game.n] for a in self.agents if a.startswith("evader_")}
         observations = {a: self._observe(a) for a in self.agents}
-        terminations = dict.fromkeys(self.agents, terminated)
+        terminations = {a: terminated or out.get(a, False) for a in self.agents}
         truncations = dict.fromkeys(self.agents, truncated)
         infos = {a: {"outcome": game.outcome, "collision": game.rejected[a]} for a in self.agents}
         if game.done:
             self.agents = []
+        else:
+            self.agents = [a for a in self.agents if not terminations[a]]
         return observations, rewards, terminations, truncations, infos
 
 

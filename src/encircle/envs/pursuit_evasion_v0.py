@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from pettingzoo import AECEnv
 
 from ..world.scenario import Scenario
-from .game import EVADER, EnvConfig, pursuer_names
+from .game import EnvConfig, evader_names, pursuer_names
 from .parallel import EncircleParallelEnv, standard_aec, unwrapped_aec
 
 __all__ = ["env", "parallel_env", "raw_env"]
@@ -34,12 +34,13 @@ def parallel_env(
     Parameters
     ----------
     scenario : a built-in scenario's name, a scenario file, or a :class:`~encircle.Scenario`.
-    learners : names among ``pursuer_0`` … ``pursuer_{n-1}``, ``evader_0`` (None: all of them).
+    learners : names among ``pursuer_0`` … ``pursuer_{n-1}``, ``evader_0`` … ``evader_{m-1}``
+        (None: all of them).
     config : :class:`~encircle.envs.EnvConfig` (None: the defaults).
     render_mode : None or ``"rgb_array"`` ((H, W, 3) uint8 frames).
     """
     if learners is None:
-        learners = [*pursuer_names(scenario, config), EVADER]
+        learners = [*pursuer_names(scenario, config), *evader_names(scenario, config)]
     return EncircleParallelEnv(scenario, learners, config, render_mode)
 
 

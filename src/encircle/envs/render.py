@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..sim.loop import CAPTURED as STATUS_CAPTURED
+
 __all__ = ["RenderedGame", "Renderer"]
 
 
@@ -44,7 +46,7 @@ class Renderer:
         if self.canvas is not None and _same_layout(self.canvas.scenario, sc):
             return self.canvas
         w = sc.world
-        start = np.vstack([game.pursuers, game.evader[None, :]])
+        start = np.vstack([game.pursuers, game.evaders])
         lo = np.minimum(start.min(axis=0), (w.xmin, w.ymin)) - self.pad
         hi = np.maximum(start.max(axis=0), (w.xmax, w.ymax)) + self.pad
         title = scene_title(sc, *game.drivers(), game.world.scenario.dynamics)
@@ -55,9 +57,9 @@ class Renderer:
         from ..viz.frames import PHASE_NAMES
 
         canvas = self._canvas_for(game)
-        n, k, dt = game.scenario.pursuers.size, game.k, game.scenario.dt
+        n, m, k, dt = game.n, game.m, game.k, game.scenario.dt
         if game.done:
-            cells: tuple[np.ndarray, ...] = (np.zeros((0, 2)),) * (n + 1)
+            cells: tuple[np.ndarray, ...] = (np.zeros((0, 2)),) * (n + m)
             box, label = None, game.outcome
         else:
             p_plan, _ = game.plans()
@@ -65,9 +67,16 @@ class Renderer:
             label = PHASE_NAMES.get(int(p_plan.info.get("phase", -1)), "")
         rec = game.world.recorder
         lo = max(0, k - max(1, round(self.trail / dt)))
-        trail = np.concatenate([rec.pursuers[lo : k + 1], rec.evader[lo : k + 1, None, :]], axis=1)
+        evaders = rec.evader[lo : k + 1, None, :] if rec.several is None else rec.several["evaders"][lo : k + 1]
+        trail = np.concatenate([rec.pursuers[lo : k + 1], evaders], axis=1)
         text = f"t = {k * dt:5.1f} s" + (f"   {label}" if label else "")
-        return canvas.draw(game.pursuers, game.evader, cells, box, trail, text, captured=game.outcome == "captured")
+        if m == 1:
+            captured = game.outcome == "captured"
+            return canvas.draw(game.pursuers, game.evader, cells, box, trail, text, captured=captured)
+        captured = game.world.status == STATUS_CAPTURED
+        return canvas.draw(
+            game.pursuers, game.evaders, cells, box, trail, text, captured=captured, in_game=game.in_game
+        )
 
     def close(self) -> None:
         if self.canvas is not None:

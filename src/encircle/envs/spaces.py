@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
-from .game import EVADER, PursuitGame
+from .game import PursuitGame
 
 __all__ = ["Scaling"]
 
@@ -42,7 +42,8 @@ class Scaling:
     def __init__(self, game: PursuitGame):
         self.normalize = game.config.normalize
         sc = game.scenario
-        self.speeds = {name: sc.evader.max_speed if name == EVADER else sc.pursuers.max_speed for name in game.names}
+        speeds = (sc.pursuers.max_speed, sc.evader.max_speed)
+        self.speeds = {name: speeds[name.startswith("evader_")] for name in game.names}
         self._obs_bounds = game.observation_bounds()
         self._state_bounds = game.state_bounds()
         self._obs = _Affine(*self._obs_bounds)

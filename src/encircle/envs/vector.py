@@ -56,7 +56,8 @@ member                          meaning
 ``reset(index, seeds)``         start episode ``seeds[j]`` in sub-environment ``index[j]``
 ``step(velocities, index)``     one Δt of the sub-environments ``index``, learners
                                 commanding ``velocities`` (B, L, 2) [m/s]
-``positions``                   (B, n + 1, 2) true positions [m], pursuers then the evader
+``positions``                   (B, R, 2) true positions [m] of the R = n + m robots
+                                (pursuers, then the evaders)
 ``outcomes``                    (B,) int, index into ``encircle.sim.loop.OUTCOMES``; done
                                 is ``outcomes != 0``
 ``observations``                (B, L, size) float32, raw (layout of :mod:`.game`)
@@ -132,8 +133,8 @@ class GameBatch:
 
     def _record(self, i: int) -> None:
         g = self.games[i]
-        self.positions[i, :-1] = g.pursuers
-        self.positions[i, -1] = g.evader
+        self.positions[i, : g.n] = g.pursuers
+        self.positions[i, g.n :] = g.evaders
         self.outcomes[i] = g.outcome_code
         for j, name in enumerate(self.learners):
             self.observations[i, j] = g.observation(name)

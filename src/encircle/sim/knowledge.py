@@ -72,8 +72,11 @@ class Knowledge:
         self.estimates = np.zeros((n, m, 2))
         self.remembered = np.zeros((n, m), dtype=bool)
         self._packed: dict[bytes, np.ndarray] = {}
+        #: (n + m, m_o) bool: the obstacles each robot (pursuers, then evaders) knew at the
+        #: last :meth:`views` (sensed, or for a pursuer also told of).
+        self.known_obstacles = np.zeros((n + m, obstacle_count(scene.packed)), dtype=bool)
 
-    def _obstacles(self, known: np.ndarray) -> np.ndarray:
+    def obstacles(self, known: np.ndarray) -> np.ndarray:
         """The packed set of the obstacles ``known`` (m_o,) bool: the scene's own when all are."""
         if known.all():
             return self.scene.packed
@@ -138,10 +141,11 @@ class Knowledge:
                     obs = observe(t, step, Pk, positions[0])
             me = int(np.searchsorted(members, i))
             pursuer_views.append(
-                View(obs, me, members, Pk, evs, positions, knows_e[i, evs], radii[evs], self._obstacles(knows_o[i]))
+                View(obs, me, members, Pk, evs, positions, knows_e[i, evs], radii[evs], self.obstacles(knows_o[i]))
             )
         R_e = self.evader_range
         e_sees_o = obstacle_distances(E, packed) <= R_e
+        self.known_obstacles = np.vstack([knows_o, e_sees_o])
         evader_views = []
         for k in range(E.shape[0]):
             sensed = np.flatnonzero(d_pe[:, k] <= R_e)
@@ -162,7 +166,7 @@ class Knowledge:
                     E[evs],
                     np.ones(len(evs), dtype=bool),
                     radii[evs],
-                    self._obstacles(e_sees_o[k]),
+                    self.obstacles(e_sees_o[k]),
                 )
             )
         return tuple(pursuer_views), tuple(evader_views)
