@@ -119,8 +119,6 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -135,21 +133,30 @@ from ..sim.loop import IN_GAME, OUTCOMES, World
 from ..sim.simulator import prepare
 from ..sim.trajectory import Trajectory
 from ..world.builtin import MAX_GENERATED_VERTICES
-from ..world.loader import load_scenario
 from ..world.scenario import Scenario
+from .config import (
+    EVADER,
+    EnvConfig,
+    checked_config,
+    episode_scenario,
+    evader_names,
+    pursuer_names,
+    robot_names,
+)
 from .kernels import overlaps
 from .layout import (
     Beliefs,
-    base_size,
     evader_block,
     global_state,
+    known_now,
     observation_bounds,
     observations,
     obstacle_state,
-    sensed_observation,
+    sensed_observations,
     span,
     state_bounds,
     time_left,
+    with_evaders,
 )
 from .rewards import CAPTURED, ESCAPED, Rewards, several_rewards, step_rewards
 
@@ -171,91 +178,6 @@ __all__ = [
     "step_rewards",
     "time_left",
 ]
-
-#: The first evader, the only one in a game of one evader (and the learner of ``Evader-v0``).
-EVADER = "evader_0"
-
-
-@dataclass(frozen=True)
-class EnvConfig:
-    """Everything about an environment but the scenario and the learners.
-
-    pursuers, evader : strategy names of the non-learning robots (default the
-    scenario's, else ``oa-ecbvc`` / ``voronoi-centroid``); pursuer_params,
-    evader_params : their parameters; scenario_params : parameters of a built-in
-    scenario (``obstacles`` of ``fig5``); max_time : episode length [s] (default the
-    scenario's); dynamics : a name in ``encircle.control.MOVERS`` (default the
-    scenario's); safe_actions : project learners' moves into their safe sets;
-    obstacle_slots : how many nearest obstacles each observation lists; normalize :
-    actions and observations in [-1, 1] (an action a means the velocity a·v_max; an
-    observation entry x becomes (2x − high − low) / (high − low) for its space's
-    bounds); state_obstacles, state_vertices : the obstacle slots M and vertices per
-    slot K of :meth:`PursuitGame.state` (defaults: the scenario's obstacle count at
-    seed 0; the built-in generator's largest polygon, 6, or more if the scenario has more).
-    """
-
-    pursuers: str | None = None
-    evader: str | None = None
-    pursuer_params: dict[str, Any] = field(default_factory=dict)
-    evader_params: dict[str, Any] = field(default_factory=dict)
-    scenario_params: dict[str, Any] = field(default_factory=dict)
-    max_time: float | None = None
-    dynamics: str | None = None
-    safe_actions: bool = False
-    obstacle_slots: int = 4
-    rewards: Rewards = Rewards()  # noqa: RUF009 (a frozen dataclass: immutable)
-    normalize: bool = False
-    state_obstacles: int | None = None
-    state_vertices: int | None = None
-
-    def __post_init__(self):
-        for name in ("obstacle_slots", "state_obstacles", "state_vertices"):
-            value = getattr(self, name)
-            if value is None and name != "obstacle_slots":
-                continue
-            if isinstance(value, bool) or not (isinstance(value, int) and value >= 0):
-                raise InputError(f"{name}: expected a non-negative integer, got {value!r}")
-        if not isinstance(self.normalize, bool):
-            raise InputError(f"normalize: expected true or false, got {self.normalize!r}")
-        if not isinstance(self.rewards, Rewards):
-            raise InputError(f"rewards: expected encircle.envs.Rewards, got {type(self.rewards).__name__}")
-        if self.max_time is not None and not self.max_time > 0:
-            raise InputError(f"max_time: must be positive, got {self.max_time}")
-
-
-def robot_names(n_pursuers: int, n_evaders: int = 1) -> list[str]:
-    """``pursuer_0`` … ``pursuer_{n-1}``, then ``evader_0`` … ``evader_{m-1}``."""
-    return [f"pursuer_{i}" for i in range(n_pursuers)] + [f"evader_{k}" for k in range(n_evaders)]
-
-
-def episode_scenario(spec: Scenario | str, config: EnvConfig, seed: int) -> Scenario:
-    """The scenario of the episode seeded ``seed``: ``spec`` itself, or the built-in name
-    or file ``spec`` loaded with ``seed`` and ``config.scenario_params``."""
-    if isinstance(spec, Scenario):
-        return spec
-    return load_scenario(spec, seed=seed, **config.scenario_params)
-
-
-def checked_config(config: EnvConfig | None) -> EnvConfig:
-    """``config``, or the defaults for None; anything else is an :class:`InputError`."""
-    if config is None:
-        return EnvConfig()
-    if not isinstance(config, EnvConfig):
-        raise InputError(f"config: expected an EnvConfig or None, got {type(config).__name__} {config!r}")
-    return config
-
-
-def pursuer_names(scenario: Scenario | str = "forest", config: EnvConfig | None = None) -> list[str]:
-    """``pursuer_0`` … ``pursuer_{n-1}`` of ``scenario`` (its episode of seed 0)."""
-    sc = episode_scenario(scenario, checked_config(config), 0)
-    return robot_names(sc.pursuers.size, 0)
-
-
-def evader_names(scenario: Scenario | str = "forest", config: EnvConfig | None = None) -> list[str]:
-    """``evader_0`` … ``evader_{m-1}`` of ``scenario`` (its episode of seed 0)."""
-    sc = episode_scenario(scenario, checked_config(config), 0)
-    return robot_names(0, sc.evader.size)
-
 
 class PursuitGame:
     """A team of pursuers, one or several evaders, some of them learners; the rules of a step.
@@ -548,41 +470,21 @@ class PursuitGame:
                 self._believe()
             knowledge = self.world.knowledge
             assert knowledge is not None
-            beliefs, free = self._beliefs, self.in_game
-            return np.stack([
-                sensed_observation(
-                    a, beliefs, self.scene, knowledge.obstacles(beliefs.obstacles_ever[a]), slots, bounds,
-                    self._velocity, self.n, free, left,
-                )
-                for a in range(len(self.names))
-            ])  # fmt: skip
+            return sensed_observations(
+                self._beliefs, knowledge, self.scene, slots, bounds, self._velocity, self.n, self.in_game, left
+            )
         positions = np.vstack([self.pursuers, self.evaders])
         table = observations(
             self.scene, slots, bounds, positions, self._velocity, self.world.truth.encirclement_distance, left
         )
-        if self.m == 1:
-            return table
-        low, high = bounds
-        d_e = self._distances()[1]
-        raw = table.astype(np.float64)
-        raw[self.n :, base_size(len(self.names), slots) - 2] = d_e
-        block = evader_block(self.in_game, d_e, self._span)
-        raw = np.hstack([raw, np.tile(block, (len(self.names), 1))])
-        return np.clip(raw, low, high).astype(np.float32)
+        return table if self.m == 1 else with_evaders(
+            table, self.n, self._distances()[1], self.in_game, bounds, self._span
+        )
 
     def _believe(self) -> None:
         """Update what each robot knows from the views of the current sample (sensing)."""
         assert self._beliefs is not None and self.world.knowledge is not None
-        obs = self.world.observe()
-        assert obs.views is not None and obs.evader_views is not None
-        n, R = self.n, len(self.names)
-        known = np.zeros((R, R), dtype=bool)
-        for i, view in enumerate(obs.views):
-            known[i, view.members] = True
-            known[i, n + view.evaders[view.current]] = True
-        for k, view in enumerate(obs.evader_views):
-            known[n + k, view.members] = True
-            known[n + k, n + view.evaders] = True
+        known = known_now(self.world.observe(), self.n)
         positions = np.vstack([self.pursuers, self.evaders])
         self._beliefs.update(self.k, positions, known, self.world.knowledge.known_obstacles)
 

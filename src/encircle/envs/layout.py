@@ -18,23 +18,28 @@ import math
 
 import numpy as np
 
+from ..core import Observation
 from ..errors import InputError
 from ..geometry.polygon import encirclement_distance
-from ..sim.knowledge import obstacle_distances
+from ..sim.knowledge import Knowledge, obstacle_distances
 from ..world.scenario import Scenario
 from ..world.scene import Scene
 from .kernels import observation_table
 
 __all__ = [
     "Beliefs",
+    "evader_block",
     "global_state",
+    "known_now",
     "observation_bounds",
     "observations",
     "obstacle_state",
     "sensed_observation",
+    "sensed_observations",
     "span",
     "state_bounds",
     "time_left",
+    "with_evaders",
 ]
 
 
@@ -73,11 +78,6 @@ def observation_bounds(scenario: Scenario, slots: int, max_time: float) -> tuple
     return np.concatenate(low).astype(np.float32), np.concatenate(high).astype(np.float32)
 
 
-def base_size(robots: int, slots: int) -> int:
-    """The size of the base entries for ``robots`` robots (every layout starts with them)."""
-    return 4 + 2 * (robots - 1) + 3 * slots + 4 + 2
-
-
 def observations(scene: Scene, slots: int, bounds, positions, velocities, d_e: float, left: float) -> np.ndarray:
     """The base entries of every robot's observation (R, base size) float32 (layout in
     :mod:`encircle.envs.game`; with one evader and no ``sensing`` key, the whole of it).
@@ -107,6 +107,19 @@ def observations(scene: Scene, slots: int, bounds, positions, velocities, d_e: f
 def evader_block(free: np.ndarray, d_e: np.ndarray, L: float) -> np.ndarray:
     """(2m,) the several-evader block: each evader's (in-game flag, d_e [m]) clipped to ±L."""
     return np.column_stack([free.astype(np.float64), np.clip(d_e, -L, L)]).reshape(-1)
+
+
+def with_evaders(table: np.ndarray, n: int, d_e: np.ndarray, free: np.ndarray, bounds, L: float) -> np.ndarray:
+    """Every robot's observation (R, size) float32 of a game of several evaders from the
+    base entries ``table`` (R, base size) of :func:`observations`: each evader's own d_e
+    (``d_e`` (m,) [m]) in its row, and the evaders' block (``free`` (m,) bool, d_e clipped
+    to ±L [m], :func:`span`) in every row."""
+    low, high = bounds
+    raw = table.astype(np.float64)
+    raw[n:, table.shape[1] - 2] = d_e
+    block = evader_block(free, d_e, L)
+    raw = np.hstack([raw, np.tile(block, (len(raw), 1))])
+    return np.clip(raw, low, high).astype(np.float32)
 
 
 def obstacle_state(obstacles, M: int, K: int, seed: int) -> np.ndarray:
@@ -226,6 +239,37 @@ class Beliefs:
             if self.since[a, n + k] >= 0 and pursuers.size:
                 out[k] = encirclement_distance(self.last[a, pursuers], self.last[a, n + k])
         return out
+
+
+def known_now(obs: Observation, n: int) -> np.ndarray:
+    """(R, R) bool: whom each robot knows now, from the views of ``obs`` (a World's
+    Observation under a ``sensing`` key; n pursuers): a pursuer the pursuers of its view
+    and the evaders of its view sensed or told of now (not the remembered ones), an evader
+    the robots of its view."""
+    assert obs.views is not None and obs.evader_views is not None
+    R = n + len(obs.evader_views)
+    known = np.zeros((R, R), dtype=bool)
+    for i, view in enumerate(obs.views):
+        known[i, view.members] = True
+        known[i, n + view.evaders[view.current]] = True
+    for k, view in enumerate(obs.evader_views):
+        known[n + k, view.members] = True
+        known[n + k, n + view.evaders] = True
+    return known
+
+
+def sensed_observations(
+    beliefs: Beliefs, knowledge: Knowledge, scene: Scene, slots: int, bounds, velocities, n, free, left
+) -> np.ndarray:
+    """(R, size) float32: :func:`sensed_observation` of every robot, each with the packed
+    obstacles it knows now or knew (``knowledge``'s packing)."""
+    return np.stack([
+        sensed_observation(
+            a, beliefs, scene, knowledge.obstacles(beliefs.obstacles_ever[a]), slots, bounds, velocities, n,
+            free, left,
+        )
+        for a in range(len(beliefs.now))
+    ])  # fmt: skip
 
 
 def sensed_observation(
