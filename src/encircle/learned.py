@@ -56,8 +56,9 @@ Metadata (JSON; :func:`read_metadata` checks it):
 =========================  ===================================================================
 
 Loaded models are cached per process by path and modification time (a ``sweep`` or
-``compare`` worker loads each file once). One evader only: a game of several evaders is
-refused by name.
+``compare`` worker loads each file once). In a game of several evaders each evader's mind
+gives the network its own observation (every pursuer and itself); under a sensing key
+the policy is refused by name.
 """
 
 from __future__ import annotations
