@@ -172,6 +172,23 @@ def test_each_evader_is_rewarded_for_its_own_capture():
     assert left == 2 and env.game.outcome in ("captured", "escaped")
 
 
+def test_the_evader_env_ends_when_evader_0_leaves_the_game():
+    """Evader-v0 with several evaders: evader_0 learns; its episode ends when it is
+    captured while the game goes on (end: count; seed 1: simulate catches evader_0 at
+    step 86, evader_1 at step 221), with the capture's reward."""
+    sc = dataclasses.replace(encircle.load_scenario("multi-fig5", seed=1), end="count", max_time=30.0)
+    ref = encircle.simulate(sc, seed=1).trajectory
+    first = int(np.argmax(ref.evader_status[:, 0] != 0))
+    env = EvaderEnv(sc)
+    env.reset(seed=1)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        _, reward, terminated, truncated, info = env.step(env.game.default_velocity("evader_0"))
+    assert terminated and env.game.k == first < ref.steps - 1
+    assert list(env.game.world.status) == [1, 0] and env.game.world.outcome == "running"
+    assert info["outcome"] == "captured" and reward == pytest.approx(0.01 - 10.0)
+
+
 def test_vector_envs_fall_back_to_the_games_for_several_evaders_and_sensing():
     for scenario, why in (("multi-fig5", "evaders: 2 evaders"), (_sensing(), "sensing: the batch runs global")):
         config = EnvConfig(max_time=2.0, safe_actions=True)

@@ -61,7 +61,7 @@ knowledge of others     2(R − 1)  per other robot b, in the order of "others":
                                   1 known now (sensed, or told of over the pursuers'
                                   communication), 0 remembered, −1 never known — and
                                   the age [s] of what a knows of b (0 when known now or
-                                  never known), in [0, max_time]
+                                  never known), in [0, T] (T: the episode's steps · Δt)
 obstacles known now     s         per obstacle slot: 1 if a knows that obstacle now, 0 if
                                   it only remembers it (or the slot is empty)
 ======================  ========  ======================================================
@@ -133,7 +133,7 @@ from ..sim.loop import IN_GAME, OUTCOMES, World
 from ..sim.simulator import prepare
 from ..sim.trajectory import Trajectory
 from ..world.builtin import MAX_GENERATED_VERTICES
-from ..world.scenario import Scenario
+from ..world.scenario import Scenario, steps_for
 from .config import (
     EVADER,
     EnvConfig,
@@ -452,8 +452,9 @@ class PursuitGame:
     # -- observations -------------------------------------------------------------------
     def observation_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """(low, high) float32 arrays of the observation space (module docstring)."""
-        max_time = self.config.max_time if self.config.max_time is not None else self.scenario.max_time
-        return observation_bounds(self.scenario, self.config.obstacle_slots, float(max_time))
+        sc = self.scenario
+        max_time = self.config.max_time if self.config.max_time is not None else sc.max_time
+        return observation_bounds(sc, self.config.obstacle_slots, steps_for(max_time, sc.dt) * sc.dt)
 
     def observation(self, name: str) -> np.ndarray:
         """(size,) float32 observation of robot ``name`` (layout in the module docstring)."""
