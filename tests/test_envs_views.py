@@ -14,7 +14,7 @@ pytest.importorskip("gymnasium")
 
 from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import SyncVectorEnv
-from pettingzoo.test import parallel_api_test
+from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 import encircle
 from encircle.envs import (
@@ -49,6 +49,7 @@ def test_conformance_with_several_evaders_and_under_sensing():
     parallel_api_test(env, num_cycles=50)
     parallel_api_test(parallel_env(_sensing(), ["pursuer_0", "pursuer_2", "evader_0"], SHORT), num_cycles=50)
     parallel_api_test(parallel_env(_sensing("multi-fig5"), ["pursuer_1", "evader_1"], SHORT), num_cycles=50)
+    parallel_seed_test(lambda: parallel_env(_sensing("multi-fig5"), ["pursuer_1", "evader_1"], SHORT), num_cycles=30)
     for scenario in ("multi", _sensing()):
         check_env(EvaderEnv(scenario, SHORT), skip_render_check=True)
         check_env(PursuitEnv(scenario, SHORT), skip_render_check=True)
