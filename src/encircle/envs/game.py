@@ -202,6 +202,8 @@ class PursuitGame:
         if len(set(learners)) != len(learners):
             raise InputError(f"learners: repeated names in {learners}")
         self.learners = [n for n in self.names if n in learners]
+        #: Each robot's (side, index): 0 and the pursuer's index, or 1 and the evader's.
+        self._robots = {name: (0, i) if i < self.n else (1, i - self.n) for i, name in enumerate(self.names)}
         self._span = span(sc)
         self._world: World | None = None
         obstacles = sc.obstacles
@@ -307,8 +309,7 @@ class PursuitGame:
 
     def _robot(self, name: str) -> tuple[int, int]:
         """(side, index): 0 and the pursuer's index, or 1 and the evader's."""
-        i = self.names.index(name)
-        return (0, i) if i < self.n else (1, i - self.n)
+        return self._robots[name]
 
     def position(self, name: str) -> np.ndarray:
         """(2,) position [m] of robot ``name`` (a copy)."""
@@ -348,7 +349,7 @@ class PursuitGame:
         sc, dt, world = self.scenario, self.scenario.dt, self.world
         plans = self.plans()
         goals = (plans[0].goals.copy(), plans[1].goals.copy())
-        in_game = self.in_game.copy()
+        in_game = self.in_game  # a new array: the world's status before the step
         before = {name: self.position(name) for name in self.learners}
         targets: dict[str, np.ndarray] = {}
         for name in self.learners:
@@ -426,7 +427,7 @@ class PursuitGame:
         """The world's outcome, or, while the game goes on with no learner left in it (the
         learners all evaders, each out of the game), ``captured`` if every one of them was
         captured, else ``escaped`` (module docstring)."""
-        if world_outcome != "running" or not self.learners:
+        if world_outcome != "running" or not self.learners or self.m == 1:
             return world_outcome
         sides = [self._robot(name) for name in self.learners]
         if any(side == 0 for side, _ in sides):

@@ -113,9 +113,13 @@ class EncircleParallelEnv(RenderedGame, ParallelEnv):
         rewards = {a: step[a] for a in self.agents}
         terminated = game.outcome in ("captured", "escaped")
         truncated = game.outcome == "timeout"
-        out = {a: not game.in_game[game.names.index(a) - game.n] for a in self.agents if a.startswith("evader_")}
         observations = {a: self._observe(a) for a in self.agents}
-        terminations = {a: terminated or out.get(a, False) for a in self.agents}
+        terminations = dict.fromkeys(self.agents, terminated)
+        if game.m > 1 and not terminated:  # an evader agent out of the game is done
+            in_game = game.in_game
+            for a in self.agents:
+                if a.startswith("evader_") and not in_game[game.names.index(a) - game.n]:
+                    terminations[a] = True
         truncations = dict.fromkeys(self.agents, truncated)
         infos = {a: {"outcome": game.outcome, "collision": game.rejected[a]} for a in self.agents}
         if game.done:
