@@ -86,6 +86,25 @@ def test_expert_actions_replay_simulate(scenario, seed, learners):
     assert env.game.outcome == encircle.compute_metrics(ref).outcome
 
 
+def test_a_game_without_learners_is_simulate_in_every_combination():
+    """Triple integrators, sensing noise, two evaders and a 6 m range with multi-hop
+    communication at once: with nobody learning the episode is simulate's, bit for bit."""
+    from encircle.world.uncertainty import uncertainty_from_dict
+
+    u = uncertainty_from_dict({"position_noise": 0.02, "noise_bound": 0.04, "error_bound": 0.04})
+    sc = _sensing("multi-fig5", seed=2, range=6.0, communication="multi-hop", max_time=3.0)
+    sc = dataclasses.replace(sc, dynamics="triple", uncertainty=u)
+    ref = encircle.simulate(sc, seed=2).trajectory
+    game = PursuitGame(sc, learners=())
+    game.reset(2)
+    while not game.done:
+        game.step({})
+    got = game.trajectory()
+    assert got.steps == ref.steps
+    np.testing.assert_array_equal(got.pursuers, ref.pursuers)
+    np.testing.assert_array_equal(got.evaders, ref.evaders)
+
+
 def test_observations_come_from_each_robots_own_view():
     """No communication: robot a knows robot b now exactly when ‖p_a − p_b‖ ≤ R_s; a robot
     it knew is remembered where it last was, one it never knew is (0, 0) with flag −1."""
