@@ -152,7 +152,7 @@ from .layout import (
     observation_bounds,
     observations,
     obstacle_state,
-    sensed_observations,
+    sensed_observation,
     span,
     state_bounds,
     time_left,
@@ -246,6 +246,7 @@ class PursuitGame:
         self._plans: tuple[Plan, Plan] | None = None
         self._velocity = np.zeros((len(self.names), 2))
         self._obs_cache: tuple[int, np.ndarray] | None = None
+        self._sensed_cache: tuple[int, dict[int, np.ndarray]] = (-1, {})
         self._obstacle_state = self._pack_obstacles(seed)
         self._beliefs = None if world.knowledge is None else Beliefs(len(self.names), len(sc.obstacles))
         if self._beliefs is not None:
@@ -459,22 +460,32 @@ class PursuitGame:
 
     def observation(self, name: str) -> np.ndarray:
         """(size,) float32 observation of robot ``name`` (layout in the module docstring)."""
+        if self._beliefs is not None:
+            return self._sensed(self.names.index(name)).copy()
         if self._obs_cache is None or self._obs_cache[0] != self.k:
             self._obs_cache = (self.k, self._observations())
         return self._obs_cache[1][self.names.index(name)].copy()
 
+    def _sensed(self, a: int) -> np.ndarray:
+        """Robot ``a``'s observation from its own view (sensing), made once per sample."""
+        assert self._beliefs is not None and self.world.knowledge is not None
+        if self._beliefs.step != self.k:
+            self._believe()
+        if self._sensed_cache[0] != self.k:
+            self._sensed_cache = (self.k, {})
+        cache = self._sensed_cache[1]
+        if a not in cache:
+            beliefs, knowledge = self._beliefs, self.world.knowledge
+            cache[a] = sensed_observation(
+                a, beliefs, self.scene, knowledge.obstacles(beliefs.obstacles_ever[a]), self.config.obstacle_slots,
+                self._bounds, self._velocity, self.n, self.in_game, time_left(self.k, self.max_steps),
+            )  # fmt: skip
+        return cache[a]
+
     def _observations(self) -> np.ndarray:
-        """(R, size) every robot's observation of the current sample."""
+        """(R, size) every robot's observation of the current sample (global information)."""
         left = time_left(self.k, self.max_steps)
         slots, bounds = self.config.obstacle_slots, self._bounds
-        if self._beliefs is not None:
-            if self._beliefs.step != self.k:
-                self._believe()
-            knowledge = self.world.knowledge
-            assert knowledge is not None
-            return sensed_observations(
-                self._beliefs, knowledge, self.scene, slots, bounds, self._velocity, self.n, self.in_game, left
-            )
         positions = np.vstack([self.pursuers, self.evaders])
         table = observations(
             self.scene, slots, bounds, positions, self._velocity, self.world.truth.encirclement_distance, left

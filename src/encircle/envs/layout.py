@@ -21,7 +21,7 @@ import numpy as np
 from ..core import Observation
 from ..errors import InputError
 from ..geometry.polygon import encirclement_distance
-from ..sim.knowledge import Knowledge, obstacle_distances
+from ..sim.knowledge import obstacle_distances
 from ..world.scenario import Scenario
 from ..world.scene import Scene
 from .kernels import observation_table
@@ -35,7 +35,6 @@ __all__ = [
     "observations",
     "obstacle_state",
     "sensed_observation",
-    "sensed_observations",
     "span",
     "state_bounds",
     "time_left",
@@ -256,20 +255,6 @@ def known_now(obs: Observation, n: int) -> np.ndarray:
         known[n + k, view.members] = True
         known[n + k, n + view.evaders] = True
     return known
-
-
-def sensed_observations(
-    beliefs: Beliefs, knowledge: Knowledge, scene: Scene, slots: int, bounds, velocities, n, free, left
-) -> np.ndarray:
-    """(R, size) float32: :func:`sensed_observation` of every robot, each with the packed
-    obstacles it knows now or knew (``knowledge``'s packing)."""
-    return np.stack([
-        sensed_observation(
-            a, beliefs, scene, knowledge.obstacles(beliefs.obstacles_ever[a]), slots, bounds, velocities, n,
-            free, left,
-        )
-        for a in range(len(beliefs.now))
-    ])  # fmt: skip
 
 
 def sensed_observation(
