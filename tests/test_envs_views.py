@@ -192,6 +192,28 @@ def test_each_evader_is_rewarded_for_its_own_capture():
     assert left == 2 and env.game.outcome in ("captured", "escaped")
 
 
+def test_shaping_with_several_evaders_sums_each_evaders_progress():
+    """Only the d_c shaping on: over 3 s (nobody caught yet) each evader's return is minus
+    its own progress in d_c and each pursuer's the sum of every evader's, with d_c
+    recomputed here from the recorded positions."""
+    from encircle.envs import Rewards
+
+    rewards = Rewards(capture=0.0, escape=0.0, collision=0.0, step=0.0, capture_progress=1.0)
+    env = parallel_env("multi-fig5", ["pursuer_0", "evader_0", "evader_1"], EnvConfig(max_time=3.0, rewards=rewards))
+    env.reset(seed=0)
+    total = dict.fromkeys(env.agents, 0.0)
+    while env.agents:
+        _, r, *_ = env.step({a: env.game.default_velocity(a) for a in env.agents})
+        for a, value in r.items():
+            total[a] += value
+    traj = env.game.trajectory()
+    assert (traj.evader_status == 0).all()
+    d_c = np.hypot(*(traj.pursuers[:, None, :, :] - traj.evaders[:, :, None, :]).transpose(3, 0, 1, 2)).min(axis=2)
+    progress = d_c[0] - d_c[-1]  # (m,)
+    assert total["pursuer_0"] == pytest.approx(progress.sum())
+    assert [total["evader_0"], total["evader_1"]] == pytest.approx(list(-progress))
+
+
 def test_the_evader_env_ends_when_evader_0_leaves_the_game():
     """Evader-v0 with several evaders: evader_0 learns; its episode ends when it is
     captured while the game goes on (end: count; seed 1: simulate catches evader_0 at
