@@ -56,12 +56,14 @@ Metadata (JSON; :func:`read_metadata` checks it):
 =========================  ===================================================================
 
 Loaded models are cached per process by path and modification time (a ``sweep`` or
-``compare`` worker loads each file once). One evader only: a game of several evaders is
-refused by name.
+``compare`` worker loads each file once). In a game of several evaders each evader's mind
+gives the network its own observation (every pursuer and itself); under a sensing key
+the policy is refused by name.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -411,7 +413,11 @@ class PolicyEvader(EvaderStrategy):
             safe_actions=env["safe_actions"],
             max_time=max_time,
         )
-        # The environment's view of this scenario: its observation bounds and scaling.
+        # The environment's view of this scenario as the network was trained on it, one
+        # evader (every pursuer and itself): its observation bounds and scaling.
+        if sc.evader.size > 1:
+            first = dataclasses.replace(sc.evader, positions=sc.evader.positions[:1], radii=sc.evader.radii[:1])
+            sc = dataclasses.replace(sc, evader=first)
         game = PursuitGame(sc, (EVADER,), config)
         self._evader_name = EVADER
         self._bounds = game.observation_bounds()
