@@ -5,19 +5,20 @@ and games of several evaders: ``multi`` (a fixed layout) and ``multi-fig5`` (ran
 Each is a function ``build(seed, **params) -> Scenario`` registered in :data:`LAYOUTS`
 under the name :mod:`encircle.world.catalogue` declares with its summary and parameters.
 Random layouts draw from ``numpy.random.default_rng(seed)`` only, so a (name, seed,
-params) triple always gives the same scenario.
+params) triple always gives the same scenario; the drawing is compiled
+(:mod:`encircle.world.sampler`, one :data:`RECIPES` entry per family), and the batched
+engine's resets draw the same recipes from the same seeds.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 
-from ..errors import InputError
-from .catalogue import BUILTIN_SCENARIOS, MAX_COUNTS, BuiltinScenario, builtin_scenario
+from .catalogue import BUILTIN_SCENARIOS, MAX_COUNTS, SHARED_PARAMS, BuiltinScenario, builtin_scenario
+from .sampler import PLACE_FIXED, PLACE_ONE_EVADER, PLACE_SEVERAL, Recipe, convex_polygon_into, draw_layout
 from .scenario import Box, Scenario, Team
 
 # The catalogue's names are importable from here too, as before it held them.
@@ -26,8 +27,10 @@ __all__ = [
     "LAYOUTS",
     "MAX_COUNTS",
     "MAX_GENERATED_VERTICES",
+    "RECIPES",
     "BuiltinScenario",
     "builtin_scenario",
+    "layout_recipe",
     "random_convex_polygon",
 ]
 
@@ -61,134 +64,21 @@ def random_convex_polygon(
     """A convex CCW polygon with 3..6 vertices on the circle of ``radius`` about ``centre``.
 
     Points on a circle are always in convex position; angles keep a minimum gap so no
-    vertex is degenerate.
+    vertex is degenerate (:func:`encircle.world.sampler.convex_polygon_into`).
     """
-    k = int(rng.integers(k_min, k_max + 1))
-    while True:
-        ang = np.sort(rng.uniform(0, 2 * math.pi, k))
-        a = ang.tolist()  # the gaps in plain floats: the same numbers, a tenth of the time
-        gaps = [a[i + 1] - a[i] for i in range(k - 1)]
-        gaps.append(a[0] + 2 * math.pi - a[-1])
-        if min(gaps) > 0.35 and max(gaps) < math.pi - 0.2:
-            break
-    return np.column_stack([centre[0] + radius * np.cos(ang), centre[1] + radius * np.sin(ang)])
+    out = np.empty((k_max, 2))
+    k = convex_polygon_into(rng, float(centre[0]), float(centre[1]), float(radius), int(k_min), int(k_max), out)
+    return out[:k].copy()
 
 
-def _place_robots(rng, lo, hi, n, radius, evader_lo, evader_hi, capture_radius):
-    """Rejection-sample n pursuers in [lo, hi]² and an evader, none overlapping."""
-    for _ in range(10_000):
-        P = rng.uniform(lo, hi, size=(n, 2))
-        e = rng.uniform(evader_lo, evader_hi, size=2)
-        d = np.hypot(*(P[:, None] - P[None]).transpose(2, 0, 1))
-        np.fill_diagonal(d, np.inf)
-        if d.min() >= 2 * radius + 0.1 and np.hypot(*(P - e).T).min() > capture_radius + 0.1:
-            return P, e
-    raise InputError(f"cannot place {n} pursuers of radius {radius:g} m and the evader in the arena")
-
-
-def _scatter_obstacles(rng, count, world: Box, robots, clearance, r_range):
-    """``count`` random convex obstacles in ``world``, clear of the robots and each other."""
-    polys: list[np.ndarray] = []
-    centres = np.empty((count, 2))  # rows [0, len(polys)) are the placed obstacles'
-    radii = np.empty(count)
-    rx, ry = np.ascontiguousarray(robots[:, 0]), np.ascontiguousarray(robots[:, 1])
-    tries = 0
-    while len(polys) < count:
-        tries += 1
-        if tries > 200_000:
-            raise InputError(f"cannot fit {count} obstacles into the arena")
-        r = rng.uniform(*r_range)
-        c = rng.uniform([world.xmin + r, world.ymin + r], [world.xmax - r, world.ymax - r])
-        if np.hypot(rx - c[0], ry - c[1]).min() < r + clearance:
-            continue
-        m = len(polys)
-        if m and (np.hypot(centres[:m, 0] - c[0], centres[:m, 1] - c[1]) - radii[:m]).min() < r + 0.3:
-            continue
-        polys.append(random_convex_polygon(rng, c, r))
-        centres[m] = c
-        radii[m] = r
-    return tuple(polys)
-
-
-@_layout("fig5")
-def _fig5(seed: int, obstacles: int, pursuers: int) -> Scenario:
-    rng = np.random.default_rng(seed)
-    world = Box(0.0, 0.0, 20.0, 20.0)
-    P, e = _place_robots(rng, 10.0, 15.0, pursuers, SIM["radius"], 10.0, 15.0, SIM["capture_radius"])
-    obs = _scatter_obstacles(rng, obstacles, world, np.vstack([P, e]), SIM["radius"] + 0.25, (0.4, 1.0))
-    return _sim_scenario(f"fig5-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
-
-
-@_layout("open")
-def _open(seed: int, pursuers: int) -> Scenario:
-    rng = np.random.default_rng(seed)
-    P, e = _place_robots(rng, 10.0, 15.0, pursuers, SIM["radius"], 10.0, 15.0, SIM["capture_radius"])
-    world = Box(0.0, 0.0, 20.0, 20.0)
-    return _sim_scenario("open", world, Box(0.1, 0.1, 19.9, 19.9), P, e, (), 120.0)
-
+# The arena of the random layouts, and the obstacles' clearance from the robots' centres.
+_ARENA = (0.0, 0.0, 20.0, 20.0)
+_CLEARANCE = SIM["radius"] + 0.25
 
 # Fig. 3: the pursuers start bunched south-west of the evader (not encircled), in a
 # forest of 16 convex trees laid out once with a fixed generator.
 _FOREST_PURSUERS = [[3.0, 3.0], [5.0, 2.5], [2.5, 5.5], [7.0, 3.5], [4.5, 6.5], [8.5, 1.5], [1.5, 8.5]]
 _FOREST_EVADER = [11.5, 11.0]
-
-
-@_layout("forest")
-def _forest(seed: int) -> Scenario:
-    world = Box(0.0, 0.0, 20.0, 20.0)
-    P = np.array(_FOREST_PURSUERS)
-    e = np.array(_FOREST_EVADER)
-    obs = _scatter_obstacles(np.random.default_rng(3), 16, world, np.vstack([P, e]), 0.6, (0.5, 1.1))
-    return _sim_scenario("forest", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
-
-
-@_layout("forest-random")
-def _forest_random(seed: int, obstacles: int) -> Scenario:
-    # Fig. 3's start (the pursuers bunched south-west, not encircled) with the trees of
-    # ``forest`` drawn afresh from the seed; obstacle sizes as in ``forest``.
-    rng = np.random.default_rng(seed)
-    world = Box(0.0, 0.0, 20.0, 20.0)
-    P = np.array(_FOREST_PURSUERS)
-    e = np.array(_FOREST_EVADER)
-    obs = _scatter_obstacles(rng, obstacles, world, np.vstack([P, e]), 0.6, (0.5, 1.1))
-    return _sim_scenario(f"forest-random-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, e, obs, 120.0)
-
-
-#: The large world: the evader's cell (and OAVC's, AM's) is bounded by a 100 m box around
-#: the 20 m arena, and escape still means leaving the arena's 19.8 m window.
-LARGE_WORLD = Box(-40.0, -40.0, 60.0, 60.0)
-
-
-@_layout("large-world")
-def _large_world(seed: int, obstacles: int, pursuers: int) -> Scenario:
-    small = _fig5(seed, obstacles, pursuers)  # the same robots and obstacles as fig5, seed for seed
-    return replace(small, name=f"large-world-{obstacles}", world=LARGE_WORLD)
-
-
-def _place_several(rng, lo, hi, n, m, radius, capture_radius, evader_gap):
-    """Rejection-sample n pursuers and m evaders in [lo, hi]²: no two robots overlapping,
-    every evader beyond capture range (+0.1 m) and the evaders ``evader_gap`` [m] apart."""
-    for _ in range(10_000):
-        P = rng.uniform(lo, hi, size=(n, 2))
-        E = rng.uniform(lo, hi, size=(m, 2))
-        d = np.hypot(*(P[:, None] - P[None]).transpose(2, 0, 1))
-        np.fill_diagonal(d, np.inf)
-        de = np.hypot(*(E[:, None] - E[None]).transpose(2, 0, 1))
-        np.fill_diagonal(de, np.inf)
-        reach = np.hypot(*(P[:, None] - E[None]).transpose(2, 0, 1))
-        if d.min() >= 2 * radius + 0.1 and de.min() >= evader_gap and reach.min() > capture_radius + 0.1:
-            return P, E
-    raise InputError(f"cannot place {n} pursuers and {m} evaders of radius {radius:g} m in the arena")
-
-
-@_layout("multi-fig5")
-def _multi_fig5(seed: int, obstacles: int, pursuers: int, evaders: int) -> Scenario:
-    rng = np.random.default_rng(seed)
-    world = Box(0.0, 0.0, 20.0, 20.0)
-    P, E = _place_several(rng, 7.0, 13.0, pursuers, evaders, SIM["radius"], SIM["capture_radius"], 2.0)
-    obs = _scatter_obstacles(rng, obstacles, world, np.vstack([P, E]), SIM["radius"] + 0.25, (0.4, 1.0))
-    return _sim_scenario(f"multi-fig5-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, E, obs, 120.0)
-
 
 # ``multi``: the pursuers start in two rows in the middle of the arena, one evader to the
 # north-west and one to the south-east; 16 trees laid out once with a fixed generator.
@@ -205,12 +95,113 @@ _MULTI_PURSUERS = [
 _MULTI_EVADERS = [[5.0, 15.0], [15.5, 5.0]]
 
 
+def _fig5_recipe(obstacles: int, pursuers: int) -> Recipe:
+    """n pursuers and the evader in [10, 15]², obstacles of radius 0.4–1.0 m."""
+    return Recipe(
+        PLACE_ONE_EVADER, pursuers, 1, obstacles, _ARENA, lo=10.0, hi=15.0, evader_lo=10.0, evader_hi=15.0,
+        radius=SIM["radius"], capture_radius=SIM["capture_radius"], clearance=_CLEARANCE, r_lo=0.4, r_hi=1.0,
+    )  # fmt: skip
+
+
+def _open_recipe(pursuers: int) -> Recipe:
+    return _fig5_recipe(0, pursuers)
+
+
+def _forest_recipe(obstacles: int) -> Recipe:
+    """Fig. 3's start with ``obstacles`` trees of radius 0.5–1.1 m."""
+    fixed = tuple(map(tuple, [*_FOREST_PURSUERS, _FOREST_EVADER]))
+    return Recipe(
+        PLACE_FIXED, len(_FOREST_PURSUERS), 1, obstacles, _ARENA, fixed=fixed, clearance=0.6, r_lo=0.5, r_hi=1.1
+    )
+
+
+def _multi_fig5_recipe(obstacles: int, pursuers: int, evaders: int) -> Recipe:
+    """n pursuers and m evaders in [7, 13]², the evaders 2 m apart; obstacles as fig5's."""
+    return Recipe(
+        PLACE_SEVERAL, pursuers, evaders, obstacles, _ARENA, lo=7.0, hi=13.0, radius=SIM["radius"],
+        capture_radius=SIM["capture_radius"], evader_gap=2.0, clearance=_CLEARANCE, r_lo=0.4, r_hi=1.0,
+    )  # fmt: skip
+
+
+def _multi_recipe() -> Recipe:
+    fixed = tuple(map(tuple, [*_MULTI_PURSUERS, *_MULTI_EVADERS]))
+    return Recipe(PLACE_FIXED, len(_MULTI_PURSUERS), 2, 16, _ARENA, fixed=fixed, clearance=0.6, r_lo=0.5, r_hi=1.1)
+
+
+#: The layout recipe of each built-in drawn afresh from the seed, by name:
+#: ``recipe(**params) -> Recipe`` (the family's own parameters, not the shared ones).
+#: The builders below draw these; so does the batch's compiled reset
+#: (:func:`layout_recipe`), the same layout for the same seed.
+RECIPES: dict[str, Callable[..., Recipe]] = {
+    "fig5": _fig5_recipe,
+    "open": _open_recipe,
+    "forest-random": _forest_recipe,
+    "large-world": _fig5_recipe,
+    "multi-fig5": _multi_fig5_recipe,
+}
+
+
+def layout_recipe(name: str, params: dict) -> Recipe | None:
+    """The :class:`~encircle.world.sampler.Recipe` of the seeded built-in ``name`` with
+    ``params`` (checked as its builder checks them; the shared ones, ``dt`` and sensing,
+    do not change the layout), or None for a scenario without one."""
+    if name not in RECIPES:
+        return None
+    merged = BUILTIN_SCENARIOS[name].parameters(dict(params))
+    return RECIPES[name](**{k: v for k, v in merged.items() if k not in SHARED_PARAMS})
+
+
+@_layout("fig5")
+def _fig5(seed: int, obstacles: int, pursuers: int) -> Scenario:
+    P, E, obs = draw_layout(_fig5_recipe(obstacles, pursuers), np.random.default_rng(seed))
+    world = Box(*_ARENA)
+    return _sim_scenario(f"fig5-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, E, obs, 120.0)
+
+
+@_layout("open")
+def _open(seed: int, pursuers: int) -> Scenario:
+    P, E, _ = draw_layout(_open_recipe(pursuers), np.random.default_rng(seed))
+    world = Box(*_ARENA)
+    return _sim_scenario("open", world, Box(0.1, 0.1, 19.9, 19.9), P, E, (), 120.0)
+
+
+@_layout("forest")
+def _forest(seed: int) -> Scenario:
+    P, E, obs = draw_layout(_forest_recipe(16), np.random.default_rng(3))
+    return _sim_scenario("forest", Box(*_ARENA), Box(0.1, 0.1, 19.9, 19.9), P, E, obs, 120.0)
+
+
+@_layout("forest-random")
+def _forest_random(seed: int, obstacles: int) -> Scenario:
+    # Fig. 3's start (the pursuers bunched south-west, not encircled) with the trees of
+    # ``forest`` drawn afresh from the seed; obstacle sizes as in ``forest``.
+    P, E, obs = draw_layout(_forest_recipe(obstacles), np.random.default_rng(seed))
+    world = Box(*_ARENA)
+    return _sim_scenario(f"forest-random-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, E, obs, 120.0)
+
+
+#: The large world: the evader's cell (and OAVC's, AM's) is bounded by a 100 m box around
+#: the 20 m arena, and escape still means leaving the arena's 19.8 m window.
+LARGE_WORLD = Box(-40.0, -40.0, 60.0, 60.0)
+
+
+@_layout("large-world")
+def _large_world(seed: int, obstacles: int, pursuers: int) -> Scenario:
+    small = _fig5(seed, obstacles, pursuers)  # the same robots and obstacles as fig5, seed for seed
+    return replace(small, name=f"large-world-{obstacles}", world=LARGE_WORLD)
+
+
+@_layout("multi-fig5")
+def _multi_fig5(seed: int, obstacles: int, pursuers: int, evaders: int) -> Scenario:
+    P, E, obs = draw_layout(_multi_fig5_recipe(obstacles, pursuers, evaders), np.random.default_rng(seed))
+    world = Box(*_ARENA)
+    return _sim_scenario(f"multi-fig5-{obstacles}", world, Box(0.1, 0.1, 19.9, 19.9), P, E, obs, 120.0)
+
+
 @_layout("multi")
 def _multi(seed: int) -> Scenario:
-    world = Box(0.0, 0.0, 20.0, 20.0)
-    P, E = np.array(_MULTI_PURSUERS), np.array(_MULTI_EVADERS)
-    obs = _scatter_obstacles(np.random.default_rng(5), 16, world, np.vstack([P, E]), 0.6, (0.5, 1.1))
-    return _sim_scenario("multi", world, Box(0.1, 0.1, 19.9, 19.9), P, E, obs, 120.0)
+    P, E, obs = draw_layout(_multi_recipe(), np.random.default_rng(5))
+    return _sim_scenario("multi", Box(*_ARENA), Box(0.1, 0.1, 19.9, 19.9), P, E, obs, 120.0)
 
 
 def _sim_scenario(name, world, escape, P, e, obs, max_time) -> Scenario:
