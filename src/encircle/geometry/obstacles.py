@@ -31,6 +31,7 @@ __all__ = [
     "grid_candidates",
     "nearest_obstacle_distance",
     "obstacle_count",
+    "pack_into",
     "pack_obstacles",
     "unpack",
 ]
@@ -105,7 +106,7 @@ def pack_obstacles(polygons: Sequence[np.ndarray] | ObstacleSet) -> ObstacleSet:
     """Pack convex CCW polygons (each (k, 2), k ≥ 3) into an :class:`ObstacleSet`.
 
     The polygons are taken as given; validation (convexity, orientation) belongs to
-    :func:`encircle.geometry.as_convex_polygon`.
+    :func:`encircle.geometry.as_convex_polygon`. The buffer is :func:`pack_into`'s.
     """
     if isinstance(polygons, ObstacleSet):
         return polygons
@@ -115,22 +116,106 @@ def pack_obstacles(polygons: Sequence[np.ndarray] | ObstacleSet) -> ObstacleSet:
     for o, p in enumerate(polys):
         offsets[o + 1] = offsets[o] + p.shape[0]
     vertices = np.concatenate(polys) if m else np.zeros((0, 2))
-    centres = np.zeros((m, 2))
-    radii = np.zeros(m)
-    for o, p in enumerate(polys):
-        lo, hi = p.min(axis=0), p.max(axis=0)
-        c = 0.5 * (lo + hi)
-        centres[o] = c
-        # Inflate by a hair so the circle test never culls an obstacle it touches.
-        radii[o] = float(np.sqrt(((p - c) ** 2).sum(axis=1)).max()) * (1 + 1e-12) + 1e-12
-    meta, start, items = _build_grid(centres, radii)
     vx = np.ascontiguousarray(vertices[:, 0])
     vy = np.ascontiguousarray(vertices[:, 1])
-    header = np.array([m, vx.shape[0], start.shape[0] - 1, items.shape[0]], dtype=np.int64)
-    floats = np.concatenate([vx, vy, centres[:, 0], centres[:, 1], radii, meta])
-    # One buffer: the integers, then the floats bit for bit (read back as float64 by unpack).
-    packed = np.concatenate([header, offsets, start, items, floats.view(np.int64)])
-    return ObstacleSet(vx, vy, offsets, centres, radii, meta, start, items, packed)
+    packed = np.zeros(pack_into(vx, vy, offsets, np.zeros(0, dtype=np.int64)), dtype=np.int64)
+    pack_into(vx, vy, offsets, packed)
+    a = unpack(packed)
+    centres = np.column_stack([a.centre_x, a.centre_y])
+    return ObstacleSet(a.vx, a.vy, a.offsets, centres, a.radii, a.grid_meta, a.grid_start, a.grid_items, packed)
+
+
+@njit(cache=True, error_model="numpy")
+def _bucket(x, x0, cell, n):
+    return min(max(math.floor((x - x0) / cell), 0), n - 1)
+
+
+@njit(cache=True, error_model="numpy")
+def pack_into(vx, vy, offsets, out):
+    """``ObstacleSet.packed`` of the polygons ``vx, vy`` (V,) [m] with ``offsets`` (m + 1,)
+    into ``out[:L]`` (int64); returns L. When ``out`` is shorter than L nothing is
+    written (call again with room). Anything after ``out[L]`` is left alone, and
+    :func:`unpack` ignores it, so a trial's obstacles can live in a fixed-size slot.
+
+    Each obstacle's bounding circle is its box's centre and the farthest vertex (inflated
+    by a hair so the circle test never culls an obstacle it touches); the obstacles are
+    bucketed into a uniform grid of about one obstacle per bucket, never buckets smaller
+    than a typical obstacle.
+    """
+    m = offsets.shape[0] - 1
+    nv = vx.shape[0]
+    cx = np.empty(m)
+    cy = np.empty(m)
+    radii = np.empty(m)
+    for o in range(m):
+        a, b = offsets[o], offsets[o + 1]
+        lox, hix, loy, hiy = vx[a], vx[a], vy[a], vy[a]
+        for v in range(a + 1, b):
+            lox, hix = min(lox, vx[v]), max(hix, vx[v])
+            loy, hiy = min(loy, vy[v]), max(hiy, vy[v])
+        cx[o] = 0.5 * (lox + hix)
+        cy[o] = 0.5 * (loy + hiy)
+        far = 0.0
+        for v in range(a, b):
+            dx = vx[v] - cx[o]
+            dy = vy[v] - cy[o]
+            far = max(far, math.sqrt(dx * dx + dy * dy))
+        radii[o] = far * (1 + 1e-12) + 1e-12
+    meta = np.array([0.0, 0.0, 1.0, 1.0, 1.0])
+    nx = ny = 1
+    lo0 = lo1 = cell = 0.0
+    if m > 0:
+        lo0, lo1, hi0, hi1 = np.inf, np.inf, -np.inf, -np.inf
+        for o in range(m):
+            lo0, lo1 = min(lo0, cx[o] - radii[o]), min(lo1, cy[o] - radii[o])
+            hi0, hi1 = max(hi0, cx[o] + radii[o]), max(hi1, cy[o] + radii[o])
+        e0, e1 = hi0 - lo0, hi1 - lo1
+        ordered = np.sort(radii)
+        h = m // 2
+        median = ordered[h] if m % 2 == 1 else (ordered[h - 1] + ordered[h]) / 2.0
+        cell = max(2.0 * median, math.sqrt(e0 * e1 / m), 1e-9)
+        nx = min(max(1, math.ceil(e0 / cell)), 4096)
+        ny = min(max(1, math.ceil(e1 / cell)), 4096)
+        cell = max(cell, e0 / nx, e1 / ny)
+        meta[0], meta[1], meta[2], meta[3], meta[4] = lo0, lo1, cell, nx, ny
+    nb = nx * ny if m > 0 else 1
+    start = np.zeros(nb + 1, dtype=np.int64)
+    span = np.empty((m, 4), dtype=np.int64)
+    for o in range(m):
+        span[o, 0] = _bucket(cx[o] - radii[o], lo0, cell, nx)
+        span[o, 1] = _bucket(cx[o] + radii[o], lo0, cell, nx)
+        span[o, 2] = _bucket(cy[o] - radii[o], lo1, cell, ny)
+        span[o, 3] = _bucket(cy[o] + radii[o], lo1, cell, ny)
+        for j in range(span[o, 2], span[o, 3] + 1):
+            for i in range(span[o, 0], span[o, 1] + 1):
+                start[j * nx + i + 1] += 1
+    for k in range(nb):
+        start[k + 1] += start[k]
+    ni = start[nb]
+    length = _HEADER + (m + 1) + (nb + 1) + ni + 2 * nv + 3 * m + 5
+    if out.shape[0] < length:
+        return length
+    out[0], out[1], out[2], out[3] = m, nv, nb, ni
+    a = _HEADER
+    out[a : a + m + 1] = offsets
+    a += m + 1
+    out[a : a + nb + 1] = start
+    a += nb + 1
+    fill = start[:nb].copy()
+    for o in range(m):  # each bucket lists its obstacles in order
+        for j in range(span[o, 2], span[o, 3] + 1):
+            for i in range(span[o, 0], span[o, 1] + 1):
+                out[a + fill[j * nx + i]] = o
+                fill[j * nx + i] += 1
+    a += ni
+    floats = out[a:length].view(np.float64)
+    floats[:nv] = vx
+    floats[nv : 2 * nv] = vy
+    floats[2 * nv : 2 * nv + m] = cx
+    floats[2 * nv + m : 2 * nv + 2 * m] = cy
+    floats[2 * nv + 2 * m : 2 * nv + 3 * m] = radii
+    floats[2 * nv + 3 * m :] = meta
+    return length
 
 
 @njit(cache=True, error_model="numpy")
@@ -166,38 +251,6 @@ def unpack(obstacles):
     radii = floats[2 * nv + 2 * m : 2 * nv + 3 * m]
     meta = floats[2 * nv + 3 * m : 2 * nv + 3 * m + 5]
     return ObstacleArrays(vx, vy, cx, cy, radii, meta, offsets, start, items)
-
-
-def _build_grid(centres: np.ndarray, radii: np.ndarray):
-    m = centres.shape[0]
-    if m == 0:
-        return np.array([0.0, 0.0, 1.0, 1.0, 1.0]), np.zeros(2, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    lo = (centres - radii[:, None]).min(axis=0)
-    hi = (centres + radii[:, None]).max(axis=0)
-    extent = hi - lo
-    # About one obstacle per bucket, never buckets smaller than a typical obstacle.
-    cell = max(2.0 * float(np.median(radii)), math.sqrt(float(extent[0] * extent[1]) / m) if m else 1.0, 1e-9)
-    nx = int(min(max(1, math.ceil(extent[0] / cell)), 4096))
-    ny = int(min(max(1, math.ceil(extent[1] / cell)), 4096))
-    cell = max(cell, float(extent[0]) / nx, float(extent[1]) / ny)
-    buckets: list[list[int]] = [[] for _ in range(nx * ny)]
-    for o in range(m):
-        x0, y0 = centres[o] - radii[o]
-        x1, y1 = centres[o] + radii[o]
-        i0, i1 = _bucket(x0, lo[0], cell, nx), _bucket(x1, lo[0], cell, nx)
-        j0, j1 = _bucket(y0, lo[1], cell, ny), _bucket(y1, lo[1], cell, ny)
-        for j in range(j0, j1 + 1):
-            for i in range(i0, i1 + 1):
-                buckets[j * nx + i].append(o)
-    start = np.zeros(nx * ny + 1, dtype=np.int64)
-    for b, items in enumerate(buckets):
-        start[b + 1] = start[b] + len(items)
-    members = np.array([o for bucket in buckets for o in bucket], dtype=np.int64)
-    return np.array([lo[0], lo[1], cell, nx, ny], dtype=np.float64), start, members
-
-
-def _bucket(x: float, x0: float, cell: float, n: int) -> int:
-    return min(max(math.floor((x - x0) / cell), 0), n - 1)
 
 
 @njit(cache=True, error_model="numpy")
