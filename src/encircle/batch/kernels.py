@@ -166,43 +166,75 @@ def _command(p, v, max_speed, dt, safe, safe_k):
 
 
 @njit(cache=True, error_model="numpy")
-def advance(
+def plan_and_move(
     b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-    normals, normal_start, quadrature, learner, actions,
+    normals, normal_start, quadrature, learner, actions, project, goals, e_goal,
 ):
-    """One Δt of trial b: plan both sides at sample k (learners take ``actions[b]``,
-    velocities [m/s]), move, then d_e and the events of sample k + 1."""
+    """The first part of :func:`advance`: plan both sides at sample k and move every
+    robot; learners take ``actions[b]`` (velocities [m/s]), their targets projected into
+    their safe polygons when ``project``. The targets go into ``goals`` (n, 2) and
+    ``e_goal`` (2,) (the learners' are what :func:`land` takes)."""
     obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
     n = P.shape[1]
     safe_k = np.zeros(n, dtype=np.int64)
-    goals, polygons = _plan_pursuers(b, P, E, previous, fs, st, fc, ic, radii, world, obstacles, quadrature, safe_k)
+    plan, polygons = _plan_pursuers(b, P, E, previous, fs, st, fc, ic, radii, world, obstacles, quadrature, safe_k)
+    goals[:] = plan
     cell = np.empty((2, max_vertices(n, obstacle_count(obstacles))))
-    e_goal, e_k = _plan_evader(b, P, E, fs, st, fc, ic, evader_radii, world, obstacles, normals, normal_start[b], cell)
+    wish, e_k = _plan_evader(b, P, E, fs, st, fc, ic, evader_radii, world, obstacles, normals, normal_start[b], cell)
+    e_goal[:] = wish
     dt = fc[b, DT]
     if learner == PURSUERS_LEARN:
         for i in range(n):
-            t = _command(P[b, i], actions[b, i], fc[b, VP], dt, polygons[i, 0:2], safe_k[i])
+            t = _command(P[b, i], actions[b, i], fc[b, VP], dt, polygons[i, 0:2], safe_k[i] if project else 0)
             goals[i, 0] = t[0]
             goals[i, 1] = t[1]
     elif learner == EVADER_LEARNS:
-        e_goal = _command(E[b], actions[b, 0], fc[b, VE], dt, cell, e_k)
+        e_goal[:] = _command(E[b], actions[b, 0], fc[b, VE], dt, cell, e_k if project else 0)
     clamped_step_into(P[b], goals, fc[b, VP], dt, P[b])
     eg = np.empty((1, 2))
     eg[0, 0] = e_goal[0]
     eg[0, 1] = e_goal[1]
     clamped_step_into(E[b : b + 1], eg, fc[b, VE], dt, E[b : b + 1])
-    if learner == PURSUERS_LEARN:  # a full-speed target can sit an ulp beyond reach: land on it
-        for i in range(n):
-            if python_hypot(P[b, i, 0] - goals[i, 0], P[b, i, 1] - goals[i, 1]) <= 1e-12:
-                P[b, i, 0] = goals[i, 0]
-                P[b, i, 1] = goals[i, 1]
-    elif learner == EVADER_LEARNS and python_hypot(E[b, 0] - e_goal[0], E[b, 1] - e_goal[1]) <= 1e-12:
-        E[b, 0] = e_goal[0]
-        E[b, 1] = e_goal[1]
+
+
+@njit(cache=True, error_model="numpy")
+def land(p, target):
+    """A learner's full-speed target can sit an ulp beyond the mover's reach: land on it."""
+    if python_hypot(p[0] - target[0], p[1] - target[1]) <= 1e-12:
+        p[0] = target[0]
+        p[1] = target[1]
+
+
+@njit(cache=True, error_model="numpy")
+def close_step(b, P, E, fs, st, fc, ic, window):
+    """The last part of :func:`advance`: sample k + 1, its d_e and events."""
     k = st[b, STEP] + 1
     st[b, STEP] = k
     fs[b, D_E] = encirclement_distance(P[b], E[b, 0], E[b, 1])
     st[b, CODE] = event_code(P[b], E[b], fc[b, RC2], window[b], k, ic[b, MAX_STEPS])
+
+
+@njit(cache=True, error_model="numpy")
+def advance(
+    b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+    normals, normal_start, quadrature, learner, actions,
+):
+    """One Δt of trial b: plan both sides at sample k (learners take ``actions[b]``,
+    velocities [m/s], projected into their safe polygons), move, then d_e and the events
+    of sample k + 1."""
+    n = P.shape[1]
+    goals = np.empty((n, 2))
+    e_goal = np.empty(2)
+    plan_and_move(
+        b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+        normals, normal_start, quadrature, learner, actions, True, goals, e_goal,
+    )
+    if learner == PURSUERS_LEARN:
+        for i in range(n):
+            land(P[b, i], goals[i])
+    elif learner == EVADER_LEARNS:
+        land(E[b], e_goal)
+    close_step(b, P, E, fs, st, fc, ic, window)
 
 
 @njit(cache=True, error_model="numpy")

@@ -24,6 +24,7 @@ is reset.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -32,6 +33,7 @@ from ..errors import InputError
 from ..world.scenario import Scenario
 from . import kernels as K
 from .engine import BatchTrial, Packed, _threads, pack, set_threads
+from .slots import Slots
 
 __all__ = ["LEARNERS", "STEP_SHARED", "BatchWorld"]
 
@@ -86,8 +88,8 @@ class BatchWorld:
         self.threads = threads
         self.packed: Packed | None = None
         self.seeds: list[int] = []
-        self._obstacles: list[np.ndarray] = []
-        self._normals: list[np.ndarray] = []
+        self._slots: Slots | None = None
+        self._layout: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # -- set-up -------------------------------------------------------------------------
     def scenario_for(self, seed: int) -> Scenario:
@@ -105,40 +107,51 @@ class BatchWorld:
         p, e, pp, ep = self._strategies
         return [BatchTrial(self.scenario_for(int(s)), int(s), p, e, pp, ep, self.max_time) for s in seeds]
 
+    def _recipe(self, template: Packed) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The layout recipe's arrays when every trial can restart in compiled code: a
+        seeded built-in family (not a file of that name), strategies whose constants do
+        not depend on the layout (not the random walk, whose turns are drawn per trial)."""
+        src = self._source
+        if not isinstance(src, str) or Path(src).exists() or template.names[0][1] == "random-walk":
+            return None
+        from ..world.builtin import layout_recipe
+
+        recipe = layout_recipe(src, self._scenario_params)
+        return None if recipe is None else recipe.arrays()
+
     def reset(self, seeds: Sequence[int], which: Sequence[int] | None = None) -> None:
         """Start trials: all of them with ``seeds`` (one per trial; sets B), or only the
-        trials at indices ``which`` with the new ``seeds`` (the others go on)."""
+        trials at indices ``which`` with the new ``seeds`` (the others go on). Restarting
+        k trials costs O(k) (fixed-size rows, :mod:`encircle.batch.slots`)."""
         seeds = [int(s) for s in seeds]
-        fresh = pack(self._trials(seeds))
-        K.start_trials(fresh.pursuers, fresh.evader, fresh.fstate, fresh.istate, fresh.ints)
-        if which is None or self.packed is None:
+        if which is None or self._slots is None:
             if which is not None:
                 raise InputError("reset: which= needs a first reset of every trial")
-            self.packed = fresh
-            self.seeds = seeds
-            self._obstacles = [fresh.packed[a:b] for a, b in zip(fresh.obstacle_start, fresh.obstacle_start[1:])]
-            self._normals = [fresh.normals[a:b] for a, b in zip(fresh.normal_start, fresh.normal_start[1:])]
+            if not seeds:
+                raise InputError("trials: the batch needs at least one trial")
+            template = pack(self._trials(seeds[:1]))
+            self._layout = self._recipe(template)
+            self._slots = Slots(template, len(seeds))
+            self.packed = self._slots.packed
+            self.seeds = list(seeds)
+            idx = list(range(len(seeds)))
+        else:
+            idx = [int(i) for i in which]
+            if len(idx) != len(seeds) or any(not 0 <= i < self.size for i in idx):
+                raise InputError(f"reset: which= needs one index in [0, {self.size}) per seed, got {list(which)!r}")
+        slots = self._slots
+        if self._layout is None:
+            fresh = pack(self._trials(seeds))
+            if fresh.pursuers.shape[1] != slots.packed.pursuers.shape[1]:
+                raise InputError("reset: the number of pursuers changed between seeds")
+            for j, i in enumerate(idx):
+                slots.copy_in(i, fresh, j)
+                self.seeds[i] = seeds[j]
             return
-        idx = [int(i) for i in which]
-        if len(idx) != len(seeds) or any(not 0 <= i < self.size for i in idx):
-            raise InputError(f"reset: which= needs one index in [0, {self.size}) per seed, got {list(which)!r}")
-        if fresh.pursuers.shape[1] != self.packed.pursuers.shape[1]:
-            raise InputError("reset: the number of pursuers changed between seeds")
-        old = self.packed
-        for j, i in enumerate(idx):
-            for name in ("floats", "ints", "radii", "evader_radii", "window", "world", "start_pursuers",
-                         "start_evader", "start_fstate", "pursuers", "evader", "previous", "fstate", "istate"):
-                getattr(old, name)[i] = getattr(fresh, name)[j]
-            old.trials[i] = fresh.trials[j]
-            old.scenarios[i] = fresh.scenarios[j]
-            old.names[i] = fresh.names[j]
-            self.seeds[i] = seeds[j]
-            self._obstacles[i] = fresh.packed[fresh.obstacle_start[j] : fresh.obstacle_start[j + 1]]
-            self._normals[i] = fresh.normals[fresh.normal_start[j] : fresh.normal_start[j + 1]]
-        old.packed = np.concatenate(self._obstacles)
-        old.obstacle_start[1:] = np.cumsum([len(o) for o in self._obstacles])
-        old.normals = np.concatenate(self._normals)
-        old.normal_start[1:] = np.cumsum([len(x) for x in self._normals])
+        for i, seed in zip(idx, seeds):
+            if slots.restart(i, np.random.default_rng(seed), self._layout) != 0:
+                self.scenario_for(seed)  # raises the builder's InputError naming what does not fit
+            self.seeds[i] = seed
 
     # -- the step -----------------------------------------------------------------------
     def step(self, actions: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -210,5 +223,7 @@ class BatchWorld:
         return self._state().ints[:, K.MAX_STEPS].copy()
 
     def scenario(self, b: int) -> Scenario:
-        """The Scenario of trial ``b`` (its obstacles, world box, radii)."""
-        return self._state().scenarios[b]
+        """The Scenario of trial ``b`` (its obstacles, world box, radii), built in Python
+        from its seed (a compiled restart builds none: the builder draws the same layout)."""
+        self._state()
+        return self.scenario_for(self.seeds[b])
