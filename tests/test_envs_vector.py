@@ -160,10 +160,39 @@ def test_the_backends_agree_without_a_reference_wrapper():
         np.testing.assert_array_equal(fast.vector.backend.positions, slow.vector.backend.positions)
 
 
+@pytest.mark.parametrize("safe", [False, True])
+@pytest.mark.parametrize(
+    "scenario, params",
+    [("fig5", {"obstacles": 12}), ("forest-random", {"obstacles": 12}), ("large-world", {"obstacles": 6}),
+     ("open", {}), ("forest", {})],
+)  # fmt: skip
+def test_every_family_on_the_batch_is_the_games_through_partial_resets(scenario, params, safe):
+    """Each family, both safe_actions, evader and pursuer team learning, random commands
+    of up to 1.5× full speed (colliding moves the game rejects), 1 s episodes (a partial
+    reset of some sub-environments every few steps)."""
+    config = EnvConfig(max_time=1.0, scenario_params=params, safe_actions=safe, rewards=SHAPED)
+    rejected = 0
+    for cls in (EvaderVectorEnv, PursuitVectorEnv):
+        fast = cls(5, scenario, config, backend="batch", autoreset_mode="SameStep")
+        slow = cls(5, scenario, config, backend="games", autoreset_mode="SameStep")
+        seeds = [7, 2, 8, 2, 11]
+        np.testing.assert_array_equal(fast.reset(seed=seeds)[0], slow.reset(seed=seeds)[0])
+        rng = np.random.default_rng(4)
+        for _ in range(24):
+            a = rng.uniform(-1.5, 1.5, fast.action_space.shape).astype(np.float32)
+            got, want = fast.step(a), slow.step(a)
+            for g, w in zip(got[:4], want[:4]):
+                np.testing.assert_array_equal(g, w)
+            _assert_infos_equal(got[4], want[4])
+            np.testing.assert_array_equal(fast.state(), slow.state())
+            rejected += int(slow.vector.backend.rejected.sum())
+    if not safe and scenario == "fig5":
+        assert rejected > 0  # the put-back path ran (pursuers start 0.4 m apart)
+
+
 @pytest.mark.parametrize(
     "learners, config, why",
     [
-        (["evader_0"], SHORT, "safe_actions=False"),
         (["pursuer_1", "evader_0"], SAFE, "learners pursuer_1, evader_0"),
         (["pursuer_0"], SAFE, "learners pursuer_0"),
         (["evader_0"], EnvConfig(safe_actions=True, dynamics="unicycle"), "dynamics 'unicycle'"),
@@ -226,7 +255,7 @@ def test_make_vec_uses_the_vector_entry_point():
 
 
 def test_normalised_spaces_are_unit_boxes():
-    vector = EvaderVectorEnv(2, "forest", EnvConfig(normalize=True))
+    vector = EvaderVectorEnv(2, "forest", EnvConfig(normalize=True), backend="games")
     for space in (vector.single_observation_space, vector.single_action_space, vector.single_state_space):
         assert np.all(space.low == -1.0) and np.all(space.high == 1.0)
     obs, _ = vector.reset(seed=0)
@@ -265,6 +294,8 @@ def _parallel_reference(seeds, learners, steps, rng, config=SHORT):
     "learners, config, backend",
     [
         (["pursuer_1", "evader_0"], SHORT, GameBatch),
+        (["evader_0"], SHORT, BatchBackend),
+        (["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"], SHORT, BatchBackend),
         (["evader_0"], SAFE, BatchBackend),
         (["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"], SAFE, BatchBackend),
     ],

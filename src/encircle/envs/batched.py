@@ -1,15 +1,16 @@
 """The compiled backend of the vector environments: B games stepped by the batched engine.
 
 :class:`BatchBackend` implements the backend interface of :mod:`encircle.envs.vector`
-over :class:`encircle.batch.BatchWorld`: each step of every sub-environment is one call
-of the compiled loop (:func:`encircle.batch.kernels.step_trials`) and one of
-:func:`encircle.envs.kernels.observe_trials` (every learner's observation by
-:func:`~encircle.envs.kernels.observation_table`, and the game's rejection test
-:func:`~encircle.envs.kernels.overlaps`), in parallel over the sub-environments; the
-rewards are :func:`~encircle.envs.game.step_rewards` on (B, L) arrays and the global
-states :func:`~encircle.envs.game.global_state`. No Python runs per sub-environment
-per step; a reset builds the new episodes' scenarios and strategies in Python, as the
-games do.
+over :class:`encircle.batch.BatchWorld`. A step of the sub-environments is one compiled
+call, :func:`encircle.envs.fused.step_envs`: both sides' plans and moves, the game's
+rejection of a learner's colliding move, the events, every learner's observation and
+reward, in parallel over the sub-environments. A reset of k sub-environments rewrites
+their rows in place (:mod:`encircle.batch.slots`): for a seeded built-in family
+(``fig5``, ``forest-random``, ``large-world``, ``open``) in compiled code, one call per
+sub-environment, the layout drawn by the builder's own sampler from the episode's seed;
+then one compiled call (:func:`~encircle.envs.fused.start_envs`) gives their first
+observations. The global states are :func:`~encircle.envs.game.global_state`. No
+Python runs per sub-environment per step.
 
 What it covers (:func:`batch_coverage`; anything else is the list of games,
 :class:`~encircle.envs.vector.GameBatch`):
@@ -18,14 +19,12 @@ What it covers (:func:`batch_coverage`; anything else is the list of games,
 - the pursuer strategies ``oa-ecbvc``, ``greedy`` and ``oavc``; the evader strategies
   ``voronoi-centroid``, ``flee-nearest``, ``random-walk`` and ``static``
   (:func:`encircle.batch.coverage`);
-- as learners the evader alone, or the whole pursuer team (then not the raw
-  ``greedy`` law, ``safe: false``, which has no safe polygon to project into), or
-  nobody;
-- ``EnvConfig(safe_actions=True)``: learners' moves projected into their safe polygons.
-  The projection keeps a learner collision-free, so the game never rejects its move;
-  the backend still runs the game's test on every learner after every step and raises
-  RuntimeError, naming the sub-environment and its seed, if a move would have been
-  rejected (the game would have put the robot back; the batch cannot).
+- as learners the evader alone, or the whole pursuer team (with ``safe_actions=True``
+  not the raw ``greedy`` law, ``safe: false``, which has no safe polygon to project
+  into), or nobody;
+- ``safe_actions`` either way: with True the learners' targets are projected into their
+  safe polygons; either way a learner's move that ends overlapping an obstacle or a
+  pursuer is put back, with the collision penalty, as the game does.
 
 Every sub-environment is then the game, transition for transition: the same
 observations (float32, bit for bit), rewards, outcomes and states for the same seeds
@@ -36,17 +35,16 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 
-from ..batch import BatchTrial, BatchWorld, coverage
+from ..batch import BatchTrial, BatchWorld, coverage, set_threads
 from ..batch import kernels as BK
-from ..batch.world import STEP_SHARED
+from ..batch.world import LEARNERS, STEP_SHARED
 from ..errors import InputError
 from ..sim.loop import NON_FINITE, team_strategy
 from ..strategies.greedy import Greedy
-from .game import EVADER, EnvConfig, PursuitGame, global_state, obstacle_state, step_rewards
-from .kernels import observe_trials, observe_trials_serial
+from .fused import REWARD_TERMS, start_envs, step_envs, step_envs_serial
+from .game import EVADER, EnvConfig, PursuitGame, global_state, obstacle_state
 
 __all__ = ["BatchBackend", "batch_coverage"]
 
@@ -70,8 +68,6 @@ def batch_coverage(game: PursuitGame) -> str | None:
     side = _side(game)
     if side is None:
         return f"learners {', '.join(game.learners)}: the batch runs the evader or the whole pursuer team learning"
-    if side != "none" and not cfg.safe_actions:
-        return "safe_actions=False: the batch projects learners' moves (safe_actions=True), it never rejects them"
     sc = game.scenario
     trial = BatchTrial(
         sc, 0, cfg.pursuers, cfg.evader, dict(cfg.pursuer_params), dict(cfg.evader_params), cfg.max_time, cfg.dynamics
@@ -79,7 +75,7 @@ def batch_coverage(game: PursuitGame) -> str | None:
     why = coverage(trial)
     if why is not None:
         return why
-    if side == "pursuers":
+    if side == "pursuers" and cfg.safe_actions:
         p = team_strategy(cfg.pursuers, sc.pursuers, "pursuer", dict(cfg.pursuer_params))
         if isinstance(p, Greedy) and not p.params.safe:
             return "pursuers 'greedy' with safe: false learning: the raw law has no safe polygon to project into"
@@ -90,7 +86,10 @@ class BatchBackend:
     """B games in the batched engine (module docstring); the backend interface of
     :mod:`encircle.envs.vector`.
 
-    threads : worker threads of the compiled loops (None: every core).
+    threads : worker threads of the compiled loops (None: every core numba sees). Either
+    way a step whose batch has fewer than :data:`~encircle.batch.world.STEP_SHARED`
+    sub-environments per thread runs in the calling thread (waking threads costs more
+    than it saves there, most on a busy machine).
     A configuration :func:`batch_coverage` refuses is an InputError naming the reason.
     """
 
@@ -104,6 +103,7 @@ class BatchBackend:
         cfg = self.config = game.config
         side = _side(game)
         assert side is not None
+        self.threads = threads
         self.world = BatchWorld(
             scenario,
             learners=side,
@@ -115,16 +115,17 @@ class BatchBackend:
             max_time=cfg.max_time,
             threads=threads,
         )
+        self._learner = LEARNERS[side]
         self.num_envs = B = int(num_envs)
         self.learners = list(game.learners)
         L, R = len(self.learners), len(game.names)
         n = R - 1
         rows = [n if name == EVADER else game.names.index(name) for name in self.learners]
         self._rows = np.array(rows, dtype=np.int64)
-        self._evader = np.array([name == EVADER for name in self.learners])
         low, high = game.observation_bounds()
         self._low, self._high = low.astype(np.float64), high.astype(np.float64)
         self._state_low, self._state_high = (b.astype(np.float64) for b in game.state_bounds())
+        self._terms = np.array([getattr(cfg.rewards, t) for t in REWARD_TERMS], dtype=np.float64)
         size = low.shape[0]
         self.positions = np.zeros((B, R, 2))
         self.outcomes = np.zeros(B, dtype=np.int64)
@@ -132,8 +133,7 @@ class BatchBackend:
         self.rewards = np.zeros((B, L))
         self.rejected = np.zeros((B, L), dtype=bool)
         self._velocity = np.zeros((B, R, 2))
-        self._worlds = np.zeros((B, 4))
-        self._dt = np.zeros(B)
+        self._actions = np.zeros((B, max(L, 1), 2))
         self._obstacle_state = np.zeros((B, game.state_obstacles, 1 + 2 * game.state_vertices))
 
     # -- the interface ------------------------------------------------------------------
@@ -147,15 +147,17 @@ class BatchBackend:
             world.reset(seeds)
         else:
             world.reset(seeds, which=index)
-        g = self.template
-        for i, seed in zip(index, seeds):
-            sc = world.scenario(int(i))
-            self._worlds[i] = sc.world.as_array()
-            self._dt[i] = sc.dt
-            self._obstacle_state[i] = obstacle_state(sc.obstacles, g.state_obstacles, g.state_vertices, seed)
-        self._velocity[index] = 0.0
-        self.rewards[index] = 0.0
-        self._sync(index, check=False)
+        p = world.packed
+        assert p is not None
+        bad = start_envs(
+            index, p.pursuers, p.evader, p.fstate, p.istate, p.ints, p.world, p.packed, p.obstacle_start, self._rows,
+            self.config.obstacle_slots, self._low, self._high, self._velocity, self.observations, self.rejected,
+            self.rewards, self.positions, self.outcomes, self._obstacle_state,
+        )  # fmt: skip
+        if bad >= 0:
+            g, i = self.template, int(index[bad])
+            obstacle_state(world.scenario(i).obstacles, g.state_obstacles, g.state_vertices, seeds[bad])  # raises
+            raise AssertionError(f"sub-environment {i}: its obstacles do not fit the global state")
 
     def step(self, velocities: np.ndarray, index: np.ndarray) -> None:
         index = np.asarray(index, dtype=np.int64)
@@ -168,42 +170,19 @@ class BatchBackend:
             i = int(np.flatnonzero(running & ~stepped)[0])
             raise RuntimeError(f"sub-environment {i} is running but not stepped; the batch steps every running one")
         index = index[running[index]]
-        P0, e0 = p.pursuers[index].copy(), p.evader[index].copy()
-        shaped = self.config.rewards.shaped
-        before = (self._capture_distance(P0, e0), p.fstate[index, BK.D_E].copy()) if shaped else (0.0, 0.0)
-        if world.learners == "none":
-            world.step()
-        elif world.learners == "evader":
-            world.step(velocities[:, :1])
-        else:
-            world.step(velocities)
-        p = world.packed
-        assert p is not None
-        P, e = p.pursuers[index], p.evader[index]
-        dt = self._dt[index, None]
-        self._velocity[index, :-1] = (P - P0) / dt[:, :, None]
-        self._velocity[index, -1] = (e - e0) / dt
-        self._sync(index, check=True)
+        if self._rows.size:
+            self._actions[:] = velocities
+        threads = set_threads(self.threads)
+        step = step_envs if threads > 1 and index.size / threads >= STEP_SHARED else step_envs_serial
+        step(
+            index, *p.args(), self._learner, self._actions, self.config.safe_actions, self._rows,
+            self.config.obstacle_slots, self._low, self._high, self._terms, self.config.rewards.shaped,
+            self._velocity, self.observations, self.rejected, self.rewards, self.positions, self.outcomes,
+        )  # fmt: skip
         codes = self.outcomes[index]
         if (codes == NON_FINITE).any():
             i = int(index[np.flatnonzero(codes == NON_FINITE)[0]])
             raise RuntimeError(f"sub-environment {i} (seed {world.seeds[i]}): a position became non-finite")
-        if self.rejected[index].any():
-            j = int(np.flatnonzero(self.rejected[index].any(axis=1))[0])
-            i = int(index[j])
-            raise RuntimeError(
-                f"sub-environment {i} (seed {world.seeds[i]}): a projected move of "
-                f"{self.learners[int(np.flatnonzero(self.rejected[i])[0])]} overlaps; the game would reject it"
-            )
-        after = (self._capture_distance(P, e), p.fstate[index, BK.D_E].copy()) if shaped else (0.0, 0.0)
-        self.rewards[index] = step_rewards(
-            self.config.rewards,
-            self._evader[None, :],
-            codes[:, None],
-            self.rejected[index],
-            (np.asarray(before[0])[..., None], np.asarray(after[0])[..., None]),
-            (np.asarray(before[1])[..., None], np.asarray(after[1])[..., None]),
-        )
 
     def states(self) -> np.ndarray:
         p = self.world.packed
@@ -212,28 +191,4 @@ class BatchBackend:
         return global_state(
             self.positions, self._velocity, p.fstate[:, BK.D_E], left, self._obstacle_state,
             self._state_low, self._state_high,
-        )  # fmt: skip
-
-    # -- helpers ------------------------------------------------------------------------
-    @staticmethod
-    def _capture_distance(P: np.ndarray, e: np.ndarray) -> np.ndarray:
-        """(k,) d_c = min_i ‖p_i − p_e‖ (Eq. 2), as :attr:`PursuitGame.capture_distance`."""
-        d = P - e[:, None, :]
-        return np.sqrt((d * d).sum(axis=2)).min(axis=1)
-
-    def _sync(self, index: np.ndarray, check: bool) -> None:
-        """Positions, outcomes, observations and rejections of the trials ``index``."""
-        p = self.world.packed
-        assert p is not None
-        self.positions[index, :-1] = p.pursuers[index]
-        self.positions[index, -1] = p.evader[index]
-        self.outcomes[index] = p.istate[index, BK.CODE]
-        if index.size == 0:
-            return
-        threads = numba.get_num_threads()
-        observe = observe_trials if threads > 1 and index.size / threads >= STEP_SHARED else observe_trials_serial
-        observe(
-            index, p.pursuers, p.evader, self._velocity, p.packed, p.obstacle_start, self.config.obstacle_slots,
-            self._worlds, p.fstate[:, BK.D_E], p.istate[:, BK.STEP], p.ints[:, BK.MAX_STEPS], self._low, self._high,
-            self._rows, p.radii, p.evader_radii, check, self.observations, self.rejected,
         )  # fmt: skip

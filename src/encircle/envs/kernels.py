@@ -16,7 +16,7 @@ from ..geometry._kernels import closest_point_polygon
 from ..geometry.obstacles import nearest_obstacle_distance, obstacle_count, unpack
 from ..metrics import COLLISION_TOLERANCE
 
-__all__ = ["observation_table", "observe_trials", "observe_trials_serial", "overlaps"]
+__all__ = ["observation_table", "observe_into", "observe_trials", "observe_trials_serial", "overlaps", "rejects"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -86,13 +86,11 @@ def overlaps(pursuers, p, index, radii, radius, obstacles):
 
 
 @njit(cache=True, error_model="numpy")
-def _observe_trial(
-    b, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
-    rows, radii, evader_radii, check, observations, rejected,
+def observe_into(
+    b, pursuers, evader, velocities, obstacles, slots, worlds, d_e, steps, max_steps, low, high, rows, out
 ):
     """Trial b's :func:`observation_table` rows ``rows`` (robot indices, the evader is n)
-    into ``observations[b]``, and with ``check`` whether each of those robots overlaps an
-    obstacle or a pursuer (:func:`overlaps`, the game's rejection test) into ``rejected[b]``."""
+    into ``out[b]`` (arguments as :func:`observe_trials`'; ``obstacles`` trial b's own)."""
     n = pursuers.shape[1]
     positions = np.empty((n + 1, 2))
     for i in range(n):
@@ -100,19 +98,35 @@ def _observe_trial(
         positions[i, 1] = pursuers[b, i, 1]
     positions[n, 0] = evader[b, 0]
     positions[n, 1] = evader[b, 1]
-    obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
     left = 1.0 - steps[b] / max_steps[b]
     table = observation_table(positions, velocities[b], obstacles, slots, worlds[b], d_e[b], left, low, high, rows)
     for j in range(rows.shape[0]):
-        a = rows[j]
         for t in range(table.shape[1]):
-            observations[b, j, t] = table[j, t]
-        if not check:
-            rejected[b, j] = False
-        elif a == n:
-            rejected[b, j] = overlaps(pursuers[b], positions[n], -1, radii[b], evader_radii[b, 0], obstacles)
-        else:
-            rejected[b, j] = overlaps(pursuers[b], positions[a], a, radii[b], radii[b, a], obstacles)
+            out[b, j, t] = table[j, t]
+
+
+@njit(cache=True, error_model="numpy")
+def rejects(b, pursuers, evader, a, radii, evader_radii, obstacles):
+    """Whether robot ``a`` of trial b (the evader is n) overlaps an obstacle or (a
+    pursuer) another pursuer: the game's rejection test (:func:`overlaps`)."""
+    n = pursuers.shape[1]
+    if a == n:
+        return overlaps(pursuers[b], evader[b], -1, radii[b], evader_radii[b, 0], obstacles)
+    return overlaps(pursuers[b], pursuers[b, a], a, radii[b], radii[b, a], obstacles)
+
+
+@njit(cache=True, error_model="numpy")
+def _observe_trial(
+    b, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
+    rows, radii, evader_radii, check, observations, rejected,
+):
+    """Trial b's :func:`observe_into`, and with ``check`` whether each of those robots
+    overlaps an obstacle or a pursuer (:func:`rejects`) into ``rejected[b]``."""
+    obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
+    observe_into(b, pursuers, evader, velocities, obstacles, slots, worlds, d_e, steps, max_steps, low, high, rows,
+                 observations)  # fmt: skip
+    for j in range(rows.shape[0]):
+        rejected[b, j] = check and rejects(b, pursuers, evader, rows[j], radii, evader_radii, obstacles)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
