@@ -20,6 +20,12 @@ a new ``fig5`` layout, in Python, on both backends).
 
     python benchmarks/env_steps.py --num-envs 1 64    # fewer vector cases
     python benchmarks/env_steps.py --threads 1        # the compiled loops on one thread
+
+First, what a user gets: ``gymnasium.make_vec("encircle/Evader-v0", num_envs=B)`` with
+the defaults (``safe_actions=False``, next-step autoreset, the backend ``auto`` picks)
+on ``fig5`` with 16 obstacles and 4 pursuers, random actions:
+
+    python benchmarks/env_steps.py --make-vec-only --num-envs 1024   # that line alone
 """
 
 from __future__ import annotations
@@ -28,6 +34,7 @@ import argparse
 import statistics
 import time
 
+import gymnasium
 import numpy as np
 
 import encircle
@@ -68,6 +75,21 @@ def vector_rate(num_envs: int, steps: int, seed: int, backend: str) -> float:
     return calls * num_envs / (time.perf_counter() - t0)
 
 
+def make_vec_rate(num_envs: int, steps: int, seed: int, threads: int | None = None) -> float:
+    """Env-steps per second of ``make_vec("encircle/Evader-v0")`` with the defaults, as
+    :func:`vector_rate` counts them."""
+    extra = {} if threads is None else {"threads": threads}
+    env = gymnasium.make_vec("encircle/Evader-v0", num_envs=num_envs, scenario="fig5", config=CONFIG, **extra)
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    calls = max(100, -(-steps // num_envs))
+    actions = [env.action_space.sample() for _ in range(calls)]
+    t0 = time.perf_counter()
+    for a in actions:
+        env.step(a)
+    return calls * num_envs / (time.perf_counter() - t0)
+
+
 def simulate_rate(steps: int, seed: int) -> float:
     done, episode, elapsed = 0, seed, 0.0
     while done < steps:
@@ -86,8 +108,17 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--num-envs", type=int, nargs="+", default=[1, 16, 64, 1024])
     ap.add_argument("--threads", type=int, default=None, help="threads of the compiled loops (default: every core)")
+    ap.add_argument("--make-vec-only", action="store_true", help="only the make_vec line")
     args = ap.parse_args()
     threads = set_threads(args.threads)
+    make_vec_rate(4, 20, 0)  # warm-up: compile and load the kernels
+    print(f"make_vec('encircle/Evader-v0') defaults, fig5-16, 4 pursuers, random actions; {threads} threads")
+    for num_envs in args.num_envs:
+        runs = (make_vec_rate(num_envs, args.steps, 100 + r, args.threads) for r in range(args.repeats))
+        rate = statistics.median(runs)
+        print(f"  {'num_envs=' + str(num_envs):54s} {rate:9.0f} env-steps/s")
+    if args.make_vec_only:
+        return
     env_rate(ALL, 50, 0)  # warm-up: compile and load the kernels
     simulate_rate(50, 0)
     cases = [

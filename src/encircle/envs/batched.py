@@ -41,6 +41,7 @@ from ..batch import BatchTrial, BatchWorld, coverage, set_threads
 from ..batch import kernels as BK
 from ..batch.world import LEARNERS, STEP_SHARED
 from ..errors import InputError
+from ..settings import number
 from ..sim.loop import NON_FINITE, team_strategy
 from ..strategies.greedy import Greedy
 from .fused import REWARD_TERMS, start_envs, step_envs, step_envs_serial
@@ -103,6 +104,8 @@ class BatchBackend:
         cfg = self.config = game.config
         side = _side(game)
         assert side is not None
+        if threads is not None:
+            threads = number(threads, "threads", integer=True, positive=True)
         self.threads = threads
         self.world = BatchWorld(
             scenario,

@@ -42,11 +42,14 @@ Backend
 :mod:`encircle.batch`, no Python per sub-environment per step) where it covers the
 configuration (:func:`~encircle.envs.batched.batch_coverage`: the single integrator
 without uncertainty, the batch's strategies, the evader or the whole pursuer team
-learning with ``safe_actions=True``), else :class:`GameBatch`, B
+learning, ``safe_actions`` either way), else :class:`GameBatch`, B
 :class:`~encircle.envs.game.PursuitGame` objects stepped one after the other;
 ``"batch"`` insists on the compiled one (an InputError says why a configuration is not
 covered); ``"games"`` is the list of games. Both give the same transitions, bit for
-bit. Any object with this interface can be passed instead:
+bit. ``threads=`` (every front end, default None) sets the compiled backend's worker
+threads: None uses every core numba sees (``NUMBA_NUM_THREADS``); either way a step of
+fewer than :data:`~encircle.batch.world.STEP_SHARED` sub-environments per thread runs
+in the calling thread. Any object with this interface can be passed instead:
 
 ==============================  ===========================================================
 member                          meaning
@@ -91,11 +94,12 @@ MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
 BACKENDS = ("auto", "batch", "games")
 
 
-def make_backend(backend, num_envs: int, scenario, learners, config: EnvConfig | None = None):
+def make_backend(backend, num_envs: int, scenario, learners, config: EnvConfig | None = None, threads=None):
     """The backend named by ``backend`` (module docstring): ``"auto"`` the compiled
     :class:`~encircle.envs.batched.BatchBackend` where it covers the configuration, else
     :class:`GameBatch`; ``"batch"`` the compiled one or an InputError saying why not;
-    ``"games"`` :class:`GameBatch`; any other object is taken as a backend itself."""
+    ``"games"`` :class:`GameBatch`; any other object is taken as a backend itself.
+    ``threads``: the compiled backend's worker threads (module docstring)."""
     if not isinstance(backend, str):
         return backend
     if backend not in BACKENDS:
@@ -109,7 +113,7 @@ def make_backend(backend, num_envs: int, scenario, learners, config: EnvConfig |
             raise InputError(f"num_envs: expected a positive integer, got {num_envs!r}")
         if batch_coverage(PursuitGame(scenario, learners, config)) is not None:
             return GameBatch(num_envs, scenario, learners, config)
-    return BatchBackend(num_envs, scenario, learners, config)
+    return BatchBackend(num_envs, scenario, learners, config, threads=threads)
 
 
 class GameBatch:
@@ -285,10 +289,13 @@ class VectorGame:
         return self.scaling.state(self.backend.states())
 
 
+_OUTCOME_NAMES = np.array(OUTCOMES, dtype=object)
+
+
 def _outcome_names(codes: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(B,) object: the outcome's name where ``mask``, else None."""
     names = np.full(codes.shape[0], None, dtype=object)
-    for i in np.flatnonzero(mask):
-        names[i] = OUTCOMES[codes[i]]
+    names[mask] = _OUTCOME_NAMES[codes[mask]]
     return names
 
 
@@ -308,10 +315,11 @@ def _step_infos(mask: np.ndarray, outcomes: np.ndarray, collision: np.ndarray) -
 class _GymVector(VectorEnv):
     """The Gymnasium front end; subclasses pick the learners and the shapes."""
 
-    def __init__(self, num_envs, scenario, learners, config, autoreset_mode, render_mode, backend):
+    def __init__(self, num_envs, scenario, learners, config, autoreset_mode, render_mode, backend, threads):
         if render_mode is not None:
             raise InputError(f"render_mode: the vector environments do not render, got {render_mode!r}")
-        self.vector = VectorGame(make_backend(backend, num_envs, scenario, learners, config), autoreset_mode)
+        backend = make_backend(backend, num_envs, scenario, learners, config, threads)
+        self.vector = VectorGame(backend, autoreset_mode)
         self.num_envs = self.vector.num_envs
         self.render_mode = None
         self.metadata = {"autoreset_mode": self.vector.mode, "render_modes": []}
@@ -359,6 +367,7 @@ class EvaderVectorEnv(_GymVector):
 
     backend : ``"auto"`` (the compiled backend where it covers the configuration, else
     the list of games), ``"batch"``, ``"games"``, or a backend object (module docstring).
+    threads : the compiled backend's worker threads (None: every core; module docstring).
     """
 
     def __init__(
@@ -369,8 +378,9 @@ class EvaderVectorEnv(_GymVector):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
         backend="auto",
+        threads: int | None = None,
     ):
-        super().__init__(num_envs, scenario, (EVADER,), config, autoreset_mode, render_mode, backend)
+        super().__init__(num_envs, scenario, (EVADER,), config, autoreset_mode, render_mode, backend, threads)
         scaling = self.vector.scaling
         self.single_observation_space = scaling.observation_space()
         self.single_action_space = scaling.action_space(EVADER)
@@ -404,9 +414,10 @@ class PursuitVectorEnv(_GymVector):
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
         backend="auto",
+        threads: int | None = None,
     ):
         pursuers = pursuer_names(scenario, config)
-        super().__init__(num_envs, scenario, pursuers, config, autoreset_mode, render_mode, backend)
+        super().__init__(num_envs, scenario, pursuers, config, autoreset_mode, render_mode, backend, threads)
         self.single_observation_space, self.single_action_space = team_spaces(self.vector.scaling, pursuers)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -440,8 +451,10 @@ class BatchedParallelEnv:
         config: EnvConfig | None = None,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         backend="auto",
+        threads: int | None = None,
     ):
-        self.vector = VectorGame(make_backend(backend, num_envs, scenario, learners, config), autoreset_mode)
+        backend = make_backend(backend, num_envs, scenario, learners, config, threads)
+        self.vector = VectorGame(backend, autoreset_mode)
         self.num_envs = self.vector.num_envs
         self.metadata: dict[str, Any] = {
             "name": "encircle_batched_v0",
