@@ -129,3 +129,23 @@ def test_only_seeded_families_have_a_recipe():
     assert layout_recipe("forest", {}) is None and layout_recipe("tunnel", {}) is None
     with pytest.raises(InputError, match="fig5"):
         layout_recipe("fig5", {"obstacle": 3})
+
+
+def test_the_compiled_default_rng_draws_numpys_streams():
+    from numba import njit
+
+    from encircle.world.pcg64 import integers, seeded, uniform
+
+    @njit
+    def draws(seed, count):
+        s = seeded(seed)
+        out = np.empty((count, 2))
+        for i in range(count):
+            out[i, 0] = integers(s, 3, 7)
+            out[i, 1] = uniform(s, -2.0, 5.0)
+        return out
+
+    for seed in [0, 1, 2, 99, 2**31 - 1, 2**32, 2**40 + 3, 2**63 - 1]:
+        rng = np.random.default_rng(seed)
+        want = np.array([[rng.integers(3, 7), rng.uniform(-2.0, 5.0)] for _ in range(200)])
+        np.testing.assert_array_equal(draws(seed, 200), want)

@@ -9,9 +9,10 @@ in a slot of the normals. Restarting k trials rewrites their rows and slots in p
 O(k), whatever B. A trial that needs a larger slot than any before doubles every
 slot's room once (a copy of the B slots, rare).
 
-A trial of a seeded built-in family (:data:`encircle.world.builtin.RECIPES`) restarts in
-compiled code (:func:`restart_trial`): its layout is drawn from
-``numpy.random.default_rng(seed)`` by :func:`encircle.world.sampler.layout_kernel` — the
+Trials of a seeded built-in family (:data:`encircle.world.builtin.RECIPES`) restart in
+one compiled call (:func:`restart_trials`): each layout is drawn from
+``numpy.random.default_rng(seed)`` (built in compiled code,
+:func:`encircle.world.pcg64.seeded`) by :func:`encircle.world.sampler.layout_kernel` — the
 builder's draw, so the same robots and obstacles as the Python builder for the same
 seed — and packed straight into its slot by
 :func:`~encircle.geometry.obstacles.pack_into`; the rest of its row (the strategies'
@@ -27,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from ..geometry.obstacles import pack_into
+from ..world.pcg64 import seeded
 from ..world.sampler import MAX_VERTICES, OK, layout_kernel
 from . import kernels as K
 from .engine import Packed
@@ -79,6 +81,21 @@ def restart_trial(rng, ints, floats, fixed, b, P, E, previous, fs, st, ic, start
     st[b, :] = 0
     K.start(b, P, E, fs, st, ic)
     return 0
+
+
+@njit(cache=True, error_model="numpy")
+def restart_trials(index, seeds, ints, floats, fixed, P, E, previous, fs, st, ic, start_P, start_E, start_fs, slots):
+    """:func:`restart_trial` of trials ``index[j]`` with ``default_rng(seeds[j])`` each
+    (built in compiled code, :func:`encircle.world.pcg64.seeded`), in order. Returns
+    (−1, 0), or (j, status) for the first trial that did not start."""
+    for j in range(index.shape[0]):
+        status = restart_trial(
+            seeded(seeds[j]), ints, floats, fixed, index[j], P, E, previous, fs, st, ic, start_P, start_E, start_fs,
+            slots,
+        )  # fmt: skip
+        if status != 0:
+            return j, status
+    return -1, 0
 
 
 class Slots:
@@ -136,17 +153,21 @@ class Slots:
         p.normals[b * self.normal_room : b * self.normal_room + turns.shape[0]] = turns
         K.start(b, p.pursuers, p.evader, p.fstate, p.istate, p.ints)
 
-    def restart(self, b: int, rng: np.random.Generator, recipe: tuple[np.ndarray, np.ndarray, np.ndarray]) -> int:
-        """Trial b restarted in compiled code from a recipe's arrays and the layout's
-        generator (:func:`restart_trial`); returns 0 or a layout status (1, 2)."""
+    def restart(self, index: np.ndarray, seeds: np.ndarray, recipe: tuple[np.ndarray, np.ndarray, np.ndarray]) -> int:
+        """Trials ``index`` restarted in compiled code from a recipe's arrays, trial
+        ``index[j]`` with the layout of ``default_rng(seeds[j])`` (:func:`restart_trials`,
+        seeds in [0, 2⁶³)). Returns −1, or the j of a trial whose layout does not fit."""
         p = self.packed
-        state = rng.bit_generator.state
-        while True:
-            status = restart_trial(
-                rng, *recipe, b, p.pursuers, p.evader, p.previous, p.fstate, p.istate, p.ints,
+        done = 0
+        while done < index.shape[0]:
+            j, status = restart_trials(
+                index[done:], seeds[done:], *recipe, p.pursuers, p.evader, p.previous, p.fstate, p.istate, p.ints,
                 p.start_pursuers, p.start_evader, p.start_fstate, self.obstacle_slots,
             )  # fmt: skip
-            if status >= 0:
-                return status
-            self.grow(-status)
-            rng.bit_generator.state = state  # the same draw again, into the larger slot
+            if j < 0:
+                return -1
+            if status > 0:
+                return done + j
+            self.grow(-status)  # then the same draw again, into the larger slot
+            done += j
+        return -1

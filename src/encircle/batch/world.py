@@ -148,9 +148,18 @@ class BatchWorld:
                 slots.copy_in(i, fresh, j)
                 self.seeds[i] = seeds[j]
             return
+        compiled = [j for j, s in enumerate(seeds) if 0 <= s < 2**63]  # seeded() takes int64 seeds
+        index = np.array([idx[j] for j in compiled], dtype=np.int64)
+        bad = slots.restart(index, np.array([seeds[j] for j in compiled], dtype=np.int64), self._layout)
+        if bad >= 0:
+            self.scenario_for(seeds[compiled[bad]])  # raises the builder's InputError naming what does not fit
+            raise AssertionError(f"seed {seeds[compiled[bad]]}: the compiled layout failed where the builder did not")
+        others = sorted(set(range(len(seeds))) - set(compiled))
+        if others:
+            fresh = pack(self._trials([seeds[j] for j in others]))
+            for k, j in enumerate(others):
+                slots.copy_in(idx[j], fresh, k)
         for i, seed in zip(idx, seeds):
-            if slots.restart(i, np.random.default_rng(seed), self._layout) != 0:
-                self.scenario_for(seed)  # raises the builder's InputError naming what does not fit
             self.seeds[i] = seed
 
     # -- the step -----------------------------------------------------------------------

@@ -11,6 +11,9 @@ drew when they were written in numpy (the same methods in the same order: numba'
 where numpy would.
 
 A :class:`Recipe` says how one family's layout is drawn; :func:`draw_layout` draws it.
+The compiled functions take either a Generator or a :func:`encircle.world.pcg64.seeded`
+state (the same generator, built inside compiled code: the batch restarts many trials
+in one call).
 
 Why a drawn layout is valid by construction (what :func:`encircle.world.scenario.validate`
 would check, so the batch needs no Python validation on a reset):
@@ -35,6 +38,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import InputError
+from .pcg64 import integers, uniform
 
 __all__ = ["PLACE_FIXED", "PLACE_ONE_EVADER", "PLACE_SEVERAL", "Recipe", "convex_polygon_into", "draw_layout"]
 
@@ -101,11 +105,11 @@ def convex_polygon_into(rng, cx, cy, radius, k_min, k_max, out):
     """A convex CCW polygon of k_min..k_max vertices on the circle of ``radius`` about
     (cx, cy), into ``out[:k]`` (≥ k_max, 2); returns k. Points on a circle are in convex
     position; the angle gaps stay in (0.35, π − 0.2) rad so no vertex is degenerate."""
-    k = rng.integers(k_min, k_max + 1)
+    k = integers(rng, k_min, k_max + 1)
     ang = np.empty(k)
     while True:
         for i in range(k):
-            ang[i] = rng.uniform(0.0, 2 * math.pi)
+            ang[i] = uniform(rng, 0.0, 2 * math.pi)
         ang.sort()
         smallest = ang[0] + 2 * math.pi - ang[k - 1]
         largest = smallest
@@ -153,15 +157,15 @@ def _place(rng, ints, floats, fixed, robots):
         return True
     for _ in range(ROBOT_TRIES):
         for i in range(n):
-            robots[i, 0] = rng.uniform(lo, hi)
-            robots[i, 1] = rng.uniform(lo, hi)
+            robots[i, 0] = uniform(rng, lo, hi)
+            robots[i, 1] = uniform(rng, lo, hi)
         for j in range(n, n + m):
             if placement == PLACE_ONE_EVADER:
-                robots[j, 0] = rng.uniform(e_lo, e_hi)
-                robots[j, 1] = rng.uniform(e_lo, e_hi)
+                robots[j, 0] = uniform(rng, e_lo, e_hi)
+                robots[j, 1] = uniform(rng, e_lo, e_hi)
             else:
-                robots[j, 0] = rng.uniform(lo, hi)
-                robots[j, 1] = rng.uniform(lo, hi)
+                robots[j, 0] = uniform(rng, lo, hi)
+                robots[j, 1] = uniform(rng, lo, hi)
         if not _apart(robots, 0, n, 2 * radius + 0.1):
             continue
         if placement == PLACE_SEVERAL and not _apart(robots, n, m, gap):
@@ -185,9 +189,9 @@ def _scatter(rng, count, floats, robots, vertices, sizes):
         tries += 1
         if tries > OBSTACLE_TRIES:
             return False
-        r = rng.uniform(r_lo, r_hi)
-        cx = rng.uniform(xmin + r, xmax - r)
-        cy = rng.uniform(ymin + r, ymax - r)
+        r = uniform(rng, r_lo, r_hi)
+        cx = uniform(rng, xmin + r, xmax - r)
+        cy = uniform(rng, ymin + r, ymax - r)
         clear = True
         for i in range(robots.shape[0]):
             if np.hypot(robots[i, 0] - cx, robots[i, 1] - cy) < r + clearance:
