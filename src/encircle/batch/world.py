@@ -23,6 +23,7 @@ is reset.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -32,15 +33,29 @@ import numpy as np
 from ..errors import InputError
 from ..world.scenario import Scenario
 from . import kernels as K
-from .engine import BatchTrial, Packed, _threads, pack, set_threads
+from .engine import BatchTrial, Packed, pack, set_threads
 from .slots import Slots
 
-__all__ = ["LEARNERS", "STEP_SHARED", "BatchWorld"]
+__all__ = ["LEARNERS", "STEP_SHARED", "BatchWorld", "step_threads"]
 
 #: Steps of batches with fewer trials per thread than this run in the calling thread. A
 #: step of one trial is tens of microseconds while waking the threads for every step
 #: costs milliseconds on a busy machine (run_batch wakes them once per batch).
 STEP_SHARED = 32
+
+def step_threads(size: int, threads: int | None) -> int:
+    """The threads one step of ``size`` trials runs on (1: the serial loop).
+
+    ``threads`` as given (None: every core numba sees, ``NUMBA_NUM_THREADS``, except on
+    a busy machine — a 1-minute load average of at least twice that many cores — where
+    the threads would mostly wait for each other at every step: then one); and one when
+    there would be fewer than :data:`STEP_SHARED` trials per thread.
+    """
+    count = set_threads(threads)
+    if threads is None and count > 1 and hasattr(os, "getloadavg") and os.getloadavg()[0] >= 2 * count:
+        count = 1
+    return count if size / count >= STEP_SHARED else 1
+
 
 #: Who takes external commands: nobody, the evader, or every pursuer.
 LEARNERS = {"none": K.NO_LEARNER, "evader": K.EVADER_LEARNS, "pursuers": K.PURSUERS_LEARN}
@@ -56,7 +71,7 @@ class BatchWorld:
     learners : ``"none"``, ``"evader"`` or ``"pursuers"``.
     pursuers, evader, pursuer_params, evader_params, max_time : as in ``simulate``
         (every trial must be covered: :func:`encircle.batch.coverage`).
-    threads : worker threads (None: every core).
+    threads : worker threads (None: chosen per step, :func:`step_threads`).
 
     State after :meth:`reset` (arrays owned by the world, updated in place):
     ``pursuers`` (B, n, 2) and ``evader`` (B, 2) positions [m], ``steps`` (B,) the
@@ -186,8 +201,7 @@ class BatchWorld:
             running = p.istate[:, K.CODE] == 0
             if not np.isfinite(commands[running]).all():
                 raise InputError("actions: not finite")
-        set_threads(self.threads)
-        loop = K.step_trials if _threads() > 1 and self.size / _threads() >= STEP_SHARED else K.step_trials_serial
+        loop = K.step_trials if step_threads(self.size, self.threads) > 1 else K.step_trials_serial
         loop(*p.args(), code, commands)  # type: ignore[call-arg]
         return self.codes, self.codes != 0
 

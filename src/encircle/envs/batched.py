@@ -37,9 +37,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..batch import BatchTrial, BatchWorld, coverage, set_threads
+from ..batch import BatchTrial, BatchWorld, coverage
 from ..batch import kernels as BK
-from ..batch.world import LEARNERS, STEP_SHARED
+from ..batch.world import LEARNERS, step_threads
 from ..errors import InputError
 from ..settings import number
 from ..sim.loop import NON_FINITE, team_strategy
@@ -87,10 +87,11 @@ class BatchBackend:
     """B games in the batched engine (module docstring); the backend interface of
     :mod:`encircle.envs.vector`.
 
-    threads : worker threads of the compiled loops (None: every core numba sees). Either
-    way a step whose batch has fewer than :data:`~encircle.batch.world.STEP_SHARED`
-    sub-environments per thread runs in the calling thread (waking threads costs more
-    than it saves there, most on a busy machine).
+    threads : worker threads of the compiled step (None: every core numba sees, one on a
+    busy machine; :func:`encircle.batch.world.step_threads` chooses per step from the
+    number stepping and the load). A step of fewer than
+    :data:`~encircle.batch.world.STEP_SHARED` sub-environments per thread runs in the
+    calling thread (waking threads costs more than it saves there).
     A configuration :func:`batch_coverage` refuses is an InputError naming the reason.
     """
 
@@ -175,8 +176,7 @@ class BatchBackend:
         index = index[running[index]]
         if self._rows.size:
             self._actions[:] = velocities
-        threads = set_threads(self.threads)
-        step = step_envs if threads > 1 and index.size / threads >= STEP_SHARED else step_envs_serial
+        step = step_envs if step_threads(index.size, self.threads) > 1 else step_envs_serial
         step(
             index, *p.args(), self._learner, self._actions, self.config.safe_actions, self._rows,
             self.config.obstacle_slots, self._low, self._high, self._terms, self.config.rewards.shaped,

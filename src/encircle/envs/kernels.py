@@ -1,8 +1,8 @@
 """Compiled parts of the game: every robot's observation in one pass, and overlap checks.
 
-Layout of an observation: :mod:`encircle.envs.game`. :func:`observe_trials` (and its
-serial twin) runs :func:`observation_table` and :func:`overlaps` for many trials of the
-batched engine at once (:class:`encircle.envs.batched.BatchBackend`).
+Layout of an observation: :mod:`encircle.envs.game`. :func:`observe_into` and
+:func:`rejects` apply them to one trial of the batched engine's arrays (the compiled
+step of :mod:`encircle.envs.fused`).
 """
 
 from __future__ import annotations
@@ -10,13 +10,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..geometry._kernels import closest_point_polygon
 from ..geometry.obstacles import nearest_obstacle_distance, obstacle_count, unpack
 from ..metrics import COLLISION_TOLERANCE
 
-__all__ = ["observation_table", "observe_into", "observe_trials", "observe_trials_serial", "overlaps", "rejects"]
+__all__ = ["observation_table", "observe_into", "overlaps", "rejects"]
 
 
 @njit(cache=True, error_model="numpy")
@@ -90,7 +90,10 @@ def observe_into(
     b, pursuers, evader, velocities, obstacles, slots, worlds, d_e, steps, max_steps, low, high, rows, out
 ):
     """Trial b's :func:`observation_table` rows ``rows`` (robot indices, the evader is n)
-    into ``out[b]`` (arguments as :func:`observe_trials`'; ``obstacles`` trial b's own)."""
+    into ``out[b]`` (L, size) float32. pursuers (B, n, 2), evader (B, 2), velocities
+    (B, n + 1, 2); obstacles : trial b's ``ObstacleSet.packed``; worlds (B, 4); d_e (B,);
+    steps, max_steps (B,) (the time left is 1 − k / max_steps); low, high : the
+    observation bounds (float64); rows (L,)."""
     n = pursuers.shape[1]
     positions = np.empty((n + 1, 2))
     for i in range(n):
@@ -113,51 +116,3 @@ def rejects(b, pursuers, evader, a, radii, evader_radii, obstacles):
     if a == n:
         return overlaps(pursuers[b], evader[b], -1, radii[b], evader_radii[b, 0], obstacles)
     return overlaps(pursuers[b], pursuers[b, a], a, radii[b], radii[b, a], obstacles)
-
-
-@njit(cache=True, error_model="numpy")
-def _observe_trial(
-    b, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
-    rows, radii, evader_radii, check, observations, rejected,
-):
-    """Trial b's :func:`observe_into`, and with ``check`` whether each of those robots
-    overlaps an obstacle or a pursuer (:func:`rejects`) into ``rejected[b]``."""
-    obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
-    observe_into(b, pursuers, evader, velocities, obstacles, slots, worlds, d_e, steps, max_steps, low, high, rows,
-                 observations)  # fmt: skip
-    for j in range(rows.shape[0]):
-        rejected[b, j] = check and rejects(b, pursuers, evader, rows[j], radii, evader_radii, obstacles)
-
-
-@njit(cache=True, error_model="numpy", parallel=True)
-def observe_trials(
-    index, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
-    rows, radii, evader_radii, check, observations, rejected,
-):
-    """:func:`_observe_trial` of the trials ``index``, in parallel (numba's threads).
-
-    pursuers (B, n, 2), evader (B, 2), velocities (B, n + 1, 2); packed, obstacle_start:
-    every trial's ``ObstacleSet.packed``, trial b's at ``obstacle_start[b]:[b + 1]``;
-    worlds (B, 4); d_e (B,); steps, max_steps (B,) the sample index and step budget (the
-    time left is 1 − k / max_steps); low, high : the observation bounds (float64); rows
-    (L,) robot indices; radii (B, n), evader_radii (B, 1); outputs observations
-    (B, L, size) float32 and rejected (B, L) bool.
-    """
-    for j in prange(index.shape[0]):
-        _observe_trial(
-            index[j], pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps,
-            low, high, rows, radii, evader_radii, check, observations, rejected,
-        )
-
-
-@njit(cache=True, error_model="numpy")
-def observe_trials_serial(
-    index, pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps, low, high,
-    rows, radii, evader_radii, check, observations, rejected,
-):
-    """:func:`observe_trials` in the calling thread (batches too small to share)."""
-    for j in range(index.shape[0]):
-        _observe_trial(
-            index[j], pursuers, evader, velocities, packed, obstacle_start, slots, worlds, d_e, steps, max_steps,
-            low, high, rows, radii, evader_radii, check, observations, rejected,
-        )

@@ -47,9 +47,11 @@ learning, ``safe_actions`` either way), else :class:`GameBatch`, B
 ``"batch"`` insists on the compiled one (an InputError says why a configuration is not
 covered); ``"games"`` is the list of games. Both give the same transitions, bit for
 bit. ``threads=`` (every front end, default None) sets the compiled backend's worker
-threads: None uses every core numba sees (``NUMBA_NUM_THREADS``); either way a step of
+threads: None uses every core numba sees (``NUMBA_NUM_THREADS``), or one while the
+machine is busy (a 1-minute load average of at least twice that); either way a step of
 fewer than :data:`~encircle.batch.world.STEP_SHARED` sub-environments per thread runs
-in the calling thread. Any object with this interface can be passed instead:
+in the calling thread (:func:`encircle.batch.world.step_threads`). Any object with this
+interface can be passed instead:
 
 ==============================  ===========================================================
 member                          meaning
