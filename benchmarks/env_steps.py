@@ -61,10 +61,9 @@ def env_rate(learners, steps: int, seed: int, config: EnvConfig = CONFIG) -> flo
     return steps / (time.perf_counter() - t0)
 
 
-def vector_rate(num_envs: int, steps: int, seed: int, backend: str) -> float:
-    """Env-steps per second of the vector environment over at least ``steps`` env-steps, and
-    at least 100 steps of each sub-environment (so every one goes through autoresets)."""
-    env = EvaderVectorEnv(num_envs, "fig5", SAFE, backend=backend)
+def _timed(env, num_envs: int, steps: int, seed: int) -> float:
+    """Env-steps per second of the vector env over at least ``steps`` env-steps, and at
+    least 100 steps of each sub-environment (so every one goes through autoresets)."""
     env.reset(seed=seed)
     env.action_space.seed(seed)
     calls = max(100, -(-steps // num_envs))
@@ -73,21 +72,18 @@ def vector_rate(num_envs: int, steps: int, seed: int, backend: str) -> float:
     for a in actions:
         env.step(a)
     return calls * num_envs / (time.perf_counter() - t0)
+
+
+def vector_rate(num_envs: int, steps: int, seed: int, backend: str) -> float:
+    """:func:`_timed` of ``EvaderVectorEnv`` with safe actions on ``backend``."""
+    return _timed(EvaderVectorEnv(num_envs, "fig5", SAFE, backend=backend), num_envs, steps, seed)
 
 
 def make_vec_rate(num_envs: int, steps: int, seed: int, threads: int | None = None) -> float:
-    """Env-steps per second of ``make_vec("encircle/Evader-v0")`` with the defaults, as
-    :func:`vector_rate` counts them."""
+    """:func:`_timed` of ``make_vec("encircle/Evader-v0")`` with the defaults."""
     extra = {} if threads is None else {"threads": threads}
     env = gymnasium.make_vec("encircle/Evader-v0", num_envs=num_envs, scenario="fig5", config=CONFIG, **extra)
-    env.reset(seed=seed)
-    env.action_space.seed(seed)
-    calls = max(100, -(-steps // num_envs))
-    actions = [env.action_space.sample() for _ in range(calls)]
-    t0 = time.perf_counter()
-    for a in actions:
-        env.step(a)
-    return calls * num_envs / (time.perf_counter() - t0)
+    return _timed(env, num_envs, steps, seed)
 
 
 def simulate_rate(steps: int, seed: int) -> float:
