@@ -25,9 +25,8 @@ evaders on those seeds for reference: ``voronoi-centroid`` (the paper's) and
 
 ``--safe-actions`` trains with ``EnvConfig(safe_actions=True)``: each move projected into
 the evader's own cell (as every evader strategy moves) instead of rejecting the colliding
-ones; that configuration runs on the compiled batch backend (``--backend auto``, the
-default, picks it; ``--backend batch`` insists, ``games`` keeps the list of games).
-Without it the list of games runs, as the batch does not reject moves. ``--model`` saves
+ones. Either way the compiled batch backend runs it (``--backend auto``, the default,
+picks it; ``--backend batch`` insists, ``games`` keeps the list of games). ``--model`` saves
 the policy and its metadata (``MODEL.json``: the environment's settings and the
 ``VecNormalize`` statistics), which the ``policy`` evader strategy loads
 (``encircle run open --evader policy --param path=MODEL.zip``); trained with

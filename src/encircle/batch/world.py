@@ -43,6 +43,7 @@ __all__ = ["LEARNERS", "STEP_SHARED", "BatchWorld", "step_threads"]
 #: costs milliseconds on a busy machine (run_batch wakes them once per batch).
 STEP_SHARED = 32
 
+
 def step_threads(size: int, threads: int | None) -> int:
     """The threads one step of ``size`` trials runs on (1: the serial loop).
 
