@@ -62,3 +62,24 @@ def test_a_larger_layout_grows_every_slot_and_keeps_the_others():
     p = world.packed
     assert unpack(p.packed[p.obstacle_start[1] : p.obstacle_start[2]]).offsets.shape[0] == 41
     assert unpack(p.packed[p.obstacle_start[0] : p.obstacle_start[1]]).offsets.shape[0] == 1
+
+
+def test_seeds_beyond_int64_restart_through_pack():
+    fast = BatchWorld("fig5", scenario_params={"obstacles": 5})
+    slow = BatchWorld(lambda s: load_scenario("fig5", seed=s, obstacles=5))
+    fast.reset([2**64 + 3, 4])
+    slow.reset([2**64 + 3, 4])
+    fast.reset([2**70], which=[1])
+    slow.reset([2**70], which=[1])
+    _assert_same(fast, slow)
+
+
+def test_obstacles_beyond_the_state_slots_are_named_on_the_batch():
+    import pytest
+
+    from encircle.envs import EnvConfig, EvaderVectorEnv
+    from encircle.errors import InputError
+
+    config = EnvConfig(scenario_params={"obstacles": 4}, state_obstacles=2)
+    with pytest.raises(InputError, match="state_obstacles: the scenario at seed 0 has 4 obstacles"):
+        EvaderVectorEnv(2, "fig5", config, backend="batch").reset(seed=0)
