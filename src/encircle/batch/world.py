@@ -23,7 +23,9 @@ is reset.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,14 +33,30 @@ import numpy as np
 from ..errors import InputError
 from ..world.scenario import Scenario
 from . import kernels as K
-from .engine import BatchTrial, Packed, _threads, pack, set_threads
+from .engine import BatchTrial, Packed, pack, set_threads
+from .slots import Slots
 
-__all__ = ["LEARNERS", "STEP_SHARED", "BatchWorld"]
+__all__ = ["LEARNERS", "STEP_SHARED", "BatchWorld", "step_threads"]
 
 #: Steps of batches with fewer trials per thread than this run in the calling thread. A
 #: step of one trial is tens of microseconds while waking the threads for every step
 #: costs milliseconds on a busy machine (run_batch wakes them once per batch).
 STEP_SHARED = 32
+
+
+def step_threads(size: int, threads: int | None) -> int:
+    """The threads one step of ``size`` trials runs on (1: the serial loop).
+
+    ``threads`` as given (None: every core numba sees, ``NUMBA_NUM_THREADS``, except on
+    a busy machine — a 1-minute load average of at least twice that many cores — where
+    the threads would mostly wait for each other at every step: then one); and one when
+    there would be fewer than :data:`STEP_SHARED` trials per thread.
+    """
+    count = set_threads(threads)
+    if threads is None and count > 1 and hasattr(os, "getloadavg") and os.getloadavg()[0] >= 2 * count:
+        count = 1
+    return count if size / count >= STEP_SHARED else 1
+
 
 #: Who takes external commands: nobody, the evader, or every pursuer.
 LEARNERS = {"none": K.NO_LEARNER, "evader": K.EVADER_LEARNS, "pursuers": K.PURSUERS_LEARN}
@@ -54,7 +72,7 @@ class BatchWorld:
     learners : ``"none"``, ``"evader"`` or ``"pursuers"``.
     pursuers, evader, pursuer_params, evader_params, max_time : as in ``simulate``
         (every trial must be covered: :func:`encircle.batch.coverage`).
-    threads : worker threads (None: every core).
+    threads : worker threads (None: chosen per step, :func:`step_threads`).
 
     State after :meth:`reset` (arrays owned by the world, updated in place):
     ``pursuers`` (B, n, 2) and ``evader`` (B, 2) positions [m], ``steps`` (B,) the
@@ -86,8 +104,8 @@ class BatchWorld:
         self.threads = threads
         self.packed: Packed | None = None
         self.seeds: list[int] = []
-        self._obstacles: list[np.ndarray] = []
-        self._normals: list[np.ndarray] = []
+        self._slots: Slots | None = None
+        self._layout: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # -- set-up -------------------------------------------------------------------------
     def scenario_for(self, seed: int) -> Scenario:
@@ -105,40 +123,60 @@ class BatchWorld:
         p, e, pp, ep = self._strategies
         return [BatchTrial(self.scenario_for(int(s)), int(s), p, e, pp, ep, self.max_time) for s in seeds]
 
+    def _recipe(self, template: Packed) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The layout recipe's arrays when every trial can restart in compiled code: a
+        seeded built-in family (not a file of that name), strategies whose constants do
+        not depend on the layout (not the random walk, whose turns are drawn per trial)."""
+        src = self._source
+        if not isinstance(src, str) or Path(src).exists() or template.names[0][1] == "random-walk":
+            return None
+        from ..world.builtin import layout_recipe
+
+        recipe = layout_recipe(src, self._scenario_params)
+        return None if recipe is None else recipe.arrays()
+
     def reset(self, seeds: Sequence[int], which: Sequence[int] | None = None) -> None:
         """Start trials: all of them with ``seeds`` (one per trial; sets B), or only the
-        trials at indices ``which`` with the new ``seeds`` (the others go on)."""
+        trials at indices ``which`` with the new ``seeds`` (the others go on). Restarting
+        k trials costs O(k) (fixed-size rows, :mod:`encircle.batch.slots`)."""
         seeds = [int(s) for s in seeds]
-        fresh = pack(self._trials(seeds))
-        K.start_trials(fresh.pursuers, fresh.evader, fresh.fstate, fresh.istate, fresh.ints)
-        if which is None or self.packed is None:
+        if which is None or self._slots is None:
             if which is not None:
                 raise InputError("reset: which= needs a first reset of every trial")
-            self.packed = fresh
-            self.seeds = seeds
-            self._obstacles = [fresh.packed[a:b] for a, b in zip(fresh.obstacle_start, fresh.obstacle_start[1:])]
-            self._normals = [fresh.normals[a:b] for a, b in zip(fresh.normal_start, fresh.normal_start[1:])]
+            if not seeds:
+                raise InputError("trials: the batch needs at least one trial")
+            template = pack(self._trials(seeds[:1]))
+            self._layout = self._recipe(template)
+            self._slots = Slots(template, len(seeds))
+            self.packed = self._slots.packed
+            self.seeds = list(seeds)
+            idx = list(range(len(seeds)))
+        else:
+            idx = [int(i) for i in which]
+            if len(idx) != len(seeds) or any(not 0 <= i < self.size for i in idx):
+                raise InputError(f"reset: which= needs one index in [0, {self.size}) per seed, got {list(which)!r}")
+        slots = self._slots
+        if self._layout is None:
+            fresh = pack(self._trials(seeds))
+            if fresh.pursuers.shape[1] != slots.packed.pursuers.shape[1]:
+                raise InputError("reset: the number of pursuers changed between seeds")
+            for j, i in enumerate(idx):
+                slots.copy_in(i, fresh, j)
+                self.seeds[i] = seeds[j]
             return
-        idx = [int(i) for i in which]
-        if len(idx) != len(seeds) or any(not 0 <= i < self.size for i in idx):
-            raise InputError(f"reset: which= needs one index in [0, {self.size}) per seed, got {list(which)!r}")
-        if fresh.pursuers.shape[1] != self.packed.pursuers.shape[1]:
-            raise InputError("reset: the number of pursuers changed between seeds")
-        old = self.packed
-        for j, i in enumerate(idx):
-            for name in ("floats", "ints", "radii", "evader_radii", "window", "world", "start_pursuers",
-                         "start_evader", "start_fstate", "pursuers", "evader", "previous", "fstate", "istate"):
-                getattr(old, name)[i] = getattr(fresh, name)[j]
-            old.trials[i] = fresh.trials[j]
-            old.scenarios[i] = fresh.scenarios[j]
-            old.names[i] = fresh.names[j]
-            self.seeds[i] = seeds[j]
-            self._obstacles[i] = fresh.packed[fresh.obstacle_start[j] : fresh.obstacle_start[j + 1]]
-            self._normals[i] = fresh.normals[fresh.normal_start[j] : fresh.normal_start[j + 1]]
-        old.packed = np.concatenate(self._obstacles)
-        old.obstacle_start[1:] = np.cumsum([len(o) for o in self._obstacles])
-        old.normals = np.concatenate(self._normals)
-        old.normal_start[1:] = np.cumsum([len(x) for x in self._normals])
+        compiled = [j for j, s in enumerate(seeds) if 0 <= s < 2**63]  # seeded() takes int64 seeds
+        index = np.array([idx[j] for j in compiled], dtype=np.int64)
+        bad = slots.restart(index, np.array([seeds[j] for j in compiled], dtype=np.int64), self._layout)
+        if bad >= 0:
+            self.scenario_for(seeds[compiled[bad]])  # raises the builder's InputError naming what does not fit
+            raise AssertionError(f"seed {seeds[compiled[bad]]}: the compiled layout failed where the builder did not")
+        others = sorted(set(range(len(seeds))) - set(compiled))
+        if others:
+            fresh = pack(self._trials([seeds[j] for j in others]))
+            for k, j in enumerate(others):
+                slots.copy_in(idx[j], fresh, k)
+        for i, seed in zip(idx, seeds):
+            self.seeds[i] = seed
 
     # -- the step -----------------------------------------------------------------------
     def step(self, actions: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -164,8 +202,7 @@ class BatchWorld:
             running = p.istate[:, K.CODE] == 0
             if not np.isfinite(commands[running]).all():
                 raise InputError("actions: not finite")
-        set_threads(self.threads)
-        loop = K.step_trials if _threads() > 1 and self.size / _threads() >= STEP_SHARED else K.step_trials_serial
+        loop = K.step_trials if step_threads(self.size, self.threads) > 1 else K.step_trials_serial
         loop(*p.args(), code, commands)  # type: ignore[call-arg]
         return self.codes, self.codes != 0
 
@@ -210,5 +247,7 @@ class BatchWorld:
         return self._state().ints[:, K.MAX_STEPS].copy()
 
     def scenario(self, b: int) -> Scenario:
-        """The Scenario of trial ``b`` (its obstacles, world box, radii)."""
-        return self._state().scenarios[b]
+        """The Scenario of trial ``b`` (its obstacles, world box, radii), built in Python
+        from its seed (a compiled restart builds none: the builder draws the same layout)."""
+        self._state()
+        return self.scenario_for(self.seeds[b])
