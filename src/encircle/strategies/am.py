@@ -27,18 +27,22 @@ several evaders: cells, nearest neighbour  ``cells.evader_cells_multi_kernel`` (
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from ..cells import evader_cell_kernel, evader_cells_multi_kernel
+import numpy as np
+from numba import njit
+
+from ..cells import evader_cell_kernel, evader_cells_multi_kernel, max_vertices
 from ..core import Observation
 from ..geometry.obstacles import pack_obstacles
 from ..world.scene import Scene
 from .base import builtin
-from .safety import ProjectedPursuer, step_toward
+from .safety import ProjectedPursuer, step_toward, step_toward_into
 
-__all__ = ["AreaMinimisation", "evader_voronoi_cell", "shared_edges"]
+__all__ = ["AreaMinimisation", "am_desired", "evader_voronoi_cell", "shared_edges", "shared_edges_kernel"]
 
-_NO_OBSTACLES = pack_obstacles([])
+#: No obstacles (``ObstacleSet.packed``): the references' cell ignores them.
+_NO_OBSTACLES = pack_obstacles([]).packed
 
 
 def evader_voronoi_cell(pursuers: np.ndarray, evader: np.ndarray, world: np.ndarray) -> np.ndarray:
@@ -46,9 +50,16 @@ def evader_voronoi_cell(pursuers: np.ndarray, evader: np.ndarray, world: np.ndar
     world box ``[x_lo, y_lo, x_hi, y_hi]`` (no obstacles, no buffers)."""
     p = np.ascontiguousarray(pursuers, dtype=np.float64)
     e = np.ascontiguousarray(evader, dtype=np.float64)
-    polygon = np.empty((2, 4 + 4 + len(p) + 1))
-    k, _, _, _ = evader_cell_kernel(p, e, 0.0, np.asarray(world, dtype=np.float64), _NO_OBSTACLES.packed, polygon)
+    polygon, k = _voronoi_cell(p, e, np.asarray(world, dtype=np.float64))
     return polygon[:, :k].T.copy()
+
+
+@njit(cache=True, error_model="numpy")
+def _voronoi_cell(pursuers, evader, world):
+    """The evader's Voronoi cell (2, K) absolute and its vertex count."""
+    polygon = np.empty((2, max_vertices(pursuers.shape[0], 0)))
+    k, _, _, _ = evader_cell_kernel(pursuers, evader, 0.0, world, _NO_OBSTACLES, polygon)
+    return polygon, k
 
 
 def shared_edges(pursuers: np.ndarray, evader: np.ndarray, cell: np.ndarray):
@@ -56,32 +67,75 @@ def shared_edges(pursuers: np.ndarray, evader: np.ndarray, cell: np.ndarray):
 
     pursuers : (n, 2); evader : (2,); cell : (k, 2) the evader's cell. Returns
     (shares (n,) bool, midpoints (n, 2), NaN where no edge is shared). An edge counts
-    when it is longer than 1e-9 of the cell's size.
+    when it is longer than 1e-9 of the cell's size (:func:`shared_edges_kernel`).
     """
-    n = len(pursuers)
-    shares = np.zeros(n, dtype=bool)
+    p = np.ascontiguousarray(pursuers, dtype=np.float64)
+    e = np.ascontiguousarray(evader, dtype=np.float64)
+    xy = np.ascontiguousarray(np.asarray(cell, dtype=np.float64).reshape(-1, 2).T)
+    return shared_edges_kernel(p, e, xy, xy.shape[1])
+
+
+@njit(cache=True, error_model="numpy")
+def shared_edges_kernel(pursuers, evader, cell, k):
+    """:func:`shared_edges` on the cell (2, ≥k) absolute with k vertices: (shares (n,),
+    midpoints (n, 2)). A vertex is on the bisector when |a·(v − p_e) − ρ/2| ≤ tol, tol =
+    1e-9 (1 + max |v − p_e|); the edge is the extent of those vertices along the bisector
+    (the first lowest and highest)."""
+    n = pursuers.shape[0]
+    shares = np.zeros(n, dtype=np.bool_)
     mids = np.full((n, 2), np.nan)
-    if len(cell) < 2:
+    if k < 2:
         return shares, mids
-    rel = pursuers - evader
-    dist = np.hypot(rel[:, 0], rel[:, 1])
-    local = cell - evader
-    scale = 1.0 + float(np.abs(local).max())
-    tol = 1e-9 * scale
+    lx = np.empty(k)
+    ly = np.empty(k)
+    largest = 0.0
+    for t in range(k):
+        lx[t] = cell[0, t] - evader[0]
+        ly[t] = cell[1, t] - evader[1]
+        largest = max(largest, abs(lx[t]), abs(ly[t]))
+    tol = 1e-9 * (1.0 + largest)
     for i in range(n):
-        if dist[i] <= 0.0:
+        rx = pursuers[i, 0] - evader[0]
+        ry = pursuers[i, 1] - evader[1]
+        dist = math.hypot(rx, ry)
+        if dist <= 0.0:
             continue
-        a = rel[i] / dist[i]
-        on = np.abs(local @ a - 0.5 * dist[i]) <= tol
-        if on.sum() < 2:
-            continue
-        along = local[on] @ np.array([-a[1], a[0]])
-        lo, hi = int(np.argmin(along)), int(np.argmax(along))
-        if along[hi] - along[lo] <= tol:
+        ax = rx / dist
+        ay = ry / dist
+        on = 0
+        lo = hi = -1
+        low = high = 0.0
+        for t in range(k):
+            if not abs((lx[t] * ax + ly[t] * ay) - 0.5 * dist) <= tol:
+                continue
+            along = lx[t] * -ay + ly[t] * ax
+            if on == 0 or along < low:
+                lo, low = t, along
+            if on == 0 or along > high:
+                hi, high = t, along
+            on += 1
+        if on < 2 or high - low <= tol:
             continue
         shares[i] = True
-        mids[i] = evader + 0.5 * (local[on][lo] + local[on][hi])
+        mids[i, 0] = evader[0] + 0.5 * (lx[lo] + lx[hi])
+        mids[i, 1] = evader[1] + 0.5 * (ly[lo] + ly[hi])
     return shares, mids
+
+
+@njit(cache=True, error_model="numpy")
+def am_desired(pursuers, evader, world, reach):
+    """(n, 2) [m]: each pursuer ``reach`` toward the midpoint of its edge of the evader's
+    Voronoi cell in the box ``world`` (4,), else toward the evader; the strategy and the
+    batched engine (:mod:`encircle.batch`) call it."""
+    polygon, k = _voronoi_cell(pursuers, evader, world)
+    shares, mids = shared_edges_kernel(pursuers, evader, polygon, k)
+    targets = np.empty_like(pursuers)
+    for i in range(pursuers.shape[0]):
+        targets[i, 0] = mids[i, 0] if shares[i] else evader[0]
+        targets[i, 1] = mids[i, 1] if shares[i] else evader[1]
+    out = np.empty_like(pursuers)
+    step_toward_into(pursuers, targets, reach, out)
+    return out
 
 
 @builtin("am")
@@ -94,10 +148,10 @@ class AreaMinimisation(ProjectedPursuer):
         self._world = scene.scenario.world.as_array()
 
     def desired(self, obs: Observation):
-        cell = evader_voronoi_cell(obs.pursuers, obs.evader, self._world)
-        shares, mids = shared_edges(obs.pursuers, obs.evader, cell)
-        targets = np.where(shares[:, None], mids, obs.evader[None, :])
-        return step_toward(obs.pursuers, targets, self._reach)
+        return am_desired(
+            np.ascontiguousarray(obs.pursuers, dtype=np.float64), np.ascontiguousarray(obs.evader, dtype=np.float64),
+            self._world, self._reach,
+        )
 
     def desired_several(self, obs: Observation):
         """Pierson, Wang and Schwager's own rule for several evaders, in place of the
@@ -109,7 +163,7 @@ class AreaMinimisation(ProjectedPursuer):
         m = len(E)
         zero = np.zeros(m)
         K = self.scene.max_vertices
-        cells, counts, _ = evader_cells_multi_kernel(P, E, zero, zero, free, self._world, _NO_OBSTACLES.packed, K)
+        cells, counts, _ = evader_cells_multi_kernel(P, E, zero, zero, free, self._world, _NO_OBSTACLES, K)
         dist = np.hypot(*(P[:, None, :] - E[None, :, :]).transpose(2, 0, 1))  # (n, m)
         chosen = np.argmin(np.where(free[None, :], dist, np.inf), axis=1)  # no shared edge: the nearest
         targets = E[chosen].copy()

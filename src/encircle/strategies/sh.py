@@ -23,12 +23,14 @@ import math
 from typing import ClassVar
 
 import numpy as np
+from numba import njit
 
 from ..core import Observation
+from ..geometry.exact import numpy_sum
 from .base import builtin
 from .safety import ProjectedPursuer
 
-__all__ = ["SurroundHunt", "sh_velocities"]
+__all__ = ["SurroundHunt", "sh_desired", "sh_kernel", "sh_velocities"]
 
 
 def sh_velocities(
@@ -38,33 +40,78 @@ def sh_velocities(
 
     pursuers : (n, 2) [m]; evader : (2,) [m]; max_speed : v_p,max [m/s];
     deviation : λ [rad]; gain : k [-]. A pursuer on the evader (ρ = 0) gets zero velocity.
+    (:func:`sh_kernel`, compiled.)
     """
-    rel = pursuers - evader
-    rho = np.hypot(rel[:, 0], rel[:, 1])
-    theta = np.arctan2(rel[:, 1], rel[:, 0])
-    n = len(pursuers)
-    two_pi = 2.0 * math.pi
+    p = np.ascontiguousarray(pursuers, dtype=np.float64)
+    e = np.ascontiguousarray(evader, dtype=np.float64)
+    return sh_kernel(p, e, float(max_speed), float(deviation), float(gain))
+
+
+@njit(cache=True, error_model="numpy")
+def sh_kernel(pursuers, evader, max_speed, deviation, gain):
+    """:func:`sh_velocities` compiled: (v (n, 2) [m/s], β (n,) [rad]); the strategy and
+    the batched engine (:mod:`encircle.batch`) call it. The gaps come from a stable
+    insertion sort of θ (numpy's stable argsort), the sum of ρ in numpy's order."""
+    n = pursuers.shape[0]
+    rel_x = np.empty(n)
+    rel_y = np.empty(n)
+    rho = np.empty(n)
+    theta = np.empty(n)
+    for i in range(n):
+        rel_x[i] = pursuers[i, 0] - evader[0]
+        rel_y[i] = pursuers[i, 1] - evader[1]
+        rho[i] = math.hypot(rel_x[i], rel_y[i])
+        theta[i] = math.atan2(rel_y[i], rel_x[i])
+    delta = np.zeros(n)
+    distance_factor = np.ones(n)
     if n >= 2:
-        order = np.argsort(theta, kind="stable")
-        th = theta[order]
-        ahead = np.append(th[1:], th[0] + two_pi) - th  # sorted gaps, summing to 2π
-        gap_ccw = np.empty(n)
-        gap_ccw[order] = ahead
-        gap_cw = np.empty(n)
-        gap_cw[order] = np.roll(ahead, 1)
-        delta = gap_ccw - gap_cw
-        distance_factor = np.sin(math.pi * (rho / rho.sum()) ** (math.log(2.0) / math.log(n)))
-    else:
-        delta = np.zeros(n)
-        distance_factor = np.ones(n)
-    surround_factor = np.abs(delta) / (4.0 * math.pi)
-    beta = deviation * (1.0 - np.exp(-gain * surround_factor * distance_factor))
-    safe_rho = np.where(rho > 0.0, rho, 1.0)
-    radial = -rel / safe_rho[:, None]  # u_i = (p_e − p_i)/ρ_i
-    tangent = np.column_stack([-rel[:, 1], rel[:, 0]]) / safe_rho[:, None]  # CCW about p_e
-    v = max_speed * (np.cos(beta)[:, None] * radial + (np.sign(delta) * np.sin(beta))[:, None] * tangent)
-    v[rho <= 0.0] = 0.0
+        order = np.arange(n)
+        for i in range(1, n):  # stable: equal angles keep their index order
+            j = i
+            while j > 0 and theta[order[j - 1]] > theta[order[j]]:
+                order[j - 1], order[j] = order[j], order[j - 1]
+                j -= 1
+        two_pi = 2.0 * math.pi
+        ahead = np.empty(n)  # sorted gaps, summing to 2π
+        for r in range(n - 1):
+            ahead[r] = theta[order[r + 1]] - theta[order[r]]
+        ahead[n - 1] = (theta[order[0]] + two_pi) - theta[order[n - 1]]
+        total = numpy_sum(rho, n)
+        exponent = math.log(2.0) / math.log(n)
+        for r in range(n):
+            i = order[r]
+            delta[i] = ahead[r] - ahead[r - 1]  # g⁺_i − g⁻_i (r − 1 = −1 wraps)
+            distance_factor[i] = math.sin(math.pi * (rho[i] / total) ** exponent)
+    v = np.zeros((n, 2))
+    beta = np.empty(n)
+    for i in range(n):
+        surround_factor = abs(delta[i]) / (4.0 * math.pi)
+        beta[i] = deviation * (1.0 - math.exp(-gain * surround_factor * distance_factor[i]))
+        if rho[i] <= 0.0:
+            continue  # on the evader: no direction
+        r = rho[i] if rho[i] > 0.0 else 1.0  # NaN: as numpy's where(ρ > 0, ρ, 1)
+        d = delta[i]
+        sign = 1.0 if d > 0.0 else (-1.0 if d < 0.0 else (0.0 if d == 0.0 else math.nan))
+        radial_x = -rel_x[i] / r  # u_i = (p_e − p_i)/ρ_i
+        radial_y = -rel_y[i] / r
+        tangent_x = -rel_y[i] / r  # CCW about p_e
+        tangent_y = rel_x[i] / r
+        c = math.cos(beta[i])
+        s = sign * math.sin(beta[i])
+        v[i, 0] = max_speed * (c * radial_x + s * tangent_x)
+        v[i, 1] = max_speed * (c * radial_y + s * tangent_y)
     return v, beta
+
+
+@njit(cache=True, error_model="numpy")
+def sh_desired(pursuers, evader, max_speed, deviation, gain, horizon):
+    """(n, 2) [m]: each pursuer one look-ahead ``horizon`` [s] along its SH velocity."""
+    v, _ = sh_kernel(pursuers, evader, max_speed, deviation, gain)
+    out = np.empty_like(pursuers)
+    for i in range(pursuers.shape[0]):
+        out[i, 0] = pursuers[i, 0] + v[i, 0] * horizon
+        out[i, 1] = pursuers[i, 1] + v[i, 1] * horizon
+    return out
 
 
 @builtin("sh")
@@ -75,5 +122,7 @@ class SurroundHunt(ProjectedPursuer):
 
     def desired(self, obs: Observation):
         p = self.params
-        v, _ = sh_velocities(obs.pursuers, obs.evader, self._reach / self._horizon, p.deviation, p.gain)
-        return obs.pursuers + v * self._horizon
+        return sh_desired(
+            np.ascontiguousarray(obs.pursuers, dtype=np.float64), np.ascontiguousarray(obs.evader, dtype=np.float64),
+            self._reach / self._horizon, float(p.deviation), float(p.gain), self._horizon,
+        )
