@@ -24,7 +24,7 @@ from encircle.errors import InputError, NonFiniteStateError
 from encircle.geometry.exact import numpy_sum, python_hypot
 from encircle.world import load_scenario
 
-PURSUERS = ["oa-ecbvc", "greedy", "oavc"]
+PURSUERS = ["oa-ecbvc", "greedy", "oavc", "sh", "am"]
 EVADERS = ["voronoi-centroid", "flee-nearest", "random-walk", "static"]
 MAX_TIME = 15.0
 #: (family, parameters, seeds): 200 seeds per pair, most of them with obstacles.
@@ -89,6 +89,10 @@ def test_batch_equals_simulate(pursuers, evader):
         ("greedy", {"safe": False}),
         ("greedy", {"lookahead": 0.5}),
         ("oavc", {"sigma": 0.7}),
+        ("sh", {"safe": False}),
+        ("sh", {"lookahead": 0.5, "deviation": 1.0, "gain": 3.0}),
+        ("am", {"safe": False}),
+        ("am", {"lookahead": 0.3}),
     ],
 )
 def test_batch_equals_simulate_with_parameters(pursuers, params):
@@ -142,7 +146,7 @@ def test_no_step_and_non_finite_trials():
         ({"dynamics": "triple"}, "dynamics"),
         ({"dynamics": "unicycle"}, "dynamics"),
         ({"uncertainty": {"position_noise": 0.01}}, "uncertainty"),
-        ({"pursuers": "sh"}, "pursuers 'sh'"),
+        ({"pursuers": "blockade"}, "pursuers 'blockade'"),
         ({"evader": "waypoints", "evader_params": {"points": [[1.0, 1.0]]}}, "evader 'waypoints'"),
         ({"scenario": load_scenario("multi", seed=0)}, "evaders"),
         ({"scenario": load_scenario("fig5", seed=0, sensing_range=4.0)}, "sensing"),

@@ -24,10 +24,13 @@ from ..errors import InputError
 from ..metrics import Metrics, metrics_from
 from ..sim.loop import NON_FINITE, OUTCOMES, team_strategy, trial_rngs
 from ..sim.trajectory import Trajectory
+from ..strategies.am import AreaMinimisation
 from ..strategies.evaders import EVADER_RULES, EvaderStrategy, FleeNearest, RandomWalk, Static, VoronoiCentroid
 from ..strategies.greedy import Greedy
 from ..strategies.oa_ecbvc import OAECBVC
 from ..strategies.oavc import OAVC
+from ..strategies.safety import ProjectedPursuer
+from ..strategies.sh import SurroundHunt
 from ..world.scenario import Scenario, steps_for
 from ..world.scene import Scene
 from ..world.uncertainty import uncertainty_from_dict
@@ -37,7 +40,7 @@ __all__ = ["BatchResult", "BatchTrial", "Packed", "coverage", "pack", "run_batch
 
 #: The strategy classes the compiled loop runs, by side (exact classes: a subclass may
 #: change the rule).
-PURSUER_RULES = {OAECBVC: K.OA_ECBVC, Greedy: K.GREEDY, OAVC: K.OAVC}
+PURSUER_RULES = {OAECBVC: K.OA_ECBVC, Greedy: K.GREEDY, OAVC: K.OAVC, SurroundHunt: K.SH, AreaMinimisation: K.AM}
 EVADER_CLASSES = (VoronoiCentroid, FleeNearest, RandomWalk, Static)
 
 #: Trials per call of the compiled loop in :func:`run_batch`: bounds the memory of the
@@ -222,9 +225,14 @@ def pack(trials: Sequence[BatchTrial]) -> Packed:
             f[K.PD] = float(q.loss_hysteresis)
             f[K.PE] = float(p._min_half)
             i[K.DISPLACEMENT] = q.shrink == "displacement"
-        elif isinstance(p, Greedy):
+        elif isinstance(p, ProjectedPursuer):  # greedy, sh, am: the look-ahead is the strategy's
             f[K.PA] = p._reach
             i[K.SAFE] = bool(p.params.safe)
+            if isinstance(p, SurroundHunt):
+                f[K.PB] = p._reach / p._horizon  # the speed SurroundHunt.desired gives the law
+                f[K.PC] = float(p.params.deviation)
+                f[K.PD] = float(p.params.gain)
+                f[K.PE] = p._horizon
         else:
             f[K.PA] = float(p.params.sigma)
         radii[b] = sc.pursuers.radii

@@ -43,21 +43,24 @@ from ..geometry.exact import python_hypot
 from ..geometry.obstacles import obstacle_count
 from ..metrics import trajectory_metrics
 from ..sim.loop import event_code
+from ..strategies.am import am_desired
 from ..strategies.evaders import evader_wish
 from ..strategies.oa_ecbvc import box_half_rule, shrink_distance
 from ..strategies.oavc import oavc_kernel
 from ..strategies.safety import safe_steps_kernel, step_toward_into
+from ..strategies.sh import sh_desired
 
 # Pursuer rules (``ints[:, P_RULE]``).
-OA_ECBVC, GREEDY, OAVC = 0, 1, 2
+OA_ECBVC, GREEDY, OAVC, SH, AM = 0, 1, 2, 3, 4
 # Float constants per trial (``floats[b, ·]``): Δt [s], v_p,max, v_e,max [m/s], r_c² [m²],
 # r_c [m], r_e [m], v_e,max·Δt [m], then the pursuer rule's parameters PA..PE:
 #   oa-ecbvc: shrink_gain, gain·v_p,max·Δt, encircle_min_half (NaN: none), ε, Δ_min
-#   greedy: v_p,max·look-ahead; oavc: σ.
+#   greedy, am: v_p,max·look-ahead τ; oavc: σ;
+#   sh: v_p,max·τ, v_p,max (as (v_p,max·τ)/τ), λ, k, τ.
 DT, VP, VE, RC2, RC, ER, STEP_LEN, PA, PB, PC, PD, PE = range(12)
 N_FLOATS = 12
 # Integer constants per trial: the step budget, the rules, OA-ECBVC's shrink mode
-# (1: displacement), greedy's ``safe``.
+# (1: displacement), a projected law's ``safe`` (greedy, sh, am).
 MAX_STEPS, P_RULE, E_RULE, DISPLACEMENT, SAFE = range(5)
 N_INTS = 5
 # Float state: Δ of the last capture-phase box [m], the random walk's heading [rad],
@@ -112,23 +115,27 @@ def _plan_pursuers(b, P, E, previous, fs, st, fc, ic, radii, world, obstacles, q
     st[b, PHASE] = -1
     for c in range(4):
         fs[b, BOX + c] = math.nan
-    if rule == GREEDY:
-        want = np.empty((n, 2))
-        target = E[b : b + 1]
-        step_toward_into(p, target, fc[b, PA], want)
-        polygons, counts, goals = safe_steps_kernel(p, radii[b], e, fc[b, PA], want, obstacles)
+    if rule == OAVC:
+        polygons, counts, goals = oavc_kernel(p, radii[b], e, world[b], fc[b, PA], obstacles, quadrature)
         for i in range(n):
             safe_k[i] = counts[i]
-        if ic[b, SAFE] == 0:
-            for i in range(n):
-                safe_k[i] = 0  # the raw law: no safe polygon to project a learner into
-            return want, polygons
         return goals, polygons
-    polygons, counts, goals = oavc_kernel(p, radii[b], e, world[b], fc[b, PA], obstacles, quadrature)
+    # A ProjectedPursuer: the law's desired points, projected into S_i ∩ R_i.
+    if rule == GREEDY:
+        want = np.empty((n, 2))
+        step_toward_into(p, E[b : b + 1], fc[b, PA], want)
+    elif rule == SH:
+        want = sh_desired(p, e, fc[b, PB], fc[b, PC], fc[b, PD], fc[b, PE])
+    else:
+        want = am_desired(p, e, world[b], fc[b, PA])
+    polygons, counts, goals = safe_steps_kernel(p, radii[b], e, fc[b, PA], want, obstacles)
     for i in range(n):
         safe_k[i] = counts[i]
+    if ic[b, SAFE] == 0:
+        for i in range(n):
+            safe_k[i] = 0  # the raw law: no safe polygon to project a learner into
+        return want, polygons
     return goals, polygons
-
 
 
 @njit(cache=True, error_model="numpy")
