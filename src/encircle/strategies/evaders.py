@@ -52,6 +52,7 @@ __all__ = [
     "VoronoiCentroid",
     "Waypoints",
     "evader_wish",
+    "waypoint_wish",
 ]
 
 #: The compiled wishes of :func:`evader_wish`, by strategy name.
@@ -216,11 +217,6 @@ class VoronoiCentroid(EvaderStrategy):
         return np.array(evader_wish(_CENTROID, obs.pursuers, obs.evader, centroid[0], centroid[1], 0.0, 0.0))
 
 
-def _direction_step(origin: np.ndarray, direction: np.ndarray, length: float) -> np.ndarray:
-    ox, oy = (float(v) for v in origin)
-    return np.array(direction_step(ox, oy, float(direction[0]), float(direction[1]), length))
-
-
 @builtin("flee-nearest")
 class FleeNearest(EvaderStrategy):
     """One full step straight away from the nearest pursuer."""
@@ -261,14 +257,25 @@ class Waypoints(EvaderStrategy):
     def reset(self, scene, rng):
         super().reset(scene, rng)
         self._next = 0
-        self._points = np.asarray(self.params.points, dtype=float)
+        #: The points (m, 2) flattened: x0, y0, x1, y1, ... [m].
+        self._points = np.asarray(self.params.points, dtype=np.float64).reshape(-1)
 
     def wish(self, obs, centroid):
-        target = self._points[self._next]
-        if math.hypot(*(target - obs.evader)) <= self.params.tolerance:
-            if self._next + 1 < len(self._points):
-                self._next += 1
-            elif self.params.loop:
-                self._next = 0
-            target = self._points[self._next]
-        return target
+        e = obs.evader
+        x, y, self._next = waypoint_wish(self._points, self._next, float(e[0]), float(e[1]),
+                                         float(self.params.tolerance), bool(self.params.loop))
+        return np.array([x, y])
+
+
+@njit(cache=True, error_model="numpy")
+def waypoint_wish(points, current, ex, ey, tolerance, loop):
+    """(x, y, index): the waypoint to head for and its index. points : (2 m,) x0, y0, x1,
+    ... [m]; current : the index of the last target; (ex, ey) : the evader [m]. Within
+    ``tolerance`` [m] of it the next one (the first again with ``loop``, else the last
+    stays). The strategy and the batched engine call it."""
+    if python_hypot(points[2 * current] - ex, points[2 * current + 1] - ey) <= tolerance:
+        if current + 1 < points.shape[0] // 2:
+            current += 1
+        elif loop:
+            current = 0
+    return points[2 * current], points[2 * current + 1], current
