@@ -5,10 +5,12 @@ the PettingZoo ``ParallelEnv``, the Fig. 5 recipe through the batch, and peak me
     python benchmarks/batch.py --quick    # B = 1, 64, 256; no recipe; fewer reference steps
     python benchmarks/batch.py --threads 1
     python benchmarks/batch.py --recipe-both   # the recipe through simulate too (--jobs = threads)
+    python benchmarks/batch.py --quick --batch-only --pursuers sh --evader gap-seeking   # another pair
 
 Every case is ``fig5`` with 16 obstacles and 4 pursuers, OA-ECBVC against the
-voronoi-centroid evader, seeds 0..B−1 (each trial runs to its end: capture, escape or
-120 s). A batch's env-steps/s is its trials' steps over the compiled loop's wall time;
+voronoi-centroid evader (the batch cases: ``--pursuers``/``--evader``), seeds 0..B−1
+(each trial runs to its end: capture, escape or 120 s). A batch's env-steps/s is its
+trials' steps over the compiled loop's wall time;
 "with packing" adds the per-trial Python set-up (strategies, packed obstacles), and
 building the scenarios themselves is timed apart. ``simulate`` runs the same scenes one
 after another; the ParallelEnv case is ``benchmarks/env_steps.py``'s "evader learning vs
@@ -42,15 +44,18 @@ def load() -> str:
     return f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} cores"
 
 
-def scenes(count: int, first: int = 0) -> tuple[list[BatchTrial], float]:
+Pair = tuple[str | None, str | None]
+
+
+def scenes(count: int, first: int = 0, pair: Pair = (None, None)) -> tuple[list[BatchTrial], float]:
     t0 = time.perf_counter()
-    trials = [BatchTrial(load_scenario("fig5", seed=s, obstacles=16), s) for s in range(first, first + count)]
+    trials = [BatchTrial(load_scenario("fig5", seed=s, obstacles=16), s, *pair) for s in range(first, first + count)]
     return trials, time.perf_counter() - t0
 
 
-def batch_case(size: int, threads: int | None) -> str:
+def batch_case(size: int, threads: int | None, pair: Pair = (None, None)) -> str:
     repeats = 1 if size > 1 else 32  # B = 1: many single-trial batches, one after another
-    trials, building = scenes(size * repeats)
+    trials, building = scenes(size * repeats, pair=pair)
     steps = loop = whole = 0.0
     for r in range(repeats):
         result = run_batch(trials[r * size : (r + 1) * size], threads=threads)
@@ -89,12 +94,21 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="smaller batches, no Fig. 5 recipe")
     ap.add_argument("--threads", type=int, default=None, help="threads of the batch [default: every core]")
     ap.add_argument("--recipe-both", action="store_true", help="also run the Fig. 5 recipe through simulate")
+    ap.add_argument("--pursuers", default="oa-ecbvc", help="the batch cases' pursuer strategy [oa-ecbvc]")
+    ap.add_argument("--evader", default="voronoi-centroid", help="the batch cases' evader strategy [voronoi-centroid]")
+    ap.add_argument("--batch-only", action="store_true", help="only the batch cases (no simulate, env or recipe)")
     args = ap.parse_args()
     threads = set_threads(args.threads)
     sizes = [1, 64, 256] if args.quick else [1, 64, 1024, 8192]
-    print(f"fig5, 16 obstacles, 4 pursuers, oa-ecbvc vs voronoi-centroid; {threads} threads; {load()}")
-    warm, _ = scenes(2, 10_000)
+    pair = (args.pursuers, args.evader)
+    print(f"fig5, 16 obstacles, 4 pursuers, {args.pursuers} vs {args.evader} (batch); {threads} threads; {load()}")
+    warm, _ = scenes(2, 10_000, pair)
     run_batch(warm, threads=threads)  # compile or load the kernels
+    if args.batch_only:
+        for size in sizes:
+            print(batch_case(size, threads, pair), flush=True)
+        print(f"  {load()}")
+        return
     encircle.simulate(warm[0].scenario, seed=warm[0].seed)
     env_rate(["evader_0"], 50, 0)
     reference, _ = scenes(4 if args.quick else 12, 20_000)
@@ -107,7 +121,7 @@ def main() -> None:
         if args.recipe_both:
             print(recipe(threads, "simulate"), flush=True)
     for size in sizes:
-        print(batch_case(size, threads), flush=True)
+        print(batch_case(size, threads, pair), flush=True)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024**2  # KiB on Linux
     print(f"  peak memory (ru_maxrss) after B = {sizes[-1]}: {peak:.2f} GiB")
     print(f"  {load()}")

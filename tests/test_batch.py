@@ -25,7 +25,9 @@ from encircle.geometry.exact import numpy_sum, python_hypot
 from encircle.world import load_scenario
 
 PURSUERS = ["oa-ecbvc", "greedy", "oavc", "sh", "am"]
-EVADERS = ["voronoi-centroid", "flee-nearest", "random-walk", "static"]
+EVADERS = ["voronoi-centroid", "flee-nearest", "random-walk", "static", "gap-seeking", "predictive", "waypoints"]
+#: Parameters the evaders need (waypoints: the points, inside every family's world).
+EVADER_PARAMS = {"waypoints": {"points": [[4.0, 4.0], [-4.0, 3.0], [0.0, -5.0]], "loop": True, "tolerance": 0.3}}
 MAX_TIME = 15.0
 #: (family, parameters, seeds): 200 seeds per pair, most of them with obstacles.
 FAMILIES = [("fig5", {"obstacles": 16}, range(120)), ("forest-random", {}, range(40)), ("open", {}, range(40))]
@@ -36,9 +38,12 @@ def scene(family: str, seed: int, params: tuple = ()):
     return load_scenario(family, seed=seed, **dict(params))
 
 
-def _trials(pursuers, evader, pursuer_params=None, families=FAMILIES, max_time=MAX_TIME):
+def _trials(pursuers, evader, pursuer_params=None, families=FAMILIES, max_time=MAX_TIME, evader_params=None):
     return [
-        BatchTrial(scene(f, s, tuple(sorted(p.items()))), s, pursuers, evader, dict(pursuer_params or {}), {}, max_time)
+        BatchTrial(
+            scene(f, s, tuple(sorted(p.items()))), s, pursuers, evader, dict(pursuer_params or {}),
+            dict(evader_params or {}), max_time,
+        )
         for f, p, seeds in families
         for s in seeds
     ]
@@ -55,7 +60,7 @@ def _assert_same(trials, result):
     for trial, metrics, traj in zip(trials, result.metrics, result.trajectories):
         ref = simulate(
             trial.scenario, trial.pursuers, trial.evader, seed=trial.seed,
-            pursuer_params=trial.pursuer_params, max_time=trial.max_time,
+            pursuer_params=trial.pursuer_params, evader_params=trial.evader_params, max_time=trial.max_time,
         )
         where = f"{trial.scenario.name} seed {trial.seed}"
         assert _timeless(metrics) == _timeless(ref.metrics), where
@@ -73,7 +78,7 @@ def _assert_same(trials, result):
 @pytest.mark.parametrize("evader", EVADERS)
 @pytest.mark.parametrize("pursuers", PURSUERS)
 def test_batch_equals_simulate(pursuers, evader):
-    trials = _trials(pursuers, evader)
+    trials = _trials(pursuers, evader, evader_params=EVADER_PARAMS.get(evader))
     result = run_batch(trials, record=True)
     outcomes = _assert_same(trials, result)
     assert len(trials) >= 200
@@ -98,6 +103,20 @@ def test_batch_equals_simulate(pursuers, evader):
 def test_batch_equals_simulate_with_parameters(pursuers, params):
     families = [("fig5", {"obstacles": 16}, range(200, 230)), ("open", {}, range(200, 210))]
     trials = _trials(pursuers, "voronoi-centroid", params, families, max_time=30.0)
+    _assert_same(trials, run_batch(trials, record=True))
+
+
+@pytest.mark.parametrize(
+    ("evader", "params"),
+    [
+        ("gap-seeking", {"overshoot": 0.5, "distance_weight": 0.3}),
+        ("predictive", {"horizon": 0.3}),
+        ("waypoints", {"points": [[6.0, -2.0], [1.0, 1.0]], "tolerance": 0.05}),
+    ],
+)
+def test_batch_equals_simulate_with_evader_parameters(evader, params):
+    families = [("fig5", {"obstacles": 16}, range(200, 230)), ("open", {}, range(200, 210))]
+    trials = _trials("oa-ecbvc", evader, families=families, max_time=30.0, evader_params=params)
     _assert_same(trials, run_batch(trials, record=True))
 
 
@@ -147,7 +166,6 @@ def test_no_step_and_non_finite_trials():
         ({"dynamics": "unicycle"}, "dynamics"),
         ({"uncertainty": {"position_noise": 0.01}}, "uncertainty"),
         ({"pursuers": "blockade"}, "pursuers 'blockade'"),
-        ({"evader": "waypoints", "evader_params": {"points": [[1.0, 1.0]]}}, "evader 'waypoints'"),
         ({"scenario": load_scenario("multi", seed=0)}, "evaders"),
         ({"scenario": load_scenario("fig5", seed=0, sensing_range=4.0)}, "sensing"),
     ],

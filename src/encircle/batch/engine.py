@@ -25,12 +25,21 @@ from ..metrics import Metrics, metrics_from
 from ..sim.loop import NON_FINITE, OUTCOMES, team_strategy, trial_rngs
 from ..sim.trajectory import Trajectory
 from ..strategies.am import AreaMinimisation
-from ..strategies.evaders import EVADER_RULES, EvaderStrategy, FleeNearest, RandomWalk, Static, VoronoiCentroid
+from ..strategies.evaders import (
+    EVADER_RULES,
+    EvaderStrategy,
+    FleeNearest,
+    RandomWalk,
+    Static,
+    VoronoiCentroid,
+    Waypoints,
+)
 from ..strategies.greedy import Greedy
 from ..strategies.oa_ecbvc import OAECBVC
 from ..strategies.oavc import OAVC
 from ..strategies.safety import ProjectedPursuer
 from ..strategies.sh import SurroundHunt
+from ..strategies.smart_evaders import GapSeeking, Predictive
 from ..world.scenario import Scenario, steps_for
 from ..world.scene import Scene
 from ..world.uncertainty import uncertainty_from_dict
@@ -41,7 +50,15 @@ __all__ = ["BatchResult", "BatchTrial", "Packed", "coverage", "pack", "run_batch
 #: The strategy classes the compiled loop runs, by side (exact classes: a subclass may
 #: change the rule).
 PURSUER_RULES = {OAECBVC: K.OA_ECBVC, Greedy: K.GREEDY, OAVC: K.OAVC, SurroundHunt: K.SH, AreaMinimisation: K.AM}
-EVADER_CLASSES = (VoronoiCentroid, FleeNearest, RandomWalk, Static)
+EVADER_CLASSES = {
+    VoronoiCentroid: EVADER_RULES["voronoi-centroid"],
+    FleeNearest: EVADER_RULES["flee-nearest"],
+    RandomWalk: K.RANDOM_WALK,
+    Static: EVADER_RULES["static"],
+    GapSeeking: K.GAP_SEEKING,
+    Predictive: K.PREDICTIVE,
+    Waypoints: K.WAYPOINTS,
+}
 
 #: Trials per call of the compiled loop in :func:`run_batch`: bounds the memory of the
 #: packed rows and of recorded trajectories.
@@ -111,9 +128,10 @@ class Packed:
     :mod:`encircle.batch.kernels`), ``radii`` (B, n), ``evader_radii`` (B, 1),
     ``window`` (B, 4) the escape window (±inf: none), ``world`` (B, 4); the obstacles
     of trial b are ``packed[obstacle_start[b]:obstacle_start[b + 1]]`` (its
-    ``ObstacleSet.packed``), its random-walk turns ``normals[normal_start[b]:]``.
+    ``ObstacleSet.packed``), its evader's data ``normals[normal_start[b]:normal_start[b + 1]]``:
+    a random walk's turns, or the waypoints x0, y0, x1, ... [m].
     State: ``pursuers`` (B, n, 2), ``evader`` (B, 2), ``previous`` (B, n, 2),
-    ``fstate`` (B, N_FSTATE), ``istate`` (B, N_ISTATE). ``trials`` and the resolved
+    ``fstate`` (B, N_FSTATE + 3 n), ``istate`` (B, N_ISTATE). ``trials`` and the resolved
     strategy names are kept for the results.
     """
 
@@ -184,7 +202,7 @@ def pack(trials: Sequence[BatchTrial]) -> Packed:
     world = np.zeros((B, 4))
     P0 = np.zeros((B, n, 2))
     E0 = np.zeros((B, 2))
-    fs0 = np.zeros((B, K.N_FSTATE))
+    fs0 = np.zeros((B, K.N_FSTATE + 3 * n))  # with the predictive evader's memory
     obstacle_buffers: list[np.ndarray] = []
     normal_buffers: list[np.ndarray] = []
     scenarios: list[Scenario] = []
@@ -216,7 +234,7 @@ def pack(trials: Sequence[BatchTrial]) -> Packed:
         f[K.STEP_LEN] = e._step_length
         i[K.MAX_STEPS] = max_steps
         i[K.P_RULE] = PURSUER_RULES[type(p)]
-        i[K.E_RULE] = EVADER_RULES[e.name]
+        i[K.E_RULE] = EVADER_CLASSES[type(e)]
         if isinstance(p, OAECBVC):
             q = p.params
             f[K.PA] = float(q.shrink_gain)
@@ -241,14 +259,23 @@ def pack(trials: Sequence[BatchTrial]) -> Packed:
         world[b] = e._world
         P0[b] = sc.pursuers.positions
         E0[b] = sc.evader.positions[0]
-        fs0[b, K.BOX :] = math.nan
+        fs0[b, K.BOX : K.BOX + 4] = math.nan
         obstacle_buffers.append(scene.packed)
         if isinstance(e, RandomWalk):
             # The strategy's own draws, taken ahead: its heading from reset and one turn
             # N(0, σ²) per plan, from the same generator in the same order.
             fs0[b, K.HEADING] = e._heading
             normal_buffers.append(e.rng.normal(0.0, e.params.turn_sigma, size=max_steps))
+        elif isinstance(e, Waypoints):
+            f[K.EA] = float(e.params.tolerance)
+            i[K.LOOP] = bool(e.params.loop)
+            normal_buffers.append(e._points)
         else:
+            if isinstance(e, GapSeeking):
+                f[K.EA] = float(e.params.distance_weight)
+                f[K.EB] = float(e.params.overshoot)
+            elif isinstance(e, Predictive):
+                f[K.EA] = float(e.params.horizon)
             normal_buffers.append(np.zeros(0))
     obstacle_start = np.zeros(B + 1, dtype=np.int64)
     obstacle_start[1:] = np.cumsum([len(o) for o in obstacle_buffers])

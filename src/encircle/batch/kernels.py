@@ -8,13 +8,21 @@ compiled functions:
 the pursuers' plan              :func:`~encircle.strategies.oa_ecbvc.box_half_rule`
                                 (Eqs. 8, 15, phases) and
                                 :func:`~encircle.cells.pursuer_cells_kernel` (Eqs.
-                                10–14); greedy: :func:`~encircle.strategies.safety.
-                                step_toward_into` and :func:`~encircle.strategies.
-                                safety.safe_steps_kernel`; OAVC: :func:`~encircle.
-                                strategies.oavc.oavc_kernel`
-the evader's plan               :func:`~encircle.cells.evader_cell_kernel`,
-                                :func:`~encircle.strategies.evaders.evader_wish`,
-                                :func:`~encircle.cells.project_into` (Eq. 20)
+                                10–14); OAVC: :func:`~encircle.strategies.oavc.
+                                oavc_kernel`; the projected laws, their desired
+                                points — greedy: :func:`~encircle.strategies.safety.
+                                step_toward_into`, SH: :func:`~encircle.strategies.sh.
+                                sh_desired`, AM: :func:`~encircle.strategies.am.
+                                am_desired` — into S_i ∩ R_i by :func:`~encircle.
+                                strategies.safety.safe_steps_kernel`
+the evader's plan               :func:`~encircle.cells.evader_cell_kernel`, the wish —
+                                :func:`~encircle.strategies.evaders.evader_wish`
+                                (Eq. 20, flee, random walk, static), :func:`~encircle.
+                                strategies.smart_evaders.gap_seeking_wish`,
+                                :func:`~encircle.strategies.smart_evaders.
+                                predictive_wish`, :func:`~encircle.strategies.evaders.
+                                waypoint_wish` — then :func:`~encircle.cells.
+                                project_into`
 the move (Eqs. 16–17)           :func:`~encircle.control.clamp.clamped_step_into`
 d_e (Eq. 1)                     :func:`~encircle.geometry._kernels.encirclement_distance`
 capture, escape, timeout        :func:`~encircle.sim.loop.event_code`
@@ -44,33 +52,42 @@ from ..geometry.obstacles import obstacle_count
 from ..metrics import trajectory_metrics
 from ..sim.loop import event_code
 from ..strategies.am import am_desired
-from ..strategies.evaders import evader_wish
+from ..strategies.evaders import EVADER_RULES, evader_wish, waypoint_wish
 from ..strategies.oa_ecbvc import box_half_rule, shrink_distance
 from ..strategies.oavc import oavc_kernel
 from ..strategies.safety import safe_steps_kernel, step_toward_into
 from ..strategies.sh import sh_desired
+from ..strategies.smart_evaders import gap_seeking_wish, predictive_wish
 
 # Pursuer rules (``ints[:, P_RULE]``).
 OA_ECBVC, GREEDY, OAVC, SH, AM = 0, 1, 2, 3, 4
+# Evader rules (``ints[:, E_RULE]``): evader_wish's (EVADER_RULES), then the others.
+RANDOM_WALK = EVADER_RULES["random-walk"]
+GAP_SEEKING, PREDICTIVE, WAYPOINTS = 4, 5, 6
 # Float constants per trial (``floats[b, ·]``): Δt [s], v_p,max, v_e,max [m/s], r_c² [m²],
 # r_c [m], r_e [m], v_e,max·Δt [m], then the pursuer rule's parameters PA..PE:
 #   oa-ecbvc: shrink_gain, gain·v_p,max·Δt, encircle_min_half (NaN: none), ε, Δ_min
 #   greedy, am: v_p,max·look-ahead τ; oavc: σ;
-#   sh: v_p,max·τ, v_p,max (as (v_p,max·τ)/τ), λ, k, τ.
-DT, VP, VE, RC2, RC, ER, STEP_LEN, PA, PB, PC, PD, PE = range(12)
-N_FLOATS = 12
+#   sh: v_p,max·τ, v_p,max (as (v_p,max·τ)/τ), λ, k, τ;
+# and the evader rule's EA, EB: gap-seeking: distance_weight, overshoot [m];
+#   predictive: horizon [s]; waypoints: tolerance [m].
+DT, VP, VE, RC2, RC, ER, STEP_LEN, PA, PB, PC, PD, PE, EA, EB = range(14)
+N_FLOATS = 14
 # Integer constants per trial: the step budget, the rules, OA-ECBVC's shrink mode
-# (1: displacement), a projected law's ``safe`` (greedy, sh, am).
-MAX_STEPS, P_RULE, E_RULE, DISPLACEMENT, SAFE = range(5)
-N_INTS = 5
+# (1: displacement), a projected law's ``safe`` (greedy, sh, am), waypoints' ``loop``.
+MAX_STEPS, P_RULE, E_RULE, DISPLACEMENT, SAFE, LOOP = range(6)
+N_INTS = 6
 # Float state: Δ of the last capture-phase box [m], the random walk's heading [rad],
-# d_e of the current sample [m], the box E of the last plan [m] (NaN: none).
+# d_e of the current sample [m], the box E of the last plan [m] (NaN: none); then, from
+# EVADER_MEMORY, the predictive evader's memory (3 n: each pursuer's x, y at its last
+# plan and 1.0 once seen; ``smart_evaders.predictive_wish``).
 HALF_X, HALF_Y, HEADING, D_E, BOX = 0, 1, 2, 3, 4
-N_FSTATE = 8
+N_FSTATE = EVADER_MEMORY = 8
 # Integer state: the sample index, the outcome code (event_code), the pursuers' phase
-# (−1: none), the encirclement losses, whether ``previous`` holds positions.
-STEP, CODE, PHASE, LOSSES, HAS_PREVIOUS = range(5)
-N_ISTATE = 5
+# (−1: none), the encirclement losses, whether ``previous`` holds positions, the
+# waypoint the evader heads for.
+STEP, CODE, PHASE, LOSSES, HAS_PREVIOUS, WAYPOINT = range(6)
+N_ISTATE = 6
 # Who takes external commands in step_trials.
 NO_LEARNER, EVADER_LEARNS, PURSUERS_LEARN = 0, 1, 2
 #: Relative slack on the top speed before a commanded velocity is scaled down.
@@ -143,13 +160,32 @@ def _plan_evader(b, P, E, fs, st, fc, ic, evader_radii, world, obstacles, normal
     """The evader's goal (2,) of trial b; its cell goes into ``cell`` (2, K); returns
     (goal, vertex count)."""
     e = E[b]
-    k, gx, gy, _ = evader_cell_kernel(P[b], e, evader_radii[b, 0], world[b], obstacles, cell)
-    heading = fs[b, HEADING]
-    if ic[b, E_RULE] == 2:  # random-walk: this plan's turn, drawn beforehand
-        heading += normals[normal_start + st[b, STEP]]
-        fs[b, HEADING] = heading
+    p = P[b]
+    k, gx, gy, _ = evader_cell_kernel(p, e, evader_radii[b, 0], world[b], obstacles, cell)
+    rule = ic[b, E_RULE]
     wish = np.empty(2)
-    wish[0], wish[1] = evader_wish(ic[b, E_RULE], P[b], e, gx, gy, fc[b, STEP_LEN], heading)
+    if rule == GAP_SEEKING:
+        wish[0], wish[1] = gap_seeking_wish(p, e, fs[b, D_E], fc[b, EA], fc[b, EB], fc[b, STEP_LEN])
+    elif rule == PREDICTIVE:
+        n = p.shape[0]
+        memory = fs[b, EVADER_MEMORY : EVADER_MEMORY + 3 * n].copy()
+        scratch = np.empty((2, cell.shape[1]))
+        wish[0], wish[1] = predictive_wish(
+            p, np.arange(n), memory, e, evader_radii[b, 0], world[b], obstacles, scratch, fc[b, DT], fc[b, EA],
+            fc[b, STEP_LEN],
+        )
+        fs[b, EVADER_MEMORY : EVADER_MEMORY + 3 * n] = memory
+    elif rule == WAYPOINTS:
+        points = normals[normal_start[b] : normal_start[b + 1]]
+        wish[0], wish[1], st[b, WAYPOINT] = waypoint_wish(
+            points, st[b, WAYPOINT], e[0], e[1], fc[b, EA], ic[b, LOOP] == 1
+        )
+    else:
+        heading = fs[b, HEADING]
+        if rule == RANDOM_WALK:  # this plan's turn, drawn beforehand
+            heading += normals[normal_start[b] + st[b, STEP]]
+            fs[b, HEADING] = heading
+        wish[0], wish[1] = evader_wish(rule, p, e, gx, gy, fc[b, STEP_LEN], heading)
     return project_into(cell, k, e, wish), k
 
 
@@ -184,7 +220,7 @@ def advance(
     safe_k = np.zeros(n, dtype=np.int64)
     goals, polygons = _plan_pursuers(b, P, E, previous, fs, st, fc, ic, radii, world, obstacles, quadrature, safe_k)
     cell = np.empty((2, max_vertices(n, obstacle_count(obstacles))))
-    e_goal, e_k = _plan_evader(b, P, E, fs, st, fc, ic, evader_radii, world, obstacles, normals, normal_start[b], cell)
+    e_goal, e_k = _plan_evader(b, P, E, fs, st, fc, ic, evader_radii, world, obstacles, normals, normal_start, cell)
     dt = fc[b, DT]
     if learner == PURSUERS_LEARN:
         for i in range(n):
@@ -222,6 +258,8 @@ def start(b, P, E, fs, st, ic):
     st[b, PHASE] = 0 if ic[b, P_RULE] == OA_ECBVC else -1
     st[b, LOSSES] = 0
     st[b, HAS_PREVIOUS] = 0
+    st[b, WAYPOINT] = 0
+    fs[b, EVADER_MEMORY:] = 0.0  # the predictive evader has seen no pursuer yet
 
 
 @njit(cache=True, error_model="numpy")

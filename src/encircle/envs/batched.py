@@ -15,12 +15,11 @@ What it covers (:func:`batch_coverage`; anything else is the list of games,
 :class:`~encircle.envs.vector.GameBatch`):
 
 - the single integrator, perfect sensing and actuation (no ``uncertainty``), one evader;
-- the pursuer strategies ``oa-ecbvc``, ``greedy`` and ``oavc``; the evader strategies
-  ``voronoi-centroid``, ``flee-nearest``, ``random-walk`` and ``static``
-  (:func:`encircle.batch.coverage`);
-- as learners the evader alone, or the whole pursuer team (then not the raw
-  ``greedy`` law, ``safe: false``, which has no safe polygon to project into), or
-  nobody;
+- the strategies :func:`encircle.batch.coverage` covers (every built-in pursuer but
+  ``blockade``, every built-in evader but a trained ``policy``);
+- as learners the evader alone, or the whole pursuer team (then not a raw projected
+  law — ``greedy``, ``sh`` or ``am`` with ``safe: false`` — which has no safe polygon
+  to project into), or nobody;
 - ``EnvConfig(safe_actions=True)``: learners' moves projected into their safe polygons.
   The projection keeps a learner collision-free, so the game never rejects its move;
   the backend still runs the game's test on every learner after every step and raises
@@ -44,7 +43,7 @@ from ..batch import kernels as BK
 from ..batch.world import STEP_SHARED
 from ..errors import InputError
 from ..sim.loop import NON_FINITE, team_strategy
-from ..strategies.greedy import Greedy
+from ..strategies.safety import ProjectedPursuer
 from .game import EVADER, EnvConfig, PursuitGame, global_state, obstacle_state, step_rewards
 from .kernels import observe_trials, observe_trials_serial
 
@@ -81,8 +80,8 @@ def batch_coverage(game: PursuitGame) -> str | None:
         return why
     if side == "pursuers":
         p = team_strategy(cfg.pursuers, sc.pursuers, "pursuer", dict(cfg.pursuer_params))
-        if isinstance(p, Greedy) and not p.params.safe:
-            return "pursuers 'greedy' with safe: false learning: the raw law has no safe polygon to project into"
+        if isinstance(p, ProjectedPursuer) and not p.params.safe:
+            return f"pursuers {p.name!r} with safe: false learning: the raw law has no safe polygon to project into"
     return None
 
 

@@ -18,8 +18,10 @@ of them; one that shares none heads at the nearest evader still in the game.
 
 =========================================  ===============================================
 V_e (bisectors, world box)                 ``cells.evader_cell_kernel`` with no obstacles
-edge of V_e on the bisector of (p_i, p_e)  :func:`shared_edges`: vertices with |a·v − b| ≤ tol
-goal (a + b)/2, else p_e                   :meth:`AreaMinimisation.desired`
+edge of V_e on the bisector of (p_i, p_e)  :func:`shared_edges_kernel`: vertices with
+                                           |a·v − b| ≤ tol
+goal (a + b)/2, else p_e                   :func:`am_desired` (compiled: the strategy and
+                                           the batched engine :mod:`encircle.batch` call it)
 several evaders: cells, nearest neighbour  ``cells.evader_cells_multi_kernel`` (no obstacles,
                                            no buffers), :meth:`AreaMinimisation.desired_several`
 =========================================  ===============================================

@@ -14,9 +14,9 @@ inside it, so the evader never hits an obstacle either.
 Goals off the cell are projected onto it (its closest point).
 
 The wishes of ``voronoi-centroid``, ``flee-nearest``, ``random-walk`` and ``static`` are
-compiled (:func:`evader_wish`, one function for the four), so the batched engine
-(:mod:`encircle.batch`) runs the very same rule; ``random-walk`` draws its heading noise
-here, from the strategy's generator.
+compiled (:func:`evader_wish`, one function for the four), that of ``waypoints`` too
+(:func:`waypoint_wish`), so the batched engine (:mod:`encircle.batch`) runs the very same
+rules; ``random-walk`` draws its heading noise here, from the strategy's generator.
 Several evaders: each evader still in the game plans as if alone (the policy's wish
 from that evader's own Observation, with its own state: evader k > 0 has its own mind,
 :meth:`EvaderStrategy.mind_of`) on its own cell, which is also cut by Eq. (10) lines

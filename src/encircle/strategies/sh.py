@@ -1,7 +1,8 @@
 """``sh``: surrounding and hunting (Fang, Wang, Xie, Chen, IEEE T-Cyb 2022; ALGORITHM.md §6).
 
-Equation-to-code map (:func:`sh_velocities`)
---------------------------------------------
+Equation-to-code map (:func:`sh_kernel`, compiled; the strategy and the batched engine
+:mod:`encircle.batch` call it through :func:`sh_desired`)
+------------------------------------------------------------------------------------
 =============================================  ===========================================
 (ρ_i, θ_i) polar coordinates of p_i − p_e      ``rho``, ``theta``
 g⁺_i, g⁻_i gaps to the CCW / CW neighbour      ``gap_ccw``, ``gap_cw`` (after sorting θ)
@@ -89,13 +90,13 @@ def sh_kernel(pursuers, evader, max_speed, deviation, gain):
         beta[i] = deviation * (1.0 - math.exp(-gain * surround_factor * distance_factor[i]))
         if rho[i] <= 0.0:
             continue  # on the evader: no direction
-        r = rho[i] if rho[i] > 0.0 else 1.0  # NaN: as numpy's where(ρ > 0, ρ, 1)
+        safe_rho = rho[i] if rho[i] > 0.0 else 1.0  # NaN: as numpy's where(ρ > 0, ρ, 1)
         d = delta[i]
         sign = 1.0 if d > 0.0 else (-1.0 if d < 0.0 else (0.0 if d == 0.0 else math.nan))
-        radial_x = -rel_x[i] / r  # u_i = (p_e − p_i)/ρ_i
-        radial_y = -rel_y[i] / r
-        tangent_x = -rel_y[i] / r  # CCW about p_e
-        tangent_y = rel_x[i] / r
+        radial_x = -rel_x[i] / safe_rho  # u_i = (p_e − p_i)/ρ_i
+        radial_y = -rel_y[i] / safe_rho
+        tangent_x = -rel_y[i] / safe_rho  # CCW about p_e
+        tangent_y = rel_x[i] / safe_rho
         c = math.cos(beta[i])
         s = sign * math.sin(beta[i])
         v[i, 0] = max_speed * (c * radial_x + s * tangent_x)

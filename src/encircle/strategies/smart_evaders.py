@@ -11,9 +11,14 @@ crosses an obstacle's buffer or a bisector with a pursuer.
 ``gap-seeking``             inside conv{p_i}: through the widest gap between hull
                             neighbours (its midpoint, ``overshoot`` beyond it);
                             outside: straight away from the hull's nearest point
+                            (:func:`gap_seeking_wish`, :func:`widest_gap_kernel`)
 ``predictive``              Eq. (20) on the pursuers extrapolated ``horizon`` seconds
                             ahead at their last observed velocity
+                            (:func:`predictive_wish`)
 ==========================  ==========================================================
+
+The wishes are compiled: the strategies and the batched engine (:mod:`encircle.batch`)
+call the same functions.
 """
 
 from __future__ import annotations
@@ -69,7 +74,7 @@ def widest_gap_kernel(xs, ys, hull, ex, ey, distance_weight):
     edge_x = xs[b] - xs[a]
     edge_y = ys[b] - ys[a]
     width = math.hypot(edge_x, edge_y)
-    scale = 1e-300 if 1e-300 > width else width  # CCW hull: (edge_y, −edge_x) points out
+    scale = 1e-300 if width < 1e-300 else width  # CCW hull: (edge_y, −edge_x) points out
     return 0.5 * (xs[a] + xs[b]), 0.5 * (ys[a] + ys[b]), edge_y / scale, -edge_x / scale
 
 
@@ -165,11 +170,11 @@ class GapSeeking(EvaderStrategy):
 
     def wish(self, obs: Observation, centroid: np.ndarray) -> np.ndarray:
         p = self.params
+        pursuers = np.ascontiguousarray(obs.pursuers, dtype=np.float64)
+        evader = np.ascontiguousarray(obs.evader, dtype=np.float64)
+        d_e = float(obs.encirclement_distance)
         return np.array(
-            gap_seeking_wish(
-                np.ascontiguousarray(obs.pursuers, dtype=np.float64), np.ascontiguousarray(obs.evader, dtype=np.float64),
-                float(obs.encirclement_distance), float(p.distance_weight), float(p.overshoot), self._step_length,
-            )
+            gap_seeking_wish(pursuers, evader, d_e, float(p.distance_weight), float(p.overshoot), self._step_length)
         )
 
 
