@@ -150,7 +150,7 @@ def test_parallel_runs_give_the_same_trials():
 
 def test_the_batched_engine_gives_the_same_trials_and_summary():
     kw = {"max_time": 20.0, "scenario_params": {"obstacles": 8}, "evader": "flee-nearest"}
-    names = ["oa-ecbvc", "oavc", "greedy", "am"]  # am: not covered, runs through simulate
+    names = ["oa-ecbvc", "oavc", "greedy", "am", "blockade"]  # blockade: not covered, runs through simulate
     batched = compare("fig5", names, range(10, 22), jobs=2, engine="auto", **kw)
     simulated = compare("fig5", names, range(10, 22), jobs=2, engine="simulate", **kw)
     for name in names:
@@ -159,8 +159,8 @@ def test_the_batched_engine_gives_the_same_trials_and_summary():
     assert [{k: v for k, v in s.items() if k not in timing} for s in batched.summary] == [
         {k: v for k, v in s.items() if k not in timing} for s in simulated.summary
     ]
-    with pytest.raises(InputError, match="engine batch: trial am vs flee-nearest"):
-        compare("fig5", ["oa-ecbvc", "am"], [0], jobs=1, engine="batch", **kw)
+    with pytest.raises(InputError, match="engine batch: trial blockade vs flee-nearest"):
+        compare("fig5", ["oa-ecbvc", "blockade"], [0], jobs=1, engine="batch", **kw)
 
 
 def _run(args):

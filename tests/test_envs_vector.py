@@ -132,7 +132,9 @@ def test_pursuit_vector_env_on_the_batch_is_sync_vector_env(mode, normalize):
     assert seen["truncated"] > 0
 
 
-@pytest.mark.parametrize("pursuers, evader", [("greedy", "flee-nearest"), ("oavc", "random-walk")])
+@pytest.mark.parametrize(
+    "pursuers, evader", [("greedy", "flee-nearest"), ("oavc", "random-walk"), ("sh", "gap-seeking"), ("am", "predictive")]
+)
 def test_batch_backend_other_strategies_are_sync_vector_env(pursuers, evader):
     config = EnvConfig(pursuers=pursuers, evader=evader, max_time=2.0, scenario_params={"obstacles": 4},
                        safe_actions=True, rewards=SHAPED)  # fmt: skip
@@ -167,12 +169,16 @@ def test_the_backends_agree_without_a_reference_wrapper():
         (["pursuer_1", "evader_0"], SAFE, "learners pursuer_1, evader_0"),
         (["pursuer_0"], SAFE, "learners pursuer_0"),
         (["evader_0"], EnvConfig(safe_actions=True, dynamics="unicycle"), "dynamics 'unicycle'"),
-        (["evader_0"], EnvConfig(safe_actions=True, pursuers="sh"), "pursuers 'sh'"),
-        (["evader_0"], EnvConfig(safe_actions=True, evader="gap-seeking"), "evader 'gap-seeking'"),
+        (["evader_0"], EnvConfig(safe_actions=True, pursuers="blockade"), "pursuers 'blockade'"),
         (
             ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"],
             EnvConfig(safe_actions=True, pursuers="greedy", pursuer_params={"safe": False}),
             "pursuers 'greedy' with safe: false learning",
+        ),
+        (
+            ["pursuer_0", "pursuer_1", "pursuer_2", "pursuer_3"],
+            EnvConfig(safe_actions=True, pursuers="am", pursuer_params={"safe": False}),
+            "pursuers 'am' with safe: false learning",
         ),
     ],
 )

@@ -383,7 +383,7 @@ def test_the_command_reports_failures_and_stores_them(tmp_path, monkeypatch):
 MIXED = {
     "name": "mixed",
     "scenarios": {"fig5": {"obstacles": [0, 8]}},
-    "pursuers": ["oa-ecbvc", "greedy", "sh"],  # sh: not covered by the batch
+    "pursuers": ["oa-ecbvc", "sh", "blockade"],  # blockade: not covered by the batch
     "evaders": ["voronoi-centroid", "random-walk"],
     "seeds": 6,
     "max_time": 20,
@@ -401,7 +401,7 @@ def test_batched_and_simulated_sweeps_store_the_same_rows(tmp_path):
     for key in rows_a:
         assert comparable(rows_a[key]) == comparable(rows_b[key]), rows_a[key]["pursuers"]
     assert run_sweep(exp, batched, jobs=2).ran == 0  # resumable as before
-    with pytest.raises(InputError, match="engine batch: trial sh vs"):
+    with pytest.raises(InputError, match="engine batch: trial blockade vs"):
         run_sweep(exp, tmp_path / "c.sqlite", jobs=1, engine="batch")
     with pytest.raises(InputError, match="engine: expected one of auto, batch, simulate"):
         run_sweep(exp, tmp_path / "c.sqlite", engine="fast")
@@ -489,9 +489,9 @@ def test_attempts_count_the_trials_an_executor_started_not_those_claimed(tmp_pat
     """The batched engine claims a chunk (and the trials it does not cover) before running
     any: a sweep that dies after its first stored trial attempted the chunk it started,
     not the uncovered trials it had only claimed; the rerun adds one attempt per start."""
-    exp = experiment_from_dict({"name": "a", "scenarios": {"fig5": {"obstacles": 0}}, "pursuers": ["oa-ecbvc", "sh"],
-                                "seeds": 3, "max_time": 2})
-    batched = {t.key for t in exp.trials() if t.pursuers == "oa-ecbvc"}  # covered; sh is not
+    exp = experiment_from_dict({"name": "a", "scenarios": {"fig5": {"obstacles": 0}},
+                                "pursuers": ["oa-ecbvc", "blockade"], "seeds": 3, "max_time": 2})
+    batched = {t.key for t in exp.trials() if t.pursuers == "oa-ecbvc"}  # covered; blockade is not
     db = tmp_path / "a.sqlite"
 
     def die(spec, outcome):
@@ -503,7 +503,7 @@ def test_attempts_count_the_trials_an_executor_started_not_those_claimed(tmp_pat
         first = store.attempts()
         (stored,) = store.keys()
     assert stored in batched and set(first) == {t.key for t in exp.trials()}  # all claimed
-    assert {k for k, n in first.items() if n} == batched  # the chunk started, sh never did
+    assert {k for k, n in first.items() if n} == batched  # the chunk started, blockade never did
     run_sweep(exp, db, jobs=1)
     with ResultStore(db) as store:
         again = store.attempts()
