@@ -6,6 +6,7 @@ the PettingZoo ``ParallelEnv``, the Fig. 5 recipe through the batch, and peak me
     python benchmarks/batch.py --threads 1
     python benchmarks/batch.py --recipe-both   # the recipe through simulate too (--jobs = threads)
     python benchmarks/batch.py --quick --batch-only --pursuers sh --evader gap-seeking   # another pair
+    python benchmarks/batch.py --cold     # first use of run_batch from an empty numba cache
 
 Every case is ``fig5`` with 16 obstacles and 4 pursuers, OA-ECBVC against the
 voronoi-centroid evader (the batch cases: ``--pursuers``/``--evader``), seeds 0..B−1
@@ -89,6 +90,29 @@ def recipe(threads: int, engine: str = "batch") -> str:
     return f"  Fig. 5 recipe ({summary.ran} trials, --engine {engine}, --jobs {threads}): {wall:.1f} s end to end"
 
 
+COLD = """
+import resource, sys, time
+from encircle.batch import BatchTrial, run_batch
+from encircle.world import load_scenario
+trials = [BatchTrial(load_scenario("fig5", seed=0, obstacles=16), 0, max_time=2.0)]
+cpu, t0 = resource.getrusage(resource.RUSAGE_SELF).ru_utime, time.perf_counter()
+run_batch(trials, threads=1)
+print(f"{time.perf_counter() - t0:.1f} {resource.getrusage(resource.RUSAGE_SELF).ru_utime - cpu:.1f}")
+"""
+
+
+def cold_start() -> str:
+    """The first run_batch of a fresh process with an empty numba cache: it compiles the
+    whole compiled loop (every rule is in it, whatever the pair)."""
+    import subprocess
+
+    with tempfile.TemporaryDirectory() as cache:
+        env = os.environ | {"NUMBA_CACHE_DIR": cache}
+        out = subprocess.run([sys.executable, "-c", COLD], env=env, check=True, capture_output=True, text=True)
+    wall, cpu = out.stdout.split()
+    return f"  first run_batch, empty numba cache: {wall} s wall, {cpu} s CPU"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smaller batches, no Fig. 5 recipe")
@@ -97,7 +121,11 @@ def main() -> None:
     ap.add_argument("--pursuers", default="oa-ecbvc", help="the batch cases' pursuer strategy [oa-ecbvc]")
     ap.add_argument("--evader", default="voronoi-centroid", help="the batch cases' evader strategy [voronoi-centroid]")
     ap.add_argument("--batch-only", action="store_true", help="only the batch cases (no simulate, env or recipe)")
+    ap.add_argument("--cold", action="store_true", help="only time the first run_batch from an empty numba cache")
     args = ap.parse_args()
+    if args.cold:
+        print(f"{load()}\n{cold_start()}\n  {load()}")
+        return
     threads = set_threads(args.threads)
     sizes = [1, 64, 256] if args.quick else [1, 64, 1024, 8192]
     pair = (args.pursuers, args.evader)

@@ -60,7 +60,10 @@ def evader_voronoi_cell(pursuers: np.ndarray, evader: np.ndarray, world: np.ndar
 def _voronoi_cell(pursuers, evader, world):
     """The evader's Voronoi cell (2, K) absolute and its vertex count."""
     polygon = np.empty((2, max_vertices(pursuers.shape[0], 0)))
-    k, _, _, _ = evader_cell_kernel(pursuers, evader, 0.0, world, _NO_OBSTACLES, polygon)
+    # A copy: numba types a global array read-only, which would compile the cell kernels
+    # a second time.
+    no_obstacles = _NO_OBSTACLES.copy()
+    k, _, _, _ = evader_cell_kernel(pursuers, evader, 0.0, world, no_obstacles, polygon)
     return polygon, k
 
 
