@@ -323,3 +323,14 @@ def test_batch_world_partial_reset_and_bad_actions():
         still = BatchWorld("open")
         still.reset([0])
         still.step(np.zeros((1, 1, 2)))
+
+
+def test_waypoints_advance_cycle_or_stop():
+    """The waypoint rule the strategy and the batch share, on its three branches."""
+    from encircle.strategies.evaders import waypoint_wish
+
+    points = np.array([0.0, 0.0, 3.0, 4.0])  # (0, 0), then (3, 4)
+    assert waypoint_wish(points, 0, 1.0, 0.0, 0.5, False) == (0.0, 0.0, 0)  # not there yet
+    assert waypoint_wish(points, 0, 0.3, 0.0, 0.5, False) == (3.0, 4.0, 1)  # there: the next one
+    assert waypoint_wish(points, 1, 3.0, 4.0, 0.5, True) == (0.0, 0.0, 0)  # the last, looping
+    assert waypoint_wish(points, 1, 3.0, 4.0, 0.5, False) == (3.0, 4.0, 1)  # the last, staying
