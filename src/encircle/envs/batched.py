@@ -16,12 +16,11 @@ What it covers (:func:`batch_coverage`; anything else is the list of games,
 :class:`~encircle.envs.vector.GameBatch`):
 
 - the single integrator, perfect sensing and actuation (no ``uncertainty``), one evader;
-- the pursuer strategies ``oa-ecbvc``, ``greedy`` and ``oavc``; the evader strategies
-  ``voronoi-centroid``, ``flee-nearest``, ``random-walk`` and ``static``
-  (:func:`encircle.batch.coverage`);
+- the strategies :func:`encircle.batch.coverage` covers (every built-in pursuer but
+  ``blockade``, every built-in evader but a trained ``policy``);
 - as learners the evader alone, or the whole pursuer team (with ``safe_actions=True``
-  not the raw ``greedy`` law, ``safe: false``, which has no safe polygon to project
-  into), or nobody;
+  not a raw projected law — ``greedy``, ``sh`` or ``am`` with ``safe: false`` — which
+  has no safe polygon to project into), or nobody;
 - ``safe_actions`` either way: with True the learners' targets are projected into their
   safe polygons; either way a learner's move that ends overlapping an obstacle or a
   pursuer is put back, with the collision penalty, as the game does.
@@ -43,7 +42,7 @@ from ..batch.world import LEARNERS, step_threads
 from ..errors import InputError
 from ..settings import number
 from ..sim.loop import NON_FINITE, team_strategy
-from ..strategies.greedy import Greedy
+from ..strategies.safety import ProjectedPursuer
 from .fused import REWARD_TERMS, start_envs, step_envs, step_envs_serial
 from .game import EVADER, EnvConfig, PursuitGame, global_state, obstacle_state
 
@@ -78,8 +77,8 @@ def batch_coverage(game: PursuitGame) -> str | None:
         return why
     if side == "pursuers" and cfg.safe_actions:
         p = team_strategy(cfg.pursuers, sc.pursuers, "pursuer", dict(cfg.pursuer_params))
-        if isinstance(p, Greedy) and not p.params.safe:
-            return "pursuers 'greedy' with safe: false learning: the raw law has no safe polygon to project into"
+        if isinstance(p, ProjectedPursuer) and not p.params.safe:
+            return f"pursuers {p.name!r} with safe: false learning: the raw law has no safe polygon to project into"
     return None
 
 
