@@ -186,3 +186,53 @@ def test_the_tuning_search_prints_the_same_table_for_any_number_of_workers():
     points = [line for line in lines if "captured" in line]
     assert len(points) == 5 and all(line.split("captured ")[1].startswith(tuple(f"{k}/6" for k in range(7)))
                                     for line in points)  # fmt: skip
+
+
+def _joint_tuning():
+    import importlib
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    try:
+        return importlib.import_module("blockade_joint_tuning")
+    finally:
+        sys.path.pop(0)
+
+
+def test_the_joint_tuning_runs_once_only_what_cannot_act():
+    """The joint search runs a point's trial once when its changes cannot act in the cell
+    (the several-evader chase with one evader, shrink_gain without the cell term): those
+    trials are the defaults' trajectory for trajectory."""
+    from encircle.experiments.trials import TrialSpec, run_trial
+
+    tuning = _joint_tuning()
+    idle = tuning.DEFAULTS | {"assignment": "nearest", "min_group": 5, "reassign_hysteresis": 1.0, "shrink_gain": 1.0}
+    assert tuning.effective(idle, "Rs4 gap") == tuning.effective(tuning.DEFAULTS, "Rs4 gap") == "defaults"
+    assert tuning.effective(idle, "multi gap") != "defaults"
+    scenario, sparams, evader = tuning.CELLS["Rs4 gap"]
+
+    def metrics(params):
+        spec = TrialSpec.make(scenario, 1000, "blockade", evader, scenario_params=sparams, pursuer_params=params)
+        m = run_trial(spec)
+        return {k: v for k, v in m.items() if k not in ("wall_time_s", "sim_time_s", "planner_ms_per_step")}
+
+    assert metrics(idle) == metrics(tuning.DEFAULTS)
+
+
+def test_the_joint_tuning_prints_the_same_table_for_any_number_of_workers():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "blockade_joint_tuning.py"
+    args = [sys.executable, str(script), "--candidates", "2", "--rounds", "1,2", "--keep", "1",
+            "--seeds", "1000:1002", "--cells", "multi gap,Rs4 vc"]  # fmt: skip
+    one, two = (subprocess.run([*args, "--jobs", j], capture_output=True, text=True, check=True).stdout for j in "12")
+    assert one == two
+    lines = one.strip().splitlines()
+    assert lines[-1].startswith("best: #")
+    rows = [line for line in lines if line.startswith("| ") and "/" in line.split("|")[-3]]
+    # round 1: the defaults and 2 points; round 2: the defaults, the best, the best of each setting
+    assert 3 + 1 <= len(rows) <= 3 + 3
+    assert any("| 0 | defaults |" in row for row in rows)
