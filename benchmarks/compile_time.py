@@ -12,7 +12,8 @@ are loaded from disk, as on every run after the first).
 
 Columns: ``cold`` the first call with an empty cache [s] (compiling + running),
 ``warm`` the same call again in that process [s] (running only), ``compile`` their
-difference (the wait the first use adds), ``cached`` the first call in a new process
+difference (the wait the first use adds), ``cpu`` that difference in this process's
+CPU time (what it is on an idle machine, as numba compiles on one thread), ``cached`` the first call in a new process
 with the cache filled [s] (loading + running), and ``kernels`` how many numba
 compilations the cold call started (``numba:compile`` events, one per kernel and
 signature). Imports are not timed. ``--top N`` lists each path's N compilations that
@@ -98,11 +99,13 @@ event.register("numba:compile", count)
 def call():
 {call}
 
-t0 = time.perf_counter(); call(); first = time.perf_counter() - t0
+c0, t0 = time.process_time(), time.perf_counter(); call(); first = time.perf_counter() - t0
+first_cpu = time.process_time() - c0
 kernels = count.started
-t0 = time.perf_counter(); call(); again = time.perf_counter() - t0
+c0, t0 = time.process_time(), time.perf_counter(); call(); again = time.perf_counter() - t0
+again_cpu = time.process_time() - c0
 top = sorted(count.own.items(), key=lambda kv: -kv[1])
-print(json.dumps({{"first": first, "again": again, "kernels": kernels, "top": top}}))
+print(json.dumps({{"first": first, "again": again, "cpu": first_cpu - again_cpu, "kernels": kernels, "top": top}}))
 """
 
 
@@ -130,23 +133,27 @@ def main() -> None:
         return
     one, five, fifteen = os.getloadavg()
     print(f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} cores; python {sys.version.split()[0]}")
-    print(f"{'path':11s} {'cold [s]':>9s} {'warm [s]':>9s} {'compile [s]':>12s} {'cached [s]':>11s} {'kernels':>8s}")
-    worst = 0.0
+    print(
+        f"{'path':11s} {'cold [s]':>9s} {'warm [s]':>9s} {'compile [s]':>12s} {'cpu [s]':>8s} "
+        f"{'cached [s]':>11s} {'kernels':>8s}"
+    )
+    worst = worst_cpu = 0.0
     for name in args.paths:
         with tempfile.TemporaryDirectory(prefix="encircle-numba-") as cache:
             cold = run_path(name, cache)
             cached = run_path(name, cache)
         compile_s = cold["first"] - cold["again"]
         worst = max(worst, compile_s)
+        worst_cpu = max(worst_cpu, cold["cpu"])
         print(
-            f"{name:11s} {cold['first']:9.1f} {cold['again']:9.2f} {compile_s:12.1f} "
+            f"{name:11s} {cold['first']:9.1f} {cold['again']:9.2f} {compile_s:12.1f} {cold['cpu']:8.1f} "
             f"{cached['first']:11.2f} {cold['kernels']:8d}",
             flush=True,
         )
         for key, own in cold["top"][: args.top]:
             print(f"    {own:6.2f} s  {key}")
     one, five, fifteen = os.getloadavg()
-    print(f"longest first-use compile: {worst:.1f} s (target: at most 15 s)")
+    print(f"longest first-use compile: {worst:.1f} s wall, {worst_cpu:.1f} s CPU (target: at most 15 s)")
     print(f"load average {one:.2f} {five:.2f} {fifteen:.2f} at the end")
 
 

@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 
 import numpy as np
 from numba import njit
@@ -19,6 +20,7 @@ from encircle.strategies.greedy import Greedy
 def test_notice_is_one_line_at_the_first_compilation(capsys, monkeypatch):
     if compiling._listener is not None:  # a CLI test of this process installed the real one: quiet it
         monkeypatch.setattr(compiling._listener, "shown", True)
+    monkeypatch.setattr(compiling, "_shown", threading.Lock())  # this process may have printed it already
     listener = compiling._notice_listener()
     event.register("numba:compile", listener)
     try:
@@ -48,6 +50,41 @@ def test_cold_cache_prints_the_notice_once_and_a_warm_one_nothing(tmp_path):
     for metrics in untimed:
         metrics.pop("planner_ms_per_step")
     assert untimed[0] == untimed[1]
+
+
+_WORKERS_COMPILE = """
+import sys
+
+from numba import njit
+
+from encircle.commands import compiling
+from encircle.experiments.pool import worker_pool
+
+
+def compile_one(x):
+    return njit(lambda v: v + 1)(x)  # a new function: a compilation in the worker, every time
+
+
+if __name__ == "__main__":
+    compiling.announce_compilation()
+    for start_method in sys.argv[1:]:
+        with worker_pool(2, start_method) as pool:
+            assert list(pool.map(compile_one, range(6))) == [1, 2, 3, 4, 5, 6]
+"""
+
+
+def test_workers_compiling_print_the_notice_once(tmp_path):
+    """Workers' stderr is /dev/null: the driver prints the notice for them, once in all,
+    through a pool of forked workers and a fork server's (which share its cache)."""
+    script = tmp_path / "workers_compile.py"
+    script.write_text(_WORKERS_COMPILE)
+    done = subprocess.run(
+        [sys.executable, str(script), "fork", "forkserver"], capture_output=True, text=True, timeout=600
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.splitlines() == [compiling.NOTICE]
+    alone = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert alone.returncode == 0 and alone.stderr == ""  # nothing compiled: nothing said
 
 
 def test_no_compilation_inside_the_timed_planning(monkeypatch):
