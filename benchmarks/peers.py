@@ -30,7 +30,7 @@ Contenders (a peer that is not installed is skipped with the reason: ``pip insta
 The peers play with 4 adversaries and 1 good agent, like encircle's 4 pursuers and 1
 evader, among their 2 circular landmarks. Env-steps/s count every sub-environment's
 step; agent-steps/s multiply by the agents simulated in each (5 everywhere). What one
-step computes on each side is printed with the table. All contenders use ``--threads``
+step computes on each side is printed below the first table. All contenders use ``--threads``
 threads (default 1: numba's ``set_threads``, ``torch.set_num_threads``, and XLA's
 single-threaded CPU flags set before jax is imported).
 """
@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import io
 import os
 import statistics
 import sys
@@ -51,6 +50,22 @@ import numpy as np
 TEAM = {"num_adversaries": 4, "num_good_agents": 1}
 LANDMARKS = 2
 HORIZON = 25  # MPE's episode length (JaxMARL's MAX_STEPS); VMAS gets it as max_steps
+
+
+@contextlib.contextmanager
+def _silenced():
+    """Standard output of this process (file descriptor 1) to /dev/null inside the block."""
+    sys.stdout.flush()
+    kept = os.dup(1)
+    null = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(null, 1)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(kept, 1)
+        os.close(kept)
+        os.close(null)
 
 
 class Skip(Exception):
@@ -89,6 +104,7 @@ class VectorEnv(Contender):
 
         kwargs = {"config": EnvConfig(safe_actions=True)} if safe_actions else {}
         self.env = gymnasium.make_vec("encircle.envs:encircle/Evader-v0", num_envs=num_envs, scenario="fig5", **kwargs)
+        self.safe_actions = safe_actions
         self.backend = type(self.env.vector.backend).__name__
         self.name = f"vector env ({'safe_actions=True' if safe_actions else 'make_vec defaults'}; {self.backend})"
         self.num_envs = num_envs
@@ -108,11 +124,12 @@ class VectorEnv(Contender):
 
     def describe(self) -> str:
         obs = self.env.single_observation_space.shape[0]
+        move = "projected into its safe polygon" if self.safe_actions else "rejected if it would collide"
         return (
-            f"fig5: 4 pursuers planned by OA-ECBVC (cells of 16 random convex polygons, arena, neighbours) "
-            f"and the learning evader (random velocity{', projected into its cell' if self.compiled() else ''}); "
-            f"single integrator, Δt = 0.1 s; collision-free by construction, moves that would collide rejected; "
-            f"capture / escape checks, reward, one {obs}-value observation; autoreset builds a new fig5 layout"
+            f"fig5: 4 pursuers planned by OA-ECBVC (cells clipped by 16 random convex polygons, the arena and "
+            f"each other) and the learning evader (a random velocity, {move}); single integrator, Δt = 0.1 s, "
+            f"collision-free by construction; capture / escape checks, reward, one {obs}-value observation; "
+            f"autoreset builds a new fig5 layout"
         )
 
 
@@ -194,7 +211,7 @@ class JaxMarl(Contender):
 
     def __init__(self, num_envs: int) -> None:
         try:
-            with contextlib.redirect_stdout(io.StringIO()):  # jaxmarl prints while importing
+            with _silenced():  # jaxmarl prints while importing
                 import jax
                 import jaxmarl
         except ImportError as e:
@@ -261,7 +278,7 @@ def contenders(num_envs: int, args: argparse.Namespace) -> tuple[list[Contender]
     return built, skipped
 
 
-def measure(num_envs: int, args: argparse.Namespace) -> None:
+def measure(num_envs: int, args: argparse.Namespace, describe: bool) -> None:
     t0 = time.perf_counter()
     built, skipped = contenders(num_envs, args)
     print(f"B = {num_envs}: built in {time.perf_counter() - t0:.1f} s (not timed)", flush=True)
@@ -283,9 +300,10 @@ def measure(num_envs: int, args: argparse.Namespace) -> None:
         print(f"  {c.name:48s} {rate:12,.0f} {rate * c.agents:14,.0f}{ratios}")
     for line in skipped:
         print(line)
-    print("  what one step computes:")
-    for c in built:
-        print(f"    {c.name}: {c.describe()}")
+    if describe:
+        print("  what one step computes:")
+        for c in built:
+            print(f"    {c.name}: {c.describe()}")
 
 
 def main() -> None:
@@ -315,8 +333,8 @@ def main() -> None:
         f"load average {one:.2f} {five:.2f} {fifteen:.2f} on {os.cpu_count()} cores; {args.threads} thread(s) each; "
         f"median of {args.rounds} interleaved rounds of ~{args.seconds:g} s; python {sys.version.split()[0]}"
     )
-    for num_envs in args.num_envs:
-        measure(num_envs, args)
+    for i, num_envs in enumerate(args.num_envs):
+        measure(num_envs, args, describe=i == 0)
     one, five, fifteen = os.getloadavg()
     print(f"load average {one:.2f} {five:.2f} {fifteen:.2f} at the end")
 
