@@ -38,7 +38,7 @@ from numba import njit, prange
 
 from ..cells import evader_cell_kernel, max_vertices, project_into, pursuer_cells_kernel
 from ..control.clamp import clamped_step_into
-from ..geometry._kernels import encirclement_distance
+from ..geometry._kernels import ZERO, encirclement_distance
 from ..geometry.exact import python_hypot
 from ..geometry.obstacles import obstacle_count
 from ..metrics import trajectory_metrics
@@ -245,13 +245,13 @@ def run_trial(
     tE = np.empty((T, 2))
     tD = np.empty(T)
     no_actions = np.zeros((1, 1, 2))
-    _record(0, b, P, E, fs, st, tP, tE, tD)
+    _record(ZERO, b, P, E, fs, st, tP, tE, tD)  # not a literal 0 (geometry._kernels.ZERO)
     while st[b, CODE] == 0:
         k = st[b, STEP]
         advance(
             b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-            normals, normal_start, quadrature, NO_LEARNER, no_actions,
-        )
+            normals, normal_start, quadrature, np.int64(NO_LEARNER), no_actions,  # int64, as step_trials passes it:
+        )  # one compilation of advance serves both (the literal 0 compiled a second copy)
         if record:
             rec_phase[b, k] = st[b, PHASE]
             for c in range(4):

@@ -34,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..geometry._kernels import clip_halfplane, closest_pair, convex_hull
+from ..geometry._kernels import ONE, ZERO, clip_halfplane, closest_pair, convex_hull
 from ..geometry.obstacles import obstacle_count, unpack
 
 __all__ = ["REDUNDANCY_TOLERANCE", "committed_halfplanes", "committed_halfplanes_known", "hull_distances"]
@@ -82,7 +82,7 @@ def hull_distances(tails, x, y):
         if idx.shape[0] >= 3 and _inside(hx, hy, x, y):
             out[i] = 0.0
         else:
-            out[i] = closest_pair(hx, hy, idx.shape[0], px, py, 1)[4]
+            out[i] = closest_pair(hx, hy, idx.shape[0], px, py, ONE)[4]
     return out
 
 
@@ -191,7 +191,7 @@ def committed_halfplanes_known(tails, radii, origin, reach, safe, safe_k, obstac
             py[0] = hy0
             if hk[i] >= 3 and _inside(hx[i, : hk[i]], hy[i, : hk[i]], hx0, hy0):
                 continue  # the plan covers the centre: no separating line (held_radius is 0 then)
-            cix, ciy, _, _, d = closest_pair(hx[i], hy[i], hk[i], px, py, 1)
+            cix, ciy, _, _, d = closest_pair(hx[i], hy[i], hk[i], px, py, ONE)
             if d <= 0.0:
                 continue
             ax = (hx0 - cix) / d
@@ -239,8 +239,8 @@ def committed_halfplanes_known(tails, radii, origin, reach, safe, safe_k, obstac
         W[1, 2] = R
         W[0, 3] = -R
         W[1, 3] = R
-        k = 4
-        cur = 0
+        k = np.int64(4)  # int64, not literals: see geometry._kernels.ZERO
+        cur = ZERO
         for h in range(cnt[i]):
             b = raw[i, h, 2] - raw[i, h, 0] * ox - raw[i, h, 1] * oy
             kk = clip_halfplane(W, cur, k, raw[i, h, 0], raw[i, h, 1], b, W, 2 - cur)

@@ -110,7 +110,7 @@ def _observe_trial(
         if not check:
             rejected[b, j] = False
         elif a == n:
-            rejected[b, j] = overlaps(pursuers[b], positions[n], -1, radii[b], evader_radii[b, 0], obstacles)
+            rejected[b, j] = overlaps(pursuers[b], positions[n], np.int64(-1), radii[b], evader_radii[b, 0], obstacles)
         else:
             rejected[b, j] = overlaps(pursuers[b], positions[a], a, radii[b], radii[b, a], obstacles)
 

@@ -23,6 +23,7 @@ MERGE_TOL = 1e-13
 #: (``f(W, 0, 4)`` and ``f(W, cur, k)`` are two compilations, a third of a second each
 #: on a cold cache); an ``np.int64`` global is typed plain int64, so one copy serves all.
 ZERO = np.int64(0)
+ONE = np.int64(1)
 TWO = np.int64(2)
 
 

@@ -23,6 +23,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ._kernels import ZERO
+
 __all__ = ["numpy_sum", "python_hypot"]
 
 #: numpy's block size for pairwise summation (``PW_BLOCKSIZE``).
@@ -117,7 +119,7 @@ def _pairwise(a, start, n):
 @njit(cache=True, error_model="numpy")
 def numpy_sum(a, n):
     """``a[:n].sum()`` for a contiguous float64 vector ``a``, in numpy's order."""
-    return 0.0 + _pairwise(a, 0, n)
+    return 0.0 + _pairwise(a, ZERO, n)  # not a literal 0: one compilation of _block (ZERO)
 
 
 @njit(cache=True, error_model="numpy")
