@@ -114,5 +114,5 @@ def rejects(b, pursuers, evader, a, radii, evader_radii, obstacles):
     pursuer) another pursuer: the game's rejection test (:func:`overlaps`)."""
     n = pursuers.shape[1]
     if a == n:
-        return overlaps(pursuers[b], evader[b], -1, radii[b], evader_radii[b, 0], obstacles)
+        return overlaps(pursuers[b], evader[b], np.int64(-1), radii[b], evader_radii[b, 0], obstacles)
     return overlaps(pursuers[b], pursuers[b, a], a, radii[b], radii[b, a], obstacles)
