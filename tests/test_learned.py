@@ -102,7 +102,7 @@ def test_the_policy_evader_stays_in_its_cell_and_clear_of_obstacles(trained):
     """Each step lands in the cell the strategy planned (shapely), off every obstacle."""
     from encircle.core import observe
     from encircle.learned import PolicyEvader
-    from encircle.sim.loop import planner_scene
+    from encircle.sim.planning import planner_scene
 
     path = trained[0]
     sc = encircle.load_scenario(SCENARIO, seed=5, **PARAMS)

@@ -11,7 +11,9 @@ import encircle
 from encircle.cli import cli
 from encircle.control import MOVERS, Mover, make_mover
 from encircle.errors import InputError, NonFiniteStateError
-from encircle.sim.loop import World, events, planner_scene, trial_rngs
+from encircle.sim.outcomes import events
+from encircle.sim.loop import World
+from encircle.sim.planning import planner_scene, trial_rngs
 from encircle.strategies.evaders import Static
 from encircle.world.scenario import steps_for
 from encircle.world.uncertainty import Uncertainty

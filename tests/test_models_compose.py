@@ -21,7 +21,8 @@ from test_several_evaders import assert_evaders_safe
 
 from encircle.errors import ErrorBoundWarning, InputError
 from encircle.metrics import compute_metrics
-from encircle.sim.loop import World, check_capable, team_strategy
+from encircle.sim.loop import World
+from encircle.sim.planning import check_capable, team_strategy
 from encircle.sim.sensing import Sensing
 from encircle.world import load_scenario
 from encircle.world.planner import MPCSettings
@@ -189,7 +190,7 @@ def test_a_short_error_bound_still_warns_under_several_evaders_and_sensing():
 
 def test_hull_distances_match_shapely_and_shrink_the_held_disc():
     from encircle.control.tails import hull_distances
-    from encircle.sim.loop import held_radius
+    from encircle.sim.outcomes import held_radius
 
     rng = np.random.default_rng(5)
     tails = rng.normal(size=(20, 31, 2)) * rng.uniform(0.01, 2.0, size=(20, 1, 1))

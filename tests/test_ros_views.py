@@ -19,7 +19,8 @@ from encircle.errors import InputError
 from encircle.ros import messages as msg
 from encircle.ros.planner import RobotPlanner
 from encircle.ros.world import scene_markers, side_plan, status_line
-from encircle.sim.loop import World, team_strategy
+from encircle.sim.loop import World
+from encircle.sim.planning import team_strategy
 from encircle.strategies.base import Strategy
 
 

@@ -417,7 +417,7 @@ def node(
     from ..ros.planner import RobotPlanner
     from ..ros.robot_io import expand
     from ..settings import parse_items
-    from ..sim.loop import team_strategy
+    from ..sim.planning import team_strategy
 
     domain = _domain(domain)
     sc, ros_names = _robots(scenario, seed, names, loopback)

@@ -211,7 +211,7 @@ def run_runtime(
 def _warm_kernels(scenario: Scenario) -> str:
     """Compile (or load) the numba kernels once here, so the children load them from the
     cache instead of each compiling them at start-up; returns where the cache is."""
-    from ..sim.loop import event_code
+    from ..sim.outcomes import event_code
     from ..sim.simulator import simulate
 
     simulate(scenario, max_time=2 * scenario.dt)

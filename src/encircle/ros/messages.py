@@ -39,7 +39,7 @@ evaders are still in the game and the disc each is kept clear by, at step k::
     std_msgs/Header header        # stamp: the step's time k·Δt
     int8[] status                 # per evader: 0 in the game, 1 captured, 2 escaped
     float64[] held                # per evader: the disc it is kept clear by [m] (its planning
-                                  # radius in the game; sim.loop.held_radius once out of it)
+                                  # radius in the game; sim.outcomes.held_radius once out of it)
 
 Units are ROS's (REP 103): metres, seconds, m/s, the ``world`` frame (x, y in the
 plane, z = 0). In the simulated runtime a pose's ``header.stamp`` is the simulated time

@@ -2,9 +2,9 @@
 
 A :class:`RobotPlanner` owns its side's strategy (a registered pursuer strategy, or an
 evader strategy for one of the evaders), seeded and given the scene exactly as
-:class:`encircle.sim.loop.World` gives them (:func:`~encircle.sim.loop.trial_rngs`,
-:func:`~encircle.sim.loop.planner_scene`), builds the Observation as the loop does
-(:func:`~encircle.sim.loop.planning_observation`), plans through the loop's
+:class:`encircle.sim.loop.World` gives them (:func:`~encircle.sim.planning.trial_rngs`,
+:func:`~encircle.sim.planning.planner_scene`), builds the Observation as the loop does
+(:func:`~encircle.sim.planning.planning_observation`), plans through the loop's
 :class:`~encircle.sim.side.Side`, and keeps only its own row of the side's
 :class:`~encircle.Plan`. The row (goal and safe polygon) is what the simulated world
 executes with the scenario's robot model; :attr:`Command.velocity` is the single
@@ -56,7 +56,8 @@ from ..control.clamp import clamped_step
 from ..dynamics.single import landing_velocity
 from ..geometry.polygon import clip_halfplane, closest_point
 from ..sim.knowledge import Knowledge
-from ..sim.loop import IN_GAME, check_capable, planner_scene, planning_observation, trial_rngs
+from ..sim.outcomes import IN_GAME
+from ..sim.planning import check_capable, planner_scene, planning_observation, trial_rngs
 from ..sim.side import Side
 from ..strategies.base import Strategy
 from ..world.scenario import Scenario

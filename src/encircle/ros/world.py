@@ -56,7 +56,8 @@ import numpy as np
 from ..core import Plan
 from ..errors import InputError
 from ..metrics import Metrics, compute_metrics
-from ..sim.loop import IN_GAME, World
+from ..sim.loop import World
+from ..sim.outcomes import IN_GAME
 from ..sim.trajectory import Trajectory
 from ..world.scenario import Scenario
 from .messages import (
@@ -348,7 +349,7 @@ def side_plan(rows: list[StepPlan], capacity: int) -> Plan:
     return Plan(goals, safe, safe_k, info=info)
 
 
-#: What ``rt/encircle/status`` calls each evader's state (sim.loop's IN_GAME, CAPTURED, ESCAPED).
+#: What ``rt/encircle/status`` calls each evader's state (sim.outcomes' IN_GAME, CAPTURED, ESCAPED).
 EVADER_STATES = ("in-game", "captured", "escaped")
 
 

@@ -9,29 +9,33 @@ process per robot). One step, from sample k to k + 1::
     p_plan, e_plan = ...                   # the front end: strategies, learners, nodes
     outcome = world.advance(p_plan, e_plan)   # move, actuation noise, record, events
 
-The rules live here once each:
+The rules live once each, here and in the modules beside it:
 
 ==========================  ==================================================================
 rule                        where
 ==========================  ==================================================================
-seeding                     :func:`trial_rngs`: ``SeedSequence(seed).spawn(3)``: pursuers'
-                            strategy, evader's strategy, sensing and actuation noise
+seeding                     :func:`~encircle.sim.planning.trial_rngs`:
+                            ``SeedSequence(seed).spawn(3)``: pursuers' strategy, evader's
+                            strategy, sensing and actuation noise
 the steps a trial may take  :func:`~encircle.world.scenario.steps_for` (``max_time / Δt``
                             rounded up)
-what the planners see       :func:`planner_scene`: the scene, radii inflated by the declared
-                            error bound (:class:`~encircle.errors.ErrorBoundWarning` when it
-                            is less than the noise and delay can add)
-which strategy a side runs  :func:`team_strategy`
-capture, escape, timeout    :func:`events`; a non-finite position stops the trial with
+what the planners see       :func:`~encircle.sim.planning.planner_scene`: the scene, radii
+                            inflated by the declared error bound
+                            (:class:`~encircle.errors.ErrorBoundWarning` when it is less
+                            than the noise and delay can add)
+which strategy a side runs  :func:`~encircle.sim.planning.team_strategy`
+capture, escape, timeout    :func:`~encircle.sim.outcomes.events`; a non-finite position
+                            stops the trial with
                             :class:`~encircle.errors.NonFiniteStateError`
-the recorded trajectory     :class:`Recorder`
+the recorded trajectory     :class:`~encircle.sim.recorder.Recorder`
 limited sensing             :class:`World` with :class:`~encircle.sim.knowledge.Knowledge`:
                             the Observation carries each robot's View (docs/sensing.md);
-                            :func:`check_capable`
+                            :func:`~encircle.sim.planning.check_capable`
 several evaders             :class:`World`: an evader captured (or, with ``end: count``,
                             escaped) stops and leaves the game, keeping the disc it holds
-                            (:func:`held_radius`) in every cell; the movers get the held
-                            discs and the stopped robots; :func:`several_outcome`
+                            (:func:`~encircle.sim.outcomes.held_radius`) in every cell; the
+                            movers get the held discs and the stopped robots;
+                            :func:`~encircle.sim.outcomes.several_outcome`
 what a mover may use        ``World._known``: under a sensing range, the teammates within
                             R_s (whose committed plans a triple integrator uses)
 ==========================  ==================================================================
@@ -45,23 +49,37 @@ from __future__ import annotations
 
 import dataclasses
 import warnings
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from ..control.base import Mover, SolverStats, make_mover
-from ..core import DEFAULT_STRATEGIES, Observation, Plan, Side, observe, observe_several
-from ..errors import ErrorBoundWarning, InputError, NonFiniteStateError
-from ..strategies.base import STRATEGIES, Strategy, make_strategy
-from ..world.scenario import Scenario, Team, check_scale, error_bound_shortfall, steps_for
-from ..world.scene import Scene
+from ..core import Observation, Plan, observe, observe_several
+from ..errors import ErrorBoundWarning
+from ..world.scenario import Scenario, check_scale, error_bound_shortfall, steps_for
 from ..world.uncertainty import Uncertainty, uncertainty_from_dict
 from .knowledge import Knowledge
+from .outcomes import (
+    _NO_WINDOW,
+    CAPTURED,
+    ESCAPED,
+    IN_GAME,
+    NON_FINITE,
+    OUTCOMES,
+    _outcome,
+    event_code,
+    events,
+    held_radius,
+    non_finite_error,
+    several_outcome,
+)
+from .planning import TrialRngs, check_capable, planner_scene, planning_observation, team_strategy, trial_rngs
+from .recorder import Recorder
 from .sensing import Sensing
 from .trajectory import Trajectory
 
+#: The events (:mod:`.outcomes`), the planners' inputs (:mod:`.planning`) and the recorder
+#: (:mod:`.recorder`) have their own modules; their names stay importable from here.
 __all__ = [
     "NON_FINITE",
     "OUTCOMES",
@@ -79,284 +97,6 @@ __all__ = [
     "team_strategy",
     "trial_rngs",
 ]
-
-#: What :func:`events` can say: the trial goes on, or how it ended.
-OUTCOMES = ("running", "captured", "escaped", "timeout")
-
-#: :func:`event_code` of a sample with a non-finite position (not an outcome: an error).
-NON_FINITE = len(OUTCOMES)
-
-
-@dataclass(frozen=True, eq=False)
-class TrialRngs:
-    """The independent random streams of one trial (one per consumer)."""
-
-    pursuer: np.random.Generator
-    evader: np.random.Generator
-    sensing: np.random.Generator
-
-    def side(self, side: Side) -> np.random.Generator:
-        return self.pursuer if side == "pursuer" else self.evader
-
-
-def trial_rngs(seed: int) -> TrialRngs:
-    """The generators of trial ``seed``: children 0, 1, 2 of ``SeedSequence(seed)``."""
-    p, e, s = (np.random.default_rng(c) for c in np.random.SeedSequence(seed).spawn(3))
-    return TrialRngs(p, e, s)
-
-
-def planner_scene(scenario: Scenario) -> Scene:
-    """The scene the planners and movers use: under a declared error bound β every robot's
-    radius is inflated by β (ALGORITHM.md §8), so the gaps absorb sensing and actuation
-    error; otherwise the scenario's own."""
-    u = scenario.uncertainty
-    if u is not None and u.active and u.inflation > 0:
-        by = u.inflation
-        scenario = dataclasses.replace(
-            scenario,
-            pursuers=dataclasses.replace(scenario.pursuers, radii=scenario.pursuers.radii + by),
-            evader=dataclasses.replace(scenario.evader, radii=scenario.evader.radii + by),
-        )
-    return Scene.from_scenario(scenario)
-
-
-def team_strategy(
-    spec: str | Strategy | None, team: Team, side: Side, params: dict[str, Any] | None = None
-) -> Strategy:
-    """The strategy one side runs: ``spec`` (a name or an instance), else the scenario
-    team's ``strategy``, else :data:`~encircle.core.DEFAULT_STRATEGIES`. The team's
-    ``params`` belong to the team's own strategy (or the default one): they are merged
-    under ``params`` only when that one runs."""
-    if isinstance(spec, Strategy):
-        if params:
-            raise ValueError("pass params to the Strategy's constructor, not to simulate")
-        return spec
-    own = team.strategy or DEFAULT_STRATEGIES[side]
-    name = spec or own
-    merged = (dict(team.params) if name == own else {}) | dict(params or {})
-    return make_strategy(name, side, merged)
-
-
-def events(scenario: Scenario, pursuers: np.ndarray, evader: np.ndarray, step: int, max_steps: int) -> str:
-    """The outcome at sample ``step`` with positions ``pursuers`` (n, 2), ``evader`` (2,) [m]:
-
-    ``captured`` when d_c = min_i ‖p_i − p_e‖ ≤ r_c (Eq. 2), else ``escaped`` when the
-    evader is outside the escape window, else ``timeout`` when ``step ≥ max_steps``,
-    else ``running`` (:func:`event_code`, compiled). A non-finite position raises
-    :class:`~encircle.errors.NonFiniteStateError`.
-    """
-    window = _NO_WINDOW if scenario.escape is None else scenario.escape.as_array()
-    code = event_code(pursuers, evader, scenario.capture_radius**2, window, step, max_steps)
-    return _outcome(code, pursuers, evader, step, scenario.dt)
-
-
-def _outcome(code: int, pursuers: np.ndarray, evader: np.ndarray, step: int, dt: float) -> str:
-    """The outcome :func:`event_code` returned as ``code``; NON_FINITE raises."""
-    if code == NON_FINITE:
-        raise non_finite_error(pursuers, evader, step, dt)
-    return OUTCOMES[code]
-
-
-def non_finite_error(pursuers: np.ndarray, evader: np.ndarray, step: int, dt: float) -> NonFiniteStateError:
-    """The error naming the first non-finite position of ``pursuers`` (n, 2), ``evader`` (2,)."""
-    for i in range(pursuers.shape[0]):
-        if not np.isfinite(pursuers[i]).all():
-            return NonFiniteStateError(f"pursuers.positions[{i}]", step, step * dt, pursuers[i].tolist())
-    return NonFiniteStateError("evader.position", step, step * dt, np.asarray(evader).tolist())
-
-
-_NO_WINDOW = np.array([-np.inf, -np.inf, np.inf, np.inf])
-
-
-@njit(cache=True, error_model="numpy")
-def event_code(pursuers, evader, capture_radius_sq, window, step, max_steps):
-    """:func:`events` as an index into :data:`OUTCOMES`, or :data:`NON_FINITE` when a
-    position is NaN or infinite; ``window`` (4,) is the escape box [x_lo, y_lo, x_hi,
-    y_hi] (±inf: none). A tenth of the numpy version's time per step."""
-    if not (np.isfinite(evader[0]) and np.isfinite(evader[1])):
-        return NON_FINITE
-    nearest = np.inf
-    for i in range(pursuers.shape[0]):
-        if not (np.isfinite(pursuers[i, 0]) and np.isfinite(pursuers[i, 1])):
-            return NON_FINITE
-        dx = pursuers[i, 0] - evader[0]
-        dy = pursuers[i, 1] - evader[1]
-        nearest = min(nearest, dx * dx + dy * dy)
-    if nearest <= capture_radius_sq:
-        return 1
-    if not (window[0] <= evader[0] <= window[2] and window[1] <= evader[1] <= window[3]):
-        return 2
-    if step >= max_steps:
-        return 3
-    return 0
-
-
-#: The state of each evader in a game of several (``World.status``).
-IN_GAME, CAPTURED, ESCAPED = 0, 1, 2
-
-
-def held_radius(
-    pursuers: np.ndarray,
-    radii: np.ndarray,
-    evader: np.ndarray,
-    radius: float,
-    committed: np.ndarray | None = None,
-) -> float:
-    """The disc [m] an evader keeps once it leaves the game: its radius, shrunk to the gap
-    the nearest pursuer leaves (min_i ‖p_i − p_e‖ − r_i, at least 0), so every pursuer
-    starts clear of it; the Eq. (10) lines with it then keep every pursuer clear, since
-    the held evader does not move.
-
-    ``committed`` (n, M, 2): each pursuer's :meth:`~encircle.control.base.Mover.committed_points`;
-    with M > 1 (the triple integrator) the gap is to the convex hull of each pursuer's
-    committed plan instead, which holds the path it is still bound to fly."""
-    if committed is not None and committed.shape[1] > 1:
-        from ..control.tails import hull_distances
-
-        gap = float((hull_distances(committed, float(evader[0]), float(evader[1])) - radii).min())
-    else:
-        gap = float((np.hypot(*(pursuers - evader).T) - radii).min())
-    return min(radius, max(0.0, gap))
-
-
-def several_outcome(status: np.ndarray, end: str, step: int, max_steps: int) -> str:
-    """The outcome of a game of several evaders from each evader's ``status`` (m,)
-    (IN_GAME, CAPTURED, ESCAPED) under the ``end`` rule (``Scenario.end``): ``captured``
-    once every evader is caught; ``escaped`` at the first escape (``all-captured``), or
-    once none is left in the game and some escaped (``count``); else ``timeout`` at
-    ``max_steps``, else ``running``."""
-    if (status == CAPTURED).all():
-        return "captured"
-    if (status == ESCAPED).any() and (end == "all-captured" or not (status == IN_GAME).any()):
-        return "escaped"
-    return "timeout" if step >= max_steps else "running"
-
-
-def planning_observation(
-    t: float,
-    step: int,
-    pursuers: np.ndarray,
-    evaders: np.ndarray,
-    free: np.ndarray,
-    evader_radii: np.ndarray,
-    knowledge: Knowledge | None = None,
-) -> Observation:
-    """The Observation the robots plan on at sample ``step`` (time ``t`` [s]) from the
-    sensed positions ``pursuers`` (n, 2) and ``evaders`` (m, 2) [m]: the shared one, with
-    each robot's View under limited sensing (``knowledge``, whose memory it updates).
-
-    free : (m,) bool, the evaders in the game; evader_radii : (m,) [m], the disc each is
-    kept clear by (:func:`held_radius` once out of it); both are read only with m > 1 or
-    a ``knowledge``. :meth:`World.observe` and each robot's node of the ROS 2 runtime
-    (:class:`encircle.ros.planner.RobotPlanner`) build it here.
-    """
-    if evaders.shape[0] > 1:
-        base = observe_several(t, step, pursuers, evaders, free, evader_radii.copy())
-    else:
-        base = observe(t, step, pursuers, evaders[0])
-    if knowledge is None:
-        return base
-    views = knowledge.views(t, step, pursuers, evaders, free, evader_radii)
-    return dataclasses.replace(base, views=views[0], evader_views=views[1])
-
-
-def check_capable(strategy: Strategy, scenario: Scenario) -> Strategy:
-    """``strategy``, if it can play ``scenario``. Every built-in plays every game but
-    ``policy`` under a ``sensing`` key: a trained network has an input for every robot's
-    position and none for a robot it cannot see. A strategy that does not declare
-    ``limited_sensing`` is refused there, by name, with the strategies that can."""
-    if scenario.sensing is not None and not strategy.limited_sensing:
-        able = sorted(
-            k for k, v in STRATEGIES.items() if v.side == strategy.side and getattr(v.factory, "limited_sensing", True)
-        )
-        raise InputError(
-            f"{strategy.side} strategy {strategy.name!r}: was trained on every robot's position, the scenario has a "
-            f"sensing key (strategies for limited sensing: {', '.join(able)})"
-        )
-    return strategy
-
-
-class Recorder:
-    """The trajectory of one trial, sample by sample, in arrays sized for ``max_steps``.
-
-    Per sample k: positions, d_e (Eq. 1, from the true positions), the phase and box of
-    the pursuers' plan made at k (−1 / NaN at the last sample, which has no plan), and
-    each mover's :meth:`~encircle.control.base.Mover.derivatives`.
-    """
-
-    def __init__(self, movers: tuple[Mover, Mover], max_steps: int):
-        size = max_steps + 1
-        n = movers[0].positions.shape[0]
-        m = movers[1].positions.shape[0]
-        self.movers = movers
-        #: Several evaders: every evader, its status, each pursuer's evader and each
-        #: evader's group phase and box per sample (None with one evader).
-        self.several: dict[str, np.ndarray] | None = None
-        if m > 1:
-            self.several = {
-                "evaders": np.empty((size, m, 2)),
-                "evader_status": np.zeros((size, m), dtype=np.int8),
-                "assignment": np.full((size, n), -1, dtype=np.int16),
-                "group_phase": np.full((size, m), -1, dtype=np.int8),
-                "group_box": np.full((size, m, 4), np.nan),
-            }
-        self.pursuers = np.empty((size, n, 2))
-        self.evader = np.empty((size, 2))
-        self.encirclement_distance = np.empty(size)
-        self.phase = np.full(size, -1, dtype=np.int8)
-        self.box = np.full((size, 4), np.nan)
-        self.derivatives: dict[str, np.ndarray] = {}
-        for side, mover in zip(("pursuer", "evader"), movers):
-            for name, value in mover.derivatives().items():
-                self.derivatives[f"{side}_{name}"] = np.zeros((size, *np.shape(value)))
-        self.samples = 0
-
-    def sample(self, k: int, pursuers: np.ndarray, evader: np.ndarray, encirclement_distance: float) -> None:
-        """Record sample ``k`` (after the move into it)."""
-        self.pursuers[k] = pursuers
-        self.evader[k] = evader
-        self.encirclement_distance[k] = encirclement_distance
-        if self.derivatives:
-            for side, mover in zip(("pursuer", "evader"), self.movers):
-                for name, value in mover.derivatives().items():
-                    self.derivatives[f"{side}_{name}"][k] = value
-        self.samples = k + 1
-
-    def sample_several(self, k: int, evaders: np.ndarray, status: np.ndarray) -> None:
-        """Record every evader and its status at sample ``k`` (several evaders)."""
-        assert self.several is not None
-        self.several["evaders"][k] = evaders
-        self.several["evader_status"][k] = status
-
-    def plan(self, k: int, pursuer_plan: Plan) -> None:
-        """Record the phase and box of the pursuers' plan made at sample ``k`` (and, with
-        several evaders, the assignment and each group's phase and box)."""
-        info = pursuer_plan.info
-        self.phase[k] = info.get("phase", -1)
-        if "box" in info:
-            self.box[k] = info["box"]
-        if self.several is not None:
-            for key, info_key in (("assignment", "assignment"), ("group_phase", "phases"), ("group_box", "boxes")):
-                if info_key in info:
-                    self.several[key][k] = info[info_key]
-
-    def trajectory(
-        self, scenario: Scenario, cells: tuple[np.ndarray, ...] = (), meta: dict | None = None
-    ) -> Trajectory:
-        T = self.samples
-        return Trajectory(
-            scenario=scenario,
-            t=np.round(np.arange(T) * scenario.dt, 9),
-            pursuers=self.pursuers[:T],
-            evader=self.evader[:T],
-            encirclement_distance=self.encirclement_distance[:T],
-            phase=self.phase[:T],
-            box=self.box[:T],
-            cells=cells,
-            meta=dict(meta or {}),
-            **{k: (v[:T] if k.startswith("pursuer") else v[:T, 0]) for k, v in self.derivatives.items()},
-            **{k: v[:T] for k, v in (self.several or {}).items()},
-        )
 
 
 class World:

@@ -24,7 +24,8 @@ from ..metrics import Metrics, compute_metrics
 from ..strategies.base import Strategy
 from ..world.scenario import Scenario
 from ..world.uncertainty import Uncertainty
-from .loop import World, check_capable, team_strategy
+from .loop import World
+from .planning import check_capable, team_strategy
 from .side import Side
 from .trajectory import Trajectory
 

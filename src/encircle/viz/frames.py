@@ -172,8 +172,8 @@ def frame_cells(traj) -> FrameCells:
 
 def held_radii(traj) -> np.ndarray:
     """(T, m) the disc each evader is kept clear by at every sample: its radius in the
-    game, from the sample it leaves on the disc it holds (:func:`encircle.sim.loop.held_radius`)."""
-    from ..sim.loop import held_radius
+    game, from the sample it leaves on the disc it holds (:func:`encircle.sim.outcomes.held_radius`)."""
+    from ..sim.outcomes import held_radius
 
     sc = traj.scenario
     status = np.asarray(traj.evader_status)
