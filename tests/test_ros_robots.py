@@ -162,7 +162,7 @@ def test_odom_origin_options_are_parsed_and_bad_ones_refused(tmp_path):
     from click.testing import CliRunner
 
     from encircle.cli import cli
-    from encircle.commands.ros import _odom_origins
+    from encircle.commands.ros_node import _odom_origins
 
     sc = encircle.load_scenario("tunnel")
     names = [f"r{i}" for i in range(sc.pursuers.size + 1)]
@@ -484,7 +484,7 @@ def test_domain_comes_from_ros_domain_id(monkeypatch, tmp_path):
     from click.testing import CliRunner
 
     from encircle.cli import cli
-    from encircle.commands.ros import _domain
+    from encircle.commands.ros_options import _domain
 
     monkeypatch.setenv("ROS_DOMAIN_ID", "42")
     assert _domain(None) == 42 and _domain(7) == 7
@@ -643,7 +643,7 @@ def test_the_launch_file_parses_and_passes_only_options_the_node_has(monkeypatch
     import ast
     from pathlib import Path
 
-    from encircle.commands.ros import node
+    from encircle.commands.ros_node import node
 
     path = Path(__file__).resolve().parents[1] / "src" / "encircle" / "recipes" / "ros" / "encircle.launch.py"
     tree = ast.parse(path.read_text(encoding="utf-8"))
