@@ -14,7 +14,8 @@ import yaml
 
 from encircle.errors import InputError
 from encircle.experiments.spec import experiment_from_dict, load_experiment
-from encircle.experiments.store import CLAIM_LEASE_S, PROVENANCE_COLUMNS, TIMING_COLUMNS, ResultStore
+from encircle.experiments.schema import PROVENANCE_COLUMNS, TIMING_COLUMNS
+from encircle.experiments.store import CLAIM_LEASE_S, ResultStore
 from encircle.experiments.sweep import run_sweep
 from encircle.experiments.trials import run_trial
 

@@ -16,7 +16,8 @@ from typing import Any
 
 from ..errors import InputError
 from ..outputs import atomic_write, check_output_dir, staged_output_dir
-from .store import BOOL_COLUMNS, reading
+from .schema import BOOL_COLUMNS
+from .store import reading
 
 __all__ = ["export_parquet", "flat_param_columns", "load_frame"]
 

@@ -23,13 +23,15 @@ many times a sweep started each trial: handed it to an executor (the batched eng
 starting its chunk, a worker pool or a cluster taking it, or this process running it),
 not merely claimed it (:meth:`ResultStore.started`). Storing a trial ends its claim (the row stays, without an
 owner); a sweep that ends (or fails) releases the rest.
+
+The columns are defined in :mod:`.schema`; the checks that a database anyone may have
+written passes before it is read are in :mod:`.store_checks`.
 """
+
 
 from __future__ import annotations
 
-import dataclasses
 import json
-import math
 import os
 import socket
 import sqlite3
@@ -42,8 +44,17 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from ..metrics import Metrics
-from ..reading import open_regular
+from .schema import (
+    BOOL_COLUMNS,
+    IDENTITY_COLUMNS,
+    LIST_COLUMNS,
+    METRIC_COLUMNS,
+    PROVENANCE_COLUMNS,
+    SCHEMA_VERSION,
+    TIMING_COLUMNS,
+    identity,
+)
+from .store_checks import _check_row, _check_schema, _check_statuses, _readonly_uri, check_database, disk_full
 from .trials import TrialSpec
 
 __all__ = [
@@ -57,8 +68,6 @@ __all__ = [
     "ResultStore",
     "reading",
 ]
-
-SCHEMA_VERSION = 1
 
 #: A claim from another host whose heartbeat is older than this [s] is stale (its sweep
 #: is taken to be dead); on the same host the owner's process is checked instead.
@@ -85,52 +94,6 @@ def _process_alive(pid: int, started: str | None) -> bool:
     return started is None or _process_start(pid) in (started, None)
 
 
-def _sql_type(annotation: str) -> str:
-    a = str(annotation)
-    if a.startswith(("bool", "int")):
-        return "INTEGER"
-    if a.startswith("float"):
-        return "REAL"
-    return "TEXT"
-
-
-#: Metric columns and their SQLite types: every Metrics field, then the trial's timings.
-METRIC_COLUMNS: dict[str, str] = {f.name: _sql_type(f.type) for f in dataclasses.fields(Metrics)} | {
-    "wall_time_s": "REAL",
-    "sim_time_s": "REAL",
-}
-#: Columns that measure the machine rather than the trial (they differ between runs).
-TIMING_COLUMNS = ("planner_ms_per_step", "wall_time_s", "sim_time_s")
-IDENTITY_COLUMNS: dict[str, str] = {
-    "scenario": "TEXT",
-    "scenario_params": "TEXT",
-    "pursuers": "TEXT",
-    "pursuer_params": "TEXT",
-    "evader": "TEXT",
-    "evader_params": "TEXT",
-    "dynamics": "TEXT",
-    "max_time": "REAL",
-    "seed": "INTEGER",
-}
-PROVENANCE_COLUMNS: dict[str, str] = {
-    "experiment": "TEXT",
-    "experiment_hash": "TEXT",
-    "package_version": "TEXT",
-    "git_commit": "TEXT",
-    "host": "TEXT",
-    "finished_at": "TEXT",
-}
-BOOL_COLUMNS = {f.name for f in dataclasses.fields(Metrics) if str(f.type).startswith("bool")}
-#: Metric columns holding a list per trial (each evader's times), stored as JSON text.
-LIST_COLUMNS = {f.name for f in dataclasses.fields(Metrics) if str(f.type).startswith("tuple")}
-
-
-def identity(spec: TrialSpec) -> dict[str, Any]:
-    """The identity columns of a trial (parameter mappings as sorted JSON)."""
-    d = {k: getattr(spec, k) for k in IDENTITY_COLUMNS}
-    for k in ("scenario_params", "pursuer_params", "evader_params"):
-        d[k] = json.dumps(dict(d[k]), sort_keys=True, default=str)
-    return d
 
 
 class ResultStore:
@@ -357,190 +320,6 @@ class ResultStore:
 
     def counts(self) -> dict[str, int]:
         return dict(self.conn.execute("SELECT status, COUNT(*) FROM trials GROUP BY status").fetchall())
-
-
-# --- reading a database anyone may have written -----------------------------------------
-
-
-#: The largest results database opened [bytes]: 64 GiB, a bound on what a damaged size field can claim.
-MAX_DATABASE_BYTES = 64 * 2**30
-_SQLITE_MAGIC = b"SQLite format 3\x00"
-
-
-def check_database(path: Path) -> bool:
-    """Whether ``path`` holds a database (False: an empty file, which SQLite treats as a
-    new one). It must be a regular file of at most :data:`MAX_DATABASE_BYTES`
-    (:func:`encircle.reading.check_regular`) that starts with SQLite's header and is a
-    whole number of its pages; an InputError naming it otherwise."""
-    with open_regular(path, what="results database", max_bytes=MAX_DATABASE_BYTES) as f:
-        size = os.fstat(f.fileno()).st_size
-        header = f.read(100)
-    if size == 0:
-        return False
-    if len(header) < 100 or not header.startswith(_SQLITE_MAGIC):
-        raise InputError(f"{path}: not a results database (not an SQLite file)")
-    page = int.from_bytes(header[16:18], "big")
-    page = 65536 if page == 1 else page
-    if page < 512 or page & (page - 1) or size % page:
-        raise InputError(f"{path}: damaged results database (its size, {size:,} bytes, is not a whole number of "
-                         f"{page:,}-byte pages)")
-    return True
-
-
-def disk_full(e: sqlite3.Error) -> bool:
-    """Whether SQLite's error ``e`` says the disk (or the quota) is full."""
-    return getattr(e, "sqlite_errorcode", None) == sqlite3.SQLITE_FULL or "disk is full" in str(e)
-
-
-def damaged(path: str | Path, e: sqlite3.Error) -> InputError | None:
-    """The one-line error for SQLite's "database disk image is malformed" or "file is
-    not a database" met while using ``path``; None for any other error."""
-    if getattr(e, "sqlite_errorcode", None) in (sqlite3.SQLITE_CORRUPT, sqlite3.SQLITE_NOTADB):
-        return InputError(f"{path}: damaged results database ({e})")
-    return None
-
-
-def _readonly_uri(path: Path) -> str:
-    """The ``file:`` URI opening ``path`` read-only: SQLite then never checkpoints,
-    deletes or rewrites anything. A WAL database without its ``-wal`` file holds all
-    its data in the main file and is opened ``immutable`` as well, so that reading it
-    creates no ``-wal`` or ``-shm`` file either."""
-    from urllib.request import pathname2url
-
-    uri = "file:" + pathname2url(str(path.resolve())) + "?mode=ro"
-    with open(path, "rb") as f:
-        header = f.read(100)
-    wal = len(header) == 100 and header[18] == 2  # the file format's "WAL" read version
-    if wal and not Path(f"{path}-wal").exists():
-        uri += "&immutable=1"
-    return uri
-
-
-#: Columns :func:`encircle.experiments.report.write_report` and the export read.
-_REQUIRED = ("key", "status", *IDENTITY_COLUMNS, "captured", "escaped", "timed_out", "collisions", "capture_time",
-             "min_obstacle_distance", "min_pursuer_distance")
-_EXPERIMENT_COLUMNS = ("hash", "name", "source", "description", "trials", "package_version", "git_commit",
-                       "first_run_at")
-
-
-def _check_schema(conn: sqlite3.Connection, path: Path, complete: bool = True) -> None:
-    """An InputError unless ``conn`` holds this package's results tables; ``complete``
-    False (a sweep, which adds the columns and tables an older version lacked) asks only
-    for a trials table keyed as every version wrote it."""
-    have = {r[1] for r in conn.execute("PRAGMA table_info(trials)")}
-    if not have:
-        raise InputError(f"{path}: not a results database (no trials table)")
-    missing = [c for c in (_REQUIRED if complete else _REQUIRED[:2]) if c not in have]
-    if missing:
-        raise InputError(f"{path}: not a results database (the trials table has no column {', '.join(missing)})")
-    if not complete:
-        return
-    have = {r[1] for r in conn.execute("PRAGMA table_info(experiments)")}
-    missing = [c for c in _EXPERIMENT_COLUMNS if c not in have]
-    if missing:
-        what = "no experiments table" if not have else f"the experiments table has no column {', '.join(missing)}"
-        raise InputError(f"{path}: not a results database ({what})")
-
-
-_PYTHON_TYPES: dict[str, tuple[type, ...]] = {"INTEGER": (int,), "REAL": (int, float), "TEXT": (str,)}
-#: The type each column of this package's schema has, whatever a file declares.
-_OWN_TYPES = {"key": "TEXT", "status": "TEXT", "error": "TEXT"} | IDENTITY_COLUMNS | METRIC_COLUMNS | PROVENANCE_COLUMNS
-
-
-#: The statuses a trial is stored with.
-STATUSES = ("ok", "failed")
-#: Metrics that are distances or lengths [m]: never negative, never NaN (the minima are
-#: also finite: a trial with no obstacle or one pursuer stores NULL).
-_DISTANCES = ("min_obstacle_distance", "min_pursuer_distance", "evader_min_obstacle_distance")
-_LENGTHS = ("final_capture_distance", "mean_path_length", "evader_path_length")
-#: Metrics that count: integers, never negative.
-_COUNTS = ("steps", "collisions", "obstacle_collisions", "pursuer_collisions", "encirclement_losses", "fallbacks",
-           "evaders", "evaders_captured", "evaders_escaped", "evader_collisions")
-_TIMES = ("capture_time", "encirclement_time")
-_OUTCOMES = ("captured", "escaped", "timeout")
-
-
-def _impossible(r: dict[str, Any]) -> str | None:
-    """What is impossible in the metrics of stored ``ok`` trial ``r`` (a value no trial
-    gives: a negative or non-finite minimum distance, a negative count, an outcome that
-    is not one, a capture without a capture time), or None."""
-    for k in _DISTANCES:
-        v = r.get(k)
-        if v is not None and not (math.isfinite(v) and v >= 0):
-            return f"{k} is {v!r} (a distance: finite and >= 0, or null)"
-    for k in _LENGTHS:
-        v = r.get(k)
-        if v is not None and not v >= 0:  # NaN fails too
-            return f"{k} is {v!r} (a length: >= 0)"
-    for k in _COUNTS:
-        v = r.get(k)
-        if v is not None and (isinstance(v, float) or v < 0):
-            return f"{k} is {v!r} (a count: an integer >= 0)"
-    for k in _TIMES:
-        v = r.get(k)
-        if v is not None and not (math.isfinite(v) and v >= 0):
-            return f"{k} is {v!r} (a time: finite and >= 0, or null)"
-    if "outcome" in r and r["outcome"] not in _OUTCOMES:
-        return f"outcome is {r['outcome']!r} (one of {', '.join(_OUTCOMES)})"
-    if r.get("captured") and r.get("capture_time") is None:
-        return "captured without a capture_time"
-    return None
-
-
-def _check_row(r: dict[str, Any], types: dict[str, str], path: Path, complete: bool) -> None:
-    """Decode the parameter and list JSON of row ``r`` (in place) and check every value has its
-    column's type (SQLite stores any value in any column), and if ``complete`` that the
-    key, status, names and seed are there, the status is known and an ``ok`` trial's
-    metrics are possible (:func:`_impossible`); an InputError otherwise."""
-    for k, v in r.items():
-        want = _OWN_TYPES.get(k) or types.get(k, "")
-        allowed = _PYTHON_TYPES.get(want, ())
-        if v is not None and allowed and not isinstance(v, allowed):
-            raise InputError(f"{path}: trial {str(r.get('key'))[:40]!r}: column {k!r} holds {type(v).__name__} "
-                             f"{str(v)[:40]!r}, expected {want}")
-    if not isinstance(r.get("key"), str) or not isinstance(r.get("status"), str):
-        raise InputError(f"{path}: a trial without a key or status")
-    for k in ("scenario", "pursuers", "evader", "seed") if complete else ():
-        if r.get(k) is None:
-            raise InputError(f"{path}: trial {r['key'][:40]!r}: no {k}")
-    if complete and r["status"] not in STATUSES:
-        raise InputError(f"{path}: trial {r['key'][:40]!r}: unknown status {r['status'][:40]!r} (ok or failed)")
-    why = _impossible(r) if complete and r["status"] == "ok" else None
-    if why is not None:
-        raise InputError(f"{path}: trial {r['key'][:40]!r}: impossible metrics: {why}")
-    for k in ("scenario_params", "pursuer_params", "evader_params"):
-        try:
-            value = json.loads(r[k]) if r.get(k) else {}
-        except (ValueError, RecursionError):
-            raise InputError(f"{path}: trial {r['key'][:40]!r}: column {k!r} is not JSON") from None
-        if not isinstance(value, dict):
-            raise InputError(f"{path}: trial {r['key'][:40]!r}: column {k!r} is not a JSON object")
-        r[k] = value
-    for k in LIST_COLUMNS:  # several evaders' times: JSON lists of numbers or null
-        if r.get(k) is None:
-            continue
-        try:
-            value = json.loads(r[k])
-        except (TypeError, ValueError, RecursionError):
-            raise InputError(f"{path}: trial {r['key'][:40]!r}: column {k!r} is not JSON") from None
-        if not isinstance(value, list) or not all(v is None or isinstance(v, (int, float)) for v in value):
-            raise InputError(f"{path}: trial {r['key'][:40]!r}: column {k!r} is not a JSON list of numbers")
-        r[k] = value
-
-
-def _check_statuses(store: ResultStore) -> None:
-    """InputError naming the first trial whose status is neither ok nor failed (such a
-    row would vanish from every count of a report: it is refused instead)."""
-    marks = ", ".join("?" for _ in STATUSES)
-    found = store.conn.execute(
-        f"SELECT key, status, COUNT(*) OVER () FROM trials WHERE status IS NULL OR status NOT IN ({marks}) "
-        "ORDER BY key LIMIT 1",
-        STATUSES,
-    ).fetchone()
-    if found is not None:
-        key, status, count = found
-        raise InputError(f"{store.path}: {count} trials with a status neither ok nor failed; trial "
-                         f"{str(key)[:40]!r} has {str(status)[:40]!r}")
 
 
 @contextmanager

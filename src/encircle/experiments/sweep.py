@@ -57,7 +57,8 @@ from ..settings import number
 from .batched import check_covered, check_engine, run_batched
 from .pool import _Pending, worker_pool
 from .spec import MAX_JOBS, Experiment
-from .store import ResultStore, damaged, disk_full
+from .store import ResultStore
+from .store_checks import damaged, disk_full
 from .trials import TrialSpec, check_trials, run_trial
 
 __all__ = [
