@@ -25,7 +25,8 @@ from encircle.errors import InputError
 from encircle.geometry.obstacles import pack_obstacles
 from encircle.sim.trajectory import load_trajectory
 from encircle.world import load_scenario
-from encircle.world.scenario import DYNAMICS, scenario_from_dict
+from encircle.world.parsing import scenario_from_dict
+from encircle.world.scenario import DYNAMICS
 from encircle.world.uncertainty import Uncertainty, uncertainty_from_dict
 
 

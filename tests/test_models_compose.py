@@ -26,7 +26,7 @@ from encircle.sim.planning import check_capable, team_strategy
 from encircle.sim.sensing import Sensing
 from encircle.world import load_scenario
 from encircle.world.planner import MPCSettings
-from encircle.world.scenario import scenario_from_dict
+from encircle.world.parsing import scenario_from_dict
 from encircle.world.sensing_range import SensingRange, minimum_sensing_range
 from encircle.world.uncertainty import Uncertainty, needed_error_bound
 

@@ -23,7 +23,7 @@ from encircle.cli import cli
 from encircle.errors import InputError
 from encircle.sim.loop import World
 from encircle.world import load_scenario
-from encircle.world.scenario import scenario_from_dict
+from encircle.world.parsing import scenario_from_dict
 from encircle.world.sensing_range import SensingRange, minimum_sensing_range
 
 

@@ -23,7 +23,7 @@ from encircle.errors import InputError
 from encircle.strategies.assignment import Assigner, balanced_assignment, chased_evaders
 from encircle.world import load_scenario
 from encircle.world.builtin import builtin_scenario
-from encircle.world.scenario import scenario_from_dict
+from encircle.world.parsing import scenario_from_dict
 
 
 def assert_evaders_safe(traj, held=None) -> None:

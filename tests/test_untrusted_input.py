@@ -20,7 +20,7 @@ from encircle.errors import InputError
 from encircle.experiments.spec import load_experiment
 from encircle.settings import MAX_INTEGER, MAX_VALUES, StrictLoader, number
 from encircle.world import load_scenario
-from encircle.world.scenario import MAX_OBSTACLE_VERTICES
+from encircle.world.parsing import MAX_OBSTACLE_VERTICES
 
 HUGE = "1" + "0" * 400  # an integer literal past float range (1e400 written out)
 EXPERIMENT = "name: tiny\nscenarios: open\nseeds: 1\nmax_time: 0.3\n"
@@ -90,9 +90,9 @@ def test_a_file_of_a_million_values_is_refused_while_it_is_parsed(tmp_path, monk
 
 
 def test_an_obstacle_of_many_vertices_is_refused_before_its_geometry(tmp_path, monkeypatch):
-    import encircle.world.scenario as scenario
+    import encircle.world.parsing as parsing
 
-    monkeypatch.setattr(scenario, "as_convex_polygon", lambda *a: pytest.fail("the geometry was checked"))
+    monkeypatch.setattr(parsing, "as_convex_polygon", lambda *a: pytest.fail("the geometry was checked"))
     square = [[0, 0], [1, 0], [1, 1], [0, 1]]
     big = [[float(i), 0.0] for i in range(100_000)]
     for vertices, message in (

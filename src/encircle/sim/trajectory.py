@@ -28,7 +28,8 @@ from ..errors import InputError
 from ..outputs import atomic_write, check_output
 from ..reading import open_zip
 from ..world.loader import parse_mapping
-from ..world.scenario import Scenario, scenario_from_dict
+from ..world.parsing import scenario_from_dict
+from ..world.scenario import Scenario
 
 __all__ = [
     "DERIVATIVE_FIELDS",

@@ -18,7 +18,7 @@ _SOURCES = {
     "builtin_scenario": "encircle.world.catalogue",
     "load_scenario": "encircle.world.loader",
     "read_mapping": "encircle.world.loader",
-    "scenario_from_dict": "encircle.world.scenario",
+    "scenario_from_dict": "encircle.world.parsing",
     "validate": "encircle.world.scenario",
 }
 
@@ -27,7 +27,8 @@ __all__ = sorted(_SOURCES)
 if _typing.TYPE_CHECKING:  # the same names, for type checkers and editors
     from .catalogue import BUILTIN_SCENARIOS, builtin_scenario  # noqa: F401
     from .loader import load_scenario, read_mapping  # noqa: F401
-    from .scenario import DYNAMICS, Box, Scenario, Team, scenario_from_dict, validate  # noqa: F401
+    from .parsing import scenario_from_dict  # noqa: F401
+    from .scenario import DYNAMICS, Box, Scenario, Team, validate  # noqa: F401
 
 
 __getattr__, __dir__ = _lazy_names(__name__, _SOURCES)

@@ -100,7 +100,7 @@ def load_scenario(spec: str | Path, seed: int = 0, **params: Any) -> Scenario:
     if params:
         raise InputError(f"scenario parameter {next(iter(params))}: scenario files take no parameters")
     data = read_mapping(path)  # its errors name the file already
-    from .scenario import scenario_from_dict  # here: reading a mapping needs no numpy
+    from .parsing import scenario_from_dict  # here: reading a mapping needs no numpy
 
     try:
         return scenario_from_dict(data, default_name=path.stem)

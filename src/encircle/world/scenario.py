@@ -2,27 +2,28 @@
 
 A :class:`Scenario` is immutable; build variants with :func:`dataclasses.replace` and
 check them with :func:`validate`. The evader side is one :class:`Team`: one robot
-(``evader:``) or several (``evaders:``, see :func:`scenario_from_dict`); ``end`` says when
-a game of several evaders ends (:data:`END_RULES`). :func:`scenario_from_dict` turns a YAML/JSON mapping
-into a Scenario and rejects every bad item with an :class:`~encircle.errors.InputError`
-naming it (``pursuers.positions[2]``, ``obstacles[4]``, ``world.xmax``).
+(``evader:``) or several (``evaders:``, see
+:func:`~encircle.world.parsing.scenario_from_dict`); ``end`` says when a game of several
+evaders ends (:data:`END_RULES`). :func:`~encircle.world.parsing.scenario_from_dict`
+(:mod:`encircle.world.parsing`) turns a YAML/JSON mapping into a Scenario and rejects
+every bad item with an :class:`~encircle.errors.InputError` naming it
+(``pursuers.positions[2]``, ``obstacles[4]``, ``world.xmax``).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import InputError, suggest
-from ..geometry.polygon import as_convex_polygon, signed_distance
+from ..geometry.polygon import signed_distance
 from ..names import DYNAMICS
-from ..settings import check_keys, number
-from .planner import MPCSettings, mpc_from_dict
-from .sensing_range import SensingRange, minimum_sensing_range, sensing_from_dict
-from .uncertainty import LENGTHS, Uncertainty, needed_error_bound, uncertainty_from_dict
+from .planner import MPCSettings
+from .sensing_range import SensingRange, minimum_sensing_range
+from .uncertainty import LENGTHS, Uncertainty, needed_error_bound
 
 __all__ = [
     "DYNAMICS",
@@ -43,6 +44,21 @@ __all__ = [
     "validate",
 ]
 
+#: The parsing's names, kept importable from here: :mod:`encircle.world.parsing` imports
+#: this module, so they are looked up on first use (PEP 562).
+_PARSING = ("MAX_COORDINATE", "MAX_OBSTACLE_VERTICES", "scenario_from_dict")
+
+if TYPE_CHECKING:  # the same names, for type checkers and editors
+    from .parsing import MAX_COORDINATE, MAX_OBSTACLE_VERTICES, scenario_from_dict
+
+
+def __getattr__(name: str) -> Any:
+    if name in _PARSING:
+        from . import parsing
+
+        return getattr(parsing, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 def check_dynamics(name: Any, where: str = "dynamics") -> str:
     """``name`` if it is a robot model of :data:`DYNAMICS`, else an InputError naming ``where``."""
@@ -56,6 +72,12 @@ def check_dynamics(name: Any, where: str = "dynamics") -> str:
 #: ``count``: an evader that escapes leaves the game like a captured one, and the trial
 #: goes on until none is left (or timeout); the metrics count how many were caught.
 END_RULES = ("all-captured", "count")
+
+
+def _end_rule(v: Any) -> str:
+    if v not in END_RULES:
+        raise InputError(f"end: expected one of {', '.join(END_RULES)}, got {v!r}{suggest(str(v), END_RULES)}")
+    return v
 
 
 #: The most steps one trial may take (max_time / dt): a bound on the work and on the
@@ -97,6 +119,9 @@ class Box:
 
     def to_dict(self) -> dict[str, float]:
         return {"xmin": self.xmin, "ymin": self.ymin, "xmax": self.xmax, "ymax": self.ymax}
+
+
+_LIMITS = ("max_acceleration", "max_jerk", "max_turn_rate")
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,179 +225,6 @@ class Scenario:
         if self.sensing is not None:
             d["sensing"] = self.sensing.to_dict()
         return d
-
-
-_TOP = {
-    "name", "description", "dt", "max_time", "capture_radius", "world", "escape", "pursuers", "evader", "evaders",
-    "obstacles", "dynamics", "uncertainty", "mpc", "end", "sensing",
-}
-_REQUIRED = ("dt", "max_time", "capture_radius", "world", "pursuers")
-_BOX = ("xmin", "ymin", "xmax", "ymax")
-_LIMITS = ("max_acceleration", "max_jerk", "max_turn_rate")
-_PURSUERS = {"radius", "max_speed", "positions", "strategy", "params", *_LIMITS}
-_EVADER = {"radius", "max_speed", "position", "strategy", "params", *_LIMITS}
-
-
-#: The largest coordinate of a scene [m] (a million kilometres): squares of coordinates,
-#: areas and distances then stay far inside floating point.
-MAX_COORDINATE = 1e9
-#: The most vertices one obstacle may have, checked before its geometry is.
-MAX_OBSTACLE_VERTICES = 1_000
-
-
-def _coordinate(v: Any, where: str) -> float:
-    return number(v, where, within=MAX_COORDINATE)
-
-
-def _point(v: Any, where: str) -> np.ndarray:
-    if not isinstance(v, (list, tuple)) or len(v) != 2:
-        raise InputError(f"{where}: expected [x, y], got {v!r}")
-    return np.array([_coordinate(v[0], f"{where}[0]"), _coordinate(v[1], f"{where}[1]")])
-
-
-def _box(d: Any, where: str) -> Box:
-    d = check_keys(d, where, set(_BOX), _BOX)
-    b = Box(*(_coordinate(d[k], f"{where}.{k}") for k in _BOX))
-    if not b.xmin < b.xmax:
-        raise InputError(f"{where}: xmin ({b.xmin}) must be below xmax ({b.xmax})")
-    if not b.ymin < b.ymax:
-        raise InputError(f"{where}: ymin ({b.ymin}) must be below ymax ({b.ymax})")
-    return b
-
-
-def _radii(v: Any, n: int, where: str) -> np.ndarray:
-    if isinstance(v, (list, tuple)):
-        if len(v) != n:
-            raise InputError(f"{where}: {len(v)} radii for {n} robots")
-        return np.array([number(x, f"{where}[{i}]", positive=True) for i, x in enumerate(v)])
-    return np.full(n, number(v, where, positive=True))
-
-
-def _strategy_fields(d: dict[str, Any], where: str) -> tuple[str | None, dict[str, Any]]:
-    s = d.get("strategy")
-    if s is not None and not isinstance(s, str):
-        raise InputError(f"{where}.strategy: expected a name, got {s!r}")
-    p = d.get("params", {}) or {}
-    if not isinstance(p, dict):
-        raise InputError(f"{where}.params: expected a mapping, got {p!r}")
-    return s, dict(p)
-
-
-def _limits(d: dict[str, Any], where: str) -> dict[str, Any]:
-    """The team's optional limits that are set (``Team`` keyword arguments), each positive."""
-    return {k: number(d[k], f"{where}.{k}", positive=True) for k in _LIMITS if d.get(k) is not None}
-
-
-def _end_rule(v: Any) -> str:
-    if v not in END_RULES:
-        raise InputError(f"end: expected one of {', '.join(END_RULES)}, got {v!r}{suggest(str(v), END_RULES)}")
-    return v
-
-
-def _evader_team(d: dict[str, Any]) -> Team:
-    """The evader side: ``evader:`` (one robot) or ``evaders:`` — a team mapping like
-    ``pursuers:`` (``positions``, one ``radius`` or a list, ``max_speed``, ...), or a list of
-    ``evader:`` entries that share everything but ``position`` and ``radius``."""
-    if ("evader" in d) == ("evaders" in d):
-        raise InputError("evader: give exactly one of evader (one robot) or evaders (a list or a team)")
-    if "evader" in d:
-        ed = check_keys(d["evader"], "evader", _EVADER, ("radius", "max_speed", "position"))
-        return Team(
-            _point(ed["position"], "evader.position")[None, :],
-            _radii(ed["radius"], 1, "evader.radius"),
-            number(ed["max_speed"], "evader.max_speed", positive=True),
-            *_strategy_fields(ed, "evader"),
-            **_limits(ed, "evader"),
-        )
-    raw = d["evaders"]
-    if isinstance(raw, (list, tuple)):
-        if len(raw) == 0:
-            raise InputError("evaders: needs at least one evader")
-        needed = ("radius", "max_speed", "position")
-        entries = [check_keys(e, f"evaders[{k}]", _EVADER, needed) for k, e in enumerate(raw)]
-        for k, e in enumerate(entries[1:], 1):
-            for key in sorted(_EVADER - {"position", "radius"}):
-                if e.get(key) != entries[0].get(key):
-                    raise InputError(f"evaders[{k}].{key}: differs from evaders[0] (the evaders share one {key})")
-        ed = dict(entries[0])
-        ed["positions"] = [e["position"] for e in entries]
-        ed["radius"] = [e["radius"] for e in entries]
-        where = [f"evaders[{k}].position" for k in range(len(entries))]
-        radius_where = "evaders.radius"
-    else:
-        ed = check_keys(raw, "evaders", _PURSUERS, ("radius", "max_speed", "positions"))
-        if not isinstance(ed["positions"], (list, tuple)) or len(ed["positions"]) == 0:
-            raise InputError("evaders.positions: needs at least one evader")
-        where = [f"evaders.positions[{k}]" for k in range(len(ed["positions"]))]
-        radius_where = "evaders.radius"
-    pos = np.array([_point(p, w) for p, w in zip(ed["positions"], where)])
-    return Team(
-        pos,
-        _radii(ed["radius"], len(pos), radius_where),
-        number(ed["max_speed"], "evaders.max_speed", positive=True),
-        *_strategy_fields(ed, "evaders"),
-        **_limits(ed, "evaders"),
-    )
-
-
-def scenario_from_dict(d: Any, default_name: str = "scenario") -> Scenario:
-    """Parse and validate a scenario mapping (the YAML schema in the README)."""
-    d = check_keys(d, "", _TOP, _REQUIRED)
-    name = d.get("name", default_name)
-    if not isinstance(name, str) or not name:
-        raise InputError(f"name: expected a non-empty string, got {name!r}")
-    dyn = check_dynamics(d.get("dynamics", "single"))
-    pd = check_keys(d["pursuers"], "pursuers", _PURSUERS, ("radius", "max_speed", "positions"))
-    pos = pd["positions"]
-    if not isinstance(pos, (list, tuple)) or len(pos) == 0:
-        raise InputError("pursuers.positions: needs at least one pursuer")
-    ppos = np.array([_point(p, f"pursuers.positions[{i}]") for i, p in enumerate(pos)])
-    pursuers = Team(
-        ppos,
-        _radii(pd["radius"], len(ppos), "pursuers.radius"),
-        number(pd["max_speed"], "pursuers.max_speed", positive=True),
-        *_strategy_fields(pd, "pursuers"),
-        **_limits(pd, "pursuers"),
-    )
-    evader = _evader_team(d)
-    obs_raw = d.get("obstacles", []) or []
-    if not isinstance(obs_raw, (list, tuple)):
-        raise InputError(f"obstacles: expected a list of polygons, got {type(obs_raw).__name__}")
-    obstacles = []
-    for o, poly in enumerate(obs_raw):
-        where = f"obstacles[{o}]"
-        if not isinstance(poly, (list, tuple)):
-            raise InputError(f"{where}: expected a list of [x, y] vertices")
-        if len(poly) > MAX_OBSTACLE_VERTICES:
-            raise InputError(f"{where}: {len(poly):,} vertices, more than {MAX_OBSTACLE_VERTICES:,}")
-        pts = [_point(v, f"{where}[{j}]") for j, v in enumerate(poly)]
-        try:
-            obstacles.append(as_convex_polygon(np.array(pts).reshape(-1, 2), where))
-        except ValueError as e:
-            raise InputError(str(e)) from None
-    sc = Scenario(
-        name=name,
-        dt=number(d["dt"], "dt", positive=True),
-        max_time=number(d["max_time"], "max_time", positive=True),
-        capture_radius=number(d["capture_radius"], "capture_radius", positive=True),
-        world=_box(d["world"], "world"),
-        pursuers=pursuers,
-        evader=evader,
-        obstacles=tuple(obstacles),
-        escape=_box(d["escape"], "escape") if d.get("escape") is not None else None,
-        dynamics=dyn,
-        description=str(d.get("description", "")),
-        uncertainty=uncertainty_from_dict(d["uncertainty"]) if d.get("uncertainty") is not None else None,
-        mpc=mpc_from_dict(d["mpc"]) if d.get("mpc") is not None else None,
-        end=_end_rule(d.get("end", "all-captured")),
-        sensing=sensing_from_dict(d["sensing"]) if d.get("sensing") is not None else None,
-    )
-    if sc.mpc is not None and dyn != "triple":
-        raise InputError(
-            f"mpc: sets the triple integrator's planner, but the dynamics are {dyn!r} (add dynamics: triple)"
-        )
-    validate(sc)  # bounded work (steps_for) checked before any
-    return sc
 
 
 def check_scale(sc: Scenario) -> Scenario:
