@@ -208,7 +208,7 @@ def test_a_key_given_twice_is_an_error_naming_it(tmp_path):
 
 
 def test_yaml_merge_keys_still_read():
-    from encircle.settings import StrictLoader as _StrictLoader
+    from encircle.strict_yaml import StrictLoader as _StrictLoader
 
     d = yaml.load("a: &x {p: 1, q: 2}\nb:\n  <<: *x\n  p: 3\n", Loader=_StrictLoader)
     assert d == {"a": {"p": 1, "q": 2}, "b": {"p": 3, "q": 2}}
@@ -220,7 +220,7 @@ def test_numbers_in_exponent_form_read_as_numbers(tmp_path):
     f.write_text(text.replace("max_time: 120.0", "max_time: 12E1").replace("capture_radius: 1.0", "capture_radius: 1."))
     sc = load_scenario(f)
     assert (sc.dt, sc.max_time, sc.capture_radius) == (0.1, 120.0, 1.0)
-    from encircle.settings import StrictLoader as _StrictLoader
+    from encircle.strict_yaml import StrictLoader as _StrictLoader
 
     values = yaml.load("[1e-3, 2E5, -1.5e3, 1, 0x10, 1e, e5, 1e-3x, name]", Loader=_StrictLoader)
     assert values == [0.001, 200000.0, -1500.0, 1, 16, "1e", "e5", "1e-3x", "name"]

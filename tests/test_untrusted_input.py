@@ -18,7 +18,8 @@ from click.testing import CliRunner
 from encircle.cli import cli
 from encircle.errors import InputError
 from encircle.experiments.spec import load_experiment
-from encircle.settings import MAX_INTEGER, MAX_VALUES, StrictLoader, number
+from encircle.settings import MAX_INTEGER, number
+from encircle.strict_yaml import MAX_VALUES, StrictLoader
 from encircle.world import load_scenario
 from encircle.world.parsing import MAX_OBSTACLE_VERTICES
 

@@ -81,7 +81,7 @@ def _describe(path: Path) -> tuple[str, str]:
         doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
         return "launch file", _first_line(doc)
     from ..reading import read_text
-    from ..settings import load_yaml
+    from ..strict_yaml import load_yaml
 
     data = load_yaml(read_text(path, what="recipe", max_bytes=4 * 2**20))  # the package's own YAML
     # Every experiment has seeds (at the top or in its groups); a scenario has none.

@@ -7,7 +7,7 @@ leaves as text) read as numbers, as YAML 1.2 and JSON read them. A file is read 
 it is a regular file of at most :data:`MAX_FILE_BYTES` (:mod:`encircle.reading`), and its
 data is bounded while it is parsed: at most :data:`MAX_VALUES` values once YAML aliases
 are expanded (a 1 KB alias "bomb" expands to billions) and :data:`MAX_DEPTH` levels of
-nesting (:class:`encircle.settings.StrictLoader` counts YAML nodes as it composes them).
+nesting (:class:`encircle.strict_yaml.StrictLoader` counts YAML nodes as it composes them).
 """
 
 from __future__ import annotations
@@ -21,7 +21,15 @@ import yaml
 
 from ..errors import InputError, unknown_name
 from ..reading import read_text
-from ..settings import MAX_DEPTH, MAX_VALUES, DuplicateKeyError, TooLargeError, check_bounded, huge_literal, load_yaml
+from ..strict_yaml import (
+    MAX_DEPTH,
+    MAX_VALUES,
+    DuplicateKeyError,
+    TooLargeError,
+    check_bounded,
+    huge_literal,
+    load_yaml,
+)
 from .catalogue import BUILTIN_SCENARIOS, builtin_scenario
 
 if TYPE_CHECKING:
