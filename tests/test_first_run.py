@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 from numba.core import event
 
-from encircle.commands import compiling
+from encircle import compiling
 from encircle.sim import simulate, simulator
 from encircle.strategies.greedy import Greedy
 
@@ -57,7 +57,7 @@ import sys
 
 from numba import njit
 
-from encircle.commands import compiling
+from encircle import compiling
 from encircle.experiments.pool import worker_pool
 
 

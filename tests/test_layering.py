@@ -15,7 +15,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "encircle"
 
 #: Top-level modules and packages of encircle, bottom first.
 LAYERS = [
-    {"errors", "text", "names", "lazy", "strict_yaml"},
+    {"errors", "text", "names", "lazy", "compiling", "strict_yaml"},
     {"settings", "outputs", "geometry", "dynamics", "reading"},
     {"core", "cells", "metrics", "recipes"},
     {"world"},

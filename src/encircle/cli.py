@@ -62,7 +62,7 @@ def cli() -> None:
     Start with `encircle run` (the forest scenario), then `encircle scenarios` and
     `encircle strategies` to see what else there is.
     """
-    from .commands.compiling import announce_compilation
+    from .compiling import announce_compilation
 
     announce_compilation()
 

@@ -16,7 +16,7 @@ if os.environ.get(DRIVER_ENV) == str(os.getppid()):  # the fork server, not a dr
     if os.environ.get(DRIVER_ENV) != str(os.getppid()):  # the driver died before the line above
         os._exit(3)
     quiet_stdio()
-    from ..commands.compiling import relay_compilation
+    from ..compiling import relay_compilation
 
     relay_compilation()  # the warm-up's compilations are announced by the driver
 

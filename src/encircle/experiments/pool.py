@@ -16,7 +16,7 @@ by any signal, even ``kill -9`` which no cleanup handler sees:
   (``subprocess.run(capture_output=True)``, a CI job, a scheduler) sees it end with
   the driver, and is not left waiting on an orphaned worker. The compile notice of a
   worker that compiles is the driver's to print, once per command
-  (:mod:`encircle.commands.compiling`).
+  (:mod:`encircle.compiling`).
 
 ``os.kill(pid, 0)`` is not used: it succeeds on a dead driver its parent has not
 reaped yet (a zombie), which is exactly the state a supervisor blocked on the pipes
@@ -77,7 +77,7 @@ def _worker_init(watch: Any, writer: Any = None) -> None:
     """Pool workers leave Ctrl-C to the driver and exit when the driver is gone
     (module docstring). ``writer``: the pipe's writing end a forked worker inherited,
     closed so that only the driver holds it."""
-    from ..commands.compiling import relay_compilation
+    from ..compiling import relay_compilation
 
     if writer is not None:
         writer.close()
@@ -112,7 +112,7 @@ def worker_pool(jobs: int, start_method: str = "forkserver") -> Iterator[Any]:
     no guard needed, and strategies registered at run time are there)."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from ..commands.compiling import relay_from_workers
+    from ..compiling import relay_from_workers
 
     relay_from_workers()  # before any worker or fork server starts: they inherit its name
     ctx = _context(start_method)
