@@ -22,7 +22,7 @@ def _example():
     return module
 
 
-@pytest.mark.parametrize("extra, backend", [([], "GameBatch"), (["--safe-actions"], "BatchBackend")])
+@pytest.mark.parametrize("extra, backend", [([], "BatchBackend"), (["--safe-actions", "--backend", "games"], "GameBatch")])
 def test_train_evader_smoke(tmp_path, extra, backend):
     pytest.importorskip("gymnasium")
     require_module("torch", "the training example runs PPO on torch")
