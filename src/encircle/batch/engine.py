@@ -391,7 +391,9 @@ def _run_chunk(trials, where, record, codes, steps, metrics, trajectories, times
         with numba.parallel_chunksize(1):  # trials differ in length: hand them out one by one
             K.run_trials(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)  # type: ignore[call-arg]
     else:
-        K.run_trials_serial(*packed.args(), record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)  # type: ignore[call-arg]
+        args = packed.args()  # the same compiled run_trial as run_trials', trial by trial
+        for b in range(B):
+            K.run_trial(b, *args, record, rec_P, rec_E, rec_D, rec_phase, rec_box, mf, mi)  # type: ignore[call-arg]
     times[1] += time.perf_counter() - t0
     for j, b in enumerate(where):
         sc = packed.scenarios[j]

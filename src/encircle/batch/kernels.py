@@ -33,8 +33,11 @@ Per-trial constants and state are rows of small arrays (column names below), so 
 compiled specialisation serves every covered strategy pair. :func:`run_trials` runs
 each trial to its end in a ``prange`` (one trial per thread at a time, with its own
 buffers); :func:`step_trials` advances every running trial by one step (the step-wise
-API of :class:`encircle.batch.BatchWorld`). Each has a ``_serial`` twin, the same loop
-in the calling thread, for batches smaller than a few trials per thread.
+API of :class:`encircle.batch.BatchWorld`); :func:`step_trials` has a ``_serial`` twin,
+the same loop in the calling thread, for batches smaller than a few trials per thread.
+A small batch runs :func:`run_trial` itself, one call per trial from Python: a serial
+twin of :func:`run_trials` would be one more top-level kernel, and numba re-optimises
+each top-level kernel together with everything it calls (seconds on first use).
 """
 
 from __future__ import annotations
@@ -209,14 +212,34 @@ def _command(p, v, max_speed, dt, safe, safe_k):
 
 
 @njit(cache=True, error_model="numpy")
-def plan_and_move(
+def land(p, target):
+    """A learner's full-speed target can sit an ulp beyond the mover's reach: land on it."""
+    if python_hypot(p[0] - target[0], p[1] - target[1]) <= 1e-12:
+        p[0] = target[0]
+        p[1] = target[1]
+
+
+@njit(cache=True, error_model="numpy")
+def close_step(b, P, E, fs, st, fc, ic, window):
+    """The last part of :func:`advance`: sample k + 1, its d_e and events."""
+    k = st[b, STEP] + 1
+    st[b, STEP] = k
+    fs[b, D_E] = encirclement_distance(P[b], E[b, 0], E[b, 1])
+    st[b, CODE] = event_code(P[b], E[b], fc[b, RC2], window[b], k, ic[b, MAX_STEPS])
+
+
+@njit(cache=True, error_model="numpy")
+def advance(
     b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-    normals, normal_start, quadrature, learner, actions, project, goals, e_goal,
+    normals, normal_start, quadrature, learner, actions, project, goals, e_goal, finish,
 ):
-    """The first part of :func:`advance`: plan both sides at sample k and move every
-    robot; learners take ``actions[b]`` (velocities [m/s]), their targets projected into
-    their safe polygons when ``project``. The targets go into ``goals`` (n, 2) and
-    ``e_goal`` (2,) (the learners' are what :func:`land` takes)."""
+    """One Δt of trial b: plan both sides at sample k and move every robot; learners
+    take ``actions[b]`` (velocities [m/s]), their targets projected into their safe
+    polygons when ``project``. The targets go into ``goals`` (n, 2) and ``e_goal`` (2,).
+    With ``finish``, the learners then land on their targets (:func:`land`) and sample
+    k + 1 gets its d_e and events (:func:`close_step`); without, the caller does both
+    (the vector envs reject moves in between). ``project`` and ``finish`` are passed as
+    ``np.bool_``, never as literals: one compiled specialisation serves every caller."""
     obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
     n = P.shape[1]
     safe_k = np.zeros(n, dtype=np.int64)
@@ -240,38 +263,8 @@ def plan_and_move(
     clamped_step_into(E[b : b + 1], eg, fc[b, VE], dt, E[b : b + 1])
 
 
-@njit(cache=True, error_model="numpy")
-def land(p, target):
-    """A learner's full-speed target can sit an ulp beyond the mover's reach: land on it."""
-    if python_hypot(p[0] - target[0], p[1] - target[1]) <= 1e-12:
-        p[0] = target[0]
-        p[1] = target[1]
-
-
-@njit(cache=True, error_model="numpy")
-def close_step(b, P, E, fs, st, fc, ic, window):
-    """The last part of :func:`advance`: sample k + 1, its d_e and events."""
-    k = st[b, STEP] + 1
-    st[b, STEP] = k
-    fs[b, D_E] = encirclement_distance(P[b], E[b, 0], E[b, 1])
-    st[b, CODE] = event_code(P[b], E[b], fc[b, RC2], window[b], k, ic[b, MAX_STEPS])
-
-
-@njit(cache=True, error_model="numpy")
-def advance(
-    b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-    normals, normal_start, quadrature, learner, actions,
-):
-    """One Δt of trial b: plan both sides at sample k (learners take ``actions[b]``,
-    velocities [m/s], projected into their safe polygons), move, then d_e and the events
-    of sample k + 1."""
-    n = P.shape[1]
-    goals = np.empty((n, 2))
-    e_goal = np.empty(2)
-    plan_and_move(
-        b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-        normals, normal_start, quadrature, learner, actions, True, goals, e_goal,
-    )
+    if not finish:
+        return
     if learner == PURSUERS_LEARN:
         for i in range(n):
             land(P[b, i], goals[i])
@@ -322,13 +315,16 @@ def run_trial(
     tE = np.empty((T, 2))
     tD = np.empty(T)
     no_actions = np.zeros((1, 1, 2))
+    goals = np.empty((n, 2))
+    e_goal = np.empty(2)
     _record(ZERO, b, P, E, fs, st, tP, tE, tD)  # not a literal 0 (geometry._kernels.ZERO)
     while st[b, CODE] == 0:
         k = st[b, STEP]
         advance(
             b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
             normals, normal_start, quadrature, np.int64(NO_LEARNER), no_actions,  # int64, as step_trials passes it:
-        )  # one compilation of advance serves both (the literal 0 compiled a second copy)
+            np.bool_(True), goals, e_goal, np.bool_(True),  # one compilation of advance serves every caller
+        )
         if record:
             rec_phase[b, k] = st[b, PHASE]
             for c in range(4):
@@ -375,20 +371,6 @@ def run_trials(
 
 
 @njit(cache=True, error_model="numpy")
-def run_trials_serial(
-    P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-    normals, normal_start, quadrature, record, rec_P, rec_E, rec_D, rec_phase, rec_box, metrics_f, metrics_i,
-):
-    """:func:`run_trial` of every trial in this thread: for batches too small to share
-    (waking threads costs more than it saves, most on a busy machine)."""
-    for b in range(P.shape[0]):
-        run_trial(
-            b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-            normals, normal_start, quadrature, record, rec_P, rec_E, rec_D, rec_phase, rec_box, metrics_f, metrics_i,
-        )
-
-
-@njit(cache=True, error_model="numpy")
 def start_trials(P, E, fs, st, ic):
     """:func:`start` for every trial."""
     for b in range(P.shape[0]):
@@ -405,7 +387,8 @@ def step_trials(
         if st[b, CODE] == 0:
             advance(
                 b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-                normals, normal_start, quadrature, learner, actions,
+                normals, normal_start, quadrature, learner, actions, np.bool_(True), np.empty((P.shape[1], 2)),
+                np.empty(2), np.bool_(True),
             )
 
 
@@ -419,5 +402,6 @@ def step_trials_serial(
         if st[b, CODE] == 0:
             advance(
                 b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-                normals, normal_start, quadrature, learner, actions,
+                normals, normal_start, quadrature, learner, actions, np.bool_(True), np.empty((P.shape[1], 2)),
+                np.empty(2), np.bool_(True),
             )

@@ -5,7 +5,7 @@
 :meth:`encircle.envs.PursuitGame.step` does, in parallel over sub-environments
 (:func:`step_envs_serial`: the same in the calling thread):
 
-1. both sides plan and every robot moves (:func:`encircle.batch.kernels.plan_and_move`);
+1. both sides plan and every robot moves (:func:`encircle.batch.kernels.advance`, not finished);
    a learner's command v [m/s] is saturated at its top speed, its target p + v·Δt
    projected into its safe polygon with ``safe_actions`` (``project``);
 2. each learner in robot order lands on its target (an ulp short of it) and, when it
@@ -91,9 +91,9 @@ def _step_env(
     d0 = fs[b, BK.D_E]
     goals = np.empty((n, 2))
     e_goal = np.empty(2)
-    BK.plan_and_move(
+    BK.advance(
         b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-        normals, normal_start, quadrature, learner, actions, project, goals, e_goal,
+        normals, normal_start, quadrature, learner, actions, project, goals, e_goal, np.bool_(False),
     )  # fmt: skip
     obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
     for j in range(rows.shape[0]):
