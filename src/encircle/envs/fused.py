@@ -78,52 +78,57 @@ def _publish(b, P, E, st, positions, outcomes):
 
 
 @njit(cache=True, error_model="numpy")
-def _step_env(
-    b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+def step_envs_serial(
+    index, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
     normals, normal_start, quadrature, learner, actions, project, rows, slots, low, high, terms, shaped,
     velocity, observations, rejected, rewards, positions, outcomes,
 ):  # fmt: skip
-    """One Δt of sub-environment b (module docstring)."""
-    n = P.shape[1]
-    P0 = P[b].copy()
-    e0x, e0y = E[b, 0], E[b, 1]
-    c0 = _capture_distance(P, E, b) if shaped else 0.0
-    d0 = fs[b, BK.D_E]
-    goals = np.empty((n, 2))
-    e_goal = np.empty(2)
-    BK.advance(
-        b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-        normals, normal_start, quadrature, learner, actions, project, goals, e_goal, np.bool_(False),
-    )  # fmt: skip
-    obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
-    for j in range(rows.shape[0]):
-        a = rows[j]
-        if a == n:
-            BK.land(E[b], e_goal)
-        else:
-            BK.land(P[b, a], goals[a])
-        hit = rejects(b, P, E, a, radii, evader_radii, obstacles)
-        if hit and a == n:
-            E[b, 0] = e0x
-            E[b, 1] = e0y
-        elif hit:
-            P[b, a, 0] = P0[a, 0]
-            P[b, a, 1] = P0[a, 1]
-        rejected[b, j] = hit
-    BK.close_step(b, P, E, fs, st, fc, ic, window)
-    dt = fc[b, BK.DT]
-    for i in range(n):
-        velocity[b, i, 0] = (P[b, i, 0] - P0[i, 0]) / dt
-        velocity[b, i, 1] = (P[b, i, 1] - P0[i, 1]) / dt
-    velocity[b, n, 0] = (E[b, 0] - e0x) / dt
-    velocity[b, n, 1] = (E[b, 1] - e0y) / dt
-    observe_into(b, P, E, velocity, obstacles, slots, world, fs[:, BK.D_E], st[:, BK.STEP], ic[:, BK.MAX_STEPS],
-                 low, high, rows, observations)  # fmt: skip
-    c1 = _capture_distance(P, E, b) if shaped else 0.0
-    code = st[b, BK.CODE]
-    for j in range(rows.shape[0]):
-        rewards[b, j] = reward(terms, rows[j] == n, code, rejected[b, j], shaped, c0, c1, d0, fs[b, BK.D_E])
-    _publish(b, P, E, st, positions, outcomes)
+    """:func:`step_envs` in the calling thread (batches too small to share): one Δt of
+    each running sub-environment in ``index`` (module docstring)."""
+    for j in range(index.shape[0]):
+        b = index[j]
+        if st[b, BK.CODE] != 0:
+            continue
+        n = P.shape[1]
+        P0 = P[b].copy()
+        e0x, e0y = E[b, 0], E[b, 1]
+        c0 = _capture_distance(P, E, b) if shaped else 0.0
+        d0 = fs[b, BK.D_E]
+        goals = np.empty((n, 2))
+        e_goal = np.empty(2)
+        BK.advance(
+            b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
+            normals, normal_start, quadrature, learner, actions, project, goals, e_goal, np.bool_(False),
+        )  # fmt: skip
+        obstacles = packed[obstacle_start[b] : obstacle_start[b + 1]]
+        for r in range(rows.shape[0]):
+            a = rows[r]
+            if a == n:
+                BK.land(E[b], e_goal)
+            else:
+                BK.land(P[b, a], goals[a])
+            hit = rejects(b, P, E, a, radii, evader_radii, obstacles)
+            if hit and a == n:
+                E[b, 0] = e0x
+                E[b, 1] = e0y
+            elif hit:
+                P[b, a, 0] = P0[a, 0]
+                P[b, a, 1] = P0[a, 1]
+            rejected[b, r] = hit
+        BK.close_step(b, P, E, fs, st, fc, ic, window)
+        dt = fc[b, BK.DT]
+        for i in range(n):
+            velocity[b, i, 0] = (P[b, i, 0] - P0[i, 0]) / dt
+            velocity[b, i, 1] = (P[b, i, 1] - P0[i, 1]) / dt
+        velocity[b, n, 0] = (E[b, 0] - e0x) / dt
+        velocity[b, n, 1] = (E[b, 1] - e0y) / dt
+        observe_into(b, P, E, velocity, obstacles, slots, world, fs[:, BK.D_E], st[:, BK.STEP], ic[:, BK.MAX_STEPS],
+                     low, high, rows, observations)  # fmt: skip
+        c1 = _capture_distance(P, E, b) if shaped else 0.0
+        code = st[b, BK.CODE]
+        for r in range(rows.shape[0]):
+            rewards[b, r] = reward(terms, rows[r] == n, code, rejected[b, r], shaped, c0, c1, d0, fs[b, BK.D_E])
+        _publish(b, P, E, st, positions, outcomes)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
@@ -141,30 +146,12 @@ def step_envs(
     rewards); outputs velocity (B, n + 1, 2) [m/s], observations (B, L, size) float32,
     rejected (B, L) bool, rewards (B, L), positions (B, n + 1, 2) [m], outcomes (B,).
     """
-    for j in prange(index.shape[0]):
-        b = index[j]
-        if st[b, BK.CODE] == 0:
-            _step_env(
-                b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-                normals, normal_start, quadrature, learner, actions, project, rows, slots, low, high, terms, shaped,
-                velocity, observations, rejected, rewards, positions, outcomes,
-            )  # fmt: skip
-
-
-@njit(cache=True, error_model="numpy")
-def step_envs_serial(
-    index, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-    normals, normal_start, quadrature, learner, actions, project, rows, slots, low, high, terms, shaped,
-    velocity, observations, rejected, rewards, positions, outcomes,
-):  # fmt: skip
-    """:func:`step_envs` in the calling thread (batches too small to share)."""
-    for j in range(index.shape[0]):
-        b = index[j]
-        if st[b, BK.CODE] == 0:
-            _step_env(
-                b, P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed, obstacle_start,
-                normals, normal_start, quadrature, learner, actions, project, rows, slots, low, high, terms, shaped,
-                velocity, observations, rejected, rewards, positions, outcomes,
+    for j in prange(index.shape[0]):  # the serial kernel's one compilation, one sub-environment each
+        if st[index[j], BK.CODE] == 0:
+            step_envs_serial(
+                index[j : j + 1], P, E, previous, fs, st, fc, ic, radii, evader_radii, window, world, packed,
+                obstacle_start, normals, normal_start, quadrature, learner, actions, project, rows, slots, low, high,
+                terms, shaped, velocity, observations, rejected, rewards, positions, outcomes,
             )  # fmt: skip
 
 
