@@ -43,7 +43,7 @@ from ..errors import InputError
 from ..settings import number
 from ..sim.loop import NON_FINITE, team_strategy
 from ..strategies.safety import ProjectedPursuer
-from .fused import REWARD_TERMS, start_envs, step_envs, step_envs_serial
+from .fused import start_envs, step_envs, step_envs_serial
 from .game import EVADER, EnvConfig, PursuitGame, global_state, obstacle_state
 
 __all__ = ["BatchBackend", "batch_coverage"]
@@ -128,7 +128,7 @@ class BatchBackend:
         low, high = game.observation_bounds()
         self._low, self._high = low.astype(np.float64), high.astype(np.float64)
         self._state_low, self._state_high = (b.astype(np.float64) for b in game.state_bounds())
-        self._terms = np.array([getattr(cfg.rewards, t) for t in REWARD_TERMS], dtype=np.float64)
+        self._terms = cfg.rewards.terms
         size = low.shape[0]
         self.positions = np.zeros((B, R, 2))
         self.outcomes = np.zeros(B, dtype=np.int64)

@@ -13,8 +13,8 @@
    where it was: the move is rejected (:func:`~encircle.envs.kernels.rejects`);
 3. sample k + 1: d_e and the events (:func:`~encircle.batch.kernels.close_step`);
 4. every robot's velocity (Δp / Δt), the learners' observations
-   (:func:`~encircle.envs.kernels.observe_into`) and rewards (:func:`reward`, the rule of
-   :func:`encircle.envs.game.step_rewards`).
+   (:func:`~encircle.envs.kernels.observe_into`) and rewards
+   (:func:`encircle.envs.rewards.reward`, the games' rule).
 
 :func:`start_envs` fills the same outputs for sub-environments just restarted, and the
 obstacle part of their global state (:func:`obstacle_state_into`, the layout of
@@ -30,29 +30,11 @@ from numba import njit, prange
 
 from ..batch import kernels as BK
 from ..geometry.obstacles import obstacle_count, unpack
-from .game import CAPTURED, ESCAPED
 from .kernels import observe_into, rejects
+from .rewards import reward
 
-__all__ = ["REWARD_TERMS", "obstacle_state_into", "reward", "start_envs", "step_envs", "step_envs_serial"]
+__all__ = ["obstacle_state_into", "start_envs", "step_envs", "step_envs_serial"]
 
-#: The order of :class:`~encircle.envs.game.Rewards`' terms in the ``terms`` array.
-REWARD_TERMS = ("capture", "escape", "collision", "step", "capture_progress", "encircle_progress")
-
-
-@njit(cache=True, error_model="numpy")
-def reward(terms, evader, code, rejected, shaped, c0, c1, e0, e1):
-    """One learner's reward of a step (:func:`encircle.envs.game.step_rewards`): terms
-    (6,) in :data:`REWARD_TERMS` order; evader : whether the learner is the evader;
-    code : the outcome after the step; rejected : its move was rejected; c0, c1 and
-    e0, e1 : d_c and d_e before and after [m] (used when ``shaped``)."""
-    sign = -1.0 if evader else 1.0
-    r = -sign * terms[3]
-    r = r + (sign * terms[0] if code == CAPTURED else 0.0)
-    r = r - (sign * terms[1] if code == ESCAPED else 0.0)
-    r = r - (terms[2] if rejected else 0.0)
-    if shaped:
-        r = r + sign * (terms[4] * (c0 - c1) + terms[5] * (e0 - e1))
-    return r
 
 
 @njit(cache=True, error_model="numpy")

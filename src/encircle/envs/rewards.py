@@ -1,8 +1,9 @@
 """The rewards of the environments: the terms (:class:`Rewards`) and the one formula of a step.
 
-Who gets what is tabled in :mod:`encircle.envs.game`. :func:`step_rewards` is the rule
-of a game of one evader, for any batch shape (the games and the compiled backend call
-it); :func:`several_rewards` applies it per evader in a game of several.
+Who gets what is tabled in :mod:`encircle.envs.game`. :func:`reward` is the rule of one
+learner's step in a game of one evader, compiled, so the vector environments' fused step
+(:mod:`encircle.envs.fused`) calls it too; :func:`step_rewards` applies it over any batch
+shape (the games), :func:`several_rewards` per evader in a game of several.
 """
 
 from __future__ import annotations
@@ -11,14 +12,17 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..errors import InputError
 from ..sim.loop import OUTCOMES
 
-__all__ = ["CAPTURED", "ESCAPED", "Rewards", "several_rewards", "step_rewards"]
+__all__ = ["CAPTURED", "ESCAPED", "REWARD_TERMS", "Rewards", "reward", "several_rewards", "step_rewards"]
 
 #: Indices into :data:`encircle.sim.loop.OUTCOMES`.
 CAPTURED, ESCAPED = OUTCOMES.index("captured"), OUTCOMES.index("escaped")
+#: The order of :class:`Rewards`' terms in the ``terms`` array of :func:`reward`.
+REWARD_TERMS = ("capture", "escape", "collision", "step", "capture_progress", "encircle_progress")
 
 
 @dataclass(frozen=True)
@@ -33,7 +37,7 @@ class Rewards:
     encircle_progress: float = 0.0  # [1/m] weight of the progress in d_e
 
     def __post_init__(self):
-        for name in ("capture", "escape", "collision", "step", "capture_progress", "encircle_progress"):
+        for name in REWARD_TERMS:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise InputError(f"rewards.{name}: expected a finite number, got {value!r}")
@@ -42,26 +46,45 @@ class Rewards:
     def shaped(self) -> bool:
         return self.capture_progress != 0.0 or self.encircle_progress != 0.0
 
+    @property
+    def terms(self) -> np.ndarray:
+        """(6,) float64, the terms in :data:`REWARD_TERMS` order (what :func:`reward` takes)."""
+        return np.array([getattr(self, t) for t in REWARD_TERMS], dtype=np.float64)
+
+
+@njit(cache=True, error_model="numpy")
+def reward(terms, evader, code, rejected, shaped, c0, c1, e0, e1):
+    """One learner's reward of a step: terms (6,) in :data:`REWARD_TERMS` order; evader :
+    whether the learner is the evader; code : the outcome after the step (an index into
+    :data:`~encircle.sim.loop.OUTCOMES`); rejected : its move was rejected; c0, c1 and
+    e0, e1 : the true d_c and d_e before and after [m] (used when ``shaped``)."""
+    sign = -1.0 if evader else 1.0
+    r = -sign * terms[3]
+    r = r + (sign * terms[0] if code == CAPTURED else 0.0)
+    r = r - (sign * terms[1] if code == ESCAPED else 0.0)
+    r = r - (terms[2] if rejected else 0.0)
+    if shaped:
+        r = r + sign * (terms[4] * (c0 - c1) + terms[5] * (e0 - e1))
+    return r
+
 
 def step_rewards(rewards: Rewards, evader, outcome, rejected, d_c, d_e) -> np.ndarray:
-    """The rewards of one step of a game of one evader, for any batch shape.
+    """The rewards of one step of a game of one evader, for any batch shape (:func:`reward`
+    of each element).
 
     evader : bool, whether the learner is the evader; outcome : index into
     :data:`~encircle.sim.loop.OUTCOMES` after the step; rejected : bool, the learner's
     move was rejected; d_c, d_e : pairs (before, after) [m] of the true d_c and d_e.
     All broadcast together; returns float64.
     """
-    sign = np.where(evader, -1.0, 1.0)
-    outcome = np.asarray(outcome)
-    r = -sign * rewards.step
-    r = r + np.where(outcome == CAPTURED, sign * rewards.capture, 0.0)
-    r = r - np.where(outcome == ESCAPED, sign * rewards.escape, 0.0)
-    r = r - np.where(rejected, rewards.collision, 0.0)
-    if rewards.shaped:
-        (c0, c1), (e0, e1) = d_c, d_e
-        shaping = rewards.capture_progress * (np.asarray(c0) - c1) + rewards.encircle_progress * (np.asarray(e0) - e1)
-        r = r + sign * shaping
-    return np.asarray(r, dtype=np.float64)
+    (c0, c1), (e0, e1) = d_c, d_e
+    args = np.broadcast_arrays(evader, outcome, rejected, c0, c1, e0, e1)
+    terms, shaped = rewards.terms, rewards.shaped
+    out = np.empty(args[0].shape)
+    for at in np.ndindex(out.shape):
+        ev, code, hit, *d = (x[at] for x in args)
+        out[at] = reward(terms, bool(ev), int(code), bool(hit), shaped, *(float(v) for v in d))
+    return out
 
 
 def several_rewards(rewards: Rewards, evader_of, in_game, left, rejected, d_c, d_e) -> np.ndarray:
